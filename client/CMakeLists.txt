@@ -1,0 +1,1 @@
+# The command-line client arrives with its own issue.

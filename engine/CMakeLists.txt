@@ -1,0 +1,11 @@
+# The engine: all physics and analysis; no HTTP, JSON or SQLite in here.
+file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(sandpile_engine STATIC ${ENGINE_SOURCES})
+target_include_directories(sandpile_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sandpile_engine PUBLIC Eigen3::Eigen PRIVATE PkgConfig::FFTW3)
+
+add_executable(sandpile-bench bench/bench_main.cpp)
+target_link_libraries(sandpile-bench PRIVATE sandpile_engine)
+
+add_executable(sandpile-analysis-bench bench/analysis_bench_main.cpp)
+target_link_libraries(sandpile-analysis-bench PRIVATE sandpile_engine)

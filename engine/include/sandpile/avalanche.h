@@ -1,0 +1,138 @@
+// Avalanche statistics of the 2D pile (paper §4, §5): the side indicators K and K', the
+// left/right/competitive modes, the avalanche lifetime T_a, the avalanche size f(w) and the
+// time scales T_s = T f(w), T* = T_a / f(w). Pure functions over series sampled every dt_s;
+// no I/O.
+//
+// Units: k_l, k_r in [m g d] (kinetic energy of the particles with x < -d, x > d); times in
+// [sqrt(d/g)]; N_l, N_r in particles [1].
+//
+// Sampling convention: a sample stands for the interval dt_s that starts at it, so a run of
+// m consecutive samples lasts m dt_s.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace sandpile {
+
+// What "k_l or k_r is kept larger than k_a" (paper §5.1) is read as.
+//   EitherSide: runs of max(k_l, k_r) > k_a, one run however the two sides overlap. The
+//     paper's plain reading and the default.
+//   EachSide: runs of k_l > k_a and runs of k_r > k_a counted separately and pooled (a
+//     variant listed in physics notes §5; it gives shorter lifetimes).
+enum class LifetimeSides { EitherSide, EachSide };
+
+struct AvalancheConfig {
+  // --- K' and modes (paper §4.2) ---
+  // K' = 0 when |k_r - k_l| <= k_eq [m g d]. Exact equality never happens in floating point;
+  // in a pile at rest both energies decay to round-off. 1e-8 is 1 % of the paper's rest
+  // level k* = 1e-6 m g d (§4.3), so K' = 0 means "both sides at rest".
+  double k_eq = 1.0e-8;
+  // Δt, the length of the window [t - Δt/2, t + Δt/2] [sqrt(d/g)]. The paper uses Δt = 50 T
+  // (T the feed interval); the default is 50 T for the engine's default T = 5
+  // (FeedConfig::interval). Callers with another T should pass 50 T.
+  double mode_window = 250.0;
+  // Right (left) mode when K' = 1 (-1) holds for more than gamma of the window [1]; the
+  // paper's 0.5 < gamma < 1, 0.8 for T = 2 and 0.6 for T = 80. Accepted: 0.5 <= gamma < 1.
+  double gamma = 0.8;
+
+  // --- T_a (paper §5.1) ---
+  double k_a = 0.05;              // avalanche threshold [m g d], the paper's k_a
+  LifetimeSides sides = LifetimeSides::EitherSide;
+  // De-flickered T_a only (avalancheLifetimeDeflickered); the paper's definition ignores both.
+  // Runs separated by a gap shorter than merge_gap are joined, the gap counted in the run
+  // [sqrt(d/g)]; 0 disables merging. 1 time unit: the flicker at each impact splits one
+  // avalanche into runs separated by gaps well below that (physics notes §5).
+  double merge_gap = 1.0;
+  // Hysteresis: a run starts when the energy exceeds k_a and ends at the first sample no
+  // longer above k_a_low = hysteresis_factor * k_a [1], 0 < hysteresis_factor <= 1; 1
+  // disables it.
+  double hysteresis_factor = 1.0;
+};
+
+// K(t) = 1 if k_l < k_r else -1 (paper eq. K).
+std::vector<std::int8_t> modeSignK(std::span<const double> k_l, std::span<const double> k_r);
+// K'(t) = 1 if k_r - k_l > k_eq, -1 if k_l - k_r > k_eq, else 0 (paper eq. newK with the
+// tolerance k_eq).
+std::vector<std::int8_t> modeSignKPrime(std::span<const double> k_l, std::span<const double> k_r,
+                                        double k_eq);
+// An indicator series as doubles, for averagedPeriodogram (the spectrum of K, paper §4.1).
+std::vector<double> asSeries(std::span<const std::int8_t> indicator);
+
+// Durations of the runs of one mode.
+struct ModeDurations {
+  // Durations [sqrt(d/g)] of the runs that begin and end inside the series, in time order.
+  // Runs touching the first or the last sample are cut by the series ends and left out.
+  std::vector<double> durations;
+  double mean = 0.0;              // mean of durations, NaN when count == 0 [sqrt(d/g)]
+  int count = 0;                  // durations.size()
+  int censored = 0;               // runs left out because a series end cuts them
+};
+
+// Mode series and statistics. Mode values: 1 right, -1 left, 0 competitive.
+struct ModeStats {
+  std::vector<std::int8_t> mode;
+  double fraction_left = 0.0, fraction_right = 0.0, fraction_competitive = 0.0;  // of samples [1]
+  ModeDurations left, right, competitive;
+  std::size_t window_samples = 0; // 2h + 1, h = round(mode_window / (2 dt_s)) [samples]
+  double mode_window = 0.0, gamma = 0.0;  // as used
+};
+
+// Modes from a K' series (values -1, 0, 1). At sample i the window is the samples
+// i-h .. i+h, h = round(mode_window / (2 dt_s)); the mode is right (left) when the count of
+// K' = 1 (-1) in it exceeds gamma times the number of samples in it, competitive otherwise.
+// Near the ends the window is truncated to the samples that exist and the fraction is taken
+// of the truncated window. Running counts: O(n). Throws std::invalid_argument for dt_s or
+// mode_window not positive and finite, gamma outside [0.5, 1), a K' value outside {-1, 0, 1}.
+ModeStats classifyModes(std::span<const std::int8_t> k_prime, double dt_s, const AvalancheConfig& config);
+
+// An avalanche lifetime and the definition it was measured with.
+struct AvalancheLifetime {
+  std::string definition;         // e.g. "runs of max(k_l, k_r) > k_a = 0.05; ..."
+  double value = 0.0;             // mean run duration [sqrt(d/g)], NaN when count == 0
+  double std_error = 0.0;         // sample std of durations / sqrt(count), NaN when count < 2
+  int count = 0;                  // runs averaged
+  int censored = 0;               // runs cut by a series end, left out
+  std::vector<double> durations;  // the runs averaged, in time order [sqrt(d/g)]
+  double k_a = 0.0, k_a_low = 0.0, merge_gap = 0.0;  // as used
+};
+
+// T_a exactly as the paper defines it (§5.1): the mean duration of the runs where k_l or k_r
+// (read per config.sides; default max(k_l, k_r)) is strictly above k_a. Runs that touch the
+// first or last sample are cut by the series ends and left out. merge_gap and
+// hysteresis_factor are ignored. Throws std::invalid_argument for mismatched lengths, a
+// non-finite sample, dt_s or k_a not positive and finite.
+AvalancheLifetime avalancheLifetime(std::span<const double> k_l, std::span<const double> k_r,
+                                    double dt_s, const AvalancheConfig& config);
+// The de-flickered T_a: runs start above k_a and end at the first sample not above
+// k_a_low = hysteresis_factor k_a; runs separated by gaps shorter than merge_gap are merged
+// (gap included); then runs cut by the series ends are left out. With merge_gap = 0 and hysteresis_factor = 1 it equals
+// avalancheLifetime. Also throws for merge_gap < 0 or hysteresis_factor outside (0, 1].
+AvalancheLifetime avalancheLifetimeDeflickered(std::span<const double> k_l, std::span<const double> k_r,
+                                               double dt_s, const AvalancheConfig& config);
+
+// f(w), the typical avalanche size (paper §5.1): the standard deviation of N_l(t) and of
+// N_r(t). Population standard deviation (1/n): a descriptive statistic of the whole series.
+struct SizeFluctuation {
+  double std_left = 0.0, std_right = 0.0;  // [particles]
+  double mean_std = 0.0;          // (std_left + std_right) / 2, the f(w) to use [particles]
+  double mean_left = 0.0, mean_right = 0.0;  // time means of N_l, N_r [particles]
+  std::size_t samples = 0;
+};
+// Throws std::invalid_argument for mismatched lengths, fewer than 2 samples, a non-finite one.
+SizeFluctuation sizeFluctuation(std::span<const double> n_left, std::span<const double> n_right);
+
+// The paper's time scales (§5.1, eq. Tseq).
+struct AvalancheTimeScales {
+  double T_s = 0.0;               // T f(w), time to load an avalanche [sqrt(d/g)]
+  double T_star = 0.0;            // T_a / f(w), the rescaling of T in Fig. aTaTs [sqrt(d/g)]
+  double ratio = 0.0;             // T_s / T_a = T / T* [1]
+};
+// feed_interval T, lifetime T_a [sqrt(d/g)], size f(w) [particles]; all must be positive and
+// finite (std::invalid_argument otherwise).
+AvalancheTimeScales avalancheTimeScales(double feed_interval, double lifetime, double size_fluctuation);
+
+}  // namespace sandpile

@@ -1,0 +1,42 @@
+// Contact calibration: from a scene's parameters, the engine itself simulates a head-on
+// collision of a diameter-1 disk with a fixed table disk and of two free diameter-1 disks,
+// and the largest stable time step is estimated from the linearised contact.
+#pragma once
+
+#include "sandpile/config.h"
+
+namespace sandpile {
+
+struct RestitutionAtDt {
+  double mean = 0, min = 0, max = 0;  // over contact onsets spread across one step
+};
+
+struct ContactCalibration {
+  // Converged values (dt_converged), where the result no longer depends on dt.
+  double restitution_table = 0;   // disk d = 1 on a fixed table disk [1]
+  double restitution_pair = 0;    // two free disks d = 1 [1]
+  double contact_time = 0;        // disk on table [sqrt(d/g)]
+  double dt_converged = 1e-5;     // dt used for the converged values [sqrt(d/g)]
+  // The same at the scene's dt, over `onsets` contact onsets spread uniformly across a step.
+  RestitutionAtDt restitution_table_at_dt, restitution_pair_at_dt;
+  int onsets = 16;
+  // Closed form with the non-attractive cut-off (Schwager & Pöschel 2007), table case.
+  double restitution_table_closed_form = 0;
+  double restitution_pair_closed_form = 0;
+  // Largest dt for which the integrator is stable on the stiffest linearised normal contact
+  // (two disks of radius_min) [sqrt(d/g)].
+  double dt_stable = 0;
+  // Growth rate of the undamped tangential oscillation of a disk d = 1 rolling on the table
+  // under the scene's integrator and dt (0 when it does not grow) [1/sqrt(d/g)].
+  double tangential_growth_rate = 0;
+};
+
+// Closed-form restitution of the linear spring-dashpot with the non-attractive cut-off.
+double restitutionClosedForm(double k_n, double eta_n, double m_eff);
+
+// Spectral radius of one step of the integrator on x'' = -(k/m) x - (c/m) x'.
+double amplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m);
+
+ContactCalibration calibrateContacts(const JobConfig& config);
+
+}  // namespace sandpile

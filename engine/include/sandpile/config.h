@@ -1,0 +1,116 @@
+// Scene and run configuration of the engine: plain structs whose default member initialisers
+// are the paper's values (Table 1, 2D column) and the only defaults anywhere in the project.
+// Units: m = g = d = 1 (d is the largest particle DIAMETER, physics notes §1); lengths in d,
+// times in sqrt(d/g), masses in m, forces in m g, energies in m g d.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sandpile {
+
+// 2D tangential law. ClippedSpring: u_t integrates the slip and |k_t u_t| <= mu|F_n| is
+// enforced by clipping (physics notes §2). None: frictionless contacts.
+enum class FrictionLaw { None, ClippedSpring };
+// Time integrators. AdamsBashforth2 is the paper's (§2); the others are for comparison.
+enum class IntegratorKind { AdamsBashforth2, VelocityVerlet, SymplecticEuler };
+// Where fed particles are dropped (paper §4.4): above the origin, case (A) uniform over the
+// table, case (B) uniform over w_e < |x_f| < w/2.
+enum class FeedPosition { Centre, Uniform, Excluded };
+
+struct ContactParams {
+  double k_n = 1.0e4;    // normal spring constant [m g / d]
+  double eta_n = 1.0e2;  // normal viscous coefficient [m sqrt(g/d)]
+  double k_t = 2.0e3;    // tangential spring constant [m g / d]
+  double mu = 0.5;       // Coulomb friction coefficient [1]
+};
+
+// The effects a scene simulates. What is off has no code in the step loop.
+struct Effects {
+  bool gravity = true;          // constant g = -1 along y
+  bool normal_damping = true;   // eta_n term of the normal law, paper eq. (dem4)
+  FrictionLaw friction = FrictionLaw::ClippedSpring;
+  bool rotation = true;         // integrate omega (only meaningful with friction)
+  bool feeding = true;          // one particle every T
+  bool removal = true;          // remove particles that fell off the table
+};
+
+struct FeedConfig {
+  double interval = 5.0;        // T, time between two drops [sqrt(d/g)]
+  double height = 20.0;         // H, drop height above the pile's surface at x_f [d]
+  FeedPosition position = FeedPosition::Centre;
+  double exclusion = 10.0;      // w_e for FeedPosition::Excluded [d]
+};
+
+// Initial pile: a hex lattice of polydisperse disks filling a heap of the given slope over
+// the table, given small random velocities and left to settle (docs/model.md).
+struct PileConfig {
+  double slope = 0.5;           // heap slope of the lattice fill [1]
+  double lattice_spacing = 1.02;// hex lattice spacing of the fill [d]
+  double settle_time = 150.0;   // settling time before the snapshot [sqrt(d/g)]
+};
+
+// A flat wall: the points p with (p - point).normal = 0; particles live on the side the unit
+// normal points to. Contacts with a wall use the same laws as particle pairs, the wall being
+// an immovable body.
+struct Wall {
+  double px = 0.0, py = 0.0;    // a point of the wall [d]
+  double nx = 0.0, ny = 1.0;    // unit normal into the domain [1]
+};
+
+struct SceneConfig {
+  double table_width = 20.0;    // w, length of the table [d]
+  bool table = true;            // the row of fixed disks of diameter 1 spanning w
+  double radius_min = 0.4;      // smallest radius [d] (diameters uniform in [0.8, 1.0] d)
+  double radius_max = 0.5;      // largest radius [d]
+  ContactParams contact;
+  Effects effects;
+  FeedConfig feed;
+  PileConfig pile;
+  std::vector<Wall> walls;      // extra flat walls (none in the paper's scene)
+  double removal_depth = 1.0;   // remove particles whose centre falls below y = -removal_depth [d]
+  bool initial_pile = true;     // start from the settled initial pile (false: empty table)
+};
+
+// Observables, each computed only when requested, sampled every sample_interval.
+struct Observables {
+  bool x_top = true;            // x of the highest particle in contact [d]
+  bool k_lr = true;             // k_l, k_r: kinetic energy of particles with x < -1, x > 1 [m g d]
+  bool n_lr = true;             // N_l, N_r: pile particles in -w/2<x<-1.5, 1.5<x<w/2 [1]
+  bool count = true;            // number of mobile particles [1]
+  bool kinetic_energy = true;   // total kinetic energy of mobile particles [m g d]
+};
+
+struct RunConfig {
+  double dt = 1.0e-3;           // time step [sqrt(d/g)]
+  double duration = 100.0;      // simulated time after the transient [sqrt(d/g)]
+  double transient = 0.0;       // simulated time discarded before sampling [sqrt(d/g)]
+  double sample_interval = 0.1; // time between samples [sqrt(d/g)]
+  std::uint64_t seed = 1;       // seeds radii, lattice jitter and feed positions
+  IntegratorKind integrator = IntegratorKind::AdamsBashforth2;
+  double skin = 0.2;            // Verlet skin of the neighbour list [d]
+};
+
+struct JobConfig {
+  SceneConfig scene;
+  RunConfig run;
+  Observables observables;
+};
+
+// One validation problem, with the field path as the job spec spells it
+// (e.g. "scene.contact.k_n"), the offending value and the allowed range.
+struct FieldError {
+  std::string path;
+  std::string value;
+  std::string allowed;
+};
+
+// Checks every range; returns all problems, empty when the configuration is valid.
+std::vector<FieldError> validate(const JobConfig& config);
+
+const char* toString(FrictionLaw);
+const char* toString(IntegratorKind);
+const char* toString(FeedPosition);
+
+}  // namespace sandpile

@@ -1,0 +1,29 @@
+// The contact stage of a step: resets the forces (to gravity, if the scene has it) and adds
+// the contact forces of every pair in the neighbour list and every particle-wall contact.
+// Instantiated once per scene for its composed ContactModel.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "sandpile/config.h"
+#include "sandpile/neighbour_list.h"
+#include "sandpile/particles.h"
+
+namespace sandpile {
+
+// Contact history of particle-wall contacts: history[w][i] for wall w and particle i.
+using WallHistory = std::vector<std::vector<double>>;
+
+class ContactForces {
+ public:
+  virtual ~ContactForces() = default;
+  virtual void compute(Particles& p, NeighbourList& list, const std::vector<Wall>& walls,
+                       WallHistory& wall_history) const = 0;
+  // Values of contact history per contact (0 for frictionless models).
+  virtual int historyWidth() const = 0;
+};
+
+std::unique_ptr<ContactForces> makeContactForces(const SceneConfig& scene, double dt);
+
+}  // namespace sandpile

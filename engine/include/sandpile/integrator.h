@@ -1,0 +1,27 @@
+// Time integrators behind one small interface. A step of the simulation calls
+// beforeForces(), then the forces are computed at the resulting state, then afterForces().
+// Each integrator is instantiated for the scene once (with or without rotation), so a
+// rotation-free scene has no rotation code in the loop.
+#pragma once
+
+#include <memory>
+
+#include "sandpile/config.h"
+#include "sandpile/particles.h"
+
+namespace sandpile {
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Seeds the history of particles [from, to) from their current forces (e.g. AB2's previous
+  // derivative, which makes its first step a forward Euler step).
+  virtual void prime(Particles& p, std::size_t from, std::size_t to) const = 0;
+  virtual void beforeForces(Particles& p) const = 0;
+  virtual void afterForces(Particles& p) const = 0;
+  virtual IntegratorKind kind() const = 0;
+};
+
+std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind, double dt, bool rotation);
+
+}  // namespace sandpile

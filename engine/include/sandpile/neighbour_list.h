@@ -1,0 +1,87 @@
+// Neighbour search: a cell list feeding a Verlet pair list with a skin. The pair list holds
+// every pair (i < j, not both immovable) closer than r_i + r_j + skin at the last build, sorted
+// by (i, j), with the contact history of each pair stored beside it. The list is rebuilt only
+// when some particle has moved more than skin/2 since the last build (or particles were added
+// or removed); histories of pairs still present are carried over. Because the list is sorted,
+// the order in which contact forces are summed does not depend on when it was rebuilt.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "sandpile/byte_stream.h"
+#include "sandpile/particles.h"
+
+namespace sandpile {
+
+struct Pair {
+  std::uint32_t i, j;
+  friend bool operator==(const Pair&, const Pair&) = default;
+};
+
+class CellList {
+ public:
+  // Bins all particles into square cells of side >= cell_size covering their bounding box.
+  void build(const Particles& p, double cell_size);
+  // Calls f(j) for every particle j in the 3x3 block of cells around (x, y).
+  template <class F>
+  void forEachNear(double x, double y, F&& f) const {
+    const int cx = cellX(x), cy = cellY(y);
+    for (int yy = std::max(cy - 1, 0); yy <= std::min(cy + 1, ny_ - 1); ++yy)
+      for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, nx_ - 1); ++xx) {
+        const int c = yy * nx_ + xx;
+        for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
+      }
+  }
+
+ private:
+  int cellX(double x) const { return std::clamp(static_cast<int>((x - x0_) * inv_), 0, nx_ - 1); }
+  int cellY(double y) const { return std::clamp(static_cast<int>((y - y0_) * inv_), 0, ny_ - 1); }
+  double x0_ = 0, y0_ = 0, inv_ = 1;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::uint32_t> start_, items_;
+};
+
+class NeighbourList {
+ public:
+  NeighbourList() = default;
+  NeighbourList(double skin, int history_width) : skin_(skin), width_(history_width) {}
+
+  // True when a rebuild is due: forced, or some mobile particle moved more than skin/2.
+  bool needsRebuild(const Particles& p) const;
+  void rebuild(const Particles& p);
+  // After particles were removed: renumber pairs through old->new, then rebuild.
+  void remap(const std::vector<std::uint32_t>& map);
+  void invalidate() { valid_ = false; }
+
+  const std::vector<Pair>& pairs() const { return pairs_; }
+  // Pairs of particle i are pairs()[first()[i] .. first()[i + 1]) (size() + 1 entries).
+  const std::vector<std::uint32_t>& first() const { return first_; }
+  std::vector<double>& history() { return history_; }
+  const std::vector<double>& history() const { return history_; }
+  int historyWidth() const { return width_; }
+  double skin() const { return skin_; }
+  std::uint64_t builds() const { return builds_; }
+
+  // Brute-force O(N^2) list with the same criterion, for tests.
+  static std::vector<Pair> bruteForce(const Particles& p, double skin);
+
+  void serialize(ByteWriter& w) const;
+  void deserialize(ByteReader& r);
+
+ private:
+  double skin_ = 0.2;
+  int width_ = 0;
+  bool valid_ = false;
+  std::vector<Pair> pairs_;
+  std::vector<std::uint32_t> first_;
+  std::vector<double> history_;      // width_ values per pair
+  std::vector<double> x_ref_, y_ref_;  // positions at the last build
+  std::uint64_t builds_ = 0;
+  CellList cells_;
+  std::vector<Pair> scratch_pairs_;
+  std::vector<double> scratch_history_;
+};
+
+}  // namespace sandpile

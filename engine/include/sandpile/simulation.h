@@ -1,0 +1,103 @@
+// The 2D sandpile simulation: a scene resolved once into its contact model, integrator and
+// the list of effects it needs, advanced by step(). See docs/model.md for the equations.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sandpile/config.h"
+#include "sandpile/contact_forces.h"
+#include "sandpile/integrator.h"
+#include "sandpile/neighbour_list.h"
+#include "sandpile/particles.h"
+#include "sandpile/rng.h"
+#include "sandpile/series.h"
+
+namespace sandpile {
+
+// Everything that evolves: enough to continue a simulation bit-identically.
+struct SimulationState {
+  Particles particles;
+  NeighbourList neighbours;
+  WallHistory wall_history;
+};
+
+// Wall-clock seconds spent in each stage of step().
+struct StageTimes {
+  double neighbours = 0, contacts = 0, integrate = 0, observe = 0, feed_remove = 0;
+  double total() const { return neighbours + contacts + integrate + observe + feed_remove; }
+};
+
+class Simulation {
+ public:
+  // A job starting from `initial` (a settled pile or an empty table) at time 0.
+  Simulation(const JobConfig& config, SimulationState initial);
+  // Resumes from checkpoint() bytes written by a simulation of the same config.
+  static Simulation fromCheckpoint(const JobConfig& config, const std::vector<std::uint8_t>& bytes);
+
+  void step();
+  void run(std::uint64_t steps) {
+    for (std::uint64_t s = 0; s < steps; ++s) step();
+  }
+
+  std::uint64_t stepCount() const { return step_; }
+  double time() const { return static_cast<double>(step_) * config_.run.dt; }
+  // Steps of the whole job: transient + duration.
+  std::uint64_t totalSteps() const { return total_steps_; }
+  bool finished() const { return step_ >= total_steps_; }
+
+  const JobConfig& config() const { return config_; }
+  const Particles& particles() const { return state_.particles; }
+  const NeighbourList& neighbours() const { return state_.neighbours; }
+  const SimulationState& state() const { return state_; }
+  const Series& series() const { return series_; }
+  const StageTimes& stageTimes() const { return times_; }
+  void setTiming(bool on) { timing_ = on; }
+  std::uint64_t fedCount() const { return fed_; }
+  std::uint64_t removedCount() const { return removed_; }
+  // Immovable + mobile particles, as LAMMPS counts them.
+  std::size_t particleCount() const { return state_.particles.size(); }
+  // Sum over the steps taken of the particles present (immovable included).
+  std::uint64_t particleSteps() const { return particle_steps_; }
+
+  std::vector<std::uint8_t> checkpoint() const;
+  // FNV-1a over the dynamic state and the series: a golden value for determinism tests.
+  std::uint64_t stateHash() const;
+
+  // Contact flags (1 where a particle overlaps another particle or a wall), from the list.
+  std::vector<std::uint8_t> contactFlags() const;
+  // Height at which a falling disk of radius r at x first touches the pile or the table.
+  double landingHeight(double x, double r) const;
+
+ private:
+  Simulation(const JobConfig& config, SimulationState initial, bool prime);
+  void setUpSeries();
+  void computeForces();
+  void feed();
+  void removeFallen();
+  void observe();
+  std::size_t spawnDisk(double x, double y, double r);
+
+  JobConfig config_;
+  SimulationState state_;
+  std::unique_ptr<ContactForces> forces_;
+  std::unique_ptr<Integrator> integrator_;
+  Series series_;
+  StageTimes times_;
+  bool timing_ = true;
+
+  std::uint64_t step_ = 0;
+  std::uint64_t total_steps_ = 0;
+  std::uint64_t transient_steps_ = 0;
+  std::uint64_t sample_every_ = 1;
+  std::uint64_t removal_every_ = 1;
+  // Scheduled effects: the next step at which each happens (UINT64_MAX: never).
+  std::uint64_t next_feed_ = UINT64_MAX, next_removal_ = UINT64_MAX, next_sample_ = UINT64_MAX;
+  std::uint64_t fed_ = 0, removed_ = 0;
+  std::uint64_t particle_steps_ = 0;
+  Rng feed_rng_;
+};
+
+}  // namespace sandpile

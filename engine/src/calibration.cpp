@@ -1,0 +1,172 @@
+#include "sandpile/calibration.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "sandpile/simulation.h"
+
+namespace sandpile {
+namespace {
+
+struct Collision {
+  double restitution, contact_time;
+};
+
+// Head-on collision along y at closing speed 1 (no gravity, no friction effects: head-on),
+// the contact starting `onset` (in [0, 1)) of a step after a step boundary.
+Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double onset) {
+  JobConfig c = scene;
+  c.run.dt = dt;
+  c.run.transient = 0;
+  c.run.duration = 1.0;
+  c.scene.effects.gravity = false;
+  c.scene.effects.feeding = false;
+  c.scene.effects.removal = false;
+  c.scene.walls.clear();
+  c.observables = Observables{false, false, false, false, false};
+  SimulationState s;
+  const double v = fixedTarget ? 1.0 : 0.5;
+  const double gap = (10.0 + onset) * dt;  // closing speed 1: touches after 10 + onset steps
+  std::size_t target;
+  if (fixedTarget) {
+    target = s.particles.addDisk(0, 0, 0.5, true);
+  } else {
+    target = s.particles.addDisk(0, 0, 0.5, false);
+    s.particles.vy[target] = v;
+  }
+  const std::size_t mover = s.particles.addDisk(0, 1.0 + gap, 0.5, false);
+  s.particles.vy[mover] = -v;
+  Simulation sim(c, std::move(s));
+  sim.setTiming(false);
+  const Particles& p = sim.particles();
+  auto distance = [&] { return p.y[1] - p.y[0]; };
+  std::uint64_t first = 0, last = 0;
+  bool touched = false;
+  const std::uint64_t maxSteps = static_cast<std::uint64_t>(10.0 / dt);
+  for (std::uint64_t k = 0; k < maxSteps; ++k) {
+    sim.step();
+    const bool inContact = distance() < 1.0;
+    if (inContact && !touched) {
+      touched = true;
+      first = k;
+    }
+    if (touched && !inContact) {
+      last = k;
+      break;
+    }
+  }
+  sim.run(4);  // let multi-step integrators forget the contact
+  // Closing speed before was 1; the separation speed after is e.
+  return {p.vy[1] - p.vy[0], static_cast<double>(last - first) * dt};
+}
+
+RestitutionAtDt overOnsets(const JobConfig& c, bool fixedTarget, int onsets) {
+  RestitutionAtDt r{0, 1e300, -1e300};
+  for (int k = 0; k < onsets; ++k) {
+    const double e = collide(c, c.run.dt, fixedTarget, (k + 0.5) / onsets).restitution;
+    r.mean += e / onsets;
+    r.min = std::min(r.min, e);
+    r.max = std::max(r.max, e);
+  }
+  return r;
+}
+
+// One step of the integrator as a linear map on the history it keeps.
+Eigen::MatrixXd stepMatrix(IntegratorKind kind, double h, double k, double c) {
+  Eigen::Matrix2d A;
+  A << 0, 1, -k, -c;
+  const Eigen::Matrix2d I = Eigen::Matrix2d::Identity();
+  switch (kind) {
+    case IntegratorKind::AdamsBashforth2: {
+      Eigen::MatrixXd M = Eigen::MatrixXd::Zero(4, 4);
+      M.block<2, 2>(0, 0) = I + 1.5 * h * A;
+      M.block<2, 2>(0, 2) = -0.5 * h * A;
+      M.block<2, 2>(2, 0) = I;
+      return M;
+    }
+    case IntegratorKind::VelocityVerlet: {
+      // state (x, v, a_prev): v += h/2 a_prev; x += h v; a = -k x - c v; v += h/2 a.
+      Eigen::MatrixXd M(3, 3);
+      for (int col = 0; col < 3; ++col) {
+        double x = col == 0, v = col == 1, a = col == 2;
+        v += 0.5 * h * a;
+        x += h * v;
+        a = -k * x - c * v;
+        v += 0.5 * h * a;
+        M(0, col) = x;
+        M(1, col) = v;
+        M(2, col) = a;
+      }
+      return M;
+    }
+    case IntegratorKind::SymplecticEuler: {
+      Eigen::MatrixXd M(2, 2);
+      for (int col = 0; col < 2; ++col) {
+        double x = col == 0, v = col == 1;
+        v += h * (-k * x - c * v);
+        x += h * v;
+        M(0, col) = x;
+        M(1, col) = v;
+      }
+      return M;
+    }
+  }
+  return Eigen::MatrixXd::Identity(2, 2);
+}
+
+}  // namespace
+
+double amplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m) {
+  const Eigen::MatrixXd M = stepMatrix(kind, dt, k_over_m, c_over_m);
+  return M.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+double restitutionClosedForm(double k, double eta, double m) {
+  const double beta = eta / (2 * m);
+  const double w2 = k / m - beta * beta;
+  if (w2 <= 0) return 0.0;  // overdamped: the cut-off ends the contact at rest
+  const double w = std::sqrt(w2);
+  // Angle of atan2 kept in (0, π): the contact ends when the force, not the overlap, vanishes.
+  double angle = std::atan2(2 * beta * w, w2 - beta * beta);
+  if (angle < 0) angle += std::numbers::pi;
+  return std::exp(-beta / w * (std::numbers::pi - angle));
+}
+
+ContactCalibration calibrateContacts(const JobConfig& config) {
+  ContactCalibration out;
+  const ContactParams& cp = config.scene.contact;
+  const double eta = config.scene.effects.normal_damping ? cp.eta_n : 0.0;
+  JobConfig fine = config;
+  fine.run.dt = std::min(config.run.dt, out.dt_converged);
+  out.dt_converged = fine.run.dt;
+  const Collision table = collide(fine, fine.run.dt, true, 0.5);
+  out.restitution_table = table.restitution;
+  out.contact_time = table.contact_time;
+  out.restitution_pair = collide(fine, fine.run.dt, false, 0.5).restitution;
+  out.restitution_table_at_dt = overOnsets(config, true, out.onsets);
+  out.restitution_pair_at_dt = overOnsets(config, false, out.onsets);
+  out.restitution_table_closed_form = restitutionClosedForm(cp.k_n, eta, 1.0);
+  out.restitution_pair_closed_form = restitutionClosedForm(cp.k_n, eta, 0.5);
+
+  // Stiffest normal contact: two disks of radius_min, m_eff = m/2.
+  const double m = std::pow(2 * config.scene.radius_min, 2), mEff = 0.5 * m;
+  const IntegratorKind kind = config.run.integrator;
+  double lo = 0, hi = 1.0;
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (amplification(kind, mid, cp.k_n / mEff, eta / mEff) <= 1.0 + 1e-12 ? lo : hi) = mid;
+  }
+  out.dt_stable = lo;
+
+  // Rolling disk d = 1 on the table: the tangential spring acts on v_t = v + r ω with
+  // 1/m_t = 1/m + r^2/I = 3/m for a disk, undamped in the paper's 2D law.
+  if (config.scene.effects.friction != FrictionLaw::None) {
+    const double rho = amplification(kind, config.run.dt, 3.0 * cp.k_t / 1.0, 0.0);
+    out.tangential_growth_rate = rho > 1.0 ? std::log(rho) / config.run.dt : 0.0;
+  }
+  return out;
+}
+
+}  // namespace sandpile

@@ -1,0 +1,61 @@
+#include "sandpile/fingerprint.h"
+
+#include "sandpile/byte_stream.h"
+
+namespace sandpile {
+namespace {
+
+void putPileScene(ByteWriter& w, const JobConfig& c) {
+  const SceneConfig& s = c.scene;
+  w.put(s.table_width);
+  w.put<std::uint8_t>(s.table);
+  w.put(s.radius_min);
+  w.put(s.radius_max);
+  w.put(s.contact.k_n);
+  w.put(s.contact.eta_n);
+  w.put(s.contact.k_t);
+  w.put(s.contact.mu);
+  w.put<std::uint8_t>(s.effects.gravity);
+  w.put<std::uint8_t>(s.effects.normal_damping);
+  w.put<std::int32_t>(static_cast<std::int32_t>(s.effects.friction));
+  w.put<std::uint8_t>(s.effects.rotation);
+  w.put<std::uint8_t>(s.effects.removal);
+  w.put(s.pile.slope);
+  w.put(s.pile.lattice_spacing);
+  w.put(s.pile.settle_time);
+  w.put<std::uint64_t>(s.walls.size());
+  for (const Wall& wall : s.walls) w.put(wall);
+  w.put(s.removal_depth);
+  w.put<std::uint8_t>(s.initial_pile);
+  w.put(c.run.dt);
+  w.put<std::int32_t>(static_cast<std::int32_t>(c.run.integrator));
+  w.put(c.run.skin);
+  w.put(c.run.seed);
+}
+
+std::uint64_t hashOf(ByteWriter& w) { return fnv1a(w.bytes().data(), w.bytes().size()); }
+
+}  // namespace
+
+std::uint64_t pileFingerprint(const JobConfig& c) {
+  ByteWriter w;
+  w.put<std::uint32_t>(1);  // bump when the pile builder changes
+  putPileScene(w, c);
+  return hashOf(w);
+}
+
+std::uint64_t runFingerprint(const JobConfig& c) {
+  ByteWriter w;
+  putPileScene(w, c);
+  w.put<std::uint8_t>(c.scene.effects.feeding);
+  w.put(c.scene.feed.interval);
+  w.put(c.scene.feed.height);
+  w.put<std::int32_t>(static_cast<std::int32_t>(c.scene.feed.position));
+  w.put(c.scene.feed.exclusion);
+  w.put(c.run.transient);
+  w.put(c.run.sample_interval);
+  w.put(c.observables);
+  return hashOf(w);
+}
+
+}  // namespace sandpile

@@ -1,0 +1,148 @@
+#include "sandpile/neighbour_list.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace sandpile {
+
+void CellList::build(const Particles& p, double cell_size) {
+  const std::size_t n = p.size();
+  double xmin = std::numeric_limits<double>::max(), ymin = xmin;
+  double xmax = std::numeric_limits<double>::lowest(), ymax = xmax;
+  for (std::size_t i = 0; i < n; ++i) {
+    xmin = std::min(xmin, p.x[i]);
+    xmax = std::max(xmax, p.x[i]);
+    ymin = std::min(ymin, p.y[i]);
+    ymax = std::max(ymax, p.y[i]);
+  }
+  if (n == 0) xmin = xmax = ymin = ymax = 0;
+  // Keep the grid O(N) even if a particle flies far away: grow the cells instead.
+  double c = cell_size;
+  const double maxCells = 4.0 * static_cast<double>(n) + 64.0;
+  while (((xmax - xmin) / c + 1) * ((ymax - ymin) / c + 1) > maxCells) c *= 2;
+  x0_ = xmin;
+  y0_ = ymin;
+  inv_ = 1.0 / c;
+  nx_ = static_cast<int>((xmax - xmin) * inv_) + 1;
+  ny_ = static_cast<int>((ymax - ymin) * inv_) + 1;
+  start_.assign(static_cast<std::size_t>(nx_) * ny_ + 1, 0);
+  items_.resize(n);
+  std::vector<std::uint32_t> cellOf(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cellOf[i] = static_cast<std::uint32_t>(cellY(p.y[i]) * nx_ + cellX(p.x[i]));
+    ++start_[cellOf[i] + 1];
+  }
+  for (std::size_t c2 = 1; c2 < start_.size(); ++c2) start_[c2] += start_[c2 - 1];
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) items_[fill[cellOf[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+bool NeighbourList::needsRebuild(const Particles& p) const {
+  if (!valid_ || x_ref_.size() != p.size()) return true;
+  const double limit = 0.25 * skin_ * skin_;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) {
+    const double dx = p.x[i] - x_ref_[i], dy = p.y[i] - y_ref_[i];
+    if (dx * dx + dy * dy > limit) return true;
+  }
+  return false;
+}
+
+void NeighbourList::rebuild(const Particles& p) {
+  const std::size_t n = p.size();
+  double rmax = 0;
+  for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, p.radius[i]);
+  cells_.build(p, 2 * rmax + skin_);
+
+  scratch_pairs_.clear();
+  first_.assign(n + 1, 0);
+  std::vector<std::uint32_t> near;
+  for (std::size_t i = 0; i < n; ++i) {
+    first_[i] = static_cast<std::uint32_t>(scratch_pairs_.size());
+    near.clear();
+    const bool iFixed = i < p.fixed;
+    cells_.forEachNear(p.x[i], p.y[i], [&](std::uint32_t j) {
+      if (j <= i || (iFixed && j < p.fixed)) return;
+      const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+      const double cut = p.radius[i] + p.radius[j] + skin_;
+      if (dx * dx + dy * dy < cut * cut) near.push_back(j);
+    });
+    std::sort(near.begin(), near.end());
+    for (auto j : near) scratch_pairs_.push_back({static_cast<std::uint32_t>(i), j});
+  }
+  first_[n] = static_cast<std::uint32_t>(scratch_pairs_.size());
+
+  // Carry histories over by merging the two sorted lists.
+  scratch_history_.assign(scratch_pairs_.size() * width_, 0.0);
+  if (width_ > 0) {
+    std::size_t a = 0;
+    for (std::size_t b = 0; b < scratch_pairs_.size() && a < pairs_.size(); ++b) {
+      const Pair q = scratch_pairs_[b];
+      while (a < pairs_.size() &&
+             (pairs_[a].i < q.i || (pairs_[a].i == q.i && pairs_[a].j < q.j)))
+        ++a;
+      if (a < pairs_.size() && pairs_[a] == q)
+        for (int k = 0; k < width_; ++k) scratch_history_[b * width_ + k] = history_[a * width_ + k];
+    }
+  }
+  pairs_.swap(scratch_pairs_);
+  history_.swap(scratch_history_);
+  x_ref_ = p.x;
+  y_ref_ = p.y;
+  valid_ = true;
+  ++builds_;
+}
+
+void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
+  constexpr auto gone = std::numeric_limits<std::uint32_t>::max();
+  std::size_t o = 0;
+  for (std::size_t a = 0; a < pairs_.size(); ++a) {
+    const auto i = map[pairs_[a].i], j = map[pairs_[a].j];
+    if (i == gone || j == gone) continue;
+    pairs_[o] = {i, j};  // the map is monotone, so the list stays sorted
+    for (int k = 0; k < width_; ++k) history_[o * width_ + k] = history_[a * width_ + k];
+    ++o;
+  }
+  pairs_.resize(o);
+  history_.resize(o * width_);
+  valid_ = false;
+}
+
+std::vector<Pair> NeighbourList::bruteForce(const Particles& p, double skin) {
+  std::vector<Pair> out;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      if (i < p.fixed && j < p.fixed) continue;
+      const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+      const double cut = p.radius[i] + p.radius[j] + skin;
+      if (dx * dx + dy * dy < cut * cut)
+        out.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)});
+    }
+  return out;
+}
+
+void NeighbourList::serialize(ByteWriter& w) const {
+  w.put(skin_);
+  w.put<std::int32_t>(width_);
+  w.put<std::uint8_t>(valid_);
+  w.putVector(pairs_);
+  w.putVector(first_);
+  w.putVector(history_);
+  w.putVector(x_ref_);
+  w.putVector(y_ref_);
+  w.put(builds_);
+}
+
+void NeighbourList::deserialize(ByteReader& r) {
+  skin_ = r.get<double>();
+  width_ = r.get<std::int32_t>();
+  valid_ = r.get<std::uint8_t>() != 0;
+  r.getVector(pairs_);
+  r.getVector(first_);
+  r.getVector(history_);
+  r.getVector(x_ref_);
+  r.getVector(y_ref_);
+  builds_ = r.get<std::uint64_t>();
+}
+
+}  // namespace sandpile

@@ -1,0 +1,66 @@
+#include "sandpile/particles.h"
+
+#include <cstdint>
+#include <limits>
+
+namespace sandpile {
+
+std::size_t Particles::addDisk(double px, double py, double r, bool immovable) {
+  const double m = (2.0 * r) * (2.0 * r);
+  const double inertia = 0.5 * m * r * r;
+  const std::size_t i = size();
+  x.push_back(px);
+  y.push_back(py);
+  vx.push_back(0.0);
+  vy.push_back(0.0);
+  omega.push_back(0.0);
+  radius.push_back(r);
+  mass.push_back(m);
+  inv_mass.push_back(immovable ? 0.0 : 1.0 / m);
+  inv_inertia.push_back(immovable ? 0.0 : 1.0 / inertia);
+  for (auto* a : {&fx, &fy, &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev,
+                  &alpha_prev})
+    a->push_back(0.0);
+  id.push_back(next_id++);
+  if (immovable) fixed = size();  // immovable particles are only added before mobile ones
+  return i;
+}
+
+std::vector<std::uint32_t> Particles::compact(const std::vector<std::uint8_t>& keep) {
+  const std::size_t n = size();
+  std::vector<std::uint32_t> map(n, std::numeric_limits<std::uint32_t>::max());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (keep[i]) map[i] = static_cast<std::uint32_t>(k++);
+  forEachArray([&](std::vector<double>& a) {
+    std::size_t o = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (keep[i]) a[o++] = a[i];
+    a.resize(o);
+  });
+  std::size_t o = 0, newFixed = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!keep[i]) continue;
+    id[o++] = id[i];
+    if (i < fixed) ++newFixed;
+  }
+  id.resize(o);
+  fixed = newFixed;
+  return map;
+}
+
+void Particles::serialize(ByteWriter& w) const {
+  w.put<std::uint64_t>(fixed);
+  w.put<std::uint64_t>(next_id);
+  const_cast<Particles*>(this)->forEachArray([&](std::vector<double>& a) { w.putVector(a); });
+  w.putVector(id);
+}
+
+void Particles::deserialize(ByteReader& r) {
+  fixed = r.get<std::uint64_t>();
+  next_id = r.get<std::uint64_t>();
+  forEachArray([&](std::vector<double>& a) { r.getVector(a); });
+  r.getVector(id);
+}
+
+}  // namespace sandpile

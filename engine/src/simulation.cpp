@@ -1,0 +1,348 @@
+#include "sandpile/simulation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "sandpile/fingerprint.h"
+
+namespace sandpile {
+namespace {
+
+constexpr std::uint32_t kCheckpointMagic = 0x4b435053;  // "SPCK"
+constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
+
+std::uint64_t stepsFor(double time, double dt) {
+  return static_cast<std::uint64_t>(std::llround(time / dt));
+}
+
+// Adds the wall-clock time of a scope to one stage's total.
+class StageTimer {
+ public:
+  StageTimer(double& total, bool on) : total_(on ? &total : nullptr) {
+    if (total_) start_ = std::chrono::steady_clock::now();
+  }
+  ~StageTimer() {
+    if (total_)
+      *total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double* total_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+
+Simulation::Simulation(const JobConfig& config, SimulationState initial)
+    : Simulation(config, std::move(initial), true) {}
+
+Simulation::Simulation(const JobConfig& config, SimulationState initial, bool prime)
+    : config_(config), state_(std::move(initial)) {
+  const RunConfig& run = config_.run;
+  const SceneConfig& scene = config_.scene;
+  forces_ = makeContactForces(scene, run.dt);
+  const bool rotation = scene.effects.rotation && scene.effects.friction != FrictionLaw::None;
+  integrator_ = makeIntegrator(run.integrator, run.dt, rotation);
+  if (prime) {
+    // A fresh neighbour list sized for this model's history; histories carried over when
+    // the initial state brings a list of the same width.
+    if (state_.neighbours.historyWidth() != forces_->historyWidth() ||
+        state_.neighbours.skin() != run.skin)
+      state_.neighbours = NeighbourList(run.skin, forces_->historyWidth());
+    state_.wall_history.assign(scene.walls.size(),
+                               std::vector<double>(state_.particles.size(), 0.0));
+  }
+  transient_steps_ = stepsFor(run.transient, run.dt);
+  total_steps_ = transient_steps_ + stepsFor(run.duration, run.dt);
+  sample_every_ = std::max<std::uint64_t>(1, stepsFor(run.sample_interval, run.dt));
+  removal_every_ = std::max<std::uint64_t>(1, stepsFor(0.1, run.dt));
+  if (scene.effects.feeding) next_feed_ = std::max<std::uint64_t>(1, stepsFor(scene.feed.interval, run.dt));
+  if (scene.effects.removal) next_removal_ = removal_every_;
+  setUpSeries();
+  if (!series_.columns().empty()) next_sample_ = transient_steps_ + sample_every_;
+  feed_rng_ = makeRng(run.seed, RngStream::Feed);
+  if (prime) {
+    // Seed the integrator history from the forces of the initial state, without letting this
+    // extra evaluation advance the contact histories.
+    if (state_.neighbours.needsRebuild(state_.particles)) state_.neighbours.rebuild(state_.particles);
+    const std::vector<double> saved = state_.neighbours.history();
+    const WallHistory savedWalls = state_.wall_history;
+    computeForces();
+    state_.neighbours.history() = saved;
+    state_.wall_history = savedWalls;
+    integrator_->prime(state_.particles, 0, state_.particles.size());
+  }
+}
+
+void Simulation::setUpSeries() {
+  const Observables& o = config_.observables;
+  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy)) return;
+  series_.addColumn("t", "sqrt(d/g)");
+  if (o.x_top) {
+    series_.addColumn("x_top", "d");
+    series_.addColumn("y_top", "d");
+  }
+  if (o.k_lr) {
+    series_.addColumn("k_l", "m g d");
+    series_.addColumn("k_r", "m g d");
+  }
+  if (o.n_lr) {
+    series_.addColumn("N_l", "1");
+    series_.addColumn("N_r", "1");
+  }
+  if (o.count) series_.addColumn("count", "1");
+  if (o.kinetic_energy) series_.addColumn("kinetic_energy", "m g d");
+}
+
+void Simulation::computeForces() {
+  if (state_.neighbours.needsRebuild(state_.particles)) state_.neighbours.rebuild(state_.particles);
+  forces_->compute(state_.particles, state_.neighbours, config_.scene.walls, state_.wall_history);
+}
+
+// One time step: the stages in order, each timed.
+void Simulation::step() {
+  Particles& p = state_.particles;
+  {
+    StageTimer t(times_.integrate, timing_);
+    integrator_->beforeForces(p);
+  }
+  {
+    StageTimer t(times_.neighbours, timing_);
+    if (state_.neighbours.needsRebuild(p)) state_.neighbours.rebuild(p);
+  }
+  {
+    StageTimer t(times_.contacts, timing_);
+    forces_->compute(p, state_.neighbours, config_.scene.walls, state_.wall_history);
+  }
+  {
+    StageTimer t(times_.integrate, timing_);
+    integrator_->afterForces(p);
+  }
+  ++step_;
+  particle_steps_ += p.size();
+  if (step_ == next_removal_ || step_ == next_feed_) {
+    StageTimer t(times_.feed_remove, timing_);
+    if (step_ == next_removal_) {
+      removeFallen();
+      next_removal_ += removal_every_;
+    }
+    if (step_ == next_feed_) feed();
+  }
+  if (step_ == next_sample_) {
+    StageTimer t(times_.observe, timing_);
+    observe();
+    next_sample_ += sample_every_;
+  }
+}
+
+std::vector<std::uint8_t> Simulation::contactFlags() const {
+  const Particles& p = state_.particles;
+  std::vector<std::uint8_t> flag(p.size(), 0);
+  for (const Pair& q : state_.neighbours.pairs()) {
+    const double dx = p.x[q.j] - p.x[q.i], dy = p.y[q.j] - p.y[q.i];
+    const double reach = p.radius[q.i] + p.radius[q.j];
+    if (dx * dx + dy * dy < reach * reach) flag[q.i] = flag[q.j] = 1;
+  }
+  for (const Wall& w : config_.scene.walls)
+    for (std::size_t i = p.fixed; i < p.size(); ++i)
+      if ((p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny < p.radius[i]) flag[i] = 1;
+  return flag;
+}
+
+double Simulation::landingHeight(double x, double r) const {
+  const Particles& p = state_.particles;
+  const std::vector<std::uint8_t> inPile = contactFlags();
+  double h = std::numeric_limits<double>::lowest();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (i >= p.fixed && !inPile[i]) continue;  // falling particles are not the surface
+    const double reach = p.radius[i] + r, dx = x - p.x[i];
+    if (std::abs(dx) < reach) h = std::max(h, p.y[i] + std::sqrt(reach * reach - dx * dx));
+  }
+  for (const Wall& w : config_.scene.walls)
+    if (w.ny > 0) h = std::max(h, w.py + (r - (x - w.px) * w.nx) / w.ny);
+  return h == std::numeric_limits<double>::lowest() ? r : h;
+}
+
+// Feeding (paper §2): one disk every T, its lowest point H above where it first touches the
+// pile at x_f. Draw order per drop: radius, then x_f (and side for case B).
+void Simulation::feed() {
+  const SceneConfig& s = config_.scene;
+  const double half = 0.5 * s.table_width;
+  const double r = feed_rng_.uniform(s.radius_min, s.radius_max);
+  double xf = 0.0;
+  switch (s.feed.position) {
+    case FeedPosition::Centre: break;
+    case FeedPosition::Uniform: xf = feed_rng_.uniform(-half, half); break;
+    case FeedPosition::Excluded: {
+      const double side = feed_rng_.uniform() < 0.5 ? -1.0 : 1.0;
+      xf = side * feed_rng_.uniform(s.feed.exclusion, half);
+      break;
+    }
+  }
+  double y = landingHeight(xf, r) + s.feed.height;
+  // Never spawn overlapping another particle (e.g. the previous drop still in flight):
+  // lift the new disk just above any disk it would overlap, until it overlaps none.
+  const Particles& p = state_.particles;
+  for (bool moved = true; moved;) {
+    moved = false;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double dx = xf - p.x[i], dy = y - p.y[i], reach = p.radius[i] + r;
+      if (dx * dx + dy * dy < reach * reach) {
+        y = p.y[i] + std::sqrt(reach * reach - dx * dx) + 1e-9;
+        moved = true;
+      }
+    }
+  }
+  spawnDisk(xf, y, r);
+  ++fed_;
+  next_feed_ = stepsFor(static_cast<double>(fed_ + 1) * s.feed.interval, config_.run.dt);
+}
+
+std::size_t Simulation::spawnDisk(double x, double y, double r) {
+  Particles& p = state_.particles;
+  const std::size_t i = p.addDisk(x, y, r, false);
+  for (auto& h : state_.wall_history) h.push_back(0.0);
+  // It overlaps nothing, so its first-step force is its weight alone.
+  p.fx[i] = 0.0;
+  p.fy[i] = config_.scene.effects.gravity ? -p.mass[i] : 0.0;
+  p.torque[i] = 0.0;
+  integrator_->prime(p, i, i + 1);
+  state_.neighbours.invalidate();
+  return i;
+}
+
+void Simulation::removeFallen() {
+  Particles& p = state_.particles;
+  const double floorY = -config_.scene.removal_depth;
+  std::size_t gone = 0;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) gone += p.y[i] < floorY;
+  if (gone == 0) return;
+  std::vector<std::uint8_t> keep(p.size(), 1);
+  for (std::size_t i = p.fixed; i < p.size(); ++i) keep[i] = p.y[i] >= floorY;
+  const auto map = p.compact(keep);
+  state_.neighbours.remap(map);
+  for (auto& h : state_.wall_history) {
+    std::size_t o = 0;
+    for (std::size_t i = 0; i < h.size(); ++i)
+      if (keep[i]) h[o++] = h[i];
+    h.resize(o);
+  }
+  removed_ += gone;
+}
+
+// Observables (paper §3-§5), each only when requested.
+void Simulation::observe() {
+  const Particles& p = state_.particles;
+  const Observables& o = config_.observables;
+  auto& cols = series_.columns();
+  std::size_t c = 0;
+  cols[c++].values.push_back(time());
+  std::vector<std::uint8_t> inPile;
+  if (o.x_top || o.n_lr) inPile = contactFlags();
+  if (o.x_top) {
+    // Centre of the highest particle in contact with another or the table.
+    double best = std::numeric_limits<double>::lowest(), xt = std::nan("");
+    for (std::size_t i = p.fixed; i < p.size(); ++i)
+      if (inPile[i] && p.y[i] > best) {
+        best = p.y[i];
+        xt = p.x[i];
+      }
+    cols[c++].values.push_back(xt);
+    cols[c++].values.push_back(inPile.empty() || std::isnan(xt) ? std::nan("") : best);
+  }
+  if (o.k_lr) {
+    double kl = 0, kr = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      if (p.x[i] < -1.0) kl += p.kineticEnergy(i);
+      else if (p.x[i] > 1.0) kr += p.kineticEnergy(i);
+    }
+    cols[c++].values.push_back(kl);
+    cols[c++].values.push_back(kr);
+  }
+  if (o.n_lr) {
+    const double half = 0.5 * config_.scene.table_width;
+    double nl = 0, nr = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      if (!inPile[i]) continue;
+      if (p.x[i] > -half && p.x[i] < -1.5) ++nl;
+      else if (p.x[i] > 1.5 && p.x[i] < half) ++nr;
+    }
+    cols[c++].values.push_back(nl);
+    cols[c++].values.push_back(nr);
+  }
+  if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount()));
+  if (o.kinetic_energy) {
+    double k = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
+    cols[c++].values.push_back(k);
+  }
+}
+
+std::vector<std::uint8_t> Simulation::checkpoint() const {
+  ByteWriter w;
+  w.put(kCheckpointMagic);
+  w.put(kCheckpointVersion);
+  w.put(runFingerprint(config_));
+  w.put(step_);
+  w.put(next_feed_);
+  w.put(next_removal_);
+  w.put(next_sample_);
+  w.put(fed_);
+  w.put(removed_);
+  w.put(feed_rng_.state());
+  state_.particles.serialize(w);
+  state_.neighbours.serialize(w);
+  w.put<std::uint64_t>(state_.wall_history.size());
+  for (const auto& h : state_.wall_history) w.putVector(h);
+  series_.serialize(w);
+  return std::move(w.bytes());
+}
+
+Simulation Simulation::fromCheckpoint(const JobConfig& config,
+                                      const std::vector<std::uint8_t>& bytes) {
+  ByteReader r(bytes);
+  if (r.get<std::uint32_t>() != kCheckpointMagic) throw std::runtime_error("not a sandpile checkpoint");
+  if (r.get<std::uint32_t>() != kCheckpointVersion)
+    throw std::runtime_error("checkpoint format version not supported");
+  if (r.get<std::uint64_t>() != runFingerprint(config))
+    throw std::runtime_error("checkpoint was written for a different job configuration");
+  const auto step = r.get<std::uint64_t>();
+  const auto nextFeed = r.get<std::uint64_t>(), nextRemoval = r.get<std::uint64_t>(),
+             nextSample = r.get<std::uint64_t>();
+  const auto fed = r.get<std::uint64_t>(), removed = r.get<std::uint64_t>();
+  const auto rng = r.get<std::array<std::uint64_t, 4>>();
+  SimulationState state;
+  state.particles.deserialize(r);
+  state.neighbours.deserialize(r);
+  state.wall_history.resize(r.get<std::uint64_t>());
+  for (auto& h : state.wall_history) r.getVector(h);
+  Simulation sim(config, std::move(state), false);
+  sim.series_.deserialize(r);
+  if (!r.atEnd()) throw std::runtime_error("checkpoint has trailing bytes");
+  sim.step_ = step;
+  sim.next_feed_ = nextFeed;
+  sim.next_removal_ = nextRemoval;
+  sim.next_sample_ = nextSample;
+  sim.fed_ = fed;
+  sim.removed_ = removed;
+  sim.feed_rng_.setState(rng);
+  return sim;
+}
+
+std::uint64_t Simulation::stateHash() const {
+  const Particles& p = state_.particles;
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  auto mix = [&h](const auto& v) {
+    h = fnv1a(reinterpret_cast<const std::uint8_t*>(v.data()), v.size() * sizeof(v[0]), h);
+  };
+  for (const auto* a : {&p.x, &p.y, &p.vx, &p.vy, &p.omega, &p.radius}) mix(*a);
+  for (const auto& c : series_.columns()) mix(c.values);
+  return h;
+}
+
+}  // namespace sandpile

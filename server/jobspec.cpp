@@ -1,0 +1,420 @@
+// The job spec <-> JobConfig, table-driven: each config struct has one field table (JSON key ->
+// member) in Section<S> below, and one generic reader and writer walk those tables. To add a
+// section (e.g. "analysis"): give it a struct with default member initialisers in the
+// engine's config, a Section<> specialisation listing its fields here, one field<> line in its
+// parent's table, and its properties in api/job-spec.schema.json (the tests compare the two).
+#include "jobspec.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <set>
+#include <span>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+
+// Collects structural errors (type, unknown or duplicate key); validate() adds the range ones.
+class Problems {
+ public:
+  void add(std::string path, std::string value, std::string allowed) {
+    errors.push_back({std::move(path), std::move(value), std::move(allowed)});
+  }
+  std::vector<FieldError> errors;
+};
+
+std::string childPath(const std::string& parent, std::string_view key) {
+  return parent.empty() ? std::string(key) : parent + "." + std::string(key);
+}
+
+std::string indexPath(const std::string& parent, std::size_t index) {
+  return parent + "[" + std::to_string(index) + "]";
+}
+
+// A JSON value as quoted in an error, cut short so that an error never carries a whole document.
+std::string excerpt(const json& value) {
+  constexpr std::size_t kMaxLength = 80;
+  std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
+  if (text.size() > kMaxLength) text = text.substr(0, kMaxLength - 3) + "...";
+  return text;
+}
+
+// ---- Enums: the names are toString()'s (engine/src/config.cpp); only the lists live here.
+
+template <class E> struct EnumValues;
+template <> struct EnumValues<FrictionLaw> {
+  static constexpr std::array values{FrictionLaw::ClippedSpring, FrictionLaw::None};
+};
+template <> struct EnumValues<IntegratorKind> {
+  static constexpr std::array values{IntegratorKind::AdamsBashforth2,
+                                     IntegratorKind::VelocityVerlet,
+                                     IntegratorKind::SymplecticEuler};
+};
+template <> struct EnumValues<FeedPosition> {
+  static constexpr std::array values{FeedPosition::Centre, FeedPosition::Uniform,
+                                     FeedPosition::Excluded};
+};
+
+template <class E> std::string enumChoices() {
+  std::string text = "one of";
+  for (std::size_t i = 0; i < EnumValues<E>::values.size(); ++i) {
+    text += (i == 0 ? " \"" : ", \"") + std::string(toString(EnumValues<E>::values[i])) + "\"";
+  }
+  return text;
+}
+
+// ---- Field tables.
+
+template <class S> struct Field {
+  const char* key;
+  void (*read)(const json& value, S& target, const std::string& path, Problems& problems);
+  json (*write)(const S& source);
+};
+
+// Section<S>::fields is the field table of struct S (specialised below, children first).
+template <class S> struct Section;
+
+template <class M> struct MemberPointer;
+template <class S, class M> struct MemberPointer<M S::*> {
+  using Struct = S;
+};
+
+// ---- Readers and writers of one value, by type.
+
+// Declared first so that the array reader finds it for its elements.
+template <class S>
+  requires std::is_class_v<S>
+void readValue(const json& value, S& target, const std::string& path, Problems& problems);
+template <class S>
+  requires std::is_class_v<S>
+json writeValue(const S& source);
+
+void readValue(const json& value, double& target, const std::string& path, Problems& problems) {
+  if (!value.is_number()) return problems.add(path, excerpt(value), "number");
+  target = value.get<double>();
+}
+
+void readValue(const json& value, bool& target, const std::string& path, Problems& problems) {
+  if (!value.is_boolean()) return problems.add(path, excerpt(value), "boolean");
+  target = value.get<bool>();
+}
+
+// Only a JSON integer >= 0 that fits 64 bits: not -1, not 1.0, not 1e3.
+void readValue(const json& value, std::uint64_t& target, const std::string& path,
+               Problems& problems) {
+  if (value.type() != json::value_t::number_unsigned) {
+    return problems.add(path, excerpt(value),
+                        "unsigned 64-bit integer [0, 18446744073709551615]");
+  }
+  target = value.get<std::uint64_t>();
+}
+
+template <class E>
+  requires std::is_enum_v<E>
+void readValue(const json& value, E& target, const std::string& path, Problems& problems) {
+  if (value.is_string()) {
+    const auto& name = value.get_ref<const std::string&>();
+    for (const E candidate : EnumValues<E>::values) {
+      if (name == toString(candidate)) {
+        target = candidate;
+        return;
+      }
+    }
+  }
+  problems.add(path, excerpt(value), "string, " + enumChoices<E>());
+}
+
+template <class T>
+void readValue(const json& value, std::vector<T>& target, const std::string& path,
+               Problems& problems) {
+  if (!value.is_array()) return problems.add(path, excerpt(value), "array");
+  target.assign(value.size(), T{});
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    readValue(value[i], target[i], indexPath(path, i), problems);
+  }
+}
+
+template <class S>
+std::string allowedKeys() {
+  std::string text = "unknown field; allowed keys:";
+  for (std::size_t i = 0; i < Section<S>::fields.size(); ++i) {
+    text += (i == 0 ? " " : ", ") + std::string(Section<S>::fields[i].key);
+  }
+  return text;
+}
+
+// A struct with a field table: a JSON object whose keys are all in the table.
+template <class S>
+  requires std::is_class_v<S>
+void readValue(const json& value, S& target, const std::string& path, Problems& problems) {
+  if (!value.is_object()) return problems.add(path, excerpt(value), "object");
+  for (const auto& [key, member] : value.items()) {
+    const std::string memberPath = childPath(path, key);
+    const Field<S>* field = nullptr;
+    for (const Field<S>& candidate : Section<S>::fields) {
+      if (key == candidate.key) field = &candidate;
+    }
+    if (field == nullptr) {
+      problems.add(memberPath, excerpt(member), allowedKeys<S>());
+      continue;
+    }
+    field->read(member, target, memberPath, problems);
+  }
+}
+
+json writeValue(double value) { return value; }
+json writeValue(bool value) { return value; }
+json writeValue(std::uint64_t value) { return value; }
+
+template <class E>
+  requires std::is_enum_v<E>
+json writeValue(E value) {
+  return toString(value);
+}
+
+template <class T> json writeValue(const std::vector<T>& values) {
+  json array = json::array();
+  for (const T& value : values) array.push_back(writeValue(value));
+  return array;
+}
+
+template <class S>
+  requires std::is_class_v<S>
+json writeValue(const S& source) {
+  json object = json::object();
+  for (const Field<S>& field : Section<S>::fields) object[field.key] = field.write(source);
+  return object;
+}
+
+// One table row: the JSON key of member Member, with its reader and writer.
+template <auto Member, class S = typename MemberPointer<decltype(Member)>::Struct>
+constexpr Field<S> field(const char* key) {
+  return {key,
+          [](const json& value, S& target, const std::string& path, Problems& problems) {
+            readValue(value, target.*Member, path, problems);
+          },
+          [](const S& source) { return writeValue(source.*Member); }};
+}
+
+// ---- The spec's layout, one table per struct. Keys are the schema's.
+
+template <> struct Section<ContactParams> {
+  static constexpr std::array fields{
+      field<&ContactParams::k_n>("k_n"),
+      field<&ContactParams::eta_n>("eta_n"),
+      field<&ContactParams::k_t>("k_t"),
+      field<&ContactParams::mu>("mu"),
+  };
+};
+
+template <> struct Section<Effects> {
+  static constexpr std::array fields{
+      field<&Effects::gravity>("gravity"),
+      field<&Effects::normal_damping>("normal_damping"),
+      field<&Effects::friction>("friction"),
+      field<&Effects::rotation>("rotation"),
+      field<&Effects::feeding>("feeding"),
+      field<&Effects::removal>("removal"),
+  };
+};
+
+template <> struct Section<FeedConfig> {
+  static constexpr std::array fields{
+      field<&FeedConfig::interval>("interval"),
+      field<&FeedConfig::height>("height"),
+      field<&FeedConfig::position>("position"),
+      field<&FeedConfig::exclusion>("exclusion"),
+  };
+};
+
+template <> struct Section<PileConfig> {
+  static constexpr std::array fields{
+      field<&PileConfig::slope>("slope"),
+      field<&PileConfig::lattice_spacing>("lattice_spacing"),
+      field<&PileConfig::settle_time>("settle_time"),
+  };
+};
+
+template <> struct Section<Wall> {
+  static constexpr std::array fields{
+      field<&Wall::px>("px"),
+      field<&Wall::py>("py"),
+      field<&Wall::nx>("nx"),
+      field<&Wall::ny>("ny"),
+  };
+};
+
+template <> struct Section<SceneConfig> {
+  static constexpr std::array fields{
+      field<&SceneConfig::table_width>("table_width"),
+      field<&SceneConfig::table>("table"),
+      field<&SceneConfig::radius_min>("radius_min"),
+      field<&SceneConfig::radius_max>("radius_max"),
+      field<&SceneConfig::contact>("contact"),
+      field<&SceneConfig::effects>("effects"),
+      field<&SceneConfig::feed>("feed"),
+      field<&SceneConfig::pile>("pile"),
+      field<&SceneConfig::walls>("walls"),
+      field<&SceneConfig::removal_depth>("removal_depth"),
+      field<&SceneConfig::initial_pile>("initial_pile"),
+  };
+};
+
+template <> struct Section<RunConfig> {
+  static constexpr std::array fields{
+      field<&RunConfig::dt>("dt"),
+      field<&RunConfig::duration>("duration"),
+      field<&RunConfig::transient>("transient"),
+      field<&RunConfig::sample_interval>("sample_interval"),
+      field<&RunConfig::seed>("seed"),
+      field<&RunConfig::integrator>("integrator"),
+      field<&RunConfig::skin>("skin"),
+  };
+};
+
+template <> struct Section<Observables> {
+  static constexpr std::array fields{
+      field<&Observables::x_top>("x_top"),
+      field<&Observables::k_lr>("k_lr"),
+      field<&Observables::n_lr>("n_lr"),
+      field<&Observables::count>("count"),
+      field<&Observables::kinetic_energy>("kinetic_energy"),
+  };
+};
+
+template <> struct Section<JobConfig> {
+  static constexpr std::array fields{
+      field<&JobConfig::scene>("scene"),
+      field<&JobConfig::run>("run"),
+      field<&JobConfig::observables>("observables"),
+  };
+};
+
+// ---- Raw text checks the parsed document cannot show.
+
+// A valid spec nests 4 deep; this only stops pathological input early.
+constexpr int kMaxDepth = 32;
+struct TooDeep {};
+
+// nlohmann::json keeps the last of two equal keys without a word; a spec must not say one
+// thing twice. Follows the parse events to know each key's path.
+class DuplicateKeyFinder {
+ public:
+  explicit DuplicateKeyFinder(Problems& problems) : problems_(problems) {}
+
+  bool operator()(int depth, json::parse_event_t event, const json& parsed) {
+    using Event = json::parse_event_t;
+    if (depth > kMaxDepth) throw TooDeep{};
+    switch (event) {
+      case Event::object_start:
+      case Event::array_start:
+        frames_.push_back({event == Event::array_start, nextPath(), {}, 0});
+        break;
+      case Event::key: {
+        Frame& frame = frames_.back();
+        key_ = parsed.get<std::string>();
+        if (!frame.keys.insert(key_).second) {
+          problems_.add(childPath(frame.path, key_), "(duplicate key)", "each key at most once");
+        }
+        break;
+      }
+      case Event::value:
+        nextPath();  // counts array elements
+        break;
+      case Event::object_end:
+      case Event::array_end:
+        frames_.pop_back();
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    std::string path;
+    std::set<std::string> keys;
+    std::size_t elements;
+  };
+
+  // Path of the value that starts now.
+  std::string nextPath() {
+    if (frames_.empty()) return "";
+    Frame& frame = frames_.back();
+    return frame.array ? indexPath(frame.path, frame.elements++) : childPath(frame.path, key_);
+  }
+
+  Problems& problems_;
+  std::vector<Frame> frames_;
+  std::string key_;
+};
+
+// nlohmann's messages start with "[json.exception.parse_error.101] "; drop that tag.
+std::string parserMessage(const json::exception& error) {
+  const std::string_view text = error.what();
+  const std::size_t end = text.find("] ");
+  return std::string(end == std::string_view::npos ? text : text.substr(end + 2));
+}
+
+SpecResult finish(const json& document, Problems problems) {
+  SpecResult result;
+  readValue(document, result.config, "", problems);
+  result.errors = std::move(problems.errors);
+  // Range errors for a field that already has a structural error would be about the
+  // default standing in for it: leave them out.
+  std::set<std::string> reported;
+  for (const FieldError& error : result.errors) reported.insert(error.path);
+  for (FieldError& error : validate(result.config)) {
+    if (!reported.contains(error.path)) result.errors.push_back(std::move(error));
+  }
+  return result;
+}
+
+}  // namespace
+
+SpecResult parseJobSpec(const std::string& text) {
+  Problems problems;
+  json document;
+  try {
+    DuplicateKeyFinder finder(problems);
+    document = json::parse(text, [&finder](int depth, json::parse_event_t event, json& parsed) {
+      return finder(depth, event, parsed);
+    });
+  } catch (const json::parse_error& error) {
+    SpecResult result;
+    result.errors.push_back({"", "malformed JSON at byte " + std::to_string(error.byte) + ": " +
+                                     parserMessage(error),
+                             "JSON text (RFC 8259)"});
+    return result;
+  } catch (const json::exception& error) {  // e.g. out_of_range.406: 1e400 overflows a double
+    SpecResult result;
+    result.errors.push_back({"", "invalid JSON: " + parserMessage(error), "JSON text (RFC 8259) "
+                                                                          "with finite numbers"});
+    return result;
+  } catch (const TooDeep&) {
+    SpecResult result;
+    result.errors.push_back({"", "nesting deeper than " + std::to_string(kMaxDepth),
+                             "a job spec object"});
+    return result;
+  }
+  return finish(document, std::move(problems));
+}
+
+SpecResult jobSpecFromJson(const json& document) { return finish(document, Problems{}); }
+
+json toJson(const JobConfig& config) { return writeValue(config); }
+
+std::string canonicalJson(const JobConfig& config) { return toJson(config).dump(); }
+
+json toJson(const FieldError& error) {
+  return {{"path", error.path}, {"value", error.value}, {"allowed", error.allowed}};
+}
+
+}  // namespace sandpile

@@ -1,0 +1,162 @@
+// sandpile-run: runs one job spec without any server.
+//   sandpile-run SPEC.json --out DIR [--pile-cache DIR] [--quiet]
+// Progress goes to stderr; DIR/series.csv and DIR/results.json are written at the end.
+// An invalid spec exits with status 2 and one line per problem naming the field, the value
+// and the allowed range.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include "jobspec.h"
+#include "sandpile/calibration.h"
+#include "sandpile/initial_pile.h"
+#include "sandpile/simulation.h"
+
+using namespace sandpile;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void writeSeriesCsv(const Series& s, const std::string& path) {
+  std::ofstream out(path);
+  out << "# units:";
+  for (const auto& c : s.columns()) out << ' ' << c.name << '=' << c.unit;
+  out << '\n';
+  for (std::size_t k = 0; k < s.columns().size(); ++k) out << (k ? "," : "") << s.columns()[k].name;
+  out << '\n';
+  char buf[32];
+  for (std::size_t row = 0; row < s.rows(); ++row) {
+    for (std::size_t k = 0; k < s.columns().size(); ++k) {
+      std::snprintf(buf, sizeof buf, "%.17g", s.columns()[k].values[row]);
+      out << (k ? "," : "") << buf;
+    }
+    out << '\n';
+  }
+}
+
+nlohmann::json toJson(const ContactCalibration& c) {
+  auto atDt = [](const RestitutionAtDt& r) {
+    return nlohmann::json{{"mean", r.mean}, {"min", r.min}, {"max", r.max}};
+  };
+  return {{"restitution_table", c.restitution_table},
+          {"restitution_pair", c.restitution_pair},
+          {"contact_time", c.contact_time},
+          {"dt_converged", c.dt_converged},
+          {"restitution_table_at_dt", atDt(c.restitution_table_at_dt)},
+          {"restitution_pair_at_dt", atDt(c.restitution_pair_at_dt)},
+          {"onsets", c.onsets},
+          {"restitution_table_closed_form", c.restitution_table_closed_form},
+          {"restitution_pair_closed_form", c.restitution_pair_closed_form},
+          {"dt_stable", c.dt_stable},
+          {"tangential_growth_rate", c.tangential_growth_rate}};
+}
+
+int usage() {
+  std::cerr << "usage: sandpile-run SPEC.json --out DIR [--pile-cache DIR] [--quiet]\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string specPath, outDir, cacheDir = "var/piles";
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) outDir = argv[++i];
+    else if (a == "--pile-cache" && i + 1 < argc) cacheDir = argv[++i];
+    else if (a == "--quiet") quiet = true;
+    else if (!a.empty() && a[0] != '-' && specPath.empty()) specPath = a;
+    else return usage();
+  }
+  if (specPath.empty() || outDir.empty()) return usage();
+
+  std::ifstream in(specPath);
+  if (!in) {
+    std::cerr << "sandpile-run: cannot read " << specPath << "\n";
+    return 2;
+  }
+  std::stringstream text;
+  text << in.rdbuf();
+  const SpecResult spec = parseJobSpec(text.str());
+  if (!spec.ok()) {
+    std::cerr << "sandpile-run: invalid job spec " << specPath << ":\n";
+    for (const FieldError& e : spec.errors)
+      std::cerr << "  " << (e.path.empty() ? "(document)" : e.path) << ": value " << e.value
+                << "; allowed " << e.allowed << "\n";
+    return 2;
+  }
+  const JobConfig& config = spec.config;
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (ec) {
+    std::cerr << "sandpile-run: cannot create " << outDir << ": " << ec.message() << "\n";
+    return 1;
+  }
+
+  const auto t0 = Clock::now();
+  const ContactCalibration contact = calibrateContacts(config);
+  const double calibrationSeconds = secondsSince(t0);
+
+  const auto tPile = Clock::now();
+  bool built = false;
+  SimulationState pile = PileCache(cacheDir).get(config, &built);
+  const double pileSeconds = secondsSince(tPile);
+  const std::size_t pileParticles = pile.particles.mobileCount();
+  if (!quiet)
+    std::cerr << "pile: " << pileParticles << " particles, " << (built ? "built" : "from cache")
+              << " in " << pileSeconds << " s\n";
+
+  Simulation sim(config, std::move(pile));
+  const auto tRun = Clock::now();
+  auto lastReport = tRun;
+  while (!sim.finished()) {
+    const std::uint64_t chunk = std::min<std::uint64_t>(1000, sim.totalSteps() - sim.stepCount());
+    sim.run(chunk);
+    if (!quiet && secondsSince(lastReport) > 2.0) {
+      lastReport = Clock::now();
+      const double frac = static_cast<double>(sim.stepCount()) / sim.totalSteps();
+      const double el = secondsSince(tRun);
+      std::fprintf(stderr, "t = %.1f / %.1f (%.1f%%), %zu particles, %.3g particle-steps/s, eta %.0f s\n",
+                   sim.time(), sim.totalSteps() * config.run.dt, 100 * frac, sim.particleCount(),
+                   sim.particleSteps() / el, el * (1 - frac) / std::max(frac, 1e-9));
+    }
+  }
+  const double runSeconds = secondsSince(tRun);
+
+  writeSeriesCsv(sim.series(), (std::filesystem::path(outDir) / "series.csv").string());
+  const StageTimes& st = sim.stageTimes();
+  nlohmann::json results = {
+      {"spec", toJson(config)},
+      {"contact", toJson(contact)},
+      {"particles", sim.particles().mobileCount()},
+      {"particles_with_table", sim.particleCount()},
+      {"initial_particles", pileParticles},
+      {"removed", sim.removedCount()},
+      {"fed", sim.fedCount()},
+      {"steps", sim.stepCount()},
+      {"sim_time", sim.time()},
+      {"samples", sim.series().rows()},
+      {"wall_seconds", secondsSince(t0)},
+      {"run_seconds", runSeconds},
+      {"calibration_seconds", calibrationSeconds},
+      {"pile", {{"built", built}, {"seconds", pileSeconds}, {"particles", pileParticles}}},
+      {"particle_steps_per_second", static_cast<double>(sim.particleSteps()) / runSeconds},
+      {"stage_seconds",
+       {{"neighbours", st.neighbours}, {"contacts", st.contacts}, {"integrate", st.integrate},
+        {"observe", st.observe}, {"feed_remove", st.feed_remove}}},
+      {"state_hash", sim.stateHash()},
+  };
+  std::ofstream(std::filesystem::path(outDir) / "results.json") << results.dump(2) << "\n";
+  if (!quiet) std::cout << results.dump(2) << "\n";
+  return 0;
+}

@@ -1,0 +1,101 @@
+// Determinism: the same spec and seed give bit-identical results, also after a checkpoint
+// and resume at any step.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "jobspec.h"
+#include "sandpile/initial_pile.h"
+#include "sandpile/simulation.h"
+
+using namespace sandpile;
+
+namespace {
+
+JobConfig example(const std::string& name) {
+  std::ifstream in(std::string(SANDPILE_SOURCE_DIR) + "/api/examples/" + name);
+  std::stringstream text;
+  text << in.rdbuf();
+  SpecResult r = parseJobSpec(text.str());
+  EXPECT_TRUE(r.ok());
+  return r.config;
+}
+
+// The quick example shortened to 30 time units after its transient.
+JobConfig shortQuick() {
+  JobConfig c = example("quick-2d.json");
+  c.run.transient = 5;
+  c.run.duration = 25;
+  return c;
+}
+
+}  // namespace
+
+// Golden hash of the quick example's final state and series. It changes only when the
+// physics, the pile builder or the observables change on purpose: then update it and say why
+// in the commit.
+TEST(Determinism, QuickExampleGoldenHash) {
+  const JobConfig c = example("quick-2d.json");
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(sim.totalSteps());
+  EXPECT_EQ(sim.stateHash(), 0x0ULL) << std::hex << "actual 0x" << sim.stateHash();
+}
+
+TEST(Determinism, SameSpecSameBits) {
+  const JobConfig c = shortQuick();
+  Simulation a(c, buildInitialPile(c)), b(c, buildInitialPile(c));
+  a.run(a.totalSteps());
+  b.run(b.totalSteps());
+  EXPECT_EQ(a.stateHash(), b.stateHash());
+  EXPECT_GT(a.fedCount(), 0u);
+}
+
+// Checkpoint at several steps (including ones right at a feed, a removal check and a sample),
+// resume from the bytes, and compare with the uninterrupted run bit for bit.
+TEST(Determinism, CheckpointResumeIsBitIdentical) {
+  const JobConfig c = shortQuick();
+  const SimulationState pile = buildInitialPile(c);
+  Simulation whole(c, pile);
+  whole.run(whole.totalSteps());
+  for (std::uint64_t at : {1ULL, 4999ULL, 5000ULL, 12345ULL, 20000ULL, 29999ULL}) {
+    Simulation first(c, pile);
+    first.run(at);
+    const std::vector<std::uint8_t> bytes = first.checkpoint();
+    Simulation resumed = Simulation::fromCheckpoint(c, bytes);
+    EXPECT_EQ(resumed.checkpoint(), bytes) << at;
+    resumed.run(resumed.totalSteps() - resumed.stepCount());
+    EXPECT_EQ(resumed.stateHash(), whole.stateHash()) << "checkpoint at step " << at;
+    EXPECT_EQ(resumed.series().rows(), whole.series().rows());
+  }
+}
+
+TEST(Determinism, CheckpointRejectsOtherConfigAndDamage) {
+  const JobConfig c = shortQuick();
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(100);
+  std::vector<std::uint8_t> bytes = sim.checkpoint();
+  JobConfig other = c;
+  other.scene.feed.interval = 7;
+  EXPECT_THROW(Simulation::fromCheckpoint(other, bytes), std::runtime_error);
+  bytes.resize(bytes.size() / 2);
+  EXPECT_THROW(Simulation::fromCheckpoint(c, bytes), std::runtime_error);
+}
+
+// The pile snapshot cache returns exactly what a fresh build gives.
+TEST(Determinism, PileCacheRoundTrip) {
+  JobConfig c = shortQuick();
+  const std::string dir = ::testing::TempDir() + "/sandpile-pile-cache-test";
+  std::filesystem::remove_all(dir);
+  bool built = false;
+  const PileCache cache(dir);
+  const SimulationState a = cache.get(c, &built);
+  EXPECT_TRUE(built);
+  const SimulationState b = cache.get(c, &built);
+  EXPECT_FALSE(built);
+  Simulation sa(c, a), sb(c, b);
+  sa.run(2000);
+  sb.run(2000);
+  EXPECT_EQ(sa.stateHash(), sb.stateHash());
+  std::filesystem::remove_all(dir);
+}

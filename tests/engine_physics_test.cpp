@@ -1,0 +1,246 @@
+// Physics of the engine against closed forms, brute force and conservation laws, on small
+// scenes. Scenes are written as job-spec JSON, i.e. valid API payloads.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "jobspec.h"
+#include "sandpile/calibration.h"
+#include "sandpile/initial_pile.h"
+#include "sandpile/rng.h"
+#include "sandpile/simulation.h"
+
+using namespace sandpile;
+
+namespace {
+
+JobConfig spec(const std::string& json) {
+  SpecResult r = parseJobSpec(json);
+  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0].path + ": " + r.errors[0].allowed);
+  return r.config;
+}
+
+// A bare scene: no table, no pile, no feeding, no observables.
+const char* kBare = R"("table": false, "initial_pile": false,
+  "effects": {"feeding": false, "removal": false})";
+const char* kNoObservables = R"("observables": {"x_top": false, "k_lr": false, "n_lr": false,
+  "count": false, "kinetic_energy": false})";
+
+double totalEnergy(const Simulation& sim) {
+  const Particles& p = sim.particles();
+  const ContactParams& c = sim.config().scene.contact;
+  double e = 0;
+  for (std::size_t i = p.fixed; i < p.size(); ++i)
+    e += p.kineticEnergy(i) + (sim.config().scene.effects.gravity ? p.mass[i] * p.y[i] : 0.0);
+  const auto& pairs = sim.neighbours().pairs();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const double dx = p.x[pairs[k].j] - p.x[pairs[k].i], dy = p.y[pairs[k].j] - p.y[pairs[k].i];
+    const double X = p.radius[pairs[k].i] + p.radius[pairs[k].j] - std::sqrt(dx * dx + dy * dy);
+    if (X > 0) e += 0.5 * c.k_n * X * X;
+    if (sim.neighbours().historyWidth() > 0) {
+      const double u = sim.neighbours().history()[k];
+      e += 0.5 * c.k_t * u * u;
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+// Restitution of the paper's normal law, converged in dt (physics notes §1: 0.298 on the
+// table, 0.208 for a free pair; LAMMPS 0.2078), within ±0.01, and the closed form.
+TEST(Contact, RestitutionConvergedMatchesPaperAndClosedForm) {
+  const JobConfig c = spec("{}");
+  const ContactCalibration cal = calibrateContacts(c);
+  EXPECT_NEAR(cal.restitution_table, 0.298, 0.01);
+  EXPECT_NEAR(cal.restitution_pair, 0.208, 0.01);
+  EXPECT_NEAR(cal.restitution_table, cal.restitution_table_closed_form, 2e-3);
+  EXPECT_NEAR(cal.restitution_pair, cal.restitution_pair_closed_form, 2e-3);
+  EXPECT_NEAR(cal.contact_time, 0.024, 0.002);
+  // At the paper's dt the onset within a step moves e by up to tens of per cent.
+  EXPECT_LT(cal.restitution_table_at_dt.min, cal.restitution_table_at_dt.max);
+  EXPECT_NEAR(cal.restitution_table_at_dt.mean, cal.restitution_table, 0.1);
+  // The paper's dt is stable for the stiffest normal contact; the undamped tangential mode
+  // grows under AB2 as e^{0.009 t} (physics notes §3).
+  EXPECT_GT(cal.dt_stable, 1e-3);
+  EXPECT_NEAR(cal.tangential_growth_rate, 0.009, 0.002);
+}
+
+// A disk sliding on a flat frictional wall ends rolling at 2/3 of its speed (I = m r^2/2).
+TEST(Contact, SlidingDiskEndsRollingAtTwoThirds) {
+  JobConfig c = spec(std::string("{\"scene\": {") + kBare +
+                     R"(, "walls": [{"px": 0, "py": 0, "nx": 0, "ny": 1}]},
+                         "run": {"duration": 4}, )" + kNoObservables + "}");
+  SimulationState s;
+  const std::size_t i = s.particles.addDisk(0, 0.5 - 1e-4, 0.5, false);  // resting overlap m g/k_n
+  s.particles.vx[i] = 1.0;
+  Simulation sim(c, std::move(s));
+  sim.run(sim.totalSteps());
+  const Particles& p = sim.particles();
+  EXPECT_NEAR(p.vx[0], 2.0 / 3.0, 2e-3);
+  EXPECT_NEAR(p.omega[0] * p.radius[0], -2.0 / 3.0, 2e-3);  // rolling: v + ω r = 0
+}
+
+// Free flight: AB2's first step is forward Euler, after which it integrates the parabola
+// exactly (its increments are midpoint velocities), so the height is off by exactly g h^2/2.
+TEST(Motion, FreeFallIsExact) {
+  for (const char* integrator : {"ab2", "velocity_verlet"}) {
+    JobConfig c = spec(std::string("{\"scene\": {") + kBare + "}, \"run\": {\"duration\": 2, \"integrator\": \"" +
+                       integrator + "\"}, " + kNoObservables + "}");
+    SimulationState s;
+    const std::size_t i = s.particles.addDisk(1.0, 50.0, 0.45, false);
+    s.particles.vx[i] = 0.3;
+    s.particles.vy[i] = 2.0;
+    Simulation sim(c, std::move(s));
+    sim.run(sim.totalSteps());
+    const double t = sim.time(), h = c.run.dt;
+    const double offset = std::string(integrator) == "ab2" ? 0.5 * h * h : 0.0;
+    EXPECT_NEAR(sim.particles().y[0], 50.0 + 2.0 * t - 0.5 * t * t - offset, 1e-11) << integrator;
+    EXPECT_NEAR(sim.particles().x[0], 1.0 + 0.3 * t, 1e-12) << integrator;
+    EXPECT_NEAR(sim.particles().vy[0], 2.0 - t, 1e-12) << integrator;
+  }
+}
+
+// Linear and angular momentum are conserved in an oblique, frictional two-disk collision.
+TEST(Motion, MomentumConservedInFreePairCollision) {
+  JobConfig c = spec(std::string("{\"scene\": {") + kBare +
+                     R"(, "effects": {"gravity": false, "feeding": false, "removal": false}},
+                         "run": {"duration": 1}, )" + kNoObservables + "}");
+  SimulationState s;
+  Particles& p = s.particles;
+  p.addDisk(0, 0, 0.5, false);
+  p.addDisk(0.3, 1.2, 0.42, false);
+  p.vy[0] = 0.7;
+  p.vx[1] = -0.2;
+  p.vy[1] = -0.9;
+  p.omega[1] = 3.0;
+  auto momentum = [](const Particles& q) {
+    double px = 0, py = 0, l = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      px += q.mass[i] * q.vx[i];
+      py += q.mass[i] * q.vy[i];
+      l += q.mass[i] * (q.x[i] * q.vy[i] - q.y[i] * q.vx[i]) + q.omega[i] / q.inv_inertia[i];
+    }
+    return std::array<double, 3>{px, py, l};
+  };
+  const auto before = momentum(p);
+  Simulation sim(c, std::move(s));
+  sim.run(sim.totalSteps());
+  const auto after = momentum(sim.particles());
+  // The disks did collide and exchange momentum.
+  EXPECT_GT(std::abs(sim.particles().vy[0] - 0.7), 0.1);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(after[k], before[k], 1e-12) << k;
+}
+
+// Without feeding the total energy (kinetic + gravitational + elastic) never rises, for a
+// frictionless damped heap and for the paper's full law, sampled every 0.01.
+TEST(Motion, EnergyNeverRisesWithoutFeeding) {
+  for (const char* friction : {"none", "clipped_spring"}) {
+    JobConfig c = spec(std::string(R"({"scene": {"table_width": 12, "effects": {"feeding": false,
+        "friction": ")") + friction + R"("}, "pile": {"settle_time": 0}}, "run": {"duration": 20}, )" +
+                       kNoObservables + "}");
+    Simulation sim(c, buildInitialPile(c));
+    double e = totalEnergy(sim), rise = 0;
+    const double e0 = e;
+    for (int k = 0; k < 2000; ++k) {
+      sim.run(10);
+      const double now = totalEnergy(sim);
+      rise = std::max(rise, now - e);
+      e = now;
+    }
+    EXPECT_LT(e, e0) << friction;
+    // Elastic energy is sampled, not integrated: allow rounding-level rises only.
+    EXPECT_LT(rise, 1e-9 * std::abs(e0)) << friction;
+  }
+}
+
+// A loose, kicked heap with the paper's parameters and AB2 comes to rest.
+TEST(Motion, LooseHeapComesToRest) {
+  JobConfig c = spec(R"({"scene": {"table_width": 20, "effects": {"feeding": false},
+      "pile": {"settle_time": 0}}, "run": {"duration": 100},
+      "observables": {"x_top": false, "k_lr": false, "n_lr": false}})");
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(sim.totalSteps());
+  const auto* ke = sim.series().find("kinetic_energy");
+  const auto* n = sim.series().find("count");
+  ASSERT_TRUE(ke && n);
+  EXPECT_GT(ke->values.front() / n->values.front(), 1e-5);  // it really moved
+  EXPECT_LT(ke->values.back() / n->values.back(), 1e-10);
+}
+
+// The cell list + Verlet list finds exactly the brute-force pairs on random scenes, and
+// every touching pair stays listed until the skin criterion asks for a rebuild.
+TEST(Neighbours, MatchesBruteForceOnRandomScenes) {
+  Rng rng(42);
+  for (int scene = 0; scene < 20; ++scene) {
+    Particles p;
+    const int fixed = scene % 3 == 0 ? 10 : 0;
+    for (int k = 0; k < fixed; ++k) p.addDisk(k - 4.5, 0, 0.5, true);
+    const int n = 50 + 40 * scene;
+    const double box = std::sqrt(n) * (0.8 + 0.1 * (scene % 4));
+    for (int k = 0; k < n; ++k) p.addDisk(rng.uniform(-box, box), rng.uniform(0, 2 * box), rng.uniform(0.4, 0.5), false);
+    const double skin = rng.uniform(0.05, 0.5);
+    NeighbourList list(skin, 1);
+    list.rebuild(p);
+    EXPECT_EQ(list.pairs(), NeighbourList::bruteForce(p, skin)) << scene;
+    // Move every particle by less than skin/2: no rebuild due, all touching pairs listed.
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      const double a = rng.uniform(0, 6.283185307179586), s = rng.uniform(0, 0.49 * skin);
+      p.x[i] += s * std::cos(a);
+      p.y[i] += s * std::sin(a);
+    }
+    EXPECT_FALSE(list.needsRebuild(p));
+    const auto touching = NeighbourList::bruteForce(p, 0.0);
+    for (const Pair& q : touching)
+      EXPECT_TRUE(std::binary_search(list.pairs().begin(), list.pairs().end(), q,
+                                     [](const Pair& a, const Pair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); }))
+          << scene;
+  }
+}
+
+// Contact histories survive a rebuild of the list.
+TEST(Neighbours, RebuildCarriesHistory) {
+  Particles p;
+  p.addDisk(0, 0, 0.5, false);
+  p.addDisk(0.95, 0, 0.5, false);
+  p.addDisk(5, 0, 0.5, false);
+  NeighbourList list(0.2, 1);
+  list.rebuild(p);
+  ASSERT_EQ(list.pairs().size(), 1u);
+  list.history()[0] = 0.125;
+  p.x[2] = 1.9;  // a new neighbour appears
+  list.invalidate();
+  list.rebuild(p);
+  ASSERT_EQ(list.pairs().size(), 2u);
+  EXPECT_EQ(list.history()[0], 0.125);
+  EXPECT_EQ(list.history()[1], 0.0);
+}
+
+// Particles that fall off the table are removed and counted; feeding adds one every T and
+// never spawns overlapping another particle.
+TEST(Scene, FeedingAndRemoval) {
+  JobConfig c = spec(R"({"scene": {"table_width": 8, "initial_pile": false,
+      "feed": {"interval": 0.5, "height": 3, "position": "uniform"}},
+      "run": {"duration": 60}})");
+  Simulation sim(c, buildInitialPile(c));
+  double minGapAtSpawn = 1e9;
+  std::size_t lastSize = sim.particleCount();
+  while (!sim.finished()) {
+    sim.step();
+    const Particles& p = sim.particles();
+    if (p.size() > lastSize) {  // a new particle is the last one
+      const std::size_t n = p.size() - 1;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double d = std::hypot(p.x[i] - p.x[n], p.y[i] - p.y[n]) - p.radius[i] - p.radius[n];
+        minGapAtSpawn = std::min(minGapAtSpawn, d);
+      }
+    }
+    lastSize = p.size();
+  }
+  EXPECT_EQ(sim.fedCount(), 120u);
+  EXPECT_GT(sim.removedCount(), 0u);
+  EXPECT_EQ(sim.particles().mobileCount() + sim.removedCount(), sim.fedCount());
+  EXPECT_GE(minGapAtSpawn, 0.0);
+  for (std::size_t i = sim.particles().fixed; i < sim.particles().size(); ++i)
+    EXPECT_GE(sim.particles().y[i], -c.scene.removal_depth);
+}

@@ -1,0 +1,544 @@
+// The JSON job spec: examples, defaults, exact canonical round trip, every kind of bad input,
+// and the schema (api/job-spec.schema.json) checked against the code so that they cannot drift.
+#include "jobspec.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+
+std::string readFile(const std::string& relativePath) {
+  const std::string path = std::string(SANDPILE_SOURCE_DIR) + "/" + relativePath;
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << "cannot open " << path;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+std::string describe(const std::vector<FieldError>& errors) {
+  std::string text;
+  for (const FieldError& e : errors) {
+    text += e.path + " = " + e.value + " (allowed " + e.allowed + ")\n";
+  }
+  return text;
+}
+
+const FieldError* findError(const SpecResult& result, const std::string& path) {
+  for (const FieldError& e : result.errors) {
+    if (e.path == path) return &e;
+  }
+  return nullptr;
+}
+
+// Field-by-field equality with bit-exact doubles (so -0.0 != 0.0 and NaN == NaN would show).
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expectIdentical(const JobConfig& a, const JobConfig& b) {
+  // The canonical text covers every field; compare it and a few doubles bit by bit.
+  EXPECT_EQ(canonicalJson(a), canonicalJson(b));
+  EXPECT_TRUE(sameBits(a.scene.table_width, b.scene.table_width));
+  EXPECT_TRUE(sameBits(a.scene.contact.k_n, b.scene.contact.k_n));
+  EXPECT_TRUE(sameBits(a.run.dt, b.run.dt));
+  EXPECT_TRUE(sameBits(a.run.sample_interval, b.run.sample_interval));
+  EXPECT_EQ(a.run.seed, b.run.seed);
+  ASSERT_EQ(a.scene.walls.size(), b.scene.walls.size());
+  for (std::size_t i = 0; i < a.scene.walls.size(); ++i) {
+    EXPECT_TRUE(sameBits(a.scene.walls[i].px, b.scene.walls[i].px));
+    EXPECT_TRUE(sameBits(a.scene.walls[i].nx, b.scene.walls[i].nx));
+  }
+}
+
+// ---- Examples and defaults.
+
+TEST(JobSpec, QuickExampleParses) {
+  const SpecResult r = parseJobSpec(readFile("api/examples/quick-2d.json"));
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  EXPECT_EQ(r.config.scene.table_width, 20.0);
+  EXPECT_EQ(r.config.scene.feed.interval, 5.0);
+  EXPECT_EQ(r.config.scene.feed.height, 20.0);
+  EXPECT_EQ(r.config.run.dt, 1e-3);
+  EXPECT_EQ(r.config.run.duration, 200.0);
+  EXPECT_EQ(r.config.run.transient, 50.0);
+  EXPECT_EQ(r.config.run.sample_interval, 0.1);
+  EXPECT_EQ(r.config.run.seed, 1u);
+  // Everything else is the default.
+  JobConfig expected;
+  expected.run.duration = 200.0;
+  expected.run.transient = 50.0;
+  EXPECT_EQ(canonicalJson(r.config), canonicalJson(expected));
+}
+
+TEST(JobSpec, PaperExampleParses) {
+  const SpecResult r = parseJobSpec(readFile("api/examples/paper-2d-w80-T2.json"));
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  JobConfig expected;
+  expected.scene.table_width = 80.0;
+  expected.scene.feed.interval = 2.0;
+  expected.scene.feed.height = 20.0;
+  expected.run.dt = 1e-3;
+  expected.run.duration = 1e4;
+  expected.run.transient = 500.0;
+  expected.run.sample_interval = 0.1;
+  expected.run.seed = 1;
+  expectIdentical(r.config, expected);
+  EXPECT_EQ(r.config.scene.feed.position, FeedPosition::Centre);
+  EXPECT_EQ(r.config.run.integrator, IntegratorKind::AdamsBashforth2);
+}
+
+TEST(JobSpec, EmptySpecIsTheDefaults) {
+  const SpecResult r = parseJobSpec("{}");
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  expectIdentical(r.config, JobConfig{});
+  const SpecResult sections =
+      parseJobSpec(R"({"scene": {"contact": {}}, "run": {}, "observables": {}})");
+  ASSERT_TRUE(sections.ok()) << describe(sections.errors);
+  expectIdentical(sections.config, JobConfig{});
+  const SpecResult canonical = parseJobSpec(canonicalJson(JobConfig{}));
+  ASSERT_TRUE(canonical.ok()) << describe(canonical.errors);
+  expectIdentical(canonical.config, JobConfig{});
+}
+
+TEST(JobSpec, ParsedDocumentsAreReadTheSameWay) {
+  const SpecResult r = jobSpecFromJson(json{{"run", {{"dt", 0.002}, {"seed", 7u}}}});
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  EXPECT_EQ(r.config.run.dt, 0.002);
+  EXPECT_EQ(r.config.run.seed, 7u);
+  const SpecResult bad = jobSpecFromJson(json{{"run", {{"dt", -1.0}, {"step", 1}}}});
+  EXPECT_NE(findError(bad, "run.dt"), nullptr) << describe(bad.errors);
+  EXPECT_NE(findError(bad, "run.step"), nullptr) << describe(bad.errors);
+}
+
+TEST(JobSpec, DefaultsAreValid) {
+  EXPECT_TRUE(validate(JobConfig{}).empty()) << describe(validate(JobConfig{}));
+}
+
+TEST(JobSpec, EnumNames) {
+  const SpecResult r = parseJobSpec(R"({"scene": {"effects": {"friction": "none"},
+      "feed": {"position": "uniform"}}, "run": {"integrator": "velocity_verlet"}})");
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  EXPECT_EQ(r.config.scene.effects.friction, FrictionLaw::None);
+  EXPECT_EQ(r.config.scene.feed.position, FeedPosition::Uniform);
+  EXPECT_EQ(r.config.run.integrator, IntegratorKind::VelocityVerlet);
+  EXPECT_STREQ(toString(IntegratorKind::SymplecticEuler), "symplectic_euler");
+  EXPECT_STREQ(toString(FrictionLaw::ClippedSpring), "clipped_spring");
+  EXPECT_STREQ(toString(FeedPosition::Excluded), "excluded");
+}
+
+// ---- Canonical form.
+
+TEST(JobSpec, CanonicalRoundTripIsExact) {
+  JobConfig c;
+  c.scene.table_width = 40.1;
+  c.scene.radius_min = 0.1 + 0.2;  // 0.30000000000000004
+  c.scene.contact.k_n = 1e-300;
+  c.scene.contact.eta_n = 0.1;
+  c.scene.contact.k_t = 5e-324;  // smallest subnormal
+  c.scene.contact.mu = std::nextafter(0.5, 1.0);
+  c.scene.effects.friction = FrictionLaw::None;
+  c.scene.effects.rotation = false;
+  c.scene.feed.position = FeedPosition::Excluded;
+  c.scene.feed.exclusion = 1.0 / 3.0;
+  c.scene.pile.slope = std::numeric_limits<double>::max();
+  c.scene.walls = {Wall{-10.0, 0.0, 1.0, 0.0}, Wall{0.1, -0.0, std::sqrt(0.5), std::sqrt(0.5)}};
+  c.scene.initial_pile = false;
+  c.run.dt = 1e-5;
+  c.run.duration = 123456.789;
+  c.run.seed = std::numeric_limits<std::uint64_t>::max();
+  c.run.integrator = IntegratorKind::SymplecticEuler;
+  c.observables.n_lr = false;
+
+  const std::string text = canonicalJson(c);
+  const SpecResult r = parseJobSpec(text);
+  // pile.slope is out of range on purpose: the round trip must hold for invalid configs too.
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "scene.pile.slope");
+  expectIdentical(r.config, c);
+  EXPECT_TRUE(sameBits(r.config.scene.radius_min, c.scene.radius_min));
+  EXPECT_TRUE(sameBits(r.config.scene.contact.k_t, c.scene.contact.k_t));
+  EXPECT_TRUE(sameBits(r.config.scene.contact.mu, c.scene.contact.mu));
+  EXPECT_TRUE(sameBits(r.config.scene.walls[1].py, -0.0));
+  EXPECT_EQ(r.config.run.seed, c.run.seed);
+  EXPECT_EQ(canonicalJson(r.config), text);  // a fixed point
+}
+
+TEST(JobSpec, CanonicalIsCompactSortedAndComplete) {
+  const std::string text = canonicalJson(JobConfig{});
+  EXPECT_EQ(text.find(' '), std::string::npos);
+  EXPECT_EQ(text.find('\n'), std::string::npos);
+  EXPECT_EQ(text.substr(0, 15), R"({"observables":)");  // sorted: observables < run < scene
+  const json j = json::parse(text);
+  EXPECT_EQ(j["run"]["seed"].type(), json::value_t::number_unsigned);
+  EXPECT_EQ(j["run"]["integrator"], "ab2");
+  EXPECT_EQ(j["scene"]["contact"]["k_n"], 1e4);
+  EXPECT_TRUE(j["scene"]["walls"].is_array());
+}
+
+// ---- Bad input.
+
+TEST(JobSpec, MalformedJsonGivesBytePosition) {
+  const SpecResult r = parseJobSpec(R"({"run": {"dt": 0.001,, }})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "");
+  EXPECT_NE(r.errors[0].value.find("byte 22"), std::string::npos) << r.errors[0].value;
+  EXPECT_FALSE(parseJobSpec("").ok());
+  EXPECT_FALSE(parseJobSpec("{} trailing").ok());
+}
+
+TEST(JobSpec, NumberOverflowIsAnError) {
+  const SpecResult r = parseJobSpec(R"({"run": {"duration": 1e400}})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "");
+}
+
+TEST(JobSpec, TopLevelMustBeAnObject) {
+  const SpecResult r = parseJobSpec("[1, 2]");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "");
+  EXPECT_EQ(r.errors[0].allowed, "object");
+}
+
+TEST(JobSpec, WrongTypeNamesPathValueAndType) {
+  const SpecResult r = parseJobSpec(R"({"run": {"dt": "fast"}})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "run.dt");
+  EXPECT_EQ(r.errors[0].value, R"("fast")");
+  EXPECT_EQ(r.errors[0].allowed, "number");
+
+  const SpecResult b = parseJobSpec(R"({"scene": {"table": 1, "contact": [], "walls": {}}})");
+  ASSERT_EQ(b.errors.size(), 3u) << describe(b.errors);
+  EXPECT_EQ(findError(b, "scene.table")->allowed, "boolean");
+  EXPECT_EQ(findError(b, "scene.contact")->allowed, "object");
+  EXPECT_EQ(findError(b, "scene.walls")->allowed, "array");
+
+  const SpecResult w = parseJobSpec(R"({"scene": {"walls": [{}, {"nx": "left"}]}})");
+  ASSERT_NE(findError(w, "scene.walls[1].nx"), nullptr) << describe(w.errors);
+  EXPECT_EQ(findError(w, "scene.walls[1].nx")->allowed, "number");
+}
+
+TEST(JobSpec, UnknownFieldListsAllowedKeys) {
+  const SpecResult r = parseJobSpec(R"({"scene": {"contact": {"kn": 1e4}}})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "scene.contact.kn");
+  EXPECT_EQ(r.errors[0].value, "10000.0");
+  const std::string& allowed = r.errors[0].allowed;
+  EXPECT_NE(allowed.find("unknown field"), std::string::npos) << allowed;
+  for (const char* key : {"k_n", "eta_n", "k_t", "mu"}) {
+    EXPECT_NE(allowed.find(key), std::string::npos) << key << " missing from " << allowed;
+  }
+}
+
+TEST(JobSpec, UnknownTopLevelKeysAreRejected) {
+  // "analysis" and "name" are not defined yet.
+  const SpecResult r = parseJobSpec(R"({"analysis": {}, "name": "x", "run": {}})");
+  EXPECT_NE(findError(r, "analysis"), nullptr) << describe(r.errors);
+  EXPECT_NE(findError(r, "name"), nullptr) << describe(r.errors);
+  EXPECT_EQ(r.errors.size(), 2u) << describe(r.errors);
+  const SpecResult wall = parseJobSpec(R"({"scene": {"walls": [{"nz": 1}]}})");
+  EXPECT_NE(findError(wall, "scene.walls[0].nz"), nullptr) << describe(wall.errors);
+}
+
+TEST(JobSpec, DuplicateKeysAreRejected) {
+  const SpecResult r = parseJobSpec(R"({"run": {"dt": 0.001, "dt": 0.002}})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "run.dt");
+  const SpecResult w = parseJobSpec(R"({"scene": {"walls": [{}, {"px": 1, "px": 2}]}})");
+  ASSERT_EQ(w.errors.size(), 1u) << describe(w.errors);
+  EXPECT_EQ(w.errors[0].path, "scene.walls[1].px");
+}
+
+TEST(JobSpec, OutOfRangeValue) {
+  const SpecResult r = parseJobSpec(R"({"scene": {"contact": {"k_n": -1}}})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "scene.contact.k_n");
+  EXPECT_EQ(r.errors[0].value, "-1");
+  EXPECT_NE(r.errors[0].allowed.find("> 0"), std::string::npos) << r.errors[0].allowed;
+
+  const SpecResult dt = parseJobSpec(R"({"run": {"dt": 0.5}})");
+  ASSERT_NE(findError(dt, "run.dt"), nullptr) << describe(dt.errors);
+  EXPECT_EQ(findError(dt, "run.dt")->allowed, "(0, 0.1]");
+}
+
+TEST(JobSpec, AllErrorsAreReported) {
+  const SpecResult r = parseJobSpec(R"({
+      "scene": {"table_width": 2, "radius_min": 0.5, "radius_max": 0.45,
+                "contact": {"k_n": 0, "mu": -0.1, "bogus": 1}, "pile": {"slope": 0}},
+      "run": {"dt": 0, "skin": "wide", "seed": -3, "sample_interval": 1000}})");
+  const std::set<std::string> expected = {
+      "scene.table_width", "scene.radius_min", "scene.contact.k_n", "scene.contact.mu",
+      "scene.contact.bogus", "scene.pile.slope", "run.dt", "run.skin", "run.seed",
+      "run.sample_interval"};
+  std::set<std::string> got;
+  for (const FieldError& e : r.errors) got.insert(e.path);
+  EXPECT_EQ(got, expected) << describe(r.errors);
+  EXPECT_EQ(r.errors.size(), expected.size()) << describe(r.errors);
+}
+
+TEST(JobSpec, CrossFieldBounds) {
+  const FieldError* e = nullptr;
+  const SpecResult radius = parseJobSpec(R"({"scene": {"radius_min": 0.5, "radius_max": 0.4}})");
+  ASSERT_NE(e = findError(radius, "scene.radius_min"), nullptr) << describe(radius.errors);
+  EXPECT_NE(e->allowed.find("scene.radius_max"), std::string::npos);
+
+  const SpecResult lattice = parseJobSpec(R"({"scene": {"pile": {"lattice_spacing": 0.99}}})");
+  ASSERT_NE(e = findError(lattice, "scene.pile.lattice_spacing"), nullptr);
+  EXPECT_EQ(e->allowed.substr(0, 6), "[1, 2]");
+
+  const SpecResult sample = parseJobSpec(R"({"run": {"duration": 10, "sample_interval": 20}})");
+  ASSERT_NE(e = findError(sample, "run.sample_interval"), nullptr);
+  EXPECT_EQ(e->allowed.substr(0, 12), "[0.001, 10] ");
+  EXPECT_TRUE(parseJobSpec(R"({"run": {"duration": 0, "sample_interval": 20}})").ok());
+  EXPECT_FALSE(parseJobSpec(R"({"run": {"sample_interval": 0.0001}})").ok());
+
+  // w_e only constrained when used: default 10 is fine at w = 20 unless position is excluded.
+  EXPECT_TRUE(parseJobSpec(R"({"scene": {"feed": {"position": "uniform"}}})").ok());
+  const SpecResult excluded = parseJobSpec(R"({"scene": {"feed": {"position": "excluded"}}})");
+  ASSERT_NE(e = findError(excluded, "scene.feed.exclusion"), nullptr);
+  EXPECT_EQ(e->allowed.substr(0, 7), "[0, 10)");
+  EXPECT_TRUE(
+      parseJobSpec(R"({"scene": {"table_width": 80, "feed": {"position": "excluded"}}})").ok());
+}
+
+TEST(JobSpec, BadEnumString) {
+  const SpecResult r =
+      parseJobSpec(R"({"run": {"integrator": "rk4"}, "scene": {"effects": {"friction": 0}}})");
+  ASSERT_EQ(r.errors.size(), 2u) << describe(r.errors);
+  const FieldError* e = findError(r, "run.integrator");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(e->value, R"("rk4")");
+  EXPECT_NE(e->allowed.find(R"("velocity_verlet")"), std::string::npos) << e->allowed;
+  EXPECT_NE(findError(r, "scene.effects.friction"), nullptr);
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"feed": {"position": "center"}}})").ok());
+}
+
+TEST(JobSpec, SeedIsAnUnsigned64BitInteger) {
+  for (const char* bad : {"-1", "1.0", "1.5", "1e3", "18446744073709551616", "\"1\"", "true"}) {
+    const SpecResult r = parseJobSpec(std::string(R"({"run": {"seed": )") + bad + "}}");
+    ASSERT_EQ(r.errors.size(), 1u) << bad << "\n" << describe(r.errors);
+    EXPECT_EQ(r.errors[0].path, "run.seed") << bad;
+  }
+  const SpecResult max = parseJobSpec(R"({"run": {"seed": 18446744073709551615}})");
+  ASSERT_TRUE(max.ok()) << describe(max.errors);
+  EXPECT_EQ(max.config.run.seed, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(parseJobSpec(R"({"run": {"seed": 0}})").config.run.seed, 0u);
+}
+
+TEST(JobSpec, WallNormalMustBeUnit) {
+  const SpecResult r = parseJobSpec(R"({"scene": {"walls": [{"nx": 1, "ny": 1}]}})");
+  ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+  EXPECT_EQ(r.errors[0].path, "scene.walls[0]");
+  EXPECT_NE(r.errors[0].allowed.find("unit normal"), std::string::npos);
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"walls": [{"nx": 0, "ny": 0}]}})").ok());
+  const SpecResult ok = parseJobSpec(
+      R"({"scene": {"walls": [{"px": -10, "nx": 1, "ny": 0},
+                              {"nx": 0.7071067811865476, "ny": 0.7071067811865476}]}})");
+  ASSERT_TRUE(ok.ok()) << describe(ok.errors);
+  ASSERT_EQ(ok.config.scene.walls.size(), 2u);
+  EXPECT_EQ(ok.config.scene.walls[0].px, -10.0);
+  EXPECT_EQ(ok.config.scene.walls[0].py, 0.0);  // default
+}
+
+TEST(JobSpec, ValuesAreShortestRoundTrip) {
+  const SpecResult r =
+      parseJobSpec(R"({"run": {"dt": 0.30000000000000004, "transient": -1e-300}})");
+  ASSERT_NE(findError(r, "run.dt"), nullptr) << describe(r.errors);
+  EXPECT_EQ(findError(r, "run.dt")->value, "0.30000000000000004");
+  EXPECT_EQ(findError(r, "run.transient")->value, "-1e-300");
+}
+
+TEST(JobSpec, NonFiniteValuesAreRejectedByValidate) {
+  JobConfig c;
+  c.run.duration = std::numeric_limits<double>::infinity();
+  c.scene.contact.mu = std::nan("");
+  c.scene.walls = {Wall{std::numeric_limits<double>::infinity(), 0.0, 0.0, 1.0}};
+  std::set<std::string> got;
+  for (const FieldError& e : validate(c)) got.insert(e.path);
+  EXPECT_EQ(got, (std::set<std::string>{"run.duration", "scene.contact.mu", "scene.walls[0].px"}));
+}
+
+// ---- Schema against code.
+
+// Leaves of the schema: path -> schema node; array items appear as "path[]".
+void schemaLeaves(const json& node, const std::string& path, std::map<std::string, json>& out) {
+  if (node.contains("properties")) {
+    for (const auto& [key, child] : node["properties"].items()) {
+      schemaLeaves(child, path.empty() ? key : path + "." + key, out);
+    }
+  } else if (node.value("type", "") == "array" && node.contains("items")) {
+    out[path] = node;  // the array itself has a default too
+    schemaLeaves(node["items"], path + "[]", out);
+  } else {
+    out[path] = node;
+  }
+}
+
+// Leaves of a spec document, same naming; arrays are taken from their first element.
+void specLeaves(const json& value, const std::string& path, std::map<std::string, json>& out) {
+  if (value.is_object()) {
+    for (const auto& [key, child] : value.items()) {
+      specLeaves(child, path.empty() ? key : path + "." + key, out);
+    }
+  } else if (value.is_array()) {
+    out[path] = value;
+    if (!value.empty()) specLeaves(value[0], path + "[]", out);
+  } else {
+    out[path] = value;
+  }
+}
+
+// "... [m g / d]": a non-empty unit in brackets ends the description.
+bool endsWithUnit(const std::string& description) {
+  const std::size_t open = description.rfind('[');
+  return open != std::string::npos && description.back() == ']' &&
+         description.size() - open > 2 &&
+         description.find(']', open) == description.size() - 1;
+}
+
+json loadSchema() { return json::parse(readFile("api/job-spec.schema.json")); }
+
+TEST(JobSpecSchema, EveryObjectForbidsAdditionalProperties) {
+  std::vector<std::pair<std::string, json>> stack = {{"$", loadSchema()}};
+  int objects = 0;
+  while (!stack.empty()) {
+    auto [path, node] = stack.back();
+    stack.pop_back();
+    if (node.value("type", "") == "object") {
+      ++objects;
+      EXPECT_EQ(node.value("additionalProperties", true), false) << path;
+      for (const auto& [key, child] : node["properties"].items()) {
+        stack.push_back({path + "." + key, child});
+      }
+    }
+    if (node.contains("items")) stack.push_back({path + "[]", node["items"]});
+  }
+  // The spec, scene, contact, effects, feed, pile, a wall, run, observables; update when a
+  // section is added.
+  EXPECT_EQ(objects, 9);
+}
+
+TEST(JobSpecSchema, FieldsDefaultsAndUnitsMatchCode) {
+  std::map<std::string, json> schema;
+  schemaLeaves(loadSchema(), "", schema);
+
+  // The defaults: JobConfig{}, plus one default wall so that the wall fields show.
+  std::map<std::string, json> code;
+  specLeaves(toJson(JobConfig{}), "", code);
+  JobConfig withWall;
+  withWall.scene.walls = {Wall{}};
+  std::map<std::string, json> wallLeaves;
+  specLeaves(toJson(withWall), "", wallLeaves);
+  for (const auto& [path, value] : wallLeaves) {
+    if (path.starts_with("scene.walls[]")) code[path] = value;
+  }
+
+  std::set<std::string> schemaPaths, codePaths;
+  for (const auto& [path, node] : schema) schemaPaths.insert(path);
+  for (const auto& [path, value] : code) codePaths.insert(path);
+  EXPECT_EQ(schemaPaths, codePaths);
+
+  for (const auto& [path, node] : schema) {
+    SCOPED_TRACE(path);
+    ASSERT_TRUE(node.contains("default"));
+    if (code.count(path)) {
+      EXPECT_EQ(node["default"], code[path]);
+      // Same JSON type too (json's == treats 20 and 20.0 as equal).
+      EXPECT_EQ(node["default"].is_number_float(), code[path].is_number_float())
+          << "write " << code[path].dump() << " in the schema";
+    }
+    ASSERT_TRUE(node.contains("description"));
+    EXPECT_TRUE(endsWithUnit(node["description"].get<std::string>())) << node["description"];
+    // A default given in the schema is accepted by the parser.
+    if (node.contains("enum")) {
+      const json& names = node["enum"];
+      EXPECT_NE(std::find(names.begin(), names.end(), node["default"]), names.end());
+    }
+  }
+}
+
+// Sets one leaf of the default spec to value and parses it.
+SpecResult parseWith(const std::string& path, const json& value) {
+  json spec = toJson(JobConfig{});
+  json* node = &spec;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = path.find('.', start);
+    node = &(*node)[path.substr(start, dot - start)];
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  *node = value;
+  return parseJobSpec(spec.dump());
+}
+
+TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
+  std::map<std::string, json> schema;
+  schemaLeaves(loadSchema(), "", schema);
+  const std::map<std::string, std::set<std::string>> names = {
+      {"scene.effects.friction",
+       {toString(FrictionLaw::None), toString(FrictionLaw::ClippedSpring)}},
+      {"scene.feed.position",
+       {toString(FeedPosition::Centre), toString(FeedPosition::Uniform),
+        toString(FeedPosition::Excluded)}},
+      {"run.integrator",
+       {toString(IntegratorKind::AdamsBashforth2), toString(IntegratorKind::VelocityVerlet),
+        toString(IntegratorKind::SymplecticEuler)}}};
+  int enums = 0;
+  for (const auto& [path, node] : schema) {
+    if (!node.contains("enum")) continue;
+    ++enums;
+    SCOPED_TRACE(path);
+    ASSERT_TRUE(names.count(path));
+    EXPECT_EQ(node["enum"].get<std::set<std::string>>(), names.at(path));
+    for (const std::string& name : names.at(path)) {
+      // excluded needs a narrower w_e than the default at w = 20; only the name is tested here.
+      const SpecResult r = parseWith(path, name);
+      EXPECT_EQ(findError(r, path), nullptr) << describe(r.errors);
+    }
+    EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
+  }
+  EXPECT_EQ(enums, 3);
+}
+
+// The schema's numeric bounds are validate()'s: just outside a bound is an error at that
+// field, an inclusive bound itself is not. (Bounds that depend on other fields are only in
+// the descriptions; CrossFieldBounds tests them.)
+TEST(JobSpecSchema, NumericBoundsMatchValidate) {
+  std::map<std::string, json> schema;
+  schemaLeaves(loadSchema(), "", schema);
+  const double inf = std::numeric_limits<double>::infinity();
+  int bounds = 0;
+  for (const auto& [path, node] : schema) {
+    if (node.value("type", "") != "number") continue;
+    SCOPED_TRACE(path);
+    for (const char* key : {"minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"}) {
+      if (!node.contains(key)) continue;
+      ++bounds;
+      const std::string k = key;
+      const double bound = node[key].get<double>();
+      const bool isMin = k.find("inimum") != std::string::npos;
+      const bool exclusive = k.starts_with("exclusive");
+      const double outside = exclusive ? bound : std::nextafter(bound, isMin ? -inf : inf);
+      EXPECT_NE(findError(parseWith(path, outside), path), nullptr) << key << " " << outside;
+      if (!exclusive) {
+        const SpecResult r = parseWith(path, bound);
+        EXPECT_EQ(findError(r, path), nullptr) << key << " " << bound << "\n" << describe(r.errors);
+      }
+    }
+  }
+  EXPECT_GE(bounds, 20);
+}
+
+}  // namespace
+}  // namespace sandpile
