@@ -11,7 +11,8 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # Warnings on. Floating-point contraction off: FMA contraction would make results depend on
 # the CPU, and the engine promises bit-identical results for the same spec and seed.
-add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off)
+# -fno-math-errno lets sqrt compile to one instruction; it changes no result.
+add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-math-errno)
 
 option(SANDPILE_BUILD_TESTS "Build the GoogleTest suites" ON)
 

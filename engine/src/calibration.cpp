@@ -41,25 +41,31 @@ Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double on
   Simulation sim(c, std::move(s));
   sim.setTiming(false);
   const Particles& p = sim.particles();
-  auto distance = [&] { return p.y[1] - p.y[0]; };
-  std::uint64_t first = 0, last = 0;
+  // The contact lasts while the normal force is non-zero: the overlap outlives it, since the
+  // cut-off (paper eq. dem3) ends the force while the disks still overlap and separate.
+  const bool damping = c.scene.effects.normal_damping;
+  auto pushing = [&] {
+    const double overlap = 1.0 - (p.y[1] - p.y[0]);
+    const double approach = p.vy[0] - p.vy[1];  // n·(v_i - v_j) with i the upper disk
+    return overlap > 0 &&
+           -c.scene.contact.k_n * overlap - (damping ? c.scene.contact.eta_n * approach : 0.0) < 0;
+  };
+  std::uint64_t first = 0, forceEnd = 0;
   bool touched = false;
   const std::uint64_t maxSteps = static_cast<std::uint64_t>(10.0 / dt);
   for (std::uint64_t k = 0; k < maxSteps; ++k) {
     sim.step();
-    const bool inContact = distance() < 1.0;
+    const bool inContact = pushing();
     if (inContact && !touched) {
       touched = true;
       first = k;
     }
-    if (touched && !inContact) {
-      last = k;
-      break;
-    }
+    if (touched && !inContact && forceEnd == 0) forceEnd = k;
+    if (touched && p.y[1] - p.y[0] >= 1.0) break;  // separated
   }
   sim.run(4);  // let multi-step integrators forget the contact
   // Closing speed before was 1; the separation speed after is e.
-  return {p.vy[1] - p.vy[0], static_cast<double>(last - first) * dt};
+  return {p.vy[1] - p.vy[0], static_cast<double>(forceEnd - first) * dt};
 }
 
 RestitutionAtDt overOnsets(const JobConfig& c, bool fixedTarget, int onsets) {

@@ -34,13 +34,14 @@ class ContactForcesOf final : public ContactForces {
     if constexpr (Tangential::active) std::fill(p.torque.begin(), p.torque.end(), 0.0);
   }
 
-  // Pairs grouped by their first particle i: i's sums stay in registers, and the body is
-  // branch-free (a pair out of contact contributes an exact zero and gets u_t = 0), because
-  // whether a listed pair touches is close to a coin toss and mispredictions cost more than
-  // the arithmetic.
+  // Two passes. The first finds the touching pairs among the listed ones (about two in
+  // three in a pile) without branching, since whether a listed pair touches is close to a
+  // coin toss and mispredictions cost more than the arithmetic; it also resets u_t of open
+  // contacts. The second computes the forces of the touching pairs only, in list order, so
+  // the summation order is that of the sorted list.
   void pairForces(Particles& p, NeighbourList& list) const {
     const Pair* __restrict pairs = list.pairs().data();
-    const std::uint32_t* __restrict first = list.first().data();
+    const std::size_t np = list.pairs().size();
     [[maybe_unused]] double* __restrict hist = list.history().data();
     const double* __restrict x = p.x.data();
     const double* __restrict y = p.y.data();
@@ -48,51 +49,97 @@ class ContactForcesOf final : public ContactForces {
     const double* __restrict vy = p.vy.data();
     [[maybe_unused]] const double* __restrict om = p.omega.data();
     const double* __restrict r = p.radius.data();
-    double* __restrict fx = p.fx.data();
-    double* __restrict fy = p.fy.data();
-    [[maybe_unused]] double* __restrict tq = p.torque.data();
-    const std::size_t n = p.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t kEnd = first[i + 1];
-      if (first[i] == kEnd) continue;
-      const double xi = x[i], yi = y[i], vxi = vx[i], vyi = vy[i], ri = r[i];
-      [[maybe_unused]] const double spin_i = Tangential::active ? ri * om[i] : 0.0;
-      double fxi = 0, fyi = 0;
-      [[maybe_unused]] double tqi = 0;
-      for (std::uint32_t k = first[i]; k < kEnd; ++k) {
-        const std::uint32_t j = pairs[k].j;
-        const double dx = x[j] - xi, dy = y[j] - yi;
-        const double d2 = dx * dx + dy * dy;
-        const double reach = ri + r[j];
-        const bool touching = d2 < reach * reach;
-        const double d = std::sqrt(d2);
-        const double inv = 1.0 / d;
-        ContactGeometry g;
-        g.nx = dx * inv;
-        g.ny = dy * inv;
-        g.overlap = reach - d;
-        const double dvx = vxi - vx[j], dvy = vyi - vy[j];
-        g.vn = g.nx * dvx + g.ny * dvy;
-        const double fn = touching ? model_.normal.force(g) : 0.0;
-        double cx = fn * g.nx, cy = fn * g.ny;
-        if constexpr (Tangential::active) {
-          g.vt = -g.ny * dvx + g.nx * dvy + spin_i + r[j] * om[j];
-          double u = touching ? hist[k] : 0.0;
-          const double ft = model_.tangential.force(g, fn, u);
-          hist[k] = u;  // 0 when the contact is open: the cap mu|F_n| is 0
-          cx -= ft * g.ny;
-          cy += ft * g.nx;
-          tqi += ri * ft;
-          tq[j] += r[j] * ft;
-        }
-        fxi += cx;
-        fyi += cy;
-        fx[j] -= cx;
-        fy[j] -= cy;
+
+    touching_.resize(np);
+    std::uint32_t* __restrict touching = touching_.data();
+    std::size_t nt = 0;
+    for (std::size_t k = 0; k < np; ++k) {
+      const std::uint32_t i = pairs[k].i, j = pairs[k].j;
+      const double dx = x[j] - x[i], dy = y[j] - y[i];
+      const double reach = r[i] + r[j];
+      const bool t = dx * dx + dy * dy < reach * reach;
+      touching[nt] = static_cast<std::uint32_t>(k);
+      nt += t;
+      // Open contact: u_t = 0. A multiply, not a select, so that no branch is generated.
+      if constexpr (Tangential::active) hist[k] *= static_cast<double>(t);
+    }
+
+    // Two contacts at a time in SSE2 lanes, then the odd one alone; the same operations in
+    // both, and the sums are scattered in list order.
+    std::size_t c = 0;
+    for (; c + 1 < nt; c += 2) {
+      const std::uint32_t k0 = touching[c], k1 = touching[c + 1];
+      const std::uint32_t i0 = pairs[k0].i, j0 = pairs[k0].j, i1 = pairs[k1].i, j1 = pairs[k1].j;
+      Lanes2 u{0, 0};
+      if constexpr (Tangential::active) u = Lanes2{hist[k0], hist[k1]};
+      const PairForce<Lanes2> f = resolve<Lanes2>(
+          {Lanes2{x[j0] - x[i0], x[j1] - x[i1]}, Lanes2{y[j0] - y[i0], y[j1] - y[i1]},
+           Lanes2{r[i0] + r[j0], r[i1] + r[j1]}, Lanes2{vx[i0] - vx[j0], vx[i1] - vx[j1]},
+           Lanes2{vy[i0] - vy[j0], vy[i1] - vy[j1]},
+           Tangential::active ? Lanes2{r[i0] * om[i0] + r[j0] * om[j0], r[i1] * om[i1] + r[j1] * om[j1]}
+                              : Lanes2{0, 0}},
+          u);
+      if constexpr (Tangential::active) {
+        hist[k0] = u[0];
+        hist[k1] = u[1];
       }
-      fx[i] += fxi;
-      fy[i] += fyi;
-      if constexpr (Tangential::active) tq[i] += tqi;
+      scatter(p, i0, j0, f.cx[0], f.cy[0], f.ft[0]);
+      scatter(p, i1, j1, f.cx[1], f.cy[1], f.ft[1]);
+    }
+    if (c < nt) {
+      const std::uint32_t k = touching[c], i = pairs[k].i, j = pairs[k].j;
+      double u = Tangential::active ? hist[k] : 0.0;
+      const PairForce<double> f = resolve<double>(
+          {x[j] - x[i], y[j] - y[i], r[i] + r[j], vx[i] - vx[j], vy[i] - vy[j],
+           Tangential::active ? r[i] * om[i] + r[j] * om[j] : 0.0},
+          u);
+      if constexpr (Tangential::active) hist[k] = u;
+      scatter(p, i, j, f.cx, f.cy, f.ft);
+    }
+  }
+
+  // Relative position and velocity of a touching pair (j relative to i for the position,
+  // i relative to j for the velocity), reach = r_i + r_j, spin = r_i ω_i + r_j ω_j.
+  template <class T>
+  struct PairKinematics {
+    T dx, dy, reach, dvx, dvy, spin;
+  };
+  template <class T>
+  struct PairForce {
+    T cx, cy, ft;  // force on i (x, y) and the tangential force F_t
+  };
+
+  // The contact of one touching pair (or two in lanes): geometry, then the laws.
+  template <class T>
+  PairForce<T> resolve(const PairKinematics<T>& k, T& u_t) const {
+    const T d = sqrtOf(k.dx * k.dx + k.dy * k.dy);
+    const T inv = 1.0 / d;
+    ContactGeometryOf<T> g;
+    g.nx = k.dx * inv;
+    g.ny = k.dy * inv;
+    g.overlap = k.reach - d;
+    g.vn = g.nx * k.dvx + g.ny * k.dvy;
+    const T fn = model_.normal.force(g);
+    PairForce<T> f{fn * g.nx, fn * g.ny, T{}};
+    if constexpr (Tangential::active) {
+      g.vt = -g.ny * k.dvx + g.nx * k.dvy + k.spin;
+      f.ft = model_.tangential.force(g, fn, u_t);
+      f.cx -= f.ft * g.ny;
+      f.cy += f.ft * g.nx;
+    }
+    return f;
+  }
+
+  // Newton's third law: i gets the force, j its opposite; both get the torque r F_t.
+  static void scatter(Particles& p, std::uint32_t i, std::uint32_t j, double cx, double cy,
+                      [[maybe_unused]] double ft) {
+    p.fx[i] += cx;
+    p.fy[i] += cy;
+    p.fx[j] -= cx;
+    p.fy[j] -= cy;
+    if constexpr (Tangential::active) {
+      p.torque[i] += p.radius[i] * ft;
+      p.torque[j] += p.radius[j] * ft;
     }
   }
 
@@ -126,6 +173,7 @@ class ContactForcesOf final : public ContactForces {
 
   ContactModel<Normal, Tangential> model_;
   bool gravity_;
+  mutable std::vector<std::uint32_t> touching_;  // scratch: indices of touching pairs
 };
 
 template <class Normal>

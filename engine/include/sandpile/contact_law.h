@@ -7,31 +7,35 @@
 // (r_i n × F_t t = r_i F_t z).
 #pragma once
 
-#include <algorithm>
-#include <cmath>
+#include "sandpile/lanes.h"
 
 namespace sandpile {
 
-// What a law needs to know about one contact, computed once in the contact loop.
-struct ContactGeometry {
-  double nx, ny;    // unit normal from i to j
-  double overlap;   // X > 0
-  double vn;        // n·(v_i - v_j): > 0 when approaching
-  double vt;        // slip velocity of i's contact point relative to j's along t:
-                    // (v_i - v_j)·t + r_i ω_i + r_j ω_j (only filled when the law needs it)
+// What a law needs to know about one contact (or two, in lanes), computed once in the
+// contact loop.
+template <class T>
+struct ContactGeometryOf {
+  T nx, ny;    // unit normal from i to j
+  T overlap;   // X > 0
+  T vn;        // n·(v_i - v_j): > 0 when approaching
+  T vt;        // slip velocity of i's contact point relative to j's along t:
+               // (v_i - v_j)·t + r_i ω_i + r_j ω_j (only filled when the law needs it)
 };
+using ContactGeometry = ContactGeometryOf<double>;
 
-// Paper eq. (dem3)-(dem4) without the dashpot: F_n = min(-k_n X, 0).
+// Paper eq. (dem3)-(dem4) without the dashpot: F_n = -k_n X (never attractive for X > 0).
 struct LinearSpring {
   double k_n;
-  double force(const ContactGeometry& g) const { return -k_n * g.overlap; }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g) const { return -k_n * g.overlap; }
 };
 
 // Paper eq. (dem3)-(dem4): F~ = -k_n X - η_n n·(v_i - v_j), F_n = F~ Θ(-F~): never attractive.
 struct LinearSpringDashpot {
   double k_n, eta_n;
-  double force(const ContactGeometry& g) const {
-    return std::min(-k_n * g.overlap - eta_n * g.vn, 0.0);
+  template <class T>
+  T force(const ContactGeometryOf<T>& g) const {
+    return minOf(-k_n * g.overlap - eta_n * g.vn, T{});
   }
 };
 
@@ -48,10 +52,12 @@ struct ClippedCoulombSpring {
   static constexpr bool active = true;
   static constexpr int history_width = 1;
   double k_t, mu, dt;
+  double mu_over_k_t = mu / k_t;  // resolved once: no division per contact
   // Updates the history u_t and returns F_t; the Coulomb coupling shows in the signature.
-  double force(const ContactGeometry& g, double normal_force, double& u_t) const {
-    const double cap = mu * std::abs(normal_force) / k_t;
-    u_t = std::clamp(u_t - g.vt * dt, -cap, cap);
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    const T cap = mu_over_k_t * absOf(normal_force);
+    u_t = maxOf(minOf(u_t - g.vt * dt, cap), -cap);
     return k_t * u_t;
   }
 };
