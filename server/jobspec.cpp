@@ -1,13 +1,14 @@
 // The job spec <-> JobConfig, table-driven: each config struct has one field table (JSON key ->
 // member) in Section<S> below, and one generic reader and writer walk those tables. To add a
-// section (e.g. "analysis"): give it a struct with default member initialisers in the
-// engine's config, a Section<> specialisation listing its fields here, one field<> line in its
-// parent's table, and its properties in api/job-spec.schema.json (the tests compare the two).
+// section: give it a struct with default member initialisers in the engine's config, a
+// Section<> specialisation listing its fields here, one field<> line in its parent's table,
+// and its properties in api/job-spec.schema.json (the tests compare the two).
 #include "jobspec.h"
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <set>
 #include <span>
 #include <string>
@@ -62,6 +63,19 @@ template <> struct EnumValues<FeedPosition> {
                                      FeedPosition::Excluded};
 };
 
+template <> struct EnumValues<Detrend> {
+  static constexpr std::array values{Detrend::Mean, Detrend::Linear};
+};
+template <> struct EnumValues<Window> {
+  static constexpr std::array values{Window::None, Window::Hann};
+};
+template <> struct EnumValues<FitBinning> {
+  static constexpr std::array values{FitBinning::None, FitBinning::LogBins};
+};
+template <> struct EnumValues<LifetimeSides> {
+  static constexpr std::array values{LifetimeSides::EitherSide, LifetimeSides::EachSide};
+};
+
 template <class E> std::string enumChoices() {
   std::string text = "one of";
   for (std::size_t i = 0; i < EnumValues<E>::values.size(); ++i) {
@@ -114,6 +128,20 @@ void readValue(const json& value, std::uint64_t& target, const std::string& path
                         "unsigned 64-bit integer [0, 18446744073709551615]");
   }
   target = value.get<std::uint64_t>();
+}
+
+// Only a JSON integer that fits an int: not 1.0, not 1e3.
+void readValue(const json& value, int& target, const std::string& path, Problems& problems) {
+  constexpr std::int64_t lo = std::numeric_limits<int>::min(), hi = std::numeric_limits<int>::max();
+  const bool fits = value.is_number_unsigned()
+                        ? value.get<std::uint64_t>() <= static_cast<std::uint64_t>(hi)
+                        : value.is_number_integer() && value.get<std::int64_t>() >= lo &&
+                              value.get<std::int64_t>() <= hi;
+  if (!fits) {
+    return problems.add(path, excerpt(value),
+                        "integer [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  target = value.get<int>();
 }
 
 template <class E>
@@ -172,6 +200,7 @@ void readValue(const json& value, S& target, const std::string& path, Problems& 
 json writeValue(double value) { return value; }
 json writeValue(bool value) { return value; }
 json writeValue(std::uint64_t value) { return value; }
+json writeValue(int value) { return value; }
 
 template <class E>
   requires std::is_enum_v<E>
@@ -289,11 +318,51 @@ template <> struct Section<Observables> {
   };
 };
 
+template <> struct Section<SpectrumConfig> {
+  static constexpr std::array fields{
+      field<&SpectrumConfig::segment_length>("segment_length"),
+      field<&SpectrumConfig::detrend>("detrend"),
+      field<&SpectrumConfig::window>("window"),
+  };
+};
+
+// PowerLawFitConfig::min_points is not part of the spec: the library's 3 holds.
+template <> struct Section<PowerLawFitConfig> {
+  static constexpr std::array fields{
+      field<&PowerLawFitConfig::f_lo>("f_lo"),
+      field<&PowerLawFitConfig::f_hi>("f_hi"),
+      field<&PowerLawFitConfig::binning>("binning"),
+      field<&PowerLawFitConfig::bins_per_decade>("bins_per_decade"),
+  };
+};
+
+template <> struct Section<AvalancheAnalysisConfig> {
+  static constexpr std::array fields{
+      field<&AvalancheAnalysisConfig::k_a>("k_a"),
+      field<&AvalancheAnalysisConfig::k_eq>("k_eq"),
+      field<&AvalancheAnalysisConfig::mode_window_T>("mode_window_T"),
+      field<&AvalancheAnalysisConfig::gamma>("gamma"),
+      field<&AvalancheAnalysisConfig::merge_gap>("merge_gap"),
+      field<&AvalancheAnalysisConfig::hysteresis_factor>("hysteresis_factor"),
+      field<&AvalancheAnalysisConfig::sides>("sides"),
+  };
+};
+
+template <> struct Section<AnalysisConfig> {
+  static constexpr std::array fields{
+      field<&AnalysisConfig::enabled>("enabled"),
+      field<&AnalysisConfig::spectrum>("spectrum"),
+      field<&AnalysisConfig::fit>("fit"),
+      field<&AnalysisConfig::avalanche>("avalanche"),
+  };
+};
+
 template <> struct Section<JobConfig> {
   static constexpr std::array fields{
       field<&JobConfig::scene>("scene"),
       field<&JobConfig::run>("run"),
       field<&JobConfig::observables>("observables"),
+      field<&JobConfig::analysis>("analysis"),
   };
 };
 

@@ -1,6 +1,8 @@
 // sandpile-run: runs one job spec without any server.
 //   sandpile-run SPEC.json --out DIR [--pile-cache DIR] [--quiet]
-// Progress goes to stderr; DIR/series.csv and DIR/results.json are written at the end.
+// Progress goes to stderr; DIR/series.csv and DIR/results.json are written at the end, with
+// the analysis of the series (docs/analysis.md): its keys in results.json, DIR/spectrum.csv
+// and DIR/modes.csv.
 // An invalid spec exits with status 2 and one line per problem naming the field, the value
 // and the allowed range.
 #include <chrono>
@@ -12,7 +14,9 @@
 #include <sstream>
 #include <string>
 
+#include "analysis_output.h"
 #include "jobspec.h"
+#include "sandpile/analysis.h"
 #include "sandpile/calibration.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
@@ -134,6 +138,10 @@ int main(int argc, char** argv) {
   const double runSeconds = secondsSince(tRun);
 
   writeSeriesCsv(sim.series(), (std::filesystem::path(outDir) / "series.csv").string());
+  const auto tAnalysis = Clock::now();
+  const JobAnalysis analysis = analyseSeries(sim.series(), config);
+  const std::vector<std::string> analysisFiles = writeAnalysisFiles(analysis, outDir);
+  const double analysisSeconds = secondsSince(tAnalysis);
   const StageTimes& st = sim.stageTimes();
   nlohmann::json results = {
       {"spec", toJson(config)},
@@ -155,7 +163,10 @@ int main(int argc, char** argv) {
        {{"neighbours", st.neighbours}, {"contacts", st.contacts}, {"integrate", st.integrate},
         {"observe", st.observe}, {"feed_remove", st.feed_remove}}},
       {"state_hash", sim.stateHash()},
+      {"analysis_seconds", analysisSeconds},
+      {"analysis_files", analysisFiles},
   };
+  results.update(analysisResults(analysis));
   std::ofstream(std::filesystem::path(outDir) / "results.json") << results.dump(2) << "\n";
   if (!quiet) std::cout << results.dump(2) << "\n";
   return 0;

@@ -39,7 +39,7 @@ TEST(Determinism, QuickExampleGoldenHash) {
   const JobConfig c = example("quick-2d.json");
   Simulation sim(c, buildInitialPile(c));
   sim.run(sim.totalSteps());
-  EXPECT_EQ(sim.stateHash(), 0x0ULL) << std::hex << "actual 0x" << sim.stateHash();
+  EXPECT_EQ(sim.stateHash(), 0x3f6f1c4fec3d9cfeULL) << std::hex << "actual 0x" << sim.stateHash();
 }
 
 TEST(Determinism, SameSpecSameBits) {

@@ -70,14 +70,21 @@ TEST(JobSpec, QuickExampleParses) {
   EXPECT_EQ(r.config.scene.feed.interval, 5.0);
   EXPECT_EQ(r.config.scene.feed.height, 20.0);
   EXPECT_EQ(r.config.run.dt, 1e-3);
-  EXPECT_EQ(r.config.run.duration, 200.0);
-  EXPECT_EQ(r.config.run.transient, 50.0);
+  EXPECT_EQ(r.config.run.duration, 2000.0);
+  EXPECT_EQ(r.config.run.transient, 500.0);
   EXPECT_EQ(r.config.run.sample_interval, 0.1);
   EXPECT_EQ(r.config.run.seed, 1u);
+  // Four segments of 500; the fit range lies inside [1 / 500, Nyquist 5].
+  EXPECT_EQ(r.config.analysis.spectrum.segment_length, 500.0);
+  EXPECT_EQ(r.config.analysis.fit.f_lo, 0.004);
+  EXPECT_EQ(r.config.analysis.fit.f_hi, 0.1);
   // Everything else is the default.
   JobConfig expected;
-  expected.run.duration = 200.0;
-  expected.run.transient = 50.0;
+  expected.run.duration = 2000.0;
+  expected.run.transient = 500.0;
+  expected.analysis.spectrum.segment_length = 500.0;
+  expected.analysis.fit.f_lo = 0.004;
+  expected.analysis.fit.f_hi = 0.1;
   EXPECT_EQ(canonicalJson(r.config), canonicalJson(expected));
 }
 
@@ -90,12 +97,17 @@ TEST(JobSpec, PaperExampleParses) {
   expected.scene.feed.height = 20.0;
   expected.run.dt = 1e-3;
   expected.run.duration = 1e4;
-  expected.run.transient = 500.0;
+  expected.run.transient = 1000.0;
   expected.run.sample_interval = 0.1;
   expected.run.seed = 1;
   expectIdentical(r.config, expected);
   EXPECT_EQ(r.config.scene.feed.position, FeedPosition::Centre);
   EXPECT_EQ(r.config.run.integrator, IntegratorKind::AdamsBashforth2);
+  // The paper's analysis: one segment of 1e4, fit in 5e-4 .. 1e-2.
+  EXPECT_TRUE(r.config.analysis.enabled);
+  EXPECT_EQ(r.config.analysis.spectrum.segment_length, 1e4);
+  EXPECT_EQ(r.config.analysis.fit.f_lo, 5e-4);
+  EXPECT_EQ(r.config.analysis.fit.f_hi, 1e-2);
 }
 
 TEST(JobSpec, EmptySpecIsTheDefaults) {
@@ -103,7 +115,8 @@ TEST(JobSpec, EmptySpecIsTheDefaults) {
   ASSERT_TRUE(r.ok()) << describe(r.errors);
   expectIdentical(r.config, JobConfig{});
   const SpecResult sections =
-      parseJobSpec(R"({"scene": {"contact": {}}, "run": {}, "observables": {}})");
+      parseJobSpec(R"({"scene": {"contact": {}}, "run": {}, "observables": {},
+                       "analysis": {"spectrum": {}, "fit": {}, "avalanche": {}}})");
   ASSERT_TRUE(sections.ok()) << describe(sections.errors);
   expectIdentical(sections.config, JobConfig{});
   const SpecResult canonical = parseJobSpec(canonicalJson(JobConfig{}));
@@ -159,6 +172,20 @@ TEST(JobSpec, CanonicalRoundTripIsExact) {
   c.run.seed = std::numeric_limits<std::uint64_t>::max();
   c.run.integrator = IntegratorKind::SymplecticEuler;
   c.observables.n_lr = false;
+  c.analysis.spectrum.segment_length = 1234.5;
+  c.analysis.spectrum.detrend = Detrend::Linear;
+  c.analysis.spectrum.window = Window::Hann;
+  c.analysis.fit.f_lo = 1.0 / 1000.0;
+  c.analysis.fit.f_hi = 0.1 + 0.2;
+  c.analysis.fit.binning = FitBinning::LogBins;
+  c.analysis.fit.bins_per_decade = 7;
+  c.analysis.avalanche.k_a = 0.03;
+  c.analysis.avalanche.k_eq = 0.0;
+  c.analysis.avalanche.mode_window_T = 25.5;
+  c.analysis.avalanche.gamma = 0.6;
+  c.analysis.avalanche.merge_gap = 0.5;
+  c.analysis.avalanche.hysteresis_factor = 0.5;
+  c.analysis.avalanche.sides = LifetimeSides::EachSide;
 
   const std::string text = canonicalJson(c);
   const SpecResult r = parseJobSpec(text);
@@ -172,18 +199,24 @@ TEST(JobSpec, CanonicalRoundTripIsExact) {
   EXPECT_TRUE(sameBits(r.config.scene.walls[1].py, -0.0));
   EXPECT_EQ(r.config.run.seed, c.run.seed);
   EXPECT_EQ(canonicalJson(r.config), text);  // a fixed point
+  EXPECT_TRUE(sameBits(r.config.analysis.fit.f_hi, c.analysis.fit.f_hi));
+  EXPECT_EQ(r.config.analysis.fit.bins_per_decade, 7);
+  EXPECT_EQ(r.config.analysis.avalanche.sides, LifetimeSides::EachSide);
 }
 
 TEST(JobSpec, CanonicalIsCompactSortedAndComplete) {
   const std::string text = canonicalJson(JobConfig{});
   EXPECT_EQ(text.find(' '), std::string::npos);
   EXPECT_EQ(text.find('\n'), std::string::npos);
-  EXPECT_EQ(text.substr(0, 15), R"({"observables":)");  // sorted: observables < run < scene
+  // sorted: analysis < observables < run < scene
+  EXPECT_EQ(text.substr(0, 12), R"({"analysis":)");
   const json j = json::parse(text);
   EXPECT_EQ(j["run"]["seed"].type(), json::value_t::number_unsigned);
   EXPECT_EQ(j["run"]["integrator"], "ab2");
   EXPECT_EQ(j["scene"]["contact"]["k_n"], 1e4);
   EXPECT_TRUE(j["scene"]["walls"].is_array());
+  EXPECT_TRUE(j["analysis"]["fit"]["bins_per_decade"].is_number_integer());
+  EXPECT_EQ(j["analysis"]["fit"]["binning"], "none");
 }
 
 // ---- Bad input.
@@ -241,11 +274,16 @@ TEST(JobSpec, UnknownFieldListsAllowedKeys) {
 }
 
 TEST(JobSpec, UnknownTopLevelKeysAreRejected) {
-  // "analysis" and "name" are not defined yet.
-  const SpecResult r = parseJobSpec(R"({"analysis": {}, "name": "x", "run": {}})");
-  EXPECT_NE(findError(r, "analysis"), nullptr) << describe(r.errors);
+  // "analyses" and "name" are not defined.
+  const SpecResult r = parseJobSpec(R"({"analyses": {}, "name": "x", "run": {}})");
+  EXPECT_NE(findError(r, "analyses"), nullptr) << describe(r.errors);
   EXPECT_NE(findError(r, "name"), nullptr) << describe(r.errors);
   EXPECT_EQ(r.errors.size(), 2u) << describe(r.errors);
+  const SpecResult analysis =
+      parseJobSpec(R"({"analysis": {"spectra": {}, "fit": {"fmin": 1e-3}}})");
+  EXPECT_NE(findError(analysis, "analysis.spectra"), nullptr) << describe(analysis.errors);
+  EXPECT_NE(findError(analysis, "analysis.fit.fmin"), nullptr) << describe(analysis.errors);
+  EXPECT_EQ(analysis.errors.size(), 2u) << describe(analysis.errors);
   const SpecResult wall = parseJobSpec(R"({"scene": {"walls": [{"nz": 1}]}})");
   EXPECT_NE(findError(wall, "scene.walls[0].nz"), nullptr) << describe(wall.errors);
 }
@@ -368,6 +406,148 @@ TEST(JobSpec, NonFiniteValuesAreRejectedByValidate) {
   EXPECT_EQ(got, (std::set<std::string>{"run.duration", "scene.contact.mu", "scene.walls[0].px"}));
 }
 
+// ---- The analysis section.
+
+TEST(JobSpecAnalysis, DefaultsAreThePapers) {
+  const json j = toJson(JobConfig{})["analysis"];
+  EXPECT_EQ(j["enabled"], true);
+  EXPECT_EQ(j["spectrum"]["segment_length"], 1e4);
+  EXPECT_EQ(j["spectrum"]["detrend"], "mean");
+  EXPECT_EQ(j["spectrum"]["window"], "none");
+  EXPECT_EQ(j["fit"]["f_lo"], 5e-4);
+  EXPECT_EQ(j["fit"]["f_hi"], 1e-2);
+  EXPECT_EQ(j["fit"]["binning"], "none");
+  EXPECT_EQ(j["fit"]["bins_per_decade"], 10);
+  EXPECT_EQ(j["avalanche"]["k_a"], 0.05);
+  EXPECT_EQ(j["avalanche"]["k_eq"], 1e-8);
+  EXPECT_EQ(j["avalanche"]["mode_window_T"], 50.0);  // Δt = 50 T, in units of T
+  EXPECT_EQ(j["avalanche"]["gamma"], 0.8);
+  EXPECT_EQ(j["avalanche"]["merge_gap"], 1.0);
+  EXPECT_EQ(j["avalanche"]["hysteresis_factor"], 1.0);
+  EXPECT_EQ(j["avalanche"]["sides"], "either");
+  EXPECT_EQ(j["avalanche"].size(), 7u);
+  // The library is called with the window in time units: 50 T.
+  AvalancheAnalysisConfig a;
+  EXPECT_EQ(a.forFeedInterval(2.0).mode_window, 100.0);
+  EXPECT_EQ(a.forFeedInterval(80.0).mode_window, 4000.0);
+  EXPECT_EQ(a.forFeedInterval(2.0).k_a, AvalancheConfig{}.k_a);
+}
+
+TEST(JobSpecAnalysis, ValuesAndEnumsAreRead) {
+  const SpecResult r = parseJobSpec(R"({"run": {"duration": 2000}, "analysis": {
+      "enabled": false,
+      "spectrum": {"segment_length": 500, "detrend": "linear", "window": "hann"},
+      "fit": {"f_lo": 0.004, "f_hi": 0.1, "binning": "log_bins", "bins_per_decade": 5},
+      "avalanche": {"k_a": 0.1, "k_eq": 0, "mode_window_T": 20, "gamma": 0.6, "merge_gap": 0,
+                    "hysteresis_factor": 0.5, "sides": "each"}}})");
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  const AnalysisConfig& a = r.config.analysis;
+  EXPECT_FALSE(a.enabled);
+  EXPECT_EQ(a.spectrum.segment_length, 500.0);
+  EXPECT_EQ(a.spectrum.detrend, Detrend::Linear);
+  EXPECT_EQ(a.spectrum.window, Window::Hann);
+  EXPECT_EQ(a.fit.f_lo, 0.004);
+  EXPECT_EQ(a.fit.f_hi, 0.1);
+  EXPECT_EQ(a.fit.binning, FitBinning::LogBins);
+  EXPECT_EQ(a.fit.bins_per_decade, 5);
+  EXPECT_EQ(a.avalanche.k_a, 0.1);
+  EXPECT_EQ(a.avalanche.k_eq, 0.0);
+  EXPECT_EQ(a.avalanche.mode_window_T, 20.0);
+  EXPECT_EQ(a.avalanche.gamma, 0.6);
+  EXPECT_EQ(a.avalanche.merge_gap, 0.0);
+  EXPECT_EQ(a.avalanche.hysteresis_factor, 0.5);
+  EXPECT_EQ(a.avalanche.sides, LifetimeSides::EachSide);
+  EXPECT_EQ(parseJobSpec(canonicalJson(r.config)).config.analysis.avalanche.sides,
+            LifetimeSides::EachSide);
+}
+
+TEST(JobSpecAnalysis, BadValuesNameTheirPaths) {
+  const SpecResult r = parseJobSpec(R"({"analysis": {
+      "enabled": 1,
+      "spectrum": {"segment_length": -1, "detrend": "quadratic", "window": "hamming"},
+      "fit": {"f_lo": 0, "binning": "log", "bins_per_decade": 0},
+      "avalanche": {"k_a": 0, "k_eq": -1e-9, "mode_window_T": 0, "gamma": 1,
+                    "merge_gap": -1, "hysteresis_factor": 1.5, "sides": "both"}}})");
+  const std::set<std::string> expected = {
+      "analysis.enabled", "analysis.spectrum.segment_length", "analysis.spectrum.detrend",
+      "analysis.spectrum.window", "analysis.fit.f_lo", "analysis.fit.binning",
+      "analysis.fit.bins_per_decade", "analysis.avalanche.k_a", "analysis.avalanche.k_eq",
+      "analysis.avalanche.mode_window_T", "analysis.avalanche.gamma",
+      "analysis.avalanche.merge_gap", "analysis.avalanche.hysteresis_factor",
+      "analysis.avalanche.sides"};
+  std::set<std::string> got;
+  for (const FieldError& e : r.errors) got.insert(e.path);
+  EXPECT_EQ(got, expected) << describe(r.errors);
+  EXPECT_EQ(findError(r, "analysis.avalanche.gamma")->allowed, "[0.5, 1)");
+  EXPECT_EQ(findError(r, "analysis.avalanche.hysteresis_factor")->allowed, "(0, 1]");
+  EXPECT_NE(findError(r, "analysis.spectrum.detrend")->allowed.find(R"("linear")"),
+            std::string::npos);
+  EXPECT_EQ(findError(r, "analysis.fit.bins_per_decade")->allowed, ">= 1");
+}
+
+TEST(JobSpecAnalysis, BinsPerDecadeIsAnInteger) {
+  for (const char* bad : {"2.5", "10.0", "1e1", "\"10\"", "true", "4294967296", "-4294967296"}) {
+    const SpecResult r =
+        parseJobSpec(std::string(R"({"analysis": {"fit": {"bins_per_decade": )") + bad + "}}}");
+    ASSERT_EQ(r.errors.size(), 1u) << bad << "\n" << describe(r.errors);
+    EXPECT_EQ(r.errors[0].path, "analysis.fit.bins_per_decade") << bad;
+    EXPECT_EQ(r.errors[0].allowed.substr(0, 8), "integer ") << bad;
+  }
+  EXPECT_FALSE(parseJobSpec(R"({"analysis": {"fit": {"bins_per_decade": -3}}})").ok());
+  EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"bins_per_decade": 1}}})").ok());
+}
+
+TEST(JobSpecAnalysis, CrossFieldBounds) {
+  const FieldError* e = nullptr;
+  // The fit range must be ordered, above the lowest frequency 1 / segment_length and at
+  // most the Nyquist frequency 1 / (2 sample_interval) = 5 at the default 0.1.
+  const SpecResult order = parseJobSpec(R"({"analysis": {"fit": {"f_lo": 0.005, "f_hi": 0.004}}})");
+  ASSERT_NE(e = findError(order, "analysis.fit.f_hi"), nullptr) << describe(order.errors);
+  EXPECT_NE(e->allowed.find("analysis.fit.f_lo"), std::string::npos) << e->allowed;
+  const SpecResult nyquist = parseJobSpec(R"({"analysis": {"fit": {"f_hi": 6}}})");
+  ASSERT_NE(e = findError(nyquist, "analysis.fit.f_hi"), nullptr) << describe(nyquist.errors);
+  EXPECT_EQ(e->allowed.substr(0, 11), "(5e-04, 5] ") << e->allowed;
+  EXPECT_NE(e->allowed.find("Nyquist"), std::string::npos);
+  EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"f_hi": 5}}})").ok());
+  const SpecResult low = parseJobSpec(R"({"analysis": {"fit": {"f_lo": 5e-5}}})");
+  ASSERT_NE(e = findError(low, "analysis.fit.f_lo"), nullptr) << describe(low.errors);
+  EXPECT_EQ(e->allowed.substr(0, 9), ">= 1e-04 ") << e->allowed;
+  EXPECT_NE(e->allowed.find("segment_length"), std::string::npos);
+  EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"f_lo": 1e-4}}})").ok());
+
+  // A segment holds at least 2 samples.
+  const SpecResult segment =
+      parseJobSpec(R"({"analysis": {"spectrum": {"segment_length": 0.1}}})");
+  ASSERT_NE(e = findError(segment, "analysis.spectrum.segment_length"), nullptr);
+  EXPECT_EQ(e->allowed.substr(0, 6), ">= 0.2") << e->allowed;
+
+  // Fewer than 3 fit points: (0.0101, 0.0104) holds 0.0102 and 0.0103 only at Δf = 1e-4.
+  const SpecResult few = parseJobSpec(R"({"analysis": {"fit": {"f_lo": 0.0101, "f_hi": 0.0104}}})");
+  ASSERT_NE(e = findError(few, "analysis.fit"), nullptr) << describe(few.errors);
+  EXPECT_NE(e->value.find("holds 2 frequencies"), std::string::npos) << e->value;
+  EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"f_lo": 0.0101, "f_hi": 0.01045}}})").ok());
+  // Binned: (0.005, 0.0062) holds 11 frequencies but spans less than one bin of 0.1 decade.
+  const SpecResult oneBin = parseJobSpec(
+      R"({"analysis": {"fit": {"f_lo": 0.005, "f_hi": 0.0062, "binning": "log_bins"}}})");
+  ASSERT_NE(e = findError(oneBin, "analysis.fit"), nullptr) << describe(oneBin.errors);
+  EXPECT_NE(e->value.find("holds 1 bins"), std::string::npos) << e->value;
+  EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"f_lo": 0.005, "f_hi": 0.0062}}})").ok());
+}
+
+// The bounds that involve the run apply only with the analysis enabled; and a run shorter than
+// one segment is valid (the spectra are then skipped with a note, docs/analysis.md), so short
+// test scenes and the default spec need no analysis settings.
+TEST(JobSpecAnalysis, RunBoundsOnlyWhenEnabledShortRunsValid) {
+  EXPECT_TRUE(parseJobSpec(R"({"run": {"duration": 20}})").ok());
+  EXPECT_TRUE(parseJobSpec(R"({"run": {"duration": 0}})").ok());
+  // Sampled every 100: the Nyquist frequency 0.005 is below the default f_hi = 0.01.
+  const char* coarse = R"({"run": {"sample_interval": 100, "duration": 1000})";
+  EXPECT_FALSE(parseJobSpec(std::string(coarse) + "}").ok());
+  EXPECT_TRUE(parseJobSpec(std::string(coarse) + R"(, "analysis": {"enabled": false}})").ok());
+  // Plain ranges hold either way.
+  EXPECT_FALSE(parseJobSpec(R"({"analysis": {"enabled": false, "avalanche": {"gamma": 0.4}}})").ok());
+}
+
 // ---- Schema against code.
 
 // Leaves of the schema: path -> schema node; array items appear as "path[]".
@@ -423,9 +603,9 @@ TEST(JobSpecSchema, EveryObjectForbidsAdditionalProperties) {
     }
     if (node.contains("items")) stack.push_back({path + "[]", node["items"]});
   }
-  // The spec, scene, contact, effects, feed, pile, a wall, run, observables; update when a
-  // section is added.
-  EXPECT_EQ(objects, 9);
+  // The spec, scene, contact, effects, feed, pile, a wall, run, observables, analysis and its
+  // spectrum, fit, avalanche; update when a section is added.
+  EXPECT_EQ(objects, 13);
 }
 
 TEST(JobSpecSchema, FieldsDefaultsAndUnitsMatchCode) {
@@ -493,7 +673,12 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
         toString(FeedPosition::Excluded)}},
       {"run.integrator",
        {toString(IntegratorKind::AdamsBashforth2), toString(IntegratorKind::VelocityVerlet),
-        toString(IntegratorKind::SymplecticEuler)}}};
+        toString(IntegratorKind::SymplecticEuler)}},
+      {"analysis.spectrum.detrend", {toString(Detrend::Mean), toString(Detrend::Linear)}},
+      {"analysis.spectrum.window", {toString(Window::None), toString(Window::Hann)}},
+      {"analysis.fit.binning", {toString(FitBinning::None), toString(FitBinning::LogBins)}},
+      {"analysis.avalanche.sides",
+       {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
     if (!node.contains("enum")) continue;
@@ -508,7 +693,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 3);
+  EXPECT_EQ(enums, 7);
 }
 
 // The schema's numeric bounds are validate()'s: just outside a bound is an error at that

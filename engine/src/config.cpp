@@ -3,6 +3,7 @@
 // minimum/maximum are kept equal by tests/jobspec_test.cpp.
 #include "sandpile/config.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
@@ -97,7 +98,9 @@ void checkScene(const SceneConfig& s, Checker& check) {
   const ContactParams& c = s.contact;
   check.check("scene.contact.k_n", c.k_n, greaterThan(0.0));
   check.check("scene.contact.eta_n", c.eta_n, atLeast(0.0));
-  check.check("scene.contact.k_t", c.k_t, atLeast(0.0));
+  // The Coulomb cap of the clipped spring is mu|F_n|/k_t: k_t = 0 is no spring at all (for no
+  // friction, effects.friction is "none").
+  check.check("scene.contact.k_t", c.k_t, greaterThan(0.0));
   check.check("scene.contact.mu", c.mu, atLeast(0.0));
 
   const FeedConfig& f = s.feed;
@@ -141,7 +144,8 @@ void checkScene(const SceneConfig& s, Checker& check) {
   check.check("scene.removal_depth", s.removal_depth, greaterThan(0.0));
 }
 
-void checkRun(const RunConfig& r, Checker& check) {
+// Returns whether run.sample_interval is valid (the analysis bounds depend on it).
+bool checkRun(const RunConfig& r, Checker& check) {
   const bool dtOk = check.check("run.dt", r.dt, leftOpen(0.0, 0.1));
   const bool durationOk = check.check("run.duration", r.duration, atLeast(0.0));
   check.check("run.transient", r.transient, atLeast(0.0));
@@ -153,8 +157,98 @@ void checkRun(const RunConfig& r, Checker& check) {
     note += note.empty() ? "(upper bound run.duration" : ", upper bound run.duration";
   }
   if (!note.empty()) note += ")";
-  check.check("run.sample_interval", r.sample_interval, sample, note);
+  const bool sampleOk = check.check("run.sample_interval", r.sample_interval, sample, note);
   check.check("run.skin", r.skin, leftOpen(0.0, 2.0));
+  return sampleOk;
+}
+
+// The fit points fitPowerLaw finds in the open range (f_lo, f_hi) of a spectrum with
+// frequencies k / (L dt_s), k = 1 .. floor(L/2): periodogram points, or non-empty log10 bins
+// (spectrum.h). Mirrors spectrum.cpp, including its relative 1e-9 margin at the bounds.
+// Counting stops at fit.min_points, so it is cheap whatever L.
+int fitPointCount(const PowerLawFitConfig& fit, double samples, double dt_s) {
+  const double df = 1.0 / (samples * dt_s);
+  const double lo = fit.f_lo * (1.0 + 1e-9), hi = fit.f_hi * (1.0 - 1e-9);
+  const double kMax = std::floor(samples / 2);
+  auto binOf = [&](double k) {
+    return std::floor(fit.bins_per_decade * std::log10(k * df / fit.f_lo));
+  };
+  double k = std::max(1.0, std::floor(lo / df));
+  while (!(k * df > lo)) ++k;
+  int points = 0;
+  while (k <= kMax && k * df < hi && points < fit.min_points) {
+    ++points;
+    if (fit.binning == FitBinning::None) {
+      k += 1;
+      continue;
+    }
+    // Jump to the first frequency of a later bin (then correct the round-off of the jump).
+    const double bin = binOf(k);
+    double next = std::max(k + 1, std::ceil(fit.f_lo * std::pow(10.0, (bin + 1) / fit.bins_per_decade) / df));
+    while (next > k + 1 && binOf(next - 1) > bin) --next;
+    while (binOf(next) <= bin) ++next;
+    k = next;
+  }
+  return points;
+}
+
+// The analysis settings. Plain ranges always; the bounds that involve the run (sample interval,
+// Nyquist frequency) only when the analysis is enabled (otherwise nothing uses them) and
+// run.sample_interval is itself valid. A series shorter than one segment is not an error: a
+// job may want only T_a, the modes and f(w), and the default spec (duration 100, segment 1e4)
+// must stay valid; analyseSeries then skips the spectra with a note (docs/analysis.md).
+void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, Checker& check) {
+  const bool runOk = a.enabled && sampleOk;
+  const double dt_s = r.sample_interval;
+
+  const SpectrumConfig& s = a.spectrum;
+  bool segmentOk = false;
+  if (runOk) {
+    segmentOk = check.check("analysis.spectrum.segment_length", s.segment_length,
+                            atLeast(2 * dt_s), "(lower bound 2 * run.sample_interval)");
+  } else {
+    segmentOk = check.check("analysis.spectrum.segment_length", s.segment_length, greaterThan(0.0));
+  }
+
+  const PowerLawFitConfig& f = a.fit;
+  bool loOk = false;
+  if (runOk && segmentOk) {
+    // Below the lowest frequency 1 / segment_length the range holds no periodogram point.
+    loOk = check.check("analysis.fit.f_lo", f.f_lo, atLeast(1.0 / s.segment_length),
+                       "(lower bound 1 / analysis.spectrum.segment_length)");
+  } else {
+    loOk = check.check("analysis.fit.f_lo", f.f_lo, greaterThan(0.0));
+  }
+  Range hiRange = greaterThan(loOk ? f.f_lo : 0.0);
+  std::string hiNote = loOk ? "(lower bound analysis.fit.f_lo" : "";
+  if (runOk) {
+    hiRange.hi = 1.0 / (2 * dt_s);  // Nyquist
+    hiNote += hiNote.empty() ? "(upper bound" : ", upper bound";
+    hiNote += " the Nyquist frequency 1 / (2 run.sample_interval)";
+  }
+  if (!hiNote.empty()) hiNote += ")";
+  const bool hiOk = check.check("analysis.fit.f_hi", f.f_hi, hiRange, hiNote);
+  const bool binsOk = f.bins_per_decade >= 1;
+  if (!binsOk) check.fail("analysis.fit.bins_per_decade", std::to_string(f.bins_per_decade), ">= 1");
+  if (runOk && segmentOk && loOk && hiOk && binsOk) {
+    const double samples = std::round(s.segment_length / dt_s);
+    const int points = fitPointCount(f, samples, dt_s);
+    if (points < f.min_points) {
+      check.fail("analysis.fit",
+                 "(f_lo, f_hi) = (" + formatNumber(f.f_lo) + ", " + formatNumber(f.f_hi) + ") holds " +
+                     std::to_string(points) + (f.binning == FitBinning::None ? " frequencies" : " bins"),
+                 "at least " + std::to_string(f.min_points) +
+                     " fit points; the frequencies are k / analysis.spectrum.segment_length");
+    }
+  }
+
+  const AvalancheAnalysisConfig& v = a.avalanche;
+  check.check("analysis.avalanche.k_a", v.k_a, greaterThan(0.0));
+  check.check("analysis.avalanche.k_eq", v.k_eq, atLeast(0.0));
+  check.check("analysis.avalanche.mode_window_T", v.mode_window_T, greaterThan(0.0));
+  check.check("analysis.avalanche.gamma", v.gamma, {0.5, 1.0, false, true});
+  check.check("analysis.avalanche.merge_gap", v.merge_gap, atLeast(0.0));
+  check.check("analysis.avalanche.hysteresis_factor", v.hysteresis_factor, leftOpen(0.0, 1.0));
 }
 
 }  // namespace
@@ -162,7 +256,8 @@ void checkRun(const RunConfig& r, Checker& check) {
 std::vector<FieldError> validate(const JobConfig& config) {
   Checker check;
   checkScene(config.scene, check);
-  checkRun(config.run, check);
+  const bool sampleOk = checkRun(config.run, check);
+  checkAnalysis(config.analysis, config.run, sampleOk, check);
   return check.take();
 }
 
@@ -179,6 +274,38 @@ const char* toString(IntegratorKind kind) {
     case IntegratorKind::AdamsBashforth2: return "ab2";
     case IntegratorKind::VelocityVerlet: return "velocity_verlet";
     case IntegratorKind::SymplecticEuler: return "symplectic_euler";
+  }
+  return "invalid";
+}
+
+const char* toString(Detrend detrend) {
+  switch (detrend) {
+    case Detrend::Mean: return "mean";
+    case Detrend::Linear: return "linear";
+  }
+  return "invalid";
+}
+
+const char* toString(Window window) {
+  switch (window) {
+    case Window::None: return "none";
+    case Window::Hann: return "hann";
+  }
+  return "invalid";
+}
+
+const char* toString(FitBinning binning) {
+  switch (binning) {
+    case FitBinning::None: return "none";
+    case FitBinning::LogBins: return "log_bins";
+  }
+  return "invalid";
+}
+
+const char* toString(LifetimeSides sides) {
+  switch (sides) {
+    case LifetimeSides::EitherSide: return "either";
+    case LifetimeSides::EachSide: return "each";
   }
   return "invalid";
 }

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "sandpile/analysis_config.h"
+
 namespace sandpile {
 
 // 2D tangential law. ClippedSpring: u_t integrates the slip and |k_t u_t| <= mu|F_n| is
@@ -96,6 +98,7 @@ struct JobConfig {
   SceneConfig scene;
   RunConfig run;
   Observables observables;
+  AnalysisConfig analysis;      // what is computed from the series after the run
 };
 
 // One validation problem, with the field path as the job spec spells it

@@ -1,0 +1,164 @@
+// results.json keys and CSV files of the analysis (analysis_output.h).
+#include "analysis_output.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <optional>
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+
+json number(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+template <class T, class ToJson>
+json optionalJson(const std::optional<T>& value, ToJson toJson) {
+  return value ? toJson(*value) : json(nullptr);
+}
+
+json fitJson(const PowerLawFit& fit) {
+  return {{"value", number(fit.value)},
+          {"stderr", number(fit.std_error)},
+          {"stderr_method", fit.stderr_method},
+          {"regression_stderr", number(fit.regression_std_error)},
+          {"segments_fitted", fit.segments_fitted},
+          {"fit_range", json::array({number(fit.f_lo), number(fit.f_hi)})},
+          {"segments", fit.segments},
+          {"segment_length", number(fit.segment_length)},
+          {"points", fit.points},
+          {"intercept", number(fit.intercept)},
+          {"binning", fit.binning}};
+}
+
+json lifetimeJson(const AvalancheLifetime& lifetime) {
+  return {{"value", number(lifetime.value)},
+          {"stderr", number(lifetime.std_error)},
+          {"count", lifetime.count},
+          {"censored", lifetime.censored},
+          {"definition", lifetime.definition},
+          {"k_a", number(lifetime.k_a)}};
+}
+
+json durationsJson(const ModeDurations& d) {
+  return {{"mean", number(d.mean)}, {"count", d.count}, {"censored", d.censored}};
+}
+
+json modesJson(const ModeStats& m, double feedInterval, double k_eq) {
+  return {{"left", number(m.fraction_left)},
+          {"right", number(m.fraction_right)},
+          {"competitive", number(m.fraction_competitive)},
+          {"durations",
+           {{"left", durationsJson(m.left)},
+            {"right", durationsJson(m.right)},
+            {"competitive", durationsJson(m.competitive)}}},
+          {"window", number(m.mode_window)},
+          {"window_T", number(m.mode_window / feedInterval)},
+          {"window_samples", m.window_samples},
+          {"gamma", number(m.gamma)},
+          {"k_eq", number(k_eq)}};
+}
+
+json sizeJson(const SizeFluctuation& s) {
+  return {{"left", number(s.std_left)},   {"right", number(s.std_right)},
+          {"mean", number(s.mean_std)},   {"mean_N_l", number(s.mean_left)},
+          {"mean_N_r", number(s.mean_right)}, {"samples", s.samples}};
+}
+
+// "%.17g", or nothing for a non-finite value.
+std::string cell(double value) {
+  if (!std::isfinite(value)) return "";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  return buffer;
+}
+
+// One spectrum's three CSV columns at index k, or three empty cells.
+std::string spectrumCells(const Spectrum* s, const PowerLawFit* fit, std::size_t k) {
+  if (s == nullptr) return ",,";
+  const double fitted = fit ? fit->fit_S[k] : NAN;
+  return cell(s->S[k]) + "," + cell(s->S_stderr[k]) + "," + cell(fitted);
+}
+
+}  // namespace
+
+json analysisResults(const JobAnalysis& a) {
+  json alpha = optionalJson(a.alpha, fitJson);
+  if (a.alpha) alpha["leading_nan_dropped"] = a.x_top_leading_nan;
+  json deflickered = optionalJson(a.T_a_deflickered, lifetimeJson);
+  if (a.T_a_deflickered) {
+    deflickered["k_a_low"] = number(a.T_a_deflickered->k_a_low);
+    deflickered["merge_gap"] = number(a.T_a_deflickered->merge_gap);
+    deflickered["hysteresis_factor"] = number(a.avalanche.hysteresis_factor);
+  }
+  const auto& ts = a.time_scales;
+  return {
+      {"alpha", alpha},
+      {"alpha_K", optionalJson(a.alpha_K, fitJson)},
+      {"T_a", optionalJson(a.T_a, lifetimeJson)},
+      {"T_a_deflickered", deflickered},
+      {"f_w", optionalJson(a.f_w, sizeJson)},
+      {"T_s", ts ? number(ts->T_s) : json(nullptr)},
+      {"T_star", ts ? number(ts->T_star) : json(nullptr)},
+      {"Ts_over_Ta", ts ? number(ts->ratio) : json(nullptr)},
+      {"time_scales_definition",
+       "T_s = T f(w), T_star = T_a / f(w), Ts_over_Ta = T_s / T_a, with T = scene.feed.interval, "
+       "f(w) = f_w.mean and T_a the paper's definition (key T_a)"},
+      {"modes", optionalJson(a.modes, [&](const ModeStats& m) {
+         return modesJson(m, a.feed_interval, a.avalanche.k_eq);
+       })},
+      {"analysis_messages", a.messages},
+  };
+}
+
+void writeSpectrumCsv(const JobAnalysis& a, const std::filesystem::path& path) {
+  const Spectrum* x = a.x_top_spectrum ? &*a.x_top_spectrum : nullptr;
+  const Spectrum* K = a.K_spectrum ? &*a.K_spectrum : nullptr;
+  const PowerLawFit* xFit = a.alpha ? &*a.alpha : nullptr;
+  const PowerLawFit* KFit = a.alpha_K ? &*a.alpha_K : nullptr;
+  std::ofstream out(path);
+  out << "# units: f=1/sqrt(d/g) S_x_top=d^2 sqrt(d/g) S_x_top_stderr=d^2 sqrt(d/g) "
+         "S_x_top_fit=d^2 sqrt(d/g) S_K=sqrt(d/g) S_K_stderr=sqrt(d/g) S_K_fit=sqrt(d/g)\n";
+  out << "f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit\n";
+  // Merge the two frequency lists (identical when the segment lengths are); frequencies
+  // within a relative 1e-9 are the same row.
+  const std::size_t nx = x ? x->f.size() : 0, nK = K ? K->f.size() : 0;
+  std::size_t i = 0, j = 0;
+  while (i < nx || j < nK) {
+    const double fx = i < nx ? x->f[i] : INFINITY, fK = j < nK ? K->f[j] : INFINITY;
+    const bool same = std::abs(fx - fK) <= 1e-9 * std::max(fx, fK);
+    const bool takeX = i < nx && (same || fx < fK), takeK = j < nK && (same || fK < fx);
+    out << cell(takeX ? fx : fK) << ',' << (takeX ? spectrumCells(x, xFit, i) : ",,") << ','
+        << (takeK ? spectrumCells(K, KFit, j) : ",,") << '\n';
+    i += takeX;
+    j += takeK;
+  }
+}
+
+void writeModesCsv(const JobAnalysis& a, const std::filesystem::path& path) {
+  std::ofstream out(path);
+  out << "# units: t=sqrt(d/g) K=1 K_prime=1 mode=1\n";
+  out << "t,K,K_prime,mode\n";
+  const std::vector<std::int8_t>& mode = a.modes->mode;
+  for (std::size_t i = 0; i < mode.size(); ++i) {
+    const std::string K = i < a.K.size() ? std::to_string(a.K[i]) : "";
+    out << cell(a.t[i]) << ',' << K << ',' << int{a.K_prime[i]} << ',' << int{mode[i]} << '\n';
+  }
+}
+
+std::vector<std::string> writeAnalysisFiles(const JobAnalysis& a, const std::filesystem::path& dir) {
+  std::vector<std::string> written;
+  if (a.x_top_spectrum || a.K_spectrum) {
+    writeSpectrumCsv(a, dir / "spectrum.csv");
+    written.push_back("spectrum.csv");
+  }
+  if (a.modes) {
+    writeModesCsv(a, dir / "modes.csv");
+    written.push_back("modes.csv");
+  }
+  return written;
+}
+
+}  // namespace sandpile

@@ -1,0 +1,32 @@
+// The analysis' share of a job's output (docs/analysis.md): its keys of results.json and the
+// files spectrum.csv and modes.csv. Non-finite numbers are written as JSON null and as empty
+// CSV cells.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sandpile/analysis.h"
+
+namespace sandpile {
+
+// alpha, alpha_K, T_a, T_a_deflickered, f_w, T_s, T_star, Ts_over_Ta, time_scales_definition,
+// modes, analysis_messages. A part that was not computed is null (analysis_messages says why).
+nlohmann::json analysisResults(const JobAnalysis& analysis);
+
+// Writes dir/spectrum.csv (when a spectrum was computed) and dir/modes.csv (when the modes
+// were); returns the names of the files written.
+std::vector<std::string> writeAnalysisFiles(const JobAnalysis& analysis,
+                                            const std::filesystem::path& dir);
+
+// f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit under a '# units:' line; one
+// row per frequency of either spectrum (the two share their frequencies when they share the
+// segment length); a fit column is empty outside its fit range.
+void writeSpectrumCsv(const JobAnalysis& analysis, const std::filesystem::path& path);
+// t,K,K_prime,mode under a '# units:' line; mode 1 right, -1 left, 0 competitive.
+void writeModesCsv(const JobAnalysis& analysis, const std::filesystem::path& path);
+
+}  // namespace sandpile
