@@ -64,6 +64,13 @@ nlohmann::json toJson(const ContactCalibration& c) {
           {"tangential_growth_rate", c.tangential_growth_rate}};
 }
 
+// 64-bit hashes as hex text: JSON numbers above 2^53 do not survive most readers.
+std::string hex(std::uint64_t v) {
+  char buf[19];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
 int usage() {
   std::cerr << "usage: sandpile-run SPEC.json --out DIR [--pile-cache DIR] [--quiet]\n";
   return 2;
@@ -162,7 +169,7 @@ int main(int argc, char** argv) {
       {"stage_seconds",
        {{"neighbours", st.neighbours}, {"contacts", st.contacts}, {"integrate", st.integrate},
         {"observe", st.observe}, {"feed_remove", st.feed_remove}}},
-      {"state_hash", sim.stateHash()},
+      {"state_hash", hex(sim.stateHash())},
       {"analysis_seconds", analysisSeconds},
       {"analysis_files", analysisFiles},
   };

@@ -34,41 +34,63 @@ class ContactForcesOf final : public ContactForces {
     if constexpr (Tangential::active) std::fill(p.torque.begin(), p.torque.end(), 0.0);
   }
 
-  // Two passes. The first finds the touching pairs among the listed ones (about two in
-  // three in a pile) without branching, since whether a listed pair touches is close to a
-  // coin toss and mispredictions cost more than the arithmetic; it also resets u_t of open
-  // contacts. The second computes the forces of the touching pairs only, in list order, so
-  // the summation order is that of the sorted list.
-  void pairForces(Particles& p, NeighbourList& list) const {
+  // Contact candidates: the pairs of the Verlet list closer than r_i + r_j + margin when they
+  // were selected. They are reselected when the list was rebuilt or some particle has moved
+  // more than margin/2 since, so every touching pair is a candidate; in a pile nine in ten
+  // candidates touch, so the force loop can treat them all alike, without branching (a
+  // candidate out of contact contributes exact zeros, which change no sum, and gets u_t = 0).
+  // Candidates keep the list's order: the summation order is that of the sorted list. They are
+  // derived state: reselecting at any time gives the same forces, so checkpoints omit them.
+  static constexpr double kCandidateMargin = 0.02;  // [d]
+
+  bool candidatesStale(const Particles& p, const NeighbourList& list) const {
+    if (candidatesBuild_ != list.builds() || xRef_.size() != p.size()) return true;
+    return maxSquaredDisplacement(p, xRef_, yRef_) > 0.25 * kCandidateMargin * kCandidateMargin;
+  }
+
+  void selectCandidates(const Particles& p, NeighbourList& list) const {
     const Pair* __restrict pairs = list.pairs().data();
     const std::size_t np = list.pairs().size();
     [[maybe_unused]] double* __restrict hist = list.history().data();
+    const double* __restrict x = p.x.data();
+    const double* __restrict y = p.y.data();
+    const double* __restrict r = p.radius.data();
+    candidates_.resize(np);
+    std::uint32_t* __restrict out = candidates_.data();
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < np; ++k) {
+      const std::uint32_t i = pairs[k].i, j = pairs[k].j;
+      const double dx = x[j] - x[i], dy = y[j] - y[i];
+      const double reach = r[i] + r[j] + kCandidateMargin;
+      const bool near = dx * dx + dy * dy < reach * reach;
+      out[n] = static_cast<std::uint32_t>(k);  // written always, kept by advancing n
+      n += near;
+      // A pair left out does not touch: u_t = 0 (a multiply, so that no branch is generated).
+      if constexpr (Tangential::active) hist[k] *= static_cast<double>(near);
+    }
+    candidates_.resize(n);
+    xRef_ = p.x;
+    yRef_ = p.y;
+    candidatesBuild_ = list.builds();
+  }
+
+  // Forces of all candidates, two at a time in SSE2 lanes and the odd one alone (the same
+  // IEEE operations in both), scattered in list order.
+  void pairForces(Particles& p, NeighbourList& list) const {
+    if (candidatesStale(p, list)) selectCandidates(p, list);
+    const Pair* __restrict pairs = list.pairs().data();
+    [[maybe_unused]] double* __restrict hist = list.history().data();
+    const std::uint32_t* __restrict cand = candidates_.data();
+    const std::size_t nc = candidates_.size();
     const double* __restrict x = p.x.data();
     const double* __restrict y = p.y.data();
     const double* __restrict vx = p.vx.data();
     const double* __restrict vy = p.vy.data();
     [[maybe_unused]] const double* __restrict om = p.omega.data();
     const double* __restrict r = p.radius.data();
-
-    touching_.resize(np);
-    std::uint32_t* __restrict touching = touching_.data();
-    std::size_t nt = 0;
-    for (std::size_t k = 0; k < np; ++k) {
-      const std::uint32_t i = pairs[k].i, j = pairs[k].j;
-      const double dx = x[j] - x[i], dy = y[j] - y[i];
-      const double reach = r[i] + r[j];
-      const bool t = dx * dx + dy * dy < reach * reach;
-      touching[nt] = static_cast<std::uint32_t>(k);
-      nt += t;
-      // Open contact: u_t = 0. A multiply, not a select, so that no branch is generated.
-      if constexpr (Tangential::active) hist[k] *= static_cast<double>(t);
-    }
-
-    // Two contacts at a time in SSE2 lanes, then the odd one alone; the same operations in
-    // both, and the sums are scattered in list order.
     std::size_t c = 0;
-    for (; c + 1 < nt; c += 2) {
-      const std::uint32_t k0 = touching[c], k1 = touching[c + 1];
+    for (; c + 1 < nc; c += 2) {
+      const std::uint32_t k0 = cand[c], k1 = cand[c + 1];
       const std::uint32_t i0 = pairs[k0].i, j0 = pairs[k0].j, i1 = pairs[k1].i, j1 = pairs[k1].j;
       Lanes2 u{0, 0};
       if constexpr (Tangential::active) u = Lanes2{hist[k0], hist[k1]};
@@ -86,8 +108,8 @@ class ContactForcesOf final : public ContactForces {
       scatter(p, i0, j0, f.cx[0], f.cy[0], f.ft[0]);
       scatter(p, i1, j1, f.cx[1], f.cy[1], f.ft[1]);
     }
-    if (c < nt) {
-      const std::uint32_t k = touching[c], i = pairs[k].i, j = pairs[k].j;
+    if (c < nc) {
+      const std::uint32_t k = cand[c], i = pairs[k].i, j = pairs[k].j;
       double u = Tangential::active ? hist[k] : 0.0;
       const PairForce<double> f = resolve<double>(
           {x[j] - x[i], y[j] - y[i], r[i] + r[j], vx[i] - vx[j], vy[i] - vy[j],
@@ -109,17 +131,21 @@ class ContactForcesOf final : public ContactForces {
     T cx, cy, ft;  // force on i (x, y) and the tangential force F_t
   };
 
-  // The contact of one touching pair (or two in lanes): geometry, then the laws.
+  // The contact of one candidate pair (or two in lanes): geometry, then the laws; zero force
+  // and u_t = 0 when it does not touch.
   template <class T>
   PairForce<T> resolve(const PairKinematics<T>& k, T& u_t) const {
-    const T d = sqrtOf(k.dx * k.dx + k.dy * k.dy);
+    const T d2 = k.dx * k.dx + k.dy * k.dy;
+    const T touching = touchingFactor(d2, k.reach * k.reach);  // 1 or 0
+    const T d = sqrtOf(d2);
     const T inv = 1.0 / d;
     ContactGeometryOf<T> g;
     g.nx = k.dx * inv;
     g.ny = k.dy * inv;
     g.overlap = k.reach - d;
     g.vn = g.nx * k.dvx + g.ny * k.dvy;
-    const T fn = model_.normal.force(g);
+    const T fn = model_.normal.force(g) * touching;
+    if constexpr (Tangential::active) u_t *= touching;
     PairForce<T> f{fn * g.nx, fn * g.ny, T{}};
     if constexpr (Tangential::active) {
       g.vt = -g.ny * k.dvx + g.nx * k.dvy + k.spin;
@@ -173,7 +199,9 @@ class ContactForcesOf final : public ContactForces {
 
   ContactModel<Normal, Tangential> model_;
   bool gravity_;
-  mutable std::vector<std::uint32_t> touching_;  // scratch: indices of touching pairs
+  mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates
+  mutable std::vector<double> xRef_, yRef_;        // positions when they were selected
+  mutable std::uint64_t candidatesBuild_ = ~0ULL;  // the list build they were selected from
 };
 
 template <class Normal>

@@ -26,46 +26,35 @@ class AdamsBashforth2 final : public Integrator {
   }
   void beforeForces(Particles&) const override {}
   void afterForces(Particles& p) const override {
-    const double h = dt_, c1 = 1.5 * h, c0 = 0.5 * h;
-    const std::size_t n = p.size();
-    double* __restrict x = p.x.data();
-    double* __restrict y = p.y.data();
-    double* __restrict vx = p.vx.data();
-    double* __restrict vy = p.vy.data();
-    double* __restrict vxp = p.vx_prev.data();
-    double* __restrict vyp = p.vy_prev.data();
-    double* __restrict axp = p.ax_prev.data();
-    double* __restrict ayp = p.ay_prev.data();
-    const double* __restrict fx = p.fx.data();
-    const double* __restrict fy = p.fy.data();
-    const double* __restrict im = p.inv_mass.data();
-    for (std::size_t i = p.fixed; i < n; ++i) {
-      const double ax = fx[i] * im[i], ay = fy[i] * im[i];
-      x[i] += c1 * vx[i] - c0 * vxp[i];
-      y[i] += c1 * vy[i] - c0 * vyp[i];
-      vxp[i] = vx[i];
-      vyp[i] = vy[i];
-      vx[i] += c1 * ax - c0 * axp[i];
-      vy[i] += c1 * ay - c0 * ayp[i];
-      axp[i] = ax;
-      ayp[i] = ay;
-    }
-    if constexpr (Rotation) {
-      double* __restrict w = p.omega.data();
-      double* __restrict wp = p.omega_prev.data();
-      double* __restrict alp = p.alpha_prev.data();
-      const double* __restrict tq = p.torque.data();
-      const double* __restrict ii = p.inv_inertia.data();
-      for (std::size_t i = p.fixed; i < n; ++i) {
-        const double al = tq[i] * ii[i];
-        wp[i] = w[i];
-        w[i] += c1 * al - c0 * alp[i];
-        alp[i] = al;
-      }
-    }
+    const double c1 = 1.5 * dt_, c0 = 0.5 * dt_;
+    const std::size_t from = p.fixed, to = p.size();
+    stepCoordinate(from, to, c1, c0, p.x.data(), p.vx.data(), p.vx_prev.data(), p.ax_prev.data(),
+                   p.fx.data(), p.inv_mass.data());
+    stepCoordinate(from, to, c1, c0, p.y.data(), p.vy.data(), p.vy_prev.data(), p.ay_prev.data(),
+                   p.fy.data(), p.inv_mass.data());
+    if constexpr (Rotation)
+      stepCoordinate(from, to, c1, c0, nullptr, p.omega.data(), p.omega_prev.data(),
+                     p.alpha_prev.data(), p.torque.data(), p.inv_inertia.data());
   }
 
  private:
+  // One coordinate q with velocity v and force f: q += dt(3/2 v - 1/2 v_prev),
+  // v += dt(3/2 a - 1/2 a_prev), a = f inv_m (no q for the rotation: its angle is not kept).
+  // Restrict parameters, so that the loop vectorises without run-time alias checks.
+  static void stepCoordinate(std::size_t from, std::size_t to, double c1, double c0,
+                             double* __restrict q, double* __restrict v, double* __restrict vPrev,
+                             double* __restrict aPrev, const double* __restrict f,
+                             const double* __restrict invM) {
+    if (q)
+      for (std::size_t i = from; i < to; ++i) q[i] += c1 * v[i] - c0 * vPrev[i];
+    for (std::size_t i = from; i < to; ++i) {
+      const double a = f[i] * invM[i];
+      vPrev[i] = v[i];
+      v[i] += c1 * a - c0 * aPrev[i];
+      aPrev[i] = a;
+    }
+  }
+
   double dt_;
 };
 

@@ -40,12 +40,7 @@ void CellList::build(const Particles& p, double cell_size) {
 
 bool NeighbourList::needsRebuild(const Particles& p) const {
   if (!valid_ || x_ref_.size() != p.size()) return true;
-  const double limit = 0.25 * skin_ * skin_;
-  for (std::size_t i = p.fixed; i < p.size(); ++i) {
-    const double dx = p.x[i] - x_ref_[i], dy = p.y[i] - y_ref_[i];
-    if (dx * dx + dy * dy > limit) return true;
-  }
-  return false;
+  return maxSquaredDisplacement(p, x_ref_, y_ref_) > 0.25 * skin_ * skin_;
 }
 
 void NeighbourList::rebuild(const Particles& p) {

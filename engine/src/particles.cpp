@@ -1,7 +1,10 @@
 #include "sandpile/particles.h"
 
 #include <cstdint>
+#include <cstring>
 #include <limits>
+
+#include "sandpile/lanes.h"
 
 namespace sandpile {
 
@@ -47,6 +50,36 @@ std::vector<std::uint32_t> Particles::compact(const std::vector<std::uint8_t>& k
   id.resize(o);
   fixed = newFixed;
   return map;
+}
+
+namespace {
+Lanes2 load2(const double* p) {
+  Lanes2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+}  // namespace
+
+// Two lanes by hand: the compiler does not vectorise a floating-point max on its own.
+double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_ref,
+                              const std::vector<double>& y_ref) {
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict xr = x_ref.data();
+  const double* __restrict yr = y_ref.data();
+  const std::size_t n = p.size();
+  std::size_t i = p.fixed;
+  Lanes2 worst{0.0, 0.0};
+  for (; i + 1 < n; i += 2) {
+    const Lanes2 dx = load2(x + i) - load2(xr + i), dy = load2(y + i) - load2(yr + i);
+    worst = maxOf(worst, dx * dx + dy * dy);
+  }
+  double m = maxOf(worst[0], worst[1]);
+  for (; i < n; ++i) {
+    const double dx = x[i] - xr[i], dy = y[i] - yr[i];
+    m = maxOf(m, dx * dx + dy * dy);
+  }
+  return m;
 }
 
 void Particles::serialize(ByteWriter& w) const {

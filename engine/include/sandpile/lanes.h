@@ -25,4 +25,10 @@ inline Lanes2 absOf(Lanes2 a) {
 }
 inline Lanes2 sqrtOf(Lanes2 a) { return _mm_sqrt_pd(a); }
 
+// 1 where d2 < reach2, else 0, without branching.
+inline double touchingFactor(double d2, double reach2) { return d2 < reach2 ? 1.0 : 0.0; }
+inline Lanes2 touchingFactor(Lanes2 d2, Lanes2 reach2) {
+  return d2 < reach2 ? Lanes2{1.0, 1.0} : Lanes2{0.0, 0.0};
+}
+
 }  // namespace sandpile

@@ -48,4 +48,9 @@ struct Particles {
   }
 };
 
+// Largest squared displacement of the mobile particles from reference positions of the same
+// particles (for the neighbour-list skin criterion); 0 when there are none.
+double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_ref,
+                              const std::vector<double>& y_ref);
+
 }  // namespace sandpile
