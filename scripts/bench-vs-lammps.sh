@@ -1,35 +1,49 @@
 #!/usr/bin/env bash
 # Side-by-side speed of sandpile and LAMMPS (gran/hooke/history) on settled 2D piles, one
-# core each, in one run, using the LAMMPS inputs in ../shared/peer/lammps. Prints both
-# figures and their ratio. Installs Debian's lammps package if it is missing.
-#   bash scripts/bench-vs-lammps.sh [STEPS]       (default 100000 LAMMPS steps)
+# core each, in one run, using the LAMMPS inputs in ../shared/peer/lammps. The two codes are
+# run in turn, ROUNDS times per table width, so that a slow spell of a shared machine hits
+# both; the medians and their ratio are printed. Installs Debian's lammps if it is missing.
+#   bash scripts/bench-vs-lammps.sh [LAMMPS_STEPS] [ROUNDS]     (defaults 50000, 3)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-steps=${1:-100000}
+steps=${1:-50000}
+rounds=${2:-3}
 peer=${PEER_DIR:-../shared/peer/lammps}
 command -v lmp >/dev/null || { export DEBIAN_FRONTEND=noninteractive; apt-get update -qq; apt-get install -y -qq lammps; }
-[ -x build/bin/sandpile-bench ] || bash scripts/install-deps.sh
-[ -x build/bin/sandpile-bench ] || { cmake -S . -B build -DCMAKE_BUILD_TYPE=Release; cmake --build build -j"$(nproc)"; }
+if [ ! -x build/bin/sandpile-bench ]; then
+  bash scripts/install-deps.sh
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+  cmake --build build -j"$(nproc)"
+fi
 work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
 cp "$peer"/*.lmp "$work"/
-declare -A lammps
+out="$work/rates.txt"
 for w in 80 160; do
-  ( cd "$work" && [ -f pile2d_w$w.restart ] || lmp -in in.pile2d_build.lmp -var w $w -log none > build$w.out )
-  ( cd "$work" && lmp -in in.pile2d_time.lmp -var w $w -var nsteps "$steps" -var model hooke -log none > time$w.out )
-  atoms=$(grep -oP 'Loop time of \S+ on 1 procs for \d+ steps with \K\d+' "$work/time$w.out" | tail -1)
-  secs=$(grep -oP 'Loop time of \K\S+' "$work/time$w.out" | tail -1)
-  lammps[$w]=$(python3 -c "print($atoms*$steps/$secs)")
-  echo "lammps gran/hooke/history w=$w: atoms=$atoms steps=$steps loop=${secs}s -> ${lammps[$w]} particle-steps/s"
+  (cd "$work" && lmp -in in.pile2d_build.lmp -var w $w -log none > build$w.out)
+  for r in $(seq "$rounds"); do
+    (cd "$work" && lmp -in in.pile2d_time.lmp -var w $w -var nsteps "$steps" -var model hooke -log none > time$w.out)
+    line=$(grep -P 'Loop time of \S+ on 1 procs for \d+ steps with \d+ atoms' "$work/time$w.out" | tail -1)
+    echo "lammps w$w $(echo "$line" | awk '{print $12 * $9 / $4, $12}')" >> "$out"
+    build/bin/sandpile-bench --json --scene "w${w}_settled" --steps 20000 --repeats 3 |
+      python3 -c "import json,sys; d=json.load(sys.stdin)['scenes']['w${w}_settled']; print('sandpile w$w', d['median'], d['particles'])" >> "$out"
+    tail -2 "$out"
+  done
 done
-json=$(build/bin/sandpile-bench --json --steps 20000 --repeats 5)
-echo "sandpile-bench: $json"
-python3 - "$json" "${lammps[80]}" "${lammps[160]}" <<'PY'
-import json, sys
-b = json.loads(sys.argv[1])["particle_steps_per_second"]
-l80, l160 = float(sys.argv[2]), float(sys.argv[3])
-print(f"ratio w=80 settled:  {b['w80_settled'] / l80:.2f}  ({b['w80_settled']:.3g} vs {l80:.3g})")
-print(f"ratio w=160 settled: {b['w160_settled'] / l160:.2f}  ({b['w160_settled']:.3g} vs {l160:.3g})")
-print(f"w=80 fed T=2 vs LAMMPS settled w=80: {b['w80_fed_T2'] / l80:.2f}")
-print(f"frictionless / frictional (w=80): {b['w80_settled_frictionless'] / b['w80_settled']:.2f}")
+build/bin/sandpile-bench --json --scene w80_fed_T2 --scene w80_settled_frictionless --scene w80_settled --steps 20000 --repeats 3 > "$work/extra.json"
+python3 - "$out" "$work/extra.json" <<'PY'
+import json, statistics, sys
+rates = {}
+for line in open(sys.argv[1]):
+    code, scene, rate, n = line.split()
+    rates.setdefault((code, scene), []).append((float(rate), float(n)))
+for w in ("w80", "w160"):
+    l = statistics.median(r for r, _ in rates[("lammps", w)])
+    s = statistics.median(r for r, _ in rates[("sandpile", w)])
+    print(f"{w} settled: LAMMPS {l:.3g} ({rates[('lammps', w)][0][1]:.0f} atoms), "
+          f"sandpile {s:.3g} ({rates[('sandpile', w)][0][1]:.0f} particles), ratio {s / l:.2f}")
+e = json.load(open(sys.argv[2]))["particle_steps_per_second"]
+l80 = statistics.median(r for r, _ in rates[("lammps", "w80")])
+print(f"w80 fed T=2: sandpile {e['w80_fed_T2']:.3g}, {e['w80_fed_T2'] / l80:.2f} x LAMMPS settled w80")
+print(f"w80 frictionless / frictional: {e['w80_settled_frictionless'] / e['w80_settled']:.2f}")
 PY
-rm -rf "$work"

@@ -6,6 +6,7 @@
 
 #include "jobspec.h"
 #include "sandpile/calibration.h"
+#include "sandpile/contact_forces.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/rng.h"
 #include "sandpile/simulation.h"
@@ -254,4 +255,35 @@ TEST(Scene, FeedingAndRemoval) {
   EXPECT_GE(minGapAtSpawn, 0.0);
   for (std::size_t i = sim.particles().fixed; i < sim.particles().size(); ++i)
     EXPECT_GE(sim.particles().y[i], -c.scene.removal_depth);
+}
+
+// The contact stage gives the same bits in four AVX lanes (where the CPU has them) as in two
+// SSE2 lanes: results do not depend on the CPU. Compared on a settled pile and on a heap
+// collapsing (many contacts opening, closing and slipping).
+TEST(Contact, LaneWidthsGiveIdenticalBits) {
+  for (double settle : {150.0, 0.0}) {
+    JobConfig c = spec(R"({"scene": {"table_width": 30, "effects": {"feeding": false}}})");
+    c.scene.pile.settle_time = settle;
+    SimulationState s = buildInitialPile(c);
+    Simulation sim(c, s);
+    sim.run(300);  // some motion, some contact history
+    SimulationState a = sim.state(), b = sim.state();
+    auto wide = makeContactForces(c.scene, c.run.dt, ContactLanes::Widest);
+    auto narrow = makeContactForces(c.scene, c.run.dt, ContactLanes::AtMostTwo);
+    for (int step = 0; step < 50; ++step) {
+      wide->compute(a.particles, a.neighbours, c.scene.walls, a.wall_history);
+      narrow->compute(b.particles, b.neighbours, c.scene.walls, b.wall_history);
+      ASSERT_EQ(a.particles.fx, b.particles.fx) << settle;
+      ASSERT_EQ(a.particles.fy, b.particles.fy) << settle;
+      ASSERT_EQ(a.particles.torque, b.particles.torque) << settle;
+      ASSERT_EQ(a.neighbours.history(), b.neighbours.history()) << settle;
+      for (auto* q : {&a.particles, &b.particles})  // move on, identically
+        for (std::size_t i = q->fixed; i < q->size(); ++i) {
+          q->vx[i] += 1e-3 * q->fx[i] * q->inv_mass[i];
+          q->vy[i] += 1e-3 * q->fy[i] * q->inv_mass[i];
+          q->x[i] += 1e-3 * q->vx[i];
+          q->y[i] += 1e-3 * q->vy[i];
+        }
+    }
+  }
 }

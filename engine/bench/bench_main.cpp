@@ -3,6 +3,7 @@
 // with the time per stage. Prints medians over repeats; --json prints one JSON object.
 //
 //   sandpile-bench [--steps N] [--repeats R] [--pile-cache DIR] [--json] [--quick]
+//                  [--scene NAME]...   (only the named scenes)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -93,6 +94,7 @@ int main(int argc, char** argv) {
   int repeats = 5;
   bool json = false, quick = false;
   std::string cacheDir = "var/piles";
+  std::vector<std::string> only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--steps" && i + 1 < argc) steps = std::stoull(argv[++i]);
@@ -100,8 +102,11 @@ int main(int argc, char** argv) {
     else if (a == "--pile-cache" && i + 1 < argc) cacheDir = argv[++i];
     else if (a == "--json") json = true;
     else if (a == "--quick") quick = true;
+    else if (a == "--scene" && i + 1 < argc) only.push_back(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: sandpile-bench [--steps N] [--repeats R] [--pile-cache DIR] [--json] [--quick]\n");
+      std::fprintf(stderr,
+                   "usage: sandpile-bench [--steps N] [--repeats R] [--pile-cache DIR] [--json] "
+                   "[--quick] [--scene NAME]...\n");
       return 2;
     }
   }
@@ -112,6 +117,10 @@ int main(int argc, char** argv) {
       {"w80_fed_T2", 80, true, 2, FrictionLaw::ClippedSpring, true},
   };
   if (quick) scenes.resize(2);
+  if (!only.empty())
+    std::erase_if(scenes, [&](const Scene& s) {
+      return std::find(only.begin(), only.end(), s.name) == only.end();
+    });
   const PileCache cache(cacheDir);
   std::vector<Measurement> ms;
   for (const Scene& s : scenes) {
@@ -146,7 +155,7 @@ int main(int argc, char** argv) {
                 m.rebuilds_per_1000, 1e6 * t.neighbours, 1e6 * t.contacts, 1e6 * t.integrate,
                 1e6 * t.observe, 1e6 * t.feed_remove);
   }
-  if (ms.size() >= 2)
+  if (ms.size() >= 2 && ms[0].name == "w80_settled" && ms[1].name == "w80_settled_frictionless")
     std::printf("frictionless / frictional speed (w80): %.3f\n", ms[1].median_rate / ms[0].median_rate);
   return 0;
 }

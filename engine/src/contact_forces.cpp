@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "sandpile/contact_law.h"
 
@@ -11,8 +12,8 @@ namespace {
 template <class Normal, class Tangential>
 class ContactForcesOf final : public ContactForces {
  public:
-  ContactForcesOf(ContactModel<Normal, Tangential> model, bool gravity)
-      : model_(model), gravity_(gravity) {}
+  ContactForcesOf(ContactModel<Normal, Tangential> model, bool gravity, bool avx)
+      : model_(model), gravity_(gravity), avx_(avx) {}
 
   int historyWidth() const override { return Tangential::history_width; }
 
@@ -74,50 +75,73 @@ class ContactForcesOf final : public ContactForces {
     candidatesBuild_ = list.builds();
   }
 
-  // Forces of all candidates, two at a time in SSE2 lanes and the odd one alone (the same
-  // IEEE operations in both), scattered in list order.
+  // Forces of all candidates: four at a time in AVX lanes where the CPU has them, then two in
+  // SSE2 lanes, then one alone. Every width performs the same IEEE operations on each contact
+  // (no FMA), so the results do not depend on the CPU; the sums are scattered in list order.
   void pairForces(Particles& p, NeighbourList& list) const {
     if (candidatesStale(p, list)) selectCandidates(p, list);
+    const std::size_t nc = candidates_.size();
+    std::size_t c = 0;
+    if (avx_) c = contactsAvx(p, list, c, nc);
+    c = contacts<Lanes2>(p, list, c, nc, std::make_index_sequence<2>{});
+    contacts<double>(p, list, c, nc, std::make_index_sequence<1>{});
+  }
+
+  [[gnu::target("avx")]] std::size_t contactsAvx(Particles& p, NeighbourList& list,
+                                                 std::size_t c, std::size_t end) const {
+    return contacts<Lanes4>(p, list, c, end, std::make_index_sequence<4>{});
+  }
+
+  // Candidates [c, end) in groups of W = sizeof...(L) lanes of type V; returns where it
+  // stopped (end rounded down to a group).
+  template <class V, std::size_t... L>
+  [[gnu::always_inline]] inline std::size_t contacts(Particles& p, NeighbourList& list,
+                                                     std::size_t c, std::size_t end,
+                                                     std::index_sequence<L...>) const {
+    constexpr std::size_t W = sizeof...(L);
+    // A local copy of the laws: the compiler then knows the force stores below cannot change
+    // their parameters, and keeps them in registers instead of reloading them per contact.
+    const ContactModel<Normal, Tangential> model = model_;
     const Pair* __restrict pairs = list.pairs().data();
     [[maybe_unused]] double* __restrict hist = list.history().data();
     const std::uint32_t* __restrict cand = candidates_.data();
-    const std::size_t nc = candidates_.size();
     const double* __restrict x = p.x.data();
     const double* __restrict y = p.y.data();
     const double* __restrict vx = p.vx.data();
     const double* __restrict vy = p.vy.data();
     [[maybe_unused]] const double* __restrict om = p.omega.data();
     const double* __restrict r = p.radius.data();
-    std::size_t c = 0;
-    for (; c + 1 < nc; c += 2) {
-      const std::uint32_t k0 = cand[c], k1 = cand[c + 1];
-      const std::uint32_t i0 = pairs[k0].i, j0 = pairs[k0].j, i1 = pairs[k1].i, j1 = pairs[k1].j;
-      Lanes2 u{0, 0};
-      if constexpr (Tangential::active) u = Lanes2{hist[k0], hist[k1]};
-      const PairForce<Lanes2> f = resolve<Lanes2>(
-          {Lanes2{x[j0] - x[i0], x[j1] - x[i1]}, Lanes2{y[j0] - y[i0], y[j1] - y[i1]},
-           Lanes2{r[i0] + r[j0], r[i1] + r[j1]}, Lanes2{vx[i0] - vx[j0], vx[i1] - vx[j1]},
-           Lanes2{vy[i0] - vy[j0], vy[i1] - vy[j1]},
-           Tangential::active ? Lanes2{r[i0] * om[i0] + r[j0] * om[j0], r[i1] * om[i1] + r[j1] * om[j1]}
-                              : Lanes2{0, 0}},
+    double* __restrict fx = p.fx.data();
+    double* __restrict fy = p.fy.data();
+    [[maybe_unused]] double* __restrict tq = p.torque.data();
+    for (; c + W <= end; c += W) {
+      const std::uint32_t k[W] = {cand[c + L]...};
+      const std::uint32_t i[W] = {pairs[k[L]].i...};
+      const std::uint32_t j[W] = {pairs[k[L]].j...};
+      V u{};
+      if constexpr (Tangential::active) u = V{hist[k[L]]...};
+      const PairForce<V> f = resolve<V>(
+          model,
+          {V{(x[j[L]] - x[i[L]])...}, V{(y[j[L]] - y[i[L]])...}, V{(r[i[L]] + r[j[L]])...},
+           V{(vx[i[L]] - vx[j[L]])...}, V{(vy[i[L]] - vy[j[L]])...},
+           Tangential::active ? V{(r[i[L]] * om[i[L]] + r[j[L]] * om[j[L]])...} : V{}},
           u);
-      if constexpr (Tangential::active) {
-        hist[k0] = u[0];
-        hist[k1] = u[1];
+      for (std::size_t l = 0; l < W; ++l) {
+        // Newton's third law: i gets the force, j its opposite; both get the torque r F_t.
+        const double cx = laneOf(f.cx, l), cy = laneOf(f.cy, l);
+        fx[i[l]] += cx;
+        fy[i[l]] += cy;
+        fx[j[l]] -= cx;
+        fy[j[l]] -= cy;
+        if constexpr (Tangential::active) {
+          hist[k[l]] = laneOf(u, l);
+          const double ft = laneOf(f.ft, l);
+          tq[i[l]] += r[i[l]] * ft;
+          tq[j[l]] += r[j[l]] * ft;
+        }
       }
-      scatter(p, i0, j0, f.cx[0], f.cy[0], f.ft[0]);
-      scatter(p, i1, j1, f.cx[1], f.cy[1], f.ft[1]);
     }
-    if (c < nc) {
-      const std::uint32_t k = cand[c], i = pairs[k].i, j = pairs[k].j;
-      double u = Tangential::active ? hist[k] : 0.0;
-      const PairForce<double> f = resolve<double>(
-          {x[j] - x[i], y[j] - y[i], r[i] + r[j], vx[i] - vx[j], vy[i] - vy[j],
-           Tangential::active ? r[i] * om[i] + r[j] * om[j] : 0.0},
-          u);
-      if constexpr (Tangential::active) hist[k] = u;
-      scatter(p, i, j, f.cx, f.cy, f.ft);
-    }
+    return c;
   }
 
   // Relative position and velocity of a touching pair (j relative to i for the position,
@@ -134,7 +158,8 @@ class ContactForcesOf final : public ContactForces {
   // The contact of one candidate pair (or two in lanes): geometry, then the laws; zero force
   // and u_t = 0 when it does not touch.
   template <class T>
-  PairForce<T> resolve(const PairKinematics<T>& k, T& u_t) const {
+  [[gnu::always_inline]] static PairForce<T> resolve(const ContactModel<Normal, Tangential>& model,
+                              const PairKinematics<T>& k, T& u_t) {
     const T d2 = k.dx * k.dx + k.dy * k.dy;
     const T touching = touchingFactor(d2, k.reach * k.reach);  // 1 or 0
     const T d = sqrtOf(d2);
@@ -144,29 +169,16 @@ class ContactForcesOf final : public ContactForces {
     g.ny = k.dy * inv;
     g.overlap = k.reach - d;
     g.vn = g.nx * k.dvx + g.ny * k.dvy;
-    const T fn = model_.normal.force(g) * touching;
+    const T fn = model.normal.force(g) * touching;
     if constexpr (Tangential::active) u_t *= touching;
     PairForce<T> f{fn * g.nx, fn * g.ny, T{}};
     if constexpr (Tangential::active) {
       g.vt = -g.ny * k.dvx + g.nx * k.dvy + k.spin;
-      f.ft = model_.tangential.force(g, fn, u_t);
+      f.ft = model.tangential.force(g, fn, u_t);
       f.cx -= f.ft * g.ny;
       f.cy += f.ft * g.nx;
     }
     return f;
-  }
-
-  // Newton's third law: i gets the force, j its opposite; both get the torque r F_t.
-  static void scatter(Particles& p, std::uint32_t i, std::uint32_t j, double cx, double cy,
-                      [[maybe_unused]] double ft) {
-    p.fx[i] += cx;
-    p.fy[i] += cy;
-    p.fx[j] -= cx;
-    p.fy[j] -= cy;
-    if constexpr (Tangential::active) {
-      p.torque[i] += p.radius[i] * ft;
-      p.torque[j] += p.radius[j] * ft;
-    }
   }
 
   // A wall is an immovable body: the normal from particle i to the wall is -wall.normal.
@@ -199,33 +211,37 @@ class ContactForcesOf final : public ContactForces {
 
   ContactModel<Normal, Tangential> model_;
   bool gravity_;
+  bool avx_;  // four lanes where the CPU has AVX: the same bits, sooner
   mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates
   mutable std::vector<double> xRef_, yRef_;        // positions when they were selected
   mutable std::uint64_t candidatesBuild_ = ~0ULL;  // the list build they were selected from
 };
 
 template <class Normal>
-std::unique_ptr<ContactForces> withTangential(Normal normal, const SceneConfig& s, double dt) {
+std::unique_ptr<ContactForces> withTangential(Normal normal, const SceneConfig& s, double dt,
+                                              bool avx) {
   const bool g = s.effects.gravity;
   switch (s.effects.friction) {
     case FrictionLaw::None:
       return std::make_unique<ContactForcesOf<Normal, Frictionless>>(
-          ContactModel<Normal, Frictionless>{normal, {}}, g);
+          ContactModel<Normal, Frictionless>{normal, {}}, g, avx);
     case FrictionLaw::ClippedSpring:
       return std::make_unique<ContactForcesOf<Normal, ClippedCoulombSpring>>(
           ContactModel<Normal, ClippedCoulombSpring>{
               normal, {s.contact.k_t, s.contact.mu, dt}},
-          g);
+          g, avx);
   }
   return nullptr;
 }
 
 }  // namespace
 
-std::unique_ptr<ContactForces> makeContactForces(const SceneConfig& s, double dt) {
+std::unique_ptr<ContactForces> makeContactForces(const SceneConfig& s, double dt,
+                                                 ContactLanes lanes) {
+  const bool avx = lanes == ContactLanes::Widest && __builtin_cpu_supports("avx");
   if (s.effects.normal_damping)
-    return withTangential(LinearSpringDashpot{s.contact.k_n, s.contact.eta_n}, s, dt);
-  return withTangential(LinearSpring{s.contact.k_n}, s, dt);
+    return withTangential(LinearSpringDashpot{s.contact.k_n, s.contact.eta_n}, s, dt, avx);
+  return withTangential(LinearSpring{s.contact.k_n}, s, dt, avx);
 }
 
 }  // namespace sandpile

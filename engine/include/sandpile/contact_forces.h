@@ -24,6 +24,11 @@ class ContactForces {
   virtual int historyWidth() const = 0;
 };
 
-std::unique_ptr<ContactForces> makeContactForces(const SceneConfig& scene, double dt);
+// Lanes: the widest the CPU has (four with AVX, else two), or at most two. Both give the same
+// bits (tested); the choice only exists so that a test can compare them.
+enum class ContactLanes { Widest, AtMostTwo };
+
+std::unique_ptr<ContactForces> makeContactForces(const SceneConfig& scene, double dt,
+                                                 ContactLanes lanes = ContactLanes::Widest);
 
 }  // namespace sandpile

@@ -1,9 +1,11 @@
-// Arithmetic on one double or on two doubles at once (SSE2 lanes), with the same IEEE
+// Arithmetic on one double or on two or four doubles at once (SSE2, AVX lanes), with the same IEEE
 // operations in both, so that a contact computed in a lane gives the same bits as the same
 // contact computed alone. Contact laws are written once over T = double or Lanes2.
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <cstddef>
 #include <cstdint>
 
 #include <emmintrin.h>
@@ -30,5 +32,32 @@ inline double touchingFactor(double d2, double reach2) { return d2 < reach2 ? 1.
 inline Lanes2 touchingFactor(Lanes2 d2, Lanes2 reach2) {
   return d2 < reach2 ? Lanes2{1.0, 1.0} : Lanes2{0.0, 0.0};
 }
+
+// Four lanes (AVX): only for code compiled for the "avx" target, run where the CPU has it;
+// always inlined into it, so no four-lane value crosses a call compiled without AVX and the
+// ABI note GCC gives for such values is moot.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+using Lanes4 = double __attribute__((vector_size(32)));
+using Lanes4Mask = std::int64_t __attribute__((vector_size(32)));
+[[gnu::always_inline]] inline Lanes4 minOf(Lanes4 a, Lanes4 b) { return a < b ? a : b; }
+[[gnu::always_inline]] inline Lanes4 maxOf(Lanes4 a, Lanes4 b) { return a > b ? a : b; }
+[[gnu::always_inline]] inline Lanes4 absOf(Lanes4 a) {
+  return reinterpret_cast<Lanes4>(reinterpret_cast<Lanes4Mask>(a) & 0x7fffffffffffffffLL);
+}
+// Two SSE2 square roots of the halves: no target-specific intrinsic, so it inlines anywhere.
+[[gnu::always_inline]] inline Lanes4 sqrtOf(Lanes4 a) {
+  const Lanes2 lo = _mm_sqrt_pd(Lanes2{a[0], a[1]}), hi = _mm_sqrt_pd(Lanes2{a[2], a[3]});
+  return Lanes4{lo[0], lo[1], hi[0], hi[1]};
+}
+[[gnu::always_inline]] inline Lanes4 touchingFactor(Lanes4 d2, Lanes4 reach2) {
+  return d2 < reach2 ? Lanes4{1.0, 1.0, 1.0, 1.0} : Lanes4{0.0, 0.0, 0.0, 0.0};
+}
+
+// Lane access, so that code over lanes also compiles for one double.
+inline double laneOf(double v, std::size_t) { return v; }
+inline double laneOf(Lanes2 v, std::size_t l) { return v[l]; }
+[[gnu::always_inline]] inline double laneOf(Lanes4 v, std::size_t l) { return v[l]; }
+#pragma GCC diagnostic pop
 
 }  // namespace sandpile
