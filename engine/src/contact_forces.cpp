@@ -37,12 +37,15 @@ class ContactForcesOf final : public ContactForces {
 
   // Contact candidates: the pairs of the Verlet list closer than r_i + r_j + margin when they
   // were selected. They are reselected when the list was rebuilt or some particle has moved
-  // more than margin/2 since, so every touching pair is a candidate; in a pile nine in ten
-  // candidates touch, so the force loop can treat them all alike, without branching (a
+  // more than margin/2 since, so every touching pair is a candidate; in a settled w = 80 pile
+  // 1547 of 1669 candidates touch (of 2312 listed pairs), so the force loop can treat them
+  // all alike, without branching (a
   // candidate out of contact contributes exact zeros, which change no sum, and gets u_t = 0).
   // Candidates keep the list's order: the summation order is that of the sorted list. They are
   // derived state: reselecting at any time gives the same forces, so checkpoints omit them.
-  static constexpr double kCandidateMargin = 0.02;  // [d]
+  // Measured on the w = 80 pile, settled and fed at T = 2: 0.01 is faster than 0.02 and 0.05
+  // (fewer candidates outweigh more frequent reselection); 0.005 is not measurably faster.
+  static constexpr double kCandidateMargin = 0.01;  // [d]
 
   bool candidatesStale(const Particles& p, const NeighbourList& list) const {
     if (candidatesBuild_ != list.builds() || xRef_.size() != p.size()) return true;

@@ -40,8 +40,10 @@ class AdamsBashforth2 final : public Integrator {
  private:
   // One coordinate q with velocity v and force f: q += dt(3/2 v - 1/2 v_prev),
   // v += dt(3/2 a - 1/2 a_prev), a = f inv_m (no q for the rotation: its angle is not kept).
-  // Restrict parameters, so that the loop vectorises without run-time alias checks.
-  static void stepCoordinate(std::size_t from, std::size_t to, double c1, double c0,
+  // Restrict parameters, so that the loop vectorises without run-time alias checks; an AVX2
+  // clone where the CPU has it (the same IEEE operations, so the same bits).
+  [[gnu::target_clones("avx2", "default")]] static void stepCoordinate(
+      std::size_t from, std::size_t to, double c1, double c0,
                              double* __restrict q, double* __restrict v, double* __restrict vPrev,
                              double* __restrict aPrev, const double* __restrict f,
                              const double* __restrict invM) {
