@@ -25,7 +25,7 @@ for w in 80 160; do
     (cd "$work" && lmp -in in.pile2d_time.lmp -var w $w -var nsteps "$steps" -var model hooke -log none > time$w.out)
     line=$(grep -P 'Loop time of \S+ on 1 procs for \d+ steps with \d+ atoms' "$work/time$w.out" | tail -1)
     echo "lammps w$w $(echo "$line" | awk '{print $12 * $9 / $4, $12}')" >> "$out"
-    build/bin/sandpile-bench --json --scene "w${w}_settled" --steps 20000 --repeats 3 |
+    build/bin/sandpile-bench --json --scene "w${w}_settled" --steps 100000 --repeats 3 |
       python3 -c "import json,sys; d=json.load(sys.stdin)['scenes']['w${w}_settled']; print('sandpile w$w', d['median'], d['particles'])" >> "$out"
     tail -2 "$out"
   done

@@ -2,6 +2,8 @@
 // K and K', modes of hand-made K' sequences (and a brute-force window on random ones), T_a
 // on pulse trains, its de-flickered variant, f(w) and the time scales.
 #include "sandpile/avalanche.h"
+#include "sandpile/rng.h"
+#include "test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -14,26 +16,10 @@
 namespace sandpile {
 namespace {
 
-// splitmix64: a portable source of test sequences.
-struct SplitMix {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-};
+// The engine's portable generator (rng.h): the same numbers on every platform.
+using SplitMix = sandpile::Rng;
 
-template <class F>
-void expectInvalid(F f, std::initializer_list<const char*> words) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    for (const char* w : words) EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what() << " lacks " << w;
-  }
-}
+using test::expectInvalid;
 
 std::vector<std::int8_t> blocks(std::initializer_list<std::pair<int, int>> runs) {
   std::vector<std::int8_t> v;
@@ -107,7 +93,7 @@ TEST(ClassifyModes, TruncatedWindowsAtTheEnds) {
 }
 
 TEST(ClassifyModes, MatchesABruteForceWindow) {
-  SplitMix rng{42};
+  SplitMix rng(42);
   for (int trial = 0; trial < 20; ++trial) {
     std::vector<std::int8_t> kp;
     while (kp.size() < 600) kp.insert(kp.end(), 1 + rng.next() % 40, static_cast<std::int8_t>(int(rng.next() % 3) - 1));
@@ -238,7 +224,7 @@ TEST(AvalancheLifetime, DeflickeredMergesShortGapsAndHonoursHysteresis) {
   }
   {
     // Neither merging nor hysteresis: identical to the paper's definition.
-    SplitMix rng{7};
+    SplitMix rng(7);
     std::vector<double> kl(3000), kr(3000);
     for (std::size_t i = 0; i < kl.size(); ++i) {
       kl[i] = 0.1 * (rng.next() % 1000) / 1000.0;

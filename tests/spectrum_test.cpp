@@ -3,6 +3,8 @@
 // (alpha = -2), random-phase 1/f^1.5 noise (alpha = -1.5), the 1/sqrt(nseg) law of the
 // standard error, scipy.signal as an independent reference, and the error messages.
 #include "sandpile/spectrum.h"
+#include "sandpile/rng.h"
+#include "test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -25,49 +27,8 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// xoshiro256** seeded by splitmix64, Box-Muller normals: the same numbers on every platform
-// (std:: distributions are implementation-defined).
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) {
-    for (auto& s : s_) {
-      seed += 0x9e3779b97f4a7c15ULL;
-      std::uint64_t z = seed;
-      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-      s = z ^ (z >> 31);
-    }
-  }
-  std::uint64_t next() {
-    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-  }
-  // Uniform in (0, 1].
-  double uniform() { return (static_cast<double>(next() >> 11) + 1.0) * 0x1.0p-53; }
-  double normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    const double r = std::sqrt(-2.0 * std::log(uniform())), a = 2.0 * kPi * uniform();
-    spare_ = r * std::sin(a);
-    has_spare_ = true;
-    return r * std::cos(a);
-  }
-
- private:
-  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t s_[4];
-  double spare_ = 0.0;
-  bool has_spare_ = false;
-};
+// The engine's portable generator (rng.h): the same numbers on every platform.
+using sandpile::Rng;
 
 std::vector<double> whiteNoise(std::size_t n, std::uint64_t seed) {
   Rng rng(seed);
@@ -187,16 +148,7 @@ double maxAbs(const std::vector<double>& v) {
   return m;
 }
 
-// Runs f and expects std::invalid_argument whose message names every word in `words`.
-template <class F>
-void expectInvalid(F f, std::initializer_list<const char*> words) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    for (const char* w : words) EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what() << " lacks " << w;
-  }
-}
+using test::expectInvalid;
 
 TEST(AveragedPeriodogram, EqualsDirectDftOnSmallInputs) {
   const double dt = 0.5;

@@ -6,6 +6,7 @@
 //   sandpile-analysis-bench [--json] [--samples N]
 #include "sandpile/avalanche.h"
 #include "sandpile/spectrum.h"
+#include "sandpile/rng.h"
 
 #include <algorithm>
 #include <chrono>
@@ -22,20 +23,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// splitmix64 and Box-Muller: the same series on every platform.
-struct Rng {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return (static_cast<double>(next() >> 11) + 1.0) * 0x1.0p-53; }
-  double normal() {
-    return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * std::numbers::pi * uniform());
-  }
-};
+// The engine's portable generator (rng.h).
+using sandpile::Rng;
 
 struct SyntheticRun {
   std::vector<double> x_top, k_l, k_r, n_l, n_r;
@@ -44,7 +33,7 @@ struct SyntheticRun {
 // x_top: a mean-reverting random walk; k_l, k_r: avalanches kicked at random, decaying with
 // time constant 2, on a round-off floor; N_l, N_r: noisy counts.
 SyntheticRun makeSeries(std::size_t n, double dt) {
-  Rng rng{12345};
+  Rng rng(12345);
   SyntheticRun s;
   s.x_top.resize(n);
   s.k_l.resize(n);

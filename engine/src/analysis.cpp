@@ -1,6 +1,7 @@
 // The analysis of one job (analysis.h): the library's spectrum and avalanche functions applied
 // to the series' columns, each part on its own so that one failure loses nothing else.
 #include "sandpile/analysis.h"
+#include "sandpile/number_text.h"
 
 #include <charconv>
 #include <cmath>
@@ -12,12 +13,7 @@
 namespace sandpile {
 namespace {
 
-// Shortest text that reads back as the same double.
-std::string str(double value) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
+std::string str(double value) { return numberText(value); }
 
 // Runs one part; a std::invalid_argument from the library becomes a message.
 template <class Compute>

@@ -2,6 +2,7 @@
 // are the job spec's (api/job-spec.schema.json); the bounds here and the schema's
 // minimum/maximum are kept equal by tests/jobspec_test.cpp.
 #include "sandpile/config.h"
+#include "sandpile/number_text.h"
 
 #include <algorithm>
 #include <charconv>
@@ -14,12 +15,7 @@
 namespace sandpile {
 namespace {
 
-// Shortest text that reads back as the same double ("0.1", "1e-300", "-1", "nan", "inf").
-std::string formatNumber(double value) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
+std::string formatNumber(double value) { return numberText(value); }
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 

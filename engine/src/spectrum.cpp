@@ -13,20 +13,16 @@
 #include <mutex>
 #include <new>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
+
+#include "sandpile/number_text.h"
 
 namespace sandpile {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string str(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
+std::string str(double v) { return numberText(v); }
 
 [[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument(what); }
 

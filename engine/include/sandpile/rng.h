@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 namespace sandpile {
@@ -36,6 +37,13 @@ class Rng {
   double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
   // Uniform in [lo, hi).
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  // Standard normal by Box-Muller (for tests and synthetic series; the engine's physics uses
+  // only uniform(), whose bits are the same everywhere, while log and cos may differ in the
+  // last bit between C libraries).
+  double normal() {
+    const double r = std::sqrt(-2.0 * std::log(1.0 - uniform()));  // 1 - u in (0, 1]
+    return r * std::cos(6.283185307179586 * uniform());
+  }
   const std::array<std::uint64_t, 4>& state() const { return s_; }
   void setState(const std::array<std::uint64_t, 4>& s) { s_ = s; }
 
