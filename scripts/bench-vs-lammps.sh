@@ -30,7 +30,8 @@ for w in 80 160; do
     tail -2 "$out"
   done
 done
-build/bin/sandpile-bench --json --scene w80_fed_T2 --scene w80_settled_frictionless --scene w80_settled --steps 20000 --repeats 3 > "$work/extra.json"
+build/bin/sandpile-bench --json --scene w80_fed_T2 --scene w80_settled_frictionless --scene w80_settled \
+  --scene law_cost --steps 100000 --repeats 3 > "$work/extra.json"
 python3 - "$out" "$work/extra.json" <<'PY'
 import json, statistics, sys
 rates = {}
@@ -42,8 +43,13 @@ for w in ("w80", "w160"):
     s = statistics.median(r for r, _ in rates[("sandpile", w)])
     print(f"{w} settled: LAMMPS {l:.3g} ({rates[('lammps', w)][0][1]:.0f} atoms), "
           f"sandpile {s:.3g} ({rates[('sandpile', w)][0][1]:.0f} particles), ratio {s / l:.2f}")
-e = json.load(open(sys.argv[2]))["particle_steps_per_second"]
+extra = json.load(open(sys.argv[2]))
+e = extra["particle_steps_per_second"]
 l80 = statistics.median(r for r, _ in rates[("lammps", "w80")])
 print(f"w80 fed T=2: sandpile {e['w80_fed_T2']:.3g}, {e['w80_fed_T2'] / l80:.2f} x LAMMPS settled w80")
-print(f"w80 frictionless / frictional: {e['w80_settled_frictionless'] / e['w80_settled']:.2f}")
+print(f"w80 frictionless / frictional, whole step (the frictionless pile slumps): "
+      f"{e['w80_settled_frictionless'] / e['w80_settled']:.2f}")
+law = extra["contact_stage_seconds_w80"]
+print(f"contact stage alone, same frozen w80 pile: frictional {law['frictional'] * 1e6:.2f} us, "
+      f"frictionless {law['frictionless'] * 1e6:.2f} us, ratio {law['frictionless'] / law['frictional']:.2f}")
 PY

@@ -3,7 +3,8 @@
 // with the time per stage. Prints medians over repeats; --json prints one JSON object.
 //
 //   sandpile-bench [--steps N] [--repeats R] [--pile-cache DIR] [--json] [--quick]
-//                  [--scene NAME]...   (only the named scenes)
+//                  [--scene NAME]...   (only the named scenes; "law_cost" for the
+//                                       contact stage of each law on one frozen state)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "sandpile/contact_forces.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
 
@@ -87,6 +89,37 @@ Measurement measure(const Scene& sc, std::uint64_t steps, int repeats, const Pil
   return m;
 }
 
+// Seconds per call of the contact stage alone on one frozen state (the settled w = 80 pile),
+// for the paper's law and for the frictionless one: what a law costs, without the frictionless
+// pile slumping and rebuilding its lists. Median of `repeats` runs of `calls` calls.
+struct LawCost {
+  double frictional = 0, frictionless = 0;
+};
+
+LawCost contactStageCost(const PileCache& cache, int calls, int repeats) {
+  JobConfig c;
+  c.scene.table_width = 80;
+  const SimulationState pile = cache.get(c);
+  auto cost = [&](FrictionLaw law) {
+    SceneConfig scene = c.scene;
+    scene.effects.friction = law;
+    auto forces = makeContactForces(scene, c.run.dt);
+    std::vector<double> secs;
+    for (int r = 0; r < repeats; ++r) {
+      SimulationState s = pile;
+      s.neighbours = NeighbourList(c.run.skin, forces->historyWidth());
+      s.neighbours.rebuild(s.particles);
+      forces->compute(s.particles, s.neighbours, scene.walls, s.wall_history);  // warm-up
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < calls; ++k)
+        forces->compute(s.particles, s.neighbours, scene.walls, s.wall_history);
+      secs.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / calls);
+    }
+    return median(secs);
+  };
+  return {cost(FrictionLaw::ClippedSpring), cost(FrictionLaw::None)};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -127,9 +160,14 @@ int main(int argc, char** argv) {
     if (!json) std::fprintf(stderr, "bench: %s ...\n", s.name.c_str());
     ms.push_back(measure(s, steps, repeats, cache));
   }
+  const bool lawCost = only.empty() || std::find(only.begin(), only.end(), "law_cost") != only.end();
+  const LawCost law = lawCost ? contactStageCost(cache, 2000, repeats) : LawCost{};
   if (json) {
-    std::printf("{\"steps\":%llu,\"repeats\":%d,\"particle_steps_per_second\":{",
-                static_cast<unsigned long long>(steps), repeats);
+    std::printf("{\"steps\":%llu,\"repeats\":%d,", static_cast<unsigned long long>(steps), repeats);
+    if (lawCost)
+      std::printf("\"contact_stage_seconds_w80\":{\"frictional\":%.4g,\"frictionless\":%.4g},",
+                  law.frictional, law.frictionless);
+    std::printf("\"particle_steps_per_second\":{");
     for (std::size_t i = 0; i < ms.size(); ++i)
       std::printf("%s\"%s\":%.4g", i ? "," : "", ms[i].name.c_str(), ms[i].median_rate);
     std::printf("},\"scenes\":{");
@@ -156,6 +194,11 @@ int main(int argc, char** argv) {
                 1e6 * t.observe, 1e6 * t.feed_remove);
   }
   if (ms.size() >= 2 && ms[0].name == "w80_settled" && ms[1].name == "w80_settled_frictionless")
-    std::printf("frictionless / frictional speed (w80): %.3f\n", ms[1].median_rate / ms[0].median_rate);
+    std::printf("frictionless / frictional speed (w80, the frictionless pile slumping): %.3f\n",
+                ms[1].median_rate / ms[0].median_rate);
+  if (lawCost)
+    std::printf("contact stage alone on the settled w80 pile: frictional %.2f us, frictionless "
+                "%.2f us, ratio %.3f\n",
+                1e6 * law.frictional, 1e6 * law.frictionless, law.frictionless / law.frictional);
   return 0;
 }
