@@ -99,3 +99,19 @@ TEST(Determinism, PileCacheRoundTrip) {
   EXPECT_EQ(sa.stateHash(), sb.stateHash());
   std::filesystem::remove_all(dir);
 }
+
+// The neighbour list is sorted and the contact candidates keep its order, so the results do
+// not depend on the skin (which only changes which non-touching pairs are listed and when the
+// list is rebuilt).
+TEST(Determinism, SkinDoesNotChangeTheBits) {
+  const JobConfig c = shortQuick();
+  const SimulationState pile = buildInitialPile(c);
+  Simulation a(c, pile);
+  a.run(a.totalSteps());
+  JobConfig other = c;
+  other.run.skin = 0.35;
+  Simulation b(other, pile);
+  b.run(b.totalSteps());
+  EXPECT_NE(a.neighbours().builds(), b.neighbours().builds());
+  EXPECT_EQ(a.stateHash(), b.stateHash());
+}

@@ -51,9 +51,10 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   if (prime) {
     // A fresh neighbour list sized for this model's history; histories carried over when
     // the initial state brings a list of the same width.
-    if (state_.neighbours.historyWidth() != forces_->historyWidth() ||
-        state_.neighbours.skin() != run.skin)
+    if (state_.neighbours.historyWidth() != forces_->historyWidth())
       state_.neighbours = NeighbourList(run.skin, forces_->historyWidth());
+    else if (state_.neighbours.skin() != run.skin)
+      state_.neighbours.setSkin(run.skin);
     state_.wall_history.assign(scene.walls.size(),
                                std::vector<double>(state_.particles.size(), 0.0));
   }

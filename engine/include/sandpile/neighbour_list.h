@@ -54,6 +54,11 @@ class NeighbourList {
   // After particles were removed: renumber pairs through old->new, then rebuild.
   void remap(const std::vector<std::uint32_t>& map);
   void invalidate() { valid_ = false; }
+  // A new skin, taking effect at the next rebuild (histories carried over as always).
+  void setSkin(double skin) {
+    skin_ = skin;
+    valid_ = false;
+  }
 
   const std::vector<Pair>& pairs() const { return pairs_; }
   // Pairs of particle i are pairs()[first()[i] .. first()[i + 1]) (size() + 1 entries).
