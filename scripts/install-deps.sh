@@ -4,11 +4,15 @@
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config libeigen3-dev libfftw3-dev libcpp-httplib-dev
       nlohmann-json3-dev libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev
-      python3-numpy python3-scipy)
+      python3-numpy python3-scipy curl)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# Node.js with npm/npx (the OpenAPI lint runs @redocly/cli): Debian's packages, unless the
+# machine already has a Node.js with npx (some images ship one that bundles npm; installing
+# Debian's npm beside it would conflict).
+command -v npx >/dev/null 2>&1 || missing+=(nodejs npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "install-deps: installing ${missing[*]}" >&2
   export DEBIAN_FRONTEND=noninteractive

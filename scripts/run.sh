@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The README's run command: installs what is missing, builds, and runs the main job.
-# Until the HTTP server lands, the main job is the engine CLI on the quick example.
+# The README's run command: installs what is missing, builds, and runs the main job: the
+# HTTP job server with its SQLite store (var/sandpile.db), on 127.0.0.1:8080 unless
+# SANDPILE_PORT says otherwise.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
-build/bin/sandpile-run api/examples/quick-2d.json --out out/quick
+exec build/bin/sandpile-server --port "${SANDPILE_PORT:-8080}" --db var/sandpile.db

@@ -3,6 +3,33 @@ add_library(sandpile_jobspec STATIC jobspec.cpp)
 target_include_directories(sandpile_jobspec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_jobspec PUBLIC sandpile_engine nlohmann_json::nlohmann_json)
 
+# A job's outputs as JSON and CSV (results.json, spectrum), shared by sandpile-run and the server.
+add_library(sandpile_results STATIC analysis_output.cpp job_results.cpp)
+target_link_libraries(sandpile_results PUBLIC sandpile_jobspec)
+
 # sandpile-run: one job spec, no server.
-add_executable(sandpile-run run_main.cpp analysis_output.cpp)
-target_link_libraries(sandpile-run PRIVATE sandpile_jobspec)
+add_executable(sandpile-run run_main.cpp)
+target_link_libraries(sandpile-run PRIVATE sandpile_results)
+
+# The job runner: a worker pool of its own running jobs from the store.
+add_library(sandpile_runner STATIC job_runner.cpp)
+target_link_libraries(sandpile_runner PUBLIC sandpile_store sandpile_results)
+find_package(Threads REQUIRED)
+target_link_libraries(sandpile_runner PUBLIC Threads::Threads)
+
+# sandpile-server: HTTP API + store + runner.
+add_executable(sandpile-server server_main.cpp)
+target_link_libraries(sandpile-server PRIVATE sandpile_http sandpile_runner)
+
+# The job store: jobs, history, checkpoints and outputs in one SQLite file (sqlite3 only here).
+add_library(sandpile_store STATIC job_store.cpp)
+target_include_directories(sandpile_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sandpile_store PUBLIC sandpile_engine PRIVATE SQLite::SQLite3)
+
+# The HTTP API (api/openapi.yaml); cpp-httplib is Debian's compiled library, found with
+# pkg-config, and appears in http_api.cpp alone.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(sandpile_http STATIC http_api.cpp)
+target_include_directories(sandpile_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpile_jobspec
+                      PRIVATE PkgConfig::HTTPLIB)

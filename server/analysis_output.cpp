@@ -114,11 +114,32 @@ json analysisResults(const JobAnalysis& a) {
 }
 
 void writeSpectrumCsv(const JobAnalysis& a, const std::filesystem::path& path) {
+  std::ofstream out(path);
+  writeSpectrumCsv(a, out);
+}
+
+json spectrumJson(const JobAnalysis& a) {
+  auto one = [](const std::optional<Spectrum>& s, const std::optional<PowerLawFit>& fit) {
+    if (!s) return json(nullptr);
+    json S = json::array(), se = json::array(), sf = json::array(), f = json::array();
+    for (std::size_t k = 0; k < s->f.size(); ++k) {
+      f.push_back(number(s->f[k]));
+      S.push_back(number(s->S[k]));
+      se.push_back(number(s->S_stderr[k]));
+      sf.push_back(fit && k < fit->fit_S.size() ? number(fit->fit_S[k]) : json(nullptr));
+    }
+    return json{{"f", f}, {"S", S}, {"S_stderr", se}, {"S_fit", sf}};
+  };
+  if (!a.x_top_spectrum && !a.K_spectrum) return nullptr;
+  return {{"x_top", one(a.x_top_spectrum, a.alpha)}, {"K", one(a.K_spectrum, a.alpha_K)},
+          {"units", {{"f", "1/sqrt(d/g)"}, {"x_top", "d^2 sqrt(d/g)"}, {"K", "sqrt(d/g)"}}}};
+}
+
+void writeSpectrumCsv(const JobAnalysis& a, std::ostream& out) {
   const Spectrum* x = a.x_top_spectrum ? &*a.x_top_spectrum : nullptr;
   const Spectrum* K = a.K_spectrum ? &*a.K_spectrum : nullptr;
   const PowerLawFit* xFit = a.alpha ? &*a.alpha : nullptr;
   const PowerLawFit* KFit = a.alpha_K ? &*a.alpha_K : nullptr;
-  std::ofstream out(path);
   out << "# units: f=1/sqrt(d/g) S_x_top=d^2 sqrt(d/g) S_x_top_stderr=d^2 sqrt(d/g) "
          "S_x_top_fit=d^2 sqrt(d/g) S_K=sqrt(d/g) S_K_stderr=sqrt(d/g) S_K_fit=sqrt(d/g)\n";
   out << "f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit\n";

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,10 @@ std::vector<std::string> writeAnalysisFiles(const JobAnalysis& analysis,
 // row per frequency of either spectrum (the two share their frequencies when they share the
 // segment length); a fit column is empty outside its fit range.
 void writeSpectrumCsv(const JobAnalysis& analysis, const std::filesystem::path& path);
+void writeSpectrumCsv(const JobAnalysis& analysis, std::ostream& out);
+// The same spectra as JSON: {"f": [...], "x_top": {"S", "S_stderr", "S_fit"}, "K": {...}}
+// (null where a spectrum was not computed); null when neither was.
+nlohmann::json spectrumJson(const JobAnalysis& analysis);
 // t,K,K_prime,mode under a '# units:' line; mode 1 right, -1 left, 0 competitive.
 void writeModesCsv(const JobAnalysis& analysis, const std::filesystem::path& path);
 

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "analysis_output.h"
+#include "job_results.h"
 #include "jobspec.h"
 #include "sandpile/analysis.h"
 #include "sandpile/calibration.h"
@@ -45,30 +46,6 @@ void writeSeriesCsv(const Series& s, const std::string& path) {
     }
     out << '\n';
   }
-}
-
-nlohmann::json toJson(const ContactCalibration& c) {
-  auto atDt = [](const RestitutionAtDt& r) {
-    return nlohmann::json{{"mean", r.mean}, {"min", r.min}, {"max", r.max}};
-  };
-  return {{"restitution_table", c.restitution_table},
-          {"restitution_pair", c.restitution_pair},
-          {"contact_time", c.contact_time},
-          {"dt_converged", c.dt_converged},
-          {"restitution_table_at_dt", atDt(c.restitution_table_at_dt)},
-          {"restitution_pair_at_dt", atDt(c.restitution_pair_at_dt)},
-          {"onsets", c.onsets},
-          {"restitution_table_closed_form", c.restitution_table_closed_form},
-          {"restitution_pair_closed_form", c.restitution_pair_closed_form},
-          {"dt_stable", c.dt_stable},
-          {"tangential_growth_rate", c.tangential_growth_rate}};
-}
-
-// 64-bit hashes as hex text: JSON numbers above 2^53 do not survive most readers.
-std::string hex(std::uint64_t v) {
-  char buf[19];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
 }
 
 int usage() {
@@ -148,32 +125,17 @@ int main(int argc, char** argv) {
   const auto tAnalysis = Clock::now();
   const JobAnalysis analysis = analyseSeries(sim.series(), config);
   const std::vector<std::string> analysisFiles = writeAnalysisFiles(analysis, outDir);
-  const double analysisSeconds = secondsSince(tAnalysis);
-  const StageTimes& st = sim.stageTimes();
-  nlohmann::json results = {
-      {"spec", toJson(config)},
-      {"contact", toJson(contact)},
-      {"particles", sim.particles().mobileCount()},
-      {"particles_with_table", sim.particleCount()},
-      {"initial_particles", pileParticles},
-      {"removed", sim.removedCount()},
-      {"fed", sim.fedCount()},
-      {"steps", sim.stepCount()},
-      {"sim_time", sim.time()},
-      {"samples", sim.series().rows()},
-      {"wall_seconds", secondsSince(t0)},
-      {"run_seconds", runSeconds},
-      {"calibration_seconds", calibrationSeconds},
-      {"pile", {{"built", built}, {"seconds", pileSeconds}, {"particles", pileParticles}}},
-      {"particle_steps_per_second", static_cast<double>(sim.particleSteps()) / runSeconds},
-      {"stage_seconds",
-       {{"neighbours", st.neighbours}, {"contacts", st.contacts}, {"integrate", st.integrate},
-        {"observe", st.observe}, {"feed_remove", st.feed_remove}}},
-      {"state_hash", hex(sim.stateHash())},
-      {"analysis_seconds", analysisSeconds},
-      {"analysis_files", analysisFiles},
-  };
-  results.update(analysisResults(analysis));
+  RunTimings timings;
+  timings.analysis_seconds = secondsSince(tAnalysis);
+  timings.run_seconds = runSeconds;
+  timings.calibration_seconds = calibrationSeconds;
+  timings.pile_seconds = pileSeconds;
+  timings.pile_built = built;
+  timings.pile_particles = pileParticles;
+  timings.particle_steps = sim.particleSteps();
+  timings.wall_seconds = secondsSince(t0);
+  nlohmann::json results = jobResults(sim, contact, analysis, timings);
+  results["analysis_files"] = analysisFiles;
   std::ofstream(std::filesystem::path(outDir) / "results.json") << results.dump(2) << "\n";
   if (!quiet) std::cout << results.dump(2) << "\n";
   return 0;

@@ -1,0 +1,940 @@
+// The HTTP API (api/openapi.yaml). cpp-httplib lives in this file alone, and only in the
+// adapter at the bottom: the handlers are plain ApiRequest -> ApiResponse functions that do
+// not throw (each runs behind a catch-all that answers a 500 problem without the exception's
+// text). Every error is an RFC 9457 problem document (application/problem+json) whose type is
+// kProblemBase + a slug listed in the OpenAPI document.
+//
+// Debian's cpp-httplib is a compiled library, so its CPPHTTPLIB_* macros are fixed; the limits
+// here are set at run time: the thread pool (new_task_queue), the body size (checked by us
+// while reading, which also covers chunked uploads that set_payload_max_length does not) and
+// the timeouts.
+#include "http_api.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "jobspec.h"
+#include "sandpile/number_text.h"
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+
+constexpr std::string_view kProblemBase = "https://sandpile.example/problems/";
+constexpr int kDefaultLimit = 20;
+constexpr int kMaxLimit = 100;
+constexpr std::size_t kMaxIdempotencyKey = 255;
+constexpr std::size_t kSeriesChunkBytes = 64 * 1024;
+
+// ---- Plain requests and responses -------------------------------------------------------
+
+struct ApiRequest {
+  std::string path;                               // decoded path, without the query
+  std::string id;                                 // the {id} path parameter, when the route has one
+  std::multimap<std::string, std::string> query;  // decoded query parameters
+  std::string idempotency_key;
+  bool has_idempotency_key = false;
+  std::string body;
+
+  std::size_t count(const std::string& name) const { return query.count(name); }
+  std::optional<std::string> param(const std::string& name) const {
+    const auto it = query.find(name);
+    if (it == query.end()) return std::nullopt;
+    return it->second;
+  }
+};
+
+// Writes a piece of a streamed body; false when the client is gone.
+using ChunkWriter = std::function<bool(const char* data, std::size_t size)>;
+
+struct ApiResponse {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+  // When set, the body is produced by stream() after the headers, sent chunked; it returns
+  // false (the connection is then cut) when it could not finish.
+  std::function<bool(const ChunkWriter&)> stream;
+};
+
+// JSON text that never throws on bad UTF-8 (values quoted from requests are replaced).
+std::string dumpJson(const json& value) {
+  return value.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+ApiResponse jsonResponse(int status, const json& document) {
+  ApiResponse response;
+  response.status = status;
+  response.body = dumpJson(document);
+  return response;
+}
+
+// ---- Problems (RFC 9457) ----------------------------------------------------------------
+
+struct ProblemKind {
+  int status;
+  std::string_view slug;
+  std::string_view title;
+};
+
+// Every problem type of the API, listed in api/openapi.yaml (components.schemas.Problem).
+namespace problems {
+constexpr ProblemKind kMalformedJson{400, "malformed-json", "Malformed JSON"};
+constexpr ProblemKind kInvalidParameter{400, "invalid-parameter", "Invalid request parameter"};
+constexpr ProblemKind kBadRequest{400, "bad-request", "Bad request"};
+constexpr ProblemKind kUnauthorized{401, "unauthorized", "Unauthorized"};
+constexpr ProblemKind kNotFound{404, "not-found", "Not found"};
+constexpr ProblemKind kMethodNotAllowed{405, "method-not-allowed", "Method not allowed"};
+constexpr ProblemKind kJobNotReady{409, "job-not-ready", "Job not finished"};
+constexpr ProblemKind kJobFailed{409, "job-failed", "Job failed"};
+constexpr ProblemKind kJobDismissed{409, "job-dismissed", "Job dismissed"};
+constexpr ProblemKind kJobFinal{409, "job-final", "Job already finished"};
+constexpr ProblemKind kLengthRequired{411, "length-required", "Length required"};
+constexpr ProblemKind kPayloadTooLarge{413, "payload-too-large", "Request body too large"};
+constexpr ProblemKind kUriTooLong{414, "uri-too-long", "Request URI too long"};
+constexpr ProblemKind kUnsupportedMediaType{415, "unsupported-media-type",
+                                            "Unsupported media type"};
+constexpr ProblemKind kValidation{422, "validation", "Invalid job spec"};
+constexpr ProblemKind kResourceCap{422, "resource-cap", "Job exceeds the resource cap"};
+constexpr ProblemKind kIdempotencyKeyReused{422, "idempotency-key-reused",
+                                            "Idempotency key reused with another spec"};
+constexpr ProblemKind kInternal{500, "internal", "Internal server error"};
+}  // namespace problems
+
+json problemDocument(const ProblemKind& kind, const std::string& detail) {
+  return {{"type", std::string(kProblemBase) + std::string(kind.slug)},
+          {"title", kind.title},
+          {"status", kind.status},
+          {"detail", detail}};
+}
+
+// extra: members added to the problem (e.g. "errors"); instance is the request path.
+ApiResponse problem(const ProblemKind& kind, const std::string& detail,
+                    const json& extra = json::object()) {
+  json document = problemDocument(kind, detail);
+  for (const auto& [key, value] : extra.items()) document[key] = value;
+  ApiResponse response = jsonResponse(kind.status, document);
+  response.content_type = "application/problem+json";
+  return response;
+}
+
+// The last resort: written by hand so that it cannot fail.
+ApiResponse internalProblem() {
+  ApiResponse response;
+  response.status = 500;
+  response.content_type = "application/problem+json";
+  response.body = "{\"type\":\"" + std::string(kProblemBase) +
+                  "internal\",\"title\":\"Internal server error\",\"status\":500,"
+                  "\"detail\":\"the server could not complete the request\"}";
+  return response;
+}
+
+// Runs a handler; whatever it throws becomes a 500 problem that names nothing of it.
+template <class Handler>
+ApiResponse guarded(Handler&& handler) noexcept {
+  try {
+    return handler();
+  } catch (...) {
+    return internalProblem();
+  }
+}
+
+// Text from a request quoted in a detail: cut short.
+std::string quote(const std::string& text) {
+  constexpr std::size_t kMax = 64;
+  return "'" + (text.size() > kMax ? text.substr(0, kMax) + "..." : text) + "'";
+}
+
+std::string joined(const std::vector<std::string>& items, std::string_view separator) {
+  std::string text;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (i) text += separator;
+    text += items[i];
+  }
+  return text;
+}
+
+// ---- Status documents (OGC API - Processes statusInfo) ------------------------------------
+
+bool isJobId(const std::string& id) {
+  return id.size() == 32 && std::all_of(id.begin(), id.end(), [](char c) {
+           return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+         });
+}
+
+bool isFinal(JobStatus status) {
+  return status == JobStatus::Successful || status == JobStatus::Failed ||
+         status == JobStatus::Dismissed;
+}
+
+json timeOrNull(const std::string& t) { return t.empty() ? json(nullptr) : json(t); }
+
+json link(const std::string& rel, const std::string& href, const std::string& type,
+          const std::string& title) {
+  return {{"rel", rel}, {"href", href}, {"type", type}, {"title", title}};
+}
+
+// 0..100, rounded down while the job runs so that 100 means done.
+int progressPercent(const JobRecord& job) {
+  if (job.status == JobStatus::Successful) return 100;
+  const double p = std::isfinite(job.progress) ? job.progress : 0.0;
+  return static_cast<int>(std::clamp(std::floor(p), 0.0, 100.0));
+}
+
+json statusDocument(const JobRecord& job) {
+  const std::string self = "/jobs/" + job.id;
+  return {
+      {"type", "process"},
+      {"processID", "sandpile"},
+      {"jobID", job.id},
+      {"status", toString(job.status)},
+      {"progress", progressPercent(job)},
+      {"created", timeOrNull(job.created)},
+      {"started", timeOrNull(job.started)},
+      {"finished", timeOrNull(job.finished)},
+      {"updated", timeOrNull(job.updated)},
+      {"message", job.message},
+      {"sim_time", std::isfinite(job.sim_time) ? json(job.sim_time) : json(nullptr)},
+      {"steps_per_second",
+       std::isfinite(job.steps_per_second) && job.steps_per_second > 0
+           ? json(job.steps_per_second)
+           : json(nullptr)},
+      {"eta_seconds", std::isfinite(job.eta_seconds) && job.eta_seconds >= 0
+                          ? json(job.eta_seconds)
+                          : json(nullptr)},
+      {"links", json::array({link("self", self, "application/json", "this job's status"),
+                             link("results", self + "/results", "application/json",
+                                  "results.json of the job"),
+                             link("series", self + "/series", "text/csv",
+                                  "sampled time series"),
+                             link("spectrum", self + "/spectrum", "text/csv",
+                                  "averaged periodograms and fits")})},
+  };
+}
+
+// Why a job has no outputs yet (or never will).
+ApiResponse notSuccessfulProblem(const JobRecord& job) {
+  const json extra = {{"job_status", toString(job.status)}};
+  switch (job.status) {
+    case JobStatus::Accepted:
+      return problem(problems::kJobNotReady, "job is accepted (queued, not started yet)", extra);
+    case JobStatus::Running:
+      return problem(problems::kJobNotReady,
+                     "job is running (" + std::to_string(progressPercent(job)) + " %)", extra);
+    case JobStatus::Failed:
+      return problem(problems::kJobFailed,
+                     "job failed: " + (job.message.empty() ? "(no message)" : job.message), extra);
+    case JobStatus::Dismissed:
+      return problem(problems::kJobDismissed, "job was dismissed; it has no outputs", extra);
+    case JobStatus::Successful:
+      break;
+  }
+  return internalProblem();
+}
+
+// ---- Query parameters ---------------------------------------------------------------------
+
+// A strict decimal integer (no sign, no spaces, no leading '+').
+std::optional<std::int64_t> parseInteger(const std::string& text) {
+  if (text.empty() || text.size() > 18 ||
+      !std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
+  std::int64_t value = 0;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (result.ec != std::errc() || result.ptr != text.data() + text.size()) return std::nullopt;
+  return value;
+}
+
+// A parameter given twice is ambiguous: reject it.
+std::optional<ApiResponse> repeatedParameter(const ApiRequest& request,
+                                             std::initializer_list<const char*> names) {
+  for (const char* name : names) {
+    if (request.count(name) > 1)
+      return problem(problems::kInvalidParameter,
+                     std::string("query parameter '") + name + "' given more than once",
+                     {{"parameter", name}});
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> formatParameter(const ApiRequest& request, std::string* format) {
+  *format = request.param("format").value_or("csv");
+  if (*format == "csv" || *format == "json") return std::nullopt;
+  return "format must be csv or json, not " + quote(*format);
+}
+
+// The media type of a Content-Type value, lower case, without parameters.
+std::string mediaType(const std::string& content_type) {
+  std::string type = content_type.substr(0, content_type.find(';'));
+  const auto notSpace = [](unsigned char c) { return !std::isspace(c); };
+  type.erase(type.begin(), std::find_if(type.begin(), type.end(), notSpace));
+  type.erase(std::find_if(type.rbegin(), type.rend(), notSpace).base(), type.end());
+  std::transform(type.begin(), type.end(), type.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return type;
+}
+
+// Constant-time comparison, so that the token cannot be guessed from response times.
+bool sameSecret(const std::string& given, const std::string& secret) {
+  unsigned char difference = given.size() == secret.size() ? 0 : 1;
+  for (std::size_t i = 0; i < given.size(); ++i)
+    difference |= static_cast<unsigned char>(given[i] ^ secret[i % secret.size()]);
+  return difference == 0;
+}
+
+// ---- Series as CSV ------------------------------------------------------------------------
+
+// Thrown from inside readSeries' callback to stop it when the client has gone.
+struct ClientGone {};
+
+void appendNumber(std::string& out, double value) {
+  char buffer[32];
+  const int n = std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  out.append(buffer, static_cast<std::size_t>(std::max(n, 0)));
+}
+
+}  // namespace
+
+// ---- The handlers ---------------------------------------------------------------------------
+
+struct HttpApi::Impl {
+  Impl(JobStore& s, JobRunner& r, ServerOptions o)
+      : store(s), runner(r), options(std::move(o)) {}
+
+  JobStore& store;
+  JobRunner& runner;
+  ServerOptions options;
+  httplib::Server server;
+  std::atomic<bool> stop_requested{false};
+  std::atomic<bool> in_run{false};
+  std::thread::id run_thread;  // set by run() before in_run
+
+  // The job of a request's {id}, or the 404 problem to answer.
+  std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound) {
+    if (!isJobId(request.id)) {
+      *notFound = problem(problems::kNotFound,
+                          "no job " + quote(request.id) +
+                              ": job ids are 32 lowercase hexadecimal characters");
+      return std::nullopt;
+    }
+    std::optional<JobRecord> job = store.job(request.id);
+    if (!job) *notFound = problem(problems::kNotFound, "no job " + request.id);
+    return job;
+  }
+
+  ApiResponse health(const ApiRequest&) { return jsonResponse(200, {{"status", "ok"}}); }
+
+  ApiResponse metrics(const ApiRequest&) {
+    const auto counts = store.countsByStatus();
+    std::string text =
+        "# HELP sandpile_jobs Jobs in the store by status.\n"
+        "# TYPE sandpile_jobs gauge\n";
+    for (JobStatus status : {JobStatus::Accepted, JobStatus::Running, JobStatus::Successful,
+                             JobStatus::Failed, JobStatus::Dismissed}) {
+      const auto it = counts.find(status);
+      text += std::string("sandpile_jobs{status=\"") + toString(status) + "\"} " +
+              std::to_string(it == counts.end() ? 0 : it->second) + "\n";
+    }
+    text +=
+        "# HELP sandpile_simulated_steps_total Time steps simulated by this server process.\n"
+        "# TYPE sandpile_simulated_steps_total counter\n"
+        "sandpile_simulated_steps_total " +
+        std::to_string(runner.simulatedSteps()) +
+        "\n"
+        "# HELP sandpile_busy_workers Job workers running a job now.\n"
+        "# TYPE sandpile_busy_workers gauge\n"
+        "sandpile_busy_workers " +
+        std::to_string(runner.busyWorkers()) + "\n";
+    ApiResponse response;
+    response.content_type = "text/plain; version=0.0.4; charset=utf-8";
+    response.body = std::move(text);
+    return response;
+  }
+
+  // POST /jobs; the content type and the body size are checked by the adapter.
+  ApiResponse createJob(const ApiRequest& request) {
+    if (request.has_idempotency_key &&
+        (request.idempotency_key.empty() || request.idempotency_key.size() > kMaxIdempotencyKey ||
+         !std::all_of(request.idempotency_key.begin(), request.idempotency_key.end(),
+                      [](char c) { return c >= 0x20 && c <= 0x7e; })))
+      return problem(problems::kInvalidParameter,
+                     "Idempotency-Key must be 1 to 255 printable ASCII characters",
+                     {{"parameter", "Idempotency-Key"}});
+
+    const SpecResult spec = parseJobSpec(request.body);
+    if (!spec.ok()) {
+      json errors = json::array();
+      for (const FieldError& error : spec.errors) errors.push_back(toJson(error));
+      // Not JSON at all is a malformed request (400); JSON that is not a valid spec is a
+      // semantic error (422).
+      if (!json::accept(request.body))
+        return problem(problems::kMalformedJson,
+                       "the request body is not valid JSON: " + spec.errors.front().value,
+                       {{"errors", errors}});
+      return problem(problems::kValidation,
+                     "the job spec has " + std::to_string(spec.errors.size()) +
+                         (spec.errors.size() == 1 ? " error" : " errors") +
+                         "; each names its field path, the value given and what is allowed",
+                     {{"errors", errors}});
+    }
+
+    // The resource cap, from the spec alone: the service's estimate of the particles over a
+    // table of width w is w^2/6 + w (the heap, and the row of table disks); nothing else
+    // (settling, walls, feeding) enters it. The formula is spelled out in the problem.
+    const JobConfig& config = spec.config;
+    const double w = config.scene.table_width;
+    const double particles = w * w / 6.0 + w;
+    const double steps = (config.run.transient + config.run.duration) / config.run.dt;
+    const double estimate = particles * steps;
+    if (!(estimate <= options.max_particle_steps)) {
+      return problem(
+          problems::kResourceCap,
+          "estimated particles x steps " + numberText(estimate) + " exceeds the cap " +
+              numberText(options.max_particle_steps) + " (particles ~ w^2/6 + w = " +
+              numberText(particles) + " for table width w = " + numberText(w) +
+              "; steps = (run.transient + run.duration) / run.dt = " + numberText(steps) + ")",
+          {{"estimate", estimate},
+           {"cap", options.max_particle_steps},
+           {"particles", particles},
+           {"steps", steps}});
+    }
+
+    const std::string canonical = canonicalJson(config);
+    bool created = false;
+    const JobRecord job = store.createJob(canonical, request.idempotency_key, &created);
+    if (!created && job.spec_json != canonical)
+      return problem(problems::kIdempotencyKeyReused,
+                     "Idempotency-Key was used for job " + job.id + " with a different spec",
+                     {{"jobID", job.id}});
+    if (created) runner.enqueue(job.id);
+    ApiResponse response = jsonResponse(created ? 201 : 200, statusDocument(job));
+    response.headers.emplace_back("Location", "/jobs/" + job.id);
+    return response;
+  }
+
+  // GET /jobs?status=&limit=&cursor=
+  ApiResponse listJobs(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"status", "limit", "cursor"})) return *bad;
+    std::optional<JobStatus> status;
+    if (const auto text = request.param("status")) {
+      status = parseJobStatus(*text);
+      if (!status)
+        return problem(problems::kInvalidParameter,
+                       "status must be one of accepted, running, successful, failed, "
+                       "dismissed, not " + quote(*text),
+                       {{"parameter", "status"}});
+    }
+    int limit = kDefaultLimit;
+    if (const auto text = request.param("limit")) {
+      const auto value = parseInteger(*text);
+      if (!value || *value < 1 || *value > kMaxLimit)
+        return problem(problems::kInvalidParameter,
+                       "limit must be an integer from 1 to " + std::to_string(kMaxLimit) +
+                           ", not " + quote(*text),
+                       {{"parameter", "limit"}});
+      limit = static_cast<int>(*value);
+    }
+    std::int64_t after = 0;
+    if (const auto text = request.param("cursor")) {
+      const auto value = parseInteger(*text);
+      if (!value)
+        return problem(problems::kInvalidParameter,
+                       "cursor " + quote(*text) + " is not one this server gave out",
+                       {{"parameter", "cursor"}});
+      after = *value;
+    }
+
+    std::vector<JobRecord> jobs = store.jobs(status, limit + 1, after);
+    const bool more = jobs.size() > static_cast<std::size_t>(limit);
+    if (more) jobs.resize(static_cast<std::size_t>(limit));
+
+    json documents = json::array();
+    for (const JobRecord& job : jobs) documents.push_back(statusDocument(job));
+    std::string query = status ? std::string("status=") + toString(*status) + "&" : "";
+    query += "limit=" + std::to_string(limit);
+    json links = json::array(
+        {link("self", "/jobs?" + query + (request.param("cursor") ? "&cursor=" +
+                                                                        std::to_string(after)
+                                                                  : ""),
+              "application/json", "this page")});
+    if (more)
+      links.push_back(link("next", "/jobs?" + query + "&cursor=" + std::to_string(jobs.back().seq),
+                           "application/json", "the next page"));
+    return jsonResponse(200, {{"jobs", documents}, {"links", links}});
+  }
+
+  ApiResponse getJob(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    return jsonResponse(200, statusDocument(*job));
+  }
+
+  // DELETE /jobs/{id}
+  ApiResponse dismissJob(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    const auto finalProblem = [](const JobRecord& j) {
+      return problem(problems::kJobFinal,
+                     std::string("job is already ") + toString(j.status) +
+                         "; only accepted or running jobs can be dismissed",
+                     {{"job_status", toString(j.status)}});
+    };
+    if (isFinal(job->status)) return finalProblem(*job);
+    if (!runner.dismiss(request.id)) {
+      const auto now = store.job(request.id);
+      if (!now) return problem(problems::kNotFound, "no job " + request.id);
+      return finalProblem(*now);  // it finished meanwhile
+    }
+    const auto now = store.job(request.id);
+    if (!now) return problem(problems::kNotFound, "no job " + request.id);
+    return jsonResponse(200, statusDocument(*now));
+  }
+
+  // GET /jobs/{id}/results
+  ApiResponse results(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    if (job->status != JobStatus::Successful) return notSuccessfulProblem(*job);
+    auto text = store.results(request.id);
+    if (!text) return problem(problems::kNotFound, "job " + request.id + " has no results");
+    ApiResponse response;
+    response.body = std::move(*text);
+    return response;
+  }
+
+  // GET /jobs/{id}/series?channels=&format=
+  ApiResponse series(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"channels", "format"})) return *bad;
+    std::string format;
+    if (auto bad = formatParameter(request, &format))
+      return problem(problems::kInvalidParameter, *bad, {{"parameter", "format"}});
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    if (job->status != JobStatus::Successful) return notSuccessfulProblem(*job);
+
+    const auto columns = store.seriesColumns(request.id);
+    if (columns.empty())
+      return problem(problems::kNotFound, "job " + request.id + " has no series stored");
+    std::vector<std::string> available;
+    for (const auto& column : columns) available.push_back(column.first);
+
+    std::vector<std::string> names;
+    if (const auto channels = request.param("channels")) {
+      std::vector<std::string> unknown;
+      std::size_t start = 0;
+      while (true) {
+        const std::size_t comma = channels->find(',', start);
+        std::string name = channels->substr(start, comma == std::string::npos ? std::string::npos
+                                                                             : comma - start);
+        if (std::find(available.begin(), available.end(), name) == available.end())
+          unknown.push_back(quote(name));
+        else
+          names.push_back(std::move(name));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+      if (!unknown.empty())
+        return problem(problems::kInvalidParameter,
+                       "unknown channel" + std::string(unknown.size() == 1 ? " " : "s ") +
+                           joined(unknown, ", ") + "; available: " + joined(available, ", "),
+                       {{"parameter", "channels"}, {"available", available}});
+    } else {
+      names = available;
+    }
+    std::vector<std::string> units;
+    for (const std::string& name : names)
+      for (const auto& column : columns)
+        if (column.first == name) units.push_back(column.second);
+
+    if (format == "json") return seriesJson(request.id, names, units);
+
+    // CSV, streamed block by block from the store: never the whole body in memory.
+    std::string head = "# units:";
+    for (std::size_t c = 0; c < names.size(); ++c) head += " " + names[c] + "=" + units[c];
+    head += "\n" + joined(names, ",") + "\n";
+    ApiResponse response;
+    response.content_type = "text/csv; charset=utf-8";
+    response.stream = [&store = store, id = request.id, names, head](const ChunkWriter& write) {
+      std::string buffer = head;
+      buffer.reserve(kSeriesChunkBytes + 4096);
+      try {
+        store.readSeries(id, names, [&](std::size_t, const std::vector<std::vector<double>>& block) {
+          const std::size_t rows = block.empty() ? 0 : block.front().size();
+          for (std::size_t row = 0; row < rows; ++row) {
+            for (std::size_t c = 0; c < block.size(); ++c) {
+              if (c) buffer += ',';
+              appendNumber(buffer, block[c][row]);
+            }
+            buffer += '\n';
+            if (buffer.size() >= kSeriesChunkBytes) {
+              if (!write(buffer.data(), buffer.size())) throw ClientGone{};
+              buffer.clear();
+            }
+          }
+        });
+      } catch (...) {
+        return false;
+      }
+      return buffer.empty() || write(buffer.data(), buffer.size());
+    };
+    return response;
+  }
+
+  ApiResponse seriesJson(const std::string& id, const std::vector<std::string>& names,
+                         const std::vector<std::string>& units) {
+    std::vector<std::vector<double>> values(names.size());
+    const std::size_t rows =
+        store.readSeries(id, names, [&](std::size_t, const std::vector<std::vector<double>>& block) {
+          for (std::size_t c = 0; c < block.size() && c < values.size(); ++c)
+            values[c].insert(values[c].end(), block[c].begin(), block[c].end());
+        });
+    json columns = json::array();
+    json data = json::object();
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      columns.push_back({{"name", names[c]}, {"unit", units[c]}});
+      data[names[c]] = values[c];  // non-finite values are written as null
+    }
+    return jsonResponse(200, {{"columns", columns}, {"rows", rows}, {"data", data}});
+  }
+
+  // GET /jobs/{id}/spectrum?format=
+  ApiResponse spectrum(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"format"})) return *bad;
+    std::string format;
+    if (auto bad = formatParameter(request, &format))
+      return problem(problems::kInvalidParameter, *bad, {{"parameter", "format"}});
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    if (job->status != JobStatus::Successful) return notSuccessfulProblem(*job);
+    auto text = format == "csv" ? store.spectrumCsv(request.id) : store.spectrumJson(request.id);
+    if (!text || text->empty())
+      return problem(problems::kNotFound,
+                     "job " + request.id +
+                         " has no spectrum: the analysis was disabled or the series is shorter "
+                         "than one spectrum segment (see analysis_messages in its results)");
+    ApiResponse response;
+    response.content_type = format == "csv" ? "text/csv; charset=utf-8" : "application/json";
+    response.body = std::move(*text);
+    return response;
+  }
+
+  // ---- The httplib adapter --------------------------------------------------------------
+
+  static ApiRequest toApiRequest(const httplib::Request& req) {
+    ApiRequest request;
+    request.path = req.path;
+    if (req.matches.size() > 1) request.id = req.matches[1].str();
+    for (const auto& [key, value] : req.params) request.query.emplace(key, value);
+    request.has_idempotency_key = req.has_header("Idempotency-Key");
+    if (request.has_idempotency_key) request.idempotency_key = req.get_header_value("Idempotency-Key");
+    return request;
+  }
+
+  static void send(ApiResponse&& response, httplib::Response& res) {
+    res.status = response.status;
+    for (auto& [key, value] : response.headers) res.set_header(key, value);
+    if (response.stream) {
+      res.set_chunked_content_provider(
+          response.content_type,
+          [stream = std::move(response.stream)](std::size_t, httplib::DataSink& sink) {
+            bool ok = false;
+            try {
+              ok = stream([&sink](const char* data, std::size_t size) {
+                return sink.write(data, size);
+              });
+            } catch (...) {
+              ok = false;
+            }
+            if (ok) sink.done();
+            return ok;
+          });
+    } else {
+      res.set_content(response.body, response.content_type);
+    }
+  }
+
+  using Method = ApiResponse (Impl::*)(const ApiRequest&);
+
+  httplib::Server::Handler route(Method method) {
+    return [this, method](const httplib::Request& req, httplib::Response& res) {
+      ApiResponse response = guarded([&] { return (this->*method)(toApiRequest(req)); });
+      send(std::move(response), res);
+    };
+  }
+
+  static httplib::Server::Handler methodNotAllowed(std::string allow) {
+    return [allow = std::move(allow)](const httplib::Request& req, httplib::Response& res) {
+      ApiResponse response = guarded([&] {
+        ApiResponse r = problem(problems::kMethodNotAllowed,
+                                req.method + " is not allowed on " + quote(req.path) +
+                                    "; allowed: " + allow);
+        r.headers.emplace_back("Allow", allow);
+        return r;
+      });
+      send(std::move(response), res);
+    };
+  }
+
+  // POST /jobs: content type, then the body read with our own size limit (chunked too).
+  void postJobs(const httplib::Request& req, httplib::Response& res,
+                const httplib::ContentReader& reader) {
+    ApiResponse response = guarded([&] {
+      const std::size_t limit = options.max_body_bytes;
+      const auto tooLarge = [&] {
+        ApiResponse r = problem(problems::kPayloadTooLarge,
+                                "the request body is larger than " + std::to_string(limit) +
+                                    " bytes");
+        r.headers.emplace_back("Connection", "close");
+        return r;
+      };
+      if (req.has_header("Content-Length")) {
+        const auto length = parseInteger(req.get_header_value("Content-Length"));
+        if (!length) {
+          ApiResponse r = problem(problems::kBadRequest, "Content-Length is not a decimal number");
+          r.headers.emplace_back("Connection", "close");
+          return r;
+        }
+        if (static_cast<std::uint64_t>(*length) > limit) return tooLarge();
+      } else if (!req.has_header("Transfer-Encoding")) {
+        // httplib would read such a body until the client closes: refuse it unread.
+        ApiResponse r = problem(problems::kLengthRequired,
+                                "a job spec needs a Content-Length or a chunked body");
+        r.headers.emplace_back("Connection", "close");
+        return r;
+      }
+      const bool json_body = mediaType(req.get_header_value("Content-Type")) == "application/json";
+      std::string body;
+      std::size_t received = 0;
+      bool over = false;
+      const bool read = reader([&](const char* data, std::size_t size) {
+        if (size > limit - received) {
+          over = true;
+          return false;
+        }
+        received += size;
+        if (json_body) body.append(data, size);  // otherwise drained, to keep the connection
+        return true;
+      });
+      if (over || res.status == 413) return tooLarge();
+      if (!json_body) {
+        ApiResponse r = problem(problems::kUnsupportedMediaType,
+                                "a job spec is sent as application/json, not " +
+                                    quote(req.get_header_value("Content-Type")));
+        r.headers.emplace_back("Accept-Post", "application/json");
+        if (!read) r.headers.emplace_back("Connection", "close");
+        return r;
+      }
+      if (!read) {
+        ApiResponse r = problem(problems::kBadRequest, "the request body could not be read");
+        r.headers.emplace_back("Connection", "close");
+        return r;
+      }
+      ApiRequest request = toApiRequest(req);
+      request.body = std::move(body);
+      return createJob(request);
+    });
+    send(std::move(response), res);
+  }
+
+  // The bearer token: nothing when the request may go on, else the 401's detail.
+  std::optional<std::string> authorizationFailure(const httplib::Request& req) const {
+    if (options.token.empty() || req.path == "/health") return std::nullopt;
+    const std::string header = req.get_header_value("Authorization");
+    if (header.empty()) return "this route needs an Authorization: Bearer token";
+    constexpr std::string_view kScheme = "bearer ";
+    if (header.size() > kScheme.size()) {
+      std::string scheme = header.substr(0, kScheme.size());
+      std::transform(scheme.begin(), scheme.end(), scheme.begin(),
+                     [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      if (scheme == kScheme && sameSecret(header.substr(kScheme.size()), options.token))
+        return std::nullopt;
+    }
+    return "the bearer token is not valid";
+  }
+
+  static void setUnauthorizedHeaders(const httplib::Request& req, httplib::Response& res) {
+    res.set_header("WWW-Authenticate", req.has_header("Authorization")
+                                           ? "Bearer realm=\"sandpile\", error=\"invalid_token\""
+                                           : "Bearer realm=\"sandpile\"");
+    if (req.has_header("Content-Length") || req.has_header("Transfer-Encoding"))
+      res.set_header("Connection", "close");  // its body stays unread
+  }
+
+  // Checked before routing, so before any body is read.
+  httplib::Server::HandlerResponse authorize(const httplib::Request& req, httplib::Response& res) {
+    const auto failure = authorizationFailure(req);
+    if (!failure) return httplib::Server::HandlerResponse::Unhandled;
+    ApiResponse response = guarded([&] { return problem(problems::kUnauthorized, *failure); });
+    send(std::move(response), res);
+    setUnauthorizedHeaders(req, res);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+
+  // Errors httplib answers itself (no route, unreadable request, body over the limit) get a
+  // problem body too; a response that already has one is left alone.
+  static httplib::Server::HandlerResponse errorBody(const httplib::Request& req,
+                                                    httplib::Response& res) {
+    if (!res.body.empty() || res.is_chunked_content_provider_ || res.content_length_ > 0)
+      return httplib::Server::HandlerResponse::Unhandled;
+    ApiResponse response = guarded([&] {
+      // httplib refuses a body without Content-Length or chunked encoding with a plain 400.
+      const bool bodyMethod = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
+      if (res.status == 400 && bodyMethod && !req.has_header("Content-Length") &&
+          !req.has_header("Transfer-Encoding"))
+        return problem(problems::kLengthRequired,
+                       "a " + req.method + " request needs a Content-Length or a chunked body");
+      switch (res.status) {
+        case 401: return problem(problems::kUnauthorized, "this route needs a valid bearer token");
+        case 404: return problem(problems::kNotFound, "no resource at " + quote(req.path));
+        case 413: return problem(problems::kPayloadTooLarge, "the request body is too large");
+        case 414: return problem(problems::kUriTooLong, "the request URI is too long");
+        case 500: return internalProblem();
+        default:
+          if (res.status >= 500) return internalProblem();
+          // Whatever else httplib refuses (a bad request line or header, an unknown method).
+          return problem({res.status, problems::kBadRequest.slug, problems::kBadRequest.title},
+                         "the request could not be understood");
+      }
+    });
+    send(std::move(response), res);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+
+  void setUpRoutes() {
+    const int threads = std::max(1, options.http_threads);
+    server.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+    server.set_payload_max_length(options.max_body_bytes);
+    server.set_read_timeout(10, 0);
+    server.set_write_timeout(30, 0);
+    server.set_keep_alive_timeout(5);
+
+    // "Expect: 100-continue": refuse a request without the token (first, as without Expect)
+    // or with a body over the limit before the body is sent. Only the status and headers are
+    // set here (errorBody writes the problem): httplib sends no Content-Length for a body set
+    // in this handler.
+    server.set_expect_100_continue_handler([this](const httplib::Request& req, httplib::Response& res) {
+      if (authorizationFailure(req)) {
+        res.status = 401;
+        setUnauthorizedHeaders(req, res);
+        return 401;
+      }
+      if (req.has_header("Content-Length")) {
+        const auto length = parseInteger(req.get_header_value("Content-Length"));
+        if (length && static_cast<std::uint64_t>(*length) > options.max_body_bytes) {
+          res.status = 413;
+          res.set_header("Connection", "close");
+          return 413;
+        }
+      }
+      return 100;
+    });
+    server.set_pre_routing_handler(
+        [this](const httplib::Request& req, httplib::Response& res) { return authorize(req, res); });
+    server.set_error_handler(httplib::Server::HandlerWithResponse(&Impl::errorBody));
+    server.set_exception_handler(
+        [](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+          res.headers.clear();
+          send(internalProblem(), res);
+        });
+
+    const std::string jobs = "/jobs";
+    const std::string job = R"(/jobs/([^/]+))";
+    server.Get("/health", route(&Impl::health));
+    server.Get("/metrics", route(&Impl::metrics));
+    server.Post(jobs, [this](const httplib::Request& req, httplib::Response& res,
+                             const httplib::ContentReader& reader) { postJobs(req, res, reader); });
+    server.Get(jobs, route(&Impl::listJobs));
+    server.Get(job, route(&Impl::getJob));
+    server.Delete(job, route(&Impl::dismissJob));
+    server.Get(job + "/results", route(&Impl::results));
+    server.Get(job + "/series", route(&Impl::series));
+    server.Get(job + "/spectrum", route(&Impl::spectrum));
+
+    // 405 for the other methods on known paths (HEAD is GET's, answered by httplib).
+    struct Known {
+      std::string pattern;
+      std::string allow;
+    };
+    const std::vector<Known> known = {{"/health", "GET"},
+                                      {"/metrics", "GET"},
+                                      {jobs, "GET, POST"},
+                                      {job, "GET, DELETE"},
+                                      {job + "/results", "GET"},
+                                      {job + "/series", "GET"},
+                                      {job + "/spectrum", "GET"}};
+    for (const Known& k : known) {  // every path has GET
+      if (k.allow.find("POST") == std::string::npos) server.Post(k.pattern, methodNotAllowed(k.allow));
+      if (k.allow.find("DELETE") == std::string::npos)
+        server.Delete(k.pattern, methodNotAllowed(k.allow));
+      server.Put(k.pattern, methodNotAllowed(k.allow));
+      server.Patch(k.pattern, methodNotAllowed(k.allow));
+      server.Options(k.pattern, methodNotAllowed(k.allow));
+    }
+  }
+};
+
+HttpApi::HttpApi(JobStore& store, JobRunner& runner, ServerOptions options)
+    : impl_(std::make_unique<Impl>(store, runner, std::move(options))) {
+  impl_->setUpRoutes();
+}
+
+HttpApi::~HttpApi() { stop(); }
+
+bool HttpApi::run(const std::function<void(int)>& on_bound) {
+  Impl& impl = *impl_;
+  impl.run_thread = std::this_thread::get_id();
+  impl.in_run = true;
+  struct Leave {
+    std::atomic<bool>& flag;
+    ~Leave() { flag = false; }
+  } leave{impl.in_run};
+  if (impl.stop_requested) return true;
+  int port = impl.options.port;
+  if (port == 0) {
+    port = impl.server.bind_to_any_port(impl.options.host);
+    if (port < 0) return false;
+  } else if (!impl.server.bind_to_port(impl.options.host, port)) {
+    return false;
+  }
+  if (impl.stop_requested) return true;
+  if (on_bound) on_bound(port);
+  return impl.server.listen_after_bind();
+}
+
+void HttpApi::stop() {
+  Impl& impl = *impl_;
+  impl.stop_requested = true;
+  // run() checks stop_requested before it listens; once it listens, server.stop() ends it.
+  // In between, wait until it listens so that this stop is not lost (unless stop() comes
+  // from on_bound, on run()'s own thread).
+  // (run_thread is read only after in_run was seen true, which run() sets after it.)
+  while (impl.in_run && std::this_thread::get_id() != impl.run_thread &&
+         !impl.server.is_running())
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  impl.server.stop();
+}
+
+}  // namespace sandpile

@@ -1,0 +1,64 @@
+#include "job_results.h"
+
+#include <cstdio>
+
+#include "analysis_output.h"
+#include "jobspec.h"
+
+namespace sandpile {
+
+nlohmann::json toJson(const ContactCalibration& c) {
+  auto atDt = [](const RestitutionAtDt& r) {
+    return nlohmann::json{{"mean", r.mean}, {"min", r.min}, {"max", r.max}};
+  };
+  return {{"restitution_table", c.restitution_table},
+          {"restitution_pair", c.restitution_pair},
+          {"contact_time", c.contact_time},
+          {"dt_converged", c.dt_converged},
+          {"restitution_table_at_dt", atDt(c.restitution_table_at_dt)},
+          {"restitution_pair_at_dt", atDt(c.restitution_pair_at_dt)},
+          {"onsets", c.onsets},
+          {"restitution_table_closed_form", c.restitution_table_closed_form},
+          {"restitution_pair_closed_form", c.restitution_pair_closed_form},
+          {"dt_stable", c.dt_stable},
+          {"tangential_growth_rate", c.tangential_growth_rate}};
+}
+
+std::string hexHash(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& contact,
+                          const JobAnalysis& analysis, const RunTimings& t) {
+  const StageTimes& st = sim.stageTimes();
+  nlohmann::json results = {
+      {"spec", toJson(sim.config())},
+      {"contact", toJson(contact)},
+      {"particles", sim.particles().mobileCount()},
+      {"particles_with_table", sim.particleCount()},
+      {"initial_particles", t.pile_particles},
+      {"removed", sim.removedCount()},
+      {"fed", sim.fedCount()},
+      {"steps", sim.stepCount()},
+      {"sim_time", sim.time()},
+      {"samples", sim.series().rows()},
+      {"wall_seconds", t.wall_seconds},
+      {"run_seconds", t.run_seconds},
+      {"calibration_seconds", t.calibration_seconds},
+      {"analysis_seconds", t.analysis_seconds},
+      {"resumed", t.resumed},
+      {"pile", {{"built", t.pile_built}, {"seconds", t.pile_seconds}, {"particles", t.pile_particles}}},
+      {"particle_steps_per_second",
+       t.run_seconds > 0 ? static_cast<double>(t.particle_steps) / t.run_seconds : 0.0},
+      {"stage_seconds",
+       {{"neighbours", st.neighbours}, {"contacts", st.contacts}, {"integrate", st.integrate},
+        {"observe", st.observe}, {"feed_remove", st.feed_remove}}},
+      {"state_hash", hexHash(sim.stateHash())},
+  };
+  results.update(analysisResults(analysis));
+  return results;
+}
+
+}  // namespace sandpile

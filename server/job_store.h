@@ -1,0 +1,113 @@
+// The job store: one SQLite file holding jobs, their specs (canonical JSON), status history,
+// progress, periodic engine checkpoints, and the outputs (time series as chunked float64
+// BLOBs, spectrum, results). Job state lives only here. sqlite3 appears in job_store.cpp
+// alone. Every method is safe to call from several threads (one connection per call site is
+// not needed: the store serialises on an internal mutex and SQLite's busy timeout).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sandpile/series.h"
+
+namespace sandpile {
+
+enum class JobStatus { Accepted, Running, Successful, Failed, Dismissed };
+const char* toString(JobStatus status);                 // "accepted", "running", ...
+std::optional<JobStatus> parseJobStatus(const std::string& text);
+
+struct StoreError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct JobRecord {
+  std::string id;               // 32 lowercase hex characters
+  std::int64_t seq = 0;         // creation order, for cursor paging
+  JobStatus status = JobStatus::Accepted;
+  std::string spec_json;        // canonical job spec
+  std::string idempotency_key;  // empty when none was given
+  std::string created, started, finished, updated;  // RFC 3339 UTC ("" when not yet)
+  std::string message;
+  double progress = 0;          // 0..100
+  double sim_time = 0;          // simulated time reached [sqrt(d/g)]
+  double steps_per_second = 0;  // recent speed
+  double eta_seconds = -1;      // estimated seconds to finish, -1 when unknown
+};
+
+// What a finished job produced.
+struct JobOutputs {
+  Series series;                // names, units and values of every column
+  std::string results_json;     // results.json content
+  std::string spectrum_csv;     // spectrum.csv content ("" when none)
+  std::string spectrum_json;    // the same as JSON ("" when none)
+};
+
+class JobStore {
+ public:
+  // Opens or creates the database at path (its folder must exist), sets WAL and a busy
+  // timeout, and migrates the schema (PRAGMA user_version) from any earlier version.
+  explicit JobStore(const std::string& path);
+  ~JobStore();
+  JobStore(const JobStore&) = delete;
+  JobStore& operator=(const JobStore&) = delete;
+
+  static constexpr int kSchemaVersion = 1;
+  int schemaVersion();
+
+  // A new accepted job, or, when idempotency_key is not empty and already used, the job
+  // created with it (created = false).
+  JobRecord createJob(const std::string& spec_json, const std::string& idempotency_key,
+                      bool* created = nullptr);
+  std::optional<JobRecord> job(const std::string& id);
+  // Jobs in creation order with seq > after_seq, at most limit, optionally of one status.
+  std::vector<JobRecord> jobs(std::optional<JobStatus> status, int limit, std::int64_t after_seq);
+  std::vector<std::string> idsWithStatus(JobStatus status);
+  std::map<JobStatus, std::int64_t> countsByStatus();
+
+  // Status change with its history row; sets started (running), finished (successful,
+  // failed, dismissed) and updated. Returns false when the job does not exist or is already
+  // in a final state (successful, failed, dismissed): a final state never changes.
+  bool setStatus(const std::string& id, JobStatus status, const std::string& message);
+  std::vector<std::pair<JobStatus, std::string>> statusHistory(const std::string& id);  // (status, at)
+  // Allowed: accepted -> running | dismissed; running -> running (resumed after a restart:
+  // keeps started) | successful | failed | dismissed. Any other change returns false.
+  // Only a running job's progress moves (otherwise a no-op); a non-finite eta is stored as -1.
+  void setProgress(const std::string& id, double progress, double sim_time,
+                   double steps_per_second, double eta_seconds);
+
+  // The latest checkpoint of a job replaces the previous one (a no-op for an unknown job).
+  void saveCheckpoint(const std::string& id, std::uint64_t step, const std::vector<std::uint8_t>& bytes);
+  std::optional<std::vector<std::uint8_t>> checkpoint(const std::string& id);
+
+  // Stores the outputs and marks the job successful in one transaction; false (and nothing
+  // stored) when the job is no longer running (e.g. dismissed meanwhile).
+  bool finishJob(const std::string& id, const JobOutputs& outputs, const std::string& message);
+
+  std::optional<std::string> results(const std::string& id);
+  std::optional<std::string> spectrumCsv(const std::string& id);
+  std::optional<std::string> spectrumJson(const std::string& id);
+  // Column names and units of the stored series, in order (empty when none stored).
+  std::vector<std::pair<std::string, std::string>> seriesColumns(const std::string& id);
+  // Streams the stored series in row blocks: f(first_row, block) where block[c] holds the
+  // values of columns[c] for rows first_row .. first_row + block[c].size(). Columns are the
+  // requested names, in the requested order (each must exist, else StoreError naming it).
+  // One block per stored chunk (8192 rows); the store is not locked while f runs, so f may
+  // be slow or use the store. Returns the number of rows; 0 (f never called) for an unknown job.
+  std::size_t readSeries(const std::string& id, const std::vector<std::string>& columns,
+                         const std::function<void(std::size_t, const std::vector<std::vector<double>>&)>& f);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// RFC 3339 UTC timestamp of now, e.g. "2026-12-12T10:24:41.123Z".
+std::string utcNow();
+
+}  // namespace sandpile
