@@ -404,6 +404,77 @@ paths:
           $ref: "#/components/responses/NotSuccessful"
         "500":
           $ref: "#/components/responses/Internal"
+  /jobs/{jobId}/spectrum.svg:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getSpectrumPlot
+      summary: Plot of the spectrum of x_top as SVG
+      description: |
+        A log-log plot of the averaged periodogram S(f) of x_top with its standard-error band,
+        the fitted power law over the fit range (shaded) and the exponent alpha with its
+        standard error (from the results' `alpha`) in the legend. Axes carry labels and units
+        and log ticks. A standalone SVG 1.1 document.
+      responses:
+        "200":
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or no spectrum of x_top was computed for it (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "500":
+          $ref: "#/components/responses/Internal"
+  /jobs/{jobId}/series.svg:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getSeriesPlot
+      summary: Plot of one channel of the time series as SVG
+      description: |
+        One channel against t. A long series is downsampled to the minimum and maximum of
+        each pixel column (at most about 1,400 points), so that the plot stays small and
+        keeps every extreme. A standalone SVG 1.1 document.
+      parameters:
+        - name: channel
+          in: query
+          description: The channel to plot.
+          schema:
+            type: string
+            default: x_top
+          example: x_top
+      responses:
+        "200":
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "400":
+          description: An unknown channel (`invalid-parameter`, the channels there are in `available`), or channel given twice.
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "500":
+          $ref: "#/components/responses/Internal"
 
 components:
   securitySchemes:

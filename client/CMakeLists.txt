@@ -1,1 +1,10 @@
-# The command-line client arrives with its own issue.
+# sandpile-client: the command-line client of the job service. The API's types come from the
+# server's sandpile_protocol library (server/job_document.h), not a copy; cpp-httplib (found
+# with pkg-config, as in server/) appears in http_client.cpp alone.
+pkg_check_modules(CLIENT_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(sandpile_http_client STATIC http_client.cpp)
+target_include_directories(sandpile_http_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sandpile_http_client PRIVATE PkgConfig::CLIENT_HTTPLIB)
+
+add_executable(sandpile-client client_main.cpp)
+target_link_libraries(sandpile-client PRIVATE sandpile_http_client sandpile_protocol)

@@ -30,7 +30,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "job_document.h"
 #include "jobspec.h"
+#include "svg_plot.h"
 #include "sandpile/number_text.h"
 
 namespace sandpile {
@@ -180,13 +182,6 @@ bool isJobId(const std::string& id) {
          });
 }
 
-bool isFinal(JobStatus status) {
-  return status == JobStatus::Successful || status == JobStatus::Failed ||
-         status == JobStatus::Dismissed;
-}
-
-json timeOrNull(const std::string& t) { return t.empty() ? json(nullptr) : json(t); }
-
 json link(const std::string& rel, const std::string& href, const std::string& type,
           const std::string& title) {
   return {{"rel", rel}, {"href", href}, {"type", type}, {"title", title}};
@@ -200,34 +195,19 @@ int progressPercent(const JobRecord& job) {
 }
 
 json statusDocument(const JobRecord& job) {
-  const std::string self = "/jobs/" + job.id;
-  return {
-      {"type", "process"},
-      {"processID", "sandpile"},
-      {"jobID", job.id},
-      {"status", toString(job.status)},
-      {"progress", progressPercent(job)},
-      {"created", timeOrNull(job.created)},
-      {"started", timeOrNull(job.started)},
-      {"finished", timeOrNull(job.finished)},
-      {"updated", timeOrNull(job.updated)},
-      {"message", job.message},
-      {"sim_time", std::isfinite(job.sim_time) ? json(job.sim_time) : json(nullptr)},
-      {"steps_per_second",
-       std::isfinite(job.steps_per_second) && job.steps_per_second > 0
-           ? json(job.steps_per_second)
-           : json(nullptr)},
-      {"eta_seconds", std::isfinite(job.eta_seconds) && job.eta_seconds >= 0
-                          ? json(job.eta_seconds)
-                          : json(nullptr)},
-      {"links", json::array({link("self", self, "application/json", "this job's status"),
-                             link("results", self + "/results", "application/json",
-                                  "results.json of the job"),
-                             link("series", self + "/series", "text/csv",
-                                  "sampled time series"),
-                             link("spectrum", self + "/spectrum", "text/csv",
-                                  "averaged periodograms and fits")})},
-  };
+  JobDocument document;
+  document.jobID = job.id;
+  document.status = job.status;
+  document.progress = progressPercent(job);
+  document.created = job.created;
+  document.started = job.started;
+  document.finished = job.finished;
+  document.updated = job.updated;
+  document.message = job.message;
+  document.sim_time = job.sim_time;
+  if (job.steps_per_second > 0) document.steps_per_second = job.steps_per_second;
+  if (job.eta_seconds >= 0) document.eta_seconds = job.eta_seconds;
+  return document;  // to_json (job_document.cpp): the status document with its links
 }
 
 // Why a job has no outputs yet (or never will).
@@ -641,6 +621,93 @@ struct HttpApi::Impl {
     return response;
   }
 
+  // GET /jobs/{id}/spectrum.svg: log-log S(f) of x_top, its standard-error band and the fit.
+  ApiResponse spectrumPlot(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    if (job->status != JobStatus::Successful) return notSuccessfulProblem(*job);
+    const auto text = store.spectrumJson(request.id);
+    const json spectrum = text && !text->empty() ? json::parse(*text, nullptr, false) : json();
+    if (!spectrum.is_object() || !spectrum.contains("x_top") || !spectrum["x_top"].is_object())
+      return problem(problems::kNotFound,
+                     "job " + request.id +
+                         " has no spectrum of x_top: the analysis was disabled or the series is "
+                         "shorter than one spectrum segment (see analysis_messages in its results)");
+    const auto numbers = [](const json& array) {
+      std::vector<double> values;
+      if (array.is_array())
+        for (const json& v : array) values.push_back(v.is_number() ? v.get<double>() : NAN);
+      return values;
+    };
+    const json& x = spectrum["x_top"];
+    SpectrumPlot plot;
+    plot.f = numbers(x.value("f", json()));
+    plot.S = numbers(x.value("S", json()));
+    plot.S_stderr = numbers(x.value("S_stderr", json()));
+    plot.S_fit = numbers(x.value("S_fit", json()));
+    if (spectrum.contains("units") && spectrum["units"].is_object()) {
+      plot.f_unit = spectrum["units"].value("f", plot.f_unit);
+      plot.S_unit = spectrum["units"].value("x_top", plot.S_unit);
+    }
+    const auto results = store.results(request.id);
+    const json r = results ? json::parse(*results, nullptr, false) : json();
+    if (r.is_object() && r.contains("alpha") && r["alpha"].is_object()) {
+      const json& alpha = r["alpha"];
+      if (alpha.value("value", json()).is_number()) plot.alpha = alpha["value"].get<double>();
+      if (alpha.value("stderr", json()).is_number()) plot.alpha_stderr = alpha["stderr"].get<double>();
+      const json range = alpha.value("fit_range", json());
+      if (range.is_array() && range.size() == 2 && range[0].is_number() && range[1].is_number()) {
+        plot.f_lo = range[0].get<double>();
+        plot.f_hi = range[1].get<double>();
+      }
+    }
+    plot.title = "Spectrum of x_top, job " + request.id;
+    ApiResponse response;
+    response.content_type = "image/svg+xml";
+    response.body = spectrumSvg(plot);
+    return response;
+  }
+
+  // GET /jobs/{id}/series.svg?channel=: one channel against t, min/max-downsampled.
+  ApiResponse seriesPlot(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"channel"})) return *bad;
+    ApiResponse notFound;
+    const auto job = findJob(request, &notFound);
+    if (!job) return notFound;
+    const std::string channel = request.param("channel").value_or("x_top");
+    if (job->status != JobStatus::Successful) return notSuccessfulProblem(*job);
+    const auto columns = store.seriesColumns(request.id);
+    if (columns.empty())
+      return problem(problems::kNotFound, "job " + request.id + " has no series stored");
+    std::vector<std::string> available;
+    std::string unit, t_unit = "sqrt(d/g)";
+    bool found = false, has_t = false;
+    for (const auto& [name, u] : columns) {
+      available.push_back(name);
+      if (name == channel) found = true, unit = u;
+      if (name == "t") has_t = true, t_unit = u;
+    }
+    if (!found || !has_t)
+      return problem(problems::kInvalidParameter,
+                     "unknown channel " + quote(channel) + "; available: " + joined(available, ", "),
+                     {{"parameter", "channel"}, {"available", available}});
+    SeriesPlot plot;
+    store.readSeries(request.id, {"t", channel},
+                     [&](std::size_t, const std::vector<std::vector<double>>& block) {
+                       plot.t.insert(plot.t.end(), block[0].begin(), block[0].end());
+                       plot.y.insert(plot.y.end(), block[1].begin(), block[1].end());
+                     });
+    plot.name = channel;
+    plot.unit = unit;
+    plot.t_unit = t_unit;
+    plot.title = channel + " of job " + request.id;
+    ApiResponse response;
+    response.content_type = "image/svg+xml";
+    response.body = seriesSvg(plot);
+    return response;
+  }
+
   // ---- The httplib adapter --------------------------------------------------------------
 
   static ApiRequest toApiRequest(const httplib::Request& req) {
@@ -872,6 +939,8 @@ struct HttpApi::Impl {
     server.Get(job + "/results", route(&Impl::results));
     server.Get(job + "/series", route(&Impl::series));
     server.Get(job + "/spectrum", route(&Impl::spectrum));
+    server.Get(job + "/spectrum\\.svg", route(&Impl::spectrumPlot));
+    server.Get(job + "/series\\.svg", route(&Impl::seriesPlot));
 
     // 405 for the other methods on known paths (HEAD is GET's, answered by httplib).
     struct Known {
@@ -884,7 +953,9 @@ struct HttpApi::Impl {
                                       {job, "GET, DELETE"},
                                       {job + "/results", "GET"},
                                       {job + "/series", "GET"},
-                                      {job + "/spectrum", "GET"}};
+                                      {job + "/spectrum", "GET"},
+                                      {job + "/spectrum\\.svg", "GET"},
+                                      {job + "/series\\.svg", "GET"}};
     for (const Known& k : known) {  // every path has GET
       if (k.allow.find("POST") == std::string::npos) server.Post(k.pattern, methodNotAllowed(k.allow));
       if (k.allow.find("DELETE") == std::string::npos)

@@ -21,10 +21,6 @@ double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-bool isFinal(JobStatus s) {
-  return s == JobStatus::Successful || s == JobStatus::Failed || s == JobStatus::Dismissed;
-}
-
 }  // namespace
 
 JobRunner::JobRunner(JobStore& store, RunnerOptions options)

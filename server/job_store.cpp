@@ -29,24 +29,6 @@
 
 namespace sandpile {
 
-const char* toString(JobStatus status) {
-  switch (status) {
-    case JobStatus::Accepted: return "accepted";
-    case JobStatus::Running: return "running";
-    case JobStatus::Successful: return "successful";
-    case JobStatus::Failed: return "failed";
-    case JobStatus::Dismissed: return "dismissed";
-  }
-  return "invalid";
-}
-
-std::optional<JobStatus> parseJobStatus(const std::string& text) {
-  for (JobStatus s : {JobStatus::Accepted, JobStatus::Running, JobStatus::Successful,
-                      JobStatus::Failed, JobStatus::Dismissed})
-    if (text == toString(s)) return s;
-  return std::nullopt;
-}
-
 std::string utcNow() {
   const auto now = std::chrono::system_clock::now();
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count();
@@ -66,9 +48,6 @@ namespace {
 constexpr std::size_t kChunkRows = 8192;
 constexpr int kBusyTimeoutMs = 5000;
 
-bool isFinal(JobStatus s) {
-  return s == JobStatus::Successful || s == JobStatus::Failed || s == JobStatus::Dismissed;
-}
 
 bool allowedTransition(JobStatus from, JobStatus to) {
   switch (from) {

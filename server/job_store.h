@@ -14,13 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "job_document.h"  // JobStatus, toString, parseJobStatus
 #include "sandpile/series.h"
 
 namespace sandpile {
 
-enum class JobStatus { Accepted, Running, Successful, Failed, Dismissed };
-const char* toString(JobStatus status);                 // "accepted", "running", ...
-std::optional<JobStatus> parseJobStatus(const std::string& text);
 
 struct StoreError : std::runtime_error {
   using std::runtime_error::runtime_error;

@@ -4,8 +4,12 @@ file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE sandpile_engine sandpile_jobspec sandpile_store GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE sandpile_engine sandpile_jobspec sandpile_store sandpile_svg
+                        GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     SANDPILE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SANDPILE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endforeach()
+# The integration suites run the real programs.
+add_dependencies(server_test sandpile-server)
+add_dependencies(client_test sandpile-server sandpile-client)

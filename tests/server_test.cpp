@@ -34,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "jobspec.h"
+#include "server_harness.h"
 
 namespace {
 
@@ -41,8 +42,10 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
-
-const std::string kServer = std::string(SANDPILE_BIN_DIR) + "/sandpile-server";
+using sandpile::test::kServer;
+using sandpile::test::ServerProcess;
+using sandpile::test::slurp;
+using sandpile::test::TempDir;
 
 // The quick spec: w = 20, T = 5, 30 time units sampled after a transient of 5, spectrum
 // segments of 10 and a fit over 0.15 < f < 2 (>= 1/segment, <= Nyquist 5).
@@ -51,107 +54,6 @@ json quickSpec(double duration = 30) {
           {"run", {{"duration", duration}, {"transient", 5}, {"sample_interval", 0.1}, {"seed", 1}}},
           {"analysis", {{"spectrum", {{"segment_length", 10}}}, {"fit", {{"f_lo", 0.15}, {"f_hi", 2}}}}}};
 }
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-// A fresh folder under the system's temp folder, removed at the end.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path = fs::temp_directory_path() /
-           ("sandpile_server_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-// ---- The server as a child process --------------------------------------------------------
-
-class ServerProcess {
- public:
-  // Starts sandpile-server on a free port with its database and pile cache in dir.
-  ServerProcess(const fs::path& dir, std::vector<std::string> extra = {}) : dir_(dir) {
-    std::vector<std::string> args = {kServer, "--port", "0", "--db", (dir / "sandpile.db").string(),
-                                     "--workers", "2", "--pile-cache", (dir / "piles").string()};
-    args.insert(args.end(), extra.begin(), extra.end());
-    start(args);
-  }
-  ~ServerProcess() { terminate(); }
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
-
-  bool started() const { return port_ > 0; }
-  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
-  std::string log() const { return slurp(out_) + slurp(err_); }
-
-  void kill9() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-  }
-
-  void terminate() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGTERM);
-    const auto deadline = Clock::now() + 10s;
-    while (Clock::now() < deadline) {
-      if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
-        pid_ = -1;
-        return;
-      }
-      std::this_thread::sleep_for(20ms);
-    }
-    kill9();
-  }
-
- private:
-  void start(const std::vector<std::string>& args) {
-    static std::atomic<int> counter{0};
-    const std::string tag = std::to_string(counter++);
-    out_ = dir_ / ("stdout" + tag + ".txt");
-    err_ = dir_ / ("stderr" + tag + ".txt");
-    pid_ = fork();
-    if (pid_ == 0) {
-      const int out = open(out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(out, STDOUT_FILENO);
-      dup2(err, STDERR_FILENO);
-      std::vector<char*> argv;
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    // Wait for "listening on http://127.0.0.1:PORT".
-    const std::string prefix = "listening on http://127.0.0.1:";
-    const auto deadline = Clock::now() + 30s;
-    while (Clock::now() < deadline && pid_ > 0) {
-      const std::string text = slurp(out_);
-      const std::size_t at = text.find(prefix);
-      if (at != std::string::npos && text.find('\n', at) != std::string::npos) {
-        port_ = std::stoi(text.substr(at + prefix.size()));
-        return;
-      }
-      if (waitpid(pid_, nullptr, WNOHANG) == pid_) pid_ = -1;
-      std::this_thread::sleep_for(10ms);
-    }
-  }
-
-  fs::path dir_, out_, err_;
-  pid_t pid_ = -1;
-  int port_ = 0;
-};
 
 // ---- curl -------------------------------------------------------------------------------
 

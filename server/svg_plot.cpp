@@ -1,0 +1,292 @@
+#include "svg_plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace sandpile {
+namespace {
+
+// The plot area inside the image.
+struct Frame {
+  double left, top, right, bottom;
+  double width() const { return right - left; }
+  double height() const { return bottom - top; }
+};
+
+std::string num(double x) {  // pixel coordinates
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.2f", x);
+  return buffer;
+}
+
+std::string label(double x) {  // axis and legend numbers
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.4g", x);
+  return buffer;
+}
+
+std::string header(int width, int height, const std::string& title) {
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+         "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" +
+         std::to_string(width) + "\" height=\"" + std::to_string(height) + "\" viewBox=\"0 0 " +
+         std::to_string(width) + " " + std::to_string(height) +
+         "\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"13\">\n"
+         "<title>" + escapeXml(title) + "</title>\n"
+         "<rect x=\"0\" y=\"0\" width=\"" + std::to_string(width) + "\" height=\"" +
+         std::to_string(height) + "\" fill=\"white\"/>\n";
+}
+
+std::string text(double x, double y, const std::string& content, const std::string& anchor,
+                 const std::string& extra = "") {
+  return "<text x=\"" + num(x) + "\" y=\"" + num(y) + "\" text-anchor=\"" + anchor + "\"" +
+         extra + ">" + escapeXml(content) + "</text>\n";
+}
+
+std::string line(double x1, double y1, double x2, double y2, const std::string& style) {
+  return "<line x1=\"" + num(x1) + "\" y1=\"" + num(y1) + "\" x2=\"" + num(x2) + "\" y2=\"" +
+         num(y2) + "\" " + style + "/>\n";
+}
+
+std::string polyline(const std::vector<std::pair<double, double>>& points, const std::string& style) {
+  if (points.empty()) return "";
+  std::string out = "<polyline fill=\"none\" " + style + " points=\"";
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i) out += ' ';
+    out += num(points[i].first) + "," + num(points[i].second);
+  }
+  return out + "\"/>\n";
+}
+
+// "Nice" linear ticks (1, 2, 5 x 10^k) covering [lo, hi].
+std::vector<double> linearTicks(double lo, double hi) {
+  std::vector<double> ticks;
+  const double span = hi - lo;
+  if (!(span > 0)) return {lo};
+  const double raw = span / 6;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = magnitude;
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * magnitude >= raw) {
+      step = m * magnitude;
+      break;
+    }
+  for (double v = std::ceil(lo / step) * step; v <= hi + step * 1e-9; v += step)
+    ticks.push_back(std::abs(v) < step * 1e-9 ? 0.0 : v);
+  return ticks;
+}
+
+// The range [lo, hi] of the finite values, widened when empty or a single value.
+std::pair<double, double> rangeOf(const std::vector<double>& values, bool positive_only) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : values)
+    if (std::isfinite(v) && (!positive_only || v > 0)) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  if (!(lo <= hi)) return positive_only ? std::pair{1.0, 10.0} : std::pair{0.0, 1.0};
+  if (lo == hi) {
+    if (positive_only) return {lo / 10, hi * 10};
+    const double pad = lo == 0 ? 1.0 : std::abs(lo) * 0.1;
+    return {lo - pad, hi + pad};
+  }
+  return {lo, hi};
+}
+
+// Axis lines, tick marks, grid, tick labels and axis labels.
+std::string axes(const Frame& fr, const std::vector<std::pair<double, std::string>>& xticks,
+                 const std::vector<std::pair<double, std::string>>& yticks,
+                 const std::string& xlabel, const std::string& ylabel, bool superscript) {
+  std::string out = "<g stroke=\"#dddddd\" stroke-width=\"1\">\n";
+  for (const auto& [x, _] : xticks) out += line(x, fr.top, x, fr.bottom, "");
+  for (const auto& [y, _] : yticks) out += line(fr.left, y, fr.right, y, "");
+  out += "</g>\n<g stroke=\"black\" stroke-width=\"1\">\n";
+  for (const auto& [x, _] : xticks) out += line(x, fr.bottom, x, fr.bottom + 5, "");
+  for (const auto& [y, _] : yticks) out += line(fr.left - 5, y, fr.left, y, "");
+  out += "</g>\n";
+  out += "<rect x=\"" + num(fr.left) + "\" y=\"" + num(fr.top) + "\" width=\"" + num(fr.width()) +
+         "\" height=\"" + num(fr.height()) + "\" fill=\"none\" stroke=\"black\" stroke-width=\"1\"/>\n";
+  // Tick labels: "10" with a raised exponent on log axes, plain numbers otherwise.
+  const auto tickText = [&](double x, double y, const std::string& t, const std::string& anchor) {
+    if (!superscript) return text(x, y, t, anchor);
+    return "<text x=\"" + num(x) + "\" y=\"" + num(y) + "\" text-anchor=\"" + anchor + "\">10<tspan dy=\"-6\" font-size=\"10\">" +
+           escapeXml(t) + "</tspan></text>\n";
+  };
+  for (const auto& [x, t] : xticks) out += tickText(x, fr.bottom + 20, t, "middle");
+  for (const auto& [y, t] : yticks) out += tickText(fr.left - 8, y + 4, t, "end");
+  out += text((fr.left + fr.right) / 2, fr.bottom + 42, xlabel, "middle");
+  const double ly = (fr.top + fr.bottom) / 2;
+  out += "<text x=\"16\" y=\"" + num(ly) + "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " +
+         num(ly) + ")\">" + escapeXml(ylabel) + "</text>\n";
+  return out;
+}
+
+}  // namespace
+
+std::string escapeXml(const std::string& in) {
+  std::string out;
+  out.reserve(in.size());
+  for (char c : in) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n') break;
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string spectrumSvg(const SpectrumPlot& p) {
+  const Frame fr{80, 40, p.width - 20.0, p.height - 60.0};
+  const std::size_t n = p.f.size();
+  const auto at = [](const std::vector<double>& v, std::size_t k) {
+    return k < v.size() ? v[k] : std::numeric_limits<double>::quiet_NaN();
+  };
+  // Ranges over the points drawn: S, S +- stderr (where positive) and the fit.
+  std::vector<double> xs, ys;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double f = p.f[k], S = at(p.S, k), se = at(p.S_stderr, k), fit = at(p.S_fit, k);
+    if (!(f > 0) || !std::isfinite(f)) continue;
+    xs.push_back(f);
+    for (double v : {S, S + se, S - se, fit}) ys.push_back(v);
+  }
+  auto [xlo, xhi] = rangeOf(xs, true);
+  auto [ylo, yhi] = rangeOf(ys, true);
+  const double lxlo = std::floor(std::log10(xlo) * 10) / 10, lxhi = std::ceil(std::log10(xhi) * 10) / 10;
+  const double lylo = std::floor(std::log10(ylo)), lyhi = std::ceil(std::log10(yhi));
+  const auto X = [&](double f) { return fr.left + (std::log10(f) - lxlo) / (lxhi - lxlo) * fr.width(); };
+  const auto Y = [&](double S) { return fr.bottom - (std::log10(S) - lylo) / (lyhi - lylo) * fr.height(); };
+  const auto decades = [](double lo, double hi) {
+    std::vector<int> d;
+    for (int k = static_cast<int>(std::ceil(lo - 1e-9)); k <= static_cast<int>(std::floor(hi + 1e-9)); ++k) d.push_back(k);
+    return d;
+  };
+  std::vector<std::pair<double, std::string>> xticks, yticks;
+  for (int k : decades(lxlo, lxhi)) xticks.emplace_back(X(std::pow(10.0, k)), std::to_string(k));
+  std::vector<int> ydec = decades(lylo, lyhi);
+  const std::size_t every = ydec.size() > 8 ? (ydec.size() + 7) / 8 : 1;  // at most ~8 labels
+  for (std::size_t i = 0; i < ydec.size(); i += every)
+    yticks.emplace_back(Y(std::pow(10.0, ydec[i])), std::to_string(ydec[i]));
+
+  std::string out = header(p.width, p.height, p.title);
+  out += text(p.width / 2.0, 24, p.title, "middle", " font-size=\"15\" font-weight=\"bold\"");
+  out += axes(fr, xticks, yticks, "frequency f [" + p.f_unit + "]",
+              "S(f) of " + p.channel + " [" + p.S_unit + "]", true);
+  out += "<clipPath id=\"plot-area\"><rect x=\"" + num(fr.left) + "\" y=\"" + num(fr.top) +
+         "\" width=\"" + num(fr.width()) + "\" height=\"" + num(fr.height()) + "\"/></clipPath>\n";
+  out += "<g clip-path=\"url(#plot-area)\">\n";
+  // The fit range, shaded.
+  if (p.f_lo && p.f_hi && *p.f_lo > 0 && *p.f_hi > *p.f_lo) {
+    const double a = std::max(fr.left, X(*p.f_lo)), b = std::min(fr.right, X(*p.f_hi));
+    if (b > a)
+      out += "<rect x=\"" + num(a) + "\" y=\"" + num(fr.top) + "\" width=\"" + num(b - a) +
+             "\" height=\"" + num(fr.height()) + "\" fill=\"#f3eedd\"/>\n";
+  }
+  // The standard-error band: S + se on the way out, S - se (where positive) on the way back.
+  std::vector<std::pair<double, double>> upper, lower, curve, fit;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double f = p.f[k], S = at(p.S, k), se = at(p.S_stderr, k), sf = at(p.S_fit, k);
+    if (!(f > 0) || !std::isfinite(f)) continue;
+    if (S > 0 && std::isfinite(S)) {
+      curve.emplace_back(X(f), Y(S));
+      if (std::isfinite(se) && se >= 0) {
+        upper.emplace_back(X(f), Y(S + se));
+        lower.emplace_back(X(f), S - se > 0 ? Y(S - se) : fr.bottom + 1);
+      }
+    }
+    if (sf > 0 && std::isfinite(sf)) fit.emplace_back(X(f), Y(sf));
+  }
+  if (!upper.empty()) {
+    out += "<polygon fill=\"#9ecae1\" fill-opacity=\"0.6\" stroke=\"none\" points=\"";
+    for (const auto& [x, y] : upper) out += num(x) + "," + num(y) + " ";
+    for (auto it = lower.rbegin(); it != lower.rend(); ++it) out += num(it->first) + "," + num(it->second) + " ";
+    out += "\"/>\n";
+  }
+  out += polyline(curve, "stroke=\"#1f5fa8\" stroke-width=\"1.5\"");
+  out += polyline(fit, "stroke=\"#d62728\" stroke-width=\"2\" stroke-dasharray=\"6,4\"");
+  out += "</g>\n";
+  // Legend.
+  const double lx = fr.right - 330, ly = fr.top + 12;
+  out += "<g>\n<rect x=\"" + num(lx) + "\" y=\"" + num(ly) + "\" width=\"320\" height=\"84\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#999999\"/>\n";
+  out += line(lx + 10, ly + 16, lx + 40, ly + 16, "stroke=\"#1f5fa8\" stroke-width=\"1.5\"");
+  out += text(lx + 48, ly + 20, "S(f) of " + p.channel, "start");
+  out += "<rect x=\"" + num(lx + 10) + "\" y=\"" + num(ly + 28) + "\" width=\"30\" height=\"10\" fill=\"#9ecae1\" fill-opacity=\"0.6\"/>\n";
+  out += text(lx + 48, ly + 38, "\xC2\xB1 1 standard error", "start");
+  out += line(lx + 10, ly + 52, lx + 40, ly + 52, "stroke=\"#d62728\" stroke-width=\"2\" stroke-dasharray=\"6,4\"");
+  std::string fitText = "power-law fit";
+  if (p.alpha) {
+    fitText += ": \xCE\xB1 = " + label(*p.alpha);
+    if (p.alpha_stderr) fitText += " \xC2\xB1 " + label(*p.alpha_stderr);
+  } else {
+    fitText += ": none";
+  }
+  out += text(lx + 48, ly + 56, fitText, "start");
+  if (p.f_lo && p.f_hi)
+    out += text(lx + 48, ly + 74, "fit range " + label(*p.f_lo) + " < f < " + label(*p.f_hi), "start");
+  out += "</g>\n</svg>\n";
+  return out;
+}
+
+std::vector<std::size_t> minMaxDownsample(const std::vector<double>& t, const std::vector<double>& y,
+                                          int columns) {
+  const std::size_t n = std::min(t.size(), y.size());
+  std::vector<std::size_t> keep;
+  std::vector<std::size_t> finite;
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::isfinite(t[i]) && std::isfinite(y[i])) finite.push_back(i);
+  columns = std::max(columns, 1);
+  if (finite.size() <= 2 * static_cast<std::size_t>(columns)) return finite;
+  const double t0 = t[finite.front()], t1 = t[finite.back()];
+  const double span = t1 > t0 ? t1 - t0 : 1.0;
+  std::size_t k = 0;
+  while (k < finite.size()) {
+    const int column = std::min(columns - 1, static_cast<int>((t[finite[k]] - t0) / span * columns));
+    std::size_t lo = finite[k], hi = finite[k];
+    for (; k < finite.size(); ++k) {
+      const std::size_t i = finite[k];
+      if (std::min(columns - 1, static_cast<int>((t[i] - t0) / span * columns)) != column) break;
+      if (y[i] < y[lo]) lo = i;
+      if (y[i] > y[hi]) hi = i;
+    }
+    keep.push_back(std::min(lo, hi));
+    if (lo != hi) keep.push_back(std::max(lo, hi));
+  }
+  return keep;
+}
+
+std::string seriesSvg(const SeriesPlot& p) {
+  const Frame fr{80, 40, p.width - 20.0, p.height - 60.0};
+  const std::vector<std::size_t> keep = minMaxDownsample(p.t, p.y, static_cast<int>(fr.width()));
+  std::vector<double> ts, ys;
+  for (std::size_t i : keep) {
+    ts.push_back(p.t[i]);
+    ys.push_back(p.y[i]);
+  }
+  auto [tlo, thi] = rangeOf(ts, false);
+  auto [ylo, yhi] = rangeOf(ys, false);
+  const double pad = (yhi - ylo) * 0.05;
+  ylo -= pad;
+  yhi += pad;
+  const auto X = [&](double t) { return fr.left + (t - tlo) / (thi - tlo) * fr.width(); };
+  const auto Y = [&](double y) { return fr.bottom - (y - ylo) / (yhi - ylo) * fr.height(); };
+  std::vector<std::pair<double, std::string>> xticks, yticks;
+  for (double v : linearTicks(tlo, thi)) xticks.emplace_back(X(v), label(v));
+  for (double v : linearTicks(ylo, yhi)) yticks.emplace_back(Y(v), label(v));
+  std::string out = header(p.width, p.height, p.title);
+  out += text(p.width / 2.0, 24, p.title, "middle", " font-size=\"15\" font-weight=\"bold\"");
+  out += axes(fr, xticks, yticks, "time t [" + p.t_unit + "]",
+              p.name + (p.unit.empty() ? "" : " [" + p.unit + "]"), false);
+  std::vector<std::pair<double, double>> points;
+  for (std::size_t k = 0; k < ts.size(); ++k) points.emplace_back(X(ts[k]), Y(ys[k]));
+  out += polyline(points, "stroke=\"#1f5fa8\" stroke-width=\"1\"");
+  out += "</svg>\n";
+  return out;
+}
+
+}  // namespace sandpile

@@ -1,0 +1,42 @@
+// Plots as SVG 1.1 text: pure functions from data to a standalone SVG document (xmlns set,
+// text escaped); no HTTP and no files here. Non-finite values are left out of a plot.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sandpile {
+
+// A log-log periodogram S(f) with its standard-error band and the fitted power law.
+struct SpectrumPlot {
+  std::vector<double> f, S, S_stderr, S_fit;  // S_fit: NaN outside the fit range
+  std::optional<double> alpha, alpha_stderr;  // the fitted exponent (results alpha)
+  std::optional<double> f_lo, f_hi;           // the fit range
+  std::string channel = "x_top";
+  std::string f_unit = "1/sqrt(d/g)", S_unit = "d^2 sqrt(d/g)";
+  std::string title = "Spectrum";
+  int width = 800, height = 500;              // [px]
+};
+
+// A time series y(t), downsampled to min/max per pixel column when it has more points than
+// twice the plot's width, so that the SVG stays small for any length.
+struct SeriesPlot {
+  std::vector<double> t, y;
+  std::string name = "x_top", unit, t_unit = "sqrt(d/g)";
+  std::string title = "Time series";
+  int width = 800, height = 400;              // [px]
+};
+
+std::string spectrumSvg(const SpectrumPlot& plot);
+std::string seriesSvg(const SeriesPlot& plot);
+
+// The points seriesSvg draws for n samples across `columns` pixel columns: all of them when
+// n <= 2 columns, else each column's minimum and maximum (in time order). Indices into t/y.
+std::vector<std::size_t> minMaxDownsample(const std::vector<double>& t, const std::vector<double>& y,
+                                          int columns);
+
+// &, <, >, " and ' as XML entities; control characters other than tab/newline dropped.
+std::string escapeXml(const std::string& text);
+
+}  // namespace sandpile

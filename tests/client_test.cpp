@@ -1,0 +1,197 @@
+// sandpile-client against the real sandpile-server on a free port (tests/server_harness.h):
+// submit --wait, status, list, results, series, spectrum, both plots; the documented exit
+// codes for an unreachable server (3), an invalid spec (4, its field paths printed), a
+// dismissed job (1) and usage errors (2).
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server_harness.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using sandpile::test::ServerProcess;
+using sandpile::test::slurp;
+using sandpile::test::TempDir;
+
+const std::string kClient = std::string(SANDPILE_BIN_DIR) + "/sandpile-client";
+
+struct ClientRun {
+  int rc = -1;
+  std::string out, err;
+};
+
+std::string shellQuote(const std::string& text) {
+  std::string quoted = "'";
+  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+// Runs the client (without SANDPILE_SERVER / SANDPILE_TOKEN from the test's environment).
+ClientRun client(const fs::path& dir, const std::vector<std::string>& args) {
+  static int counter = 0;
+  const fs::path err = dir / ("client_err" + std::to_string(counter++) + ".txt");
+  std::string command = "env -u SANDPILE_SERVER -u SANDPILE_TOKEN " + shellQuote(kClient);
+  for (const std::string& a : args) command += " " + shellQuote(a);
+  command += " 2>" + shellQuote(err.string()) + " </dev/null";
+  ClientRun run;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return run;
+  std::array<char, 65536> buffer;
+  std::size_t n;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.err = slurp(err);
+  return run;
+}
+
+// The quick spec of server_test: about a second of work.
+json quickSpec(double duration) {
+  return {{"scene", {{"table_width", 20}, {"feed", {{"interval", 5}}}}},
+          {"run", {{"duration", duration}, {"transient", 5}, {"sample_interval", 0.1}, {"seed", 1}}},
+          {"analysis", {{"spectrum", {{"segment_length", 10}}}, {"fit", {{"f_lo", 0.15}, {"f_hi", 2}}}}}};
+}
+
+fs::path writeJson(const fs::path& dir, const std::string& name, const json& j) {
+  const fs::path file = dir / name;
+  std::ofstream(file) << j.dump();
+  return file;
+}
+
+class ClientTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = std::make_unique<TempDir>();
+    server_ = std::make_unique<ServerProcess>(dir_->path);
+  }
+  static void TearDownTestSuite() {
+    server_.reset();
+    dir_.reset();
+  }
+  void SetUp() override {
+    ASSERT_TRUE(server_->started()) << "sandpile-server did not start: " << server_->log();
+  }
+  static const fs::path& dir() { return dir_->path; }
+  static ClientRun run(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--server", server_->url()});
+    return client(dir(), args);
+  }
+
+  static std::unique_ptr<TempDir> dir_;
+  static std::unique_ptr<ServerProcess> server_;
+};
+std::unique_ptr<TempDir> ClientTest::dir_;
+std::unique_ptr<ServerProcess> ClientTest::server_;
+
+TEST_F(ClientTest, SubmitWaitAndDownloadEveryOutput) {
+  const fs::path spec = writeJson(dir(), "quick.json", quickSpec(30));
+  const ClientRun submit = run({"submit", spec.string(), "--wait"});
+  ASSERT_EQ(submit.rc, 0) << submit.err;
+  const std::string id = submit.out.substr(0, submit.out.find('\n'));
+  ASSERT_EQ(id.size(), 32u) << submit.out;
+  // Not a terminal: plain progress lines, the last one the final status.
+  EXPECT_NE(submit.err.find(id + " successful 100%"), std::string::npos) << submit.err;
+  EXPECT_EQ(submit.err.find('\r'), std::string::npos);
+
+  const ClientRun status = run({"status", id});
+  EXPECT_EQ(status.rc, 0) << status.err;
+  EXPECT_NE(status.out.find("status:           successful"), std::string::npos) << status.out;
+
+  const ClientRun list = run({"list", "--status", "successful"});
+  EXPECT_EQ(list.rc, 0) << list.err;
+  EXPECT_NE(list.out.find(id + "  successful"), std::string::npos) << list.out;
+
+  EXPECT_EQ(run({"wait", id}).rc, 0);
+
+  const fs::path results = dir() / "results.json";
+  ASSERT_EQ(run({"results", id, "-o", results.string()}).rc, 0);
+  const json r = json::parse(slurp(results), nullptr, false);
+  ASSERT_TRUE(r.is_object());
+  EXPECT_TRUE(r.contains("alpha"));
+
+  const fs::path series = dir() / "series.csv";
+  ASSERT_EQ(run({"series", id, "--channels", "t,x_top", "-o", series.string()}).rc, 0);
+  const std::string csv = slurp(series);
+  EXPECT_EQ(csv.rfind("# units: t=sqrt(d/g) x_top=d\nt,x_top\n", 0), 0u) << csv.substr(0, 100);
+  EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 200);
+
+  const ClientRun spectrum = run({"spectrum", id});  // to stdout
+  EXPECT_EQ(spectrum.rc, 0) << spectrum.err;
+  EXPECT_EQ(spectrum.out.rfind("# units:", 0), 0u);
+  EXPECT_NE(spectrum.out.find("f,S_x_top,S_x_top_stderr,S_x_top_fit"), std::string::npos);
+
+  const fs::path spectrumSvg = dir() / "spectrum.svg", seriesSvg = dir() / "series.svg";
+  ASSERT_EQ(run({"plot", id, "-o", spectrumSvg.string()}).rc, 0);
+  ASSERT_EQ(run({"plot", id, "--series", "x_top", "-o", seriesSvg.string()}).rc, 0);
+  for (const fs::path& svg : {spectrumSvg, seriesSvg}) {
+    const std::string text = slurp(svg);
+    EXPECT_EQ(text.rfind("<?xml", 0), 0u) << svg;
+    EXPECT_NE(text.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos) << svg;
+    EXPECT_NE(text.find("</svg>"), std::string::npos) << svg;
+  }
+  EXPECT_NE(slurp(spectrumSvg).find("\xCE\xB1 = "), std::string::npos);  // alpha in the legend
+
+  const ClientRun badChannel = run({"plot", id, "--series", "nope", "-o", (dir() / "x.svg").string()});
+  EXPECT_EQ(badChannel.rc, 4);
+  EXPECT_NE(badChannel.err.find("unknown channel 'nope'"), std::string::npos) << badChannel.err;
+}
+
+TEST_F(ClientTest, InvalidSpecPrintsFieldPathsAndExits4) {
+  json spec = quickSpec(30);
+  spec["scene"]["contact"] = {{"k_n", -5}};
+  const ClientRun r = run({"submit", writeJson(dir(), "bad.json", spec).string()});
+  EXPECT_EQ(r.rc, 4);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_NE(r.err.find("scene.contact.k_n: value -5; allowed > 0"), std::string::npos) << r.err;
+  // An unknown job is a rejected request too.
+  EXPECT_EQ(run({"status", std::string(32, 'a')}).rc, 4);
+}
+
+TEST_F(ClientTest, DismissedJobExits1) {
+  const ClientRun submit = run({"submit", writeJson(dir(), "long.json", quickSpec(100000)).string()});
+  ASSERT_EQ(submit.rc, 0) << submit.err;
+  const std::string id = submit.out.substr(0, 32);
+  const ClientRun cancel = run({"cancel", id});
+  EXPECT_EQ(cancel.rc, 0) << cancel.err;
+  EXPECT_NE(cancel.out.find("dismissed"), std::string::npos);
+  const ClientRun wait = run({"wait", id});
+  EXPECT_EQ(wait.rc, 1) << wait.err;
+  EXPECT_EQ(run({"results", id}).rc, 1);  // job-dismissed
+  EXPECT_EQ(run({"cancel", id}).rc, 4);   // already final
+}
+
+TEST(ClientAlone, UnreachableServerExits3) {
+  TempDir dir;
+  const ClientRun r = client(dir.path, {"--server", "http://127.0.0.1:1", "status", std::string(32, 'a')});
+  EXPECT_EQ(r.rc, 3);
+  EXPECT_NE(r.err.find("cannot reach the server at http://127.0.0.1:1"), std::string::npos) << r.err;
+}
+
+TEST(ClientAlone, UsageErrorsExit2AndHelpListsExitCodes) {
+  TempDir dir;
+  EXPECT_EQ(client(dir.path, {}).rc, 2);
+  EXPECT_EQ(client(dir.path, {"frobnicate"}).rc, 2);
+  EXPECT_EQ(client(dir.path, {"status"}).rc, 2);
+  EXPECT_EQ(client(dir.path, {"submit", (dir.path / "missing.json").string()}).rc, 2);
+  EXPECT_EQ(client(dir.path, {"status", "x", "--channels", "a"}).rc, 2);
+  const ClientRun help = client(dir.path, {"--help"});
+  EXPECT_EQ(help.rc, 0);
+  for (const char* line : {"0  ok", "1  the job failed", "2  usage error", "3  server unreachable",
+                           "4  request rejected", "5  interrupted"})
+    EXPECT_NE(help.out.find(line), std::string::npos) << line;
+}
+
+}  // namespace
