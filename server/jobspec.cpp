@@ -239,6 +239,7 @@ template <> struct Section<ContactParams> {
       field<&ContactParams::k_n>("k_n"),
       field<&ContactParams::eta_n>("eta_n"),
       field<&ContactParams::k_t>("k_t"),
+      field<&ContactParams::eta_t>("eta_t"),
       field<&ContactParams::mu>("mu"),
   };
 };

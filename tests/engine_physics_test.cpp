@@ -67,11 +67,15 @@ TEST(Contact, RestitutionConvergedMatchesPaperAndClosedForm) {
   EXPECT_NEAR(cal.tangential_growth_rate, 0.009, 0.002);
 }
 
-// A disk sliding on a flat frictional wall ends rolling at 2/3 of its speed (I = m r^2/2).
-TEST(Contact, SlidingDiskEndsRollingAtTwoThirds) {
+// A disk sliding on a flat frictional wall ends rolling at 2/3 of its speed (I = m r^2/2),
+// with the paper's 2D law and with a tangential dashpot (Table 1's eta_t, here the 3D value).
+class SlidingDisk : public ::testing::TestWithParam<double> {};
+INSTANTIATE_TEST_SUITE_P(Contact, SlidingDisk, ::testing::Values(0.0, 72.0));
+TEST_P(SlidingDisk, EndsRollingAtTwoThirds) {
   JobConfig c = spec(std::string("{\"scene\": {") + kBare +
                      R"(, "walls": [{"px": 0, "py": 0, "nx": 0, "ny": 1}]},
                          "run": {"duration": 4}, )" + kNoObservables + "}");
+  c.scene.contact.eta_t = GetParam();
   SimulationState s;
   const std::size_t i = s.particles.addDisk(0, 0.5 - 1e-4, 0.5, false);  // resting overlap m g/k_n
   s.particles.vx[i] = 1.0;

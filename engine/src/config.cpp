@@ -97,6 +97,7 @@ void checkScene(const SceneConfig& s, Checker& check) {
   // The Coulomb cap of the clipped spring is mu|F_n|/k_t: k_t = 0 is no spring at all (for no
   // friction, effects.friction is "none").
   check.check("scene.contact.k_t", c.k_t, greaterThan(0.0));
+  check.check("scene.contact.eta_t", c.eta_t, atLeast(0.0));
   check.check("scene.contact.mu", c.mu, atLeast(0.0));
 
   const FeedConfig& f = s.feed;

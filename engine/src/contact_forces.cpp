@@ -178,6 +178,7 @@ class ContactForcesOf final : public ContactForces {
     if constexpr (Tangential::active) {
       g.vt = -g.ny * k.dvx + g.nx * k.dvy + k.spin;
       f.ft = model.tangential.force(g, fn, u_t);
+      u_t *= touching;  // open contact: u_t = 0 whatever the law leaves (a dashpot would not)
       f.cx -= f.ft * g.ny;
       f.cy += f.ft * g.nx;
     }
@@ -229,6 +230,12 @@ std::unique_ptr<ContactForces> withTangential(Normal normal, const SceneConfig& 
       return std::make_unique<ContactForcesOf<Normal, Frictionless>>(
           ContactModel<Normal, Frictionless>{normal, {}}, g, avx);
     case FrictionLaw::ClippedSpring:
+      // Without a tangential dashpot (the paper's 2D law) the dashpot's code is not there.
+      if (s.contact.eta_t > 0)
+        return std::make_unique<ContactForcesOf<Normal, ClippedCoulombSpringDashpot>>(
+            ContactModel<Normal, ClippedCoulombSpringDashpot>{
+                normal, {s.contact.k_t, s.contact.eta_t, s.contact.mu, dt}},
+            g, avx);
       return std::make_unique<ContactForcesOf<Normal, ClippedCoulombSpring>>(
           ContactModel<Normal, ClippedCoulombSpring>{
               normal, {s.contact.k_t, s.contact.mu, dt}},

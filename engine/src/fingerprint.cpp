@@ -14,6 +14,7 @@ void putPileScene(ByteWriter& w, const JobConfig& c) {
   w.put(s.contact.k_n);
   w.put(s.contact.eta_n);
   w.put(s.contact.k_t);
+  if (s.contact.eta_t != 0) w.put(s.contact.eta_t);  // absent when 0: older snapshots stay valid
   w.put(s.contact.mu);
   w.put<std::uint8_t>(s.effects.gravity);
   w.put<std::uint8_t>(s.effects.normal_damping);

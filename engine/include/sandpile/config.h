@@ -25,6 +25,7 @@ struct ContactParams {
   double k_n = 1.0e4;    // normal spring constant [m g / d]
   double eta_n = 1.0e2;  // normal viscous coefficient [m sqrt(g/d)]
   double k_t = 2.0e3;    // tangential spring constant [m g / d]
+  double eta_t = 0.0;    // tangential viscous coefficient [m sqrt(g/d)] (paper's 2D: 0)
   double mu = 0.5;       // Coulomb friction coefficient [1]
 };
 

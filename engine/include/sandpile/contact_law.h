@@ -62,6 +62,24 @@ struct ClippedCoulombSpring {
   }
 };
 
+// The clipped spring with a tangential dashpot (Table 1's eta_t; 0 in the paper's 2D model,
+// where ClippedCoulombSpring is used): the trial force k_t u_t - eta_t v_t is clipped to
+// mu|F_n|, and u_t is then set so that the spring and dashpot give the clipped force (as
+// LAMMPS' gran/hooke/history does), so the spring never stores more than slip allows.
+struct ClippedCoulombSpringDashpot {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  double k_t, eta_t, mu, dt;
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    u_t = u_t - g.vt * dt;
+    const T cap = mu * absOf(normal_force);
+    const T ft = maxOf(minOf(k_t * u_t - eta_t * g.vt, cap), -cap);
+    u_t = (ft + eta_t * g.vt) / k_t;
+    return ft;
+  }
+};
+
 template <class Normal, class Tangential>
 struct ContactModel {
   Normal normal;
