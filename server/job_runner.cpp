@@ -159,6 +159,10 @@ void JobRunner::runJob(const std::string& id) {
   timings.run_seconds = secondsSince(tRun);
   timings.particle_steps = sim->particleSteps() - startSteps;
   if (isCancelled()) return;
+  if (!sim->failure().empty()) {  // nothing of a blown-up run is stored
+    store_.setStatus(id, JobStatus::Failed, sim->failure());
+    return;
+  }
   store_.setProgress(id, 100.0, sim->time(),
                      timings.run_seconds > 0
                          ? static_cast<double>(sim->stepCount() - firstStep) / timings.run_seconds

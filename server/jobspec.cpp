@@ -306,6 +306,8 @@ template <> struct Section<RunConfig> {
       field<&RunConfig::seed>("seed"),
       field<&RunConfig::integrator>("integrator"),
       field<&RunConfig::skin>("skin"),
+      field<&RunConfig::max_overlap>("max_overlap"),
+      field<&RunConfig::max_kinetic_energy>("max_kinetic_energy"),
   };
 };
 

@@ -120,6 +120,10 @@ int main(int argc, char** argv) {
     }
   }
   const double runSeconds = secondsSince(tRun);
+  if (!sim.failure().empty()) {
+    std::cerr << "sandpile-run: the run failed: " << sim.failure() << "\n";
+    return 1;
+  }
 
   writeSeriesCsv(sim.series(), (std::filesystem::path(outDir) / "series.csv").string());
   const auto tAnalysis = Clock::now();

@@ -291,3 +291,28 @@ TEST(Contact, LaneWidthsGiveIdenticalBits) {
     }
   }
 }
+
+// The watchdog stops a run that blows up (here: dt far above the stable limit) with a
+// diagnostic naming the time, the particle(s), the quantity and the value, before anything
+// non-finite reaches the series; a healthy run never trips it.
+TEST(Watchdog, StopsABlowUpAndNamesIt) {
+  JobConfig bad = spec(R"({"scene": {"table_width": 12, "effects": {"feeding": false},
+      "pile": {"settle_time": 0}}, "run": {"dt": 0.05, "duration": 200}})");
+  Simulation sim(bad, buildInitialPile(bad));
+  while (!sim.finished()) sim.step();
+  ASSERT_FALSE(sim.failure().empty());
+  EXPECT_LT(sim.time(), 200.0);
+  EXPECT_NE(sim.failure().find("watchdog at t = "), std::string::npos) << sim.failure();
+  EXPECT_NE(sim.failure().find("particle"), std::string::npos) << sim.failure();
+  for (const auto& c : sim.series().columns()) {
+    if (c.name == "x_top" || c.name == "y_top") continue;  // NaN while nothing touches
+    for (double v : c.values) EXPECT_TRUE(std::isfinite(v)) << c.name;
+  }
+
+  JobConfig good = bad;
+  good.run.dt = 1e-3;
+  good.run.duration = 20;
+  Simulation fine(good, buildInitialPile(good));
+  fine.run(fine.totalSteps());
+  EXPECT_TRUE(fine.failure().empty()) << fine.failure();
+}

@@ -156,6 +156,8 @@ bool checkRun(const RunConfig& r, Checker& check) {
   if (!note.empty()) note += ")";
   const bool sampleOk = check.check("run.sample_interval", r.sample_interval, sample, note);
   check.check("run.skin", r.skin, leftOpen(0.0, 2.0));
+  check.check("run.max_overlap", r.max_overlap, leftOpen(0.0, 1.0));
+  check.check("run.max_kinetic_energy", r.max_kinetic_energy, greaterThan(0.0));
   return sampleOk;
 }
 

@@ -1,6 +1,7 @@
 #include "sandpile/simulation.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -64,6 +65,7 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   removal_every_ = std::max<std::uint64_t>(1, stepsFor(0.1, run.dt));
   if (scene.effects.feeding) next_feed_ = std::max<std::uint64_t>(1, stepsFor(scene.feed.interval, run.dt));
   if (scene.effects.removal) next_removal_ = removal_every_;
+  next_check_ = removal_every_;
   setUpSeries();
   if (!series_.columns().empty()) next_sample_ = transient_steps_ + sample_every_;
   feed_rng_ = makeRng(run.seed, RngStream::Feed);
@@ -107,6 +109,7 @@ void Simulation::computeForces() {
 
 // One time step: the stages in order, each timed.
 void Simulation::step() {
+  if (!failure_.empty()) return;
   Particles& p = state_.particles;
   {
     StageTimer t(times_.integrate, timing_);
@@ -138,6 +141,53 @@ void Simulation::step() {
     StageTimer t(times_.observe, timing_);
     observe();
     next_sample_ += sample_every_;
+  }
+  if (step_ == next_check_) {
+    StageTimer t(times_.observe, timing_);
+    checkHealth();
+    next_check_ += removal_every_;
+  }
+}
+
+// The watchdog: what a blow-up looks like before it poisons the series.
+void Simulation::checkHealth() {
+  const Particles& p = state_.particles;
+  const RunConfig& run = config_.run;
+  char buf[256];
+  auto fail = [&](std::uint64_t id, const char* quantity, double value, const char* limit) {
+    std::snprintf(buf, sizeof buf, "watchdog at t = %.17g: particle %llu: %s = %.17g (%s)", time(),
+                  static_cast<unsigned long long>(id), quantity, value, limit);
+    failure_ = buf;
+  };
+  double kinetic = 0;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) {
+    const double values[] = {p.x[i], p.y[i], p.vx[i], p.vy[i], p.omega[i]};
+    const char* names[] = {"x", "y", "vx", "vy", "omega"};
+    for (int q = 0; q < 5; ++q)
+      if (!std::isfinite(values[q])) return fail(p.id[i], names[q], values[q], "not finite");
+    kinetic += p.kineticEnergy(i);
+  }
+  const double perParticle = p.mobileCount() ? kinetic / p.mobileCount() : 0.0;
+  if (perParticle > run.max_kinetic_energy) {
+    std::snprintf(buf, sizeof buf,
+                  "watchdog at t = %.17g: kinetic energy per particle = %.6g (run.max_kinetic_energy = %.6g)",
+                  time(), perParticle, run.max_kinetic_energy);
+    failure_ = buf;
+    return;
+  }
+  for (const Pair& q : state_.neighbours.pairs()) {
+    const double d = std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i]);
+    const double overlap = p.radius[q.i] + p.radius[q.j] - d;
+    const double smaller = 2 * std::min(p.radius[q.i], p.radius[q.j]);
+    if (overlap > run.max_overlap * smaller) {
+      std::snprintf(buf, sizeof buf,
+                    "watchdog at t = %.17g: particles %llu and %llu: overlap = %.6g of the smaller "
+                    "diameter (run.max_overlap = %.6g)",
+                    time(), static_cast<unsigned long long>(p.id[q.i]),
+                    static_cast<unsigned long long>(p.id[q.j]), overlap / smaller, run.max_overlap);
+      failure_ = buf;
+      return;
+    }
   }
 }
 
@@ -332,6 +382,8 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config,
   sim.fed_ = fed;
   sim.removed_ = removed;
   sim.feed_rng_.setState(rng);
+  // The watchdog's clock is derived, not stored: the next multiple of its interval.
+  sim.next_check_ = (step / sim.removal_every_ + 1) * sim.removal_every_;
   return sim;
 }
 

@@ -93,6 +93,13 @@ struct RunConfig {
   std::uint64_t seed = 1;       // seeds radii, lattice jitter and feed positions
   IntegratorKind integrator = IntegratorKind::AdamsBashforth2;
   double skin = 0.2;            // Verlet skin of the neighbour list [d]
+  // Watchdog, checked every 0.1 time units: the run stops with a diagnostic when a state
+  // value is not finite, an overlap exceeds this fraction of the smaller diameter, or the
+  // kinetic energy per mobile particle exceeds max_kinetic_energy.
+  // The checks sample the state; they catch blow-ups, not every peak of a 0.024-long impact.
+  // Measured: drops from H = 100 (the paper's §4.4) on w = 20 reach 5 % within 200 time units.
+  double max_overlap = 0.1;          // [1] (fraction of the smaller diameter of the pair)
+  double max_kinetic_energy = 1e3;   // per mobile particle [m g d]
 };
 
 struct JobConfig {

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "sandpile/config.h"
@@ -46,7 +47,12 @@ class Simulation {
   double time() const { return static_cast<double>(step_) * config_.run.dt; }
   // Steps of the whole job: transient + duration.
   std::uint64_t totalSteps() const { return total_steps_; }
-  bool finished() const { return step_ >= total_steps_; }
+  // True when the job's steps are done or the watchdog stopped the run (failure()).
+  bool finished() const { return step_ >= total_steps_ || !failure_.empty(); }
+  // The watchdog's diagnostic ("" while healthy): time, particle, quantity and value of the
+  // first non-finite state value, excessive overlap or kinetic energy (run.max_overlap,
+  // run.max_kinetic_energy); once set, step() does nothing.
+  const std::string& failure() const { return failure_; }
 
   const JobConfig& config() const { return config_; }
   const Particles& particles() const { return state_.particles; }
@@ -78,6 +84,7 @@ class Simulation {
   void feed();
   void removeFallen();
   void observe();
+  void checkHealth();
   std::size_t spawnDisk(double x, double y, double r);
 
   JobConfig config_;
@@ -95,6 +102,8 @@ class Simulation {
   std::uint64_t removal_every_ = 1;
   // Scheduled effects: the next step at which each happens (UINT64_MAX: never).
   std::uint64_t next_feed_ = UINT64_MAX, next_removal_ = UINT64_MAX, next_sample_ = UINT64_MAX;
+  std::uint64_t next_check_ = UINT64_MAX;
+  std::string failure_;
   std::uint64_t fed_ = 0, removed_ = 0;
   std::uint64_t particle_steps_ = 0;
   Rng feed_rng_;
