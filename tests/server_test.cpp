@@ -341,6 +341,22 @@ TEST_F(ServerTest, QuickJobRunsToSuccessAndServesItsOutputs) {
   expectProblem(curl({"-X", "DELETE", url() + "/jobs/" + id}), 409, "job-final", "dismiss final");
 }
 
+// A run that blows up (dt far above the stable limit) fails with the watchdog's diagnostic
+// as its message, and none of its outputs are stored.
+TEST_F(ServerTest, ABlownUpRunFailsWithTheWatchdogsDiagnostic) {
+  json spec = quickSpec(200);
+  spec["run"]["dt"] = 0.05;
+  const std::string id = submit(spec);
+  ASSERT_EQ(id.size(), 32u);
+  const json done = pollJob(url(), id, [](const json& d) {
+    return hasStatus(d, "successful") || hasStatus(d, "failed");
+  }, 60s);
+  ASSERT_TRUE(hasStatus(done, "failed")) << done.dump();
+  EXPECT_NE(done.value("message", "").find("watchdog at t = "), std::string::npos) << done.dump();
+  EXPECT_EQ(get(url() + "/jobs/" + id + "/results").status, 409);
+  EXPECT_EQ(get(url() + "/jobs/" + id + "/series").status, 409);
+}
+
 TEST_F(ServerTest, IdempotencyKeyReturnsTheSameJob) {
   const std::string body = quickSpec(10).dump();
   const std::string key = "test-key-" + std::to_string(getpid());
