@@ -1,5 +1,6 @@
 #include "job_results.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include "analysis_output.h"
@@ -24,6 +25,20 @@ nlohmann::json toJson(const ContactCalibration& c) {
           {"tangential_growth_rate", c.tangential_growth_rate}};
 }
 
+nlohmann::json toJson(const std::vector<StabilityLimit>& limits) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const StabilityLimit& l : limits)
+    out.push_back({{"mode", l.mode},
+                   {"k_over_m", l.k_over_m},
+                   {"c_over_m", l.c_over_m},
+                   {"dt_limit", std::isfinite(l.dt_limit) && !l.unstable_at_every_dt
+                                    ? nlohmann::json(l.dt_limit)
+                                    : nlohmann::json(nullptr)},
+                   {"unstable_at_every_dt", l.unstable_at_every_dt},
+                   {"growth_rate", l.growth_rate}});
+  return out;
+}
+
 std::string hexHash(std::uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
@@ -36,6 +51,7 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
   nlohmann::json results = {
       {"spec", toJson(sim.config())},
       {"contact", toJson(contact)},
+      {"stability_limits", toJson(stabilityLimits(sim.config()))},
       {"particles", sim.particles().mobileCount()},
       {"particles_with_table", sim.particleCount()},
       {"initial_particles", t.pile_particles},
@@ -56,6 +72,7 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
        {{"neighbours", st.neighbours}, {"contacts", st.contacts}, {"integrate", st.integrate},
         {"observe", st.observe}, {"feed_remove", st.feed_remove}}},
       {"state_hash", hexHash(sim.stateHash())},
+      {"warnings", stabilityWarnings(sim.config())},
   };
   results.update(analysisResults(analysis));
   return results;

@@ -7,6 +7,7 @@
 #include "jobspec.h"
 #include "sandpile/calibration.h"
 #include "sandpile/contact_forces.h"
+#include "sandpile/config.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/rng.h"
 #include "sandpile/simulation.h"
@@ -296,8 +297,10 @@ TEST(Contact, LaneWidthsGiveIdenticalBits) {
 // diagnostic naming the time, the particle(s), the quantity and the value, before anything
 // non-finite reaches the series; a healthy run never trips it.
 TEST(Watchdog, StopsABlowUpAndNamesIt) {
+  // dt = 0.05 is refused by the spec's dt guard; set here behind its back.
   JobConfig bad = spec(R"({"scene": {"table_width": 12, "effects": {"feeding": false},
-      "pile": {"settle_time": 0}}, "run": {"dt": 0.05, "duration": 200}})");
+      "pile": {"settle_time": 0}}, "run": {"duration": 200}})");
+  bad.run.dt = 0.05;
   Simulation sim(bad, buildInitialPile(bad));
   while (!sim.finished()) sim.step();
   ASSERT_FALSE(sim.failure().empty());
@@ -315,4 +318,48 @@ TEST(Watchdog, StopsABlowUpAndNamesIt) {
   Simulation fine(good, buildInitialPile(good));
   fine.run(fine.totalSteps());
   EXPECT_TRUE(fine.failure().empty()) << fine.failure();
+}
+
+// The dt guard: a dt above the integrator's stability limit on a damped contact mode is
+// refused naming the limit, the mode and its coefficients; exactly at the limit it is
+// accepted. The undamped tangential mode under AB2 (the paper's law) has no limit: it is
+// reported as a warning with its growth rate; velocity Verlet has a finite limit for it.
+TEST(StabilityGuard, RefusesAboveTheLimitAcceptsAtIt) {
+  JobConfig c = spec("{}");
+  double limit = 1e300;
+  std::string tightest;
+  for (const StabilityLimit& l : stabilityLimits(c))
+    if (!l.unstable_at_every_dt && l.dt_limit < limit) {
+      limit = l.dt_limit;
+      tightest = l.mode;
+    }
+  EXPECT_NEAR(limit, calibrateContacts(c).dt_stable, 1e-9);
+  EXPECT_EQ(tightest, "normal spring-dashpot, two disks of radius_min");
+  c.run.dt = limit;
+  c.run.sample_interval = 0.1;
+  EXPECT_TRUE(validate(c).empty());
+  c.run.dt = std::nextafter(limit, 1.0);
+  const auto errors = validate(c);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].path, "run.dt");
+  EXPECT_NE(errors[0].allowed.find("normal spring-dashpot, two disks of radius_min"), std::string::npos)
+      << errors[0].allowed;
+  // At the paper's dt the only warnings are the undamped tangential modes, with growth rates.
+  c.run.dt = 1e-3;
+  const auto warnings = stabilityWarnings(c);
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_NE(warnings[0].find("undamped under ab2"), std::string::npos) << warnings[0];
+  // Within 20 % of the limit: a warning naming it.
+  c.run.dt = 0.9 * limit;
+  bool near = false;
+  for (const auto& w : stabilityWarnings(c)) near |= w.find("within 20 %") != std::string::npos;
+  EXPECT_TRUE(near);
+  // Velocity Verlet keeps an undamped oscillation bounded below h omega = 2.
+  c.run.integrator = IntegratorKind::VelocityVerlet;
+  for (const StabilityLimit& l : stabilityLimits(c)) {
+    EXPECT_FALSE(l.unstable_at_every_dt) << l.mode;
+    if (l.c_over_m == 0) {
+      EXPECT_NEAR(l.dt_limit, 2.0 / std::sqrt(l.k_over_m), 1e-6 * l.dt_limit) << l.mode;
+    }
+  }
 }

@@ -716,7 +716,9 @@ TEST(JobSpecSchema, NumericBoundsMatchValidate) {
       const bool exclusive = k.starts_with("exclusive");
       const double outside = exclusive ? bound : std::nextafter(bound, isMin ? -inf : inf);
       EXPECT_NE(findError(parseWith(path, outside), path), nullptr) << key << " " << outside;
-      if (!exclusive) {
+      // run.dt's schema maximum is a hard cap; below it the dt guard (validate's stability
+      // limit, tested in engine_physics_test) refuses more for the default scene.
+      if (!exclusive && !(path == "run.dt" && !isMin)) {
         const SpecResult r = parseWith(path, bound);
         EXPECT_EQ(findError(r, path), nullptr) << key << " " << bound << "\n" << describe(r.errors);
       }

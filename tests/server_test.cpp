@@ -341,11 +341,12 @@ TEST_F(ServerTest, QuickJobRunsToSuccessAndServesItsOutputs) {
   expectProblem(curl({"-X", "DELETE", url() + "/jobs/" + id}), 409, "job-final", "dismiss final");
 }
 
-// A run that blows up (dt far above the stable limit) fails with the watchdog's diagnostic
-// as its message, and none of its outputs are stored.
-TEST_F(ServerTest, ABlownUpRunFailsWithTheWatchdogsDiagnostic) {
+// A run the watchdog stops fails with its diagnostic as its message, and none of its outputs
+// are stored. (A real blow-up needs a dt the spec's guard refuses; a kinetic-energy bound far
+// below a falling grain's trips the same path.)
+TEST_F(ServerTest, ARunStoppedByTheWatchdogFailsWithItsDiagnostic) {
   json spec = quickSpec(200);
-  spec["run"]["dt"] = 0.05;
+  spec["run"]["max_kinetic_energy"] = 1e-9;
   const std::string id = submit(spec);
   ASSERT_EQ(id.size(), 32u);
   const json done = pollJob(url(), id, [](const json& d) {

@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include "sandpile/simulation.h"
@@ -138,6 +140,72 @@ double restitutionClosedForm(double k, double eta, double m) {
   double angle = std::atan2(2 * beta * w, w2 - beta * beta);
   if (angle < 0) angle += std::numbers::pi;
   return std::exp(-beta / w * (std::numbers::pi - angle));
+}
+
+namespace {
+
+// Largest dt in (0, 1] with spectral radius <= 1 (bisection); 0 when unstable at every dt,
+// judged at dt = 0.01/omega: an undamped mode under AB2 grows there by (dt omega)^4/4 = 2.5e-9
+// per step, while a damped mode is well inside its stable range.
+double stableLimit(IntegratorKind kind, double k, double c) {
+  if (amplification(kind, 0.01 / std::sqrt(k), k, c) > 1.0 + 1e-12) return 0.0;
+  if (amplification(kind, 1.0, k, c) <= 1.0 + 1e-12) return std::numeric_limits<double>::infinity();
+  double lo = 0, hi = 1.0;
+  for (int it = 0; it < 80; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (amplification(kind, mid, k, c) <= 1.0 + 1e-12 ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+}  // namespace
+
+std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
+  const SceneConfig& s = config.scene;
+  const double m = std::pow(2 * s.radius_min, 2);  // the smallest disk
+  const double eta_n = s.effects.normal_damping ? s.contact.eta_n : 0.0;
+  std::vector<StabilityLimit> modes;
+  auto add = [&](std::string name, double k, double c) {
+    StabilityLimit l{std::move(name), k, c, stableLimit(config.run.integrator, k, c), false, 0};
+    if (l.dt_limit == 0.0) {
+      l.unstable_at_every_dt = true;
+      const double rho = amplification(config.run.integrator, config.run.dt, k, c);
+      l.growth_rate = rho > 1 ? std::log(rho) / config.run.dt : 0.0;
+    }
+    modes.push_back(std::move(l));
+  };
+  // 1/m_eff: 2/m for two free disks of mass m, 1/m against an immovable disk.
+  for (const auto& [who, invMass] : {std::pair<const char*, double>{"two disks of radius_min", 2 / m},
+                                     {"a disk of radius_min on a fixed one", 1 / m}}) {
+    add(std::string("normal spring") + (eta_n > 0 ? "-dashpot" : "") + ", " + who,
+        s.contact.k_n * invMass, eta_n * invMass);
+    if (s.effects.friction != FrictionLaw::None) {
+      const double coupling = s.effects.rotation ? 3.0 : 1.0;  // 1 + r^2 m / I for a disk
+      add(std::string("tangential spring") + (s.contact.eta_t > 0 ? "-dashpot" : "") +
+              " with rotation, " + who,
+          s.contact.k_t * invMass * coupling, s.contact.eta_t * invMass * coupling);
+    }
+  }
+  return modes;
+}
+
+std::vector<std::string> stabilityWarnings(const JobConfig& config) {
+  std::vector<std::string> out;
+  char buf[320];
+  for (const StabilityLimit& l : stabilityLimits(config)) {
+    if (l.unstable_at_every_dt) {
+      std::snprintf(buf, sizeof buf,
+                    "%s: undamped under %s, it grows as exp(%.3g t) at dt = %.3g (physics notes §3); "
+                    "the contacts' normal damping and slip must absorb it",
+                    l.mode.c_str(), toString(config.run.integrator), l.growth_rate, config.run.dt);
+      out.push_back(buf);
+    } else if (config.run.dt > 0.8 * l.dt_limit) {
+      std::snprintf(buf, sizeof buf, "run.dt = %.6g is within 20 %% of the stability limit %.6g of %s for %s",
+                    config.run.dt, l.dt_limit, toString(config.run.integrator), l.mode.c_str());
+      out.push_back(buf);
+    }
+  }
+  return out;
 }
 
 ContactCalibration calibrateContacts(const JobConfig& config) {

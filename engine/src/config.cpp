@@ -2,6 +2,7 @@
 // are the job spec's (api/job-spec.schema.json); the bounds here and the schema's
 // minimum/maximum are kept equal by tests/jobspec_test.cpp.
 #include "sandpile/config.h"
+#include "sandpile/calibration.h"
 #include "sandpile/number_text.h"
 
 #include <algorithm>
@@ -252,12 +253,35 @@ void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, C
 
 }  // namespace
 
+// The dt guard (physics notes §3): refuse a dt above the integrator's stability limit on any
+// damped linear contact mode of the scene (calibration.h). Modes unstable at every dt (an
+// undamped one under AB2, as the paper's 2D tangential spring) cannot be refused, since the
+// paper runs with one: the results warn about them instead.
+void checkStability(const JobConfig& config, Checker& check) {
+  const StabilityLimit* tightest = nullptr;
+  const std::vector<StabilityLimit> limits = stabilityLimits(config);
+  for (const StabilityLimit& l : limits)
+    if (!l.unstable_at_every_dt && (!tightest || l.dt_limit < tightest->dt_limit)) tightest = &l;
+  if (tightest && config.run.dt > tightest->dt_limit)
+    check.fail("run.dt", formatNumber(config.run.dt),
+               "<= " + formatNumber(tightest->dt_limit) + ", the stability limit of " +
+                   toString(config.run.integrator) + " for the " + tightest->mode +
+                   " (k/m = " + formatNumber(tightest->k_over_m) +
+                   ", c/m = " + formatNumber(tightest->c_over_m) + ")");
+}
+
 std::vector<FieldError> validate(const JobConfig& config) {
   Checker check;
   checkScene(config.scene, check);
   const bool sampleOk = checkRun(config.run, check);
   checkAnalysis(config.analysis, config.run, sampleOk, check);
-  return check.take();
+  std::vector<FieldError> errors = check.take();
+  if (errors.empty()) {  // the limits need valid parameters
+    Checker stability;
+    checkStability(config, stability);
+    errors = stability.take();
+  }
+  return errors;
 }
 
 const char* toString(FrictionLaw law) {

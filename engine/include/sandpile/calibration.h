@@ -3,6 +3,9 @@
 // and the largest stable time step is estimated from the linearised contact.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "sandpile/config.h"
 
 namespace sandpile {
@@ -38,5 +41,23 @@ double restitutionClosedForm(double k_n, double eta_n, double m_eff);
 double amplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m);
 
 ContactCalibration calibrateContacts(const JobConfig& config);
+
+// One linearised contact mode and the largest dt for which the scene's integrator is stable
+// on it (physics notes §3): x'' = -(k/m) x - (c/m) x'.
+struct StabilityLimit {
+  std::string mode;        // e.g. "normal spring-dashpot, two disks of radius_min"
+  double k_over_m = 0;     // [1/(d/g)]
+  double c_over_m = 0;     // [sqrt(g/d)]
+  double dt_limit = 0;     // largest stable dt; +inf when stable at every dt [sqrt(d/g)]
+  bool unstable_at_every_dt = false;  // e.g. an undamped mode under AB2: it grows at any dt
+  double growth_rate = 0;  // growth per unit time at the scene's dt, when unstable [1/sqrt(d/g)]
+};
+// The modes of a 2D scene: normal and (with friction) tangential with the rotational
+// coupling 1 + r^2 m / I = 3, each for the smallest free pair and for the smallest disk
+// against an immovable one.
+std::vector<StabilityLimit> stabilityLimits(const JobConfig& config);
+// The dt guard: run.dt above a finite limit is refused (config.cpp); within 20 % of it, or on
+// a mode unstable at every dt, the results carry these warnings.
+std::vector<std::string> stabilityWarnings(const JobConfig& config);
 
 }  // namespace sandpile
