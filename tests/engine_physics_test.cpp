@@ -363,3 +363,57 @@ TEST(StabilityGuard, RefusesAboveTheLimitAcceptsAtIt) {
     }
   }
 }
+
+// Hard cases stay finite and bounded (overlap below the watchdog's 0.1 of a diameter,
+// kinetic energy bounded), or are stopped with a diagnostic instead of producing NaN.
+namespace {
+void expectHealthy(const Simulation& sim) {
+  EXPECT_TRUE(sim.failure().empty()) << sim.failure();
+  for (const auto* a : {&sim.particles().x, &sim.particles().y, &sim.particles().vx,
+                        &sim.particles().vy, &sim.particles().omega})
+    for (double v : *a) ASSERT_TRUE(std::isfinite(v));
+}
+}  // namespace
+
+TEST(HardCases, DropFromH100OntoThePile) {
+  JobConfig c = spec(R"({"scene": {"table_width": 20, "feed": {"interval": 2, "height": 100}},
+      "run": {"duration": 60}})");
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(sim.totalSteps());
+  EXPECT_EQ(sim.fedCount(), 30u);
+  expectHealthy(sim);
+}
+
+TEST(HardCases, VeryFastFeed) {
+  JobConfig c = spec(R"({"scene": {"table_width": 20, "feed": {"interval": 0.05}},
+      "run": {"duration": 20}})");
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(sim.totalSteps());
+  EXPECT_EQ(sim.fedCount(), 400u);
+  expectHealthy(sim);
+}
+
+TEST(HardCases, CoincidentParticlesGiveNoNaNAndAreReported) {
+  JobConfig c = spec(std::string("{\"scene\": {") + kBare + "}, \"run\": {\"duration\": 1}}");
+  for (double gap : {0.0, 1e-300}) {
+    SimulationState s;
+    s.particles.addDisk(0, 5, 0.5, false);
+    s.particles.addDisk(0, 5 + gap, 0.45, false);
+    Simulation sim(c, std::move(s));
+    sim.run(sim.totalSteps());
+    for (double v : sim.particles().vy) EXPECT_TRUE(std::isfinite(v)) << gap;
+    EXPECT_NE(sim.failure().find("overlap"), std::string::npos) << gap << ": " << sim.failure();
+  }
+}
+
+TEST(HardCases, ParticleFarOutsideTheGridKeepsTheListExact) {
+  Particles p;
+  for (int k = 0; k < 10; ++k) p.addDisk(k - 4.5, 0, 0.5, true);
+  Rng rng(3);
+  for (int k = 0; k < 200; ++k) p.addDisk(rng.uniform(-5, 5), rng.uniform(1, 12), 0.45, false);
+  p.addDisk(3.0, 1e7, 0.4, false);  // far above: the grid grows its cells instead of its size
+  p.addDisk(3.3, 1e7, 0.4, false);  // and a neighbour up there
+  NeighbourList list(0.2, 1);
+  list.rebuild(p);
+  EXPECT_EQ(list.pairs(), NeighbourList::bruteForce(p, 0.2));
+}

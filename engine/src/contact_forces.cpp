@@ -166,7 +166,9 @@ class ContactForcesOf final : public ContactForces {
     const T d2 = k.dx * k.dx + k.dy * k.dy;
     const T touching = touchingFactor(d2, k.reach * k.reach);  // 1 or 0
     const T d = sqrtOf(d2);
-    const T inv = 1.0 / d;
+    // Coincident centres (never made by the feeder) give no direction: no force rather than
+    // NaN, and the watchdog's overlap check stops the run with a diagnostic.
+    const T inv = 1.0 / maxOf(d, T{} + 1e-300);
     ContactGeometryOf<T> g;
     g.nx = k.dx * inv;
     g.ny = k.dy * inv;
