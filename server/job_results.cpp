@@ -22,7 +22,7 @@ nlohmann::json toJson(const ContactCalibration& c) {
           {"restitution_table_closed_form", c.restitution_table_closed_form},
           {"restitution_pair_closed_form", c.restitution_pair_closed_form},
           {"dt_stable", c.dt_stable},
-          {"tangential_growth_rate", c.tangential_growth_rate}};
+          {"tangential_rate", c.tangential_rate}};
 }
 
 nlohmann::json toJson(const std::vector<StabilityLimit>& limits) {
@@ -35,7 +35,7 @@ nlohmann::json toJson(const std::vector<StabilityLimit>& limits) {
                                     ? nlohmann::json(l.dt_limit)
                                     : nlohmann::json(nullptr)},
                    {"unstable_at_every_dt", l.unstable_at_every_dt},
-                   {"growth_rate", l.growth_rate}});
+                   {"rate", l.rate}});
   return out;
 }
 

@@ -56,7 +56,8 @@ template <> struct EnumValues<FrictionLaw> {
 template <> struct EnumValues<IntegratorKind> {
   static constexpr std::array values{IntegratorKind::AdamsBashforth2,
                                      IntegratorKind::VelocityVerlet,
-                                     IntegratorKind::SymplecticEuler};
+                                     IntegratorKind::SymplecticEuler,
+                                     IntegratorKind::AdamsBashforth3};
 };
 template <> struct EnumValues<FeedPosition> {
   static constexpr std::array values{FeedPosition::Centre, FeedPosition::Uniform,

@@ -673,7 +673,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
         toString(FeedPosition::Excluded)}},
       {"run.integrator",
        {toString(IntegratorKind::AdamsBashforth2), toString(IntegratorKind::VelocityVerlet),
-        toString(IntegratorKind::SymplecticEuler)}},
+        toString(IntegratorKind::SymplecticEuler), toString(IntegratorKind::AdamsBashforth3)}},
       {"analysis.spectrum.detrend", {toString(Detrend::Mean), toString(Detrend::Linear)}},
       {"analysis.spectrum.window", {toString(Window::None), toString(Window::Hann)}},
       {"analysis.fit.binning", {toString(FitBinning::None), toString(FitBinning::LogBins)}},

@@ -94,6 +94,15 @@ Eigen::MatrixXd stepMatrix(IntegratorKind kind, double h, double k, double c) {
       M.block<2, 2>(2, 0) = I;
       return M;
     }
+    case IntegratorKind::AdamsBashforth3: {
+      Eigen::MatrixXd M = Eigen::MatrixXd::Zero(6, 6);
+      M.block<2, 2>(0, 0) = I + (23.0 / 12.0) * h * A;
+      M.block<2, 2>(0, 2) = (-16.0 / 12.0) * h * A;
+      M.block<2, 2>(0, 4) = (5.0 / 12.0) * h * A;
+      M.block<2, 2>(2, 0) = I;
+      M.block<2, 2>(4, 2) = I;
+      return M;
+    }
     case IntegratorKind::VelocityVerlet: {
       // state (x, v, a_prev): v += h/2 a_prev; x += h v; a = -k x - c v; v += h/2 a.
       Eigen::MatrixXd M(3, 3);
@@ -142,18 +151,61 @@ double restitutionClosedForm(double k, double eta, double m) {
   return std::exp(-beta / w * (std::numbers::pi - angle));
 }
 
+double tangentialAmplification(IntegratorKind kind, double h, double k, double c) {
+  // One step of the tangential spring as the engine integrates it: the history u by forward
+  // Euler inside the force evaluation, u <- u - h v_f, with the slip velocity v_f the force
+  // sees, then a = k u - c v_f, and the integrator's velocity update.
+  Eigen::MatrixXd M;
+  auto columns = [&](int n, auto&& step) {
+    M.resize(n, n);
+    for (int col = 0; col < n; ++col) {
+      Eigen::VectorXd z = Eigen::VectorXd::Zero(n);
+      z(col) = 1;
+      M.col(col) = step(z);
+    }
+  };
+  switch (kind) {
+    case IntegratorKind::AdamsBashforth2:  // (u, v, a_prev)
+      columns(3, [&](const Eigen::VectorXd& z) {
+        const double u = z(0) - h * z(1), a = k * u - c * z(1);
+        return Eigen::Vector3d(u, z(1) + h * (1.5 * a - 0.5 * z(2)), a).eval();
+      });
+      break;
+    case IntegratorKind::AdamsBashforth3:  // (u, v, a_prev, a_prev2)
+      columns(4, [&](const Eigen::VectorXd& z) {
+        const double u = z(0) - h * z(1), a = k * u - c * z(1);
+        return Eigen::Vector4d(u, z(1) + h * (23 * a - 16 * z(2) + 5 * z(3)) / 12, a, z(2)).eval();
+      });
+      break;
+    case IntegratorKind::VelocityVerlet:  // (u, v, a_prev): the force sees the half-step v
+      columns(3, [&](const Eigen::VectorXd& z) {
+        const double vh = z(1) + 0.5 * h * z(2), u = z(0) - h * vh, a = k * u - c * vh;
+        return Eigen::Vector3d(u, vh + 0.5 * h * a, a).eval();
+      });
+      break;
+    case IntegratorKind::SymplecticEuler:  // (u, v)
+      columns(2, [&](const Eigen::VectorXd& z) {
+        const double u = z(0) - h * z(1), a = k * u - c * z(1);
+        return Eigen::Vector2d(u, z(1) + h * a).eval();
+      });
+      break;
+  }
+  return M.eigenvalues().cwiseAbs().maxCoeff();
+}
+
 namespace {
 
 // Largest dt in (0, 1] with spectral radius <= 1 (bisection); 0 when unstable at every dt,
-// judged at dt = 0.01/omega: an undamped mode under AB2 grows there by (dt omega)^4/4 = 2.5e-9
-// per step, while a damped mode is well inside its stable range.
-double stableLimit(IntegratorKind kind, double k, double c) {
-  if (amplification(kind, 0.01 / std::sqrt(k), k, c) > 1.0 + 1e-12) return 0.0;
-  if (amplification(kind, 1.0, k, c) <= 1.0 + 1e-12) return std::numeric_limits<double>::infinity();
+// judged at dt = 0.01/omega: an undamped mode under pure AB2 grows there by (dt omega)^4/4
+// = 2.5e-9 per step, while a damped mode is well inside its stable range.
+template <class Amplification>
+double stableLimit(Amplification rho, double k) {
+  if (rho(0.01 / std::sqrt(k)) > 1.0 + 1e-12) return 0.0;
+  if (rho(1.0) <= 1.0 + 1e-12) return std::numeric_limits<double>::infinity();
   double lo = 0, hi = 1.0;
   for (int it = 0; it < 80; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (amplification(kind, mid, k, c) <= 1.0 + 1e-12 ? lo : hi) = mid;
+    (rho(mid) <= 1.0 + 1e-12 ? lo : hi) = mid;
   }
   return lo;
 }
@@ -165,25 +217,26 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
   const double m = std::pow(2 * s.radius_min, 2);  // the smallest disk
   const double eta_n = s.effects.normal_damping ? s.contact.eta_n : 0.0;
   std::vector<StabilityLimit> modes;
-  auto add = [&](std::string name, double k, double c) {
-    StabilityLimit l{std::move(name), k, c, stableLimit(config.run.integrator, k, c), false, 0};
-    if (l.dt_limit == 0.0) {
-      l.unstable_at_every_dt = true;
-      const double rho = amplification(config.run.integrator, config.run.dt, k, c);
-      l.growth_rate = rho > 1 ? std::log(rho) / config.run.dt : 0.0;
-    }
+  const IntegratorKind kind = config.run.integrator;
+  auto add = [&](std::string name, double k, double c, bool tangential) {
+    auto rho = [&](double h) {
+      return tangential ? tangentialAmplification(kind, h, k, c) : amplification(kind, h, k, c);
+    };
+    StabilityLimit l{std::move(name), k, c, stableLimit(rho, k), false, 0};
+    l.rate = std::log(rho(config.run.dt)) / config.run.dt;
+    l.unstable_at_every_dt = l.dt_limit == 0.0;
     modes.push_back(std::move(l));
   };
   // 1/m_eff: 2/m for two free disks of mass m, 1/m against an immovable disk.
   for (const auto& [who, invMass] : {std::pair<const char*, double>{"two disks of radius_min", 2 / m},
                                      {"a disk of radius_min on a fixed one", 1 / m}}) {
     add(std::string("normal spring") + (eta_n > 0 ? "-dashpot" : "") + ", " + who,
-        s.contact.k_n * invMass, eta_n * invMass);
+        s.contact.k_n * invMass, eta_n * invMass, false);
     if (s.effects.friction != FrictionLaw::None) {
       const double coupling = s.effects.rotation ? 3.0 : 1.0;  // 1 + r^2 m / I for a disk
       add(std::string("tangential spring") + (s.contact.eta_t > 0 ? "-dashpot" : "") +
               " with rotation, " + who,
-          s.contact.k_t * invMass * coupling, s.contact.eta_t * invMass * coupling);
+          s.contact.k_t * invMass * coupling, s.contact.eta_t * invMass * coupling, true);
     }
   }
   return modes;
@@ -195,9 +248,9 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
   for (const StabilityLimit& l : stabilityLimits(config)) {
     if (l.unstable_at_every_dt) {
       std::snprintf(buf, sizeof buf,
-                    "%s: undamped under %s, it grows as exp(%.3g t) at dt = %.3g (physics notes §3); "
-                    "the contacts' normal damping and slip must absorb it",
-                    l.mode.c_str(), toString(config.run.integrator), l.growth_rate, config.run.dt);
+                    "%s: unstable under %s at every dt, it grows as exp(%.3g t) at dt = %.3g "
+                    "(physics notes §3)",
+                    l.mode.c_str(), toString(config.run.integrator), l.rate, config.run.dt);
       out.push_back(buf);
     } else if (config.run.dt > 0.8 * l.dt_limit) {
       std::snprintf(buf, sizeof buf, "run.dt = %.6g is within 20 %% of the stability limit %.6g of %s for %s",
@@ -235,10 +288,12 @@ ContactCalibration calibrateContacts(const JobConfig& config) {
   out.dt_stable = lo;
 
   // Rolling disk d = 1 on the table: the tangential spring acts on v_t = v + r ω with
-  // 1/m_t = 1/m + r^2/I = 3/m for a disk, undamped in the paper's 2D law.
+  // 1/m_t = 1/m + r^2/I = 3/m for a disk (eta_t = 0 in the paper's 2D law), integrated as the
+  // engine does (tangentialAmplification).
   if (config.scene.effects.friction != FrictionLaw::None) {
-    const double rho = amplification(kind, config.run.dt, 3.0 * cp.k_t / 1.0, 0.0);
-    out.tangential_growth_rate = rho > 1.0 ? std::log(rho) / config.run.dt : 0.0;
+    const double rho =
+        tangentialAmplification(kind, config.run.dt, 3.0 * cp.k_t / 1.0, 3.0 * cp.eta_t / 1.0);
+    out.tangential_rate = std::log(rho) / config.run.dt;
   }
   return out;
 }

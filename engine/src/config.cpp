@@ -296,6 +296,7 @@ const char* toString(IntegratorKind kind) {
   switch (kind) {
     case IntegratorKind::AdamsBashforth2: return "ab2";
     case IntegratorKind::VelocityVerlet: return "velocity_verlet";
+    case IntegratorKind::AdamsBashforth3: return "ab3";
     case IntegratorKind::SymplecticEuler: return "symplectic_euler";
   }
   return "invalid";

@@ -40,7 +40,7 @@ std::uint64_t hashOf(ByteWriter& w) { return fnv1a(w.bytes().data(), w.bytes().s
 
 std::uint64_t pileFingerprint(const JobConfig& c) {
   ByteWriter w;
-  w.put<std::uint32_t>(1);  // bump when the pile builder changes
+  w.put<std::uint32_t>(2);  // bump when the pile builder or the snapshot format changes
   putPileScene(w, c);
   return hashOf(w);
 }

@@ -60,6 +60,63 @@ class AdamsBashforth2 final : public Integrator {
   double dt_;
 };
 
+// Adams-Bashforth, 3rd order: y_{n+1} = y_n + dt (23 f_n - 16 f_{n-1} + 5 f_{n-2}) / 12 for
+// y = (x, v). Unlike AB2 its stability region contains a stretch of the imaginary axis
+// (dt omega < 0.72), so an undamped oscillation such as the 2D tangential spring does not grow.
+// Primed like AB2: its first steps use the current derivative for the missing history.
+template <bool Rotation>
+class AdamsBashforth3 final : public Integrator {
+ public:
+  explicit AdamsBashforth3(double dt) : dt_(dt) {}
+  IntegratorKind kind() const override { return IntegratorKind::AdamsBashforth3; }
+  void prime(Particles& p, std::size_t from, std::size_t to) const override {
+    for (std::size_t i = std::max(from, p.fixed); i < to; ++i) {
+      p.vx_prev[i] = p.vx_prev2[i] = p.vx[i];
+      p.vy_prev[i] = p.vy_prev2[i] = p.vy[i];
+      p.ax_prev[i] = p.ax_prev2[i] = p.fx[i] * p.inv_mass[i];
+      p.ay_prev[i] = p.ay_prev2[i] = p.fy[i] * p.inv_mass[i];
+      if constexpr (Rotation) {
+        p.omega_prev[i] = p.omega_prev2[i] = p.omega[i];
+        p.alpha_prev[i] = p.alpha_prev2[i] = p.torque[i] * p.inv_inertia[i];
+      }
+    }
+  }
+  void beforeForces(Particles&) const override {}
+  void afterForces(Particles& p) const override {
+    const double c0 = 23.0 / 12.0 * dt_, c1 = -16.0 / 12.0 * dt_, c2 = 5.0 / 12.0 * dt_;
+    const std::size_t from = p.fixed, to = p.size();
+    stepCoordinate(from, to, c0, c1, c2, p.x.data(), p.vx.data(), p.vx_prev.data(),
+                   p.vx_prev2.data(), p.ax_prev.data(), p.ax_prev2.data(), p.fx.data(),
+                   p.inv_mass.data());
+    stepCoordinate(from, to, c0, c1, c2, p.y.data(), p.vy.data(), p.vy_prev.data(),
+                   p.vy_prev2.data(), p.ay_prev.data(), p.ay_prev2.data(), p.fy.data(),
+                   p.inv_mass.data());
+    if constexpr (Rotation)
+      stepCoordinate(from, to, c0, c1, c2, nullptr, p.omega.data(), p.omega_prev.data(),
+                     p.omega_prev2.data(), p.alpha_prev.data(), p.alpha_prev2.data(),
+                     p.torque.data(), p.inv_inertia.data());
+  }
+
+ private:
+  static void stepCoordinate(std::size_t from, std::size_t to, double c0, double c1, double c2,
+                             double* __restrict q, double* __restrict v, double* __restrict v1,
+                             double* __restrict v2, double* __restrict a1, double* __restrict a2,
+                             const double* __restrict f, const double* __restrict invM) {
+    if (q)
+      for (std::size_t i = from; i < to; ++i) q[i] += c0 * v[i] + c1 * v1[i] + c2 * v2[i];
+    for (std::size_t i = from; i < to; ++i) {
+      const double a = f[i] * invM[i];
+      v2[i] = v1[i];
+      v1[i] = v[i];
+      v[i] += c0 * a + c1 * a1[i] + c2 * a2[i];
+      a2[i] = a1[i];
+      a1[i] = a;
+    }
+  }
+
+  double dt_;
+};
+
 // Velocity Verlet (kick-drift-kick). Velocity-dependent forces see the half-step velocity,
 // as is usual in DEM codes.
 template <bool Rotation>
@@ -138,6 +195,7 @@ std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind, double dt, bool 
     case IntegratorKind::AdamsBashforth2: return withRotation<AdamsBashforth2>(dt, rotation);
     case IntegratorKind::VelocityVerlet: return withRotation<VelocityVerlet>(dt, rotation);
     case IntegratorKind::SymplecticEuler: return withRotation<SymplecticEuler>(dt, rotation);
+    case IntegratorKind::AdamsBashforth3: return withRotation<AdamsBashforth3>(dt, rotation);
   }
   return nullptr;
 }

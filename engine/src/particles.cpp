@@ -22,7 +22,8 @@ std::size_t Particles::addDisk(double px, double py, double r, bool immovable) {
   inv_mass.push_back(immovable ? 0.0 : 1.0 / m);
   inv_inertia.push_back(immovable ? 0.0 : 1.0 / inertia);
   for (auto* a : {&fx, &fy, &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev,
-                  &alpha_prev})
+                  &alpha_prev, &vx_prev2, &vy_prev2, &omega_prev2, &ax_prev2, &ay_prev2,
+                  &alpha_prev2})
     a->push_back(0.0);
   id.push_back(next_id++);
   if (immovable) fixed = size();  // immovable particles are only added before mobile ones

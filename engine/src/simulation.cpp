@@ -12,7 +12,7 @@ namespace sandpile {
 namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4b435053;  // "SPCK"
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;  // 2: AB3's second history
 constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
 
 std::uint64_t stepsFor(double time, double dt) {

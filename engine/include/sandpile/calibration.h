@@ -29,9 +29,10 @@ struct ContactCalibration {
   // Largest dt for which the integrator is stable on the stiffest linearised normal contact
   // (two disks of radius_min) [sqrt(d/g)].
   double dt_stable = 0;
-  // Growth rate of the undamped tangential oscillation of a disk d = 1 rolling on the table
-  // under the scene's integrator and dt (0 when it does not grow) [1/sqrt(d/g)].
-  double tangential_growth_rate = 0;
+  // Rate of change of the tangential oscillation of a disk d = 1 rolling on the table under
+  // the scene's integrator and dt, as the engine integrates it (the spring's history by forward
+  // Euler in the force): > 0 grows, < 0 decays, 0 neutral [1/sqrt(d/g)].
+  double tangential_rate = 0;
 };
 
 // Closed-form restitution of the linear spring-dashpot with the non-attractive cut-off.
@@ -39,6 +40,11 @@ double restitutionClosedForm(double k_n, double eta_n, double m_eff);
 
 // Spectral radius of one step of the integrator on x'' = -(k/m) x - (c/m) x'.
 double amplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m);
+// The same for the tangential spring as the engine integrates it: its history u by forward
+// Euler inside the force evaluation, the slip velocity by the integrator (a = k u - c v).
+// Under AB2 this damps an undamped spring (rate -1.5 for a d = 1 disk on the table at
+// dt = 1e-3), where AB2 on (u, v) alone would amplify it (physics notes §3's 0.009).
+double tangentialAmplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m);
 
 ContactCalibration calibrateContacts(const JobConfig& config);
 
@@ -49,8 +55,8 @@ struct StabilityLimit {
   double k_over_m = 0;     // [1/(d/g)]
   double c_over_m = 0;     // [sqrt(g/d)]
   double dt_limit = 0;     // largest stable dt; +inf when stable at every dt [sqrt(d/g)]
-  bool unstable_at_every_dt = false;  // e.g. an undamped mode under AB2: it grows at any dt
-  double growth_rate = 0;  // growth per unit time at the scene's dt, when unstable [1/sqrt(d/g)]
+  bool unstable_at_every_dt = false;  // it grows at any dt (none of the 2D modes, see docs)
+  double rate = 0;         // log(spectral radius)/dt at the scene's dt: < 0 decays [1/sqrt(d/g)]
 };
 // The modes of a 2D scene: normal and (with friction) tangential with the rotational
 // coupling 1 + r^2 m / I = 3, each for the smallest free pair and for the smallest disk

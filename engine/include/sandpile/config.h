@@ -15,8 +15,9 @@ namespace sandpile {
 // 2D tangential law. ClippedSpring: u_t integrates the slip and |k_t u_t| <= mu|F_n| is
 // enforced by clipping (physics notes §2). None: frictionless contacts.
 enum class FrictionLaw { None, ClippedSpring };
-// Time integrators. AdamsBashforth2 is the paper's (§2); the others are for comparison.
-enum class IntegratorKind { AdamsBashforth2, VelocityVerlet, SymplecticEuler };
+// Time integrators. AdamsBashforth2 is the paper's (§2); the others are for comparison
+// (AdamsBashforth3: third order, and stable on undamped oscillations for dt omega < 0.72).
+enum class IntegratorKind { AdamsBashforth2, VelocityVerlet, SymplecticEuler, AdamsBashforth3 };
 // Where fed particles are dropped (paper §4.4): above the origin, case (A) uniform over the
 // table, case (B) uniform over w_e < |x_f| < w/2.
 enum class FeedPosition { Centre, Uniform, Excluded };

@@ -18,6 +18,8 @@ struct Particles {
   std::vector<double> fx, fy, torque;              // accumulated this step
   // Integrator history: previous velocities and accelerations (AB2) or accelerations (VV).
   std::vector<double> vx_prev, vy_prev, omega_prev, ax_prev, ay_prev, alpha_prev;
+  // The step before that (AB3).
+  std::vector<double> vx_prev2, vy_prev2, omega_prev2, ax_prev2, ay_prev2, alpha_prev2;
   std::vector<std::uint64_t> id;                   // stable identity, creation order
   std::uint64_t next_id = 0;
 
@@ -43,7 +45,8 @@ struct Particles {
   template <class F>
   void forEachArray(F&& f) {
     for (auto* a : {&x, &y, &vx, &vy, &omega, &radius, &mass, &inv_mass, &inv_inertia, &fx, &fy,
-                    &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev, &alpha_prev})
+                    &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev, &alpha_prev,
+                    &vx_prev2, &vy_prev2, &omega_prev2, &ax_prev2, &ay_prev2, &alpha_prev2})
       f(*a);
   }
 };
