@@ -62,10 +62,11 @@ TEST(Contact, RestitutionConvergedMatchesPaperAndClosedForm) {
   // At the paper's dt the onset within a step moves e by up to tens of per cent.
   EXPECT_LT(cal.restitution_table_at_dt.min, cal.restitution_table_at_dt.max);
   EXPECT_NEAR(cal.restitution_table_at_dt.mean, cal.restitution_table, 0.1);
-  // The paper's dt is stable for the stiffest normal contact; the undamped tangential mode
-  // grows under AB2 as e^{0.009 t} (physics notes §3).
+  // The paper's dt is stable for the stiffest normal contact; the undamped tangential spring,
+  // as the engine integrates it, decays under AB2 (RollingDiskTangentialOscillation... checks
+  // the rate against the engine).
   EXPECT_GT(cal.dt_stable, 1e-3);
-  EXPECT_LT(cal.tangential_rate, 0.0);
+  EXPECT_NEAR(cal.tangential_rate, -1.50, 0.01);
 }
 
 // A disk sliding on a flat frictional wall ends rolling at 2/3 of its speed (I = m r^2/2),
