@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "job_document.h"
+#include "job_results.h"
 #include "jobspec.h"
 #include "svg_plot.h"
 #include "sandpile/number_text.h"
@@ -285,11 +286,6 @@ bool sameSecret(const std::string& given, const std::string& secret) {
 // Thrown from inside readSeries' callback to stop it when the client has gone.
 struct ClientGone {};
 
-void appendNumber(std::string& out, double value) {
-  char buffer[32];
-  const int n = std::snprintf(buffer, sizeof buffer, "%.17g", value);
-  out.append(buffer, static_cast<std::size_t>(std::max(n, 0)));
-}
 
 }  // namespace
 
@@ -551,9 +547,7 @@ struct HttpApi::Impl {
     if (format == "json") return seriesJson(request.id, names, units);
 
     // CSV, streamed block by block from the store: never the whole body in memory.
-    std::string head = "# units:";
-    for (std::size_t c = 0; c < names.size(); ++c) head += " " + names[c] + "=" + units[c];
-    head += "\n" + joined(names, ",") + "\n";
+    const std::string head = seriesCsvHeader(names, units);
     ApiResponse response;
     response.content_type = "text/csv; charset=utf-8";
     response.stream = [&store = store, id = request.id, names, head](const ChunkWriter& write) {
@@ -565,7 +559,7 @@ struct HttpApi::Impl {
           for (std::size_t row = 0; row < rows; ++row) {
             for (std::size_t c = 0; c < block.size(); ++c) {
               if (c) buffer += ',';
-              appendNumber(buffer, block[c][row]);
+              appendCsvNumber(buffer, block[c][row]);
             }
             buffer += '\n';
             if (buffer.size() >= kSeriesChunkBytes) {

@@ -1,5 +1,6 @@
 #include "job_results.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -37,6 +38,21 @@ nlohmann::json toJson(const std::vector<StabilityLimit>& limits) {
                    {"unstable_at_every_dt", l.unstable_at_every_dt},
                    {"rate", l.rate}});
   return out;
+}
+
+std::string seriesCsvHeader(const std::vector<std::string>& names,
+                            const std::vector<std::string>& units) {
+  std::string head = "# units:";
+  for (std::size_t c = 0; c < names.size(); ++c) head += " " + names[c] + "=" + units[c];
+  head += "\n";
+  for (std::size_t c = 0; c < names.size(); ++c) head += (c ? "," : "") + names[c];
+  return head + "\n";
+}
+
+void appendCsvNumber(std::string& out, double value) {
+  char buffer[32];
+  const int n = std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  out.append(buffer, static_cast<std::size_t>(std::max(n, 0)));
 }
 
 std::string hexHash(std::uint64_t v) {

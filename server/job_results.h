@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -28,6 +29,12 @@ struct RunTimings {
 nlohmann::json toJson(const ContactCalibration& calibration);
 // 64-bit hashes as hex text: JSON numbers above 2^53 do not survive most readers.
 std::string hexHash(std::uint64_t v);
+// The series CSV of sandpile-run and of the server: a '# units:' line and a header row, then
+// rows of values printed with %.17g (exact round trip).
+std::string seriesCsvHeader(const std::vector<std::string>& names,
+                            const std::vector<std::string>& units);
+void appendCsvNumber(std::string& out, double value);
+
 nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& contact,
                           const JobAnalysis& analysis, const RunTimings& timings);
 

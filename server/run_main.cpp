@@ -32,19 +32,21 @@ double secondsSince(Clock::time_point t0) {
 }
 
 void writeSeriesCsv(const Series& s, const std::string& path) {
+  std::vector<std::string> names, units;
+  for (const auto& c : s.columns()) {
+    names.push_back(c.name);
+    units.push_back(c.unit);
+  }
   std::ofstream out(path);
-  out << "# units:";
-  for (const auto& c : s.columns()) out << ' ' << c.name << '=' << c.unit;
-  out << '\n';
-  for (std::size_t k = 0; k < s.columns().size(); ++k) out << (k ? "," : "") << s.columns()[k].name;
-  out << '\n';
-  char buf[32];
+  out << seriesCsvHeader(names, units);
+  std::string line;
   for (std::size_t row = 0; row < s.rows(); ++row) {
+    line.clear();
     for (std::size_t k = 0; k < s.columns().size(); ++k) {
-      std::snprintf(buf, sizeof buf, "%.17g", s.columns()[k].values[row]);
-      out << (k ? "," : "") << buf;
+      if (k) line += ',';
+      appendCsvNumber(line, s.columns()[k].values[row]);
     }
-    out << '\n';
+    out << line << '\n';
   }
 }
 

@@ -1,6 +1,8 @@
 // sandpile-run as a user calls it: a valid spec writes series.csv, results.json and the
 // analysis files, an invalid one exits 2 naming the field, the value and the allowed range.
 #include <gtest/gtest.h>
+
+#include "test_support.h"
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -19,13 +21,9 @@ struct CliRun {
 };
 
 CliRun runCli(const std::string& args) {
-  const std::string cmd = std::string(SANDPILE_BIN_DIR) + "/sandpile-run " + args + " 2>&1";
   CliRun r{0, ""};
-  FILE* f = popen(cmd.c_str(), "r");
-  char buf[4096];
-  while (std::size_t n = std::fread(buf, 1, sizeof buf, f)) r.output.append(buf, n);
-  const int st = pclose(f);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.status = sandpile::test::runCommand(std::string(SANDPILE_BIN_DIR) + "/sandpile-run " + args,
+                                        &r.output);
   return r;
 }
 

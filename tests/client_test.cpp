@@ -25,6 +25,7 @@ using json = nlohmann::json;
 using sandpile::test::ServerProcess;
 using sandpile::test::slurp;
 using sandpile::test::TempDir;
+using sandpile::test::runCommand;
 
 const std::string kClient = std::string(SANDPILE_BIN_DIR) + "/sandpile-client";
 
@@ -45,15 +46,12 @@ ClientRun client(const fs::path& dir, const std::vector<std::string>& args) {
   const fs::path err = dir / ("client_err" + std::to_string(counter++) + ".txt");
   std::string command = "env -u SANDPILE_SERVER -u SANDPILE_TOKEN " + shellQuote(kClient);
   for (const std::string& a : args) command += " " + shellQuote(a);
-  command += " 2>" + shellQuote(err.string()) + " </dev/null";
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on the one-expression form.
+  command += " 2>";
+  command += shellQuote(err.string());
+  command += " </dev/null";
   ClientRun run;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 65536> buffer;
-  std::size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.rc = runCommand(command, &run.out, /*with_stderr=*/false);
   run.err = slurp(err);
   return run;
 }

@@ -8,26 +8,16 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 namespace {
 
 // Pinned: a run does not change with the registry's newest 1.x. (@redocly/cli@1.34.21 is
 // listed but its @redocly/respect-core@1.34.21 is not, so "@1" does not install.)
 constexpr const char* kRedocly = "@redocly/cli@1.34.20";
 
-bool onPath(const std::string& program) {
-  return std::system(("command -v " + program + " > /dev/null 2>&1").c_str()) == 0;
-}
-
-// Runs a shell command; its exit status and its output (stdout and stderr).
-int runCommand(const std::string& command, std::string* output) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return -1;
-  std::array<char, 4096> buffer;
-  std::size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output->append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using sandpile::test::onPath;
+using sandpile::test::runCommand;
 
 TEST(OpenApiLint, RedoclyRecommendedRulesPass) {
   if (!onPath("npx"))

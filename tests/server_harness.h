@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include "test_support.h"
+
 namespace sandpile::test {
 
 namespace harness {
@@ -34,21 +36,6 @@ inline std::string slurp(const fs::path& path) {
   return text.str();
 }
 
-// A fresh folder under the system's temp folder, removed at the end.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path = fs::temp_directory_path() /
-           ("sandpile_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 // ---- The server as a child process --------------------------------------------------------
 

@@ -46,6 +46,7 @@ using sandpile::test::kServer;
 using sandpile::test::ServerProcess;
 using sandpile::test::slurp;
 using sandpile::test::TempDir;
+using sandpile::test::runCommand;
 
 // The quick spec: w = 20, T = 5, 30 time units sampled after a transient of 5, spectrum
 // segments of 10 and a fit over 0.15 < f < 2 (>= 1/segment, <= Nyquist 5).
@@ -113,14 +114,8 @@ HttpResult curl(const std::vector<std::string>& args) {
     command += ' ';
     command += shellQuote(a);
   }
-  command += " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return {};
   std::string raw;
-  std::array<char, 65536> buffer;
-  std::size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) raw.append(buffer.data(), n);
-  pclose(pipe);
+  runCommand(command, &raw);
   return parseResponse(raw);
 }
 

@@ -16,33 +16,16 @@
 #include <gtest/gtest.h>
 
 #include "svg_plot.h"
+#include "test_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-bool onPath(const std::string& program) {
-  return std::system(("command -v " + program + " > /dev/null 2>&1").c_str()) == 0;
-}
+using sandpile::test::onPath;
+using sandpile::test::runCommand;
 
-int runCommand(const std::string& command, std::string* output) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return -1;
-  std::array<char, 4096> buffer;
-  std::size_t n;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output->append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("sandpile_svg_test_" + std::to_string(getpid()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
+using sandpile::test::TempDir;
 
 // Width and height from a PNG's IHDR chunk (bytes 16..23, big-endian); {0, 0} when not a PNG.
 std::pair<unsigned, unsigned> pngSize(const fs::path& file) {

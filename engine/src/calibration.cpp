@@ -277,15 +277,9 @@ ContactCalibration calibrateContacts(const JobConfig& config) {
   out.restitution_table_closed_form = restitutionClosedForm(cp.k_n, eta, 1.0);
   out.restitution_pair_closed_form = restitutionClosedForm(cp.k_n, eta, 0.5);
 
-  // Stiffest normal contact: two disks of radius_min, m_eff = m/2.
-  const double m = std::pow(2 * config.scene.radius_min, 2), mEff = 0.5 * m;
+  // Stiffest normal contact: two disks of radius_min (the first mode of stabilityLimits).
   const IntegratorKind kind = config.run.integrator;
-  double lo = 0, hi = 1.0;
-  for (int it = 0; it < 60; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (amplification(kind, mid, cp.k_n / mEff, eta / mEff) <= 1.0 + 1e-12 ? lo : hi) = mid;
-  }
-  out.dt_stable = lo;
+  out.dt_stable = stabilityLimits(config).front().dt_limit;
 
   // Rolling disk d = 1 on the table: the tangential spring acts on v_t = v + r ω with
   // 1/m_t = 1/m + r^2/I = 3/m for a disk (eta_t = 0 in the paper's 2D law), integrated as the
