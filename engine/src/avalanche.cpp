@@ -79,6 +79,12 @@ void summarise(const std::vector<Run>& runs, std::size_t n, double dt_s, Avalanc
     }
     out.durations.push_back(static_cast<double>(r.end - r.begin) * dt_s);
   }
+  summariseDurations(out);
+}
+
+}  // namespace
+
+void summariseDurations(AvalancheLifetime& out) {
   out.count = static_cast<int>(out.durations.size());
   out.value = kNaN;
   out.std_error = kNaN;
@@ -92,6 +98,8 @@ void summarise(const std::vector<Run>& runs, std::size_t n, double dt_s, Avalanc
   for (double d : out.durations) ss += (d - m) * (d - m);
   out.std_error = std::sqrt(ss / (out.count - 1) / out.count);
 }
+
+namespace {
 
 AvalancheLifetime lifetime(std::span<const double> k_l, std::span<const double> k_r, double dt_s,
                            const AvalancheConfig& config, bool deflicker) {

@@ -179,6 +179,27 @@ std::span<const double> Spectrum::segment(int i) const {
   return std::span<const double>(segment_S).subspan(static_cast<std::size_t>(i) * m, m);
 }
 
+void averageSegments(Spectrum& out) {
+  const std::size_t nf = out.f.size();
+  const std::size_t nseg = static_cast<std::size_t>(std::max(out.segments, 0));
+  // Mean and standard error of the mean across segments (two passes for accuracy).
+  out.S.assign(nf, 0.0);
+  out.S_stderr.assign(nf, kNaN);
+  for (std::size_t s = 0; s < nseg; ++s)
+    for (std::size_t k = 0; k < nf; ++k) out.S[k] += out.segment_S[s * nf + k];
+  for (std::size_t k = 0; k < nf; ++k) out.S[k] /= static_cast<double>(nseg);
+  if (nseg >= 2) {
+    std::vector<double> ss(nf, 0.0);
+    for (std::size_t s = 0; s < nseg; ++s)
+      for (std::size_t k = 0; k < nf; ++k) {
+        const double d = out.segment_S[s * nf + k] - out.S[k];
+        ss[k] += d * d;
+      }
+    for (std::size_t k = 0; k < nf; ++k)
+      out.S_stderr[k] = std::sqrt(ss[k] / static_cast<double>(nseg - 1) / static_cast<double>(nseg));
+  }
+}
+
 Spectrum averagedPeriodogram(std::span<const double> x, double dt_s, const SpectrumConfig& config) {
   if (!(dt_s > 0.0) || !std::isfinite(dt_s)) invalid("dt_s = " + str(dt_s) + " must be positive and finite");
   if (!(config.segment_length > 0.0) || !std::isfinite(config.segment_length))
@@ -244,22 +265,7 @@ Spectrum averagedPeriodogram(std::span<const double> x, double dt_s, const Spect
     }
   }
 
-  // Mean and standard error of the mean across segments (two passes for accuracy).
-  out.S.assign(nf, 0.0);
-  out.S_stderr.assign(nf, kNaN);
-  for (std::size_t s = 0; s < nseg; ++s)
-    for (std::size_t k = 0; k < nf; ++k) out.S[k] += out.segment_S[s * nf + k];
-  for (std::size_t k = 0; k < nf; ++k) out.S[k] /= static_cast<double>(nseg);
-  if (nseg >= 2) {
-    std::vector<double> ss(nf, 0.0);
-    for (std::size_t s = 0; s < nseg; ++s)
-      for (std::size_t k = 0; k < nf; ++k) {
-        const double d = out.segment_S[s * nf + k] - out.S[k];
-        ss[k] += d * d;
-      }
-    for (std::size_t k = 0; k < nf; ++k)
-      out.S_stderr[k] = std::sqrt(ss[k] / static_cast<double>(nseg - 1) / static_cast<double>(nseg));
-  }
+  averageSegments(out);
   return out;
 }
 

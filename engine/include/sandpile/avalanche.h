@@ -100,6 +100,10 @@ struct AvalancheLifetime {
   double k_a = 0.0, k_a_low = 0.0, merge_gap = 0.0;  // as used
 };
 
+// Sets count, value and std_error from durations (how every lifetime is summarised; pooling
+// the runs of several series calls it on their durations together).
+void summariseDurations(AvalancheLifetime& lifetime);
+
 // T_a exactly as the paper defines it (§5.1): the mean duration of the runs where k_l or k_r
 // (read per config.sides; default max(k_l, k_r)) is strictly above k_a. Runs that touch the
 // first or last sample are cut by the series ends and left out. merge_gap and

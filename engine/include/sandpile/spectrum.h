@@ -76,6 +76,10 @@ struct Spectrum {
 // fewer than 2 samples, or exceeds the series.
 Spectrum averagedPeriodogram(std::span<const double> x, double dt_s, const SpectrumConfig& config);
 
+// Sets S and S_stderr from segment_S, segments and f (the last step of averagedPeriodogram;
+// pooling spectra of several series calls it on their segments together).
+void averageSegments(Spectrum& spectrum);
+
 struct PowerLawFitConfig {
   // Fit range, the paper's 0.0005 < f < 0.01 (§3, §6) [1/sqrt(d/g)]. Open interval: a
   // frequency equal to a bound (within a relative 1e-9, so that k Δf landing on 5e-4 up to

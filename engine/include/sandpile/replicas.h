@@ -1,0 +1,50 @@
+// Pooling independent replicas of one scene (a sweep's grid point): the paper's sample
+// average. Its spectra are the average of every segment's periodogram of every replica, so
+// alpha and its error come from all segments at once, exactly as if the replicas' segments
+// had been one series; the avalanche runs of all replicas are pooled into one T_a; f(w) and
+// the time scales are averaged over replicas. Pure: no I/O.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "sandpile/analysis.h"
+
+namespace sandpile {
+
+// The segment average over every segment of the given spectra, which must share their
+// frequencies, detrend and window (else std::invalid_argument naming the first that differs).
+// S is the mean of all segment periodograms; S_stderr their standard error (NaN with one
+// segment in all). Throws std::invalid_argument when spectra is empty.
+Spectrum poolSpectra(std::span<const Spectrum> spectra);
+
+// Mean and standard error across replicas of one number.
+struct ReplicaMean {
+  double mean = 0.0;
+  double std_error = 0.0;  // sample std / sqrt(count); NaN when count < 2
+  int count = 0;           // replicas with a finite value
+};
+// Non-finite values are left out; an empty or all-non-finite input gives count 0, mean NaN.
+ReplicaMean replicaMean(std::span<const double> values);
+
+struct ReplicaAggregate {
+  int replicas = 0;                        // analyses pooled
+  std::optional<Spectrum> x_top_spectrum;  // pooled S of x_top
+  std::optional<PowerLawFit> alpha;        // its fit: std_error from the spread of all segments
+  std::optional<Spectrum> K_spectrum;
+  std::optional<PowerLawFit> alpha_K;
+  std::optional<AvalancheLifetime> T_a;    // every replica's runs pooled (paper definition)
+  std::optional<ReplicaMean> f_w;          // f(w) = mean_std, averaged over replicas [particles]
+  std::optional<AvalancheTimeScales> time_scales;  // from the pooled T_a and mean f(w)
+  std::vector<std::string> messages;       // parts that could not be pooled, "part: why"
+};
+
+// Pools the analyses of replicas of one scene (same analysis settings and feed interval T).
+// A part is pooled from the replicas that have it; one that no replica has is left empty with
+// a message. Never throws for the analyses' contents.
+ReplicaAggregate aggregateReplicas(std::span<const JobAnalysis> analyses,
+                                   const AnalysisConfig& config, double feed_interval);
+
+}  // namespace sandpile
