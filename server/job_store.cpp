@@ -283,8 +283,30 @@ void migrateTo1(sqlite3* db) {
   for (const char* sql : statements) execute(db, sql);
 }
 
+// Version 2: sweeps, and each job's sweep, grid point, replica and executor.
+void migrateTo2(sqlite3* db) {
+  const char* statements[] = {
+      R"(CREATE TABLE sweeps (
+           id TEXT PRIMARY KEY NOT NULL,
+           seq INTEGER NOT NULL UNIQUE,
+           request_json TEXT NOT NULL,
+           estimate_json TEXT NOT NULL,
+           executor TEXT NOT NULL CHECK (executor IN ('local', 'external')),
+           idempotency_key TEXT UNIQUE,
+           created TEXT NOT NULL,
+           dismissed TEXT NOT NULL DEFAULT ''))",
+      "ALTER TABLE jobs ADD COLUMN sweep_id TEXT REFERENCES sweeps (id)",
+      "ALTER TABLE jobs ADD COLUMN sweep_point INTEGER NOT NULL DEFAULT -1",
+      "ALTER TABLE jobs ADD COLUMN sweep_replica INTEGER NOT NULL DEFAULT -1",
+      "ALTER TABLE jobs ADD COLUMN executor TEXT NOT NULL DEFAULT 'local'"
+      " CHECK (executor IN ('local', 'external'))",
+      "CREATE INDEX jobs_sweep ON jobs (sweep_id, sweep_point, sweep_replica)",
+  };
+  for (const char* sql : statements) execute(db, sql);
+}
+
 using Migration = void (*)(sqlite3*);
-constexpr std::array<Migration, 1> kMigrations = {&migrateTo1};
+constexpr std::array<Migration, 2> kMigrations = {&migrateTo1, &migrateTo2};
 static_assert(kMigrations.size() == JobStore::kSchemaVersion, "one migration per schema version");
 
 int userVersion(sqlite3* db) {
@@ -295,7 +317,7 @@ int userVersion(sqlite3* db) {
 
 constexpr const char* kJobColumns =
     "id, seq, status, spec_json, idempotency_key, created, started, finished, updated, message, "
-    "progress, sim_time, steps_per_second, eta_seconds";
+    "progress, sim_time, steps_per_second, eta_seconds, sweep_id, sweep_point, sweep_replica, executor";
 
 JobRecord readJob(const Statement& s) {
   JobRecord r;
@@ -316,7 +338,34 @@ JobRecord readJob(const Statement& s) {
   r.sim_time = s.real(11);
   r.steps_per_second = s.real(12);
   r.eta_seconds = s.real(13);
+  r.sweep_id = s.text(14);
+  r.sweep_point = static_cast<int>(s.int64(15));
+  r.sweep_replica = static_cast<int>(s.int64(16));
+  r.executor = s.text(17);
   return r;
+}
+
+constexpr const char* kSweepColumns =
+    "id, seq, request_json, estimate_json, executor, idempotency_key, created, dismissed";
+
+SweepRecord readSweep(const Statement& s) {
+  SweepRecord r;
+  r.id = s.text(0);
+  r.seq = s.int64(1);
+  r.request_json = s.text(2);
+  r.estimate_json = s.text(3);
+  r.executor = s.text(4);
+  r.idempotency_key = s.text(5);
+  r.created = s.text(6);
+  r.dismissed = s.text(7);
+  return r;
+}
+
+std::optional<SweepRecord> selectSweep(sqlite3* db, const char* where, const std::string& key) {
+  Statement s(db, std::string("SELECT ") + kSweepColumns + " FROM sweeps WHERE " + where + " = ?");
+  s.bindText(1, key);
+  if (!s.step()) return std::nullopt;
+  return readSweep(s);
 }
 
 std::optional<JobRecord> selectJob(sqlite3* db, const std::string& id) {
@@ -452,18 +501,20 @@ std::optional<JobRecord> JobStore::job(const std::string& id) {
   return selectJob(impl_->db, id);
 }
 
-std::vector<JobRecord> JobStore::jobs(std::optional<JobStatus> status, int limit, std::int64_t after_seq) {
+std::vector<JobRecord> JobStore::jobs(std::optional<JobStatus> status, int limit, std::int64_t after_seq,
+                                      const std::string& sweep_id) {
   std::vector<JobRecord> out;
   if (limit <= 0) return out;
   std::lock_guard lock(impl_->mutex);
   // "?2 IS NULL OR status = ?2" keeps one statement; with a status, jobs_status_seq serves it.
   Statement s(impl_->db, std::string("SELECT ") + kJobColumns +
                              " FROM jobs WHERE seq > ?1 AND (?2 IS NULL OR status = ?2)"
-                             " ORDER BY seq LIMIT ?3");
+                             " AND (?4 IS NULL OR sweep_id = ?4) ORDER BY seq LIMIT ?3");
   s.bindInt64(1, after_seq);
   if (status) s.bindText(2, toString(*status));
   else s.bindNull(2);
   s.bindInt64(3, limit);
+  s.bindTextOrNull(4, sweep_id);
   while (s.step()) out.push_back(readJob(s));
   return out;
 }
@@ -491,6 +542,84 @@ std::map<JobStatus, std::int64_t> JobStore::countsByStatus() {
     counts[*parsed] = s.int64(1);
   }
   return counts;
+}
+
+SweepRecord JobStore::createSweep(const std::string& request_json, const std::string& estimate_json,
+                                  const std::string& executor,
+                                  const std::vector<SweepChildSpec>& children,
+                                  const std::string& idempotency_key, bool* created) {
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Write);
+  if (!idempotency_key.empty()) {
+    if (auto existing = selectSweep(db, "idempotency_key", idempotency_key)) {
+      if (created != nullptr) *created = false;
+      return *existing;  // rolls back: nothing written
+    }
+  }
+  const std::string id = newJobId();
+  const std::string now = utcNow();
+  {
+    Statement s(db,
+                "INSERT INTO sweeps (id, seq, request_json, estimate_json, executor, idempotency_key,"
+                " created) VALUES (?1, (SELECT COALESCE(MAX(seq), 0) + 1 FROM sweeps), ?2, ?3, ?4, ?5, ?6)");
+    s.bindText(1, id).bindText(2, request_json).bindText(3, estimate_json).bindText(4, executor);
+    s.bindTextOrNull(5, idempotency_key).bindText(6, now);
+    s.run();
+  }
+  {
+    Statement s(db,
+                "INSERT INTO jobs (id, seq, status, spec_json, created, updated, sweep_id, sweep_point,"
+                " sweep_replica, executor) VALUES (?1, (SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs),"
+                " 'accepted', ?2, ?3, ?3, ?4, ?5, ?6, ?7)");
+    for (const SweepChildSpec& child : children) {
+      const std::string childId = newJobId();
+      s.bindText(1, childId).bindText(2, child.spec_json).bindText(3, now).bindText(4, id);
+      s.bindInt64(5, child.point).bindInt64(6, child.replica).bindText(7, executor);
+      s.run();
+      s.reset();
+      insertHistory(db, childId, JobStatus::Accepted, "child of sweep " + id, now);
+    }
+  }
+  auto record = selectSweep(db, "id", id);
+  if (!record) throw StoreError("job store: sweep " + id + " vanished after its insert");
+  transaction.commit();
+  if (created != nullptr) *created = true;
+  return *record;
+}
+
+std::optional<SweepRecord> JobStore::sweep(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  return selectSweep(impl_->db, "id", id);
+}
+
+std::vector<SweepRecord> JobStore::sweeps(int limit, std::int64_t after_seq) {
+  std::vector<SweepRecord> out;
+  if (limit <= 0) return out;
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, std::string("SELECT ") + kSweepColumns +
+                             " FROM sweeps WHERE seq > ?1 ORDER BY seq LIMIT ?2");
+  s.bindInt64(1, after_seq).bindInt64(2, limit);
+  while (s.step()) out.push_back(readSweep(s));
+  return out;
+}
+
+std::vector<JobRecord> JobStore::sweepJobs(const std::string& sweep_id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, std::string("SELECT ") + kJobColumns +
+                             " FROM jobs WHERE sweep_id = ? ORDER BY sweep_point, sweep_replica");
+  s.bindText(1, sweep_id);
+  std::vector<JobRecord> out;
+  while (s.step()) out.push_back(readJob(s));
+  return out;
+}
+
+bool JobStore::markSweepDismissed(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db, "UPDATE sweeps SET dismissed = ?2 WHERE id = ?1 AND dismissed = ''");
+  s.bindText(1, id).bindText(2, utcNow());
+  s.run();
+  return sqlite3_changes(impl_->db) > 0;
 }
 
 bool JobStore::setStatus(const std::string& id, JobStatus status, const std::string& message) {

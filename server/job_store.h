@@ -36,6 +36,29 @@ struct JobRecord {
   double sim_time = 0;          // simulated time reached [sqrt(d/g)]
   double steps_per_second = 0;  // recent speed
   double eta_seconds = -1;      // estimated seconds to finish, -1 when unknown
+  // Sweeps (server/sweep.h): the sweep a child job belongs to ("" for a single job), its grid
+  // point and replica (-1 for a single job), and who runs it: "local" (this server's worker
+  // pool) or "external" (exported to a batch system, e.g. SLURM, and imported back).
+  std::string sweep_id;
+  int sweep_point = -1, sweep_replica = -1;
+  std::string executor = "local";
+};
+
+// A sweep: its request as submitted (canonical JSON), the cost estimate made before
+// queueing, and whether it was dismissed. Its children are ordinary jobs.
+struct SweepRecord {
+  std::string id;
+  std::int64_t seq = 0;
+  std::string request_json, estimate_json;
+  std::string executor = "local";
+  std::string idempotency_key;
+  std::string created, dismissed;  // RFC 3339 UTC; dismissed "" when not
+};
+
+// One child of a new sweep.
+struct SweepChildSpec {
+  std::string spec_json;
+  int point = 0, replica = 0;
 };
 
 // What a finished job produced.
@@ -55,7 +78,7 @@ class JobStore {
   JobStore(const JobStore&) = delete;
   JobStore& operator=(const JobStore&) = delete;
 
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
   int schemaVersion();
 
   // A new accepted job, or, when idempotency_key is not empty and already used, the job
@@ -63,10 +86,26 @@ class JobStore {
   JobRecord createJob(const std::string& spec_json, const std::string& idempotency_key,
                       bool* created = nullptr);
   std::optional<JobRecord> job(const std::string& id);
-  // Jobs in creation order with seq > after_seq, at most limit, optionally of one status.
-  std::vector<JobRecord> jobs(std::optional<JobStatus> status, int limit, std::int64_t after_seq);
+  // Jobs in creation order with seq > after_seq, at most limit, optionally of one status and
+  // of one sweep.
+  std::vector<JobRecord> jobs(std::optional<JobStatus> status, int limit, std::int64_t after_seq,
+                              const std::string& sweep_id = "");
   std::vector<std::string> idsWithStatus(JobStatus status);
   std::map<JobStatus, std::int64_t> countsByStatus();
+
+  // A new sweep and all its children (accepted) in one transaction: either all are stored or
+  // none. With an idempotency key already used, the sweep created with it (created = false).
+  SweepRecord createSweep(const std::string& request_json, const std::string& estimate_json,
+                          const std::string& executor, const std::vector<SweepChildSpec>& children,
+                          const std::string& idempotency_key, bool* created = nullptr);
+  std::optional<SweepRecord> sweep(const std::string& id);
+  // Sweeps in creation order with seq > after_seq, at most limit.
+  std::vector<SweepRecord> sweeps(int limit, std::int64_t after_seq);
+  // A sweep's children ordered by grid point and replica.
+  std::vector<JobRecord> sweepJobs(const std::string& sweep_id);
+  // Marks the sweep dismissed (its children are dismissed one by one by the caller); false
+  // when unknown or already dismissed.
+  bool markSweepDismissed(const std::string& id);
 
   // Status change with its history row; sets started (running), finished (successful,
   // failed, dismissed) and updated. Returns false when the job does not exist or is already

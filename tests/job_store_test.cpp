@@ -92,13 +92,13 @@ TEST(JobStore, CreatesSchemaAndReopeningKeepsData) {
   std::string id;
   {
     JobStore store(db.path());
-    EXPECT_EQ(store.schemaVersion(), 1);
+    EXPECT_EQ(store.schemaVersion(), 2);
     EXPECT_EQ(store.schemaVersion(), JobStore::kSchemaVersion);
     id = store.createJob(R"({"a":1})", "key").id;
     store.saveCheckpoint(id, 7, {1, 2, 3});
   }
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 1);
+  EXPECT_EQ(store.schemaVersion(), 2);
   const auto job = store.job(id);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->spec_json, R"({"a":1})");
@@ -113,7 +113,7 @@ TEST(JobStore, MigratesAnEmptyFile) {
   std::ofstream(db.path()).close();  // version 0: an existing, empty file
   ASSERT_EQ(std::filesystem::file_size(db.path()), 0u);
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 1);
+  EXPECT_EQ(store.schemaVersion(), 2);
   EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 0u);
   EXPECT_EQ(store.createJob("{}", "").seq, 1);
 }
@@ -125,15 +125,80 @@ TEST(JobStore, RefusesANewerSchema) {
     // user_version is the big-endian 32-bit integer at offset 60 of the database header.
     std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
     file.seekp(60);
-    const char two[4] = {0, 0, 0, 2};
-    file.write(two, 4);
+    const char three[4] = {0, 0, 0, 3};
+    file.write(three, 4);
   }
   try {
     JobStore store(db.path());
     FAIL() << "opened a database of a newer schema";
   } catch (const StoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("schema version 3"), std::string::npos) << e.what();
   }
+}
+
+// tests/data/store-v1.db was written by the server of schema version 1 (before sweeps): one
+// successful job with its series. Opening it migrates to version 2 and loses nothing.
+TEST(JobStore, MigratesAVersion1DatabaseKeepingItsJobs) {
+  TempDatabase db;
+  std::filesystem::copy_file(SANDPILE_SOURCE_DIR "/tests/data/store-v1.db", db.path());
+  JobStore store(db.path());
+  EXPECT_EQ(store.schemaVersion(), 2);
+  const auto jobs = store.jobs(std::nullopt, 10, 0);
+  ASSERT_EQ(jobs.size(), 1u);
+  const JobRecord& job = jobs[0];
+  EXPECT_EQ(job.id, "030968836361ad5732d4c10044e697db");
+  EXPECT_EQ(job.status, JobStatus::Successful);
+  EXPECT_EQ(job.sweep_id, "");
+  EXPECT_EQ(job.sweep_point, -1);
+  EXPECT_EQ(job.executor, "local");
+  EXPECT_TRUE(store.results(job.id));
+  std::size_t rows = 0;
+  store.readSeries(job.id, {"t"}, [&](std::size_t, const auto& block) { rows += block[0].size(); });
+  EXPECT_EQ(rows, 10u);  // duration 5, a sample every 0.5
+  // and new sweeps live beside it
+  const SweepRecord sweep = store.createSweep("{}", "{}", "local", {{"{}", 0, 0}}, "");
+  EXPECT_EQ(store.sweepJobs(sweep.id).size(), 1u);
+  EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 2u);
+}
+
+TEST(JobStore, SweepAndItsChildrenAreStoredTogether) {
+  TempDatabase db;
+  JobStore store(db.path());
+  const std::string single = store.createJob("{}", "").id;
+  bool created = false;
+  const SweepRecord sweep = store.createSweep(R"({"replicas":2})", R"({"cpu_hours":1})", "external",
+                                              {{"{\"a\":0}", 0, 0}, {"{\"a\":1}", 0, 1}, {"{\"a\":2}", 1, 0}},
+                                              "sweep-key", &created);
+  EXPECT_TRUE(created);
+  EXPECT_EQ(sweep.request_json, R"({"replicas":2})");
+  EXPECT_EQ(sweep.estimate_json, R"({"cpu_hours":1})");
+  EXPECT_EQ(sweep.executor, "external");
+  EXPECT_EQ(sweep.dismissed, "");
+  const auto children = store.sweepJobs(sweep.id);
+  ASSERT_EQ(children.size(), 3u);
+  for (std::size_t i = 0; i < children.size(); ++i) {
+    EXPECT_EQ(children[i].sweep_id, sweep.id);
+    EXPECT_EQ(children[i].status, JobStatus::Accepted);
+    EXPECT_EQ(children[i].executor, "external");
+    EXPECT_EQ(children[i].spec_json, "{\"a\":" + std::to_string(i) + "}");
+  }
+  EXPECT_EQ(children[1].sweep_point, 0);
+  EXPECT_EQ(children[1].sweep_replica, 1);
+  EXPECT_EQ(children[2].sweep_point, 1);
+  EXPECT_EQ(store.jobs(std::nullopt, 10, 0, sweep.id).size(), 3u);
+  EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 4u);
+  EXPECT_EQ(store.job(single)->sweep_id, "");
+
+  // The same key gives the same sweep and adds nothing.
+  EXPECT_EQ(store.createSweep("{}", "{}", "local", {{"{}", 0, 0}}, "sweep-key", &created).id, sweep.id);
+  EXPECT_FALSE(created);
+  EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 4u);
+  EXPECT_EQ(store.sweeps(10, 0).size(), 1u);
+
+  EXPECT_TRUE(store.markSweepDismissed(sweep.id));
+  EXPECT_FALSE(store.markSweepDismissed(sweep.id));
+  EXPECT_NE(store.sweep(sweep.id)->dismissed, "");
+  EXPECT_FALSE(store.sweep("nope"));
 }
 
 TEST(JobStore, CreateJobRoundTripsEveryField) {
