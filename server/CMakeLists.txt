@@ -1,5 +1,5 @@
 # The job-spec layer: JSON job specs <-> the engine's JobConfig (the only JSON of specs).
-add_library(sandpile_jobspec STATIC jobspec.cpp)
+add_library(sandpile_jobspec STATIC jobspec.cpp sweep.cpp)
 target_include_directories(sandpile_jobspec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_jobspec PUBLIC sandpile_engine nlohmann_json::nlohmann_json)
 
@@ -40,5 +40,9 @@ target_link_libraries(sandpile_store PUBLIC sandpile_engine sandpile_protocol PR
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(sandpile_http STATIC http_api.cpp)
 target_include_directories(sandpile_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_svg
+target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_svg sandpile_sweeps
                       PRIVATE PkgConfig::HTTPLIB)
+
+# Sweeps on the store and the runner: status, dismissal, results pooled over replicas, plots.
+add_library(sandpile_sweeps STATIC sweep_service.cpp)
+target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_svg)

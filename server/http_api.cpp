@@ -34,6 +34,8 @@
 #include "job_results.h"
 #include "jobspec.h"
 #include "svg_plot.h"
+#include "sweep.h"
+#include "sweep_service.h"
 #include "sandpile/number_text.h"
 
 namespace sandpile {
@@ -116,6 +118,7 @@ constexpr ProblemKind kUriTooLong{414, "uri-too-long", "Request URI too long"};
 constexpr ProblemKind kUnsupportedMediaType{415, "unsupported-media-type",
                                             "Unsupported media type"};
 constexpr ProblemKind kValidation{422, "validation", "Invalid job spec"};
+constexpr ProblemKind kSweepValidation{422, "sweep-validation", "Invalid sweep request"};
 constexpr ProblemKind kResourceCap{422, "resource-cap", "Job exceeds the resource cap"};
 constexpr ProblemKind kIdempotencyKeyReused{422, "idempotency-key-reused",
                                             "Idempotency key reused with another spec"};
@@ -293,11 +296,12 @@ struct ClientGone {};
 
 struct HttpApi::Impl {
   Impl(JobStore& s, JobRunner& r, ServerOptions o)
-      : store(s), runner(r), options(std::move(o)) {}
+      : store(s), runner(r), options(std::move(o)), sweeps(s, r, options.sweeps) {}
 
   JobStore& store;
   JobRunner& runner;
   ServerOptions options;
+  SweepService sweeps;
   httplib::Server server;
   std::atomic<bool> stop_requested{false};
   std::atomic<bool> in_run{false};
@@ -345,8 +349,7 @@ struct HttpApi::Impl {
     return response;
   }
 
-  // POST /jobs; the content type and the body size are checked by the adapter.
-  ApiResponse createJob(const ApiRequest& request) {
+  static std::optional<ApiResponse> badIdempotencyKey(const ApiRequest& request) {
     if (request.has_idempotency_key &&
         (request.idempotency_key.empty() || request.idempotency_key.size() > kMaxIdempotencyKey ||
          !std::all_of(request.idempotency_key.begin(), request.idempotency_key.end(),
@@ -354,6 +357,12 @@ struct HttpApi::Impl {
       return problem(problems::kInvalidParameter,
                      "Idempotency-Key must be 1 to 255 printable ASCII characters",
                      {{"parameter", "Idempotency-Key"}});
+    return std::nullopt;
+  }
+
+  // POST /jobs; the content type and the body size are checked by the adapter.
+  ApiResponse createJob(const ApiRequest& request) {
+    if (auto bad = badIdempotencyKey(request)) return *bad;
 
     const SpecResult spec = parseJobSpec(request.body);
     if (!spec.ok()) {
@@ -408,7 +417,11 @@ struct HttpApi::Impl {
 
   // GET /jobs?status=&limit=&cursor=
   ApiResponse listJobs(const ApiRequest& request) {
-    if (auto bad = repeatedParameter(request, {"status", "limit", "cursor"})) return *bad;
+    if (auto bad = repeatedParameter(request, {"status", "limit", "cursor", "sweep"})) return *bad;
+    const std::string sweep = request.param("sweep").value_or("");
+    if (request.param("sweep") && (!isJobId(sweep) || !store.sweep(sweep)))
+      return problem(problems::kInvalidParameter, "sweep " + quote(sweep) + " is not a sweep of this server",
+                     {{"parameter", "sweep"}});
     std::optional<JobStatus> status;
     if (const auto text = request.param("status")) {
       status = parseJobStatus(*text);
@@ -438,13 +451,14 @@ struct HttpApi::Impl {
       after = *value;
     }
 
-    std::vector<JobRecord> jobs = store.jobs(status, limit + 1, after);
+    std::vector<JobRecord> jobs = store.jobs(status, limit + 1, after, sweep);
     const bool more = jobs.size() > static_cast<std::size_t>(limit);
     if (more) jobs.resize(static_cast<std::size_t>(limit));
 
     json documents = json::array();
     for (const JobRecord& job : jobs) documents.push_back(statusDocument(job));
     std::string query = status ? std::string("status=") + toString(*status) + "&" : "";
+    if (!sweep.empty()) query += "sweep=" + sweep + "&";
     query += "limit=" + std::to_string(limit);
     json links = json::array(
         {link("self", "/jobs?" + query + (request.param("cursor") ? "&cursor=" +
@@ -702,6 +716,190 @@ struct HttpApi::Impl {
     return response;
   }
 
+  // ---- Sweeps ----------------------------------------------------------------------------
+
+  std::optional<SweepRecord> findSweep(const ApiRequest& request, ApiResponse* notFound) {
+    if (!isJobId(request.id)) {
+      *notFound = problem(problems::kNotFound,
+                          "no sweep " + quote(request.id) +
+                              ": sweep ids are 32 lowercase hexadecimal characters");
+      return std::nullopt;
+    }
+    std::optional<SweepRecord> sweep = store.sweep(request.id);
+    if (!sweep) *notFound = problem(problems::kNotFound, "no sweep " + request.id);
+    return sweep;
+  }
+
+  // POST /sweeps[?dry_run=true]: the whole grid is validated and costed before anything is
+  // stored; a dry run answers the plan and its estimate and stores nothing.
+  ApiResponse createSweep(const ApiRequest& request) {
+    if (auto bad = badIdempotencyKey(request)) return *bad;
+    if (auto bad = repeatedParameter(request, {"dry_run"})) return *bad;
+    const std::string dry = request.param("dry_run").value_or("false");
+    if (dry != "true" && dry != "false")
+      return problem(problems::kInvalidParameter, "dry_run must be true or false, not " + quote(dry),
+                     {{"parameter", "dry_run"}});
+    json document;
+    try {
+      document = json::parse(request.body);
+    } catch (const json::parse_error& e) {
+      return problem(problems::kMalformedJson, std::string("the request body is not valid JSON: ") + e.what());
+    }
+    const SweepPlanResult planned = planSweep(document);
+    if (!planned.ok()) {
+      json errors = json::array();
+      for (const FieldError& error : planned.errors) errors.push_back(toJson(error));
+      return problem(problems::kSweepValidation,
+                     "the sweep has " + std::to_string(planned.errors.size()) +
+                         (planned.errors.size() == 1 ? " error" : " errors") +
+                         "; nothing was queued. Each names its field path (grid values as "
+                         "grid[i].values[j]), the value given and what is allowed",
+                     {{"errors", errors}});
+    }
+    const SweepPlan& plan = planned.plan;
+    for (const SweepChild& c : plan.children) {
+      const JobCostEstimate cost = estimateJobCost(c.config);
+      if (!(cost.particle_steps <= options.max_particle_steps))
+        return problem(problems::kResourceCap,
+                       "grid point " + dumpJson(plan.points.at(static_cast<std::size_t>(c.point))) +
+                           " needs an estimated " + numberText(cost.particle_steps) +
+                           " particle-steps per job, over the per-job cap " + numberText(options.max_particle_steps),
+                       {{"estimate", cost.particle_steps}, {"cap", options.max_particle_steps}});
+    }
+    const json estimate = sweeps.estimate(plan);
+    const double hours = estimate.value("cpu_hours", 0.0);
+    if (!(hours <= sweeps.options().max_cpu_hours))
+      return problem(problems::kResourceCap,
+                     "the sweep's estimated cost is " + numberText(hours) + " CPU hours (" +
+                         numberText(estimate.value("particle_steps", 0.0)) + " particle-steps in " +
+                         std::to_string(plan.children.size()) + " jobs at " +
+                         numberText(estimate.value("rate", 0.0)) + " particle-steps/s), over the cap of " +
+                         numberText(sweeps.options().max_cpu_hours) +
+                         " CPU hours; nothing was queued. Fewer replicas, points or a shorter run.duration "
+                         "bring it down, or run it on SLURM (executor \"external\") on a server with a higher "
+                         "--max-sweep-cpu-hours",
+                     {{"estimate", estimate}, {"cap_cpu_hours", sweeps.options().max_cpu_hours}});
+    if (dry == "true")
+      return jsonResponse(200, {{"dry_run", true},
+                                {"estimate", estimate},
+                                {"points", plan.points},
+                                {"children", plan.children.size()},
+                                {"request", plan.request}});
+    bool created = false;
+    const SweepRecord sweep = sweeps.submit(plan, estimate, request.idempotency_key, &created);
+    if (!created && sweep.request_json != plan.request.dump())
+      return problem(problems::kIdempotencyKeyReused,
+                     "Idempotency-Key was used for sweep " + sweep.id + " with a different request",
+                     {{"sweepID", sweep.id}});
+    ApiResponse response = jsonResponse(created ? 201 : 200, sweeps.status(sweep));
+    response.headers.emplace_back("Location", "/sweeps/" + sweep.id);
+    return response;
+  }
+
+  // GET /sweeps?limit=&cursor=
+  ApiResponse listSweeps(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"limit", "cursor"})) return *bad;
+    int limit = kDefaultLimit;
+    if (const auto text = request.param("limit")) {
+      const auto value = parseInteger(*text);
+      if (!value || *value < 1 || *value > kMaxLimit)
+        return problem(problems::kInvalidParameter,
+                       "limit must be an integer from 1 to " + std::to_string(kMaxLimit) + ", not " + quote(*text),
+                       {{"parameter", "limit"}});
+      limit = static_cast<int>(*value);
+    }
+    std::int64_t after = 0;
+    if (const auto text = request.param("cursor")) {
+      const auto value = parseInteger(*text);
+      if (!value)
+        return problem(problems::kInvalidParameter, "cursor " + quote(*text) + " is not one this server gave out",
+                       {{"parameter", "cursor"}});
+      after = *value;
+    }
+    std::vector<SweepRecord> list = store.sweeps(limit + 1, after);
+    const bool more = list.size() > static_cast<std::size_t>(limit);
+    if (more) list.resize(static_cast<std::size_t>(limit));
+    json documents = json::array();
+    for (const SweepRecord& sw : list) documents.push_back(sweeps.status(sw));
+    json links = json::array({link("self", "/sweeps?limit=" + std::to_string(limit), "application/json", "this page")});
+    if (more)
+      links.push_back(link("next", "/sweeps?limit=" + std::to_string(limit) + "&cursor=" + std::to_string(list.back().seq),
+                           "application/json", "the next page"));
+    return jsonResponse(200, {{"sweeps", documents}, {"links", links}});
+  }
+
+  ApiResponse getSweep(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto sweep = findSweep(request, &notFound);
+    if (!sweep) return notFound;
+    return jsonResponse(200, sweeps.status(*sweep));
+  }
+
+  // DELETE /sweeps/{id}: every child not yet finished is dismissed; finished ones keep their
+  // results (and the sweep's results table keeps their rows).
+  ApiResponse dismissSweep(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto sweep = findSweep(request, &notFound);
+    if (!sweep) return notFound;
+    const json before = sweeps.status(*sweep);
+    const std::string status = before.value("status", "");
+    if (status == "successful" || status == "failed" || status == "dismissed")
+      return problem(problems::kJobFinal,
+                     "sweep is already " + status + "; only a sweep with children still accepted or running can be dismissed",
+                     {{"sweep_status", status}});
+    const int dismissed = sweeps.dismiss(*sweep);
+    json document = sweeps.status(*store.sweep(sweep->id));
+    document["children_dismissed"] = dismissed;
+    return jsonResponse(200, document);
+  }
+
+  // GET /sweeps/{id}/results?format=csv|json
+  ApiResponse sweepResults(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"format"})) return *bad;
+    std::string format;
+    if (auto bad = formatParameter(request, &format))
+      return problem(problems::kInvalidParameter, *bad, {{"parameter", "format"}});
+    ApiResponse notFound;
+    const auto sweep = findSweep(request, &notFound);
+    if (!sweep) return notFound;
+    const json results = sweeps.results(*sweep);
+    if (format == "json") return jsonResponse(200, results);
+    ApiResponse response;
+    response.content_type = "text/csv; charset=utf-8";
+    response.body = SweepService::resultsCsv(results);
+    return response;
+  }
+
+  // GET /sweeps/{id}/alpha.svg?x=field
+  ApiResponse sweepAlphaPlot(const ApiRequest& request) {
+    if (auto bad = repeatedParameter(request, {"x"})) return *bad;
+    ApiResponse notFound;
+    const auto sweep = findSweep(request, &notFound);
+    if (!sweep) return notFound;
+    const json results = sweeps.results(*sweep);
+    const std::string x = request.param("x").value_or("");
+    const auto axes = results.at("axes").get<std::vector<std::string>>();
+    if (!x.empty() && std::find(axes.begin(), axes.end(), x) == axes.end())
+      return problem(problems::kInvalidParameter,
+                     "x must be one of the sweep's axes (" + joined(axes, ", ") + "), not " + quote(x),
+                     {{"parameter", "x"}, {"available", axes}});
+    ApiResponse response;
+    response.content_type = "image/svg+xml";
+    response.body = SweepService::alphaSvg(results, x);
+    return response;
+  }
+
+  // GET /sweeps/{id}/alpha-vs-ratio.svg
+  ApiResponse sweepRatioPlot(const ApiRequest& request) {
+    ApiResponse notFound;
+    const auto sweep = findSweep(request, &notFound);
+    if (!sweep) return notFound;
+    ApiResponse response;
+    response.content_type = "image/svg+xml";
+    response.body = SweepService::alphaVsRatioSvg(sweeps.results(*sweep));
+    return response;
+  }
+
   // ---- The httplib adapter --------------------------------------------------------------
 
   static ApiRequest toApiRequest(const httplib::Request& req) {
@@ -759,9 +957,10 @@ struct HttpApi::Impl {
     };
   }
 
-  // POST /jobs: content type, then the body read with our own size limit (chunked too).
-  void postJobs(const httplib::Request& req, httplib::Response& res,
-                const httplib::ContentReader& reader) {
+  // POST /jobs and /sweeps: content type, then the body read with our own size limit
+  // (chunked too), then the handler.
+  void postJson(const httplib::Request& req, httplib::Response& res,
+                const httplib::ContentReader& reader, Method handler) {
     ApiResponse response = guarded([&] {
       const std::size_t limit = options.max_body_bytes;
       const auto tooLarge = [&] {
@@ -782,7 +981,7 @@ struct HttpApi::Impl {
       } else if (!req.has_header("Transfer-Encoding")) {
         // httplib would read such a body until the client closes: refuse it unread.
         ApiResponse r = problem(problems::kLengthRequired,
-                                "a job spec needs a Content-Length or a chunked body");
+                                "a request body needs a Content-Length or a chunked body");
         r.headers.emplace_back("Connection", "close");
         return r;
       }
@@ -802,7 +1001,7 @@ struct HttpApi::Impl {
       if (over || res.status == 413) return tooLarge();
       if (!json_body) {
         ApiResponse r = problem(problems::kUnsupportedMediaType,
-                                "a job spec is sent as application/json, not " +
+                                "the request body is sent as application/json, not " +
                                     quote(req.get_header_value("Content-Type")));
         r.headers.emplace_back("Accept-Post", "application/json");
         if (!read) r.headers.emplace_back("Connection", "close");
@@ -815,7 +1014,7 @@ struct HttpApi::Impl {
       }
       ApiRequest request = toApiRequest(req);
       request.body = std::move(body);
-      return createJob(request);
+      return (this->*handler)(request);
     });
     send(std::move(response), res);
   }
@@ -926,7 +1125,9 @@ struct HttpApi::Impl {
     server.Get("/health", route(&Impl::health));
     server.Get("/metrics", route(&Impl::metrics));
     server.Post(jobs, [this](const httplib::Request& req, httplib::Response& res,
-                             const httplib::ContentReader& reader) { postJobs(req, res, reader); });
+                             const httplib::ContentReader& reader) {
+      postJson(req, res, reader, &Impl::createJob);
+    });
     server.Get(jobs, route(&Impl::listJobs));
     server.Get(job, route(&Impl::getJob));
     server.Delete(job, route(&Impl::dismissJob));
@@ -935,6 +1136,18 @@ struct HttpApi::Impl {
     server.Get(job + "/spectrum", route(&Impl::spectrum));
     server.Get(job + "/spectrum\\.svg", route(&Impl::spectrumPlot));
     server.Get(job + "/series\\.svg", route(&Impl::seriesPlot));
+    const std::string sweepsPath = "/sweeps";
+    const std::string sweep = R"(/sweeps/([^/]+))";
+    server.Post(sweepsPath, [this](const httplib::Request& req, httplib::Response& res,
+                                   const httplib::ContentReader& reader) {
+      postJson(req, res, reader, &Impl::createSweep);
+    });
+    server.Get(sweepsPath, route(&Impl::listSweeps));
+    server.Get(sweep, route(&Impl::getSweep));
+    server.Delete(sweep, route(&Impl::dismissSweep));
+    server.Get(sweep + "/results", route(&Impl::sweepResults));
+    server.Get(sweep + "/alpha\\.svg", route(&Impl::sweepAlphaPlot));
+    server.Get(sweep + "/alpha-vs-ratio\\.svg", route(&Impl::sweepRatioPlot));
 
     // 405 for the other methods on known paths (HEAD is GET's, answered by httplib).
     struct Known {
@@ -949,7 +1162,12 @@ struct HttpApi::Impl {
                                       {job + "/series", "GET"},
                                       {job + "/spectrum", "GET"},
                                       {job + "/spectrum\\.svg", "GET"},
-                                      {job + "/series\\.svg", "GET"}};
+                                      {job + "/series\\.svg", "GET"},
+                                      {sweepsPath, "GET, POST"},
+                                      {sweep, "GET, DELETE"},
+                                      {sweep + "/results", "GET"},
+                                      {sweep + "/alpha\\.svg", "GET"},
+                                      {sweep + "/alpha-vs-ratio\\.svg", "GET"}};
     for (const Known& k : known) {  // every path has GET
       if (k.allow.find("POST") == std::string::npos) server.Post(k.pattern, methodNotAllowed(k.allow));
       if (k.allow.find("DELETE") == std::string::npos)

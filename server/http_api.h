@@ -11,6 +11,7 @@
 
 #include "job_runner.h"
 #include "job_store.h"
+#include "sweep_service.h"
 
 namespace sandpile {
 
@@ -22,6 +23,7 @@ struct ServerOptions {
   std::size_t max_body_bytes = 1 << 20;  // request bodies, chunked ones included [bytes]
   double max_particle_steps = 2e12;   // resource cap: estimated particles x steps of a job
   int http_threads = 8;               // bounded HTTP thread pool
+  SweepOptions sweeps;                // the sweeps' cost cap and default engine rate
 };
 
 class HttpApi {

@@ -1,5 +1,6 @@
 #include "job_runner.h"
 
+#include <algorithm>
 #include <chrono>
 #include <exception>
 #include <sstream>
@@ -44,15 +45,53 @@ void JobRunner::resumeFromStore() {
   // Jobs left running by a killed server first (they resume from their checkpoints), then the
   // accepted ones, each in creation order.
   for (JobStatus s : {JobStatus::Running, JobStatus::Accepted})
-    for (const std::string& id : store_.idsWithStatus(s)) enqueue(id);
+    for (std::int64_t after = 0;;) {
+      const std::vector<JobRecord> page = store_.jobs(s, 1000, after);
+      for (const JobRecord& job : page)
+        if (job.executor == "local") enqueue(job.id, job.sweep_id);
+      if (page.size() < 1000) break;
+      after = page.back().seq;
+    }
 }
 
-void JobRunner::enqueue(const std::string& id) {
+void JobRunner::enqueue(const std::string& id, const std::string& group) {
   {
     std::lock_guard lock(mutex_);
-    queue_.push_back(id);
+    const std::string& g = group.empty() ? id : group;
+    std::deque<std::string>& q = queues_[g];
+    if (q.empty()) turns_.push_back(g);
+    q.push_back(id);
   }
   wake_.notify_one();
+}
+
+bool JobRunner::takeNext(std::string& id) {
+  if (turns_.empty()) return false;
+  const std::string group = turns_.front();
+  turns_.pop_front();
+  std::deque<std::string>& q = queues_[group];
+  id = q.front();
+  q.pop_front();
+  if (q.empty()) queues_.erase(group);
+  else turns_.push_back(group);  // its next job waits for every other group's turn
+  return true;
+}
+
+std::size_t JobRunner::queued() const {
+  std::lock_guard lock(mutex_);
+  std::size_t n = 0;
+  for (const auto& [group, q] : queues_) n += q.size();
+  return n;
+}
+
+double JobRunner::measuredRate(int* jobs) const {
+  std::lock_guard lock(mutex_);
+  if (jobs) *jobs = static_cast<int>(rates_.size());
+  if (rates_.empty()) return 0.0;
+  std::vector<double> v(rates_.begin(), rates_.end());
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 bool JobRunner::dismiss(const std::string& id) {
@@ -69,10 +108,9 @@ void JobRunner::work() {
     std::string id;
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      wake_.wait(lock, [&] { return stopping_ || !turns_.empty(); });
       if (stopping_) return;
-      id = queue_.front();
-      queue_.pop_front();
+      takeNext(id);
       if (cancelled_.count(id)) continue;
     }
     busy_.fetch_add(1);
@@ -95,7 +133,7 @@ void JobRunner::fail(const std::string& id, const std::string& message) {
 
 void JobRunner::runJob(const std::string& id) {
   const std::optional<JobRecord> record = store_.job(id);
-  if (!record || isFinal(record->status)) return;
+  if (!record || isFinal(record->status) || record->executor != "local") return;
   const SpecResult spec = parseJobSpec(record->spec_json);
   if (!spec.ok()) {
     fail(id, "stored spec no longer valid: " + spec.errors[0].path + " " + spec.errors[0].allowed);
@@ -159,6 +197,11 @@ void JobRunner::runJob(const std::string& id) {
   timings.run_seconds = secondsSince(tRun);
   timings.particle_steps = sim->particleSteps() - startSteps;
   if (isCancelled()) return;
+  if (timings.run_seconds > 0.5 && sim->failure().empty()) {  // short runs time mostly overhead
+    std::lock_guard lock(mutex_);
+    rates_.push_back(static_cast<double>(timings.particle_steps) / timings.run_seconds);
+    if (rates_.size() > 20) rates_.pop_front();
+  }
   if (!sim->failure().empty()) {  // nothing of a blown-up run is stored
     store_.setStatus(id, JobStatus::Failed, sim->failure());
     return;

@@ -23,7 +23,8 @@ namespace {
 int usage(const std::string& why) {
   std::cerr << "sandpile-server: " << why << "\n"
             << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]\n"
-               "                       [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n";
+               "                       [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
+               "                       [--max-sweep-cpu-hours H] [--sweep-rate R]\n";
   return 2;
 }
 
@@ -47,6 +48,8 @@ int main(int argc, char** argv) {
       else if (a == "--pile-cache") runner.pile_cache = v;
       else if (a == "--checkpoint-interval") runner.checkpoint_interval = std::stod(v);
       else if (a == "--max-particle-steps") server.max_particle_steps = std::stod(v);
+      else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
+      else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
       else return usage("unknown option " + a);
     } catch (const std::exception&) {
       return usage("bad value '" + v + "' for " + a);
@@ -55,6 +58,8 @@ int main(int argc, char** argv) {
   if (server.port < 0 || server.port > 65535) return usage("--port must be in [0, 65535]");
   if (runner.workers < 1) return usage("--workers must be at least 1");
   if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
+  if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
+  if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
 
   // SIGINT/SIGTERM end the server in an orderly way, handled by one thread with sigwait.
   sigset_t stopSignals;

@@ -233,6 +233,92 @@ std::string spectrumSvg(const SpectrumPlot& p) {
   return out;
 }
 
+std::string pointsSvg(const PointsPlot& p) {
+  const Frame fr{80, p.note.empty() ? 40.0 : 56.0, p.width - 170.0, p.height - 60.0};
+  const auto at = [](const std::vector<double>& v, std::size_t k) {
+    return k < v.size() ? v[k] : std::numeric_limits<double>::quiet_NaN();
+  };
+  const auto drawn = [&](double x, double y) {
+    return std::isfinite(x) && std::isfinite(y) && (!p.log_x || x > 0);
+  };
+  std::vector<double> xs, ys;
+  for (const PointsLine& l : p.lines)
+    for (std::size_t k = 0; k < l.x.size(); ++k) {
+      const double x = l.x[k], y = at(l.y, k), e = at(l.y_err, k);
+      if (!drawn(x, y)) continue;
+      xs.push_back(x);
+      ys.push_back(y);
+      if (std::isfinite(e)) {
+        ys.push_back(y - e);
+        ys.push_back(y + e);
+      }
+    }
+  auto [xlo, xhi] = rangeOf(xs, p.log_x);
+  auto [ylo, yhi] = rangeOf(ys, false);
+  const double ypad = (yhi - ylo) * 0.08;
+  ylo -= ypad;
+  yhi += ypad;
+  double lxlo = xlo, lxhi = xhi;
+  if (p.log_x) {
+    lxlo = std::log10(xlo) - 0.1;
+    lxhi = std::log10(xhi) + 0.1;
+  } else {
+    const double xpad = (xhi - xlo) * 0.05;
+    lxlo -= xpad;
+    lxhi += xpad;
+  }
+  const auto X = [&](double x) {
+    const double v = p.log_x ? std::log10(x) : x;
+    return fr.left + (v - lxlo) / (lxhi - lxlo) * fr.width();
+  };
+  const auto Y = [&](double y) { return fr.bottom - (y - ylo) / (yhi - ylo) * fr.height(); };
+  std::vector<std::pair<double, std::string>> xticks, yticks;
+  if (p.log_x) {
+    // 1, 2, 5 x 10^k inside the range: readable on a sweep of a few decades.
+    for (int k = static_cast<int>(std::floor(lxlo)); k <= static_cast<int>(std::ceil(lxhi)); ++k)
+      for (double m : {1.0, 2.0, 5.0}) {
+        const double v = m * std::pow(10.0, k);
+        const double lv = std::log10(v);
+        if (lv >= lxlo && lv <= lxhi) xticks.emplace_back(X(v), label(v));
+      }
+  } else {
+    for (double v : linearTicks(lxlo, lxhi)) xticks.emplace_back(X(v), label(v));
+  }
+  for (double v : linearTicks(ylo, yhi)) yticks.emplace_back(Y(v), label(v));
+
+  static const char* kColours[] = {"#1f5fa8", "#d62728", "#2ca02c", "#9467bd",
+                                   "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+  std::string out = header(p.width, p.height, p.title);
+  out += text(p.width / 2.0, 24, p.title, "middle", " font-size=\"15\" font-weight=\"bold\"");
+  if (!p.note.empty()) out += text(p.width / 2.0, 42, p.note, "middle", " fill=\"#a05a00\"");
+  out += axes(fr, xticks, yticks, p.x_label, p.y_label, false);
+  for (std::size_t i = 0; i < p.lines.size(); ++i) {
+    const PointsLine& l = p.lines[i];
+    const std::string colour = kColours[i % 8];
+    std::vector<std::pair<double, double>> points;
+    std::string marks;
+    for (std::size_t k = 0; k < l.x.size(); ++k) {
+      const double x = l.x[k], y = at(l.y, k), e = at(l.y_err, k);
+      if (!drawn(x, y)) continue;
+      points.emplace_back(X(x), Y(y));
+      if (std::isfinite(e) && e > 0) {
+        const std::string style = "stroke=\"" + colour + "\" stroke-width=\"1.2\"";
+        marks += line(X(x), Y(y - e), X(x), Y(y + e), style);
+        marks += line(X(x) - 4, Y(y - e), X(x) + 4, Y(y - e), style);
+        marks += line(X(x) - 4, Y(y + e), X(x) + 4, Y(y + e), style);
+      }
+      marks += "<circle cx=\"" + num(X(x)) + "\" cy=\"" + num(Y(y)) + "\" r=\"3.5\" fill=\"" + colour + "\"/>\n";
+    }
+    out += polyline(points, "stroke=\"" + colour + "\" stroke-width=\"1.5\"");
+    out += marks;
+    const double ly = fr.top + 14 + 20.0 * static_cast<double>(i);
+    out += line(fr.right + 12, ly - 4, fr.right + 40, ly - 4, "stroke=\"" + colour + "\" stroke-width=\"2\"");
+    out += text(fr.right + 46, ly, l.label, "start");
+  }
+  out += "</svg>\n";
+  return out;
+}
+
 std::vector<std::size_t> minMaxDownsample(const std::vector<double>& t, const std::vector<double>& y,
                                           int columns) {
   const std::size_t n = std::min(t.size(), y.size());

@@ -28,7 +28,23 @@ struct SeriesPlot {
   int width = 800, height = 400;              // [px]
 };
 
+// Points with vertical error bars, joined by lines, one line per group (e.g. alpha against T,
+// one line per table width w), on a linear y axis and a log or linear x axis.
+struct PointsLine {
+  std::string label;                       // legend text, e.g. "w = 20"
+  std::vector<double> x, y, y_err;         // y_err: NaN (or missing) for no bar
+};
+struct PointsPlot {
+  std::vector<PointsLine> lines;
+  std::string x_label, y_label;
+  bool log_x = false;                      // non-positive x are left out on a log axis
+  std::string title = "Sweep";
+  std::string note;                        // a line under the title (e.g. "partial: 3 of 8 points")
+  int width = 800, height = 500;           // [px]
+};
+
 std::string spectrumSvg(const SpectrumPlot& plot);
+std::string pointsSvg(const PointsPlot& plot);
 std::string seriesSvg(const SeriesPlot& plot);
 
 // The points seriesSvg draws for n samples across `columns` pixel columns: all of them when

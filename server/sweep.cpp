@@ -1,0 +1,260 @@
+// Sweep requests: grid expansion, validation, replica seeds, cost (sweep.h).
+#include "sweep.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "jobspec.h"
+#include "sandpile/number_text.h"
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+
+std::string shortDump(const json& value) {
+  std::string text = value.dump();
+  if (text.size() > 80) text = text.substr(0, 77) + "...";
+  return text;
+}
+
+std::vector<std::string> splitPath(const std::string& path) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = path.find('.', start);
+    parts.push_back(path.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (dot == std::string::npos) return parts;
+    start = dot + 1;
+  }
+}
+
+// True when path names a leaf (not a section) of the full default spec.
+bool isSpecField(const std::string& path) {
+  static const json full = toJson(JobConfig{});
+  const json* at = &full;
+  for (const std::string& key : splitPath(path)) {
+    if (key.empty() || !at->is_object() || !at->contains(key)) return false;
+    at = &(*at)[key];
+  }
+  return !at->is_object();
+}
+
+// Sets the leaf at path in spec, creating the sections on the way.
+void setPath(json& spec, const std::string& path, const json& value) {
+  json* at = &spec;
+  for (const std::string& key : splitPath(path)) {
+    if (!at->is_object()) *at = json::object();
+    at = &(*at)[key];
+  }
+  *at = value;
+}
+
+std::uint64_t splitmix64(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+void add(std::vector<FieldError>& errors, std::string path, std::string value, std::string allowed) {
+  errors.push_back({std::move(path), std::move(value), std::move(allowed)});
+}
+
+// The axes, each checked on its own (a field the spec has, not the seed, not twice, 1..1000
+// values).
+std::vector<SweepAxis> readAxes(const json& grid, std::vector<FieldError>& errors) {
+  std::vector<SweepAxis> axes;
+  if (!grid.is_array() || grid.empty() || grid.size() > static_cast<std::size_t>(kMaxSweepAxes)) {
+    add(errors, "grid", shortDump(grid),
+        "an array of 1 to " + std::to_string(kMaxSweepAxes) + " axes {\"field\": path, \"values\": [...]}");
+    return axes;
+  }
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const std::string at = "grid[" + std::to_string(i) + "]";
+    const json& axis = grid[i];
+    if (!axis.is_object()) {
+      add(errors, at, shortDump(axis), "an object {\"field\": path, \"values\": [...]}");
+      continue;
+    }
+    for (const auto& [key, value] : axis.items())
+      if (key != "field" && key != "values") add(errors, at + "." + key, shortDump(value), "unknown field; allowed keys: field, values");
+    const json field = axis.value("field", json());
+    const json values = axis.value("values", json());
+    bool good = true;
+    if (!field.is_string() || !isSpecField(field.get<std::string>())) {
+      add(errors, at + ".field", shortDump(field),
+          "a job-spec field path such as \"scene.feed.interval\" or \"scene.table_width\" "
+          "(api/job-spec.schema.json)");
+      good = false;
+    } else if (field == "run.seed") {
+      add(errors, at + ".field", "\"run.seed\"",
+          "any job-spec field but run.seed: each replica gets its own seed (set replicas)");
+      good = false;
+    } else if (!seen.insert(field.get<std::string>()).second) {
+      add(errors, at + ".field", shortDump(field), "a field not already on another axis");
+      good = false;
+    }
+    if (!values.is_array() || values.empty() || values.size() > 1000) {
+      add(errors, at + ".values", shortDump(values), "an array of 1 to 1000 values");
+      good = false;
+    }
+    if (good) axes.push_back({field.get<std::string>(), values.get<std::vector<json>>()});
+  }
+  if (axes.size() != grid.size()) axes.clear();  // expand nothing from a broken grid
+  return axes;
+}
+
+}  // namespace
+
+std::uint64_t replicaSeed(std::uint64_t base_seed, const json& point_values, int replica) {
+  const std::uint64_t h = splitmix64(base_seed ^ splitmix64(fnv1a(point_values.dump())) ^
+                                     splitmix64(0x5eedULL + static_cast<std::uint64_t>(replica)));
+  return h >> 11;  // 53 bits
+}
+
+SweepPlanResult planSweep(const json& request) {
+  SweepPlanResult out;
+  SweepPlan& plan = out.plan;
+  std::vector<FieldError>& errors = out.errors;
+  if (!request.is_object()) {
+    add(errors, "", shortDump(request), "a sweep request object {\"base\", \"grid\", \"replicas\", \"executor\"}");
+    return out;
+  }
+  for (const auto& [key, value] : request.items())
+    if (key != "base" && key != "grid" && key != "replicas" && key != "executor")
+      add(errors, key, shortDump(value), "unknown field; allowed keys: base, grid, replicas, executor");
+
+  plan.base = request.value("base", json::object());
+  if (!plan.base.is_object()) add(errors, "base", shortDump(plan.base), "a job spec object");
+  const json replicas = request.value("replicas", json(1));
+  if (!replicas.is_number_integer() || replicas.get<long long>() < 1 ||
+      replicas.get<long long>() > kMaxSweepReplicas)
+    add(errors, "replicas", shortDump(replicas), "an integer from 1 to " + std::to_string(kMaxSweepReplicas));
+  else
+    plan.replicas = replicas.get<int>();
+  const json executor = request.value("executor", json("local"));
+  if (executor != "local" && executor != "external")
+    add(errors, "executor", shortDump(executor),
+        "\"local\" (this server's workers) or \"external\" (export to SLURM, then import)");
+  else
+    plan.executor = executor.get<std::string>();
+  if (!request.contains("grid")) add(errors, "grid", "(missing)", "an array of 1 to 8 axes");
+  else plan.axes = readAxes(request["grid"], errors);
+  if (!errors.empty() || !plan.base.is_object()) return out;
+
+  // The base alone: its own errors are reported once, as base.<path>.
+  const SpecResult base = jobSpecFromJson(plan.base);
+  std::set<std::string> gridFields;
+  for (const SweepAxis& a : plan.axes) gridFields.insert(a.field);
+  for (const FieldError& e : base.errors)
+    if (!gridFields.count(e.path)) add(errors, "base" + (e.path.empty() ? "" : "." + e.path), e.value, e.allowed);
+  if (!errors.empty()) return out;
+  const std::uint64_t baseSeed = base.config.run.seed;
+
+  std::size_t points = 1;
+  for (const SweepAxis& a : plan.axes) points *= a.values.size();
+  if (points * static_cast<std::size_t>(plan.replicas) > static_cast<std::size_t>(kMaxSweepChildren)) {
+    add(errors, "replicas", std::to_string(plan.replicas),
+        "at most " + std::to_string(kMaxSweepChildren) + " children in all; this grid has " +
+            std::to_string(points) + " points");
+    return out;
+  }
+
+  // Every point, last axis fastest; a value's error is reported once, at its grid position.
+  std::set<std::string> reported;
+  for (std::size_t p = 0; p < points; ++p) {
+    json spec = plan.base, values = json::object();
+    std::vector<std::size_t> index(plan.axes.size());
+    for (std::size_t rest = p, k = plan.axes.size(); k-- > 0;) {
+      index[k] = rest % plan.axes[k].values.size();
+      rest /= plan.axes[k].values.size();
+    }
+    for (std::size_t k = 0; k < plan.axes.size(); ++k) {
+      const json& v = plan.axes[k].values[index[k]];
+      setPath(spec, plan.axes[k].field, v);
+      values[plan.axes[k].field] = v;
+    }
+    const SpecResult child = jobSpecFromJson(spec);
+    if (!child.ok()) {
+      for (const FieldError& e : child.errors) {
+        std::string path = "base." + e.path;
+        for (std::size_t k = 0; k < plan.axes.size(); ++k)
+          if (e.path == plan.axes[k].field)
+            path = "grid[" + std::to_string(k) + "].values[" + std::to_string(index[k]) + "]";
+        // A combination error (e.g. a dt above the limit for one table width) names the point.
+        if (path.rfind("base.", 0) == 0) path = "grid point " + values.dump() + ": " + e.path;
+        if (reported.insert(path).second) add(errors, path, e.value, e.allowed);
+      }
+      continue;
+    }
+    plan.points.push_back(values);
+    for (int r = 0; r < plan.replicas; ++r) {
+      SweepChild c;
+      c.point = static_cast<int>(p);
+      c.replica = r;
+      c.seed = replicaSeed(baseSeed, values, r);
+      c.config = child.config;
+      c.config.run.seed = c.seed;
+      c.spec_json = canonicalJson(c.config);
+      plan.children.push_back(std::move(c));
+    }
+  }
+  if (!errors.empty()) {
+    plan.children.clear();
+    plan.points.clear();
+    return out;
+  }
+  json grid = json::array();
+  for (const SweepAxis& a : plan.axes) grid.push_back({{"field", a.field}, {"values", a.values}});
+  plan.request = {{"base", toJson(base.config)}, {"grid", grid}, {"replicas", plan.replicas},
+                  {"executor", plan.executor}};
+  return out;
+}
+
+JobCostEstimate estimateJobCost(const JobConfig& config) {
+  JobCostEstimate e;
+  const double w = config.scene.table_width;
+  e.particles = w * w / 6.0 + w;
+  const double settle = config.scene.initial_pile ? config.scene.pile.settle_time : 0.0;
+  e.steps = (settle + config.run.transient + config.run.duration) / config.run.dt;
+  e.particle_steps = e.particles * e.steps;
+  return e;
+}
+
+json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source, int workers) {
+  double total = 0;
+  for (const SweepChild& c : plan.children) total += estimateJobCost(c.config).particle_steps;
+  const double cpu = rate > 0 ? total / rate : NAN;
+  const int w = std::max(1, workers);
+  // Children run whole on one worker each: the wall time is at least the longest child.
+  double longest = 0;
+  for (const SweepChild& c : plan.children)
+    longest = std::max(longest, estimateJobCost(c.config).particle_steps / rate);
+  return {{"children", plan.children.size()},
+          {"points", plan.points.size()},
+          {"particle_steps", total},
+          {"cpu_seconds", cpu},
+          {"cpu_hours", cpu / 3600.0},
+          {"wall_seconds", std::max(cpu / w, longest)},
+          {"workers", w},
+          {"rate", rate},
+          {"rate_source", rate_source},
+          {"formula",
+           "per child: particles (w^2/6 + w) x steps ((scene.pile.settle_time + run.transient + "
+           "run.duration) / run.dt); cpu_seconds = particle_steps / rate; wall_seconds = "
+           "max(cpu_seconds / workers, longest child)"}};
+}
+
+}  // namespace sandpile

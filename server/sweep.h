@@ -1,0 +1,81 @@
+// A sweep request (api/sweep.schema.json): a base job spec, a grid of values for named spec
+// fields and a number of replicas per grid point, expanded into child job specs, validated as a
+// whole, and costed before anything is queued. Pure: JSON in, child specs and errors out; no
+// store, no HTTP.
+//
+//   {"base": {job spec}, "grid": [{"field": "scene.feed.interval", "values": [1, 2, 5]}, ...],
+//    "replicas": 12, "executor": "local" | "external"}
+//
+// Grid points are the Cartesian product of the axes, the last axis varying fastest. Replica r
+// of a point runs with run.seed = replicaSeed(base run.seed, the point's values, r): distinct
+// for every child, and the same for the same request (a re-submitted sweep, or the same sweep
+// run locally and on SLURM, gives bit-identical children).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sandpile/config.h"
+
+namespace sandpile {
+
+struct SweepAxis {
+  std::string field;                   // a job-spec field path, e.g. "scene.feed.interval"
+  std::vector<nlohmann::json> values;  // as given
+};
+
+struct SweepChild {
+  int point = 0, replica = 0;
+  std::uint64_t seed = 0;
+  JobConfig config;                    // the valid child spec
+  std::string spec_json;               // its canonical JSON (what the store keeps)
+};
+
+struct SweepPlan {
+  nlohmann::json base;                 // the base spec as given
+  std::vector<SweepAxis> axes;
+  int replicas = 1;
+  std::string executor = "local";
+  std::vector<nlohmann::json> points;  // per grid point: {"field": value, ...}
+  std::vector<SweepChild> children;    // point-major, replica-minor
+  nlohmann::json request;              // the request, canonical (what the store keeps)
+};
+
+struct SweepPlanResult {
+  SweepPlan plan;
+  std::vector<FieldError> errors;      // paths as the request spells them, e.g. "grid[0].values[2]"
+  bool ok() const { return errors.empty(); }
+};
+
+// Limits of one request.
+constexpr int kMaxSweepAxes = 8;
+constexpr int kMaxSweepReplicas = 1000;
+constexpr int kMaxSweepChildren = 10000;
+
+// Validates the request and every child spec. An error in a grid value is reported at
+// "grid[i].values[j]" with the child-spec field's own allowed range; an error of the base spec
+// at "base.<path>" (once, not once per child).
+SweepPlanResult planSweep(const nlohmann::json& request);
+
+// splitmix64 of the base seed, an FNV-1a hash of the point's canonical values and the replica
+// index, kept to 53 bits (exact in every JSON reader).
+std::uint64_t replicaSeed(std::uint64_t base_seed, const nlohmann::json& point_values, int replica);
+
+// What a job will cost, from its spec alone: particles ~ w^2/6 + w (the heap over a table of
+// width w, and the table's disks), steps = (pile settle_time + transient + duration) / dt (the
+// pile's settling counted once per job, as every replica seed builds its own pile).
+struct JobCostEstimate {
+  double particles = 0, steps = 0, particle_steps = 0;
+};
+JobCostEstimate estimateJobCost(const JobConfig& config);
+
+// The sweep's cost at `rate` particle-steps per second per worker: {"children",
+// "particle_steps", "cpu_seconds", "cpu_hours", "wall_seconds" (on `workers` workers, the
+// children spread evenly), "rate", "rate_source", "formula"}.
+nlohmann::json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source,
+                                 int workers);
+
+}  // namespace sandpile

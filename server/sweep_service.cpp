@@ -1,0 +1,354 @@
+// Sweeps on the store and the runner (sweep_service.h).
+#include "sweep_service.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "jobspec.h"
+#include "sandpile/number_text.h"
+#include "sandpile/replicas.h"
+#include "svg_plot.h"
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+
+constexpr const char* kFeedField = "scene.feed.interval";
+
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+double numberOr(const json& j, const char* key, double fallback = NAN) {
+  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return fallback;
+  return j[key].get<double>();
+}
+
+json fitJson(const std::optional<PowerLawFit>& fit) {
+  if (!fit) return nullptr;
+  return {{"value", number(fit->value)},
+          {"stderr", number(fit->std_error)},
+          {"stderr_method", fit->stderr_method},
+          {"segments", fit->segments},
+          {"points", fit->points},
+          {"fit_range", json::array({number(fit->f_lo), number(fit->f_hi)})}};
+}
+
+// The sweep's axes from its stored request.
+std::vector<std::string> axisFields(const json& request) {
+  std::vector<std::string> fields;
+  for (const json& a : request.at("grid")) fields.push_back(a.at("field").get<std::string>());
+  return fields;
+}
+
+std::string valueText(const json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
+
+// Lines of a points plot: x from x_field, one line per combination of the other axes.
+PointsPlot linesBy(const json& results, const std::string& x_field,
+                   const std::function<double(const json& row)>& x_of) {
+  PointsPlot plot;
+  std::map<std::string, PointsLine> lines;
+  std::vector<std::string> order;
+  for (const json& row : results.at("rows")) {
+    std::string key;
+    for (const auto& [field, value] : row.at("parameters").items())
+      if (field != x_field) key += (key.empty() ? "" : ", ") + field + " = " + valueText(value);
+    if (key.empty()) key = "alpha";
+    if (!lines.count(key)) order.push_back(key);
+    PointsLine& l = lines[key];
+    l.label = key;
+    const json& a = row.at("alpha");
+    l.x.push_back(x_of(row));
+    l.y.push_back(a.is_object() ? numberOr(a, "value") : NAN);
+    l.y_err.push_back(a.is_object() ? numberOr(a, "stderr") : NAN);
+  }
+  for (const std::string& k : order) {
+    PointsLine l = lines[k];
+    // Sorted by x, so the joining line runs left to right.
+    std::vector<std::size_t> idx(l.x.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return l.x[a] < l.x[b]; });
+    PointsLine sorted{l.label, {}, {}, {}};
+    for (std::size_t i : idx) {
+      sorted.x.push_back(l.x[i]);
+      sorted.y.push_back(l.y[i]);
+      sorted.y_err.push_back(l.y_err[i]);
+    }
+    // Shorter legend labels: drop the common "scene." prefixes.
+    std::string label = sorted.label;
+    for (std::size_t at; (at = label.find("scene.")) != std::string::npos;) label.erase(at, 6);
+    sorted.label = label;
+    plot.lines.push_back(std::move(sorted));
+  }
+  if (!results.value("complete", false)) {
+    int done = 0;
+    for (const json& row : results.at("rows")) done += row.value("complete", false) ? 1 : 0;
+    plot.note = "partial: " + std::to_string(done) + " of " + std::to_string(results.at("rows").size()) +
+                " points have all their replicas; the sweep is still running";
+  }
+  return plot;
+}
+
+}  // namespace
+
+Series loadSeries(JobStore& store, const std::string& job_id) {
+  Series series;
+  std::vector<std::string> names;
+  for (const auto& [name, unit] : store.seriesColumns(job_id)) {
+    series.addColumn(name, unit);
+    names.push_back(name);
+  }
+  store.readSeries(job_id, names, [&](std::size_t, const std::vector<std::vector<double>>& block) {
+    for (std::size_t c = 0; c < block.size(); ++c) {
+      std::vector<double>& v = series.columns()[c].values;
+      v.insert(v.end(), block[c].begin(), block[c].end());
+    }
+  });
+  return series;
+}
+
+SweepService::SweepService(JobStore& store, JobRunner& runner, SweepOptions options)
+    : store_(store), runner_(runner), options_(options) {}
+
+json SweepService::estimate(const SweepPlan& plan) const {
+  int jobs = 0;
+  const double measured = runner_.measuredRate(&jobs);
+  if (measured > 0)
+    return estimateSweepCost(plan, measured,
+                             "measured: median over the last " + std::to_string(jobs) +
+                                 " jobs this server ran",
+                             runner_.workers());
+  return estimateSweepCost(plan, options_.default_rate,
+                           "default: no job timed on this server yet (--sweep-rate sets it)",
+                           runner_.workers());
+}
+
+SweepRecord SweepService::submit(const SweepPlan& plan, const json& estimate,
+                                 const std::string& idempotency_key, bool* created) {
+  std::vector<SweepChildSpec> children;
+  for (const SweepChild& c : plan.children) children.push_back({c.spec_json, c.point, c.replica});
+  const SweepRecord record = store_.createSweep(plan.request.dump(), estimate.dump(), plan.executor,
+                                                children, idempotency_key, created);
+  if (*created && plan.executor == "local")
+    for (const JobRecord& job : store_.sweepJobs(record.id)) runner_.enqueue(job.id, record.id);
+  return record;
+}
+
+json SweepService::status(const SweepRecord& sweep) const {
+  const std::vector<JobRecord> children = store_.sweepJobs(sweep.id);
+  std::map<JobStatus, int> counts;
+  for (JobStatus s : {JobStatus::Accepted, JobStatus::Running, JobStatus::Successful,
+                      JobStatus::Failed, JobStatus::Dismissed})
+    counts[s] = 0;
+  const json estimate = json::parse(sweep.estimate_json);
+  const json request = json::parse(sweep.request_json);
+  // Progress weighted by each child's estimated cost; the time left from the cost not yet done.
+  double total = 0, done = 0, left = 0;
+  for (const JobRecord& job : children) {
+    ++counts[job.status];
+    const double cost = estimateJobCost(parseJobSpec(job.spec_json).config).particle_steps;
+    const double fraction = isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0);
+    total += cost;
+    done += cost * fraction;
+    if (job.status == JobStatus::Accepted || job.status == JobStatus::Running) left += cost * (1 - fraction);
+  }
+  const bool allFinal = counts[JobStatus::Accepted] == 0 && counts[JobStatus::Running] == 0;
+  std::string status;
+  if (!sweep.dismissed.empty() && allFinal) status = "dismissed";
+  else if (allFinal)
+    status = counts[JobStatus::Failed] > 0 ? "failed"
+             : counts[JobStatus::Dismissed] > 0 ? "dismissed" : "successful";
+  else if (counts[JobStatus::Accepted] == static_cast<int>(children.size())) status = "accepted";
+  else status = "running";
+
+  int rateJobs = 0;
+  double rate = runner_.measuredRate(&rateJobs);
+  if (!(rate > 0)) rate = numberOr(estimate, "rate", options_.default_rate);
+  json eta = nullptr;
+  if (allFinal) eta = 0.0;
+  else if (sweep.executor == "local" && rate > 0)
+    eta = left / (rate * std::min<double>(runner_.workers(), std::max(1, counts[JobStatus::Accepted] + counts[JobStatus::Running])));
+  json countsJson = json::object();
+  for (const auto& [s, n] : counts) countsJson[toString(s)] = n;
+  const std::string self = "/sweeps/" + sweep.id;
+  const auto link = [](const std::string& rel, const std::string& href, const std::string& type,
+                       const std::string& title) {
+    return json{{"rel", rel}, {"href", href}, {"type", type}, {"title", title}};
+  };
+  return {{"sweepID", sweep.id},
+          {"type", "sweep"},
+          {"status", status},
+          {"created", sweep.created},
+          {"dismissed", sweep.dismissed.empty() ? json(nullptr) : json(sweep.dismissed)},
+          {"executor", sweep.executor},
+          {"children", children.size()},
+          {"points", estimate.value("points", 0)},
+          {"replicas", request.value("replicas", 1)},
+          {"counts", countsJson},
+          {"progress", total > 0 ? static_cast<int>(std::floor(100.0 * done / total)) : 100},
+          {"eta_seconds", eta},
+          {"estimate", estimate},
+          {"links",
+           json::array({link("self", self, "application/json", "this sweep's status"),
+                        link("results", self + "/results?format=json", "application/json", "one row per grid point"),
+                        link("results", self + "/results?format=csv", "text/csv", "the same as CSV"),
+                        link("alpha", self + "/alpha.svg", "image/svg+xml", "alpha against the feed interval"),
+                        link("alpha-vs-ratio", self + "/alpha-vs-ratio.svg", "image/svg+xml", "alpha against T_s / T_a"),
+                        link("jobs", "/jobs?sweep=" + sweep.id, "application/json", "the child jobs")})}};
+}
+
+int SweepService::dismiss(const SweepRecord& sweep) {
+  store_.markSweepDismissed(sweep.id);
+  int n = 0;
+  for (const JobRecord& job : store_.sweepJobs(sweep.id))
+    if (!isFinal(job.status) && runner_.dismiss(job.id)) ++n;
+  return n;
+}
+
+json SweepService::pointRow(const SweepRecord& sweep, int point, const json& parameters,
+                            const std::vector<JobRecord>& children) {
+  std::vector<JobAnalysis> analyses;
+  std::optional<JobConfig> config;
+  int failed = 0, dismissed = 0;
+  std::vector<std::string> ids;
+  for (const JobRecord& job : children) {
+    if (job.status == JobStatus::Failed) ++failed;
+    if (job.status == JobStatus::Dismissed) ++dismissed;
+    if (job.status != JobStatus::Successful) continue;
+    const JobConfig c = parseJobSpec(job.spec_json).config;
+    if (!config) config = c;
+    analyses.push_back(analyseSeries(loadSeries(store_, job.id), c));
+    ids.push_back(job.id);
+  }
+  json row = {{"point", point},
+              {"parameters", parameters},
+              {"replicas", children.size()},
+              {"replicas_successful", analyses.size()},
+              {"replicas_failed", failed},
+              {"replicas_dismissed", dismissed},
+              {"complete", analyses.size() == children.size()},
+              {"jobs", ids}};
+  if (!config) {
+    for (const char* k : {"alpha", "alpha_K", "T_a", "f_w", "T_s", "Ts_over_Ta", "T_star"}) row[k] = nullptr;
+    row["messages"] = json::array({"no replica of this point has finished successfully yet"});
+    return row;
+  }
+  const ReplicaAggregate a = aggregateReplicas(analyses, config->analysis, config->scene.feed.interval);
+  row["alpha"] = fitJson(a.alpha);
+  row["alpha_K"] = fitJson(a.alpha_K);
+  row["T_a"] = a.T_a ? json{{"value", number(a.T_a->value)}, {"stderr", number(a.T_a->std_error)},
+                            {"runs", a.T_a->count}, {"censored", a.T_a->censored}}
+                     : json(nullptr);
+  row["f_w"] = a.f_w ? json{{"value", number(a.f_w->mean)}, {"stderr", number(a.f_w->std_error)},
+                            {"replicas", a.f_w->count}}
+                     : json(nullptr);
+  row["T_s"] = a.time_scales ? number(a.time_scales->T_s) : json(nullptr);
+  row["Ts_over_Ta"] = a.time_scales ? number(a.time_scales->ratio) : json(nullptr);
+  row["T_star"] = a.time_scales ? number(a.time_scales->T_star) : json(nullptr);
+  row["messages"] = a.messages;
+  (void)sweep;
+  return row;
+}
+
+json SweepService::results(const SweepRecord& sweep) {
+  const json request = json::parse(sweep.request_json);
+  const std::vector<std::string> fields = axisFields(request);
+  const std::vector<JobRecord> children = store_.sweepJobs(sweep.id);
+  std::map<int, std::vector<JobRecord>> byPoint;
+  for (const JobRecord& job : children) byPoint[job.sweep_point].push_back(job);
+  // The grid values of point p, last axis fastest (as planSweep numbers them).
+  const json& grid = request.at("grid");
+  const auto parametersOf = [&](int p) {
+    json values = json::object();
+    std::size_t rest = static_cast<std::size_t>(p);
+    for (std::size_t k = grid.size(); k-- > 0;) {
+      const json& v = grid[k].at("values");
+      values[fields[k]] = v[rest % v.size()];
+      rest /= v.size();
+    }
+    return values;
+  };
+  json rows = json::array();
+  bool complete = true;
+  for (const auto& [point, jobs] : byPoint) {
+    int successful = 0, finished = 0;
+    for (const JobRecord& j : jobs) {
+      successful += j.status == JobStatus::Successful;
+      finished += isFinal(j.status);
+    }
+    json row;
+    {
+      std::lock_guard lock(cache_mutex_);
+      const CachedRow& c = cache_[sweep.id][point];
+      if (c.successful == successful && c.finished == finished) row = c.row;
+    }
+    if (row.is_null()) {  // outside the lock: the analyses take a while
+      row = pointRow(sweep, point, parametersOf(point), jobs);
+      std::lock_guard lock(cache_mutex_);
+      cache_[sweep.id][point] = {successful, finished, row};
+    }
+    complete = complete && row.value("complete", false);
+    rows.push_back(std::move(row));
+  }
+  return {{"sweepID", sweep.id}, {"complete", complete}, {"axes", fields}, {"rows", rows}};
+}
+
+std::string SweepService::resultsCsv(const json& results) {
+  const std::vector<std::string> fields = results.at("axes").get<std::vector<std::string>>();
+  std::string out = "# units: T [sqrt(d/g)], w [d]; alpha, alpha_K [1]; T_a, T_s, T_star [sqrt(d/g)]; "
+                    "f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded\n";
+  for (const std::string& f : fields) out += f + ",";
+  out += "replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,"
+         "alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star\n";
+  const auto cell = [](const json& v) -> std::string {
+    if (v.is_null()) return "";
+    if (v.is_number_float()) return numberText(v.get<double>());
+    if (v.is_string()) return v.get<std::string>();
+    return v.dump();
+  };
+  const auto member = [](const json& o, const char* k) { return o.is_object() && o.contains(k) ? o[k] : json(nullptr); };
+  for (const json& row : results.at("rows")) {
+    for (const std::string& f : fields) out += cell(row.at("parameters").at(f)) + ",";
+    out += cell(row["replicas"]) + "," + cell(row["replicas_successful"]) + "," +
+           (row.value("complete", false) ? "1" : "0") + ",";
+    out += cell(member(row["alpha"], "value")) + "," + cell(member(row["alpha"], "stderr")) + "," +
+           cell(member(row["alpha"], "segments")) + ",";
+    out += cell(member(row["alpha_K"], "value")) + "," + cell(member(row["alpha_K"], "stderr")) + ",";
+    out += cell(member(row["T_a"], "value")) + "," + cell(member(row["T_a"], "stderr")) + "," +
+           cell(member(row["T_a"], "runs")) + ",";
+    out += cell(member(row["f_w"], "value")) + "," + cell(member(row["f_w"], "stderr")) + ",";
+    out += cell(row["T_s"]) + "," + cell(row["Ts_over_Ta"]) + "," + cell(row["T_star"]) + "\n";
+  }
+  return out;
+}
+
+std::string SweepService::alphaSvg(const json& results, const std::string& x_field) {
+  const std::vector<std::string> fields = results.at("axes").get<std::vector<std::string>>();
+  std::string x = x_field;
+  if (x.empty()) x = std::find(fields.begin(), fields.end(), kFeedField) != fields.end() ? kFeedField : fields.at(0);
+  PointsPlot plot = linesBy(results, x, [&](const json& row) {
+    const json& v = row.at("parameters").at(x);
+    return v.is_number() ? v.get<double>() : NAN;
+  });
+  plot.log_x = true;
+  for (const PointsLine& l : plot.lines)
+    for (double v : l.x)
+      if (!(v > 0)) plot.log_x = false;
+  plot.title = "alpha of x_top against " + x;
+  plot.x_label = x == kFeedField ? "feed interval T [sqrt(d/g)]" : x;
+  plot.y_label = "alpha (S(f) ~ f^alpha), \xC2\xB1 1 standard error";
+  return pointsSvg(plot);
+}
+
+std::string SweepService::alphaVsRatioSvg(const json& results) {
+  PointsPlot plot = linesBy(results, kFeedField, [](const json& row) {
+    return row.at("Ts_over_Ta").is_number() ? row.at("Ts_over_Ta").get<double>() : NAN;
+  });
+  plot.log_x = true;
+  plot.title = "alpha of x_top against T_s / T_a";
+  plot.x_label = "T_s / T_a [1]";
+  plot.y_label = "alpha, \xC2\xB1 1 standard error";
+  return pointsSvg(plot);
+}
+
+}  // namespace sandpile
