@@ -121,14 +121,18 @@ void readValue(const json& value, bool& target, const std::string& path, Problem
   target = value.get<bool>();
 }
 
-// Only a JSON integer >= 0 that fits 64 bits: not -1, not 1.0, not 1e3.
+// Only a JSON integer >= 0 that fits 64 bits: not -1, not 1.0, not 1e3. (A document built in
+// code may hold a non-negative integer as signed; the parser makes it unsigned.)
 void readValue(const json& value, std::uint64_t& target, const std::string& path,
                Problems& problems) {
-  if (value.type() != json::value_t::number_unsigned) {
+  const bool ok = value.is_number_unsigned() ||
+                  (value.is_number_integer() && value.get<std::int64_t>() >= 0);
+  if (!ok) {
     return problems.add(path, excerpt(value),
                         "unsigned 64-bit integer [0, 18446744073709551615]");
   }
-  target = value.get<std::uint64_t>();
+  target = value.is_number_unsigned() ? value.get<std::uint64_t>()
+                                      : static_cast<std::uint64_t>(value.get<std::int64_t>());
 }
 
 // Only a JSON integer that fits an int: not 1.0, not 1e3.

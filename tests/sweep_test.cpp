@@ -1,0 +1,258 @@
+// Sweeps: grid expansion and validation (sweep.h), replica seeds, the cost estimate, and the
+// service on a real store and runner (sweep_service.h): results pooled over replicas equal the
+// analysis of the replicas' segments together, partial results, dismissal, fair scheduling.
+#include "sweep.h"
+#include "sweep_service.h"
+#include "jobspec.h"
+#include "sandpile/replicas.h"
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <set>
+#include <thread>
+
+namespace sandpile {
+namespace {
+
+using json = nlohmann::json;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+// A tiny scene: w = 8, 60 time units sampled after 10, spectrum segments of 20.
+json tinyBase(double duration = 60) {
+  return {{"scene", {{"table_width", 8}, {"pile", {{"settle_time", 20}}}}},
+          {"run", {{"duration", duration}, {"transient", 10}, {"seed", 3}}},
+          {"analysis", {{"spectrum", {{"segment_length", 20}}}, {"fit", {{"f_lo", 0.1}, {"f_hi", 2}}}}}};
+}
+
+json request(json base, json grid, int replicas) {
+  return {{"base", std::move(base)}, {"grid", std::move(grid)}, {"replicas", replicas}};
+}
+
+const FieldError* findError(const SweepPlanResult& r, const std::string& path) {
+  for (const FieldError& e : r.errors)
+    if (e.path == path) return &e;
+  return nullptr;
+}
+
+std::string allErrors(const SweepPlanResult& r) {
+  std::string text;
+  for (const FieldError& e : r.errors) text += e.path + ": " + e.value + "; " + e.allowed + "\n";
+  return text;
+}
+
+TEST(SweepPlan, ExpandsTheGridLastAxisFastestWithDistinctReproducibleSeeds) {
+  const json req = request(tinyBase(),
+                           {{{"field", "scene.feed.interval"}, {"values", {1, 2, 5}}},
+                            {{"field", "scene.table_width"}, {"values", {8, 10}}}},
+                           3);
+  const SweepPlanResult r = planSweep(req);
+  ASSERT_TRUE(r.ok()) << allErrors(r);
+  const SweepPlan& p = r.plan;
+  ASSERT_EQ(p.points.size(), 6u);
+  ASSERT_EQ(p.children.size(), 18u);
+  EXPECT_EQ(p.points[1], (json{{"scene.feed.interval", 1}, {"scene.table_width", 10}}));
+  EXPECT_EQ(p.points[2], (json{{"scene.feed.interval", 2}, {"scene.table_width", 8}}));
+  std::set<std::uint64_t> seeds;
+  for (const SweepChild& c : p.children) {
+    const json& v = p.points[static_cast<std::size_t>(c.point)];
+    EXPECT_EQ(c.config.scene.feed.interval, v["scene.feed.interval"].get<double>());
+    EXPECT_EQ(c.config.scene.table_width, v["scene.table_width"].get<double>());
+    EXPECT_EQ(c.config.run.duration, 60.0);  // from the base
+    EXPECT_EQ(c.config.run.seed, c.seed);
+    EXPECT_LT(c.seed, std::uint64_t{1} << 53);
+    EXPECT_EQ(c.seed, replicaSeed(3, v, c.replica));
+    EXPECT_EQ(parseJobSpec(c.spec_json).config.run.seed, c.seed);
+    seeds.insert(c.seed);
+  }
+  EXPECT_EQ(seeds.size(), 18u);  // every child its own seed
+  // The same request plans the same children, bit for bit; another base seed other seeds.
+  const SweepPlanResult again = planSweep(req);
+  for (std::size_t i = 0; i < p.children.size(); ++i)
+    EXPECT_EQ(again.plan.children[i].spec_json, p.children[i].spec_json);
+  json other = req;
+  other["base"]["run"]["seed"] = 4;
+  EXPECT_NE(planSweep(other).plan.children[0].seed, p.children[0].seed);
+  // The stored request is canonical: the full base spec, the grid, replicas, executor.
+  EXPECT_EQ(p.request["replicas"], 3);
+  EXPECT_EQ(p.request["executor"], "local");
+  EXPECT_TRUE(p.request["base"]["scene"].contains("contact"));
+}
+
+TEST(SweepPlan, ABadGridValueIsNamedByItsPositionWithTheFieldsRange) {
+  const SweepPlanResult r = planSweep(request(
+      tinyBase(), {{{"field", "scene.feed.interval"}, {"values", {2, -1, 5, "x"}}}}, 2));
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(r.plan.children.empty());
+  const FieldError* e = findError(r, "grid[0].values[1]");
+  ASSERT_NE(e, nullptr) << allErrors(r);
+  EXPECT_EQ(e->value, "-1");
+  EXPECT_EQ(e->allowed, "> 0");
+  EXPECT_NE(findError(r, "grid[0].values[3]"), nullptr) << allErrors(r);
+  EXPECT_EQ(r.errors.size(), 2u) << allErrors(r);
+}
+
+TEST(SweepPlan, RequestErrorsNameTheirFields) {
+  struct Case {
+    json request;
+    std::string path;
+  };
+  const json axis = {{{"field", "scene.feed.interval"}, {"values", {2}}}};
+  json badBase = tinyBase();
+  badBase["run"]["dt"] = -1;
+  const std::vector<Case> cases = {
+      {request(tinyBase(), {{{"field", "scene.feed.intervall"}, {"values", {2}}}}, 1), "grid[0].field"},
+      {request(tinyBase(), {{{"field", "scene.feed"}, {"values", {2}}}}, 1), "grid[0].field"},
+      {request(tinyBase(), {{{"field", "run.seed"}, {"values", {1, 2}}}}, 1), "grid[0].field"},
+      {request(tinyBase(), {{{"field", "scene.feed.interval"}, {"values", json::array()}}}, 1), "grid[0].values"},
+      {request(tinyBase(), json::array(), 1), "grid"},
+      {request(tinyBase(), {axis[0], axis[0]}, 1), "grid[1].field"},
+      {request(tinyBase(), axis, 0), "replicas"},
+      {request(tinyBase(), axis, 1001), "replicas"},
+      {request(tinyBase(), {{{"field", "scene.feed.interval"}, {"values", std::vector<int>(1000, 2)}}}, 11), "replicas"},
+      {request(badBase, axis, 1), "base.run.dt"},
+      {json{{"base", tinyBase()}, {"grid", axis}, {"executor", "cloud"}}, "executor"},
+      {json{{"base", tinyBase()}, {"grid", axis}, {"replica", 2}}, "replica"},
+      {json{{"base", tinyBase()}}, "grid"},
+  };
+  for (const Case& c : cases) {
+    const SweepPlanResult r = planSweep(c.request);
+    EXPECT_FALSE(r.ok()) << c.request.dump();
+    EXPECT_NE(findError(r, c.path), nullptr) << c.path << " not among:\n" << allErrors(r);
+    EXPECT_TRUE(r.plan.children.empty());
+  }
+}
+
+// A grid value valid alone but not with the rest of the spec (the dt guard: a stiffer spring
+// makes the base dt unstable) names the grid point.
+TEST(SweepPlan, ACombinationErrorNamesTheGridPoint) {
+  json base = tinyBase();
+  base["run"]["dt"] = 4e-3;
+  const SweepPlanResult r =
+      planSweep(request(base, {{{"field", "scene.contact.k_n"}, {"values", {1e4, 1e6}}}}, 1));
+  ASSERT_FALSE(r.ok());
+  ASSERT_EQ(r.errors.size(), 1u) << allErrors(r);
+  EXPECT_NE(r.errors[0].path.find("grid point {\"scene.contact.k_n\":1000000.0}"), std::string::npos)
+      << allErrors(r);
+  EXPECT_NE(r.errors[0].path.find("run.dt"), std::string::npos) << allErrors(r);
+}
+
+TEST(SweepCost, EstimateIsTheSumOverChildrenOfParticlesTimesSteps) {
+  const SweepPlanResult r = planSweep(
+      request(tinyBase(), {{{"field", "scene.table_width"}, {"values", {6, 12}}}}, 2));
+  ASSERT_TRUE(r.ok()) << allErrors(r);
+  // (w^2/6 + w) x (20 + 10 + 60) / 1e-3 for w = 6 and 12, two replicas each.
+  const double expected = 2 * ((6.0 + 6) + (24.0 + 12)) * 90e3;
+  const JobCostEstimate one = estimateJobCost(r.plan.children[0].config);
+  EXPECT_DOUBLE_EQ(one.particles, 12.0);
+  EXPECT_NEAR(one.steps, 90e3, 1e-6);
+  const json e = estimateSweepCost(r.plan, 2e7, "test", 2);
+  EXPECT_NEAR(e["particle_steps"].get<double>(), expected, expected * 1e-12);
+  EXPECT_NEAR(e["cpu_seconds"].get<double>(), expected / 2e7, 1e-9);
+  EXPECT_NEAR(e["cpu_hours"].get<double>(), expected / 2e7 / 3600, 1e-12);
+  EXPECT_NEAR(e["wall_seconds"].get<double>(), expected / 2e7 / 2, 1e-9);
+  EXPECT_EQ(e["children"], 4);
+}
+
+// ---- The service on a store and runner ---------------------------------------------------
+
+struct Service {
+  test::TempDir dir;
+  JobStore store;
+  JobRunner runner;
+  SweepService sweeps;
+  explicit Service(int workers)
+      : store((dir.path / "db.sqlite").string()),
+        runner(store, RunnerOptions{workers, (dir.path / "piles").string(), 0.2, 100.0}),
+        sweeps(store, runner, SweepOptions{}) {}
+
+  SweepRecord submit(const json& req) {
+    const SweepPlanResult r = planSweep(req);
+    EXPECT_TRUE(r.ok()) << allErrors(r);
+    bool created = false;
+    return sweeps.submit(r.plan, sweeps.estimate(r.plan), "", &created);
+  }
+  bool waitFor(const std::function<bool()>& done, std::chrono::seconds timeout = 120s) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      if (done()) return true;
+      std::this_thread::sleep_for(50ms);
+    }
+    return done();
+  }
+  std::string status(const SweepRecord& s) { return sweeps.status(*store.sweep(s.id))["status"]; }
+};
+
+TEST(SweepService, PooledResultsEqualTheAnalysisOfAllReplicaSegmentsTogether) {
+  Service svc(2);
+  const SweepRecord s = svc.submit(
+      request(tinyBase(), {{{"field", "scene.feed.interval"}, {"values", {2, 5}}}}, 2));
+  ASSERT_TRUE(svc.waitFor([&] { return svc.status(s) == "successful"; })) << svc.sweeps.status(s).dump();
+  const json results = svc.sweeps.results(s);
+  ASSERT_EQ(results["rows"].size(), 2u);
+  EXPECT_TRUE(results["complete"]);
+  for (const json& row : results["rows"]) {
+    EXPECT_EQ(row["replicas"], 2);
+    EXPECT_EQ(row["replicas_successful"], 2);
+    // By hand: every replica's x_top spectrum, their segments pooled, fitted.
+    std::vector<Spectrum> spectra;
+    JobConfig config;
+    for (const json& id : row["jobs"]) {
+      config = parseJobSpec(svc.store.job(id.get<std::string>())->spec_json).config;
+      const Series series = loadSeries(svc.store, id.get<std::string>());
+      spectra.push_back(*analyseSeries(series, config).x_top_spectrum);
+    }
+    const PowerLawFit fit = fitPowerLaw(poolSpectra(spectra), config.analysis.fit);
+    ASSERT_TRUE(row["alpha"].is_object()) << row.dump();
+    EXPECT_EQ(row["alpha"]["value"].get<double>(), fit.value);
+    EXPECT_EQ(row["alpha"]["stderr"].get<double>(), fit.std_error);
+    EXPECT_EQ(row["alpha"]["segments"], 6);  // 3 segments of 20 in 60, two replicas
+    EXPECT_EQ(row["parameters"]["scene.feed.interval"], config.scene.feed.interval);
+  }
+  const std::string csv = SweepService::resultsCsv(results);
+  EXPECT_NE(csv.find("scene.feed.interval,replicas,replicas_successful,complete,alpha,"), std::string::npos) << csv;
+  EXPECT_NE(SweepService::alphaSvg(results, "").find("<svg"), std::string::npos);
+  EXPECT_NE(SweepService::alphaVsRatioSvg(results).find("<svg"), std::string::npos);
+}
+
+TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
+  Service svc(1);
+  // Six children, each long enough (4000 time units) to be caught running.
+  const SweepRecord s = svc.submit(
+      request(tinyBase(4000), {{{"field", "scene.feed.interval"}, {"values", {2, 5, 10}}}}, 2));
+  ASSERT_TRUE(svc.waitFor([&] { return svc.sweeps.status(s)["counts"]["running"] == 1; }));
+  const json partial = svc.sweeps.results(s);
+  EXPECT_FALSE(partial["complete"]);
+  EXPECT_EQ(partial["rows"].size(), 3u);
+  for (const json& row : partial["rows"]) EXPECT_FALSE(row["complete"]);
+  EXPECT_NE(SweepService::alphaSvg(partial, "").find("partial"), std::string::npos);
+
+  EXPECT_EQ(svc.sweeps.dismiss(s), 6);
+  ASSERT_TRUE(svc.waitFor([&] { return svc.status(s) == "dismissed"; }, 10s));
+  const json after = svc.sweeps.status(*svc.store.sweep(s.id));
+  EXPECT_EQ(after["counts"]["dismissed"], 6);
+  EXPECT_FALSE(after["dismissed"].is_null());
+  EXPECT_EQ(svc.runner.busyWorkers(), 0);
+}
+
+// One worker, a sweep of six children queued first, then a single job: the single job starts
+// as soon as the child running when it arrived is done, not after the whole sweep.
+TEST(SweepService, ASingleJobIsNotStarvedByALargeSweep) {
+  Service svc(1);
+  const SweepRecord s = svc.submit(
+      request(tinyBase(200), {{{"field", "scene.feed.interval"}, {"values", {2, 3, 4}}}}, 2));
+  const std::string single = svc.store.createJob(canonicalJson(parseJobSpec(tinyBase(20).dump()).config), "").id;
+  svc.runner.enqueue(single);
+  ASSERT_TRUE(svc.waitFor([&] { return svc.store.job(single)->status == JobStatus::Successful; }));
+  int sweepChildrenStartedBefore = 0;
+  const std::string started = svc.store.job(single)->started;
+  for (const JobRecord& j : svc.store.sweepJobs(s.id))
+    if (!j.started.empty() && j.started < started) ++sweepChildrenStartedBefore;
+  EXPECT_LE(sweepChildrenStartedBefore, 2);  // the one running, and at most the next in turn
+  svc.sweeps.dismiss(*svc.store.sweep(s.id));
+}
+
+}  // namespace
+}  // namespace sandpile
