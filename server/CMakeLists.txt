@@ -46,3 +46,7 @@ target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpi
 # Sweeps on the store and the runner: status, dismissal, results pooled over replicas, plots.
 add_library(sandpile_sweeps STATIC sweep_service.cpp)
 target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_svg)
+
+# sandpile-sweep: export a sweep to SLURM, import its results (docs/sweeps.md).
+add_executable(sandpile-sweep sweep_main.cpp)
+target_link_libraries(sandpile-sweep PRIVATE sandpile_store sandpile_results)

@@ -1,5 +1,8 @@
 #include "job_results.h"
 
+#include <cstdlib>
+#include <stdexcept>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -53,6 +56,49 @@ void appendCsvNumber(std::string& out, double value) {
   char buffer[32];
   const int n = std::snprintf(buffer, sizeof buffer, "%.17g", value);
   out.append(buffer, static_cast<std::size_t>(std::max(n, 0)));
+}
+
+Series readSeriesCsv(std::istream& in) {
+  std::string unitsLine, header, line;
+  if (!std::getline(in, unitsLine) || unitsLine.rfind("# units:", 0) != 0)
+    throw std::runtime_error("series CSV: line 1 is not the '# units:' line");
+  if (!std::getline(in, header)) throw std::runtime_error("series CSV: no header row");
+  std::vector<std::string> names;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = header.find(',', start);
+    names.push_back(header.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  // Units may hold spaces ("m g d"): each runs from "name=" to the next " name=".
+  Series series;
+  std::size_t at = 8;  // after "# units:"
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const std::string key = " " + names[c] + "=";
+    const std::size_t found = unitsLine.find(key, at);
+    if (found == std::string::npos)
+      throw std::runtime_error("series CSV: no unit for column \"" + names[c] + "\"");
+    const std::size_t begin = found + key.size();
+    std::size_t end = std::string::npos;
+    if (c + 1 < names.size()) end = unitsLine.find(" " + names[c + 1] + "=", begin);
+    series.addColumn(names[c], unitsLine.substr(begin, end == std::string::npos ? std::string::npos : end - begin));
+    at = end == std::string::npos ? unitsLine.size() : end;
+  }
+  std::size_t row = 2;
+  while (std::getline(in, line)) {
+    ++row;
+    const char* p = line.c_str();
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      char* end = nullptr;
+      const double v = std::strtod(p, &end);
+      if (end == p || (*end != (c + 1 < names.size() ? ',' : '\0')))
+        throw std::runtime_error("series CSV: line " + std::to_string(row) + ", column " +
+                                 std::to_string(c + 1) + " is not a number");
+      series.columns()[c].values.push_back(v);
+      p = end + 1;
+    }
+  }
+  return series;
 }
 
 std::string hexHash(std::uint64_t v) {

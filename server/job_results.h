@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,9 @@ std::string hexHash(std::uint64_t v);
 std::string seriesCsvHeader(const std::vector<std::string>& names,
                             const std::vector<std::string>& units);
 void appendCsvNumber(std::string& out, double value);
+// Reads that CSV back, names, units and values bit for bit (sandpile-sweep import). Throws
+// std::runtime_error naming the line for a malformed file.
+Series readSeriesCsv(std::istream& in);
 
 nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& contact,
                           const JobAnalysis& analysis, const RunTimings& timings);

@@ -13,3 +13,9 @@ endforeach()
 # The integration suites run the real programs.
 add_dependencies(server_test sandpile-server)
 add_dependencies(client_test sandpile-server sandpile-client)
+
+# The SLURM path of a sweep, on a real single-node SLURM started by the test (root only;
+# skipped otherwise). Runs in the default suite: CI runs as root.
+add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.sh ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(slurm_sweep PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 TIMEOUT 600)
+add_dependencies(sweep_server_test sandpile-server)
