@@ -778,7 +778,7 @@ struct HttpApi::Impl {
                          " CPU hours; nothing was queued. Fewer replicas, points or a shorter run.duration "
                          "bring it down, or run it on SLURM (executor \"external\") on a server with a higher "
                          "--max-sweep-cpu-hours",
-                     {{"estimate", estimate}, {"cap_cpu_hours", sweeps.options().max_cpu_hours}});
+                     {{"sweep_estimate", estimate}, {"cap_cpu_hours", sweeps.options().max_cpu_hours}});
     if (dry == "true")
       return jsonResponse(200, {{"dry_run", true},
                                 {"estimate", estimate},

@@ -48,7 +48,8 @@ TEST(SweepServer, RefusesBadGridsAndOverCapSweepsStoringNothing) {
   r = postSweep(server.url(), dir, tinySweep());
   expectProblem(r, 422, "resource-cap", "over the CPU-hour cap");
   EXPECT_NE(r.document().value("detail", "").find("CPU hours"), std::string::npos) << r.body;
-  EXPECT_GT(r.document()["estimate"]["particle_steps"].get<double>(), 0) << r.body;
+  EXPECT_GT(r.document()["sweep_estimate"]["particle_steps"].get<double>(), 0) << r.body;
+  EXPECT_EQ(r.document()["cap_cpu_hours"], 1e-6);
 
   expectProblem(postSweep(server.url(), dir, tinySweep(), "?dry_run=maybe"), 400, "invalid-parameter", "dry_run");
   EXPECT_EQ(get(server.url() + "/sweeps").document()["sweeps"].size(), 0u);
