@@ -13,6 +13,11 @@ info:
     Units: m = g = d = 1 with d the largest particle diameter; lengths in d, times in
     sqrt(d/g), energies in m g d.
 
+    Sweeps (`/sweeps`, `api/sweep.schema.json`) run one job spec over a grid of parameter
+    values with several replicas per point: validated and costed as a whole, their children
+    are ordinary jobs (`GET /jobs?sweep=`), and their results are pooled into one row per
+    grid point.
+
     Every error is an RFC 9457 problem document (`application/problem+json`); see the
     `Problem` schema for the problem types.
 
@@ -27,6 +32,8 @@ tags:
     description: Submit, list, inspect and dismiss jobs.
   - name: outputs
     description: What a successful job produced.
+  - name: sweeps
+    description: Parameter sweeps (grid x replicas), their progress, pooled results and plots.
   - name: service
     description: Health and metrics of the server.
 security:
@@ -223,6 +230,15 @@ paths:
           description: Only jobs with this status.
           schema:
             $ref: "#/components/schemas/JobStatus"
+        - name: sweep
+          in: query
+          description: |
+            Only the child jobs of this sweep (its `sweepID`), in the sweep's order (point-major,
+            replica-minor). An id that is not a sweep of this server is a 400
+            (`invalid-parameter`, `parameter` sweep).
+          schema:
+            type: string
+            pattern: "^[0-9a-f]{32}$"
         - name: limit
           in: query
           description: Jobs per page.
@@ -476,6 +492,447 @@ paths:
         "500":
           $ref: "#/components/responses/Internal"
 
+  /sweeps:
+    post:
+      tags: [sweeps]
+      operationId: createSweep
+      summary: Submit a parameter sweep
+      description: |
+        The body is a sweep request (`api/sweep.schema.json`): a base job spec, a grid of
+        values for named job-spec fields (1 to 8 axes of 1 to 1000 values each) and a number
+        of replicas per grid point (1 to 1000, at most 10000 children in all). The grid points
+        are the Cartesian product of the axes, the last axis varying fastest; every point runs
+        `replicas` child jobs. Replica r of a point runs with a `run.seed` derived from the
+        base spec's `run.seed`, the point's values and r: distinct for every child, and the
+        same for the same request, so a re-submitted sweep (or the same sweep run locally and
+        on SLURM) gives bit-identical children.
+
+        **Validated as a whole, before anything is queued.** The base spec and every child
+        spec are checked; a single error anywhere refuses the whole sweep (422
+        `sweep-validation`) and nothing is stored. Every error is in `errors` with its path as
+        the request spells it: a grid value as `grid[i].values[j]` (with the child-spec
+        field's own allowed range), the base spec's errors once as `base.<path>` (e.g.
+        `base.run.dt`), an error that only a combination of values makes as
+        `grid point {"field": value, ...}: <path>`, and the request's own structure as `grid`,
+        `grid[i].field`, `replicas` or `executor`. `run.seed` may not be a grid field (each
+        replica has its own seed: set `replicas`).
+
+        **Cost estimate and cap.** Each child's cost is estimated from its spec alone:
+        particles (w^2/6 + w for the table width w) x steps ((`scene.pile.settle_time`, when
+        `scene.initial_pile`, + `run.transient` + `run.duration`) / `run.dt`) particle-steps.
+        Each child must be within the per-job cap `--max-particle-steps` (422 `resource-cap`
+        with `estimate` and `cap`, naming the grid point). The sweep's `cpu_seconds` = the
+        children's particle-steps / `rate`, where `rate` is the median particle-steps per
+        second of one worker over the last (up to 20) jobs this server ran, or `--sweep-rate`
+        (default 1e7) until the server has timed a job of its own (`rate_source` says which);
+        `wall_seconds` = max(`cpu_seconds` / workers, the longest child). A sweep over
+        `--max-sweep-cpu-hours` (default 48) CPU hours is refused (422 `resource-cap` with the
+        whole estimate in `sweep_estimate` and the cap in `cap_cpu_hours`), whatever its
+        executor. `?dry_run=true` answers the plan and its estimate (200) and stores nothing.
+
+        **Fair scheduling.** The children of a local sweep are queued at once, but the
+        server's workers take jobs round robin across groups: each sweep is one group (its
+        children in order), each single job (`POST /jobs`) a group of its own, so a large
+        sweep does not starve jobs or sweeps submitted after it.
+
+        **Executor external.** With `"executor": "external"` the children are stored but not
+        run by this server: `sandpile-sweep export --db DB --sweep ID --dir DIR` writes them as
+        a SLURM job array (one task per child, running `sandpile-run`; the children are then
+        marked running), `sbatch DIR/sweep.sbatch` submits it, and `sandpile-sweep import --db
+        DB --dir DIR` stores every finished task's outputs in its child job (run it again for
+        the tasks still running). See docs/sweeps.md. Its `eta_seconds` is null.
+
+        Order of the checks: token (401), a body length at all (411), body size (413, also
+        for chunked uploads), content type (415), Idempotency-Key (400), `dry_run` (400), JSON
+        syntax (400), the request and every child (422 `sweep-validation`), the per-job cap
+        (422), the CPU-hour cap (422), then the Idempotency-Key's earlier request (200 or 422
+        `idempotency-key-reused`).
+      parameters:
+        - name: dry_run
+          in: query
+          description: true validates and costs the sweep and answers its plan (200) without storing or queueing anything.
+          schema:
+            type: boolean
+            default: false
+        - $ref: "#/components/parameters/SweepIdempotencyKey"
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "./sweep.schema.json"
+            example:
+              base:
+                scene:
+                  table_width: 20
+                run:
+                  duration: 10000
+                  transient: 2000
+                  sample_interval: 0.1
+                  seed: 20
+                analysis:
+                  spectrum:
+                    segment_length: 10000
+                  fit:
+                    f_lo: 0.0005
+                    f_hi: 0.01
+              grid:
+                - field: scene.feed.interval
+                  values: [1, 2, 5, 10, 20, 40, 80]
+              replicas: 10
+              executor: local
+      responses:
+        "201":
+          description: The sweep and all its children were created (in one transaction); a local sweep's children are queued.
+          headers:
+            Location:
+              $ref: "#/components/headers/SweepLocation"
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SweepStatus"
+        "200":
+          description: |
+            A dry run (`?dry_run=true`): the plan and its estimate, nothing stored
+            (`SweepDryRun`). Or the Idempotency-Key was already used for this request: the
+            status of the sweep created then (`SweepStatus`, with `Location`).
+          headers:
+            Location:
+              $ref: "#/components/headers/SweepLocation"
+          content:
+            application/json:
+              schema:
+                oneOf:
+                  - $ref: "#/components/schemas/SweepDryRun"
+                  - $ref: "#/components/schemas/SweepStatus"
+              examples:
+                dryRun:
+                  summary: A dry run of a one-axis sweep
+                  value:
+                    dry_run: true
+                    estimate:
+                      children: 4
+                      points: 2
+                      particle_steps: 5226666.666666666
+                      cpu_seconds: 0.5226666666666666
+                      cpu_hours: 0.00014518518518518518
+                      wall_seconds: 0.2613333333333333
+                      workers: 2
+                      rate: 1.0e+7
+                      rate_source: "default: no job timed on this server yet (--sweep-rate sets it)"
+                      formula: "per child: particles (w^2/6 + w) x steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt); cpu_seconds = particle_steps / rate; wall_seconds = max(cpu_seconds / workers, longest child)"
+                    points:
+                      - scene.feed.interval: 2
+                      - scene.feed.interval: 5
+                    children: 4
+                    request:
+                      base:
+                        scene:
+                          table_width: 8
+                          pile:
+                            settle_time: 20
+                        run:
+                          duration: 40
+                          transient: 10
+                          seed: 3
+                      grid:
+                        - field: scene.feed.interval
+                          values: [2, 5]
+                      replicas: 2
+                      executor: local
+        "400":
+          description: |
+            Malformed JSON (`malformed-json`), or a bad Idempotency-Key or `dry_run`
+            (`invalid-parameter`, named in `parameter`; also a query parameter given twice).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+              example:
+                type: https://sandpile.example/problems/invalid-parameter
+                title: Invalid request parameter
+                status: 400
+                detail: dry_run must be true or false, not 'maybe'
+                parameter: dry_run
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "411":
+          $ref: "#/components/responses/LengthRequired"
+        "413":
+          $ref: "#/components/responses/PayloadTooLarge"
+        "415":
+          description: The body is not `application/json` (`unsupported-media-type`).
+          headers:
+            Accept-Post:
+              description: The media type accepted, application/json.
+              schema:
+                type: string
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "422":
+          description: |
+            The request or one of its children is not valid (`sweep-validation`: every error
+            in `errors`, with its path; nothing was queued), a child is over the per-job cap
+            or the sweep over the CPU-hour cap (`resource-cap`), or the Idempotency-Key was
+            used before for another request (`idempotency-key-reused`, with that sweep's
+            `sweepID`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+              examples:
+                sweepValidation:
+                  summary: A grid value out of its field's range
+                  value:
+                    type: https://sandpile.example/problems/sweep-validation
+                    title: Invalid sweep request
+                    status: 422
+                    detail: the sweep has 1 error; nothing was queued. Each names its field path (grid values as grid[i].values[j]), the value given and what is allowed
+                    errors:
+                      - path: grid[0].values[1]
+                        value: "-1"
+                        allowed: "> 0"
+                seedAxis:
+                  summary: run.seed as a grid field
+                  value:
+                    type: https://sandpile.example/problems/sweep-validation
+                    title: Invalid sweep request
+                    status: 422
+                    detail: the sweep has 1 error; nothing was queued. Each names its field path (grid values as grid[i].values[j]), the value given and what is allowed
+                    errors:
+                      - path: grid[1].field
+                        value: '"run.seed"'
+                        allowed: "any job-spec field but run.seed: each replica gets its own seed (set replicas)"
+                sweepCap:
+                  summary: A sweep over the CPU-hour cap
+                  value:
+                    type: https://sandpile.example/problems/resource-cap
+                    title: Job exceeds the resource cap
+                    status: 422
+                    detail: "the sweep's estimated cost is 270.9 CPU hours (9.7524e+12 particle-steps in 700 jobs at 1e+07 particle-steps/s), over the cap of 48 CPU hours; nothing was queued. Fewer replicas, points or a shorter run.duration bring it down, or run it on SLURM (executor \"external\") on a server with a higher --max-sweep-cpu-hours"
+                    sweep_estimate:
+                      children: 700
+                      points: 7
+                      particle_steps: 9.7524e+12
+                      cpu_seconds: 975240
+                      cpu_hours: 270.9
+                      wall_seconds: 243810
+                      workers: 4
+                      rate: 1.0e+7
+                      rate_source: "default: no job timed on this server yet (--sweep-rate sets it)"
+                      formula: "per child: particles (w^2/6 + w) x steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt); cpu_seconds = particle_steps / rate; wall_seconds = max(cpu_seconds / workers, longest child)"
+                    cap_cpu_hours: 48
+                jobCap:
+                  summary: A grid point over the per-job cap
+                  value:
+                    type: https://sandpile.example/problems/resource-cap
+                    title: Job exceeds the resource cap
+                    status: 422
+                    detail: 'grid point {"scene.table_width":2000} needs an estimated 8.1243e+12 particle-steps per job, over the per-job cap 2e+12'
+                    estimate: 8.1243e+12
+                    cap: 2.0e+12
+        "500":
+          $ref: "#/components/responses/Internal"
+    get:
+      tags: [sweeps]
+      operationId: listSweeps
+      summary: List sweeps
+      description: Sweeps in creation order, one page at a time, each as its status document; follow the `next` link for more.
+      parameters:
+        - name: limit
+          in: query
+          description: Sweeps per page.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 100
+            default: 20
+        - name: cursor
+          in: query
+          description: Opaque; from the `next` link of the previous page.
+          schema:
+            type: string
+      responses:
+        "200":
+          description: One page of sweeps.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SweepList"
+        "400":
+          $ref: "#/components/responses/InvalidParameter"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /sweeps/{sweepId}:
+    parameters:
+      - $ref: "#/components/parameters/SweepId"
+    get:
+      tags: [sweeps]
+      operationId: getSweep
+      summary: Status of a sweep
+      description: Counts of its children by status, progress weighted by each child's estimated cost, and an ETA.
+      responses:
+        "200":
+          description: The sweep's status document.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SweepStatus"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/SweepNotFound"
+        "500":
+          $ref: "#/components/responses/Internal"
+    delete:
+      tags: [sweeps]
+      operationId: dismissSweep
+      summary: Dismiss a sweep
+      description: |
+        Every child not yet finished is dismissed (a queued one never starts, a running one
+        stops within a second); the finished ones keep their outputs, and the sweep's results
+        keep their rows. The status document says how many were dismissed in
+        `children_dismissed`.
+      responses:
+        "200":
+          description: The sweep is dismissed; its status document with `children_dismissed`.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SweepStatus"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/SweepNotFound"
+        "409":
+          description: The sweep is already successful, failed or dismissed (`job-final`, the sweep's status in `sweep_status`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+              example:
+                type: https://sandpile.example/problems/job-final
+                title: Job already finished
+                status: 409
+                detail: sweep is already successful; only a sweep with children still accepted or running can be dismissed
+                sweep_status: successful
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /sweeps/{sweepId}/results:
+    parameters:
+      - $ref: "#/components/parameters/SweepId"
+    get:
+      tags: [sweeps]
+      operationId: getSweepResults
+      summary: The sweep's results, one row per grid point
+      description: |
+        Each point's successful replicas pooled (docs/analysis.md): the spectra averaged over
+        every segment of every replica (so alpha and its standard error come from all
+        segments at once), the avalanche runs of all replicas pooled into one T_a, f_w and
+        the time scales averaged over replicas. Available at any time: a point with replicas
+        still running has `complete` false and is pooled from those done so far.
+
+        CSV (the default): a `# units:` line, a header line with one column per axis (its
+        field path) then replicas, replicas_successful, complete (1 or 0), alpha,
+        alpha_stderr, alpha_segments, alpha_K, alpha_K_stderr, T_a, T_a_stderr, T_a_runs,
+        f_w, f_w_stderr, T_s, Ts_over_Ta, T_star; then one row per point. An empty cell is a
+        value not known (null in JSON).
+      parameters:
+        - $ref: "#/components/parameters/Format"
+      responses:
+        "200":
+          description: The results table.
+          content:
+            text/csv:
+              schema:
+                type: string
+              example: |
+                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded
+                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star
+                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SweepResults"
+        "400":
+          $ref: "#/components/responses/InvalidParameter"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/SweepNotFound"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /sweeps/{sweepId}/alpha.svg:
+    parameters:
+      - $ref: "#/components/parameters/SweepId"
+    get:
+      tags: [sweeps]
+      operationId: getSweepAlphaPlot
+      summary: Plot of alpha against one axis as SVG
+      description: |
+        The pooled alpha of x_top (with +- 1 standard error bars) of every grid point against
+        the axis `x`, one line per combination of the other axes' values; a log x axis when
+        every x value is positive. While the sweep runs the plot is partial and says so. A
+        standalone SVG 1.1 document.
+      parameters:
+        - name: x
+          in: query
+          description: The axis (a grid field path) on the x axis; scene.feed.interval when it is an axis, else the first axis.
+          schema:
+            type: string
+          example: scene.feed.interval
+      responses:
+        "200":
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "400":
+          description: x is not one of the sweep's axes (`invalid-parameter`, the axes in `available`), or x given twice.
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/SweepNotFound"
+        "500":
+          $ref: "#/components/responses/Internal"
+
+  /sweeps/{sweepId}/alpha-vs-ratio.svg:
+    parameters:
+      - $ref: "#/components/parameters/SweepId"
+    get:
+      tags: [sweeps]
+      operationId: getSweepRatioPlot
+      summary: Plot of alpha against T_s / T_a as SVG
+      description: |
+        The pooled alpha of x_top (+- 1 standard error) of every grid point against its
+        `Ts_over_Ta` (log x axis), one line per combination of the axes other than
+        scene.feed.interval. A point without T_s / T_a (null in the results) has no mark. A standalone SVG 1.1
+        document.
+      responses:
+        "200":
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/SweepNotFound"
+        "500":
+          $ref: "#/components/responses/Internal"
+
 components:
   securitySchemes:
     bearerAuth:
@@ -508,10 +965,30 @@ components:
         type: string
         minLength: 1
         maxLength: 255
+    SweepId:
+      name: sweepId
+      in: path
+      required: true
+      description: The sweep's id (`sweepID`), 32 lowercase hexadecimal characters; any other text is a 404.
+      schema:
+        type: string
+        pattern: "^[0-9a-f]{32}$"
+    SweepIdempotencyKey:
+      name: Idempotency-Key
+      in: header
+      description: A second POST /sweeps with the same key and the same request (compared in canonical form) returns the sweep of the first (200) instead of creating one; with another request it is a 422 (`idempotency-key-reused`). A dry run stores nothing, so it uses no key.
+      schema:
+        type: string
+        minLength: 1
+        maxLength: 255
 
   headers:
     Location:
       description: The new job's status document, /jobs/{jobId}.
+      schema:
+        type: string
+    SweepLocation:
+      description: The sweep's status document, /sweeps/{sweepId} (not on a dry run).
       schema:
         type: string
 
@@ -548,6 +1025,12 @@ components:
             status: 409
             detail: job is running (42 %)
             job_status: running
+    SweepNotFound:
+      description: No such sweep, or an id that is not 32 lowercase hexadecimal characters (`not-found`).
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
     InvalidParameter:
       description: A query parameter is not valid (`invalid-parameter`, named in `parameter`).
       content:
@@ -693,9 +1176,10 @@ components:
         RFC 9457 problem details. `type` is https://sandpile.example/problems/ followed by
         one of: malformed-json (400), invalid-parameter (400), bad-request (400),
         unauthorized (401), not-found (404), method-not-allowed (405), job-not-ready (409),
-        job-failed (409), job-dismissed (409), job-final (409), length-required (411),
-        payload-too-large (413), uri-too-long (414), unsupported-media-type (415),
-        validation (422), resource-cap (422), idempotency-key-reused (422), internal (500).
+        job-failed (409), job-dismissed (409), job-final (409, also for a finished sweep),
+        length-required (411), payload-too-large (413), uri-too-long (414),
+        unsupported-media-type (415), validation (422), sweep-validation (422),
+        resource-cap (422), idempotency-key-reused (422), internal (500).
       required: [type, title, status, detail]
       properties:
         type:
@@ -709,7 +1193,7 @@ components:
           type: string
         errors:
           type: array
-          description: For malformed-json and validation, every problem of the spec.
+          description: For malformed-json and validation, every problem of the spec; for sweep-validation, every problem of the sweep request and its children (grid values at grid[i].values[j], the base spec's at base.<path>).
           items:
             $ref: "#/components/schemas/FieldError"
         parameter:
@@ -724,10 +1208,10 @@ components:
           $ref: "#/components/schemas/JobStatus"
         estimate:
           type: number
-          description: For resource-cap, the estimated particles x steps.
+          description: For resource-cap of a job (or of one child of a sweep), the estimated particles x steps.
         cap:
           type: number
-          description: For resource-cap, the server's cap.
+          description: For resource-cap of a job (or of one child of a sweep), the server's per-job cap (--max-particle-steps).
         particles:
           type: number
           description: For resource-cap, the estimated particles, w^2/6 + w.
@@ -737,6 +1221,330 @@ components:
         jobID:
           type: string
           description: For idempotency-key-reused, the job created with the key.
+        sweep_estimate:
+          $ref: "#/components/schemas/SweepEstimate"
+          description: For resource-cap of a sweep over the CPU-hour cap, the sweep's whole estimate.
+        cap_cpu_hours:
+          type: number
+          description: For resource-cap of a sweep over the CPU-hour cap, the server's cap (--max-sweep-cpu-hours) [CPU hours].
+        sweepID:
+          type: string
+          description: For idempotency-key-reused on POST /sweeps, the sweep created with the key.
+        sweep_status:
+          $ref: "#/components/schemas/SweepState"
+          description: For job-final on DELETE /sweeps/{sweepId}, the sweep's status.
+
+    SweepState:
+      type: string
+      enum: [accepted, running, successful, failed, dismissed]
+      description: |
+        From the children's statuses: accepted while every child is accepted (an external
+        sweep until it is exported), running while any child is not final; once every child
+        is final, dismissed if the sweep was dismissed, else failed if any child failed, else
+        dismissed if any child was dismissed, else successful.
+
+    SweepEstimate:
+      type: object
+      description: |
+        The sweep's cost, estimated from its child specs before anything is queued. Per
+        child: particles (w^2/6 + w) x steps ((scene.pile.settle_time when
+        scene.initial_pile, + run.transient + run.duration) / run.dt); cpu_seconds =
+        particle_steps / rate; wall_seconds = max(cpu_seconds / workers, the longest child).
+      required: [children, points, particle_steps, cpu_seconds, cpu_hours, wall_seconds, workers, rate, rate_source, formula]
+      properties:
+        children:
+          type: integer
+          minimum: 1
+          description: Child jobs, points x replicas.
+        points:
+          type: integer
+          minimum: 1
+          description: Grid points.
+        particle_steps:
+          type: number
+          description: Estimated particles x time steps, summed over the children [particle-steps].
+        cpu_seconds:
+          type: number
+          description: particle_steps / rate [s of one worker].
+        cpu_hours:
+          type: number
+          description: cpu_seconds / 3600, what --max-sweep-cpu-hours caps [h].
+        wall_seconds:
+          type: number
+          description: max(cpu_seconds / workers, the longest child) on this server's workers; each child runs whole on one worker [s].
+        workers:
+          type: integer
+          minimum: 1
+          description: This server's job workers.
+        rate:
+          type: number
+          exclusiveMinimum: 0
+          description: Particle-steps per second of one worker [1/s].
+        rate_source:
+          type: string
+          description: >-
+            Where rate comes from, "measured: median over the last N jobs this server ran" or
+            "default: ..." (--sweep-rate, default 1e7, until the server has timed a job of its own).
+        formula:
+          type: string
+          description: The estimate's formula, spelled out.
+
+    SweepStatus:
+      type: object
+      description: A sweep's status document.
+      required: [sweepID, type, status, created, dismissed, executor, children, points, replicas, counts, progress, eta_seconds, estimate, links]
+      properties:
+        sweepID:
+          type: string
+          pattern: "^[0-9a-f]{32}$"
+        type:
+          type: string
+          enum: [sweep]
+        status:
+          $ref: "#/components/schemas/SweepState"
+        created:
+          type: string
+          format: date-time
+          description: RFC 3339, UTC.
+        dismissed:
+          type: [string, "null"]
+          format: date-time
+          description: RFC 3339, UTC, when the sweep was dismissed; null if it was not.
+        executor:
+          type: string
+          enum: [local, external]
+          description: local, this server's workers; external, a batch system (sandpile-sweep export / import, docs/sweeps.md).
+        children:
+          type: integer
+          minimum: 1
+          description: Child jobs, points x replicas.
+        points:
+          type: integer
+          minimum: 1
+          description: Grid points.
+        replicas:
+          type: integer
+          minimum: 1
+          maximum: 1000
+          description: Child jobs per grid point.
+        counts:
+          type: object
+          description: Child jobs by status.
+          required: [accepted, running, successful, failed, dismissed]
+          properties:
+            accepted:
+              type: integer
+              minimum: 0
+            running:
+              type: integer
+              minimum: 0
+            successful:
+              type: integer
+              minimum: 0
+            failed:
+              type: integer
+              minimum: 0
+            dismissed:
+              type: integer
+              minimum: 0
+        progress:
+          type: integer
+          minimum: 0
+          maximum: 100
+          description: Percent of the sweep done, each child weighted by its estimated cost (a final child counts whole), rounded down; 100 when every child is final.
+        eta_seconds:
+          type: [number, "null"]
+          description: Estimated seconds to finish, the estimated cost not yet done / (rate x the workers it can use); 0 when every child is final; null for an external sweep still running [s].
+        estimate:
+          $ref: "#/components/schemas/SweepEstimate"
+        children_dismissed:
+          type: integer
+          minimum: 0
+          description: Only in the answer to DELETE, the children it dismissed.
+        links:
+          type: array
+          description: self, results (JSON and CSV), alpha, alpha-vs-ratio (SVG) and jobs (GET /jobs?sweep=).
+          items:
+            $ref: "#/components/schemas/Link"
+
+    SweepDryRun:
+      type: object
+      description: The answer to POST /sweeps?dry_run=true; nothing was stored.
+      required: [dry_run, estimate, points, children, request]
+      properties:
+        dry_run:
+          type: boolean
+          enum: [true]
+        estimate:
+          $ref: "#/components/schemas/SweepEstimate"
+        points:
+          type: array
+          description: The grid points in order (last axis fastest), each as {field path -> value}.
+          items:
+            type: object
+            additionalProperties: true
+        children:
+          type: integer
+          minimum: 1
+          description: Child jobs, points x replicas.
+        request:
+          $ref: "./sweep.schema.json"
+          description: The request as it would be stored, in canonical form (the base spec with every field, replicas and executor given).
+
+    SweepList:
+      type: object
+      required: [sweeps, links]
+      properties:
+        sweeps:
+          type: array
+          items:
+            $ref: "#/components/schemas/SweepStatus"
+        links:
+          type: array
+          description: self, and next when there are more sweeps.
+          items:
+            $ref: "#/components/schemas/Link"
+
+    SweepFit:
+      type: [object, "null"]
+      description: A power-law fit S(f) ~ f^alpha of a pooled spectrum over its fit range; null when no replica has the spectrum.
+      required: [value, stderr, stderr_method, segments, points, fit_range]
+      properties:
+        value:
+          type: [number, "null"]
+          description: The exponent [1].
+        stderr:
+          type: [number, "null"]
+          description: Its standard error [1].
+        stderr_method:
+          type: string
+          description: segment_spread, from the spread of the fits of every segment of every replica; regression, the regression's own standard error.
+        segments:
+          type: integer
+          minimum: 0
+          description: Spectrum segments averaged, over all replicas.
+        points:
+          type: integer
+          minimum: 0
+          description: Frequencies in the fit range.
+        fit_range:
+          type: array
+          description: "[f_lo, f_hi] [sqrt(g/d)]"
+          minItems: 2
+          maxItems: 2
+          items:
+            type: [number, "null"]
+
+    SweepRow:
+      type: object
+      description: One grid point, its successful replicas pooled.
+      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, T_a, f_w, T_s, Ts_over_Ta, T_star, messages]
+      properties:
+        point:
+          type: integer
+          minimum: 0
+          description: The point's index in the grid (last axis fastest).
+        parameters:
+          type: object
+          description: The point's values, {field path -> value}.
+          additionalProperties: true
+        replicas:
+          type: integer
+          minimum: 1
+        replicas_successful:
+          type: integer
+          minimum: 0
+        replicas_failed:
+          type: integer
+          minimum: 0
+        replicas_dismissed:
+          type: integer
+          minimum: 0
+        complete:
+          type: boolean
+          description: True when every replica of the point succeeded.
+        jobs:
+          type: array
+          description: The ids of the successful replicas pooled.
+          items:
+            type: string
+            pattern: "^[0-9a-f]{32}$"
+        alpha:
+          $ref: "#/components/schemas/SweepFit"
+          description: The fit of the pooled spectrum of x_top.
+        alpha_K:
+          $ref: "#/components/schemas/SweepFit"
+          description: The fit of the pooled spectrum of the kinetic energy K.
+        T_a:
+          type: [object, "null"]
+          description: The avalanche lifetime, the runs of every replica pooled (paper definition); null when not known.
+          required: [value, stderr, runs, censored]
+          properties:
+            value:
+              type: [number, "null"]
+              description: Mean run duration [sqrt(d/g)].
+            stderr:
+              type: [number, "null"]
+              description: Its standard error [sqrt(d/g)].
+            runs:
+              type: integer
+              minimum: 0
+              description: Runs averaged.
+            censored:
+              type: integer
+              minimum: 0
+              description: Runs cut by a series end, left out.
+        f_w:
+          type: [object, "null"]
+          description: The avalanche size f(w), averaged over replicas; null when not known.
+          required: [value, stderr, replicas]
+          properties:
+            value:
+              type: [number, "null"]
+              description: Mean over replicas [particles].
+            stderr:
+              type: [number, "null"]
+              description: Standard error across replicas, null with fewer than two [particles].
+            replicas:
+              type: integer
+              minimum: 0
+              description: Replicas with a value.
+        T_s:
+          type: [number, "null"]
+          description: T f(w), T the feed interval [sqrt(d/g)].
+        Ts_over_Ta:
+          type: [number, "null"]
+          description: T_s / T_a [1].
+        T_star:
+          type: [number, "null"]
+          description: T_a / f(w) [sqrt(d/g)].
+        messages:
+          type: array
+          description: 'Parts that could not be pooled, "part: why".'
+          items:
+            type: string
+
+    SweepResults:
+      type: object
+      description: The sweep's results table; available while it runs (partial rows).
+      required: [sweepID, complete, axes, rows]
+      properties:
+        sweepID:
+          type: string
+          pattern: "^[0-9a-f]{32}$"
+        complete:
+          type: boolean
+          description: True when every point is complete.
+        axes:
+          type: array
+          description: The grid's field paths, in order.
+          items:
+            type: string
+        rows:
+          type: array
+          description: One per grid point, in point order.
+          items:
+            $ref: "#/components/schemas/SweepRow"
 
     Health:
       type: object

@@ -259,6 +259,28 @@ std::optional<ApiResponse> repeatedParameter(const ApiRequest& request,
   return std::nullopt;
 }
 
+// limit (1..kMaxLimit) and cursor (a seq this server gave out) of a list route.
+std::optional<ApiResponse> pageParameters(const ApiRequest& request, int* limit, std::int64_t* after) {
+  if (const auto text = request.param("limit")) {
+    const auto value = parseInteger(*text);
+    if (!value || *value < 1 || *value > kMaxLimit)
+      return problem(problems::kInvalidParameter,
+                     "limit must be an integer from 1 to " + std::to_string(kMaxLimit) + ", not " +
+                         quote(*text),
+                     {{"parameter", "limit"}});
+    *limit = static_cast<int>(*value);
+  }
+  if (const auto text = request.param("cursor")) {
+    const auto value = parseInteger(*text);
+    if (!value)
+      return problem(problems::kInvalidParameter,
+                     "cursor " + quote(*text) + " is not one this server gave out",
+                     {{"parameter", "cursor"}});
+    *after = *value;
+  }
+  return std::nullopt;
+}
+
 std::optional<std::string> formatParameter(const ApiRequest& request, std::string* format) {
   *format = request.param("format").value_or("csv");
   if (*format == "csv" || *format == "json") return std::nullopt;
@@ -307,17 +329,23 @@ struct HttpApi::Impl {
   std::atomic<bool> in_run{false};
   std::thread::id run_thread;  // set by run() before in_run
 
-  // The job of a request's {id}, or the 404 problem to answer.
-  std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound) {
+  // The record of a request's {id} (a job or a sweep, both 32 hex characters), or the 404
+  // problem to answer.
+  template <class Lookup>
+  static auto findRecord(const ApiRequest& request, const std::string& kind, ApiResponse* notFound,
+                         Lookup lookup) -> decltype(lookup(request.id)) {
     if (!isJobId(request.id)) {
       *notFound = problem(problems::kNotFound,
-                          "no job " + quote(request.id) +
-                              ": job ids are 32 lowercase hexadecimal characters");
+                          "no " + kind + " " + quote(request.id) + ": " + kind +
+                              " ids are 32 lowercase hexadecimal characters");
       return std::nullopt;
     }
-    std::optional<JobRecord> job = store.job(request.id);
-    if (!job) *notFound = problem(problems::kNotFound, "no job " + request.id);
-    return job;
+    auto record = lookup(request.id);
+    if (!record) *notFound = problem(problems::kNotFound, "no " + kind + " " + request.id);
+    return record;
+  }
+  std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound) {
+    return findRecord(request, "job", notFound, [this](const std::string& id) { return store.job(id); });
   }
 
   ApiResponse health(const ApiRequest&) { return jsonResponse(200, {{"status", "ok"}}); }
@@ -432,24 +460,8 @@ struct HttpApi::Impl {
                        {{"parameter", "status"}});
     }
     int limit = kDefaultLimit;
-    if (const auto text = request.param("limit")) {
-      const auto value = parseInteger(*text);
-      if (!value || *value < 1 || *value > kMaxLimit)
-        return problem(problems::kInvalidParameter,
-                       "limit must be an integer from 1 to " + std::to_string(kMaxLimit) +
-                           ", not " + quote(*text),
-                       {{"parameter", "limit"}});
-      limit = static_cast<int>(*value);
-    }
     std::int64_t after = 0;
-    if (const auto text = request.param("cursor")) {
-      const auto value = parseInteger(*text);
-      if (!value)
-        return problem(problems::kInvalidParameter,
-                       "cursor " + quote(*text) + " is not one this server gave out",
-                       {{"parameter", "cursor"}});
-      after = *value;
-    }
+    if (auto bad = pageParameters(request, &limit, &after)) return *bad;
 
     std::vector<JobRecord> jobs = store.jobs(status, limit + 1, after, sweep);
     const bool more = jobs.size() > static_cast<std::size_t>(limit);
@@ -719,15 +731,7 @@ struct HttpApi::Impl {
   // ---- Sweeps ----------------------------------------------------------------------------
 
   std::optional<SweepRecord> findSweep(const ApiRequest& request, ApiResponse* notFound) {
-    if (!isJobId(request.id)) {
-      *notFound = problem(problems::kNotFound,
-                          "no sweep " + quote(request.id) +
-                              ": sweep ids are 32 lowercase hexadecimal characters");
-      return std::nullopt;
-    }
-    std::optional<SweepRecord> sweep = store.sweep(request.id);
-    if (!sweep) *notFound = problem(problems::kNotFound, "no sweep " + request.id);
-    return sweep;
+    return findRecord(request, "sweep", notFound, [this](const std::string& id) { return store.sweep(id); });
   }
 
   // POST /sweeps[?dry_run=true]: the whole grid is validated and costed before anything is
@@ -800,22 +804,8 @@ struct HttpApi::Impl {
   ApiResponse listSweeps(const ApiRequest& request) {
     if (auto bad = repeatedParameter(request, {"limit", "cursor"})) return *bad;
     int limit = kDefaultLimit;
-    if (const auto text = request.param("limit")) {
-      const auto value = parseInteger(*text);
-      if (!value || *value < 1 || *value > kMaxLimit)
-        return problem(problems::kInvalidParameter,
-                       "limit must be an integer from 1 to " + std::to_string(kMaxLimit) + ", not " + quote(*text),
-                       {{"parameter", "limit"}});
-      limit = static_cast<int>(*value);
-    }
     std::int64_t after = 0;
-    if (const auto text = request.param("cursor")) {
-      const auto value = parseInteger(*text);
-      if (!value)
-        return problem(problems::kInvalidParameter, "cursor " + quote(*text) + " is not one this server gave out",
-                       {{"parameter", "cursor"}});
-      after = *value;
-    }
+    if (auto bad = pageParameters(request, &limit, &after)) return *bad;
     std::vector<SweepRecord> list = store.sweeps(limit + 1, after);
     const bool more = list.size() > static_cast<std::size_t>(limit);
     if (more) list.resize(static_cast<std::size_t>(limit));

@@ -146,7 +146,7 @@ json SweepService::status(const SweepRecord& sweep) const {
   double total = 0, done = 0, left = 0;
   for (const JobRecord& job : children) {
     ++counts[job.status];
-    const double cost = estimateJobCost(parseJobSpec(job.spec_json).config).particle_steps;
+    const double cost = childCost(job);
     const double fraction = isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0);
     total += cost;
     done += cost * fraction;
@@ -195,6 +195,17 @@ json SweepService::status(const SweepRecord& sweep) const {
                         link("alpha", self + "/alpha.svg", "image/svg+xml", "alpha against the feed interval"),
                         link("alpha-vs-ratio", self + "/alpha-vs-ratio.svg", "image/svg+xml", "alpha against T_s / T_a"),
                         link("jobs", "/jobs?sweep=" + sweep.id, "application/json", "the child jobs")})}};
+}
+
+double SweepService::childCost(const JobRecord& job) const {
+  {
+    std::lock_guard lock(cost_mutex_);
+    if (const auto it = costs_.find(job.id); it != costs_.end()) return it->second;
+  }
+  const double cost = estimateJobCost(parseJobSpec(job.spec_json).config).particle_steps;
+  std::lock_guard lock(cost_mutex_);
+  costs_[job.id] = cost;
+  return cost;
 }
 
 int SweepService::dismiss(const SweepRecord& sweep) {

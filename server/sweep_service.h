@@ -67,6 +67,11 @@ class SweepService {
     int finished = -1;
     nlohmann::json row;
   };
+  // A child's estimated cost, by job id (its spec never changes): status() needs every
+  // child's, and parsing thousands of specs per poll would be wasted work.
+  double childCost(const JobRecord& job) const;
+  mutable std::mutex cost_mutex_;
+  mutable std::map<std::string, double> costs_;
   std::mutex cache_mutex_;
   std::map<std::string, std::map<int, CachedRow>> cache_;  // sweep id -> point -> row
 };

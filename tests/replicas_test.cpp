@@ -3,6 +3,7 @@
 // segments), and so does alpha with its error; T_a pools the runs; f(w) is the replica mean.
 #include "sandpile/replicas.h"
 #include "sandpile/rng.h"
+#include "test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -13,13 +14,7 @@
 namespace sandpile {
 namespace {
 
-std::vector<double> randomWalk(std::size_t n, std::uint64_t seed) {
-  Rng rng(seed);
-  std::vector<double> x(n);
-  double v = 0.0;
-  for (double& xi : x) xi = (v += rng.normal());
-  return x;
-}
+using test::randomWalk;
 
 // x_top a random walk; k_l pulses of `width` samples every 20 samples, k_l and k_r random
 // below k_a = 0.05 elsewhere (so K flips at random); N_l, N_r

@@ -37,13 +37,7 @@ std::vector<double> whiteNoise(std::size_t n, std::uint64_t seed) {
   return x;
 }
 
-std::vector<double> randomWalk(std::size_t n, std::uint64_t seed) {
-  Rng rng(seed);
-  std::vector<double> x(n);
-  double s = 0.0;
-  for (double& v : x) v = (s += rng.normal());
-  return x;
-}
+using test::randomWalk;
 
 // In-place iterative radix-2 FFT, sign +1 (the inverse direction, unnormalised).
 void inverseFft(std::vector<std::complex<double>>& a) {

@@ -14,8 +14,21 @@
 #include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "sandpile/rng.h"
 
 namespace sandpile::test {
+
+// A Gaussian random walk of n steps from the engine's portable generator (the same numbers on
+// every platform): S(f) ~ f^-2.
+inline std::vector<double> randomWalk(std::size_t n, std::uint64_t seed) {
+  Rng rng(seed);
+  std::vector<double> x(n);
+  double s = 0.0;
+  for (double& v : x) v = (s += rng.normal());
+  return x;
+}
 
 // Runs f and expects std::invalid_argument whose message names every word in `words`.
 template <class F>
