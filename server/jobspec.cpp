@@ -51,7 +51,8 @@ std::string excerpt(const json& value) {
 
 template <class E> struct EnumValues;
 template <> struct EnumValues<FrictionLaw> {
-  static constexpr std::array values{FrictionLaw::ClippedSpring, FrictionLaw::None};
+  static constexpr std::array values{FrictionLaw::ClippedSpring, FrictionLaw::None,
+                                     FrictionLaw::LiteralFreeze};
 };
 template <> struct EnumValues<IntegratorKind> {
   static constexpr std::array values{IntegratorKind::AdamsBashforth2,

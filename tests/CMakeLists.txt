@@ -8,7 +8,12 @@ foreach(src ${TEST_SOURCES})
                         GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     SANDPILE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SANDPILE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  # *_validation_test.cpp: the long studies, left out of the default suite (scripts/test.sh).
+  if(name MATCHES "_validation_test$")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation TIMEOUT 1800)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
 endforeach()
 # The integration suites run the real programs.
 add_dependencies(server_test sandpile-server)

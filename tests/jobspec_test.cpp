@@ -667,7 +667,8 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
   schemaLeaves(loadSchema(), "", schema);
   const std::map<std::string, std::set<std::string>> names = {
       {"scene.effects.friction",
-       {toString(FrictionLaw::None), toString(FrictionLaw::ClippedSpring)}},
+       {toString(FrictionLaw::None), toString(FrictionLaw::ClippedSpring),
+        toString(FrictionLaw::LiteralFreeze)}},
       {"scene.feed.position",
        {toString(FeedPosition::Centre), toString(FeedPosition::Uniform),
         toString(FeedPosition::Excluded)}},

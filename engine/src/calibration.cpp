@@ -244,6 +244,11 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
 
 std::vector<std::string> stabilityWarnings(const JobConfig& config) {
   std::vector<std::string> out;
+  if (config.scene.effects.friction == FrictionLaw::LiteralFreeze)
+    out.push_back(
+        "scene.effects.friction = literal_freeze is a HAZARD law, for stability tests only "
+        "(physics notes §2, docs/model.md): u_t is frozen at the Coulomb cap instead of clipped, "
+        "so a sliding disk accelerates backwards without bound; use clipped_spring for physics");
   char buf[320];
   for (const StabilityLimit& l : stabilityLimits(config)) {
     if (l.unstable_at_every_dt) {

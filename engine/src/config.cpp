@@ -98,7 +98,12 @@ void checkScene(const SceneConfig& s, Checker& check) {
   // The Coulomb cap of the clipped spring is mu|F_n|/k_t: k_t = 0 is no spring at all (for no
   // friction, effects.friction is "none").
   check.check("scene.contact.k_t", c.k_t, greaterThan(0.0));
-  check.check("scene.contact.eta_t", c.eta_t, atLeast(0.0));
+  if (check.check("scene.contact.eta_t", c.eta_t, atLeast(0.0)) && c.eta_t > 0 &&
+      s.effects.friction == FrictionLaw::LiteralFreeze) {
+    // The hazard law reproduces the paper's undamped 2D rule literally; it has no dashpot.
+    check.fail("scene.contact.eta_t", formatNumber(c.eta_t),
+               "0 with scene.effects.friction \"literal_freeze\"");
+  }
   check.check("scene.contact.mu", c.mu, atLeast(0.0));
 
   const FeedConfig& f = s.feed;
@@ -288,6 +293,7 @@ const char* toString(FrictionLaw law) {
   switch (law) {
     case FrictionLaw::None: return "none";
     case FrictionLaw::ClippedSpring: return "clipped_spring";
+    case FrictionLaw::LiteralFreeze: return "literal_freeze";
   }
   return "invalid";
 }

@@ -242,6 +242,10 @@ std::unique_ptr<ContactForces> withTangential(Normal normal, const SceneConfig& 
           ContactModel<Normal, ClippedCoulombSpring>{
               normal, {s.contact.k_t, s.contact.mu, dt}},
           g, avx);
+    case FrictionLaw::LiteralFreeze:  // the hazard law: only when a spec names it
+      return std::make_unique<ContactForcesOf<Normal, LiteralFreezeSpring>>(
+          ContactModel<Normal, LiteralFreezeSpring>{normal, {s.contact.k_t, s.contact.mu, dt}},
+          g, avx);
   }
   return nullptr;
 }

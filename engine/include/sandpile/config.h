@@ -13,8 +13,10 @@
 namespace sandpile {
 
 // 2D tangential law. ClippedSpring: u_t integrates the slip and |k_t u_t| <= mu|F_n| is
-// enforced by clipping (physics notes §2). None: frictionless contacts.
-enum class FrictionLaw { None, ClippedSpring };
+// enforced by clipping (physics notes §2). None: frictionless contacts. LiteralFreeze: a
+// documented HAZARD, the paper's Θ-rule read literally (u_t frozen at the cap, never clipped),
+// which runs away (contact_law.h, docs/model.md); offered for the stability tests only.
+enum class FrictionLaw { None, ClippedSpring, LiteralFreeze };
 // Time integrators. AdamsBashforth2 is the paper's (§2); the others are for comparison
 // (AdamsBashforth3: third order, and stable on undamped oscillations for dt omega < 0.72).
 enum class IntegratorKind { AdamsBashforth2, VelocityVerlet, SymplecticEuler, AdamsBashforth3 };

@@ -62,6 +62,25 @@ struct ClippedCoulombSpring {
   }
 };
 
+// A HAZARD, for the stability tests only (physics notes §2; docs/model.md "Hazard law"): the
+// paper's du_t/dt = -v_t Θ(μ|F_n| - |F_t|) read literally. u_t integrates the slip while the
+// spring force is below the Coulomb cap and is frozen (not clipped) from the step it reaches
+// it, so the first step of a slide overshoots the cap by k_t|v_t|dt and the frozen force stays
+// after the slip reverses: a sliding disk accelerates backwards without bound. Never a default.
+struct LiteralFreezeSpring {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  double k_t, mu, dt;
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    // Θ(μ|F_n| - |F_t|) with the F_t of the stored u_t: 1 below the cap, else 0
+    // (touchingFactor is the lanes' branch-free a < b).
+    const T below = touchingFactor(absOf(k_t * u_t), mu * absOf(normal_force));
+    u_t = u_t - g.vt * dt * below;
+    return k_t * u_t;
+  }
+};
+
 // The clipped spring with a tangential dashpot (Table 1's eta_t; 0 in the paper's 2D model,
 // where ClippedCoulombSpring is used): the trial force k_t u_t - eta_t v_t is clipped to
 // mu|F_n|, and u_t is then set so that the spring and dashpot give the clipped force (as

@@ -1,0 +1,29 @@
+// Small reference scenes with known answers, shared by the stability tests and the programs
+// that plot and measure them (sandpile-accuracy, docs/stability.md, docs/accuracy-cost.md), so
+// that what a document shows is what a test asserts.
+#pragma once
+
+#include <vector>
+
+#include "sandpile/config.h"
+#include "sandpile/simulation.h"
+
+namespace sandpile {
+
+// A disk of diameter 1 on a flat frictional floor (a wall at y = 0) with the paper's 2D
+// contact laws and gravity; no table, no pile, no feeding, no observables.
+JobConfig diskOnFloorConfig(IntegratorKind integrator, FrictionLaw friction, double duration,
+                            double dt = 1e-3);
+// The disk resting on the floor (overlap m g / k_n) with velocity vx and spin omega: vx = 1,
+// omega = 0 slides (it ends rolling at 2/3 under the clipped law); omega = -2 (1 - slip) rolls
+// with a small slip that the stuck tangential spring turns into an oscillation.
+SimulationState diskOnFloor(const JobConfig& config, double vx, double omega);
+
+// The disk's motion in windows of `window` time units: for each, its end time, the largest
+// slip |v + r omega| inside it and vx at its end.
+struct DiskTrace {
+  std::vector<double> t, slip, vx;
+};
+DiskTrace traceDisk(Simulation& sim, double window);
+
+}  // namespace sandpile

@@ -1,0 +1,51 @@
+#include "sandpile/reference_cases.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sandpile {
+
+JobConfig diskOnFloorConfig(IntegratorKind integrator, FrictionLaw friction, double duration,
+                            double dt) {
+  JobConfig c;
+  c.scene.table = false;
+  c.scene.initial_pile = false;
+  c.scene.effects.feeding = false;
+  c.scene.effects.removal = false;
+  c.scene.effects.friction = friction;
+  c.scene.walls = {Wall{}};  // the floor y = 0, normal +y
+  c.run.integrator = integrator;
+  c.run.dt = dt;
+  c.run.duration = duration;
+  c.run.sample_interval = std::min(0.1, duration);
+  c.observables = Observables{false, false, false, false, false};
+  return c;
+}
+
+SimulationState diskOnFloor(const JobConfig& config, double vx, double omega) {
+  SimulationState s;
+  const double r = 0.5, m = 1.0;  // diameter d = 1: the unit mass
+  const std::size_t i = s.particles.addDisk(0, r - m / config.scene.contact.k_n, r, false);
+  s.particles.vx[i] = vx;
+  s.particles.omega[i] = omega;
+  return s;
+}
+
+DiskTrace traceDisk(Simulation& sim, double window) {
+  DiskTrace out;
+  const Particles& p = sim.particles();
+  const auto windowSteps = static_cast<std::uint64_t>(std::llround(window / sim.config().run.dt));
+  while (!sim.finished()) {
+    double slip = 0;
+    for (std::uint64_t k = 0; k < windowSteps && !sim.finished(); ++k) {
+      sim.step();
+      slip = std::max(slip, std::abs(p.vx[0] + p.radius[0] * p.omega[0]));
+    }
+    out.t.push_back(sim.time());
+    out.slip.push_back(slip);
+    out.vx.push_back(p.vx[0]);
+  }
+  return out;
+}
+
+}  // namespace sandpile
