@@ -12,3 +12,7 @@ target_link_libraries(sandpile-bench PRIVATE sandpile_engine)
 
 add_executable(sandpile-analysis-bench bench/analysis_bench_main.cpp)
 target_link_libraries(sandpile-analysis-bench PRIVATE sandpile_engine)
+
+# sandpile-stability-plots: the curves of docs/stability.md.
+add_executable(sandpile-stability-plots bench/stability_plots_main.cpp)
+target_link_libraries(sandpile-stability-plots PRIVATE sandpile_engine sandpile_svg)
