@@ -13,6 +13,11 @@ target_link_libraries(sandpile-bench PRIVATE sandpile_engine)
 add_executable(sandpile-analysis-bench bench/analysis_bench_main.cpp)
 target_link_libraries(sandpile-analysis-bench PRIVATE sandpile_engine)
 
+# sandpile-accuracy: accuracy against cost per integrator x dt (docs/accuracy-cost.md); it
+# draws its plots with the project's SVG writer (server/svg_plot, no HTTP in it).
+add_executable(sandpile-accuracy bench/accuracy_main.cpp)
+target_link_libraries(sandpile-accuracy PRIVATE sandpile_engine sandpile_svg)
+
 # sandpile-stability-plots: the curves of docs/stability.md.
 add_executable(sandpile-stability-plots bench/stability_plots_main.cpp)
 target_link_libraries(sandpile-stability-plots PRIVATE sandpile_engine sandpile_svg)

@@ -60,6 +60,10 @@ template <> struct EnumValues<IntegratorKind> {
                                      IntegratorKind::SymplecticEuler,
                                      IntegratorKind::AdamsBashforth3};
 };
+template <> struct EnumValues<AccuracyPreset> {
+  static constexpr std::array values{AccuracyPreset::Paper, AccuracyPreset::Fast,
+                                     AccuracyPreset::Accurate, AccuracyPreset::Custom};
+};
 template <> struct EnumValues<FeedPosition> {
   static constexpr std::array values{FeedPosition::Centre, FeedPosition::Uniform,
                                      FeedPosition::Excluded};
@@ -307,6 +311,7 @@ template <> struct Section<RunConfig> {
       field<&RunConfig::sample_interval>("sample_interval"),
       field<&RunConfig::seed>("seed"),
       field<&RunConfig::integrator>("integrator"),
+      field<&RunConfig::accuracy>("accuracy"),
       field<&RunConfig::skin>("skin"),
       field<&RunConfig::max_overlap>("max_overlap"),
       field<&RunConfig::max_kinetic_energy>("max_kinetic_energy"),
@@ -437,9 +442,31 @@ std::string parserMessage(const json::exception& error) {
   return std::string(end == std::string_view::npos ? text : text.substr(end + 2));
 }
 
+// run.accuracy (docs/model.md "Accuracy presets"): a preset fills in run.integrator and run.dt
+// where the spec leaves them out; given explicitly they override it (the results then warn
+// that the preset's measured error does not apply). Without run.accuracy the spec is "paper"
+// when it runs the paper's integrator and dt, else "custom". Canonical JSON, which writes all
+// three, reads back to the same config.
+void applyAccuracyPreset(const json& document, RunConfig& run) {
+  const auto r = document.find("run");
+  const bool runObject = r != document.end() && r->is_object();
+  auto given = [&](const char* key) { return runObject && r->contains(key); };
+  if (given("accuracy")) {
+    if (run.accuracy == AccuracyPreset::Custom) return;
+    const PresetChoice p = presetChoice(run.accuracy);
+    if (!given("integrator")) run.integrator = p.integrator;
+    if (!given("dt")) run.dt = p.dt;
+    return;
+  }
+  const PresetChoice paper = presetChoice(AccuracyPreset::Paper);
+  run.accuracy = run.integrator == paper.integrator && run.dt == paper.dt ? AccuracyPreset::Paper
+                                                                          : AccuracyPreset::Custom;
+}
+
 SpecResult finish(const json& document, Problems problems) {
   SpecResult result;
   readValue(document, result.config, "", problems);
+  if (document.is_object()) applyAccuracyPreset(document, result.config.run);
   result.errors = std::move(problems.errors);
   // Range errors for a field that already has a structural error would be about the
   // default standing in for it: leave them out.

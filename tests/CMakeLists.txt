@@ -18,3 +18,4 @@ endforeach()
 # The integration suites run the real programs.
 add_dependencies(server_test sandpile-server)
 add_dependencies(client_test sandpile-server sandpile-client)
+add_dependencies(accuracy_program_test sandpile-accuracy)

@@ -1,6 +1,7 @@
 // The JSON job spec: examples, defaults, exact canonical round trip, every kind of bad input,
 // and the schema (api/job-spec.schema.json) checked against the code so that they cannot drift.
 #include "jobspec.h"
+#include "sandpile/calibration.h"
 
 #include <gtest/gtest.h>
 
@@ -148,6 +149,66 @@ TEST(JobSpec, EnumNames) {
   EXPECT_STREQ(toString(IntegratorKind::SymplecticEuler), "symplectic_euler");
   EXPECT_STREQ(toString(FrictionLaw::ClippedSpring), "clipped_spring");
   EXPECT_STREQ(toString(FeedPosition::Excluded), "excluded");
+}
+
+// run.accuracy: a preset fills in run.integrator and run.dt where the spec leaves them out;
+// explicit values override it, with a warning in the results; without run.accuracy a spec is
+// "paper" when it runs the paper's integrator and dt, else "custom".
+TEST(JobSpec, AccuracyPresets) {
+  auto warnsOverride = [](const JobConfig& c) {
+    for (const std::string& w : stabilityWarnings(c))
+      if (w.find("override") != std::string::npos) return true;
+    return false;
+  };
+  for (AccuracyPreset preset : {AccuracyPreset::Paper, AccuracyPreset::Fast, AccuracyPreset::Accurate}) {
+    SCOPED_TRACE(toString(preset));
+    const SpecResult r =
+        parseJobSpec(std::string(R"({"run": {"accuracy": ")") + toString(preset) + "\"}}");
+    ASSERT_TRUE(r.ok()) << describe(r.errors);  // every preset passes the dt guard
+    EXPECT_EQ(r.config.run.accuracy, preset);
+    EXPECT_EQ(r.config.run.integrator, presetChoice(preset).integrator);
+    EXPECT_EQ(r.config.run.dt, presetChoice(preset).dt);
+    EXPECT_FALSE(warnsOverride(r.config));
+    expectIdentical(parseJobSpec(canonicalJson(r.config)).config, r.config);
+  }
+  // The paper preset is the defaults, so the golden runs are untouched.
+  EXPECT_EQ(presetChoice(AccuracyPreset::Paper).integrator, RunConfig{}.integrator);
+  EXPECT_EQ(presetChoice(AccuracyPreset::Paper).dt, RunConfig{}.dt);
+  EXPECT_EQ(parseJobSpec("{}").config.run.accuracy, AccuracyPreset::Paper);
+  EXPECT_EQ(parseJobSpec(readFile("api/examples/quick-2d.json")).config.run.accuracy,
+            AccuracyPreset::Paper);
+
+  // Explicit fields override the preset, each on its own; the results say so.
+  const SpecResult over = parseJobSpec(R"({"run": {"accuracy": "accurate", "dt": 1e-4}})");
+  ASSERT_TRUE(over.ok()) << describe(over.errors);
+  EXPECT_EQ(over.config.run.accuracy, AccuracyPreset::Accurate);
+  EXPECT_EQ(over.config.run.dt, 1e-4);
+  EXPECT_EQ(over.config.run.integrator, presetChoice(AccuracyPreset::Accurate).integrator);
+  EXPECT_TRUE(warnsOverride(over.config));
+  expectIdentical(parseJobSpec(canonicalJson(over.config)).config, over.config);
+  const SpecResult integrator =
+      parseJobSpec(R"({"run": {"accuracy": "fast", "integrator": "ab2"}})");
+  ASSERT_TRUE(integrator.ok()) << describe(integrator.errors);
+  EXPECT_EQ(integrator.config.run.integrator, IntegratorKind::AdamsBashforth2);
+  EXPECT_EQ(integrator.config.run.dt, presetChoice(AccuracyPreset::Fast).dt);
+  EXPECT_TRUE(warnsOverride(integrator.config));
+
+  // No preset named: dt and integrator as given; "custom" unless they are the paper's.
+  const SpecResult custom = parseJobSpec(R"({"run": {"dt": 5e-4}})");
+  ASSERT_TRUE(custom.ok());
+  EXPECT_EQ(custom.config.run.accuracy, AccuracyPreset::Custom);
+  EXPECT_FALSE(warnsOverride(custom.config));
+  expectIdentical(parseJobSpec(canonicalJson(custom.config)).config, custom.config);
+  const SpecResult named = parseJobSpec(R"({"run": {"accuracy": "custom"}})");
+  ASSERT_TRUE(named.ok());
+  EXPECT_EQ(named.config.run.accuracy, AccuracyPreset::Custom);
+  EXPECT_EQ(named.config.run.dt, RunConfig{}.dt);
+  EXPECT_EQ(parseJobSpec(R"({"run": {"dt": 0.001, "integrator": "ab2"}})").config.run.accuracy,
+            AccuracyPreset::Paper);
+
+  const SpecResult bad = parseJobSpec(R"({"run": {"accuracy": "best"}})");
+  ASSERT_NE(findError(bad, "run.accuracy"), nullptr);
+  EXPECT_NE(findError(bad, "run.accuracy")->allowed.find("\"accurate\""), std::string::npos);
 }
 
 // ---- Canonical form.
@@ -675,6 +736,9 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
       {"run.integrator",
        {toString(IntegratorKind::AdamsBashforth2), toString(IntegratorKind::VelocityVerlet),
         toString(IntegratorKind::SymplecticEuler), toString(IntegratorKind::AdamsBashforth3)}},
+      {"run.accuracy",
+       {toString(AccuracyPreset::Paper), toString(AccuracyPreset::Fast),
+        toString(AccuracyPreset::Accurate), toString(AccuracyPreset::Custom)}},
       {"analysis.spectrum.detrend", {toString(Detrend::Mean), toString(Detrend::Linear)}},
       {"analysis.spectrum.window", {toString(Window::None), toString(Window::Hann)}},
       {"analysis.fit.binning", {toString(FitBinning::None), toString(FitBinning::LogBins)}},
@@ -694,7 +758,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 7);
+  EXPECT_EQ(enums, 8);
 }
 
 // The schema's numeric bounds are validate()'s: just outside a bound is an error at that

@@ -250,6 +250,19 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
         "(physics notes §2, docs/model.md): u_t is frozen at the Coulomb cap instead of clipped, "
         "so a sliding disk accelerates backwards without bound; use clipped_spring for physics");
   char buf[320];
+  const RunConfig& run = config.run;
+  if (run.accuracy != AccuracyPreset::Custom) {
+    const PresetChoice p = presetChoice(run.accuracy);
+    if (p.integrator != run.integrator || p.dt != run.dt) {
+      std::snprintf(buf, sizeof buf,
+                    "run.accuracy = %s chooses %s at dt = %.6g, but run.integrator = %s and "
+                    "run.dt = %.6g override it: the preset's measured error and cost "
+                    "(docs/accuracy-cost.md) do not apply",
+                    toString(run.accuracy), toString(p.integrator), p.dt, toString(run.integrator),
+                    run.dt);
+      out.push_back(buf);
+    }
+  }
   for (const StabilityLimit& l : stabilityLimits(config)) {
     if (l.unstable_at_every_dt) {
       std::snprintf(buf, sizeof buf,

@@ -298,6 +298,28 @@ const char* toString(FrictionLaw law) {
   return "invalid";
 }
 
+// Chosen from docs/accuracy-cost.md (sandpile-accuracy); docs/model.md lists each preset's
+// measured cost and error. Paper must stay RunConfig's defaults: the golden hash rests on it.
+PresetChoice presetChoice(AccuracyPreset preset) {
+  switch (preset) {
+    case AccuracyPreset::Fast: return {IntegratorKind::VelocityVerlet, 2e-3};
+    case AccuracyPreset::Accurate: return {IntegratorKind::AdamsBashforth3, 2.5e-4};
+    case AccuracyPreset::Paper:
+    case AccuracyPreset::Custom: break;
+  }
+  return {IntegratorKind::AdamsBashforth2, 1e-3};
+}
+
+const char* toString(AccuracyPreset preset) {
+  switch (preset) {
+    case AccuracyPreset::Paper: return "paper";
+    case AccuracyPreset::Fast: return "fast";
+    case AccuracyPreset::Accurate: return "accurate";
+    case AccuracyPreset::Custom: return "custom";
+  }
+  return "invalid";
+}
+
 const char* toString(IntegratorKind kind) {
   switch (kind) {
     case IntegratorKind::AdamsBashforth2: return "ab2";

@@ -62,8 +62,10 @@ struct StabilityLimit {
 // coupling 1 + r^2 m / I = 3, each for the smallest free pair and for the smallest disk
 // against an immovable one.
 std::vector<StabilityLimit> stabilityLimits(const JobConfig& config);
-// The dt guard: run.dt above a finite limit is refused (config.cpp); within 20 % of it, or on
-// a mode unstable at every dt, the results carry these warnings.
+// The warnings a job's results carry (results.json "warnings"): from the dt guard (run.dt above
+// a finite limit is refused in config.cpp; within 20 % of it, or a mode unstable at every dt,
+// warns), the hazard friction law literal_freeze, and an accuracy preset that run.integrator or
+// run.dt override.
 std::vector<std::string> stabilityWarnings(const JobConfig& config);
 
 }  // namespace sandpile

@@ -20,6 +20,11 @@ enum class FrictionLaw { None, ClippedSpring, LiteralFreeze };
 // Time integrators. AdamsBashforth2 is the paper's (§2); the others are for comparison
 // (AdamsBashforth3: third order, and stable on undamped oscillations for dt omega < 0.72).
 enum class IntegratorKind { AdamsBashforth2, VelocityVerlet, SymplecticEuler, AdamsBashforth3 };
+// Accuracy presets (run.accuracy): each names an integrator and a dt chosen from the
+// measurements of docs/accuracy-cost.md (presetChoice). Custom: no preset; run.integrator and
+// run.dt are whatever the spec says. How explicit fields combine with a preset is the job
+// spec's (server/jobspec.cpp, docs/model.md "Accuracy presets").
+enum class AccuracyPreset { Paper, Fast, Accurate, Custom };
 // Where fed particles are dropped (paper §4.4): above the origin, case (A) uniform over the
 // table, case (B) uniform over w_e < |x_f| < w/2.
 enum class FeedPosition { Centre, Uniform, Excluded };
@@ -95,6 +100,8 @@ struct RunConfig {
   double sample_interval = 0.1; // time between samples [sqrt(d/g)]
   std::uint64_t seed = 1;       // seeds radii, lattice jitter and feed positions
   IntegratorKind integrator = IntegratorKind::AdamsBashforth2;
+  // The preset the integrator and dt come from; Paper is the defaults above (AB2, 1e-3).
+  AccuracyPreset accuracy = AccuracyPreset::Paper;
   double skin = 0.2;            // Verlet skin of the neighbour list [d]
   // Watchdog, checked every 0.1 time units: the run stops with a diagnostic when a state
   // value is not finite, an overlap exceeds this fraction of the smaller diameter, or the
@@ -123,7 +130,15 @@ struct FieldError {
 // Checks every range; returns all problems, empty when the configuration is valid.
 std::vector<FieldError> validate(const JobConfig& config);
 
+// The integrator and dt a preset chooses (Custom has none: it returns the paper's).
+struct PresetChoice {
+  IntegratorKind integrator;
+  double dt;  // [sqrt(d/g)]
+};
+PresetChoice presetChoice(AccuracyPreset preset);
+
 const char* toString(FrictionLaw);
+const char* toString(AccuracyPreset);
 const char* toString(IntegratorKind);
 const char* toString(FeedPosition);
 
