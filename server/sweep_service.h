@@ -21,9 +21,11 @@ struct SweepOptions {
   // A sweep whose estimate exceeds this is refused [CPU hours].
   double max_cpu_hours = 48.0;
   // particle-steps per second per worker used for estimates until this server has timed
-  // jobs of its own: the fed w = 20 pile of api/examples/quick-2d.json on the 2-core AMD EPYC
-  // these figures come from (docs/sweeps.md).
-  double default_rate = 1.0e7;
+  // jobs of its own. Measured on the 2-core AMD EPYC of docs/sweeps.md: the 70 children of
+  // api/examples/sweep-alpha-w20.json ran at a median 3.9e7 (1.3e7 at T = 1, where falling
+  // grains force list rebuilds), and the pile, calibration and analysis add to it; 2e7 made
+  // that sweep's estimate 1.3x its real time.
+  double default_rate = 2.0e7;
 };
 
 class SweepService {
