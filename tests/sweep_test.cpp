@@ -234,7 +234,8 @@ TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
   const json after = svc.sweeps.status(*svc.store.sweep(s.id));
   EXPECT_EQ(after["counts"]["dismissed"], 6);
   EXPECT_FALSE(after["dismissed"].is_null());
-  EXPECT_EQ(svc.runner.busyWorkers(), 0);
+  // The worker running a child sees the dismissal within one chunk of steps.
+  EXPECT_TRUE(svc.waitFor([&] { return svc.runner.busyWorkers() == 0; }, 10s));
 }
 
 // One worker, a sweep of six children queued first, then a single job: the single job starts
