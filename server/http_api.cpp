@@ -1110,61 +1110,62 @@ struct HttpApi::Impl {
           send(internalProblem(), res);
         });
 
-    const std::string jobs = "/jobs";
+    // Every route once: the table registers the handlers and, from the methods each path
+    // has, the 405 answers for the others (HEAD is GET's, answered by httplib).
     const std::string job = R"(/jobs/([^/]+))";
-    server.Get("/health", route(&Impl::health));
-    server.Get("/metrics", route(&Impl::metrics));
-    server.Post(jobs, [this](const httplib::Request& req, httplib::Response& res,
-                             const httplib::ContentReader& reader) {
-      postJson(req, res, reader, &Impl::createJob);
-    });
-    server.Get(jobs, route(&Impl::listJobs));
-    server.Get(job, route(&Impl::getJob));
-    server.Delete(job, route(&Impl::dismissJob));
-    server.Get(job + "/results", route(&Impl::results));
-    server.Get(job + "/series", route(&Impl::series));
-    server.Get(job + "/spectrum", route(&Impl::spectrum));
-    server.Get(job + "/spectrum\\.svg", route(&Impl::spectrumPlot));
-    server.Get(job + "/series\\.svg", route(&Impl::seriesPlot));
-    const std::string sweepsPath = "/sweeps";
     const std::string sweep = R"(/sweeps/([^/]+))";
-    server.Post(sweepsPath, [this](const httplib::Request& req, httplib::Response& res,
-                                   const httplib::ContentReader& reader) {
-      postJson(req, res, reader, &Impl::createSweep);
-    });
-    server.Get(sweepsPath, route(&Impl::listSweeps));
-    server.Get(sweep, route(&Impl::getSweep));
-    server.Delete(sweep, route(&Impl::dismissSweep));
-    server.Get(sweep + "/results", route(&Impl::sweepResults));
-    server.Get(sweep + "/alpha\\.svg", route(&Impl::sweepAlphaPlot));
-    server.Get(sweep + "/alpha-vs-ratio\\.svg", route(&Impl::sweepRatioPlot));
-
-    // 405 for the other methods on known paths (HEAD is GET's, answered by httplib).
-    struct Known {
-      std::string pattern;
-      std::string allow;
+    struct Route {
+      std::string method, pattern;
+      Method handler;
     };
-    const std::vector<Known> known = {{"/health", "GET"},
-                                      {"/metrics", "GET"},
-                                      {jobs, "GET, POST"},
-                                      {job, "GET, DELETE"},
-                                      {job + "/results", "GET"},
-                                      {job + "/series", "GET"},
-                                      {job + "/spectrum", "GET"},
-                                      {job + "/spectrum\\.svg", "GET"},
-                                      {job + "/series\\.svg", "GET"},
-                                      {sweepsPath, "GET, POST"},
-                                      {sweep, "GET, DELETE"},
-                                      {sweep + "/results", "GET"},
-                                      {sweep + "/alpha\\.svg", "GET"},
-                                      {sweep + "/alpha-vs-ratio\\.svg", "GET"}};
-    for (const Known& k : known) {  // every path has GET
-      if (k.allow.find("POST") == std::string::npos) server.Post(k.pattern, methodNotAllowed(k.allow));
-      if (k.allow.find("DELETE") == std::string::npos)
-        server.Delete(k.pattern, methodNotAllowed(k.allow));
-      server.Put(k.pattern, methodNotAllowed(k.allow));
-      server.Patch(k.pattern, methodNotAllowed(k.allow));
-      server.Options(k.pattern, methodNotAllowed(k.allow));
+    const std::vector<Route> routes = {
+        {"GET", "/health", &Impl::health},
+        {"GET", "/metrics", &Impl::metrics},
+        {"POST", "/jobs", &Impl::createJob},
+        {"GET", "/jobs", &Impl::listJobs},
+        {"GET", job, &Impl::getJob},
+        {"DELETE", job, &Impl::dismissJob},
+        {"GET", job + "/results", &Impl::results},
+        {"GET", job + "/series", &Impl::series},
+        {"GET", job + "/spectrum", &Impl::spectrum},
+        {"GET", job + "/spectrum\\.svg", &Impl::spectrumPlot},
+        {"GET", job + "/series\\.svg", &Impl::seriesPlot},
+        {"POST", "/sweeps", &Impl::createSweep},
+        {"GET", "/sweeps", &Impl::listSweeps},
+        {"GET", sweep, &Impl::getSweep},
+        {"DELETE", sweep, &Impl::dismissSweep},
+        {"GET", sweep + "/results", &Impl::sweepResults},
+        {"GET", sweep + "/alpha\\.svg", &Impl::sweepAlphaPlot},
+        {"GET", sweep + "/alpha-vs-ratio\\.svg", &Impl::sweepRatioPlot},
+    };
+    std::vector<std::pair<std::string, std::vector<std::string>>> methods;  // pattern -> its methods
+    for (const Route& r : routes) {
+      if (r.method == "POST") {
+        // A body: read by postJson with our own size limit, then the handler.
+        server.Post(r.pattern, [this, handler = r.handler](const httplib::Request& req, httplib::Response& res,
+                                                           const httplib::ContentReader& reader) {
+          postJson(req, res, reader, handler);
+        });
+      } else if (r.method == "DELETE") {
+        server.Delete(r.pattern, route(r.handler));
+      } else {
+        server.Get(r.pattern, route(r.handler));
+      }
+      auto it = std::find_if(methods.begin(), methods.end(), [&](const auto& m) { return m.first == r.pattern; });
+      if (it == methods.end()) it = methods.insert(methods.end(), {r.pattern, {}});
+      it->second.push_back(r.method);
+    }
+    for (auto& [pattern, has] : methods) {
+      std::sort(has.begin(), has.end(), [](const std::string& x, const std::string& y) {
+        return (x == "GET" ? 0 : x == "POST" ? 1 : 2) < (y == "GET" ? 0 : y == "POST" ? 1 : 2);
+      });
+      const std::string allow = joined(has, ", ");
+      const auto lacks = [&](const char* m) { return std::find(has.begin(), has.end(), m) == has.end(); };
+      if (lacks("POST")) server.Post(pattern, methodNotAllowed(allow));
+      if (lacks("DELETE")) server.Delete(pattern, methodNotAllowed(allow));
+      server.Put(pattern, methodNotAllowed(allow));
+      server.Patch(pattern, methodNotAllowed(allow));
+      server.Options(pattern, methodNotAllowed(allow));
     }
   }
 };
