@@ -55,14 +55,25 @@ constexpr const char* kUsageText =
     "                                     save the spectrum plot (or a time-series plot) as SVG;\n"
     "                                     default file ID-spectrum.svg or ID-CHANNEL.svg\n"
     "\n"
+    "sweeps (docs/sweeps.md):\n"
+    "  sweep submit REQUEST.json [--wait] [--dry-run]\n"
+    "                                     submit a sweep; prints its id (--dry-run: its cost only)\n"
+    "  sweep status ID                    counts by status, progress, ETA, estimate\n"
+    "  sweep wait ID                      wait until every child has finished\n"
+    "  sweep cancel ID                    dismiss every child not yet finished\n"
+    "  sweep results ID [--format csv|json] [-o FILE]   one row per grid point\n"
+    "  sweep plot ID [--ratio] [-o FILE.svg]\n"
+    "                                     alpha against T (--ratio: against T_s/T_a); default\n"
+    "                                     file ID-alpha.svg or ID-alpha-vs-ratio.svg\n"
+    "\n"
     "options:\n"
     "  --server URL    the server (default: $SANDPILE_SERVER, else http://127.0.0.1:8080)\n"
     "  --token TOKEN   bearer token (default: $SANDPILE_TOKEN)\n"
     "  -h, --help      this text\n"
     "\n"
     "exit codes:\n"
-    "  0  ok (for submit --wait and wait: the job succeeded)\n"
-    "  1  the job failed or was dismissed\n"
+    "  0  ok (for submit --wait and wait: the job succeeded; for a sweep: every child did)\n"
+    "  1  the job failed or was dismissed (a sweep: a child failed, or it was dismissed)\n"
     "  2  usage error (bad arguments, unreadable spec file, unwritable output file)\n"
     "  3  server unreachable (or it answered with a server error, 5xx)\n"
     "  4  request rejected by the server (4xx: invalid spec, unknown job, ...)\n"
@@ -82,8 +93,9 @@ int usageError(const std::string& message) {
 struct Options {
   std::string server, token, command;
   std::vector<std::string> positional;
-  std::map<std::string, std::string> values;  // --channels, --status, -o, --series
+  std::map<std::string, std::string> values;  // --channels, --status, -o, --series, --format
   bool wait = false;
+  bool dry_run = false, ratio = false;        // sweep submit --dry-run, sweep plot --ratio
 };
 
 // The exit code for a response that is not a 2xx; prints why.
@@ -221,6 +233,121 @@ int output(const Options& o, const std::string& body, const std::string& default
   return kOk;
 }
 
+// A sweep's status line: status, counts, progress, ETA.
+std::string sweepLine(const json& d) {
+  std::string counts;
+  for (const char* k : {"accepted", "running", "successful", "failed", "dismissed"}) {
+    const int n = d.at("counts").value(k, 0);
+    if (n) counts += std::string(counts.empty() ? "" : " ") + k + " " + std::to_string(n);
+  }
+  const json eta = d.value("eta_seconds", json());
+  return d.value("status", "?") + "  " + std::to_string(d.value("progress", 0)) + "%  " + counts +
+         "  ETA " + (eta.is_number() ? formatSeconds(eta.get<double>()) : "?");
+}
+
+// Polls a sweep until every child is final.
+int waitForSweep(HttpClient& http, const std::string& server, const std::string& id) {
+  struct sigaction action {};
+  action.sa_handler = onSigint;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  std::string last;
+  while (!g_interrupted) {
+    const HttpResponse r = http.get("/sweeps/" + id);
+    if (!ok(r)) return reportFailure(r, server);
+    const json d = json::parse(r.body, nullptr, false);
+    if (!d.is_object() || !d.contains("counts")) {
+      fail("unexpected sweep document from the server");
+      return kUnreachable;
+    }
+    const std::string line = sweepLine(d);
+    if (line != last) std::cerr << id << " " << line << "\n" << std::flush;
+    last = line;
+    const std::string status = d.value("status", "");
+    if (status == "successful") return kOk;
+    if (status == "failed" || status == "dismissed") {
+      fail("sweep " + id + " " + status);
+      return kJobFailed;
+    }
+    sleepInterruptibly(1000);
+  }
+  fail("interrupted: stopped waiting; sweep " + id + " goes on (sandpile-client sweep cancel " + id +
+       " stops it)");
+  return kInterrupted;
+}
+
+int runSweep(const Options& o, HttpClient& http) {
+  if (o.positional.size() != 2)
+    return usageError("sweep needs a subcommand and one argument: submit REQUEST.json, or "
+                      "status|wait|cancel|results|plot ID");
+  const std::string& sub = o.positional[0];
+  const std::string& arg = o.positional[1];
+  if ((o.wait || o.dry_run) && sub != "submit") return usageError("--wait and --dry-run go with sweep submit");
+  if (o.ratio && sub != "plot") return usageError("--ratio goes with sweep plot");
+  if (o.values.count("--format") && sub != "results") return usageError("--format goes with sweep results");
+  if (o.values.count("-o") && sub != "results" && sub != "plot") return usageError("-o goes with sweep results or plot");
+  const auto fetch = [&](const std::string& path, auto&& onOk) -> int {
+    const HttpResponse r = http.get(path);
+    if (!ok(r)) return reportFailure(r, o.server);
+    return onOk(r);
+  };
+  if (sub == "submit") {
+    std::ifstream in(arg, std::ios::binary);
+    if (!in) return usageError("cannot read '" + arg + "'");
+    std::stringstream body;
+    body << in.rdbuf();
+    const HttpResponse r = http.post(std::string("/sweeps") + (o.dry_run ? "?dry_run=true" : ""), body.str(),
+                                     "application/json");
+    if (!ok(r)) return reportFailure(r, o.server);
+    const json d = json::parse(r.body, nullptr, false);
+    if (o.dry_run) {
+      std::cout << d.dump(2) << "\n";
+      return kOk;
+    }
+    const std::string id = d.value("sweepID", "");
+    std::cout << id << "\n" << std::flush;
+    if (d.contains("estimate"))
+      std::cerr << "estimate: " << d["estimate"].value("children", 0) << " jobs, "
+                << formatNumber(d["estimate"].value("cpu_hours", NAN), "%.3g") << " CPU hours, about "
+                << formatSeconds(d["estimate"].value("wall_seconds", NAN)) << " on "
+                << d["estimate"].value("workers", 1) << " workers\n";
+    return o.wait ? waitForSweep(http, o.server, id) : kOk;
+  }
+  if (sub == "status")
+    return fetch("/sweeps/" + arg, [&](const HttpResponse& r) {
+      const json d = json::parse(r.body, nullptr, false);
+      if (!d.is_object() || !d.contains("counts")) return kUnreachable;
+      std::cout << "sweepID:   " << d.value("sweepID", "") << "\n"
+                << "status:    " << sweepLine(d) << "\n"
+                << "children:  " << d.value("children", 0) << " (" << d.value("points", 0) << " points x "
+                << d.value("replicas", 0) << " replicas), executor " << d.value("executor", "") << "\n"
+                << "estimate:  " << formatNumber(d["estimate"].value("cpu_hours", NAN), "%.3g")
+                << " CPU hours at " << formatNumber(d["estimate"].value("rate", NAN), "%.3g")
+                << " particle-steps/s (" << d["estimate"].value("rate_source", "") << ")\n";
+      return kOk;
+    });
+  if (sub == "wait") return waitForSweep(http, o.server, arg);
+  if (sub == "cancel") {
+    const HttpResponse r = http.del("/sweeps/" + arg);
+    if (!ok(r)) return reportFailure(r, o.server);
+    const json d = json::parse(r.body, nullptr, false);
+    std::cout << arg << " " << d.value("status", "?") << " (" << d.value("children_dismissed", 0)
+              << " children dismissed)\n";
+    return kOk;
+  }
+  if (sub == "results") {
+    const std::string format = o.values.count("--format") ? o.values.at("--format") : "csv";
+    return fetch("/sweeps/" + arg + "/results?format=" + sandpile::client::encodeQueryValue(format),
+                 [&](const HttpResponse& r) { return output(o, r.body); });
+  }
+  if (sub == "plot") {
+    const std::string name = o.ratio ? "alpha-vs-ratio" : "alpha";
+    return fetch("/sweeps/" + arg + "/" + name + ".svg",
+                 [&](const HttpResponse& r) { return output(o, r.body, arg + "-" + name + ".svg"); });
+  }
+  return usageError("unknown sweep subcommand '" + sub + "'");
+}
+
 int needId(const Options& o) {
   if (o.positional.size() != 1) return usageError(o.command + " needs one job ID");
   return -1;
@@ -228,6 +355,7 @@ int needId(const Options& o) {
 
 int run(const Options& o) {
   HttpClient http(o.server, o.token);
+  if (o.command == "sweep") return runSweep(o, http);
   const auto get = [&](const std::string& path, auto&& onOk) -> int {
     const HttpResponse r = http.get(path);
     if (!ok(r)) return reportFailure(r, o.server);
@@ -339,15 +467,16 @@ int main(int argc, char** argv) {
   const char* token = std::getenv("SANDPILE_TOKEN");
   o.server = server && *server ? server : "http://127.0.0.1:8080";
   o.token = token ? token : "";
-  const std::vector<std::string> valued = {"--server", "--token", "--channels", "--status", "-o", "--series"};
+  const std::vector<std::string> valued = {"--server", "--token", "--channels", "--status",
+                                           "-o",       "--series", "--format"};
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "-h" || a == "--help") {
       std::cout << kUsageText;
       return kOk;
     }
-    if (a == "--wait") {
-      o.wait = true;
+    if (a == "--wait" || a == "--dry-run" || a == "--ratio") {
+      (a == "--wait" ? o.wait : a == "--dry-run" ? o.dry_run : o.ratio) = true;
       continue;
     }
     std::string name = a, value;
@@ -375,10 +504,13 @@ int main(int argc, char** argv) {
     std::cerr << kUsageText;
     return kUsage;
   }
-  if (o.wait && o.command != "submit") return usageError("--wait goes with submit (or use wait ID)");
+  if (o.wait && o.command != "submit" && o.command != "sweep")
+    return usageError("--wait goes with submit (or use wait ID)");
+  if ((o.dry_run || o.ratio) && o.command != "sweep") return usageError("--dry-run and --ratio go with sweep");
   const std::map<std::string, std::vector<std::string>> allowed = {
       {"list", {"--status"}},      {"results", {"-o"}}, {"series", {"--channels", "-o"}},
-      {"spectrum", {"-o"}},        {"plot", {"-o", "--series"}}};
+      {"spectrum", {"-o"}},        {"plot", {"-o", "--series"}},
+      {"sweep", {"-o", "--format"}}};
   for (const auto& [name, _] : o.values) {
     const auto it = allowed.find(o.command);
     if (it == allowed.end() || std::find(it->second.begin(), it->second.end(), name) == it->second.end())

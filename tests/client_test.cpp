@@ -171,6 +171,49 @@ TEST_F(ClientTest, DismissedJobExits1) {
   EXPECT_EQ(run({"cancel", id}).rc, 4);   // already final
 }
 
+// A two-point, two-replica sweep: submit --wait, status, results as CSV and JSON, both plots;
+// a dry run prints the estimate and stores nothing; a long sweep cancelled exits 1 on wait.
+TEST_F(ClientTest, SweepSubmitWaitResultsPlotsAndCancel) {
+  const json request = {{"base", quickSpec(20)},
+                        {"grid", {{{"field", "scene.feed.interval"}, {"values", {2, 5}}}}},
+                        {"replicas", 2}};
+  const fs::path file = writeJson(dir(), "sweep.json", request);
+  const ClientRun dry = run({"sweep", "submit", file.string(), "--dry-run"});
+  ASSERT_EQ(dry.rc, 0) << dry.err;
+  EXPECT_EQ(json::parse(dry.out)["children"], 4) << dry.out;
+
+  const ClientRun submit = run({"sweep", "submit", file.string(), "--wait"});
+  ASSERT_EQ(submit.rc, 0) << submit.err;
+  const std::string id = submit.out.substr(0, 32);
+  EXPECT_NE(submit.err.find("estimate: 4 jobs"), std::string::npos) << submit.err;
+  EXPECT_NE(submit.err.find("successful"), std::string::npos) << submit.err;
+  const ClientRun status = run({"sweep", "status", id});
+  EXPECT_EQ(status.rc, 0) << status.err;
+  EXPECT_NE(status.out.find("successful  100%  successful 4"), std::string::npos) << status.out;
+  const ClientRun csv = run({"sweep", "results", id});
+  EXPECT_EQ(csv.rc, 0) << csv.err;
+  EXPECT_NE(csv.out.find("scene.feed.interval,replicas,replicas_successful,complete,alpha"), std::string::npos);
+  const ClientRun js = run({"sweep", "results", id, "--format", "json"});
+  EXPECT_EQ(json::parse(js.out)["rows"].size(), 2u) << js.out;
+  const fs::path svg = dir() / "alpha.svg";
+  EXPECT_EQ(run({"sweep", "plot", id, "-o", svg.string()}).rc, 0);
+  EXPECT_NE(slurp(svg).find("</svg>"), std::string::npos);
+  EXPECT_EQ(run({"sweep", "plot", id, "--ratio", "-o", (dir() / "ratio.svg").string()}).rc, 0);
+  EXPECT_EQ(run({"sweep", "cancel", id}).rc, 4);  // already successful
+
+  json longer = request;
+  longer["base"] = quickSpec(100000);
+  const ClientRun started = run({"sweep", "submit", writeJson(dir(), "long-sweep.json", longer).string()});
+  ASSERT_EQ(started.rc, 0) << started.err;
+  const std::string longId = started.out.substr(0, 32);
+  const ClientRun cancel = run({"sweep", "cancel", longId});
+  EXPECT_EQ(cancel.rc, 0) << cancel.err;
+  EXPECT_NE(cancel.out.find("4 children dismissed"), std::string::npos) << cancel.out;
+  EXPECT_EQ(run({"sweep", "wait", longId}).rc, 1);
+  EXPECT_EQ(run({"sweep", "status", id, "--ratio"}).rc, 2);
+  EXPECT_EQ(run({"sweep", "frobnicate", id}).rc, 2);
+}
+
 TEST(ClientAlone, UnreachableServerExits3) {
   TempDir dir;
   const ClientRun r = client(dir.path, {"--server", "http://127.0.0.1:1", "status", std::string(32, 'a')});
