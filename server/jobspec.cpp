@@ -293,6 +293,7 @@ template <> struct Section<Wall> {
 
 template <> struct Section<SceneConfig> {
   static constexpr std::array fields{
+      field<&SceneConfig::dimension>("dimension"),
       field<&SceneConfig::table_width>("table_width"),
       field<&SceneConfig::table>("table"),
       field<&SceneConfig::radius_min>("radius_min"),
@@ -329,6 +330,7 @@ template <> struct Section<Observables> {
       field<&Observables::n_lr>("n_lr"),
       field<&Observables::count>("count"),
       field<&Observables::kinetic_energy>("kinetic_energy"),
+      field<&Observables::theta>("theta"),
   };
 };
 
@@ -467,8 +469,19 @@ void applyAccuracyPreset(const json& document, RunConfig& run) {
                                                                           : AccuracyPreset::Custom;
 }
 
+// scene.dimension picks the defaults of every absent field (paperDefaults): read it first. A
+// value that is not 3 starts from the 2D defaults; a wrong one is reported by the field read.
+int dimensionOf(const json& document) {
+  if (!document.is_object()) return 2;
+  const auto scene = document.find("scene");
+  if (scene == document.end() || !scene->is_object()) return 2;
+  const auto d = scene->find("dimension");
+  return d != scene->end() && d->is_number_integer() && d->get<long long>() == 3 ? 3 : 2;
+}
+
 SpecResult finish(const json& document, Problems problems) {
   SpecResult result;
+  result.config = paperDefaults(dimensionOf(document));
   readValue(document, result.config, "", problems);
   if (document.is_object()) applyAccuracyPreset(document, result.config.run);
   result.errors = std::move(problems.errors);

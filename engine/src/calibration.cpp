@@ -16,8 +16,9 @@ struct Collision {
   double restitution, contact_time;
 };
 
-// Head-on collision along y at closing speed 1 (no gravity, no friction effects: head-on),
-// the contact starting `onset` (in [0, 1)) of a step after a step boundary.
+// Head-on collision along y (3D: z) at closing speed 1 (no gravity, no friction effects:
+// head-on), the contact starting `onset` (in [0, 1)) of a step after a step boundary. The
+// fixed target is a table disk in 2D and the plate in 3D.
 Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double onset) {
   JobConfig c = scene;
   c.run.dt = dt;
@@ -31,24 +32,42 @@ Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double on
   SimulationState s;
   const double v = fixedTarget ? 1.0 : 0.5;
   const double gap = (10.0 + onset) * dt;  // closing speed 1: touches after 10 + onset steps
-  std::size_t target;
-  if (fixedTarget) {
-    target = s.particles.addDisk(0, 0, 0.5, true);
+  const bool sphere = c.scene.dimension == 3;
+  s.particles.dimension = c.scene.dimension;
+  if (sphere) c.scene.table = fixedTarget;  // 3D: the plate (its surface z = 0) is the target
+  // 3D: a ghost "target" at z = -0.5 stands for the plate's surface, so that the gap reads the
+  // same as in 2D; it is a free sphere far from everything in the fixed-target case.
+  if (sphere) {
+    const std::size_t target = s.particles.addSphere(fixedTarget ? 100.0 : 0.0, 0, 0, 0.5, false);
+    if (!fixedTarget) s.particles.vz[target] = v;
+    const std::size_t mover = s.particles.addSphere(0, 0, (fixedTarget ? 0.5 : 1.0) + gap, 0.5, false);
+    s.particles.vz[mover] = -v;
+  } else if (fixedTarget) {
+    s.particles.addDisk(0, 0, 0.5, true);
   } else {
-    target = s.particles.addDisk(0, 0, 0.5, false);
+    const std::size_t target = s.particles.addDisk(0, 0, 0.5, false);
     s.particles.vy[target] = v;
   }
-  const std::size_t mover = s.particles.addDisk(0, 1.0 + gap, 0.5, false);
-  s.particles.vy[mover] = -v;
+  if (!sphere) {
+    const std::size_t mover = s.particles.addDisk(0, 1.0 + gap, 0.5, false);
+    s.particles.vy[mover] = -v;
+  }
   Simulation sim(c, std::move(s));
   sim.setTiming(false);
   const Particles& p = sim.particles();
+  // The coordinate along the collision, and the target's (the plate's surface sits at the
+  // position of a diameter-1 disk's centre 0.5 below it).
+  const std::vector<double>& q = sphere ? p.z : p.y;
+  const std::vector<double>& vq = sphere ? p.vz : p.vy;
+  const bool plate = sphere && fixedTarget;
+  auto target = [&] { return plate ? -0.5 : q[0]; };
+  auto targetSpeed = [&] { return plate ? 0.0 : vq[0]; };
   // The contact lasts while the normal force is non-zero: the overlap outlives it, since the
   // cut-off (paper eq. dem3) ends the force while the disks still overlap and separate.
   const bool damping = c.scene.effects.normal_damping;
   auto pushing = [&] {
-    const double overlap = 1.0 - (p.y[1] - p.y[0]);
-    const double approach = p.vy[0] - p.vy[1];  // n·(v_i - v_j) with i the upper disk
+    const double overlap = 1.0 - (q[1] - target());
+    const double approach = targetSpeed() - vq[1];  // n·(v_i - v_j) with i the upper disk
     return overlap > 0 &&
            -c.scene.contact.k_n * overlap - (damping ? c.scene.contact.eta_n * approach : 0.0) < 0;
   };
@@ -63,11 +82,11 @@ Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double on
       first = k;
     }
     if (touched && !inContact && forceEnd == 0) forceEnd = k;
-    if (touched && p.y[1] - p.y[0] >= 1.0) break;  // separated
+    if (touched && q[1] - target() >= 1.0) break;  // separated
   }
   sim.run(4);  // let multi-step integrators forget the contact
   // Closing speed before was 1; the separation speed after is e.
-  return {p.vy[1] - p.vy[0], static_cast<double>(forceEnd - first) * dt};
+  return {vq[1] - targetSpeed(), static_cast<double>(forceEnd - first) * dt};
 }
 
 RestitutionAtDt overOnsets(const JobConfig& c, bool fixedTarget, int onsets) {
@@ -214,7 +233,8 @@ double stableLimit(Amplification rho, double k) {
 
 std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
   const SceneConfig& s = config.scene;
-  const double m = std::pow(2 * s.radius_min, 2);  // the smallest disk
+  const bool sphere = s.dimension == 3;
+  const double m = std::pow(2 * s.radius_min, s.dimension);  // the smallest disk or sphere
   const double eta_n = s.effects.normal_damping ? s.contact.eta_n : 0.0;
   std::vector<StabilityLimit> modes;
   const IntegratorKind kind = config.run.integrator;
@@ -222,18 +242,22 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
     auto rho = [&](double h) {
       return tangential ? tangentialAmplification(kind, h, k, c) : amplification(kind, h, k, c);
     };
-    StabilityLimit l{std::move(name), k, c, stableLimit(rho, k), false, 0};
+    StabilityLimit l{std::move(name), k, c, stableLimit(rho, k), false, true, 0};
+    l.refuses = !(tangential && sphere);
     l.rate = std::log(rho(config.run.dt)) / config.run.dt;
     l.unstable_at_every_dt = l.dt_limit == 0.0;
     modes.push_back(std::move(l));
   };
   // 1/m_eff: 2/m for two free disks of mass m, 1/m against an immovable disk.
-  for (const auto& [who, invMass] : {std::pair<const char*, double>{"two disks of radius_min", 2 / m},
-                                     {"a disk of radius_min on a fixed one", 1 / m}}) {
+  // (3D: the plate is the immovable body.)
+  for (const auto& [who, invMass] :
+       {std::pair<const char*, double>{sphere ? "two spheres of radius_min" : "two disks of radius_min", 2 / m},
+        {sphere ? "a sphere of radius_min on the plate" : "a disk of radius_min on a fixed one", 1 / m}}) {
     add(std::string("normal spring") + (eta_n > 0 ? "-dashpot" : "") + ", " + who,
         s.contact.k_n * invMass, eta_n * invMass, false);
     if (s.effects.friction != FrictionLaw::None) {
-      const double coupling = s.effects.rotation ? 3.0 : 1.0;  // 1 + r^2 m / I for a disk
+      // 1 + r^2 m / I: 3 for a disk (I = m r^2/2), 3.5 for a sphere (I = 2 m r^2/5)
+      const double coupling = s.effects.rotation ? (sphere ? 3.5 : 3.0) : 1.0;
       add(std::string("tangential spring") + (s.contact.eta_t > 0 ? "-dashpot" : "") +
               " with rotation, " + who,
           s.contact.k_t * invMass * coupling, s.contact.eta_t * invMass * coupling, true);
@@ -270,6 +294,12 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
                     "(physics notes §3)",
                     l.mode.c_str(), toString(config.run.integrator), l.rate, config.run.dt);
       out.push_back(buf);
+    } else if (config.run.dt > l.dt_limit) {  // a mode the guard does not refuse (3D tangential)
+      std::snprintf(buf, sizeof buf,
+                    "run.dt = %.6g is above the linear stability limit %.6g of %s for %s; the "
+                    "Coulomb cap bounds this mode (docs/model.md \"dt guard in 3D\")",
+                    config.run.dt, l.dt_limit, toString(config.run.integrator), l.mode.c_str());
+      out.push_back(buf);
     } else if (config.run.dt > 0.8 * l.dt_limit) {
       std::snprintf(buf, sizeof buf, "run.dt = %.6g is within 20 %% of the stability limit %.6g of %s for %s",
                     config.run.dt, l.dt_limit, toString(config.run.integrator), l.mode.c_str());
@@ -303,8 +333,9 @@ ContactCalibration calibrateContacts(const JobConfig& config) {
   // 1/m_t = 1/m + r^2/I = 3/m for a disk (eta_t = 0 in the paper's 2D law), integrated as the
   // engine does (tangentialAmplification).
   if (config.scene.effects.friction != FrictionLaw::None) {
+    const double coupling = config.scene.dimension == 3 ? 3.5 : 3.0;  // sphere: 1/m + r^2/I = 3.5/m
     const double rho =
-        tangentialAmplification(kind, config.run.dt, 3.0 * cp.k_t / 1.0, 3.0 * cp.eta_t / 1.0);
+        tangentialAmplification(kind, config.run.dt, coupling * cp.k_t / 1.0, coupling * cp.eta_t / 1.0);
     out.tangential_rate = std::log(rho) / config.run.dt;
   }
   return out;

@@ -83,7 +83,19 @@ constexpr double kMaxRadius = 0.5;
 constexpr double kUnitNormalTolerance = 1e-9;
 
 void checkScene(const SceneConfig& s, Checker& check) {
+  if (s.dimension != 2 && s.dimension != 3)
+    check.fail("scene.dimension", std::to_string(s.dimension), "2 or 3");
   const bool widthOk = check.check("scene.table_width", s.table_width, closed(4.0, 2000.0));
+  if (s.dimension == 3) {
+    // The 3D scene has its plate, no walls, feeds above the origin and has no hazard law.
+    if (!s.walls.empty())
+      check.fail("scene.walls", std::to_string(s.walls.size()) + " walls", "none with scene.dimension 3");
+    if (s.feed.position != FeedPosition::Centre)
+      check.fail("scene.feed.position", toString(s.feed.position), "\"centre\" with scene.dimension 3");
+    if (s.effects.friction == FrictionLaw::LiteralFreeze)
+      check.fail("scene.effects.friction", toString(s.effects.friction),
+                 "\"none\" or \"clipped_spring\" with scene.dimension 3");
+  }
 
   const bool rminOk = check.check("scene.radius_min", s.radius_min, leftOpen(0.0, kMaxRadius));
   const bool rmaxOk = check.check("scene.radius_max", s.radius_max, leftOpen(0.0, kMaxRadius));
@@ -266,7 +278,8 @@ void checkStability(const JobConfig& config, Checker& check) {
   const StabilityLimit* tightest = nullptr;
   const std::vector<StabilityLimit> limits = stabilityLimits(config);
   for (const StabilityLimit& l : limits)
-    if (!l.unstable_at_every_dt && (!tightest || l.dt_limit < tightest->dt_limit)) tightest = &l;
+    if (l.refuses && !l.unstable_at_every_dt && (!tightest || l.dt_limit < tightest->dt_limit))
+      tightest = &l;
   if (tightest && config.run.dt > tightest->dt_limit)
     check.fail("run.dt", formatNumber(config.run.dt),
                "<= " + formatNumber(tightest->dt_limit) + ", the stability limit of " +
@@ -275,9 +288,36 @@ void checkStability(const JobConfig& config, Checker& check) {
                    ", c/m = " + formatNumber(tightest->c_over_m) + ")");
 }
 
+// The observables of the other dimension are refused rather than silently not computed.
+void checkObservables(const JobConfig& config, Checker& check) {
+  const Observables& o = config.observables;
+  if (config.scene.dimension == 3) {
+    if (o.k_lr) check.fail("observables.k_lr", "true", "false with scene.dimension 3");
+    if (o.n_lr) check.fail("observables.n_lr", "true", "false with scene.dimension 3");
+  } else if (o.theta) {
+    check.fail("observables.theta", "true", "false with scene.dimension 2");
+  }
+}
+
+JobConfig paperDefaults(int dimension) {
+  JobConfig c;
+  if (dimension != 3) return c;
+  SceneConfig& s = c.scene;
+  s.dimension = 3;
+  s.table_width = 30.0;
+  s.contact = {1.0e4, 1.4e2, 2.5e3, 72.0, 0.2};
+  s.feed.height = 30.0;
+  s.pile.slope = 1.2;  // the LAMMPS peer's cone (shared/peer/lammps/in.pile3d_build.lmp)
+  c.observables.k_lr = false;
+  c.observables.n_lr = false;
+  c.observables.theta = true;
+  return c;
+}
+
 std::vector<FieldError> validate(const JobConfig& config) {
   Checker check;
   checkScene(config.scene, check);
+  checkObservables(config, check);
   const bool sampleOk = checkRun(config.run, check);
   checkAnalysis(config.analysis, config.run, sampleOk, check);
   std::vector<FieldError> errors = check.take();

@@ -9,30 +9,46 @@
 namespace sandpile {
 namespace {
 
-template <class Normal, class Tangential>
+// D = 2: disks in the xy plane, gravity along -y, the scene's walls. D = 3: spheres, gravity
+// along -z, the plate (an immovable body filling z <= 0 under the disc of radius plate_radius
+// around the z axis; its contact history is wall_history[0]).
+template <int D, class Normal, class Tangential>
 class ContactForcesOf final : public ContactForces {
  public:
-  ContactForcesOf(ContactModel<Normal, Tangential> model, bool gravity, bool avx)
-      : model_(model), gravity_(gravity), avx_(avx) {}
+  ContactForcesOf(ContactModel<Normal, Tangential> model, bool gravity, bool avx,
+                  double plate_radius = 0)
+      : model_(model), gravity_(gravity), avx_(avx), plate_radius_(plate_radius) {}
 
   int historyWidth() const override { return Tangential::history_width; }
 
   void compute(Particles& p, NeighbourList& list, const std::vector<Wall>& walls,
                WallHistory& wall_history) const override {
     resetForces(p);
-    pairForces(p, list);
-    for (std::size_t w = 0; w < walls.size(); ++w) wallForces(p, walls[w], wall_history[w]);
+    if constexpr (D == 3) {
+      if (candidatesStale(p, list)) selectCandidates(p, list);
+      pairForces3(p, list);
+      if (plate_radius_ > 0) plateForces(p, wall_history[0]);
+    } else {
+      pairForces(p, list);
+      for (std::size_t w = 0; w < walls.size(); ++w) wallForces(p, walls[w], wall_history[w]);
+    }
   }
 
  private:
   void resetForces(Particles& p) const {
     const std::size_t n = p.size();
+    std::vector<double>& down = D == 3 ? p.fz : p.fy;
     if (gravity_)
-      for (std::size_t i = 0; i < n; ++i) p.fy[i] = -p.mass[i];  // m g, g = 1 along -y
+      for (std::size_t i = 0; i < n; ++i) down[i] = -p.mass[i];  // m g, g = 1 along -y (-z)
     else
-      std::fill(p.fy.begin(), p.fy.end(), 0.0);
+      std::fill(down.begin(), down.end(), 0.0);
     std::fill(p.fx.begin(), p.fx.end(), 0.0);
+    if constexpr (D == 3) std::fill(p.fy.begin(), p.fy.end(), 0.0);
     if constexpr (Tangential::active) std::fill(p.torque.begin(), p.torque.end(), 0.0);
+    if constexpr (D == 3 && Tangential::active) {
+      std::fill(p.torque_x.begin(), p.torque_x.end(), 0.0);
+      std::fill(p.torque_y.begin(), p.torque_y.end(), 0.0);
+    }
   }
 
   // Contact candidates: the pairs of the Verlet list closer than r_i + r_j + margin when they
@@ -49,7 +65,8 @@ class ContactForcesOf final : public ContactForces {
 
   bool candidatesStale(const Particles& p, const NeighbourList& list) const {
     if (candidatesBuild_ != list.builds() || xRef_.size() != p.size()) return true;
-    return maxSquaredDisplacement(p, xRef_, yRef_) > 0.25 * kCandidateMargin * kCandidateMargin;
+    return maxSquaredDisplacement(p, xRef_, yRef_, zRef_) >
+           0.25 * kCandidateMargin * kCandidateMargin;
   }
 
   void selectCandidates(const Particles& p, NeighbourList& list) const {
@@ -58,23 +75,29 @@ class ContactForcesOf final : public ContactForces {
     [[maybe_unused]] double* __restrict hist = list.history().data();
     const double* __restrict x = p.x.data();
     const double* __restrict y = p.y.data();
+    [[maybe_unused]] const double* __restrict z = p.z.data();
     const double* __restrict r = p.radius.data();
     candidates_.resize(np);
     std::uint32_t* __restrict out = candidates_.data();
     std::size_t n = 0;
+    constexpr int width = Tangential::history_width;
     for (std::size_t k = 0; k < np; ++k) {
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const double dx = x[j] - x[i], dy = y[j] - y[i];
+      double d2 = dx * dx + dy * dy;
+      if constexpr (D == 3) d2 += (z[j] - z[i]) * (z[j] - z[i]);
       const double reach = r[i] + r[j] + kCandidateMargin;
-      const bool near = dx * dx + dy * dy < reach * reach;
+      const bool near = d2 < reach * reach;
       out[n] = static_cast<std::uint32_t>(k);  // written always, kept by advancing n
       n += near;
       // A pair left out does not touch: u_t = 0 (a multiply, so that no branch is generated).
-      if constexpr (Tangential::active) hist[k] *= static_cast<double>(near);
+      if constexpr (Tangential::active)
+        for (int c = 0; c < width; ++c) hist[k * width + c] *= static_cast<double>(near);
     }
     candidates_.resize(n);
     xRef_ = p.x;
     yRef_ = p.y;
+    if constexpr (D == 3) zRef_ = p.z;
     candidatesBuild_ = list.builds();
   }
 
@@ -215,35 +238,211 @@ class ContactForcesOf final : public ContactForces {
     }
   }
 
+
+  // --- 3D (paper §6) -------------------------------------------------------------------
+  // Candidates two at a time in SSE2 lanes, then one alone: the same IEEE operations on each
+  // contact at either width. (No AVX path yet: the 3D pile is not tuned.)
+  void pairForces3(Particles& p, NeighbourList& list) const {
+    const std::size_t nc = candidates_.size();
+    std::size_t c = contacts3<Lanes2>(p, list, 0, nc, std::make_index_sequence<2>{});
+    contacts3<double>(p, list, c, nc, std::make_index_sequence<1>{});
+  }
+
+  template <class T>
+  struct PairKinematics3 {
+    T dx, dy, dz, reach, dvx, dvy, dvz;  // x_j - x_i, r_i + r_j, v_i - v_j
+    Vec3Of<T> spin;                      // r_i ω_i + r_j ω_j
+  };
+  template <class T>
+  struct PairForce3 {
+    Vec3Of<T> f;   // force on i
+    Vec3Of<T> nt;  // n × F_t: the torque on i is r_i n × F_t, on j r_j n × F_t
+  };
+
+  template <class V, std::size_t... L>
+  [[gnu::always_inline]] inline std::size_t contacts3(Particles& p, NeighbourList& list,
+                                                      std::size_t c, std::size_t end,
+                                                      std::index_sequence<L...>) const {
+    constexpr std::size_t W = sizeof...(L);
+    constexpr int hw = Tangential::history_width;
+    const ContactModel<Normal, Tangential> model = model_;
+    const Pair* __restrict pairs = list.pairs().data();
+    [[maybe_unused]] double* __restrict hist = list.history().data();
+    const std::uint32_t* __restrict cand = candidates_.data();
+    const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+    const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
+                 *__restrict vz = p.vz.data();
+    [[maybe_unused]] const double *__restrict wx = p.omega_x.data(),
+                                  *__restrict wy = p.omega_y.data(), *__restrict wz = p.omega.data();
+    const double* __restrict r = p.radius.data();
+    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
+    [[maybe_unused]] double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
+                            *__restrict tz = p.torque.data();
+    for (; c + W <= end; c += W) {
+      const std::uint32_t k[W] = {cand[c + L]...};
+      const std::uint32_t i[W] = {pairs[k[L]].i...};
+      const std::uint32_t j[W] = {pairs[k[L]].j...};
+      Vec3Of<V> psi{};
+      if constexpr (Tangential::active)
+        psi = {V{hist[k[L] * hw]...}, V{hist[k[L] * hw + 1]...}, V{hist[k[L] * hw + 2]...}};
+      PairKinematics3<V> kin{V{(x[j[L]] - x[i[L]])...},     V{(y[j[L]] - y[i[L]])...},
+                             V{(z[j[L]] - z[i[L]])...},     V{(r[i[L]] + r[j[L]])...},
+                             V{(vx[i[L]] - vx[j[L]])...},   V{(vy[i[L]] - vy[j[L]])...},
+                             V{(vz[i[L]] - vz[j[L]])...},   {}};
+      if constexpr (Tangential::active)
+        kin.spin = {V{(r[i[L]] * wx[i[L]] + r[j[L]] * wx[j[L]])...},
+                    V{(r[i[L]] * wy[i[L]] + r[j[L]] * wy[j[L]])...},
+                    V{(r[i[L]] * wz[i[L]] + r[j[L]] * wz[j[L]])...}};
+      const PairForce3<V> f = resolve3<V>(model, kin, psi);
+      for (std::size_t l = 0; l < W; ++l) {
+        const double cx = laneOf(f.f.x, l), cy = laneOf(f.f.y, l), cz = laneOf(f.f.z, l);
+        fx[i[l]] += cx;
+        fy[i[l]] += cy;
+        fz[i[l]] += cz;
+        fx[j[l]] -= cx;
+        fy[j[l]] -= cy;
+        fz[j[l]] -= cz;
+        if constexpr (Tangential::active) {
+          hist[k[l] * hw] = laneOf(psi.x, l);
+          hist[k[l] * hw + 1] = laneOf(psi.y, l);
+          hist[k[l] * hw + 2] = laneOf(psi.z, l);
+          const double ax = laneOf(f.nt.x, l), ay = laneOf(f.nt.y, l), az = laneOf(f.nt.z, l);
+          const double ri = r[i[l]], rj = r[j[l]];
+          tx[i[l]] += ri * ax;
+          ty[i[l]] += ri * ay;
+          tz[i[l]] += ri * az;
+          tx[j[l]] += rj * ax;
+          ty[j[l]] += rj * ay;
+          tz[j[l]] += rj * az;
+        }
+      }
+    }
+    return c;
+  }
+
+  // The 3D contact from the normal and the kinematics; zero force and Ψ = 0 when apart.
+  template <class T>
+  [[gnu::always_inline]] static PairForce3<T> contact3(const ContactModel<Normal, Tangential>& model,
+                                                       const ContactGeometry3Of<T>& g0,
+                                                       const Vec3Of<T>& dv, const Vec3Of<T>& spin,
+                                                       T touching, Vec3Of<T>& psi) {
+    ContactGeometry3Of<T> g = g0;
+    const T fn = model.normal.force(g) * touching;
+    PairForce3<T> f{{fn * g.nx, fn * g.ny, fn * g.nz}, {}};
+    if constexpr (Tangential::active) {
+      psi = {psi.x * touching, psi.y * touching, psi.z * touching};
+      // v_t = dv - vn n + spin × n
+      g.vt = {dv.x - g.vn * g.nx + (spin.y * g.nz - spin.z * g.ny),
+              dv.y - g.vn * g.ny + (spin.z * g.nx - spin.x * g.nz),
+              dv.z - g.vn * g.nz + (spin.x * g.ny - spin.y * g.nx)};
+      const Vec3Of<T> ft = model.tangential.force(g, fn, psi);
+      psi = {psi.x * touching, psi.y * touching, psi.z * touching};
+      f.f = {f.f.x + ft.x, f.f.y + ft.y, f.f.z + ft.z};
+      f.nt = {g.ny * ft.z - g.nz * ft.y, g.nz * ft.x - g.nx * ft.z, g.nx * ft.y - g.ny * ft.x};
+    }
+    return f;
+  }
+
+  template <class T>
+  [[gnu::always_inline]] static PairForce3<T> resolve3(const ContactModel<Normal, Tangential>& model,
+                                                       const PairKinematics3<T>& k,
+                                                       Vec3Of<T>& psi) {
+    const T d2 = k.dx * k.dx + k.dy * k.dy + k.dz * k.dz;
+    const T touching = touchingFactor(d2, k.reach * k.reach);
+    const T d = sqrtOf(d2);
+    const T inv = 1.0 / maxOf(d, T{} + 1e-300);  // coincident centres: no force, no NaN
+    ContactGeometry3Of<T> g;
+    g.nx = k.dx * inv;
+    g.ny = k.dy * inv;
+    g.nz = k.dz * inv;
+    g.overlap = k.reach - d;
+    g.vn = g.nx * k.dvx + g.ny * k.dvy + g.nz * k.dvz;
+    return contact3<T>(model, g, {k.dvx, k.dvy, k.dvz}, k.spin, touching, psi);
+  }
+
+  // The plate: the normal from particle i to the plate is -z; it is immovable and at rest.
+  // A particle touches it when its centre is above the disc (x² + y² <= R²) and z < r.
+  void plateForces(Particles& p, std::vector<double>& hist) const {
+    constexpr int hw = 3;  // the plate's history is 3 wide whatever the law
+    const double r2 = plate_radius_ * plate_radius_;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      const double overlap = p.radius[i] - p.z[i];
+      Vec3Of<double> psi{hist[i * hw], hist[i * hw + 1], hist[i * hw + 2]};
+      const bool touching = overlap > 0 && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= r2;
+      if (!touching) {
+        hist[i * hw] = hist[i * hw + 1] = hist[i * hw + 2] = 0.0;
+        continue;
+      }
+      ContactGeometry3Of<double> g{};
+      g.nx = 0;
+      g.ny = 0;
+      g.nz = -1;
+      g.overlap = overlap;
+      g.vn = -p.vz[i];
+      Vec3Of<double> spin{};
+      if constexpr (Tangential::active)
+        spin = {p.radius[i] * p.omega_x[i], p.radius[i] * p.omega_y[i], p.radius[i] * p.omega[i]};
+      const PairForce3<double> f =
+          contact3<double>(model_, g, {p.vx[i], p.vy[i], p.vz[i]}, spin, 1.0, psi);
+      p.fx[i] += f.f.x;
+      p.fy[i] += f.f.y;
+      p.fz[i] += f.f.z;
+      if constexpr (Tangential::active) {
+        hist[i * hw] = psi.x;
+        hist[i * hw + 1] = psi.y;
+        hist[i * hw + 2] = psi.z;
+        p.torque_x[i] += p.radius[i] * f.nt.x;
+        p.torque_y[i] += p.radius[i] * f.nt.y;
+        p.torque[i] += p.radius[i] * f.nt.z;
+      }
+    }
+  }
+
   ContactModel<Normal, Tangential> model_;
   bool gravity_;
   bool avx_;  // four lanes where the CPU has AVX: the same bits, sooner
+  double plate_radius_;  // 3D: the plate's radius, 0 without a plate
   mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates
-  mutable std::vector<double> xRef_, yRef_;        // positions when they were selected
+  mutable std::vector<double> xRef_, yRef_, zRef_; // positions when they were selected
   mutable std::uint64_t candidatesBuild_ = ~0ULL;  // the list build they were selected from
 };
+
+// 3D: frictionless or the paper's 3D law (validation refuses the 2D-only hazard law in 3D).
+template <class Normal>
+std::unique_ptr<ContactForces> withTangential3(Normal normal, const SceneConfig& s, double dt) {
+  const bool g = s.effects.gravity;
+  const double plate = s.table ? 0.5 * s.table_width : 0.0;
+  if (s.effects.friction == FrictionLaw::None)
+    return std::make_unique<ContactForcesOf<3, Normal, Frictionless>>(
+        ContactModel<Normal, Frictionless>{normal, {}}, g, false, plate);
+  return std::make_unique<ContactForcesOf<3, Normal, ProjectedSpringDashpot>>(
+      ContactModel<Normal, ProjectedSpringDashpot>{
+          normal, {s.contact.k_t, s.contact.eta_t, s.contact.mu, dt}},
+      g, false, plate);
+}
 
 template <class Normal>
 std::unique_ptr<ContactForces> withTangential(Normal normal, const SceneConfig& s, double dt,
                                               bool avx) {
+  if (s.dimension == 3) return withTangential3(normal, s, dt);
   const bool g = s.effects.gravity;
   switch (s.effects.friction) {
     case FrictionLaw::None:
-      return std::make_unique<ContactForcesOf<Normal, Frictionless>>(
+      return std::make_unique<ContactForcesOf<2, Normal, Frictionless>>(
           ContactModel<Normal, Frictionless>{normal, {}}, g, avx);
     case FrictionLaw::ClippedSpring:
       // Without a tangential dashpot (the paper's 2D law) the dashpot's code is not there.
       if (s.contact.eta_t > 0)
-        return std::make_unique<ContactForcesOf<Normal, ClippedCoulombSpringDashpot>>(
+        return std::make_unique<ContactForcesOf<2, Normal, ClippedCoulombSpringDashpot>>(
             ContactModel<Normal, ClippedCoulombSpringDashpot>{
                 normal, {s.contact.k_t, s.contact.eta_t, s.contact.mu, dt}},
             g, avx);
-      return std::make_unique<ContactForcesOf<Normal, ClippedCoulombSpring>>(
+      return std::make_unique<ContactForcesOf<2, Normal, ClippedCoulombSpring>>(
           ContactModel<Normal, ClippedCoulombSpring>{
               normal, {s.contact.k_t, s.contact.mu, dt}},
           g, avx);
     case FrictionLaw::LiteralFreeze:  // the hazard law: only when a spec names it
-      return std::make_unique<ContactForcesOf<Normal, LiteralFreezeSpring>>(
+      return std::make_unique<ContactForcesOf<2, Normal, LiteralFreezeSpring>>(
           ContactModel<Normal, LiteralFreezeSpring>{normal, {s.contact.k_t, s.contact.mu, dt}},
           g, avx);
   }

@@ -7,6 +7,7 @@ namespace {
 
 void putPileScene(ByteWriter& w, const JobConfig& c) {
   const SceneConfig& s = c.scene;
+  if (s.dimension != 2) w.put<std::int32_t>(s.dimension);  // absent in 2D, as before
   w.put(s.table_width);
   w.put<std::uint8_t>(s.table);
   w.put(s.radius_min);
@@ -40,7 +41,8 @@ std::uint64_t hashOf(ByteWriter& w) { return fnv1a(w.bytes().data(), w.bytes().s
 
 std::uint64_t pileFingerprint(const JobConfig& c) {
   ByteWriter w;
-  w.put<std::uint32_t>(2);  // bump when the pile builder or the snapshot format changes
+  w.put<std::uint32_t>(3);  // bump when the pile builder or the snapshot format changes
+                            // (3: the snapshot records the dimension)
   putPileScene(w, c);
   return hashOf(w);
 }

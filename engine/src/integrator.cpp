@@ -7,7 +7,7 @@ namespace {
 //   x_{n+1} = x_n + dt (3/2 v_n - 1/2 v_{n-1}),  v_{n+1} = v_n + dt (3/2 a_n - 1/2 a_{n-1}),
 // with a_n from the forces at (x_n, v_n). Note (physics notes §3): AB2 amplifies an undamped
 // oscillation; it is stable here only through the damping of the contact laws.
-template <bool Rotation>
+template <int D, bool Rotation>
 class AdamsBashforth2 final : public Integrator {
  public:
   explicit AdamsBashforth2(double dt) : dt_(dt) {}
@@ -22,6 +22,16 @@ class AdamsBashforth2 final : public Integrator {
         p.omega_prev[i] = p.omega[i];
         p.alpha_prev[i] = p.torque[i] * p.inv_inertia[i];
       }
+      if constexpr (D == 3) {
+        p.vz_prev[i] = p.vz[i];
+        p.az_prev[i] = p.fz[i] * p.inv_mass[i];
+        if constexpr (Rotation) {
+          p.omega_x_prev[i] = p.omega_x[i];
+          p.omega_y_prev[i] = p.omega_y[i];
+          p.alpha_x_prev[i] = p.torque_x[i] * p.inv_inertia[i];
+          p.alpha_y_prev[i] = p.torque_y[i] * p.inv_inertia[i];
+        }
+      }
     }
   }
   void beforeForces(Particles&) const override {}
@@ -32,9 +42,19 @@ class AdamsBashforth2 final : public Integrator {
                    p.fx.data(), p.inv_mass.data());
     stepCoordinate(from, to, c1, c0, p.y.data(), p.vy.data(), p.vy_prev.data(), p.ay_prev.data(),
                    p.fy.data(), p.inv_mass.data());
+    if constexpr (D == 3)
+      stepCoordinate(from, to, c1, c0, p.z.data(), p.vz.data(), p.vz_prev.data(),
+                     p.az_prev.data(), p.fz.data(), p.inv_mass.data());
     if constexpr (Rotation)
       stepCoordinate(from, to, c1, c0, nullptr, p.omega.data(), p.omega_prev.data(),
                      p.alpha_prev.data(), p.torque.data(), p.inv_inertia.data());
+    // A sphere's I is isotropic, so each component of ω obeys I dω/dt = τ on its own.
+    if constexpr (D == 3 && Rotation) {
+      stepCoordinate(from, to, c1, c0, nullptr, p.omega_x.data(), p.omega_x_prev.data(),
+                     p.alpha_x_prev.data(), p.torque_x.data(), p.inv_inertia.data());
+      stepCoordinate(from, to, c1, c0, nullptr, p.omega_y.data(), p.omega_y_prev.data(),
+                     p.alpha_y_prev.data(), p.torque_y.data(), p.inv_inertia.data());
+    }
   }
 
  private:
@@ -64,7 +84,7 @@ class AdamsBashforth2 final : public Integrator {
 // y = (x, v). Unlike AB2 its stability region contains a stretch of the imaginary axis
 // (dt omega < 0.72), so an undamped oscillation such as the 2D tangential spring does not grow.
 // Primed like AB2: its first steps use the current derivative for the missing history.
-template <bool Rotation>
+template <int D, bool Rotation>
 class AdamsBashforth3 final : public Integrator {
  public:
   explicit AdamsBashforth3(double dt) : dt_(dt) {}
@@ -79,6 +99,16 @@ class AdamsBashforth3 final : public Integrator {
         p.omega_prev[i] = p.omega_prev2[i] = p.omega[i];
         p.alpha_prev[i] = p.alpha_prev2[i] = p.torque[i] * p.inv_inertia[i];
       }
+      if constexpr (D == 3) {
+        p.vz_prev[i] = p.vz_prev2[i] = p.vz[i];
+        p.az_prev[i] = p.az_prev2[i] = p.fz[i] * p.inv_mass[i];
+        if constexpr (Rotation) {
+          p.omega_x_prev[i] = p.omega_x_prev2[i] = p.omega_x[i];
+          p.omega_y_prev[i] = p.omega_y_prev2[i] = p.omega_y[i];
+          p.alpha_x_prev[i] = p.alpha_x_prev2[i] = p.torque_x[i] * p.inv_inertia[i];
+          p.alpha_y_prev[i] = p.alpha_y_prev2[i] = p.torque_y[i] * p.inv_inertia[i];
+        }
+      }
     }
   }
   void beforeForces(Particles&) const override {}
@@ -91,10 +121,22 @@ class AdamsBashforth3 final : public Integrator {
     stepCoordinate(from, to, c0, c1, c2, p.y.data(), p.vy.data(), p.vy_prev.data(),
                    p.vy_prev2.data(), p.ay_prev.data(), p.ay_prev2.data(), p.fy.data(),
                    p.inv_mass.data());
+    if constexpr (D == 3)
+      stepCoordinate(from, to, c0, c1, c2, p.z.data(), p.vz.data(), p.vz_prev.data(),
+                     p.vz_prev2.data(), p.az_prev.data(), p.az_prev2.data(), p.fz.data(),
+                     p.inv_mass.data());
     if constexpr (Rotation)
       stepCoordinate(from, to, c0, c1, c2, nullptr, p.omega.data(), p.omega_prev.data(),
                      p.omega_prev2.data(), p.alpha_prev.data(), p.alpha_prev2.data(),
                      p.torque.data(), p.inv_inertia.data());
+    if constexpr (D == 3 && Rotation) {
+      stepCoordinate(from, to, c0, c1, c2, nullptr, p.omega_x.data(), p.omega_x_prev.data(),
+                     p.omega_x_prev2.data(), p.alpha_x_prev.data(), p.alpha_x_prev2.data(),
+                     p.torque_x.data(), p.inv_inertia.data());
+      stepCoordinate(from, to, c0, c1, c2, nullptr, p.omega_y.data(), p.omega_y_prev.data(),
+                     p.omega_y_prev2.data(), p.alpha_y_prev.data(), p.alpha_y_prev2.data(),
+                     p.torque_y.data(), p.inv_inertia.data());
+    }
   }
 
  private:
@@ -119,7 +161,7 @@ class AdamsBashforth3 final : public Integrator {
 
 // Velocity Verlet (kick-drift-kick). Velocity-dependent forces see the half-step velocity,
 // as is usual in DEM codes.
-template <bool Rotation>
+template <int D, bool Rotation>
 class VelocityVerlet final : public Integrator {
  public:
   explicit VelocityVerlet(double dt) : dt_(dt) {}
@@ -129,6 +171,13 @@ class VelocityVerlet final : public Integrator {
       p.ax_prev[i] = p.fx[i] * p.inv_mass[i];
       p.ay_prev[i] = p.fy[i] * p.inv_mass[i];
       if constexpr (Rotation) p.alpha_prev[i] = p.torque[i] * p.inv_inertia[i];
+      if constexpr (D == 3) {
+        p.az_prev[i] = p.fz[i] * p.inv_mass[i];
+        if constexpr (Rotation) {
+          p.alpha_x_prev[i] = p.torque_x[i] * p.inv_inertia[i];
+          p.alpha_y_prev[i] = p.torque_y[i] * p.inv_inertia[i];
+        }
+      }
     }
   }
   void beforeForces(Particles& p) const override {
@@ -139,6 +188,14 @@ class VelocityVerlet final : public Integrator {
       p.x[i] += h * p.vx[i];
       p.y[i] += h * p.vy[i];
       if constexpr (Rotation) p.omega[i] += hh * p.alpha_prev[i];
+      if constexpr (D == 3) {
+        p.vz[i] += hh * p.az_prev[i];
+        p.z[i] += h * p.vz[i];
+        if constexpr (Rotation) {
+          p.omega_x[i] += hh * p.alpha_x_prev[i];
+          p.omega_y[i] += hh * p.alpha_y_prev[i];
+        }
+      }
     }
   }
   void afterForces(Particles& p) const override {
@@ -152,6 +209,16 @@ class VelocityVerlet final : public Integrator {
         p.alpha_prev[i] = p.torque[i] * p.inv_inertia[i];
         p.omega[i] += hh * p.alpha_prev[i];
       }
+      if constexpr (D == 3) {
+        p.az_prev[i] = p.fz[i] * p.inv_mass[i];
+        p.vz[i] += hh * p.az_prev[i];
+        if constexpr (Rotation) {
+          p.alpha_x_prev[i] = p.torque_x[i] * p.inv_inertia[i];
+          p.alpha_y_prev[i] = p.torque_y[i] * p.inv_inertia[i];
+          p.omega_x[i] += hh * p.alpha_x_prev[i];
+          p.omega_y[i] += hh * p.alpha_y_prev[i];
+        }
+      }
     }
   }
 
@@ -160,7 +227,7 @@ class VelocityVerlet final : public Integrator {
 };
 
 // Symplectic (semi-implicit) Euler: v += dt a, then x += dt v. First order, no history.
-template <bool Rotation>
+template <int D, bool Rotation>
 class SymplecticEuler final : public Integrator {
  public:
   explicit SymplecticEuler(double dt) : dt_(dt) {}
@@ -175,6 +242,14 @@ class SymplecticEuler final : public Integrator {
       p.x[i] += h * p.vx[i];
       p.y[i] += h * p.vy[i];
       if constexpr (Rotation) p.omega[i] += h * p.torque[i] * p.inv_inertia[i];
+      if constexpr (D == 3) {
+        p.vz[i] += h * p.fz[i] * p.inv_mass[i];
+        p.z[i] += h * p.vz[i];
+        if constexpr (Rotation) {
+          p.omega_x[i] += h * p.torque_x[i] * p.inv_inertia[i];
+          p.omega_y[i] += h * p.torque_y[i] * p.inv_inertia[i];
+        }
+      }
     }
   }
 
@@ -182,22 +257,29 @@ class SymplecticEuler final : public Integrator {
   double dt_;
 };
 
-template <template <bool> class I>
+template <template <int, bool> class I, int D>
 std::unique_ptr<Integrator> withRotation(double dt, bool rotation) {
-  if (rotation) return std::make_unique<I<true>>(dt);
-  return std::make_unique<I<false>>(dt);
+  if (rotation) return std::make_unique<I<D, true>>(dt);
+  return std::make_unique<I<D, false>>(dt);
+}
+
+template <int D>
+std::unique_ptr<Integrator> inDimension(IntegratorKind kind, double dt, bool rotation) {
+  switch (kind) {
+    case IntegratorKind::AdamsBashforth2: return withRotation<AdamsBashforth2, D>(dt, rotation);
+    case IntegratorKind::VelocityVerlet: return withRotation<VelocityVerlet, D>(dt, rotation);
+    case IntegratorKind::SymplecticEuler: return withRotation<SymplecticEuler, D>(dt, rotation);
+    case IntegratorKind::AdamsBashforth3: return withRotation<AdamsBashforth3, D>(dt, rotation);
+  }
+  return nullptr;
 }
 
 }  // namespace
 
-std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind, double dt, bool rotation) {
-  switch (kind) {
-    case IntegratorKind::AdamsBashforth2: return withRotation<AdamsBashforth2>(dt, rotation);
-    case IntegratorKind::VelocityVerlet: return withRotation<VelocityVerlet>(dt, rotation);
-    case IntegratorKind::SymplecticEuler: return withRotation<SymplecticEuler>(dt, rotation);
-    case IntegratorKind::AdamsBashforth3: return withRotation<AdamsBashforth3>(dt, rotation);
-  }
-  return nullptr;
+std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind, double dt, bool rotation,
+                                           int dimension) {
+  if (dimension == 3) return inDimension<3>(kind, dt, rotation);
+  return inDimension<2>(kind, dt, rotation);
 }
 
 }  // namespace sandpile

@@ -6,31 +6,58 @@
 
 namespace sandpile {
 
+namespace {
+// Squared distance of particles i and j in dimension D.
+template <int D>
+double squaredDistance(const Particles& p, std::size_t i, std::size_t j) {
+  const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+  if constexpr (D == 3) {
+    const double dz = p.z[j] - p.z[i];
+    return dx * dx + dy * dy + dz * dz;
+  }
+  return dx * dx + dy * dy;
+}
+}  // namespace
+
+template <int D>
 void CellList::build(const Particles& p, double cell_size) {
   const std::size_t n = p.size();
-  double xmin = std::numeric_limits<double>::max(), ymin = xmin;
-  double xmax = std::numeric_limits<double>::lowest(), ymax = xmax;
+  double xmin = std::numeric_limits<double>::max(), ymin = xmin, zmin = 0;
+  double xmax = std::numeric_limits<double>::lowest(), ymax = xmax, zmax = 0;
   for (std::size_t i = 0; i < n; ++i) {
     xmin = std::min(xmin, p.x[i]);
     xmax = std::max(xmax, p.x[i]);
     ymin = std::min(ymin, p.y[i]);
     ymax = std::max(ymax, p.y[i]);
   }
-  if (n == 0) xmin = xmax = ymin = ymax = 0;
+  if constexpr (D == 3) {
+    zmin = std::numeric_limits<double>::max();
+    zmax = std::numeric_limits<double>::lowest();
+    for (std::size_t i = 0; i < n; ++i) {
+      zmin = std::min(zmin, p.z[i]);
+      zmax = std::max(zmax, p.z[i]);
+    }
+  }
+  if (n == 0) xmin = xmax = ymin = ymax = zmin = zmax = 0;
   // Keep the grid O(N) even if a particle flies far away: grow the cells instead.
   double c = cell_size;
   const double maxCells = 4.0 * static_cast<double>(n) + 64.0;
-  while (((xmax - xmin) / c + 1) * ((ymax - ymin) / c + 1) > maxCells) c *= 2;
+  while (((xmax - xmin) / c + 1) * ((ymax - ymin) / c + 1) * (D == 3 ? (zmax - zmin) / c + 1 : 1) >
+         maxCells)
+    c *= 2;
   x0_ = xmin;
   y0_ = ymin;
+  z0_ = zmin;
   inv_ = 1.0 / c;
   nx_ = static_cast<int>((xmax - xmin) * inv_) + 1;
   ny_ = static_cast<int>((ymax - ymin) * inv_) + 1;
-  start_.assign(static_cast<std::size_t>(nx_) * ny_ + 1, 0);
+  nz_ = D == 3 ? static_cast<int>((zmax - zmin) * inv_) + 1 : 1;
+  start_.assign(static_cast<std::size_t>(nx_) * ny_ * nz_ + 1, 0);
   items_.resize(n);
   std::vector<std::uint32_t> cellOf(n);
   for (std::size_t i = 0; i < n; ++i) {
-    cellOf[i] = static_cast<std::uint32_t>(cellY(p.y[i]) * nx_ + cellX(p.x[i]));
+    const int layer = D == 3 ? cellZ(p.z[i]) : 0;
+    cellOf[i] = static_cast<std::uint32_t>((layer * ny_ + cellY(p.y[i])) * nx_ + cellX(p.x[i]));
     ++start_[cellOf[i] + 1];
   }
   for (std::size_t c2 = 1; c2 < start_.size(); ++c2) start_[c2] += start_[c2 - 1];
@@ -40,14 +67,20 @@ void CellList::build(const Particles& p, double cell_size) {
 
 bool NeighbourList::needsRebuild(const Particles& p) const {
   if (!valid_ || x_ref_.size() != p.size()) return true;
-  return maxSquaredDisplacement(p, x_ref_, y_ref_) > 0.25 * skin_ * skin_;
+  return maxSquaredDisplacement(p, x_ref_, y_ref_, z_ref_) > 0.25 * skin_ * skin_;
 }
 
 void NeighbourList::rebuild(const Particles& p) {
+  if (p.dimension == 3) return rebuildIn<3>(p);
+  rebuildIn<2>(p);
+}
+
+template <int D>
+void NeighbourList::rebuildIn(const Particles& p) {
   const std::size_t n = p.size();
   double rmax = 0;
   for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, p.radius[i]);
-  cells_.build(p, 2 * rmax + skin_);
+  cells_.build<D>(p, 2 * rmax + skin_);
 
   scratch_pairs_.clear();
   first_.assign(n + 1, 0);
@@ -56,11 +89,10 @@ void NeighbourList::rebuild(const Particles& p) {
     first_[i] = static_cast<std::uint32_t>(scratch_pairs_.size());
     near.clear();
     const bool iFixed = i < p.fixed;
-    cells_.forEachNear(p.x[i], p.y[i], [&](std::uint32_t j) {
+    cells_.forEachNear(p.x[i], p.y[i], D == 3 ? p.z[i] : 0.0, [&](std::uint32_t j) {
       if (j <= i || (iFixed && j < p.fixed)) return;
-      const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
       const double cut = p.radius[i] + p.radius[j] + skin_;
-      if (dx * dx + dy * dy < cut * cut) near.push_back(j);
+      if (squaredDistance<D>(p, i, j) < cut * cut) near.push_back(j);
     });
     std::sort(near.begin(), near.end());
     for (auto j : near) scratch_pairs_.push_back({static_cast<std::uint32_t>(i), j});
@@ -84,6 +116,7 @@ void NeighbourList::rebuild(const Particles& p) {
   history_.swap(scratch_history_);
   x_ref_ = p.x;
   y_ref_ = p.y;
+  if constexpr (D == 3) z_ref_ = p.z;
   valid_ = true;
   ++builds_;
 }
@@ -108,9 +141,9 @@ std::vector<Pair> NeighbourList::bruteForce(const Particles& p, double skin) {
   for (std::size_t i = 0; i < p.size(); ++i)
     for (std::size_t j = i + 1; j < p.size(); ++j) {
       if (i < p.fixed && j < p.fixed) continue;
-      const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
       const double cut = p.radius[i] + p.radius[j] + skin;
-      if (dx * dx + dy * dy < cut * cut)
+      const double d2 = p.dimension == 3 ? squaredDistance<3>(p, i, j) : squaredDistance<2>(p, i, j);
+      if (d2 < cut * cut)
         out.push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)});
     }
   return out;
@@ -125,6 +158,7 @@ void NeighbourList::serialize(ByteWriter& w) const {
   w.putVector(history_);
   w.putVector(x_ref_);
   w.putVector(y_ref_);
+  w.putVector(z_ref_);
   w.put(builds_);
 }
 
@@ -137,6 +171,7 @@ void NeighbourList::deserialize(ByteReader& r) {
   r.getVector(history_);
   r.getVector(x_ref_);
   r.getVector(y_ref_);
+  r.getVector(z_ref_);
   builds_ = r.get<std::uint64_t>();
 }
 

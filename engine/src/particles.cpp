@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 
 #include "sandpile/lanes.h"
 
@@ -27,6 +28,18 @@ std::size_t Particles::addDisk(double px, double py, double r, bool immovable) {
     a->push_back(0.0);
   id.push_back(next_id++);
   if (immovable) fixed = size();  // immovable particles are only added before mobile ones
+  return i;
+}
+
+std::size_t Particles::addSphere(double px, double py, double pz, double r, bool immovable) {
+  const double m = (2.0 * r) * (2.0 * r) * (2.0 * r);
+  const double inertia = 0.4 * m * r * r;
+  const std::size_t i = addDisk(px, py, r, immovable);
+  mass[i] = m;
+  inv_mass[i] = immovable ? 0.0 : 1.0 / m;
+  inv_inertia[i] = immovable ? 0.0 : 1.0 / inertia;
+  forEach3DArray([](std::vector<double>& a) { a.push_back(0.0); });
+  z[i] = pz;
   return i;
 }
 
@@ -59,11 +72,10 @@ Lanes2 load2(const double* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-}  // namespace
 
 // Two lanes by hand: the compiler does not vectorise a floating-point max on its own.
-double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_ref,
-                              const std::vector<double>& y_ref) {
+double maxSquaredDisplacement2(const Particles& p, const std::vector<double>& x_ref,
+                               const std::vector<double>& y_ref) {
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict xr = x_ref.data();
@@ -83,7 +95,43 @@ double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_r
   return m;
 }
 
+double maxSquaredDisplacement3(const Particles& p, const std::vector<double>& x_ref,
+                               const std::vector<double>& y_ref,
+                               const std::vector<double>& z_ref) {
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict xr = x_ref.data();
+  const double* __restrict yr = y_ref.data();
+  const double* __restrict zr = z_ref.data();
+  const std::size_t n = p.size();
+  std::size_t i = p.fixed;
+  Lanes2 worst{0.0, 0.0};
+  for (; i + 1 < n; i += 2) {
+    const Lanes2 dx = load2(x + i) - load2(xr + i), dy = load2(y + i) - load2(yr + i),
+                 dz = load2(z + i) - load2(zr + i);
+    worst = maxOf(worst, dx * dx + dy * dy + dz * dz);
+  }
+  double m = maxOf(worst[0], worst[1]);
+  for (; i < n; ++i) {
+    const double dx = x[i] - xr[i], dy = y[i] - yr[i], dz = z[i] - zr[i];
+    m = maxOf(m, dx * dx + dy * dy + dz * dz);
+  }
+  return m;
+}
+
+}  // namespace
+
+// One branch per call, outside the loops: each dimension has its own loop.
+double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_ref,
+                              const std::vector<double>& y_ref,
+                              const std::vector<double>& z_ref) {
+  if (p.dimension == 3) return maxSquaredDisplacement3(p, x_ref, y_ref, z_ref);
+  return maxSquaredDisplacement2(p, x_ref, y_ref);
+}
+
 void Particles::serialize(ByteWriter& w) const {
+  w.put<std::int32_t>(dimension);
   w.put<std::uint64_t>(fixed);
   w.put<std::uint64_t>(next_id);
   const_cast<Particles*>(this)->forEachArray([&](std::vector<double>& a) { w.putVector(a); });
@@ -91,6 +139,8 @@ void Particles::serialize(ByteWriter& w) const {
 }
 
 void Particles::deserialize(ByteReader& r) {
+  dimension = r.get<std::int32_t>();
+  if (dimension != 2 && dimension != 3) throw std::runtime_error("particles: bad dimension");
   fixed = r.get<std::uint64_t>();
   next_id = r.get<std::uint64_t>();
   forEachArray([&](std::vector<double>& a) { r.getVector(a); });

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "sandpile/fingerprint.h"
 
@@ -12,7 +13,7 @@ namespace sandpile {
 namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4b435053;  // "SPCK"
-constexpr std::uint32_t kCheckpointVersion = 2;  // 2: AB3's second history
+constexpr std::uint32_t kCheckpointVersion = 3;  // 2: AB3's second history; 3: the dimension
 constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
 
 std::uint64_t stepsFor(double time, double dt) {
@@ -46,9 +47,15 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
     : config_(config), state_(std::move(initial)) {
   const RunConfig& run = config_.run;
   const SceneConfig& scene = config_.scene;
+  if (state_.particles.size() == 0) state_.particles.dimension = scene.dimension;
+  if (state_.particles.dimension != scene.dimension)
+    throw std::invalid_argument("initial state has dimension " +
+                                std::to_string(state_.particles.dimension) + ", the scene " +
+                                std::to_string(scene.dimension));
   forces_ = makeContactForces(scene, run.dt);
   const bool rotation = scene.effects.rotation && scene.effects.friction != FrictionLaw::None;
-  integrator_ = makeIntegrator(run.integrator, run.dt, rotation);
+  integrator_ = makeIntegrator(run.integrator, run.dt, rotation, scene.dimension);
+  body_width_ = scene.dimension == 3 ? 3 : 1;
   if (prime) {
     // A fresh neighbour list sized for this model's history; histories carried over when
     // the initial state brings a list of the same width.
@@ -56,8 +63,9 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
       state_.neighbours = NeighbourList(run.skin, forces_->historyWidth());
     else if (state_.neighbours.skin() != run.skin)
       state_.neighbours.setSkin(run.skin);
-    state_.wall_history.assign(scene.walls.size(),
-                               std::vector<double>(state_.particles.size(), 0.0));
+    const std::size_t bodies = scene.dimension == 3 ? (scene.table ? 1 : 0) : scene.walls.size();
+    state_.wall_history.assign(bodies,
+                               std::vector<double>(state_.particles.size() * body_width_, 0.0));
   }
   transient_steps_ = stepsFor(run.transient, run.dt);
   total_steps_ = transient_steps_ + stepsFor(run.duration, run.dt);
@@ -84,8 +92,19 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
 
 void Simulation::setUpSeries() {
   const Observables& o = config_.observables;
-  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy)) return;
+  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta)) return;
   series_.addColumn("t", "sqrt(d/g)");
+  if (config_.scene.dimension == 3) {
+    if (o.x_top) {
+      series_.addColumn("rho_top", "d");
+      series_.addColumn("phi_top", "rad");
+      series_.addColumn("z_top", "d");
+    }
+    if (o.theta) series_.addColumn("theta", "rad");
+    if (o.count) series_.addColumn("count", "1");
+    if (o.kinetic_energy) series_.addColumn("kinetic_energy", "m g d");
+    return;
+  }
   if (o.x_top) {
     series_.addColumn("x_top", "d");
     series_.addColumn("y_top", "d");
@@ -159,13 +178,20 @@ void Simulation::checkHealth() {
                   static_cast<unsigned long long>(id), quantity, value, limit);
     failure_ = buf;
   };
+  const bool sphere = p.dimension == 3;
   double kinetic = 0;
   for (std::size_t i = p.fixed; i < p.size(); ++i) {
     const double values[] = {p.x[i], p.y[i], p.vx[i], p.vy[i], p.omega[i]};
     const char* names[] = {"x", "y", "vx", "vy", "omega"};
     for (int q = 0; q < 5; ++q)
       if (!std::isfinite(values[q])) return fail(p.id[i], names[q], values[q], "not finite");
-    kinetic += p.kineticEnergy(i);
+    if (sphere) {
+      const double more[] = {p.z[i], p.vz[i], p.omega_x[i], p.omega_y[i]};
+      const char* moreNames[] = {"z", "vz", "omega_x", "omega_y"};
+      for (int q = 0; q < 4; ++q)
+        if (!std::isfinite(more[q])) return fail(p.id[i], moreNames[q], more[q], "not finite");
+    }
+    kinetic += sphere ? p.kineticEnergy<3>(i) : p.kineticEnergy(i);
   }
   const double perParticle = p.mobileCount() ? kinetic / p.mobileCount() : 0.0;
   if (perParticle > run.max_kinetic_energy) {
@@ -176,7 +202,8 @@ void Simulation::checkHealth() {
     return;
   }
   for (const Pair& q : state_.neighbours.pairs()) {
-    const double d = std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i]);
+    const double d = sphere ? std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i], p.z[q.j] - p.z[q.i])
+                            : std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i]);
     const double overlap = p.radius[q.i] + p.radius[q.j] - d;
     const double smaller = 2 * std::min(p.radius[q.i], p.radius[q.j]);
     if (overlap > run.max_overlap * smaller) {
@@ -194,10 +221,17 @@ void Simulation::checkHealth() {
 std::vector<std::uint8_t> Simulation::contactFlags() const {
   const Particles& p = state_.particles;
   std::vector<std::uint8_t> flag(p.size(), 0);
+  const bool sphere = p.dimension == 3;
   for (const Pair& q : state_.neighbours.pairs()) {
     const double dx = p.x[q.j] - p.x[q.i], dy = p.y[q.j] - p.y[q.i];
+    const double dz = sphere ? p.z[q.j] - p.z[q.i] : 0.0;
     const double reach = p.radius[q.i] + p.radius[q.j];
-    if (dx * dx + dy * dy < reach * reach) flag[q.i] = flag[q.j] = 1;
+    if (dx * dx + dy * dy + dz * dz < reach * reach) flag[q.i] = flag[q.j] = 1;
+  }
+  if (sphere && config_.scene.table) {  // the plate
+    const double plate = 0.5 * config_.scene.table_width;
+    for (std::size_t i = p.fixed; i < p.size(); ++i)
+      if (p.z[i] < p.radius[i] && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) flag[i] = 1;
   }
   for (const Wall& w : config_.scene.walls)
     for (std::size_t i = p.fixed; i < p.size(); ++i)
@@ -225,6 +259,27 @@ void Simulation::feed() {
   const SceneConfig& s = config_.scene;
   const double half = 0.5 * s.table_width;
   const double r = feed_rng_.uniform(s.radius_min, s.radius_max);
+  if (s.dimension == 3) {
+    // 3D (paper §6): above the origin, the sphere's lowest point H' above the plate, lifted
+    // above any sphere it would overlap (the previous drop still in flight).
+    const Particles& p = state_.particles;
+    double z = s.feed.height + r;
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double rho2 = p.x[i] * p.x[i] + p.y[i] * p.y[i], dz = z - p.z[i];
+        const double reach = p.radius[i] + r;
+        if (rho2 + dz * dz < reach * reach) {
+          z = p.z[i] + std::sqrt(reach * reach - rho2) + 1e-9;
+          moved = true;
+        }
+      }
+    }
+    spawn(0.0, 0.0, z, r);
+    ++fed_;
+    next_feed_ = stepsFor(static_cast<double>(fed_ + 1) * s.feed.interval, config_.run.dt);
+    return;
+  }
   double xf = 0.0;
   switch (s.feed.position) {
     case FeedPosition::Centre: break;
@@ -249,18 +304,21 @@ void Simulation::feed() {
       }
     }
   }
-  spawnDisk(xf, y, r);
+  spawn(xf, y, 0.0, r);
   ++fed_;
   next_feed_ = stepsFor(static_cast<double>(fed_ + 1) * s.feed.interval, config_.run.dt);
 }
 
-std::size_t Simulation::spawnDisk(double x, double y, double r) {
+std::size_t Simulation::spawn(double x, double y, double z, double r) {
   Particles& p = state_.particles;
-  const std::size_t i = p.addDisk(x, y, r, false);
-  for (auto& h : state_.wall_history) h.push_back(0.0);
+  const bool sphere = p.dimension == 3;
+  const std::size_t i = sphere ? p.addSphere(x, y, z, r, false) : p.addDisk(x, y, r, false);
+  for (auto& h : state_.wall_history) h.resize(h.size() + body_width_, 0.0);
   // It overlaps nothing, so its first-step force is its weight alone.
+  const double weight = config_.scene.effects.gravity ? -p.mass[i] : 0.0;
   p.fx[i] = 0.0;
-  p.fy[i] = config_.scene.effects.gravity ? -p.mass[i] : 0.0;
+  p.fy[i] = sphere ? 0.0 : weight;
+  if (sphere) p.fz[i] = weight;
   p.torque[i] = 0.0;
   integrator_->prime(p, i, i + 1);
   state_.neighbours.invalidate();
@@ -270,17 +328,20 @@ std::size_t Simulation::spawnDisk(double x, double y, double r) {
 void Simulation::removeFallen() {
   Particles& p = state_.particles;
   const double floorY = -config_.scene.removal_depth;
+  const std::vector<double>& height = p.dimension == 3 ? p.z : p.y;  // 3D: off the plate
   std::size_t gone = 0;
-  for (std::size_t i = p.fixed; i < p.size(); ++i) gone += p.y[i] < floorY;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) gone += height[i] < floorY;
   if (gone == 0) return;
   std::vector<std::uint8_t> keep(p.size(), 1);
-  for (std::size_t i = p.fixed; i < p.size(); ++i) keep[i] = p.y[i] >= floorY;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) keep[i] = height[i] >= floorY;
   const auto map = p.compact(keep);
   state_.neighbours.remap(map);
+  const std::size_t w = body_width_;
   for (auto& h : state_.wall_history) {
     std::size_t o = 0;
-    for (std::size_t i = 0; i < h.size(); ++i)
-      if (keep[i]) h[o++] = h[i];
+    for (std::size_t i = 0; i < keep.size(); ++i)
+      if (keep[i])
+        for (std::size_t c = 0; c < w; ++c) h[o++] = h[i * w + c];
     h.resize(o);
   }
   removed_ += gone;
@@ -288,6 +349,7 @@ void Simulation::removeFallen() {
 
 // Observables (paper §3-§5), each only when requested.
 void Simulation::observe() {
+  if (config_.scene.dimension == 3) return observe3D();
   const Particles& p = state_.particles;
   const Observables& o = config_.observables;
   auto& cols = series_.columns();
@@ -330,6 +392,46 @@ void Simulation::observe() {
   if (o.kinetic_energy) {
     double k = 0;
     for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
+    cols[c++].values.push_back(k);
+  }
+}
+
+// 3D observables (paper §6): the top in cylindrical coordinates, its azimuth φ ∈ [-π, π];
+// θ, the azimuth of the mean horizontal momentum of the mobile particles above the plate.
+void Simulation::observe3D() {
+  const Particles& p = state_.particles;
+  const Observables& o = config_.observables;
+  auto& cols = series_.columns();
+  std::size_t c = 0;
+  cols[c++].values.push_back(time());
+  if (o.x_top) {
+    const std::vector<std::uint8_t> inPile = contactFlags();
+    double best = std::numeric_limits<double>::lowest();
+    std::size_t top = p.size();
+    for (std::size_t i = p.fixed; i < p.size(); ++i)
+      if (inPile[i] && p.z[i] > best) {
+        best = p.z[i];
+        top = i;
+      }
+    const bool found = top < p.size();
+    cols[c++].values.push_back(found ? std::hypot(p.x[top], p.y[top]) : std::nan(""));
+    cols[c++].values.push_back(found ? std::atan2(p.y[top], p.x[top]) : std::nan(""));
+    cols[c++].values.push_back(found ? best : std::nan(""));
+  }
+  if (o.theta) {
+    const double plate = 0.5 * config_.scene.table_width;
+    double px = 0, py = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i)
+      if (p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) {
+        px += p.mass[i] * p.vx[i];
+        py += p.mass[i] * p.vy[i];
+      }
+    cols[c++].values.push_back(std::atan2(py, px));
+  }
+  if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount()));
+  if (o.kinetic_energy) {
+    double k = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy<3>(i);
     cols[c++].values.push_back(k);
   }
 }
@@ -394,6 +496,8 @@ std::uint64_t Simulation::stateHash() const {
     h = fnv1a(reinterpret_cast<const std::uint8_t*>(v.data()), v.size() * sizeof(v[0]), h);
   };
   for (const auto* a : {&p.x, &p.y, &p.vx, &p.vy, &p.omega, &p.radius}) mix(*a);
+  if (p.dimension == 3)
+    for (const auto* a : {&p.z, &p.vz, &p.omega_x, &p.omega_y}) mix(*a);
   for (const auto& c : series_.columns()) mix(c.values);
   return h;
 }

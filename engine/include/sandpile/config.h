@@ -50,6 +50,7 @@ struct Effects {
 struct FeedConfig {
   double interval = 5.0;        // T, time between two drops [sqrt(d/g)]
   double height = 20.0;         // H, drop height above the pile's surface at x_f [d]
+                                // (3D: H', the drop height above the plate, at the origin)
   FeedPosition position = FeedPosition::Centre;
   double exclusion = 10.0;      // w_e for FeedPosition::Excluded [d]
 };
@@ -70,9 +71,15 @@ struct Wall {
   double nx = 0.0, ny = 1.0;    // unit normal into the domain [1]
 };
 
+// The dimension (docs/model.md "Dimension"): 2, the paper's disks on a row of fixed disks
+// (§2-§5); 3, spheres on a flat circular plate of diameter w in the xy plane with fixed
+// spheres of diameter 0.8 on its rim (§6). Gravity is along -y in 2D and -z in 3D. The
+// defaults below are the 2D paper's; paperDefaults(3) gives the 3D paper's.
 struct SceneConfig {
-  double table_width = 20.0;    // w, length of the table [d]
-  bool table = true;            // the row of fixed disks of diameter 1 spanning w
+  int dimension = 2;            // 2 or 3, resolved once when a simulation is built
+  double table_width = 20.0;    // w, length of the table (3D: diameter of the plate) [d]
+  bool table = true;            // the row of fixed disks of diameter 1 spanning w (3D: the
+                                // plate and its rim spheres)
   double radius_min = 0.4;      // smallest radius [d] (diameters uniform in [0.8, 1.0] d)
   double radius_max = 0.5;      // largest radius [d]
   ContactParams contact;
@@ -91,6 +98,10 @@ struct Observables {
   bool n_lr = true;             // N_l, N_r: pile particles in -w/2<x<-1.5, 1.5<x<w/2 [1]
   bool count = true;            // number of mobile particles [1]
   bool kinetic_energy = true;   // total kinetic energy of mobile particles [m g d]
+  // 3D only (k_lr and n_lr are 2D only): x_top gives the top's cylindrical coordinates
+  // rho_top, phi_top in [-pi, pi], z_top; theta is the azimuth of the mean horizontal
+  // momentum of the particles above the plate (the avalanche direction, paper §6) [rad].
+  bool theta = false;
 };
 
 struct RunConfig {
@@ -126,6 +137,11 @@ struct FieldError {
   std::string value;
   std::string allowed;
 };
+
+// The paper's parameter set for a dimension: JobConfig{} for 2; for 3 the paper's §6 values
+// (k_n 1e4, eta_n 1.4e2, k_t 2.5e3, eta_t 72, mu 0.2, w = 30, H' = 30, pile slope 1.2, the 3D
+// observables). A job spec's absent fields take these (server/jobspec.cpp).
+JobConfig paperDefaults(int dimension);
 
 // Checks every range; returns all problems, empty when the configuration is valid.
 std::vector<FieldError> validate(const JobConfig& config);

@@ -5,6 +5,8 @@
 // X = r_i + r_j - |x_i - x_j|; the tangent is t = z × n = (-n_y, n_x). The force on i is
 // F_n n + F_t t and on j its opposite; the torque on i is r_i F_t and on j r_j F_t
 // (r_i n × F_t t = r_i F_t z).
+// 3D (paper §6): the same n and X; the tangential force F_t is a vector in the tangent plane
+// and the torque on i is r_i n × F_t, on j r_j n × F_t.
 #pragma once
 
 #include "sandpile/lanes.h"
@@ -23,19 +25,37 @@ struct ContactGeometryOf {
 };
 using ContactGeometry = ContactGeometryOf<double>;
 
+// A vector of three components (one contact, or one per lane).
+template <class T>
+struct Vec3Of {
+  T x, y, z;
+};
+
+// The 3D contact: the normal part as in 2D, and the slip velocity as a vector.
+template <class T>
+struct ContactGeometry3Of {
+  T nx, ny, nz;  // unit normal from i to j
+  T overlap;     // X > 0
+  T vn;          // n·(v_i - v_j): > 0 when approaching
+  // Tangential slip velocity of i's contact point relative to j's:
+  // v_t = (v_i - v_j) - vn n + (r_i ω_i + r_j ω_j) × n (only filled when the law needs it)
+  Vec3Of<T> vt;
+};
+
 // Paper eq. (dem3)-(dem4) without the dashpot: F_n = -k_n X (never attractive for X > 0).
+// The normal laws read only overlap and vn, so they serve both dimensions' geometries.
 struct LinearSpring {
   double k_n;
-  template <class T>
-  T force(const ContactGeometryOf<T>& g) const { return -k_n * g.overlap; }
+  template <class G>
+  auto force(const G& g) const { return -k_n * g.overlap; }
 };
 
 // Paper eq. (dem3)-(dem4): F~ = -k_n X - η_n n·(v_i - v_j), F_n = F~ Θ(-F~): never attractive.
 struct LinearSpringDashpot {
   double k_n, eta_n;
-  template <class T>
-  T force(const ContactGeometryOf<T>& g) const {
-    return minOf(-k_n * g.overlap - eta_n * g.vn, T{});
+  template <class G>
+  auto force(const G& g) const {
+    return minOf(-k_n * g.overlap - eta_n * g.vn, decltype(g.overlap){});
   }
 };
 
@@ -96,6 +116,40 @@ struct ClippedCoulombSpringDashpot {
     const T ft = maxOf(minOf(k_t * u_t - eta_t * g.vt, cap), -cap);
     u_t = (ft + eta_t * g.vt) / k_t;
     return ft;
+  }
+};
+
+// The paper's 3D tangential law (§6, physics notes §2; docs/model.md "3D tangential law"), as
+// LAMMPS' gran/hooke/history: the history Ψ integrates the slip and is projected into the
+// current tangent plane every step,
+//   Ψ' = Ψ - v_t dt,   Ψ'' = Ψ' - (Ψ'·n) n,
+// the trial force F* = k_t Ψ'' - η_t v_t is capped at μ|F_n| along its own direction,
+//   F_t = F* min(1, μ|F_n| / |F*|),
+// and Ψ = (F_t + η_t v_t)/k_t, so that on slip the spring holds what the cap allows (it is
+// rescaled, not reset). Ψ is reset to 0 when the contact opens (done by the contact loop).
+struct ProjectedSpringDashpot {
+  static constexpr bool active = true;
+  static constexpr int history_width = 3;
+  double k_t, eta_t, mu, dt;
+  template <class T>
+  Vec3Of<T> force(const ContactGeometry3Of<T>& g, T normal_force, Vec3Of<T>& psi) const {
+    T px = psi.x - g.vt.x * dt, py = psi.y - g.vt.y * dt, pz = psi.z - g.vt.z * dt;
+    const T along = px * g.nx + py * g.ny + pz * g.nz;
+    px = px - along * g.nx;
+    py = py - along * g.ny;
+    pz = pz - along * g.nz;
+    T fx = k_t * px - eta_t * g.vt.x, fy = k_t * py - eta_t * g.vt.y,
+      fz = k_t * pz - eta_t * g.vt.z;
+    const T magnitude = sqrtOf(fx * fx + fy * fy + fz * fz);
+    const T cap = mu * absOf(normal_force);
+    const T scale = minOf(T{} + 1.0, cap / maxOf(magnitude, T{} + 1e-300));
+    fx = fx * scale;
+    fy = fy * scale;
+    fz = fz * scale;
+    const double inv_k_t = 1.0 / k_t;
+    psi = {(fx + eta_t * g.vt.x) * inv_k_t, (fy + eta_t * g.vt.y) * inv_k_t,
+           (fz + eta_t * g.vt.z) * inv_k_t};
+    return {fx, fy, fz};
   }
 };
 

@@ -22,6 +22,9 @@ class Integrator {
   virtual IntegratorKind kind() const = 0;
 };
 
-std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind, double dt, bool rotation);
+// dimension 2 or 3: the same schemes, instantiated for the dimension's coordinates (z and the
+// x, y components of ω added in 3D), chosen once per scene.
+std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind, double dt, bool rotation,
+                                           int dimension = 2);
 
 }  // namespace sandpile

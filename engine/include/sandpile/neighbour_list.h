@@ -20,26 +20,30 @@ struct Pair {
   friend bool operator==(const Pair&, const Pair&) = default;
 };
 
+// Square (2D) or cubic (3D) cells; in 2D the grid has one layer (nz = 1, z = 0).
 class CellList {
  public:
-  // Bins all particles into square cells of side >= cell_size covering their bounding box.
+  // Bins all particles into cells of side >= cell_size covering their bounding box.
+  template <int D>
   void build(const Particles& p, double cell_size);
-  // Calls f(j) for every particle j in the 3x3 block of cells around (x, y).
+  // Calls f(j) for every particle j in the 3x3 (x 3 in 3D) block of cells around (x, y, z).
   template <class F>
-  void forEachNear(double x, double y, F&& f) const {
-    const int cx = cellX(x), cy = cellY(y);
-    for (int yy = std::max(cy - 1, 0); yy <= std::min(cy + 1, ny_ - 1); ++yy)
-      for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, nx_ - 1); ++xx) {
-        const int c = yy * nx_ + xx;
-        for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
-      }
+  void forEachNear(double x, double y, double z, F&& f) const {
+    const int cx = cellX(x), cy = cellY(y), cz = cellZ(z);
+    for (int zz = std::max(cz - 1, 0); zz <= std::min(cz + 1, nz_ - 1); ++zz)
+      for (int yy = std::max(cy - 1, 0); yy <= std::min(cy + 1, ny_ - 1); ++yy)
+        for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, nx_ - 1); ++xx) {
+          const int c = (zz * ny_ + yy) * nx_ + xx;
+          for (std::uint32_t k = start_[c]; k < start_[c + 1]; ++k) f(items_[k]);
+        }
   }
 
  private:
   int cellX(double x) const { return std::clamp(static_cast<int>((x - x0_) * inv_), 0, nx_ - 1); }
   int cellY(double y) const { return std::clamp(static_cast<int>((y - y0_) * inv_), 0, ny_ - 1); }
-  double x0_ = 0, y0_ = 0, inv_ = 1;
-  int nx_ = 1, ny_ = 1;
+  int cellZ(double z) const { return std::clamp(static_cast<int>((z - z0_) * inv_), 0, nz_ - 1); }
+  double x0_ = 0, y0_ = 0, z0_ = 0, inv_ = 1;
+  int nx_ = 1, ny_ = 1, nz_ = 1;
   std::vector<std::uint32_t> start_, items_;
 };
 
@@ -76,13 +80,15 @@ class NeighbourList {
   void deserialize(ByteReader& r);
 
  private:
+  template <int D>
+  void rebuildIn(const Particles& p);
   double skin_ = 0.2;
   int width_ = 0;
   bool valid_ = false;
   std::vector<Pair> pairs_;
   std::vector<std::uint32_t> first_;
   std::vector<double> history_;      // width_ values per pair
-  std::vector<double> x_ref_, y_ref_;  // positions at the last build
+  std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last build (z: 3D only)
   std::uint64_t builds_ = 0;
   CellList cells_;
   std::vector<Pair> scratch_pairs_;

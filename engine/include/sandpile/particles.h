@@ -1,6 +1,11 @@
 // Particle data as flat arrays (structure of arrays). Indices [0, fixed) are immovable
 // particles (the table); [fixed, size()) are mobile. Integrator history lives here too, so
 // that adding and removing particles keeps every per-particle array in step.
+//
+// One container for both dimensions (docs/model.md "Dimension"): 2D disks move in the xy
+// plane (gravity along -y) and spin about z (omega, torque); 3D spheres add z, vz, fz and the
+// x and y components of the angular velocity and torque (gravity along -z). The 3D-only
+// arrays are empty in 2D, so a 2D scene neither stores nor touches them.
 #pragma once
 
 #include <cstddef>
@@ -12,14 +17,21 @@
 namespace sandpile {
 
 struct Particles {
+  int dimension = 2;       // 2: disks, 3: spheres (set before the first particle is added)
   std::size_t fixed = 0;  // number of immovable particles at the front
   std::vector<double> x, y, vx, vy, omega;         // state [d], [sqrt(g d)], [sqrt(g/d)]
+  // omega and torque are the z components; 3D only: the other components and z.
+  std::vector<double> z, vz, omega_x, omega_y, fz, torque_x, torque_y;
   std::vector<double> radius, mass, inv_mass, inv_inertia;
   std::vector<double> fx, fy, torque;              // accumulated this step
   // Integrator history: previous velocities and accelerations (AB2) or accelerations (VV).
   std::vector<double> vx_prev, vy_prev, omega_prev, ax_prev, ay_prev, alpha_prev;
   // The step before that (AB3).
   std::vector<double> vx_prev2, vy_prev2, omega_prev2, ax_prev2, ay_prev2, alpha_prev2;
+  // The same histories of the 3D-only components.
+  std::vector<double> vz_prev, omega_x_prev, omega_y_prev, az_prev, alpha_x_prev, alpha_y_prev;
+  std::vector<double> vz_prev2, omega_x_prev2, omega_y_prev2, az_prev2, alpha_x_prev2,
+      alpha_y_prev2;
   std::vector<std::uint64_t> id;                   // stable identity, creation order
   std::uint64_t next_id = 0;
 
@@ -29,13 +41,21 @@ struct Particles {
   // 2D disk: m = (2r)^2, I = m r^2 / 2 (paper Table 1). An immovable particle has
   // inv_mass = inv_inertia = 0.
   std::size_t addDisk(double x, double y, double r, bool immovable);
+  // 3D sphere: m = (2r)^3, I = 2 m r^2 / 5 (paper §6); requires dimension == 3.
+  std::size_t addSphere(double x, double y, double z, double r, bool immovable);
   // Keeps particles with keep[i] != 0, preserving order; returns old index -> new index
   // (UINT32_MAX for removed ones).
   std::vector<std::uint32_t> compact(const std::vector<std::uint8_t>& keep);
 
+  // Translational plus rotational kinetic energy of particle i in dimension D.
+  template <int D = 2>
   double kineticEnergy(std::size_t i) const {
     const double m = mass[i];
     const double inertia = inv_inertia[i] > 0 ? 1.0 / inv_inertia[i] : 0.0;
+    if constexpr (D == 3)
+      return 0.5 * m * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) +
+             0.5 * inertia *
+                 (omega_x[i] * omega_x[i] + omega_y[i] * omega_y[i] + omega[i] * omega[i]);
     return 0.5 * m * (vx[i] * vx[i] + vy[i] * vy[i]) + 0.5 * inertia * omega[i] * omega[i];
   }
 
@@ -48,12 +68,24 @@ struct Particles {
                     &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev, &alpha_prev,
                     &vx_prev2, &vy_prev2, &omega_prev2, &ax_prev2, &ay_prev2, &alpha_prev2})
       f(*a);
+    if (dimension == 3) forEach3DArray(f);
+  }
+  // The 3D-only arrays (empty in 2D).
+  template <class F>
+  void forEach3DArray(F&& f) {
+    for (auto* a : {&z, &vz, &omega_x, &omega_y, &fz, &torque_x, &torque_y, &vz_prev,
+                    &omega_x_prev, &omega_y_prev, &az_prev, &alpha_x_prev, &alpha_y_prev,
+                    &vz_prev2, &omega_x_prev2, &omega_y_prev2, &az_prev2, &alpha_x_prev2,
+                    &alpha_y_prev2})
+      f(*a);
   }
 };
 
 // Largest squared displacement of the mobile particles from reference positions of the same
-// particles (for the neighbour-list skin criterion); 0 when there are none.
+// particles (for the neighbour-list skin criterion); 0 when there are none. z_ref is used
+// (and must be filled) only in 3D.
 double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_ref,
-                              const std::vector<double>& y_ref);
+                              const std::vector<double>& y_ref,
+                              const std::vector<double>& z_ref);
 
 }  // namespace sandpile

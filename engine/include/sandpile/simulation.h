@@ -1,5 +1,7 @@
-// The 2D sandpile simulation: a scene resolved once into its contact model, integrator and
-// the list of effects it needs, advanced by step(). See docs/model.md for the equations.
+// The sandpile simulation, 2D or 3D: a scene resolved once into its contact model, integrator
+// and the list of effects it needs, advanced by step(). The hot stages (contacts, integration,
+// neighbour search) are instantiated for the scene's dimension; feeding, removal and the
+// observables pick their dimension's variant once per call. See docs/model.md.
 #pragma once
 
 #include <chrono>
@@ -22,7 +24,7 @@ namespace sandpile {
 struct SimulationState {
   Particles particles;
   NeighbourList neighbours;
-  WallHistory wall_history;
+  WallHistory wall_history;  // 2D: one per scene wall, 1 per particle; 3D: the plate, 3 per particle
 };
 
 // Wall-clock seconds spent in each stage of step().
@@ -74,7 +76,7 @@ class Simulation {
 
   // Contact flags (1 where a particle overlaps another particle or a wall), from the list.
   std::vector<std::uint8_t> contactFlags() const;
-  // Height at which a falling disk of radius r at x first touches the pile or the table.
+  // Height at which a falling disk of radius r at x first touches the pile or the table (2D).
   double landingHeight(double x, double r) const;
 
  private:
@@ -84,13 +86,16 @@ class Simulation {
   void feed();
   void removeFallen();
   void observe();
+  void observe3D();
   void checkHealth();
-  std::size_t spawnDisk(double x, double y, double r);
+  // A new particle at rest (z only in 3D), overlapping nothing.
+  std::size_t spawn(double x, double y, double z, double r);
 
   JobConfig config_;
   SimulationState state_;
   std::unique_ptr<ContactForces> forces_;
   std::unique_ptr<Integrator> integrator_;
+  std::size_t body_width_ = 1;  // values of wall_history per particle (3 in 3D)
   Series series_;
   StageTimes times_;
   bool timing_ = true;

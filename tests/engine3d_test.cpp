@@ -1,0 +1,279 @@
+// The 3D engine (paper §6, physics notes §2 and §4): spheres on a plate, against closed forms
+// and conservation laws on small scenes. Scenes are job-spec JSON, i.e. valid API payloads.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "jobspec.h"
+#include "sandpile/calibration.h"
+#include "sandpile/config.h"
+#include "sandpile/initial_pile.h"
+#include "sandpile/simulation.h"
+
+using namespace sandpile;
+
+namespace {
+
+JobConfig spec(const std::string& json) {
+  SpecResult r = parseJobSpec(json);
+  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0].path + ": " + r.errors[0].value +
+                                                      "; allowed " + r.errors[0].allowed);
+  return r.config;
+}
+
+// A bare 3D scene: the plate (diameter 20) without rim spheres or pile, no feeding, removal
+// or observables; `more` adds scene fields.
+JobConfig bare3D(const std::string& more = "", const std::string& run = R"("duration": 4)",
+                 const std::string& effects = "") {
+  return spec(R"({"scene": {"dimension": 3, "table_width": 20, "initial_pile": false,
+      "effects": {"feeding": false, "removal": false)" + effects + "}" + more + R"(},
+    "run": {)" + run + R"(},
+    "observables": {"x_top": false, "theta": false, "count": false, "kinetic_energy": false}})");
+}
+
+SimulationState empty3D() {
+  SimulationState s;
+  s.particles.dimension = 3;
+  return s;
+}
+
+double kinetic(const Particles& p) {
+  double e = 0;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) e += p.kineticEnergy<3>(i);
+  return e;
+}
+
+}  // namespace
+
+// The spec's dimension switches every absent field to the paper's 3D value.
+TEST(Sphere3D, DimensionSelectsThePapersDefaults) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3}})");
+  EXPECT_EQ(c.scene.dimension, 3);
+  EXPECT_EQ(c.scene.contact.k_n, 1e4);
+  EXPECT_EQ(c.scene.contact.eta_n, 140.0);
+  EXPECT_EQ(c.scene.contact.k_t, 2500.0);
+  EXPECT_EQ(c.scene.contact.eta_t, 72.0);
+  EXPECT_EQ(c.scene.contact.mu, 0.2);
+  EXPECT_EQ(c.scene.table_width, 30.0);
+  EXPECT_EQ(c.scene.feed.height, 30.0);
+  EXPECT_TRUE(c.observables.theta);
+  EXPECT_FALSE(c.observables.k_lr);
+  // An explicit field still wins; 2D-only choices are refused with their path.
+  EXPECT_EQ(spec(R"({"scene": {"dimension": 3, "contact": {"mu": 0.5}}})").scene.contact.mu, 0.5);
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"dimension": 3}, "observables": {"k_lr": true}})").ok());
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"dimension": 4}})").ok());
+  EXPECT_FALSE(parseJobSpec(R"({"observables": {"theta": true}})").ok());
+}
+
+// Restitution of the 3D normal law, converged in dt (physics notes §1: 0.210 for a sphere
+// d = 1 on the fixed plate, 0.137 for two free spheres, LAMMPS 0.1370 at dt = 1e-5).
+TEST(Sphere3D, RestitutionConvergedMatchesPaperAndClosedForm) {
+  const ContactCalibration cal = calibrateContacts(spec(R"({"scene": {"dimension": 3}})"));
+  EXPECT_NEAR(cal.restitution_table, 0.210, 0.01);
+  EXPECT_NEAR(cal.restitution_pair, 0.137, 0.01);
+  EXPECT_NEAR(cal.restitution_table, cal.restitution_table_closed_form, 2e-3);
+  EXPECT_NEAR(cal.restitution_pair, cal.restitution_pair_closed_form, 2e-3);
+  std::printf("3D restitution (dt = %g): plate %.4f (closed form %.4f), pair %.4f (closed form %.4f)\n",
+              cal.dt_converged, cal.restitution_table, cal.restitution_table_closed_form,
+              cal.restitution_pair, cal.restitution_pair_closed_form);
+}
+
+// A sphere sliding on the plate ends rolling at 5/7 of its speed (I = 2 m r^2/5), with the
+// paper's tangential dashpot and without one.
+class SlidingSphere : public ::testing::TestWithParam<double> {};
+INSTANTIATE_TEST_SUITE_P(Sphere3D, SlidingSphere, ::testing::Values(0.0, 72.0));
+TEST_P(SlidingSphere, EndsRollingAtFiveSevenths) {
+  JobConfig c = bare3D();
+  c.scene.contact.eta_t = GetParam();
+  SimulationState s = empty3D();
+  const std::size_t i = s.particles.addSphere(0, 0, 0.5 - 1e-4, 0.5, false);  // resting overlap
+  s.particles.vx[i] = 1.0;
+  Simulation sim(c, std::move(s));
+  sim.run(sim.totalSteps());
+  const Particles& p = sim.particles();
+  EXPECT_NEAR(p.vx[0], 5.0 / 7.0, 2e-3);
+  EXPECT_NEAR(p.omega_y[0] * p.radius[0], 5.0 / 7.0, 2e-3);  // rolling: v_x - r ω_y = 0
+  EXPECT_NEAR(p.vy[0], 0.0, 1e-12);
+  EXPECT_NEAR(p.omega_x[0], 0.0, 1e-12);
+  std::printf("sliding sphere, eta_t = %g: v = %.5f, r omega_y = %.5f (5/7 = %.5f)\n", GetParam(),
+              p.vx[0], p.omega_y[0] * p.radius[0], 5.0 / 7.0);
+}
+
+// An oblique grazing impact (μ = 0.5, 76° from the normal) does not gain energy: on the plate,
+// and on a fixed sphere hit off-centre (a LAMMPS wall model once gained 34 % there).
+TEST(Sphere3D, GrazingImpactGainsNoEnergy) {
+  JobConfig c = bare3D(R"(, "contact": {"mu": 0.5})", R"("duration": 1)", R"(, "gravity": false)");
+  const double a = 76.0 * std::numbers::pi / 180.0;
+  for (const bool plate : {true, false}) {
+    JobConfig cc = c;
+    cc.scene.table = plate;
+    SimulationState s = empty3D();
+    if (!plate) s.particles.addSphere(0, 0, -0.5, 0.5, true);  // a fixed sphere below
+    const double z0 = plate ? 0.5 + 0.05 : 0.5 + 0.05;
+    const std::size_t i = s.particles.addSphere(-0.05 * std::tan(a), 0, z0, 0.5, false);
+    s.particles.vx[i] = std::sin(a);
+    s.particles.vz[i] = -std::cos(a);
+    const double before = kinetic(s.particles);
+    Simulation sim(cc, std::move(s));
+    double most = 0;
+    for (std::uint64_t k = 0; k < sim.totalSteps(); ++k) {
+      sim.step();
+      most = std::max(most, kinetic(sim.particles()));
+    }
+    const double after = kinetic(sim.particles());
+    EXPECT_LT(after, before) << (plate ? "plate" : "sphere");
+    EXPECT_LE(most, before * (1 + 1e-9)) << (plate ? "plate" : "sphere");
+    EXPECT_GT(sim.particles().vz[sim.particles().fixed], 0.0) << "it bounced";
+    std::printf("grazing impact on the %s: E_after / E_before = %.4f\n", plate ? "plate" : "sphere",
+                after / before);
+  }
+}
+
+// The tangential history stays in the current tangent plane while a contact rolls: a sphere
+// rolling over a fixed sphere turns the normal by tens of degrees; Ψ·n stays at round-off.
+TEST(Sphere3D, HistoryStaysInTheTangentPlaneWhileRolling) {
+  JobConfig c = bare3D(R"(, "table": false)", R"("duration": 3)");
+  SimulationState s = empty3D();
+  s.particles.addSphere(0, 0, 0, 0.5, true);
+  const std::size_t i = s.particles.addSphere(0.05, 0.02, 1.0 - 1e-4, 0.5, false);
+  s.particles.vx[i] = 0.05;
+  Simulation sim(c, std::move(s));
+  double worst = 0, turned = 0, largest = 0;
+  for (std::uint64_t k = 0; k < sim.totalSteps(); ++k) {
+    const Particles& p = sim.particles();
+    const double dx = p.x[1] - p.x[0], dy = p.y[1] - p.y[0], dz = p.z[1] - p.z[0];
+    const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+    sim.step();
+    const auto& pairs = sim.neighbours().pairs();
+    if (pairs.empty() || d >= 1.0) continue;
+    const double* psi = sim.neighbours().history().data();
+    const double mag = std::sqrt(psi[0] * psi[0] + psi[1] * psi[1] + psi[2] * psi[2]);
+    largest = std::max(largest, mag);
+    if (mag > 0) worst = std::max(worst, std::abs(psi[0] * dx + psi[1] * dy + psi[2] * dz) / (d * mag));
+    turned = std::max(turned, std::acos(dz / d));
+  }
+  EXPECT_GT(turned, 0.3) << "the contact rolled";
+  EXPECT_GT(largest, 0.0) << "the contact held a history";
+  EXPECT_LT(worst, 1e-12);
+}
+
+// The smallest 3D spheres (diameter 0.8) in a dense cluster at the paper's dt stay stable
+// (issue 7): the tangential damping of the pair sits at dt λ ≈ 0.98 of AB2's limit. A cone of
+// touching spheres of diameter 0.8 on the plate (lattice spacing 0.8, inside the rim) with
+// small random velocities collapses: no watchdog stop, overlaps stay within 5 % of the
+// diameter (impacts at up to sqrt(2 g h)), and the mechanical energy (kinetic plus gravity's;
+// the springs hold little) never rises above its start: spheres that roll off the plate
+// and are removed take theirs with them.
+TEST(Sphere3D, DenseClusterOfSmallestSpheresStaysStable) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 10,
+      "radius_min": 0.4, "radius_max": 0.4, "effects": {"feeding": false},
+      "pile": {"lattice_spacing": 0.8, "settle_time": 0}},
+    "run": {"duration": 30}, "observables": {"x_top": false, "theta": false}})");
+  const SimulationState cone = buildInitialPile(c);
+  auto mechanical = [](const Particles& p) {
+    double e = kinetic(p);
+    for (std::size_t i = p.fixed; i < p.size(); ++i) e += p.mass[i] * p.z[i];
+    return e;
+  };
+  const double start = mechanical(cone.particles);
+  Simulation sim(c, cone);
+  double most = start, worstOverlap = 0;
+  for (std::uint64_t k = 0; k < sim.totalSteps(); k += 100) {
+    sim.run(100);
+    const Particles& p = sim.particles();
+    most = std::max(most, mechanical(p));
+    for (const Pair& q : sim.neighbours().pairs()) {
+      const double d = std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i], p.z[q.j] - p.z[q.i]);
+      worstOverlap = std::max(worstOverlap, p.radius[q.i] + p.radius[q.j] - d);
+    }
+  }
+  const Particles& p = sim.particles();
+  EXPECT_EQ(sim.failure(), "");
+  EXPECT_GT(p.mobileCount(), 100u);
+  EXPECT_LE(most, start * (1 + 1e-9));
+  EXPECT_LT(worstOverlap, 0.05 * 0.8);
+  EXPECT_LT(kinetic(p) / p.mobileCount(), 1e-2);
+  std::printf("dense cluster of %zu spheres d = 0.8: mechanical energy start %.4g, largest %.4g, "
+              "largest overlap %.3g, final kinetic energy per particle %.3g\n",
+              p.mobileCount(), start, most, worstOverlap, kinetic(p) / p.mobileCount());
+}
+
+// What the dt guard says about the 3D modes at the paper's dt (docs/model.md "dt guard in
+// 3D"): the smallest pair's tangential spring-dashpot has AB2 limit 0.99856e-3, just below the
+// paper's 1e-3. The Coulomb cap bounds that mode, so the guard accepts the paper's dt with a
+// warning naming it; the normal modes still refuse (the smallest pair's at 2.16e-3).
+TEST(Sphere3D, GuardAcceptsThePapersDtAndWarnsAboutTangentialDamping) {
+  JobConfig c = spec(R"({"scene": {"dimension": 3}})");
+  EXPECT_TRUE(validate(c).empty());
+  double normal = 1e300, tangential = 1e300;
+  for (const StabilityLimit& l : stabilityLimits(c)) {
+    std::printf("%s: k/m %.4g, c/m %.4g, dt limit %.6g, refuses %d\n", l.mode.c_str(),
+                l.k_over_m, l.c_over_m, l.dt_limit, l.refuses);
+    (l.refuses ? normal : tangential) = std::min(l.refuses ? normal : tangential, l.dt_limit);
+    EXPECT_EQ(l.refuses, l.mode.find("tangential") == std::string::npos) << l.mode;
+  }
+  EXPECT_NEAR(tangential, 0.99856e-3, 1e-8);
+  EXPECT_NEAR(normal, 2.1627e-3, 1e-6);
+  bool warned = false;
+  for (const std::string& w : stabilityWarnings(c))
+    warned |= w.find("above the linear stability limit") != std::string::npos;
+  EXPECT_TRUE(warned);
+  c.run.dt = 2.2e-3;
+  c.run.accuracy = AccuracyPreset::Custom;
+  const std::vector<FieldError> errors = validate(c);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].allowed.find("normal spring-dashpot, two spheres"), std::string::npos);
+}
+
+// A small 3D pile, fed: resumed from a checkpoint at any step it gives the same bits.
+TEST(Sphere3D, CheckpointResumeIsBitIdentical) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 8,
+      "pile": {"settle_time": 5}, "feed": {"interval": 0.5, "height": 6}},
+    "run": {"duration": 3, "sample_interval": 0.1}})");
+  const SimulationState pile = buildInitialPile(c);
+  EXPECT_GT(pile.particles.mobileCount(), 10u);
+  Simulation whole(c, pile);
+  whole.run(whole.totalSteps());
+  EXPECT_EQ(whole.failure(), "");
+  EXPECT_GT(whole.fedCount(), 4u);
+  for (std::uint64_t at : {1ULL, 500ULL, 1234ULL, 2999ULL}) {
+    Simulation first(c, pile);
+    first.run(at);
+    const std::vector<std::uint8_t> bytes = first.checkpoint();
+    Simulation resumed = Simulation::fromCheckpoint(c, bytes);
+    EXPECT_EQ(resumed.checkpoint(), bytes) << at;
+    resumed.run(resumed.totalSteps() - resumed.stepCount());
+    EXPECT_EQ(resumed.stateHash(), whole.stateHash()) << "checkpoint at step " << at;
+  }
+}
+
+// The scene: rim spheres of diameter 0.8 on the plate's edge; the pile covers the plate;
+// particles that leave the plate are removed; the top's azimuth and θ are angles.
+TEST(Sphere3D, SceneRimRemovalAndObservables) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 8,
+      "pile": {"settle_time": 10}, "feed": {"interval": 0.2, "height": 6}},
+    "run": {"duration": 20, "sample_interval": 0.1}})");
+  const SimulationState pile = buildInitialPile(c);
+  const Particles& t = pile.particles;
+  ASSERT_GT(t.fixed, 20u);
+  for (std::size_t i = 0; i < t.fixed; ++i) {
+    EXPECT_NEAR(t.radius[i], 0.4, 1e-15);
+    EXPECT_NEAR(std::hypot(t.x[i], t.y[i]), 3.6, 1e-9);
+  }
+  Simulation sim(c, pile);
+  sim.run(sim.totalSteps());
+  EXPECT_EQ(sim.failure(), "");
+  EXPECT_GT(sim.removedCount(), 0u) << "fed at T = 0.2, the small plate overflows";
+  for (std::size_t i = sim.particles().fixed; i < sim.particles().size(); ++i)
+    EXPECT_GE(sim.particles().z[i], -c.scene.removal_depth - 1.0);
+  const Series& series = sim.series();
+  const auto& cols = series.columns();
+  ASSERT_EQ(cols[2].name, "phi_top");
+  ASSERT_EQ(cols[4].name, "theta");
+  for (std::size_t k = 0; k < cols[2].values.size(); ++k) {
+    EXPECT_LE(std::abs(cols[2].values[k]), std::numbers::pi);
+    EXPECT_LE(std::abs(cols[4].values[k]), std::numbers::pi);
+    EXPECT_LE(cols[1].values[k], 4.0);  // the top is above the plate
+  }
+}
