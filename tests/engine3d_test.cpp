@@ -8,6 +8,7 @@
 #include "jobspec.h"
 #include "sandpile/calibration.h"
 #include "sandpile/config.h"
+#include "sandpile/contact_forces.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
 
@@ -275,5 +276,32 @@ TEST(Sphere3D, SceneRimRemovalAndObservables) {
     EXPECT_LE(std::abs(cols[2].values[k]), std::numbers::pi);
     EXPECT_LE(std::abs(cols[4].values[k]), std::numbers::pi);
     EXPECT_LE(cols[1].values[k], 4.0);  // the top is above the plate
+  }
+}
+
+// The 3D contact stage gives the same bits in AVX, SSE2 and single lanes (as in 2D).
+TEST(Sphere3D, LaneWidthsGiveIdenticalBits) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 10,
+      "pile": {"settle_time": 0}, "effects": {"feeding": false}}})");
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(300);  // some motion, some contact history
+  SimulationState a = sim.state(), b = sim.state();
+  auto wide = makeContactForces(c.scene, c.run.dt, ContactLanes::Widest);
+  auto narrow = makeContactForces(c.scene, c.run.dt, ContactLanes::AtMostTwo);
+  for (int step = 0; step < 50; ++step) {
+    wide->compute(a.particles, a.neighbours, c.scene.walls, a.wall_history);
+    narrow->compute(b.particles, b.neighbours, c.scene.walls, b.wall_history);
+    for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::torque,
+                        &Particles::torque_x, &Particles::torque_y})
+      ASSERT_EQ(a.particles.*member, b.particles.*member) << step;
+    ASSERT_EQ(a.neighbours.history(), b.neighbours.history());
+    ASSERT_EQ(a.wall_history, b.wall_history);
+    for (auto* q : {&a.particles, &b.particles})  // move on, identically
+      for (std::size_t i = q->fixed; i < q->size(); ++i) {
+        q->vx[i] += 1e-3 * q->fx[i] * q->inv_mass[i];
+        q->vz[i] += 1e-3 * q->fz[i] * q->inv_mass[i];
+        q->x[i] += 1e-3 * q->vx[i];
+        q->z[i] += 1e-3 * q->vz[i];
+      }
   }
 }

@@ -240,12 +240,19 @@ class ContactForcesOf final : public ContactForces {
 
 
   // --- 3D (paper §6) -------------------------------------------------------------------
-  // Candidates two at a time in SSE2 lanes, then one alone: the same IEEE operations on each
-  // contact at either width. (No AVX path yet: the 3D pile is not tuned.)
+  // As in 2D: four at a time in AVX lanes where the CPU has them, then two in SSE2 lanes,
+  // then one alone, the same IEEE operations on each contact at every width.
   void pairForces3(Particles& p, NeighbourList& list) const {
     const std::size_t nc = candidates_.size();
-    std::size_t c = contacts3<Lanes2>(p, list, 0, nc, std::make_index_sequence<2>{});
+    std::size_t c = 0;
+    if (avx_) c = contactsAvx3(p, list, c, nc);
+    c = contacts3<Lanes2>(p, list, c, nc, std::make_index_sequence<2>{});
     contacts3<double>(p, list, c, nc, std::make_index_sequence<1>{});
+  }
+
+  [[gnu::target("avx")]] std::size_t contactsAvx3(Particles& p, NeighbourList& list,
+                                                  std::size_t c, std::size_t end) const {
+    return contacts3<Lanes4>(p, list, c, end, std::make_index_sequence<4>{});
   }
 
   template <class T>
@@ -409,22 +416,23 @@ class ContactForcesOf final : public ContactForces {
 
 // 3D: frictionless or the paper's 3D law (validation refuses the 2D-only hazard law in 3D).
 template <class Normal>
-std::unique_ptr<ContactForces> withTangential3(Normal normal, const SceneConfig& s, double dt) {
+std::unique_ptr<ContactForces> withTangential3(Normal normal, const SceneConfig& s, double dt,
+                                               bool avx) {
   const bool g = s.effects.gravity;
   const double plate = s.table ? 0.5 * s.table_width : 0.0;
   if (s.effects.friction == FrictionLaw::None)
     return std::make_unique<ContactForcesOf<3, Normal, Frictionless>>(
-        ContactModel<Normal, Frictionless>{normal, {}}, g, false, plate);
+        ContactModel<Normal, Frictionless>{normal, {}}, g, avx, plate);
   return std::make_unique<ContactForcesOf<3, Normal, ProjectedSpringDashpot>>(
       ContactModel<Normal, ProjectedSpringDashpot>{
           normal, {s.contact.k_t, s.contact.eta_t, s.contact.mu, dt}},
-      g, false, plate);
+      g, avx, plate);
 }
 
 template <class Normal>
 std::unique_ptr<ContactForces> withTangential(Normal normal, const SceneConfig& s, double dt,
                                               bool avx) {
-  if (s.dimension == 3) return withTangential3(normal, s, dt);
+  if (s.dimension == 3) return withTangential3(normal, s, dt, avx);
   const bool g = s.effects.gravity;
   switch (s.effects.friction) {
     case FrictionLaw::None:
