@@ -94,8 +94,12 @@ json analysisResults(const JobAnalysis& a) {
     deflickered["hysteresis_factor"] = number(a.avalanche.hysteresis_factor);
   }
   const auto& ts = a.time_scales;
+  json alphaPhi = optionalJson(a.alpha_phi, fitJson);
+  if (a.alpha_phi) alphaPhi["leading_nan_dropped"] = a.phi_leading_nan;
   return {
       {"alpha", alpha},
+      {"alpha_phi", alphaPhi},
+      {"alpha_theta", optionalJson(a.alpha_theta, fitJson)},
       {"alpha_K", optionalJson(a.alpha_K, fitJson)},
       {"T_a", optionalJson(a.T_a, lifetimeJson)},
       {"T_a_deflickered", deflickered},
@@ -130,6 +134,10 @@ json spectrumJson(const JobAnalysis& a) {
     }
     return json{{"f", f}, {"S", S}, {"S_stderr", se}, {"S_fit", sf}};
   };
+  if (a.phi_spectrum || a.theta_spectrum)  // 3D
+    return {{"phi", one(a.phi_spectrum, a.alpha_phi)},
+            {"theta", one(a.theta_spectrum, a.alpha_theta)},
+            {"units", {{"f", "1/sqrt(d/g)"}, {"phi", "rad^2 sqrt(d/g)"}, {"theta", "rad^2 sqrt(d/g)"}}}};
   if (!a.x_top_spectrum && !a.K_spectrum) return nullptr;
   return {{"x_top", one(a.x_top_spectrum, a.alpha)}, {"K", one(a.K_spectrum, a.alpha_K)},
           {"units", {{"f", "1/sqrt(d/g)"}, {"x_top", "d^2 sqrt(d/g)"}, {"K", "sqrt(d/g)"}}}};

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <numbers>
+#include <sstream>
 
 #include "jobspec.h"
+#include "sandpile/analysis.h"
 #include "sandpile/calibration.h"
 #include "sandpile/config.h"
 #include "sandpile/contact_forces.h"
@@ -277,6 +280,36 @@ TEST(Sphere3D, SceneRimRemovalAndObservables) {
     EXPECT_LE(std::abs(cols[4].values[k]), std::numbers::pi);
     EXPECT_LE(cols[1].values[k], 4.0);  // the top is above the plate
   }
+}
+
+// The 3D example is a valid spec with the paper's 3D parameters.
+TEST(Sphere3D, PaperExampleParses) {
+  std::ifstream in(std::string(SANDPILE_SOURCE_DIR) + "/api/examples/paper-3d-w30-T2.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  const SpecResult r = parseJobSpec(text.str());
+  ASSERT_TRUE(r.ok()) << r.errors[0].path << ": " << r.errors[0].allowed;
+  EXPECT_EQ(r.config.scene.dimension, 3);
+  EXPECT_EQ(r.config.scene.contact.eta_t, 72.0);
+  EXPECT_EQ(r.config.scene.feed.interval, 2.0);
+  EXPECT_TRUE(r.config.observables.theta);
+}
+
+// A short fed 3D run gives α_φ and α_θ by the same analysis code as α in 2D.
+TEST(Sphere3D, AnalysisGivesAlphaPhiAndAlphaTheta) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 8,
+      "pile": {"settle_time": 5}, "feed": {"interval": 0.5, "height": 6}},
+    "run": {"duration": 60, "sample_interval": 0.1},
+    "analysis": {"spectrum": {"segment_length": 20}, "fit": {"f_lo": 0.05, "f_hi": 2}}})");
+  Simulation sim(c, buildInitialPile(c));
+  sim.run(sim.totalSteps());
+  ASSERT_EQ(sim.failure(), "");
+  const JobAnalysis a = analyseSeries(sim.series(), c);
+  ASSERT_TRUE(a.alpha_phi.has_value());
+  ASSERT_TRUE(a.alpha_theta.has_value());
+  EXPECT_TRUE(std::isfinite(a.alpha_phi->value));
+  EXPECT_TRUE(std::isfinite(a.alpha_theta->value));
+  EXPECT_FALSE(a.alpha.has_value());
 }
 
 // The 3D contact stage gives the same bits in AVX, SSE2 and single lanes (as in 2D).

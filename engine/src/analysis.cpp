@@ -48,31 +48,33 @@ void spectrumAndFit(std::span<const double> x, double dt_s, const AnalysisConfig
   if (spectrum) attempt(messages, part, [&] { fit = fitPowerLaw(*spectrum, config.fit); });
 }
 
-// alpha of x_top, leading NaN samples dropped (analysis.h).
+// The exponent `part` of the column `name` (x_top, or φ of the top in 3D), leading NaN
+// samples dropped (analysis.h).
 void analyseTop(std::span<const double> x, double dt_s, const AnalysisConfig& config,
-                JobAnalysis& out) {
+                const std::string& part, const std::string& name, std::optional<Spectrum>& spectrum,
+                std::optional<PowerLawFit>& fit, std::size_t& leadingNan, JobAnalysis& out) {
   std::size_t first = 0;
   while (first < x.size() && std::isnan(x[first])) ++first;
   if (first == x.size()) {
-    out.messages.push_back("alpha: skipped: x_top is NaN at every sample (no particle touches another)");
+    out.messages.push_back(part + ": skipped: " + name +
+                           " is NaN at every sample (no particle touches another)");
     return;
   }
   if (first > 0) {
-    out.x_top_leading_nan = first;
-    out.messages.push_back("alpha: note: the first " + std::to_string(first) +
-                           " samples of x_top are NaN (no particle touches another yet) and are "
+    leadingNan = first;
+    out.messages.push_back(part + ": note: the first " + std::to_string(first) + " samples of " +
+                           name + " are NaN (no particle touches another yet) and are "
                            "left out; the spectrum starts at t = " + str(out.t[first]));
   }
   for (std::size_t i = first; i < x.size(); ++i) {
     if (!std::isfinite(x[i])) {
-      out.messages.push_back("alpha: failed: x_top is " + str(x[i]) + " at sample " +
+      out.messages.push_back(part + ": failed: " + name + " is " + str(x[i]) + " at sample " +
                              std::to_string(i) + " (t = " + str(out.t[i]) +
                              ") after finite samples; the spectrum needs a series without gaps");
       return;
     }
   }
-  spectrumAndFit(x.subspan(first), dt_s, config, "alpha", out.x_top_spectrum, out.alpha,
-                 out.messages);
+  spectrumAndFit(x.subspan(first), dt_s, config, part, spectrum, fit, out.messages);
 }
 
 // alpha_K, T_a (both definitions) and the modes, from k_l and k_r.
@@ -133,11 +135,28 @@ JobAnalysis analyseSeries(const Series& series, const JobConfig& config) {
   out.sample_interval = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
   const double dt_s = out.sample_interval;
 
-  const std::span<const double> x_top = column(series, "x_top");
-  if (x_top.empty()) {
-    out.messages.push_back("alpha: skipped: observables.x_top is off");
+  if (config.scene.dimension == 3) {
+    // 3D (paper §6): α_φ of the top's azimuth and α_θ of the avalanche direction.
+    const std::span<const double> phi = column(series, "phi_top"), theta = column(series, "theta");
+    if (phi.empty())
+      out.messages.push_back("alpha_phi: skipped: observables.x_top is off");
+    else
+      analyseTop(phi, dt_s, a, "alpha_phi", "phi_top", out.phi_spectrum, out.alpha_phi,
+                 out.phi_leading_nan, out);
+    if (theta.empty())
+      out.messages.push_back("alpha_theta: skipped: observables.theta is off");
+    else
+      spectrumAndFit(theta, dt_s, a, "alpha_theta", out.theta_spectrum, out.alpha_theta,
+                     out.messages);
+    out.messages.push_back("alpha: skipped: a 3D scene has alpha_phi and alpha_theta instead");
   } else {
-    analyseTop(x_top, dt_s, a, out);
+    const std::span<const double> x_top = column(series, "x_top");
+    if (x_top.empty()) {
+      out.messages.push_back("alpha: skipped: observables.x_top is off");
+    } else {
+      analyseTop(x_top, dt_s, a, "alpha", "x_top", out.x_top_spectrum, out.alpha,
+                 out.x_top_leading_nan, out);
+    }
   }
 
   const std::span<const double> k_l = column(series, "k_l"), k_r = column(series, "k_r");

@@ -5,6 +5,8 @@
 // or the series cannot give it; a part that fails (the library's std::invalid_argument) is
 // noted the same way and never takes the other parts with it:
 //   alpha                 x_top      spectrum of x_top and its power-law fit (paper §3)
+//   alpha_phi, alpha_theta x_top, theta (3D) spectra of the top's azimuth φ and of the
+//                          avalanche direction θ, and their fits (paper §6)
 //   alpha_K               k_l, k_r   spectrum of K(t) and its fit (§4.1)
 //   T_a, T_a_deflickered  k_l, k_r   avalanche lifetime, paper's and de-flickered (§5.1)
 //   modes                 k_l, k_r   K', the left/right/competitive modes (§4.2)
@@ -37,6 +39,10 @@ struct JobAnalysis {
   std::optional<Spectrum> x_top_spectrum;  // S of x_top [d^2 sqrt(d/g)]
   std::optional<PowerLawFit> alpha;        // its exponent and fit
   std::size_t x_top_leading_nan = 0;       // leading NaN samples of x_top left out
+  // 3D (paper §6): φ of the top and θ, each in [-π, π] as sampled (not unwrapped) [rad^2 sqrt(d/g)].
+  std::optional<Spectrum> phi_spectrum, theta_spectrum;
+  std::optional<PowerLawFit> alpha_phi, alpha_theta;
+  std::size_t phi_leading_nan = 0;
 
   std::optional<Spectrum> K_spectrum;      // S of K(t) [sqrt(d/g)]
   std::optional<PowerLawFit> alpha_K;
