@@ -1,4 +1,5 @@
-// sandpile-bench: single-thread speed of the step loop on settled 2D piles, in
+// sandpile-bench: single-thread speed of the step loop on settled 2D piles (and, when named
+// with --scene w30_3d_settled, the settled 3D pile on a plate of diameter 30), in
 // particle-steps per second counting every particle as LAMMPS does (the table's included),
 // with the time per stage. Prints medians over repeats; --json prints one JSON object.
 //
@@ -27,6 +28,7 @@ struct Scene {
   double interval;
   FrictionLaw friction;
   bool observe;
+  int dimension = 2;  // 3: the paper's 3D scene (paperDefaults(3)) on a plate of diameter w
 };
 
 struct Measurement {
@@ -45,13 +47,13 @@ double median(std::vector<double> v) {
 }
 
 Measurement measure(const Scene& sc, std::uint64_t steps, int repeats, const PileCache& cache) {
-  JobConfig c;
+  JobConfig c = paperDefaults(sc.dimension);
   c.scene.table_width = sc.width;
   c.scene.effects.friction = sc.friction;
   c.scene.effects.feeding = sc.feeding;
   c.scene.feed.interval = sc.interval;
   c.run.duration = 1e9;
-  if (!sc.observe) c.observables = Observables{false, false, false, false, false};
+  if (!sc.observe) c.observables = Observables{false, false, false, false, false, false};
   // The pile is always the frictional paper pile; a frictionless scene starts from it too.
   JobConfig pileConfig = c;
   pileConfig.scene.effects.friction = FrictionLaw::ClippedSpring;
@@ -148,7 +150,11 @@ int main(int argc, char** argv) {
       {"w80_settled_frictionless", 80, false, 2, FrictionLaw::None, false},
       {"w160_settled", 160, false, 2, FrictionLaw::ClippedSpring, false},
       {"w80_fed_T2", 80, true, 2, FrictionLaw::ClippedSpring, true},
+      // The 3D pile the LAMMPS peer times (shared/peer/lammps/in.pile3d_time.lmp); only when
+      // named, since its pile takes a while to build.
+      {"w30_3d_settled", 30, false, 2, FrictionLaw::ClippedSpring, false, 3},
   };
+  if (only.empty()) scenes.pop_back();
   if (quick) scenes.resize(2);
   if (!only.empty())
     std::erase_if(scenes, [&](const Scene& s) {
