@@ -94,14 +94,23 @@ TEST_P(SlidingSphere, EndsRollingAtFiveSevenths) {
   const std::size_t i = s.particles.addSphere(0, 0, 0.5 - 1e-4, 0.5, false);  // resting overlap
   s.particles.vx[i] = 1.0;
   Simulation sim(c, std::move(s));
-  sim.run(sim.totalSteps());
+  // Without a tangential dashpot the spring keeps a small stick oscillation under velocity
+  // Verlet (neutral on undamped modes): compare the means over the last time unit.
+  const std::uint64_t last = static_cast<std::uint64_t>(1.0 / c.run.dt);
+  sim.run(sim.totalSteps() - last);
+  double v = 0, spin = 0;
+  for (std::uint64_t k = 0; k < last; ++k) {
+    sim.step();
+    v += sim.particles().vx[0] / last;
+    spin += sim.particles().omega_y[0] * sim.particles().radius[0] / last;
+  }
   const Particles& p = sim.particles();
-  EXPECT_NEAR(p.vx[0], 5.0 / 7.0, 2e-3);
-  EXPECT_NEAR(p.omega_y[0] * p.radius[0], 5.0 / 7.0, 2e-3);  // rolling: v_x - r ω_y = 0
+  EXPECT_NEAR(v, 5.0 / 7.0, 2e-3);
+  EXPECT_NEAR(spin, 5.0 / 7.0, 2e-3);  // rolling: v_x - r ω_y = 0
   EXPECT_NEAR(p.vy[0], 0.0, 1e-12);
   EXPECT_NEAR(p.omega_x[0], 0.0, 1e-12);
-  std::printf("sliding sphere, eta_t = %g: v = %.5f, r omega_y = %.5f (5/7 = %.5f)\n", GetParam(),
-              p.vx[0], p.omega_y[0] * p.radius[0], 5.0 / 7.0);
+  std::printf("sliding sphere, eta_t = %g: mean v = %.5f, r omega_y = %.5f (5/7 = %.5f)\n",
+              GetParam(), v, spin, 5.0 / 7.0);
 }
 
 // An oblique grazing impact (μ = 0.5, 76° from the normal) does not gain energy: on the plate,
@@ -144,11 +153,13 @@ TEST(Sphere3D, HistoryStaysInTheTangentPlaneWhileRolling) {
   s.particles.vx[i] = 0.05;
   Simulation sim(c, std::move(s));
   double worst = 0, turned = 0, largest = 0;
+  ASSERT_EQ(c.run.integrator, IntegratorKind::VelocityVerlet);
   for (std::uint64_t k = 0; k < sim.totalSteps(); ++k) {
+    // Velocity Verlet drifts before the forces: the normal they used is the one after the step.
+    sim.step();
     const Particles& p = sim.particles();
     const double dx = p.x[1] - p.x[0], dy = p.y[1] - p.y[0], dz = p.z[1] - p.z[0];
     const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
-    sim.step();
     const auto& pairs = sim.neighbours().pairs();
     if (pairs.empty() || d >= 1.0) continue;
     const double* psi = sim.neighbours().history().data();
@@ -162,13 +173,12 @@ TEST(Sphere3D, HistoryStaysInTheTangentPlaneWhileRolling) {
   EXPECT_LT(worst, 1e-12);
 }
 
-// The smallest 3D spheres (diameter 0.8) in a dense cluster at the paper's dt stay stable
-// (issue 7): the tangential damping of the pair sits at dt λ ≈ 0.98 of AB2's limit. A cone of
-// touching spheres of diameter 0.8 on the plate (lattice spacing 0.8, inside the rim) with
-// small random velocities collapses: no watchdog stop, overlaps stay within 5 % of the
-// diameter (impacts at up to sqrt(2 g h)), and the mechanical energy (kinetic plus gravity's;
-// the springs hold little) never rises above its start: spheres that roll off the plate
-// and are removed take theirs with them.
+// The smallest 3D spheres (diameter 0.8) in a dense cluster at dt = 1e-3 stay stable (issue
+// 7), under the 3D default integrator (velocity Verlet; AB2 is the hazard pinned below). A
+// cone of touching spheres of diameter 0.8 on the plate (lattice spacing 0.8, inside the rim)
+// with small random velocities collapses and comes to rest: no watchdog stop, overlaps stay
+// within 5 % of the diameter (impacts at up to sqrt(2 g h)), and the mechanical energy
+// (kinetic plus gravity's; the springs hold little) never rises above its start.
 TEST(Sphere3D, DenseClusterOfSmallestSpheresStaysStable) {
   const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 10,
       "radius_min": 0.4, "radius_max": 0.4, "effects": {"feeding": false},
@@ -197,37 +207,71 @@ TEST(Sphere3D, DenseClusterOfSmallestSpheresStaysStable) {
   EXPECT_GT(p.mobileCount(), 100u);
   EXPECT_LE(most, start * (1 + 1e-9));
   EXPECT_LT(worstOverlap, 0.05 * 0.8);
-  EXPECT_LT(kinetic(p) / p.mobileCount(), 1e-2);
+  EXPECT_LT(kinetic(p) / p.mobileCount(), 1e-4);
   std::printf("dense cluster of %zu spheres d = 0.8: mechanical energy start %.4g, largest %.4g, "
               "largest overlap %.3g, final kinetic energy per particle %.3g\n",
               p.mobileCount(), start, most, worstOverlap, kinetic(p) / p.mobileCount());
 }
 
-// What the dt guard says about the 3D modes at the paper's dt (docs/model.md "dt guard in
-// 3D"): the smallest pair's tangential spring-dashpot has AB2 limit 0.99856e-3, just below the
-// paper's 1e-3. The Coulomb cap bounds that mode, so the guard accepts the paper's dt with a
-// warning naming it; the normal modes still refuse (the smallest pair's at 2.16e-3).
-TEST(Sphere3D, GuardAcceptsThePapersDtAndWarnsAboutTangentialDamping) {
+// What the dt guard says about the 3D modes (docs/model.md "dt guard in 3D"): under the
+// paper's AB2 the smallest pair's tangential spring-dashpot has its limit at 0.99856e-3, just
+// below the paper's dt = 1e-3, and the guard refuses that dt, naming the mode; the 3D default,
+// velocity Verlet at 1e-3, is accepted.
+TEST(Sphere3D, GuardRefusesAB2AtThePapersDtAcceptsTheDefault) {
   JobConfig c = spec(R"({"scene": {"dimension": 3}})");
+  EXPECT_EQ(c.run.integrator, IntegratorKind::VelocityVerlet);
+  EXPECT_EQ(c.run.dt, 1e-3);
   EXPECT_TRUE(validate(c).empty());
-  double normal = 1e300, tangential = 1e300;
+  for (const StabilityLimit& l : stabilityLimits(c))
+    std::printf("velocity Verlet: %s: k/m %.4g, c/m %.4g, dt limit %.6g\n", l.mode.c_str(),
+                l.k_over_m, l.c_over_m, l.dt_limit);
+  c.run.integrator = IntegratorKind::AdamsBashforth2;
+  double tangential = 1e300;
   for (const StabilityLimit& l : stabilityLimits(c)) {
-    std::printf("%s: k/m %.4g, c/m %.4g, dt limit %.6g, refuses %d\n", l.mode.c_str(),
-                l.k_over_m, l.c_over_m, l.dt_limit, l.refuses);
-    (l.refuses ? normal : tangential) = std::min(l.refuses ? normal : tangential, l.dt_limit);
-    EXPECT_EQ(l.refuses, l.mode.find("tangential") == std::string::npos) << l.mode;
+    std::printf("AB2: %s: k/m %.4g, c/m %.4g, dt limit %.6g\n", l.mode.c_str(), l.k_over_m,
+                l.c_over_m, l.dt_limit);
+    if (l.mode.find("tangential") != std::string::npos) tangential = std::min(tangential, l.dt_limit);
   }
   EXPECT_NEAR(tangential, 0.99856e-3, 1e-8);
-  EXPECT_NEAR(normal, 2.1627e-3, 1e-6);
-  bool warned = false;
-  for (const std::string& w : stabilityWarnings(c))
-    warned |= w.find("above the linear stability limit") != std::string::npos;
-  EXPECT_TRUE(warned);
-  c.run.dt = 2.2e-3;
-  c.run.accuracy = AccuracyPreset::Custom;
   const std::vector<FieldError> errors = validate(c);
   ASSERT_EQ(errors.size(), 1u);
-  EXPECT_NE(errors[0].allowed.find("normal spring-dashpot, two spheres"), std::string::npos);
+  EXPECT_EQ(errors[0].path, "run.dt");
+  EXPECT_NE(errors[0].allowed.find("tangential spring-dashpot with rotation, two spheres"),
+            std::string::npos) << errors[0].allowed;
+  // The spec's "paper" preset is AB2 at 1e-3: refused in 3D with that message.
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"dimension": 3}, "run": {"accuracy": "paper"}})").ok());
+  c.run.dt = 5e-4;
+  EXPECT_TRUE(validate(c).empty());
+}
+
+// Why the guard refuses it (a hazard pinned, physics notes §3): a small cone of the paper's
+// spheres (d in [0.8, 1]) under AB2 at dt = 1e-3 never comes to rest -
+// every sphere has several contacts, so its tangential (and normal) damping rate is several
+// times the pair's and beyond AB2's limit dt λ < 1; the Coulomb cap bounds the chatter but it
+// keeps the pile boiling. Under velocity Verlet, or AB2 at dt = 5e-4, it settles.
+TEST(Sphere3D, AB2AtThePapersDtKeepsAPileBoiling) {
+  JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 10,
+      "effects": {"feeding": false}, "pile": {"settle_time": 0}},
+    "run": {"duration": 60}, "observables": {"x_top": false, "theta": false}})");
+  const SimulationState cone = buildInitialPile(c);
+  auto restingEnergy = [&](IntegratorKind kind, double dt) {
+    JobConfig k = c;
+    k.run.integrator = kind;
+    k.run.dt = dt;  // AB2 at 1e-3 is above the guard's limit: built without validate()
+    Simulation sim(k, cone);
+    sim.run(sim.totalSteps());
+    EXPECT_EQ(sim.failure(), "");
+    return kinetic(sim.particles()) / sim.particles().mobileCount();
+  };
+  const double ab2 = restingEnergy(IntegratorKind::AdamsBashforth2, 1e-3);
+  const double ab2half = restingEnergy(IntegratorKind::AdamsBashforth2, 5e-4);
+  const double vv = restingEnergy(IntegratorKind::VelocityVerlet, 1e-3);
+  std::printf("kinetic energy per sphere after 60 time units: AB2 dt 1e-3 %.3g, AB2 dt 5e-4 "
+              "%.3g, velocity Verlet dt 1e-3 %.3g\n", ab2, ab2half, vv);
+  EXPECT_GT(ab2, 1e-5);
+  EXPECT_GT(ab2, 100 * vv);
+  EXPECT_LT(vv, 1e-6);
+  EXPECT_LT(ab2half, ab2 / 10);
 }
 
 // A small 3D pile, fed: resumed from a checkpoint at any step it gives the same bits.

@@ -242,8 +242,7 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
     auto rho = [&](double h) {
       return tangential ? tangentialAmplification(kind, h, k, c) : amplification(kind, h, k, c);
     };
-    StabilityLimit l{std::move(name), k, c, stableLimit(rho, k), false, true, 0};
-    l.refuses = !(tangential && sphere);
+    StabilityLimit l{std::move(name), k, c, stableLimit(rho, k), false, 0};
     l.rate = std::log(rho(config.run.dt)) / config.run.dt;
     l.unstable_at_every_dt = l.dt_limit == 0.0;
     modes.push_back(std::move(l));
@@ -293,12 +292,6 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
                     "%s: unstable under %s at every dt, it grows as exp(%.3g t) at dt = %.3g "
                     "(physics notes §3)",
                     l.mode.c_str(), toString(config.run.integrator), l.rate, config.run.dt);
-      out.push_back(buf);
-    } else if (config.run.dt > l.dt_limit) {  // a mode the guard does not refuse (3D tangential)
-      std::snprintf(buf, sizeof buf,
-                    "run.dt = %.6g is above the linear stability limit %.6g of %s for %s; the "
-                    "Coulomb cap bounds this mode (docs/model.md \"dt guard in 3D\")",
-                    config.run.dt, l.dt_limit, toString(config.run.integrator), l.mode.c_str());
       out.push_back(buf);
     } else if (config.run.dt > 0.8 * l.dt_limit) {
       std::snprintf(buf, sizeof buf, "run.dt = %.6g is within 20 %% of the stability limit %.6g of %s for %s",

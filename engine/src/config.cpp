@@ -278,8 +278,7 @@ void checkStability(const JobConfig& config, Checker& check) {
   const StabilityLimit* tightest = nullptr;
   const std::vector<StabilityLimit> limits = stabilityLimits(config);
   for (const StabilityLimit& l : limits)
-    if (l.refuses && !l.unstable_at_every_dt && (!tightest || l.dt_limit < tightest->dt_limit))
-      tightest = &l;
+    if (!l.unstable_at_every_dt && (!tightest || l.dt_limit < tightest->dt_limit)) tightest = &l;
   if (tightest && config.run.dt > tightest->dt_limit)
     check.fail("run.dt", formatNumber(config.run.dt),
                "<= " + formatNumber(tightest->dt_limit) + ", the stability limit of " +
@@ -311,6 +310,11 @@ JobConfig paperDefaults(int dimension) {
   c.observables.k_lr = false;
   c.observables.n_lr = false;
   c.observables.theta = true;
+  // Not the paper's AB2: at dt = 1e-3 it is above AB2's limit for the 3D tangential dashpot
+  // and a 3D pile never comes to rest under it (docs/model.md "dt guard in 3D"); velocity
+  // Verlet at the same dt and cost settles it (and is what the LAMMPS peer integrates with).
+  c.run.integrator = IntegratorKind::VelocityVerlet;
+  c.run.accuracy = AccuracyPreset::Custom;
   return c;
 }
 

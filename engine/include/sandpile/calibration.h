@@ -56,10 +56,6 @@ struct StabilityLimit {
   double c_over_m = 0;     // [sqrt(g/d)]
   double dt_limit = 0;     // largest stable dt; +inf when stable at every dt [sqrt(d/g)]
   bool unstable_at_every_dt = false;  // it grows at any dt (none of the 2D modes, see docs)
-  // Whether a dt above dt_limit is refused. False only for the 3D tangential modes, which the
-  // Coulomb cap bounds and whose limit the paper's own dt = 1e-3 sits on (docs/model.md
-  // "dt guard in 3D"): above their limit the results warn instead.
-  bool refuses = true;
   double rate = 0;         // log(spectral radius)/dt at the scene's dt: < 0 decays [1/sqrt(d/g)]
 };
 // The modes of a 2D scene: normal and (with friction) tangential with the rotational

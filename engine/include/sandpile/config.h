@@ -140,7 +140,9 @@ struct FieldError {
 
 // The paper's parameter set for a dimension: JobConfig{} for 2; for 3 the paper's §6 values
 // (k_n 1e4, eta_n 1.4e2, k_t 2.5e3, eta_t 72, mu 0.2, w = 30, H' = 30, pile slope 1.2, the 3D
-// observables). A job spec's absent fields take these (server/jobspec.cpp).
+// observables) with velocity Verlet at dt = 1e-3 instead of the paper's AB2, which the dt
+// guard refuses there (docs/model.md "dt guard in 3D"). A job spec's absent fields take
+// these (server/jobspec.cpp).
 JobConfig paperDefaults(int dimension);
 
 // Checks every range; returns all problems, empty when the configuration is valid.
