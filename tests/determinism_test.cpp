@@ -8,6 +8,7 @@
 #include "jobspec.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
+#include "engine_checks.h"
 
 using namespace sandpile;
 
@@ -55,19 +56,7 @@ TEST(Determinism, SameSpecSameBits) {
 // resume from the bytes, and compare with the uninterrupted run bit for bit.
 TEST(Determinism, CheckpointResumeIsBitIdentical) {
   const JobConfig c = shortQuick();
-  const SimulationState pile = buildInitialPile(c);
-  Simulation whole(c, pile);
-  whole.run(whole.totalSteps());
-  for (std::uint64_t at : {1ULL, 4999ULL, 5000ULL, 12345ULL, 20000ULL, 29999ULL}) {
-    Simulation first(c, pile);
-    first.run(at);
-    const std::vector<std::uint8_t> bytes = first.checkpoint();
-    Simulation resumed = Simulation::fromCheckpoint(c, bytes);
-    EXPECT_EQ(resumed.checkpoint(), bytes) << at;
-    resumed.run(resumed.totalSteps() - resumed.stepCount());
-    EXPECT_EQ(resumed.stateHash(), whole.stateHash()) << "checkpoint at step " << at;
-    EXPECT_EQ(resumed.series().rows(), whole.series().rows());
-  }
+  test::expectResumeBitIdentical(c, buildInitialPile(c), {1, 4999, 5000, 12345, 20000, 29999});
 }
 
 TEST(Determinism, CheckpointRejectsOtherConfigAndDamage) {

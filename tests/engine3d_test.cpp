@@ -14,6 +14,7 @@
 #include "sandpile/contact_forces.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
+#include "engine_checks.h"
 
 using namespace sandpile;
 
@@ -285,15 +286,7 @@ TEST(Sphere3D, CheckpointResumeIsBitIdentical) {
   whole.run(whole.totalSteps());
   EXPECT_EQ(whole.failure(), "");
   EXPECT_GT(whole.fedCount(), 4u);
-  for (std::uint64_t at : {1ULL, 500ULL, 1234ULL, 2999ULL}) {
-    Simulation first(c, pile);
-    first.run(at);
-    const std::vector<std::uint8_t> bytes = first.checkpoint();
-    Simulation resumed = Simulation::fromCheckpoint(c, bytes);
-    EXPECT_EQ(resumed.checkpoint(), bytes) << at;
-    resumed.run(resumed.totalSteps() - resumed.stepCount());
-    EXPECT_EQ(resumed.stateHash(), whole.stateHash()) << "checkpoint at step " << at;
-  }
+  test::expectResumeBitIdentical(c, pile, {1, 500, 1234, 2999});
 }
 
 // The scene: rim spheres of diameter 0.8 on the plate's edge; the pile covers the plate;
@@ -362,23 +355,5 @@ TEST(Sphere3D, LaneWidthsGiveIdenticalBits) {
       "pile": {"settle_time": 0}, "effects": {"feeding": false}}})");
   Simulation sim(c, buildInitialPile(c));
   sim.run(300);  // some motion, some contact history
-  SimulationState a = sim.state(), b = sim.state();
-  auto wide = makeContactForces(c.scene, c.run.dt, ContactLanes::Widest);
-  auto narrow = makeContactForces(c.scene, c.run.dt, ContactLanes::AtMostTwo);
-  for (int step = 0; step < 50; ++step) {
-    wide->compute(a.particles, a.neighbours, c.scene.walls, a.wall_history);
-    narrow->compute(b.particles, b.neighbours, c.scene.walls, b.wall_history);
-    for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::torque,
-                        &Particles::torque_x, &Particles::torque_y})
-      ASSERT_EQ(a.particles.*member, b.particles.*member) << step;
-    ASSERT_EQ(a.neighbours.history(), b.neighbours.history());
-    ASSERT_EQ(a.wall_history, b.wall_history);
-    for (auto* q : {&a.particles, &b.particles})  // move on, identically
-      for (std::size_t i = q->fixed; i < q->size(); ++i) {
-        q->vx[i] += 1e-3 * q->fx[i] * q->inv_mass[i];
-        q->vz[i] += 1e-3 * q->fz[i] * q->inv_mass[i];
-        q->x[i] += 1e-3 * q->vx[i];
-        q->z[i] += 1e-3 * q->vz[i];
-      }
-  }
+  test::expectLaneWidthsAgree(c, sim.state());
 }

@@ -11,6 +11,7 @@
 #include "sandpile/initial_pile.h"
 #include "sandpile/rng.h"
 #include "sandpile/simulation.h"
+#include "engine_checks.h"
 
 using namespace sandpile;
 
@@ -277,24 +278,7 @@ TEST(Contact, LaneWidthsGiveIdenticalBits) {
     SimulationState s = buildInitialPile(c);
     Simulation sim(c, s);
     sim.run(300);  // some motion, some contact history
-    SimulationState a = sim.state(), b = sim.state();
-    auto wide = makeContactForces(c.scene, c.run.dt, ContactLanes::Widest);
-    auto narrow = makeContactForces(c.scene, c.run.dt, ContactLanes::AtMostTwo);
-    for (int step = 0; step < 50; ++step) {
-      wide->compute(a.particles, a.neighbours, c.scene.walls, a.wall_history);
-      narrow->compute(b.particles, b.neighbours, c.scene.walls, b.wall_history);
-      ASSERT_EQ(a.particles.fx, b.particles.fx) << settle;
-      ASSERT_EQ(a.particles.fy, b.particles.fy) << settle;
-      ASSERT_EQ(a.particles.torque, b.particles.torque) << settle;
-      ASSERT_EQ(a.neighbours.history(), b.neighbours.history()) << settle;
-      for (auto* q : {&a.particles, &b.particles})  // move on, identically
-        for (std::size_t i = q->fixed; i < q->size(); ++i) {
-          q->vx[i] += 1e-3 * q->fx[i] * q->inv_mass[i];
-          q->vy[i] += 1e-3 * q->fy[i] * q->inv_mass[i];
-          q->x[i] += 1e-3 * q->vx[i];
-          q->y[i] += 1e-3 * q->vy[i];
-        }
-    }
+    test::expectLaneWidthsAgree(c, sim.state());
   }
 }
 

@@ -73,49 +73,36 @@ Lanes2 load2(const double* p) {
   return v;
 }
 
-// Two lanes by hand: the compiler does not vectorise a floating-point max on its own.
-double maxSquaredDisplacement2(const Particles& p, const std::vector<double>& x_ref,
-                               const std::vector<double>& y_ref) {
+// Two lanes by hand: the compiler does not vectorise a floating-point max on its own. The z
+// terms exist only in 3D, so the 2D loop is the 2D arithmetic.
+template <int D>
+double maxSquaredDisplacementIn(const Particles& p, const std::vector<double>& x_ref,
+                                const std::vector<double>& y_ref,
+                                const std::vector<double>& z_ref) {
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
+  [[maybe_unused]] const double* __restrict z = p.z.data();
   const double* __restrict xr = x_ref.data();
   const double* __restrict yr = y_ref.data();
+  [[maybe_unused]] const double* __restrict zr = z_ref.data();
   const std::size_t n = p.size();
   std::size_t i = p.fixed;
   Lanes2 worst{0.0, 0.0};
   for (; i + 1 < n; i += 2) {
     const Lanes2 dx = load2(x + i) - load2(xr + i), dy = load2(y + i) - load2(yr + i);
-    worst = maxOf(worst, dx * dx + dy * dy);
+    Lanes2 d2 = dx * dx + dy * dy;
+    if constexpr (D == 3) {
+      const Lanes2 dz = load2(z + i) - load2(zr + i);
+      d2 = d2 + dz * dz;
+    }
+    worst = maxOf(worst, d2);
   }
   double m = maxOf(worst[0], worst[1]);
   for (; i < n; ++i) {
     const double dx = x[i] - xr[i], dy = y[i] - yr[i];
-    m = maxOf(m, dx * dx + dy * dy);
-  }
-  return m;
-}
-
-double maxSquaredDisplacement3(const Particles& p, const std::vector<double>& x_ref,
-                               const std::vector<double>& y_ref,
-                               const std::vector<double>& z_ref) {
-  const double* __restrict x = p.x.data();
-  const double* __restrict y = p.y.data();
-  const double* __restrict z = p.z.data();
-  const double* __restrict xr = x_ref.data();
-  const double* __restrict yr = y_ref.data();
-  const double* __restrict zr = z_ref.data();
-  const std::size_t n = p.size();
-  std::size_t i = p.fixed;
-  Lanes2 worst{0.0, 0.0};
-  for (; i + 1 < n; i += 2) {
-    const Lanes2 dx = load2(x + i) - load2(xr + i), dy = load2(y + i) - load2(yr + i),
-                 dz = load2(z + i) - load2(zr + i);
-    worst = maxOf(worst, dx * dx + dy * dy + dz * dz);
-  }
-  double m = maxOf(worst[0], worst[1]);
-  for (; i < n; ++i) {
-    const double dx = x[i] - xr[i], dy = y[i] - yr[i], dz = z[i] - zr[i];
-    m = maxOf(m, dx * dx + dy * dy + dz * dz);
+    double d2 = dx * dx + dy * dy;
+    if constexpr (D == 3) d2 += (z[i] - zr[i]) * (z[i] - zr[i]);
+    m = maxOf(m, d2);
   }
   return m;
 }
@@ -126,8 +113,8 @@ double maxSquaredDisplacement3(const Particles& p, const std::vector<double>& x_
 double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_ref,
                               const std::vector<double>& y_ref,
                               const std::vector<double>& z_ref) {
-  if (p.dimension == 3) return maxSquaredDisplacement3(p, x_ref, y_ref, z_ref);
-  return maxSquaredDisplacement2(p, x_ref, y_ref);
+  if (p.dimension == 3) return maxSquaredDisplacementIn<3>(p, x_ref, y_ref, z_ref);
+  return maxSquaredDisplacementIn<2>(p, x_ref, y_ref, z_ref);
 }
 
 void Particles::serialize(ByteWriter& w) const {
