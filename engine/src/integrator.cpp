@@ -180,49 +180,55 @@ class VelocityVerlet final : public Integrator {
       }
     }
   }
+  // One loop per coordinate (each element gets the same operations as in one loop over
+  // particles, so the same bits), so that each vectorises.
   void beforeForces(Particles& p) const override {
     const double h = dt_, hh = 0.5 * dt_;
-    for (std::size_t i = p.fixed; i < p.size(); ++i) {
-      p.vx[i] += hh * p.ax_prev[i];
-      p.vy[i] += hh * p.ay_prev[i];
-      p.x[i] += h * p.vx[i];
-      p.y[i] += h * p.vy[i];
-      if constexpr (Rotation) p.omega[i] += hh * p.alpha_prev[i];
-      if constexpr (D == 3) {
-        p.vz[i] += hh * p.az_prev[i];
-        p.z[i] += h * p.vz[i];
-        if constexpr (Rotation) {
-          p.omega_x[i] += hh * p.alpha_x_prev[i];
-          p.omega_y[i] += hh * p.alpha_y_prev[i];
-        }
-      }
+    const std::size_t from = p.fixed, to = p.size();
+    kickDrift(from, to, hh, h, p.x.data(), p.vx.data(), p.ax_prev.data());
+    kickDrift(from, to, hh, h, p.y.data(), p.vy.data(), p.ay_prev.data());
+    if constexpr (D == 3) kickDrift(from, to, hh, h, p.z.data(), p.vz.data(), p.az_prev.data());
+    if constexpr (Rotation) kickDrift(from, to, hh, h, nullptr, p.omega.data(), p.alpha_prev.data());
+    if constexpr (D == 3 && Rotation) {
+      kickDrift(from, to, hh, h, nullptr, p.omega_x.data(), p.alpha_x_prev.data());
+      kickDrift(from, to, hh, h, nullptr, p.omega_y.data(), p.alpha_y_prev.data());
     }
   }
   void afterForces(Particles& p) const override {
     const double hh = 0.5 * dt_;
-    for (std::size_t i = p.fixed; i < p.size(); ++i) {
-      p.ax_prev[i] = p.fx[i] * p.inv_mass[i];
-      p.ay_prev[i] = p.fy[i] * p.inv_mass[i];
-      p.vx[i] += hh * p.ax_prev[i];
-      p.vy[i] += hh * p.ay_prev[i];
-      if constexpr (Rotation) {
-        p.alpha_prev[i] = p.torque[i] * p.inv_inertia[i];
-        p.omega[i] += hh * p.alpha_prev[i];
-      }
-      if constexpr (D == 3) {
-        p.az_prev[i] = p.fz[i] * p.inv_mass[i];
-        p.vz[i] += hh * p.az_prev[i];
-        if constexpr (Rotation) {
-          p.alpha_x_prev[i] = p.torque_x[i] * p.inv_inertia[i];
-          p.alpha_y_prev[i] = p.torque_y[i] * p.inv_inertia[i];
-          p.omega_x[i] += hh * p.alpha_x_prev[i];
-          p.omega_y[i] += hh * p.alpha_y_prev[i];
-        }
-      }
+    const std::size_t from = p.fixed, to = p.size();
+    kick(from, to, hh, p.vx.data(), p.ax_prev.data(), p.fx.data(), p.inv_mass.data());
+    kick(from, to, hh, p.vy.data(), p.ay_prev.data(), p.fy.data(), p.inv_mass.data());
+    if constexpr (D == 3) kick(from, to, hh, p.vz.data(), p.az_prev.data(), p.fz.data(), p.inv_mass.data());
+    if constexpr (Rotation)
+      kick(from, to, hh, p.omega.data(), p.alpha_prev.data(), p.torque.data(), p.inv_inertia.data());
+    if constexpr (D == 3 && Rotation) {
+      kick(from, to, hh, p.omega_x.data(), p.alpha_x_prev.data(), p.torque_x.data(),
+           p.inv_inertia.data());
+      kick(from, to, hh, p.omega_y.data(), p.alpha_y_prev.data(), p.torque_y.data(),
+           p.inv_inertia.data());
     }
   }
 
  private:
+  // Half kick with the previous acceleration, then the drift (no q for a rotation).
+  [[gnu::target_clones("avx2", "default")]] static void kickDrift(
+      std::size_t from, std::size_t to, double hh, double h, double* __restrict q,
+      double* __restrict v, const double* __restrict aPrev) {
+    for (std::size_t i = from; i < to; ++i) v[i] += hh * aPrev[i];
+    if (q)
+      for (std::size_t i = from; i < to; ++i) q[i] += h * v[i];
+  }
+  // The new acceleration a = f inv_m, kept for the next step, and the second half kick.
+  [[gnu::target_clones("avx2", "default")]] static void kick(
+      std::size_t from, std::size_t to, double hh, double* __restrict v, double* __restrict aPrev,
+      const double* __restrict f, const double* __restrict invM) {
+    for (std::size_t i = from; i < to; ++i) {
+      aPrev[i] = f[i] * invM[i];
+      v[i] += hh * aPrev[i];
+    }
+  }
+
   double dt_;
 };
 
