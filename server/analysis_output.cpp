@@ -122,6 +122,10 @@ void writeSpectrumCsv(const JobAnalysis& a, const std::filesystem::path& path) {
   writeSpectrumCsv(a, out);
 }
 
+bool hasSpectrum(const JobAnalysis& a) {
+  return a.x_top_spectrum || a.K_spectrum || a.phi_spectrum || a.theta_spectrum;
+}
+
 json spectrumJson(const JobAnalysis& a) {
   auto one = [](const std::optional<Spectrum>& s, const std::optional<PowerLawFit>& fit) {
     if (!s) return json(nullptr);
@@ -144,13 +148,26 @@ json spectrumJson(const JobAnalysis& a) {
 }
 
 void writeSpectrumCsv(const JobAnalysis& a, std::ostream& out) {
-  const Spectrum* x = a.x_top_spectrum ? &*a.x_top_spectrum : nullptr;
-  const Spectrum* K = a.K_spectrum ? &*a.K_spectrum : nullptr;
-  const PowerLawFit* xFit = a.alpha ? &*a.alpha : nullptr;
-  const PowerLawFit* KFit = a.alpha_K ? &*a.alpha_K : nullptr;
-  out << "# units: f=1/sqrt(d/g) S_x_top=d^2 sqrt(d/g) S_x_top_stderr=d^2 sqrt(d/g) "
-         "S_x_top_fit=d^2 sqrt(d/g) S_K=sqrt(d/g) S_K_stderr=sqrt(d/g) S_K_fit=sqrt(d/g)\n";
-  out << "f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit\n";
+  // 2D: x_top and K; 3D: the top's azimuth phi and the avalanche direction theta.
+  const bool sphere = a.phi_spectrum || a.theta_spectrum;
+  const auto& first = sphere ? a.phi_spectrum : a.x_top_spectrum;
+  const auto& second = sphere ? a.theta_spectrum : a.K_spectrum;
+  const auto& firstFit = sphere ? a.alpha_phi : a.alpha;
+  const auto& secondFit = sphere ? a.alpha_theta : a.alpha_K;
+  const Spectrum* x = first ? &*first : nullptr;
+  const Spectrum* K = second ? &*second : nullptr;
+  const PowerLawFit* xFit = firstFit ? &*firstFit : nullptr;
+  const PowerLawFit* KFit = secondFit ? &*secondFit : nullptr;
+  if (sphere) {
+    out << "# units: f=1/sqrt(d/g) S_phi=rad^2 sqrt(d/g) S_phi_stderr=rad^2 sqrt(d/g) "
+           "S_phi_fit=rad^2 sqrt(d/g) S_theta=rad^2 sqrt(d/g) S_theta_stderr=rad^2 sqrt(d/g) "
+           "S_theta_fit=rad^2 sqrt(d/g)\n";
+    out << "f,S_phi,S_phi_stderr,S_phi_fit,S_theta,S_theta_stderr,S_theta_fit\n";
+  } else {
+    out << "# units: f=1/sqrt(d/g) S_x_top=d^2 sqrt(d/g) S_x_top_stderr=d^2 sqrt(d/g) "
+           "S_x_top_fit=d^2 sqrt(d/g) S_K=sqrt(d/g) S_K_stderr=sqrt(d/g) S_K_fit=sqrt(d/g)\n";
+    out << "f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit\n";
+  }
   // Merge the two frequency lists (identical when the segment lengths are); frequencies
   // within a relative 1e-9 are the same row.
   const std::size_t nx = x ? x->f.size() : 0, nK = K ? K->f.size() : 0;
@@ -179,7 +196,7 @@ void writeModesCsv(const JobAnalysis& a, const std::filesystem::path& path) {
 
 std::vector<std::string> writeAnalysisFiles(const JobAnalysis& a, const std::filesystem::path& dir) {
   std::vector<std::string> written;
-  if (a.x_top_spectrum || a.K_spectrum) {
+  if (hasSpectrum(a)) {
     writeSpectrumCsv(a, dir / "spectrum.csv");
     written.push_back("spectrum.csv");
   }

@@ -23,13 +23,17 @@ nlohmann::json analysisResults(const JobAnalysis& analysis);
 std::vector<std::string> writeAnalysisFiles(const JobAnalysis& analysis,
                                             const std::filesystem::path& dir);
 
-// f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit under a '# units:' line; one
-// row per frequency of either spectrum (the two share their frequencies when they share the
-// segment length); a fit column is empty outside its fit range.
+// f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit (3D: S_phi..., S_theta...)
+// under a '# units:' line; one row per frequency of either spectrum (the two share their
+// frequencies when they share the segment length); a fit column is empty outside its fit
+// range.
 void writeSpectrumCsv(const JobAnalysis& analysis, const std::filesystem::path& path);
 void writeSpectrumCsv(const JobAnalysis& analysis, std::ostream& out);
+// Whether the analysis computed any spectrum (2D: x_top, K; 3D: phi, theta), i.e. whether
+// spectrum.csv and spectrum.json exist.
+bool hasSpectrum(const JobAnalysis& a);
 // The same spectra as JSON: {"f": [...], "x_top": {"S", "S_stderr", "S_fit"}, "K": {...}}
-// (null where a spectrum was not computed); null when neither was.
+// (3D: "phi", "theta"; null where a spectrum was not computed); null when none was.
 nlohmann::json spectrumJson(const JobAnalysis& analysis);
 // t,K,K_prime,mode under a '# units:' line; mode 1 right, -1 left, 0 competitive.
 void writeModesCsv(const JobAnalysis& analysis, const std::filesystem::path& path);

@@ -223,7 +223,7 @@ void JobRunner::runJob(const std::string& id) {
   JobOutputs outputs;
   outputs.series = sim->series();
   outputs.results_json = jobResults(*sim, contact, analysis, timings).dump(2);
-  if (analysis.x_top_spectrum || analysis.K_spectrum) {
+  if (hasSpectrum(analysis)) {
     std::ostringstream csv;
     writeSpectrumCsv(analysis, csv);
     outputs.spectrum_csv = csv.str();

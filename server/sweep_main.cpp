@@ -168,7 +168,7 @@ int importSweep(JobStore& store, const fs::path& dir) {
       outputs.results_json = slurp(ok / "results.json");
       const JobConfig config = parseJobSpec(job->spec_json).config;
       const JobAnalysis analysis = analyseSeries(outputs.series, config);
-      if (analysis.x_top_spectrum || analysis.K_spectrum) {
+      if (hasSpectrum(analysis)) {
         std::ostringstream spectrum;
         writeSpectrumCsv(analysis, spectrum);
         outputs.spectrum_csv = spectrum.str();
