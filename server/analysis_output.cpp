@@ -94,8 +94,12 @@ json analysisResults(const JobAnalysis& a) {
     deflickered["hysteresis_factor"] = number(a.avalanche.hysteresis_factor);
   }
   const auto& ts = a.time_scales;
+  json alphaPhi = optionalJson(a.alpha_phi, fitJson);
+  if (a.alpha_phi) alphaPhi["leading_nan_dropped"] = a.phi_leading_nan;
   return {
       {"alpha", alpha},
+      {"alpha_phi", alphaPhi},
+      {"alpha_theta", optionalJson(a.alpha_theta, fitJson)},
       {"alpha_K", optionalJson(a.alpha_K, fitJson)},
       {"T_a", optionalJson(a.T_a, lifetimeJson)},
       {"T_a_deflickered", deflickered},
@@ -118,6 +122,10 @@ void writeSpectrumCsv(const JobAnalysis& a, const std::filesystem::path& path) {
   writeSpectrumCsv(a, out);
 }
 
+bool hasSpectrum(const JobAnalysis& a) {
+  return a.x_top_spectrum || a.K_spectrum || a.phi_spectrum || a.theta_spectrum;
+}
+
 json spectrumJson(const JobAnalysis& a) {
   auto one = [](const std::optional<Spectrum>& s, const std::optional<PowerLawFit>& fit) {
     if (!s) return json(nullptr);
@@ -130,19 +138,36 @@ json spectrumJson(const JobAnalysis& a) {
     }
     return json{{"f", f}, {"S", S}, {"S_stderr", se}, {"S_fit", sf}};
   };
+  if (a.phi_spectrum || a.theta_spectrum)  // 3D
+    return {{"phi", one(a.phi_spectrum, a.alpha_phi)},
+            {"theta", one(a.theta_spectrum, a.alpha_theta)},
+            {"units", {{"f", "1/sqrt(d/g)"}, {"phi", "rad^2 sqrt(d/g)"}, {"theta", "rad^2 sqrt(d/g)"}}}};
   if (!a.x_top_spectrum && !a.K_spectrum) return nullptr;
   return {{"x_top", one(a.x_top_spectrum, a.alpha)}, {"K", one(a.K_spectrum, a.alpha_K)},
           {"units", {{"f", "1/sqrt(d/g)"}, {"x_top", "d^2 sqrt(d/g)"}, {"K", "sqrt(d/g)"}}}};
 }
 
 void writeSpectrumCsv(const JobAnalysis& a, std::ostream& out) {
-  const Spectrum* x = a.x_top_spectrum ? &*a.x_top_spectrum : nullptr;
-  const Spectrum* K = a.K_spectrum ? &*a.K_spectrum : nullptr;
-  const PowerLawFit* xFit = a.alpha ? &*a.alpha : nullptr;
-  const PowerLawFit* KFit = a.alpha_K ? &*a.alpha_K : nullptr;
-  out << "# units: f=1/sqrt(d/g) S_x_top=d^2 sqrt(d/g) S_x_top_stderr=d^2 sqrt(d/g) "
-         "S_x_top_fit=d^2 sqrt(d/g) S_K=sqrt(d/g) S_K_stderr=sqrt(d/g) S_K_fit=sqrt(d/g)\n";
-  out << "f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit\n";
+  // 2D: x_top and K; 3D: the top's azimuth phi and the avalanche direction theta.
+  const bool sphere = a.phi_spectrum || a.theta_spectrum;
+  const auto& first = sphere ? a.phi_spectrum : a.x_top_spectrum;
+  const auto& second = sphere ? a.theta_spectrum : a.K_spectrum;
+  const auto& firstFit = sphere ? a.alpha_phi : a.alpha;
+  const auto& secondFit = sphere ? a.alpha_theta : a.alpha_K;
+  const Spectrum* x = first ? &*first : nullptr;
+  const Spectrum* K = second ? &*second : nullptr;
+  const PowerLawFit* xFit = firstFit ? &*firstFit : nullptr;
+  const PowerLawFit* KFit = secondFit ? &*secondFit : nullptr;
+  if (sphere) {
+    out << "# units: f=1/sqrt(d/g) S_phi=rad^2 sqrt(d/g) S_phi_stderr=rad^2 sqrt(d/g) "
+           "S_phi_fit=rad^2 sqrt(d/g) S_theta=rad^2 sqrt(d/g) S_theta_stderr=rad^2 sqrt(d/g) "
+           "S_theta_fit=rad^2 sqrt(d/g)\n";
+    out << "f,S_phi,S_phi_stderr,S_phi_fit,S_theta,S_theta_stderr,S_theta_fit\n";
+  } else {
+    out << "# units: f=1/sqrt(d/g) S_x_top=d^2 sqrt(d/g) S_x_top_stderr=d^2 sqrt(d/g) "
+           "S_x_top_fit=d^2 sqrt(d/g) S_K=sqrt(d/g) S_K_stderr=sqrt(d/g) S_K_fit=sqrt(d/g)\n";
+    out << "f,S_x_top,S_x_top_stderr,S_x_top_fit,S_K,S_K_stderr,S_K_fit\n";
+  }
   // Merge the two frequency lists (identical when the segment lengths are); frequencies
   // within a relative 1e-9 are the same row.
   const std::size_t nx = x ? x->f.size() : 0, nK = K ? K->f.size() : 0;
@@ -171,7 +196,7 @@ void writeModesCsv(const JobAnalysis& a, const std::filesystem::path& path) {
 
 std::vector<std::string> writeAnalysisFiles(const JobAnalysis& a, const std::filesystem::path& dir) {
   std::vector<std::string> written;
-  if (a.x_top_spectrum || a.K_spectrum) {
+  if (hasSpectrum(a)) {
     writeSpectrumCsv(a, dir / "spectrum.csv");
     written.push_back("spectrum.csv");
   }
