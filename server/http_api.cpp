@@ -85,6 +85,13 @@ std::string dumpJson(const json& value) {
   return value.dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
+ApiResponse svgResponse(std::string svg) {
+  ApiResponse response;
+  response.content_type = "image/svg+xml";
+  response.body = std::move(svg);
+  return response;
+}
+
 ApiResponse jsonResponse(int status, const json& document) {
   ApiResponse response;
   response.status = status;
@@ -683,10 +690,7 @@ struct HttpApi::Impl {
       }
     }
     plot.title = "Spectrum of x_top, job " + request.id;
-    ApiResponse response;
-    response.content_type = "image/svg+xml";
-    response.body = spectrumSvg(plot);
-    return response;
+    return svgResponse(spectrumSvg(plot));
   }
 
   // GET /jobs/{id}/series.svg?channel=: one channel against t, min/max-downsampled.
@@ -722,10 +726,7 @@ struct HttpApi::Impl {
     plot.unit = unit;
     plot.t_unit = t_unit;
     plot.title = channel + " of job " + request.id;
-    ApiResponse response;
-    response.content_type = "image/svg+xml";
-    response.body = seriesSvg(plot);
-    return response;
+    return svgResponse(seriesSvg(plot));
   }
 
   // ---- Sweeps ----------------------------------------------------------------------------
@@ -873,10 +874,7 @@ struct HttpApi::Impl {
       return problem(problems::kInvalidParameter,
                      "x must be one of the sweep's axes (" + joined(axes, ", ") + "), not " + quote(x),
                      {{"parameter", "x"}, {"available", axes}});
-    ApiResponse response;
-    response.content_type = "image/svg+xml";
-    response.body = SweepService::alphaSvg(results, x);
-    return response;
+    return svgResponse(SweepService::alphaSvg(results, x));
   }
 
   // GET /sweeps/{id}/alpha-vs-ratio.svg
@@ -884,10 +882,7 @@ struct HttpApi::Impl {
     ApiResponse notFound;
     const auto sweep = findSweep(request, &notFound);
     if (!sweep) return notFound;
-    ApiResponse response;
-    response.content_type = "image/svg+xml";
-    response.body = SweepService::alphaVsRatioSvg(sweeps.results(*sweep));
-    return response;
+    return svgResponse(SweepService::alphaVsRatioSvg(sweeps.results(*sweep)));
   }
 
   // ---- The httplib adapter --------------------------------------------------------------
