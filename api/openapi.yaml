@@ -841,8 +841,9 @@ paths:
         CSV (the default): a `# units:` line, a header line with one column per axis (its
         field path) then replicas, replicas_successful, complete (1 or 0), alpha,
         alpha_stderr, alpha_segments, alpha_K, alpha_K_stderr, T_a, T_a_stderr, T_a_runs,
-        f_w, f_w_stderr, T_s, Ts_over_Ta, T_star; then one row per point. An empty cell is a
-        value not known (null in JSON).
+        f_w, f_w_stderr, T_s, Ts_over_Ta, T_star, alpha_phi, alpha_phi_stderr, alpha_theta,
+        alpha_theta_stderr (the last four for 3D scenes; alpha, alpha_K and the avalanche
+        columns for 2D); then one row per point. An empty cell is a value not known (null in JSON).
       parameters:
         - $ref: "#/components/parameters/Format"
       responses:
@@ -853,9 +854,9 @@ paths:
               schema:
                 type: string
               example: |
-                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded
-                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star
-                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07
+                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded
+                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr
+                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07,,,,
             application/json:
               schema:
                 $ref: "#/components/schemas/SweepResults"
@@ -1438,7 +1439,7 @@ components:
     SweepRow:
       type: object
       description: One grid point, its successful replicas pooled.
-      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, T_a, f_w, T_s, Ts_over_Ta, T_star, messages]
+      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, alpha_phi, alpha_theta, T_a, f_w, T_s, Ts_over_Ta, T_star, messages]
       properties:
         point:
           type: integer
@@ -1475,6 +1476,12 @@ components:
         alpha_K:
           $ref: "#/components/schemas/SweepFit"
           description: The fit of the pooled spectrum of the kinetic energy K.
+        alpha_phi:
+          $ref: "#/components/schemas/SweepFit"
+          description: 3D scenes (scene.dimension 3) only, else null; the fit of the pooled spectrum of the top's azimuth phi (alpha is null in 3D, and the alpha plots draw alpha_phi).
+        alpha_theta:
+          $ref: "#/components/schemas/SweepFit"
+          description: 3D scenes only, else null; the fit of the pooled spectrum of the avalanche direction theta.
         T_a:
           type: [object, "null"]
           description: The avalanche lifetime, the runs of every replica pooled (paper definition); null when not known.

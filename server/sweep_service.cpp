@@ -57,7 +57,8 @@ PointsPlot linesBy(const json& results, const std::string& x_field,
     if (!lines.count(key)) order.push_back(key);
     PointsLine& l = lines[key];
     l.label = key;
-    const json& a = row.at("alpha");
+    // 2D: alpha of x_top; 3D: alpha_phi, the paper's 3D counterpart (§6).
+    const json& a = row.at("alpha").is_object() || !row.contains("alpha_phi") ? row.at("alpha") : row.at("alpha_phi");
     l.x.push_back(x_of(row));
     l.y.push_back(a.is_object() ? numberOr(a, "value") : NAN);
     l.y_err.push_back(a.is_object() ? numberOr(a, "stderr") : NAN);
@@ -240,13 +241,16 @@ json SweepService::pointRow(const SweepRecord& sweep, int point, const json& par
               {"complete", analyses.size() == children.size()},
               {"jobs", ids}};
   if (!config) {
-    for (const char* k : {"alpha", "alpha_K", "T_a", "f_w", "T_s", "Ts_over_Ta", "T_star"}) row[k] = nullptr;
+    for (const char* k : {"alpha", "alpha_K", "alpha_phi", "alpha_theta", "T_a", "f_w", "T_s", "Ts_over_Ta", "T_star"})
+      row[k] = nullptr;
     row["messages"] = json::array({"no replica of this point has finished successfully yet"});
     return row;
   }
   const ReplicaAggregate a = aggregateReplicas(analyses, config->analysis, config->scene.feed.interval);
   row["alpha"] = fitJson(a.alpha);
   row["alpha_K"] = fitJson(a.alpha_K);
+  row["alpha_phi"] = fitJson(a.alpha_phi);  // 3D scenes
+  row["alpha_theta"] = fitJson(a.alpha_theta);
   row["T_a"] = a.T_a ? json{{"value", number(a.T_a->value)}, {"stderr", number(a.T_a->std_error)},
                             {"runs", a.T_a->count}, {"censored", a.T_a->censored}}
                      : json(nullptr);
@@ -306,11 +310,12 @@ json SweepService::results(const SweepRecord& sweep) {
 
 std::string SweepService::resultsCsv(const json& results) {
   const std::vector<std::string> fields = results.at("axes").get<std::vector<std::string>>();
-  std::string out = "# units: T [sqrt(d/g)], w [d]; alpha, alpha_K [1]; T_a, T_s, T_star [sqrt(d/g)]; "
+  std::string out = "# units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; "
                     "f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded\n";
   for (const std::string& f : fields) out += f + ",";
   out += "replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,"
-         "alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star\n";
+         "alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,"
+         "alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr\n";
   const auto cell = [](const json& v) -> std::string {
     if (v.is_null()) return "";
     if (v.is_number_float()) return numberText(v.get<double>());
@@ -328,7 +333,9 @@ std::string SweepService::resultsCsv(const json& results) {
     out += cell(member(row["T_a"], "value")) + "," + cell(member(row["T_a"], "stderr")) + "," +
            cell(member(row["T_a"], "runs")) + ",";
     out += cell(member(row["f_w"], "value")) + "," + cell(member(row["f_w"], "stderr")) + ",";
-    out += cell(row["T_s"]) + "," + cell(row["Ts_over_Ta"]) + "," + cell(row["T_star"]) + "\n";
+    out += cell(row["T_s"]) + "," + cell(row["Ts_over_Ta"]) + "," + cell(row["T_star"]) + ",";
+    out += cell(member(row["alpha_phi"], "value")) + "," + cell(member(row["alpha_phi"], "stderr")) + ",";
+    out += cell(member(row["alpha_theta"], "value")) + "," + cell(member(row["alpha_theta"], "stderr")) + "\n";
   }
   return out;
 }

@@ -217,6 +217,33 @@ TEST(SweepService, PooledResultsEqualTheAnalysisOfAllReplicaSegmentsTogether) {
   EXPECT_NE(SweepService::alphaVsRatioSvg(results).find("<svg"), std::string::npos);
 }
 
+// A 3D sweep: rows carry alpha_phi and alpha_theta pooled the same way (alpha is null), and
+// the alpha plot draws alpha_phi.
+TEST(SweepService, ThreeDimensionalRowsPoolAlphaPhiAndAlphaTheta) {
+  Service svc(2);
+  json base = {{"scene", {{"dimension", 3}, {"table_width", 8}, {"feed", {{"height", 8}}},
+                          {"pile", {{"settle_time", 20}}}}},
+               {"run", {{"duration", 40}, {"transient", 10}, {"seed", 5}}},
+               {"analysis", {{"spectrum", {{"segment_length", 20}}}, {"fit", {{"f_lo", 0.1}, {"f_hi", 2}}}}}};
+  const SweepRecord s = svc.submit(request(base, {{{"field", "scene.feed.interval"}, {"values", {2}}}}, 2));
+  ASSERT_TRUE(svc.waitFor([&] { return svc.status(s) == "successful"; })) << svc.sweeps.status(s).dump();
+  const json row = svc.sweeps.results(s)["rows"][0];
+  EXPECT_TRUE(row["alpha"].is_null()) << row.dump();
+  ASSERT_TRUE(row["alpha_phi"].is_object()) << row.dump();
+  ASSERT_TRUE(row["alpha_theta"].is_object()) << row.dump();
+  std::vector<Spectrum> phi;
+  JobConfig config;
+  for (const json& id : row["jobs"]) {
+    config = parseJobSpec(svc.store.job(id.get<std::string>())->spec_json).config;
+    phi.push_back(*analyseSeries(loadSeries(svc.store, id.get<std::string>()), config).phi_spectrum);
+  }
+  EXPECT_EQ(row["alpha_phi"]["value"].get<double>(), fitPowerLaw(poolSpectra(phi), config.analysis.fit).value);
+  EXPECT_EQ(row["alpha_phi"]["segments"], 4);
+  for (const json& m : row["messages"])  // only the 2D-only parts (T_a, f(w)) are skipped
+    EXPECT_EQ(m.get<std::string>().find("alpha"), std::string::npos) << m;
+  EXPECT_NE(SweepService::alphaSvg(svc.sweeps.results(s), "").find("<circle"), std::string::npos);
+}
+
 TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
   Service svc(1);
   // Six children, each long enough (4000 time units) to be caught running.

@@ -90,6 +90,16 @@ ReplicaAggregate aggregateReplicas(std::span<const JobAnalysis> analyses,
               out.alpha, out.messages);
   poolChannel(analyses, &JobAnalysis::K_spectrum, config.fit, "alpha_K", out.K_spectrum,
               out.alpha_K, out.messages);
+  // 3D scenes have alpha_phi and alpha_theta in place of alpha and alpha_K (and 2D the other
+  // way round): pool the pair the replicas have, and say nothing of the other.
+  const bool is3d = analyses[0].phi_spectrum || analyses[0].theta_spectrum;
+  if (is3d) {
+    out.messages.clear();
+    poolChannel(analyses, &JobAnalysis::phi_spectrum, config.fit, "alpha_phi", out.phi_spectrum,
+                out.alpha_phi, out.messages);
+    poolChannel(analyses, &JobAnalysis::theta_spectrum, config.fit, "alpha_theta",
+                out.theta_spectrum, out.alpha_theta, out.messages);
+  }
 
   AvalancheLifetime pooled;
   int withT_a = 0;

@@ -35,6 +35,8 @@ struct ReplicaAggregate {
   std::optional<PowerLawFit> alpha;        // its fit: std_error from the spread of all segments
   std::optional<Spectrum> K_spectrum;
   std::optional<PowerLawFit> alpha_K;
+  std::optional<Spectrum> phi_spectrum, theta_spectrum;  // 3D: the top's azimuth, avalanche direction
+  std::optional<PowerLawFit> alpha_phi, alpha_theta;
   std::optional<AvalancheLifetime> T_a;    // every replica's runs pooled (paper definition)
   std::optional<ReplicaMean> f_w;          // f(w) = mean_std, averaged over replicas [particles]
   std::optional<AvalancheTimeScales> time_scales;  // from the pooled T_a and mean f(w)
