@@ -262,6 +262,14 @@ template <> struct Section<Effects> {
       field<&Effects::rotation>("rotation"),
       field<&Effects::feeding>("feeding"),
       field<&Effects::removal>("removal"),
+      field<&Effects::freezing>("freezing"),
+  };
+};
+
+template <> struct Section<FreezingConfig> {
+  static constexpr std::array fields{
+      field<&FreezingConfig::speed>("speed"),
+      field<&FreezingConfig::rest_time>("rest_time"),
   };
 };
 
@@ -302,6 +310,7 @@ template <> struct Section<SceneConfig> {
       field<&SceneConfig::effects>("effects"),
       field<&SceneConfig::feed>("feed"),
       field<&SceneConfig::pile>("pile"),
+      field<&SceneConfig::freezing>("freezing"),
       field<&SceneConfig::walls>("walls"),
       field<&SceneConfig::removal_depth>("removal_depth"),
       field<&SceneConfig::initial_pile>("initial_pile"),

@@ -122,6 +122,9 @@ int main(int argc, char** argv) {
     }
   }
   const double runSeconds = secondsSince(tRun);
+  if (!quiet && config.scene.effects.freezing)
+    std::cerr << "frozen: " << sim.frozenCount() << " particles of the initial pile, "
+              << sim.particles().mobileCount() << " mobile, " << runSeconds << " s\n";
   if (!sim.failure().empty()) {
     std::cerr << "sandpile-run: the run failed: " << sim.failure() << "\n";
     return 1;

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <array>
 #include <fstream>
+#include <map>
+#include <set>
 #include <numbers>
 #include <sstream>
 
@@ -356,4 +359,107 @@ TEST(Sphere3D, LaneWidthsGiveIdenticalBits) {
   Simulation sim(c, buildInitialPile(c));
   sim.run(300);  // some motion, some contact history
   test::expectLaneWidthsAgree(c, sim.state());
+}
+
+namespace {
+// A small 3D cone left at rest (no feeding) or fed, with freezing; `freezing` sets the
+// thresholds.
+JobConfig freezingScene(bool feeding, const std::string& freezing, double duration) {
+  return spec(R"({"scene": {"dimension": 3, "table_width": 8,
+      "pile": {"settle_time": 10}, "feed": {"interval": 0.5, "height": 6},
+      "effects": {"feeding": )" + std::string(feeding ? "true" : "false") +
+              R"(, "freezing": true}, "freezing": )" + freezing + R"(},
+    "run": {"duration": )" + std::to_string(duration) + R"(, "sample_interval": 0.1}})");
+}
+}  // namespace
+
+// Freezing (paper §6): the initial pile at rest joins the fixed prefix after rest_time; a
+// frozen particle never moves again and still holds up the pile; fed particles never freeze.
+TEST(Freezing3D, RestingInitialPileFreezesAndNeverMoves) {
+  const JobConfig c = freezingScene(false, R"({"speed": 0.05, "rest_time": 2})", 6);
+  const SimulationState pile = buildInitialPile(c);
+  const std::size_t rim = pile.particles.fixed, mobile = pile.particles.mobileCount();
+  Simulation sim(c, pile);
+  sim.run(static_cast<std::uint64_t>(1.9 / c.run.dt));  // before rest_time: nothing frozen
+  EXPECT_EQ(sim.frozenCount(), 0u);
+  sim.run(static_cast<std::uint64_t>(1.2 / c.run.dt));
+  ASSERT_GT(sim.frozenCount(), 0u);
+  const Particles& p = sim.particles();
+  EXPECT_EQ(p.fixed, rim + sim.frozenCount());
+  EXPECT_EQ(p.mobileCount() + sim.frozenCount(), mobile);
+  std::map<std::uint64_t, std::array<double, 3>> where;
+  for (std::size_t i = rim; i < p.fixed; ++i) {
+    EXPECT_EQ(p.inv_mass[i], 0.0);
+    EXPECT_EQ(p.vx[i], 0.0);
+    where[p.id[i]] = {p.x[i], p.y[i], p.z[i]};
+  }
+  sim.run(sim.totalSteps() - sim.stepCount());
+  EXPECT_EQ(sim.failure(), "");
+  for (std::size_t i = rim; i < p.fixed; ++i) {
+    const auto it = where.find(p.id[i]);
+    if (it == where.end()) continue;  // frozen later
+    EXPECT_EQ(it->second[0], p.x[i]);
+    EXPECT_EQ(it->second[1], p.y[i]);
+    EXPECT_EQ(it->second[2], p.z[i]);
+  }
+  EXPECT_GE(3 * sim.frozenCount(), mobile) << "much of a settled cone comes to rest";
+  EXPECT_LE(where.size(), sim.frozenCount());
+  // The neighbour list holds no pair of two fixed particles and the pairs stay sorted.
+  const auto& pairs = sim.neighbours().pairs();
+  for (std::size_t a = 0; a < pairs.size(); ++a) {
+    EXPECT_FALSE(pairs[a].i < p.fixed && pairs[a].j < p.fixed);
+    EXPECT_LT(pairs[a].i, pairs[a].j);
+  }
+}
+
+TEST(Freezing3D, FedParticlesNeverFreeze) {
+  const JobConfig c = freezingScene(true, R"({"speed": 0.05, "rest_time": 1})", 8);
+  const SimulationState pile = buildInitialPile(c);
+  const std::uint64_t pileIds = pile.particles.next_id;
+  Simulation sim(c, pile);
+  sim.run(sim.totalSteps());
+  EXPECT_EQ(sim.failure(), "");
+  EXPECT_GT(sim.fedCount(), 10u);
+  EXPECT_GT(sim.frozenCount(), 0u);
+  const Particles& p = sim.particles();
+  for (std::size_t i = 0; i < p.fixed; ++i) EXPECT_LT(p.id[i], pileIds);
+}
+
+TEST(Freezing3D, CheckpointResumeIsBitIdentical) {
+  const JobConfig c = freezingScene(true, R"({"speed": 0.05, "rest_time": 1})", 3);
+  const SimulationState pile = buildInitialPile(c);
+  {
+    Simulation sim(c, pile);
+    sim.run(sim.totalSteps());
+    ASSERT_GT(sim.frozenCount(), 0u);
+  }
+  test::expectResumeBitIdentical(c, pile, {1, 500, 1234, 2999});
+}
+
+// Freezing that never fires (rest_time beyond the run) leaves the bits of the scene without it.
+TEST(Freezing3D, UnfiredFreezingChangesNoBits) {
+  JobConfig on = freezingScene(true, R"({"speed": 0.05, "rest_time": 100})", 3);
+  JobConfig off = on;
+  off.scene.effects.freezing = false;
+  const SimulationState pile = buildInitialPile(off);
+  Simulation a(on, pile), b(off, pile);
+  a.run(a.totalSteps());
+  b.run(b.totalSteps());
+  EXPECT_EQ(a.frozenCount(), 0u);
+  EXPECT_EQ(a.stateHash(), b.stateHash());
+}
+
+TEST(Freezing3D, SpecValidation) {
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"effects": {"freezing": true}}})").ok()) << "3D only";
+  const SpecResult bad = parseJobSpec(R"({"scene": {"dimension": 3, "effects": {"freezing": true},
+      "freezing": {"speed": 0, "rest_time": -1}}})");
+  EXPECT_FALSE(bad.ok());
+  std::set<std::string> paths;
+  for (const auto& e : bad.errors) paths.insert(e.path);
+  EXPECT_TRUE(paths.count("scene.freezing.speed"));
+  EXPECT_TRUE(paths.count("scene.freezing.rest_time"));
+  const JobConfig c = spec(R"({"scene": {"dimension": 3}})");
+  EXPECT_FALSE(c.scene.effects.freezing);
+  EXPECT_EQ(c.scene.freezing.speed, 0.01);
+  EXPECT_EQ(c.scene.freezing.rest_time, 20.0);
 }

@@ -664,9 +664,9 @@ TEST(JobSpecSchema, EveryObjectForbidsAdditionalProperties) {
     }
     if (node.contains("items")) stack.push_back({path + "[]", node["items"]});
   }
-  // The spec, scene, contact, effects, feed, pile, a wall, run, observables, analysis and its
-  // spectrum, fit, avalanche; update when a section is added.
-  EXPECT_EQ(objects, 13);
+  // The spec, scene, contact, effects, feed, pile, freezing, a wall, run, observables, analysis
+  // and its spectrum, fit, avalanche; update when a section is added.
+  EXPECT_EQ(objects, 14);
 }
 
 TEST(JobSpecSchema, FieldsDefaultsAndUnitsMatchCode) {

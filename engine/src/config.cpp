@@ -95,7 +95,11 @@ void checkScene(const SceneConfig& s, Checker& check) {
     if (s.effects.friction == FrictionLaw::LiteralFreeze)
       check.fail("scene.effects.friction", toString(s.effects.friction),
                  "\"none\" or \"clipped_spring\" with scene.dimension 3");
+  } else if (s.effects.freezing) {
+    check.fail("scene.effects.freezing", "true", "false with scene.dimension 2 (freezing is 3D only)");
   }
+  check.check("scene.freezing.speed", s.freezing.speed, greaterThan(0.0));
+  check.check("scene.freezing.rest_time", s.freezing.rest_time, greaterThan(0.0));
 
   const bool rminOk = check.check("scene.radius_min", s.radius_min, leftOpen(0.0, kMaxRadius));
   const bool rmaxOk = check.check("scene.radius_max", s.radius_max, leftOpen(0.0, kMaxRadius));

@@ -58,6 +58,11 @@ std::uint64_t runFingerprint(const JobConfig& c) {
   w.put(c.run.transient);
   w.put(c.run.sample_interval);
   w.put(c.observables);
+  if (c.scene.effects.freezing) {  // absent when off: older checkpoints stay valid
+    w.put<std::uint8_t>(1);
+    w.put(c.scene.freezing.speed);
+    w.put(c.scene.freezing.rest_time);
+  }
   return hashOf(w);
 }
 

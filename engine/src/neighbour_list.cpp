@@ -136,6 +136,38 @@ void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
   valid_ = false;
 }
 
+void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t fixed) {
+  std::vector<Pair> pairs;
+  std::vector<double> sign;
+  pairs.reserve(pairs_.size());
+  std::vector<std::uint32_t> from;
+  for (std::size_t a = 0; a < pairs_.size(); ++a) {
+    std::uint32_t i = map[pairs_[a].i], j = map[pairs_[a].j];
+    if (i < fixed && j < fixed) continue;
+    const bool swapped = i > j;
+    if (swapped) std::swap(i, j);
+    pairs.push_back({i, j});
+    sign.push_back(swapped ? -1.0 : 1.0);
+    from.push_back(static_cast<std::uint32_t>(a));
+  }
+  std::vector<std::uint32_t> order(pairs.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::uint32_t>(k);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return pairs[a].i < pairs[b].i || (pairs[a].i == pairs[b].i && pairs[a].j < pairs[b].j);
+  });
+  std::vector<Pair> sorted(pairs.size());
+  std::vector<double> history(pairs.size() * width_);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::uint32_t b = order[k];
+    sorted[k] = pairs[b];
+    for (int c = 0; c < width_; ++c)
+      history[k * width_ + c] = sign[b] * history_[from[b] * width_ + c];
+  }
+  pairs_.swap(sorted);
+  history_.swap(history);
+  valid_ = false;
+}
+
 std::vector<Pair> NeighbourList::bruteForce(const Particles& p, double skin) {
   std::vector<Pair> out;
   for (std::size_t i = 0; i < p.size(); ++i)

@@ -66,6 +66,24 @@ std::vector<std::uint32_t> Particles::compact(const std::vector<std::uint8_t>& k
   return map;
 }
 
+std::vector<std::uint32_t> Particles::permute(const std::vector<std::uint32_t>& order,
+                                              std::size_t new_fixed) {
+  const std::size_t n = size();
+  std::vector<std::uint32_t> map(n);
+  for (std::size_t k = 0; k < n; ++k) map[order[k]] = static_cast<std::uint32_t>(k);
+  std::vector<double> scratch(n);
+  forEachArray([&](std::vector<double>& a) {
+    if (a.size() != n) return;
+    for (std::size_t k = 0; k < n; ++k) scratch[k] = a[order[k]];
+    a.swap(scratch);
+  });
+  std::vector<std::uint64_t> ids(n);
+  for (std::size_t k = 0; k < n; ++k) ids[k] = id[order[k]];
+  id.swap(ids);
+  fixed = new_fixed;
+  return map;
+}
+
 namespace {
 Lanes2 load2(const double* p) {
   Lanes2 v;

@@ -74,6 +74,14 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   if (scene.effects.feeding) next_feed_ = std::max<std::uint64_t>(1, stepsFor(scene.feed.interval, run.dt));
   if (scene.effects.removal) next_removal_ = removal_every_;
   next_check_ = removal_every_;
+  freezing_ = scene.effects.freezing && scene.dimension == 3;
+  if (freezing_) {
+    rest_checks_needed_ = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::ceil(scene.freezing.rest_time / 0.1 - 1e-9)));
+    // Only the initial pile qualifies (paper §6): fed particles have ids from here on.
+    freeze_ids_ = state_.particles.next_id;
+    rest_checks_.assign(freeze_ids_, 0);
+  }
   setUpSeries();
   if (!series_.columns().empty()) next_sample_ = transient_steps_ + sample_every_;
   feed_rng_ = makeRng(run.seed, RngStream::Feed);
@@ -164,6 +172,7 @@ void Simulation::step() {
   if (step_ == next_check_) {
     StageTimer t(times_.observe, timing_);
     checkHealth();
+    if (freezing_ && failure_.empty()) freeze();
     next_check_ += removal_every_;
   }
 }
@@ -218,6 +227,55 @@ void Simulation::checkHealth() {
   }
 }
 
+// Freezing (paper §6): a particle of the initial pile at rest (|v| and |omega| r below
+// freezing.speed) at every check for freezing.rest_time joins the fixed prefix. The arrays are
+// permuted so that the fixed prefix is [table | frozen | newly frozen], the mobile particles
+// keep their order; the frozen particle's velocities are zeroed and its inverse mass and
+// inertia set to 0 like the table's. What is fixed is never integrated, has no plate contact
+// and no pairs with other fixed particles, so it costs only its pairs with mobile ones.
+void Simulation::freeze() {
+  Particles& p = state_.particles;
+  const double limit2 = config_.scene.freezing.speed * config_.scene.freezing.speed;
+  std::vector<std::uint32_t> chosen;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) {
+    const std::uint64_t id = p.id[i];
+    if (id >= freeze_ids_) continue;
+    const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+    const double w2 = (p.omega_x[i] * p.omega_x[i] + p.omega_y[i] * p.omega_y[i] +
+                       p.omega[i] * p.omega[i]) * p.radius[i] * p.radius[i];
+    if (v2 < limit2 && w2 < limit2) {
+      if (++rest_checks_[id] >= rest_checks_needed_) chosen.push_back(static_cast<std::uint32_t>(i));
+    } else {
+      rest_checks_[id] = 0;
+    }
+  }
+  if (chosen.empty()) return;
+  const std::size_t n = p.size(), oldFixed = p.fixed, newFixed = oldFixed + chosen.size();
+  std::vector<std::uint32_t> order;
+  order.reserve(n);
+  for (std::size_t i = 0; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
+  order.insert(order.end(), chosen.begin(), chosen.end());
+  std::vector<std::uint8_t> isChosen(n, 0);
+  for (auto i : chosen) isChosen[i] = 1;
+  for (std::size_t i = oldFixed; i < n; ++i)
+    if (!isChosen[i]) order.push_back(static_cast<std::uint32_t>(i));
+  const std::vector<std::uint32_t> map = p.permute(order, newFixed);
+  for (std::size_t i = oldFixed; i < newFixed; ++i) {
+    p.vx[i] = p.vy[i] = p.vz[i] = 0.0;
+    p.omega[i] = p.omega_x[i] = p.omega_y[i] = 0.0;
+    p.inv_mass[i] = p.inv_inertia[i] = 0.0;
+  }
+  state_.neighbours.renumber(map, newFixed);
+  const std::size_t w = body_width_;
+  for (auto& h : state_.wall_history) {
+    std::vector<double> permuted(h.size());
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
+    h.swap(permuted);
+  }
+  frozen_ += chosen.size();
+}
+
 std::vector<std::uint8_t> Simulation::contactFlags() const {
   const Particles& p = state_.particles;
   std::vector<std::uint8_t> flag(p.size(), 0);
@@ -230,7 +288,7 @@ std::vector<std::uint8_t> Simulation::contactFlags() const {
   }
   if (sphere && config_.scene.table) {  // the plate
     const double plate = 0.5 * config_.scene.table_width;
-    for (std::size_t i = p.fixed; i < p.size(); ++i)
+    for (std::size_t i = p.fixed - frozen_; i < p.size(); ++i)  // frozen particles count
       if (p.z[i] < p.radius[i] && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) flag[i] = 1;
   }
   for (const Wall& w : config_.scene.walls)
@@ -408,7 +466,8 @@ void Simulation::observe3D() {
     const std::vector<std::uint8_t> inPile = contactFlags();
     double best = std::numeric_limits<double>::lowest();
     std::size_t top = p.size();
-    for (std::size_t i = p.fixed; i < p.size(); ++i)
+    // Frozen particles are part of the pile's surface; the rim spheres are not.
+    for (std::size_t i = p.fixed - frozen_; i < p.size(); ++i)
       if (inPile[i] && p.z[i] > best) {
         best = p.z[i];
         top = i;
@@ -428,7 +487,7 @@ void Simulation::observe3D() {
       }
     cols[c++].values.push_back(std::atan2(py, px));
   }
-  if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount()));
+  if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount() + frozen_));
   if (o.kinetic_energy) {
     double k = 0;
     for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy<3>(i);
@@ -453,6 +512,11 @@ std::vector<std::uint8_t> Simulation::checkpoint() const {
   w.put<std::uint64_t>(state_.wall_history.size());
   for (const auto& h : state_.wall_history) w.putVector(h);
   series_.serialize(w);
+  if (freezing_) {  // only a freezing scene (its fingerprint says so) has these
+    w.put(freeze_ids_);
+    w.put<std::uint64_t>(frozen_);
+    w.putVector(rest_checks_);
+  }
   return std::move(w.bytes());
 }
 
@@ -476,6 +540,11 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config,
   for (auto& h : state.wall_history) r.getVector(h);
   Simulation sim(config, std::move(state), false);
   sim.series_.deserialize(r);
+  if (sim.freezing_) {
+    sim.freeze_ids_ = r.get<std::uint64_t>();
+    sim.frozen_ = r.get<std::uint64_t>();
+    r.getVector(sim.rest_checks_);
+  }
   if (!r.atEnd()) throw std::runtime_error("checkpoint has trailing bytes");
   sim.step_ = step;
   sim.next_feed_ = nextFeed;

@@ -45,6 +45,19 @@ struct Effects {
   bool rotation = true;         // integrate omega (only meaningful with friction)
   bool feeding = true;          // one particle every T
   bool removal = true;          // remove particles that fell off the table
+  // 3D only: particles of the initial pile that stayed at rest for freezing.rest_time become
+  // immovable (paper §6, "we fix the particles remained in the sandpile for a long time to
+  // reduce calculation cost"); docs/model.md "Freezing".
+  bool freezing = false;
+};
+
+// Thresholds of effects.freezing. A particle of the initial pile is at rest while its speed
+// and |omega| r both stay below `speed`; one that has been at rest at every watchdog check
+// (every 0.1 time units) for `rest_time` is moved into the fixed prefix: immovable, never
+// integrated, still a contact partner and still part of the pile's surface.
+struct FreezingConfig {
+  double speed = 1.0e-2;        // rest threshold on |v| and |omega| r [sqrt(g d)]
+  double rest_time = 20.0;      // time at rest before a particle is fixed [sqrt(d/g)]
 };
 
 struct FeedConfig {
@@ -86,6 +99,7 @@ struct SceneConfig {
   Effects effects;
   FeedConfig feed;
   PileConfig pile;
+  FreezingConfig freezing;      // used only with effects.freezing
   std::vector<Wall> walls;      // extra flat walls (none in the paper's scene)
   double removal_depth = 1.0;   // remove particles whose centre falls below y = -removal_depth [d]
   bool initial_pile = true;     // start from the settled initial pile (false: empty table)

@@ -57,6 +57,11 @@ class NeighbourList {
   void rebuild(const Particles& p);
   // After particles were removed: renumber pairs through old->new, then rebuild.
   void remap(const std::vector<std::uint32_t>& map);
+  // After a permutation of the particles (freezing): renumber pairs through old->new, drop
+  // pairs of two now-fixed particles, restore the (i < j) order, negating the history of a
+  // pair whose ends swapped (the tangential spring of i on j is minus that of j on i), sort,
+  // then rebuild at the next step with the histories carried over.
+  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed);
   void invalidate() { valid_ = false; }
   // A new skin, taking effect at the next rebuild (histories carried over as always).
   void setSkin(double skin) {

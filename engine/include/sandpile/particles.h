@@ -46,6 +46,10 @@ struct Particles {
   // Keeps particles with keep[i] != 0, preserving order; returns old index -> new index
   // (UINT32_MAX for removed ones).
   std::vector<std::uint32_t> compact(const std::vector<std::uint8_t>& keep);
+  // Reorders every per-particle array (histories and ids included) so that new index k holds
+  // old particle order[k], and makes the first new_fixed of them the fixed prefix; returns
+  // old index -> new index. Used by freezing (docs/model.md "Freezing").
+  std::vector<std::uint32_t> permute(const std::vector<std::uint32_t>& order, std::size_t new_fixed);
 
   // Translational plus rotational kinetic energy of particle i in dimension D.
   template <int D = 2>

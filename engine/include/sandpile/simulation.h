@@ -65,6 +65,9 @@ class Simulation {
   void setTiming(bool on) { timing_ = on; }
   std::uint64_t fedCount() const { return fed_; }
   std::uint64_t removedCount() const { return removed_; }
+  // Particles of the initial pile frozen so far (effects.freezing): they are the indices
+  // [particles().fixed - frozenCount(), particles().fixed), after the table's.
+  std::size_t frozenCount() const { return frozen_; }
   // Immovable + mobile particles, as LAMMPS counts them.
   std::size_t particleCount() const { return state_.particles.size(); }
   // Sum over the steps taken of the particles present (immovable included).
@@ -88,6 +91,7 @@ class Simulation {
   void observe();
   void observe3D();
   void checkHealth();
+  void freeze();
   // A new particle at rest (z only in 3D), overlapping nothing.
   std::size_t spawn(double x, double y, double z, double r);
 
@@ -112,6 +116,14 @@ class Simulation {
   std::uint64_t fed_ = 0, removed_ = 0;
   std::uint64_t particle_steps_ = 0;
   Rng feed_rng_;
+  // Freezing (effects.freezing, 3D): particles with id < freeze_ids_ (the initial pile)
+  // qualify; rest_checks_[id] counts the consecutive watchdog checks at which the particle
+  // was at rest; rest_checks_needed_ of them freeze it.
+  bool freezing_ = false;
+  std::uint64_t freeze_ids_ = 0;
+  std::uint64_t rest_checks_needed_ = 0;
+  std::vector<std::uint32_t> rest_checks_;
+  std::size_t frozen_ = 0;
 };
 
 }  // namespace sandpile
