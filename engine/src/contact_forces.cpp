@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <utility>
 
 #include "sandpile/contact_law.h"
@@ -242,17 +244,54 @@ class ContactForcesOf final : public ContactForces {
   // --- 3D (paper §6) -------------------------------------------------------------------
   // As in 2D: four at a time in AVX lanes where the CPU has them, then two in SSE2 lanes,
   // then one alone, the same IEEE operations on each contact at every width.
+  // Per particle, packed once per step so that a contact reads three 32-byte rows per
+  // particle instead of ten arrays: (x, y, z, r), (vx, vy, vz, 0), (r ωx, r ωy, r ωz, 0); the
+  // forces and torques are summed into packed rows (fx, fy, fz, 0), (tx, ty, tz, 0) and
+  // unpacked after the loop. Each component gets the same IEEE operations in the same order
+  // as when summed in place, so the packing changes no bit.
+  struct alignas(32) Row {
+    double v[4];
+  };
+
   void pairForces3(Particles& p, NeighbourList& list) const {
+    const std::size_t n = p.size();
+    pos_.resize(n);
+    vel_.resize(n);
+    force_.resize(n);
+    if constexpr (Tangential::active) {
+      spin_.resize(n);
+      torque_.resize(n);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      pos_[i] = {{p.x[i], p.y[i], p.z[i], p.radius[i]}};
+      vel_[i] = {{p.vx[i], p.vy[i], p.vz[i], 0.0}};
+      force_[i] = {{p.fx[i], p.fy[i], p.fz[i], 0.0}};
+      if constexpr (Tangential::active) {
+        const double r = p.radius[i];
+        spin_[i] = {{r * p.omega_x[i], r * p.omega_y[i], r * p.omega[i], 0.0}};
+        torque_[i] = {{p.torque_x[i], p.torque_y[i], p.torque[i], 0.0}};
+      }
+    }
     const std::size_t nc = candidates_.size();
     std::size_t c = 0;
-    if (avx_) c = contactsAvx3(p, list, c, nc);
-    c = contacts3<Lanes2>(p, list, c, nc, std::make_index_sequence<2>{});
-    contacts3<double>(p, list, c, nc, std::make_index_sequence<1>{});
+    if (avx_) c = contactsAvx3(list, c, nc);
+    c = contacts3<Lanes2>(list, c, nc, std::make_index_sequence<2>{});
+    contacts3<double>(list, c, nc, std::make_index_sequence<1>{});
+    for (std::size_t i = 0; i < n; ++i) {
+      p.fx[i] = force_[i].v[0];
+      p.fy[i] = force_[i].v[1];
+      p.fz[i] = force_[i].v[2];
+      if constexpr (Tangential::active) {
+        p.torque_x[i] = torque_[i].v[0];
+        p.torque_y[i] = torque_[i].v[1];
+        p.torque[i] = torque_[i].v[2];
+      }
+    }
   }
 
-  [[gnu::target("avx")]] std::size_t contactsAvx3(Particles& p, NeighbourList& list,
-                                                  std::size_t c, std::size_t end) const {
-    return contacts3<Lanes4>(p, list, c, end, std::make_index_sequence<4>{});
+  [[gnu::target("avx")]] std::size_t contactsAvx3(NeighbourList& list, std::size_t c,
+                                                  std::size_t end) const {
+    return contacts3<Lanes4>(list, c, end, std::make_index_sequence<4>{});
   }
 
   template <class T>
@@ -266,9 +305,99 @@ class ContactForcesOf final : public ContactForces {
     Vec3Of<T> nt;  // n × F_t: the torque on i is r_i n × F_t, on j r_j n × F_t
   };
 
+  template <class V>
+  struct Columns {
+    V c0, c1, c2, c3;
+  };
+
+  // The columns of W rows: component c of row l in lane l of column c.
+  template <class V, std::size_t W>
+  [[gnu::always_inline]] static Columns<V> columnsOf(const Row* const (&rows)[W]) {
+    if constexpr (std::is_same_v<V, Lanes4>) {
+      Lanes4 a, b, c, d;
+      std::memcpy(&a, rows[0]->v, 32);
+      std::memcpy(&b, rows[1]->v, 32);
+      std::memcpy(&c, rows[2]->v, 32);
+      std::memcpy(&d, rows[3]->v, 32);
+      using M = Lanes4Mask;
+      const Lanes4 t0 = __builtin_shuffle(a, b, M{0, 4, 2, 6});  // a0 b0 a2 b2
+      const Lanes4 t1 = __builtin_shuffle(a, b, M{1, 5, 3, 7});  // a1 b1 a3 b3
+      const Lanes4 t2 = __builtin_shuffle(c, d, M{0, 4, 2, 6});
+      const Lanes4 t3 = __builtin_shuffle(c, d, M{1, 5, 3, 7});
+      return {__builtin_shuffle(t0, t2, M{0, 1, 4, 5}), __builtin_shuffle(t1, t3, M{0, 1, 4, 5}),
+              __builtin_shuffle(t0, t2, M{2, 3, 6, 7}), __builtin_shuffle(t1, t3, M{2, 3, 6, 7})};
+    } else if constexpr (std::is_same_v<V, Lanes2>) {
+      return {V{rows[0]->v[0], rows[1]->v[0]}, V{rows[0]->v[1], rows[1]->v[1]},
+              V{rows[0]->v[2], rows[1]->v[2]}, V{rows[0]->v[3], rows[1]->v[3]}};
+    } else {
+      return {rows[0]->v[0], rows[0]->v[1], rows[0]->v[2], rows[0]->v[3]};
+    }
+  }
+
+  // Row l of the columns (a, b, c, 0): the transpose of columnsOf.
+  template <class V, std::size_t W>
+  [[gnu::always_inline]] static void rowsOf(V a, V b, V c, Row (&out)[W]) {
+    if constexpr (std::is_same_v<V, Lanes4>) {
+      using M = Lanes4Mask;
+      const Lanes4 d{};
+      const Lanes4 t0 = __builtin_shuffle(a, b, M{0, 4, 2, 6});
+      const Lanes4 t1 = __builtin_shuffle(a, b, M{1, 5, 3, 7});
+      const Lanes4 t2 = __builtin_shuffle(c, d, M{0, 4, 2, 6});
+      const Lanes4 t3 = __builtin_shuffle(c, d, M{1, 5, 3, 7});
+      const Lanes4 r0 = __builtin_shuffle(t0, t2, M{0, 1, 4, 5});
+      const Lanes4 r1 = __builtin_shuffle(t1, t3, M{0, 1, 4, 5});
+      const Lanes4 r2 = __builtin_shuffle(t0, t2, M{2, 3, 6, 7});
+      const Lanes4 r3 = __builtin_shuffle(t1, t3, M{2, 3, 6, 7});
+      std::memcpy(out[0].v, &r0, 32);
+      std::memcpy(out[1].v, &r1, 32);
+      std::memcpy(out[2].v, &r2, 32);
+      std::memcpy(out[3].v, &r3, 32);
+    } else {
+      for (std::size_t l = 0; l < W; ++l) out[l] = {{laneOf(a, l), laneOf(b, l), laneOf(c, l), 0.0}};
+    }
+  }
+
+  // acc += s * row (s = 1: acc += row; s = -1 is not used: subtraction is its own call).
+  template <class V>
+  [[gnu::always_inline]] static void addRow(Row& acc, const Row& row) {
+    if constexpr (std::is_same_v<V, Lanes4>) {
+      Lanes4 a, b;
+      std::memcpy(&a, acc.v, 32);
+      std::memcpy(&b, row.v, 32);
+      a = a + b;
+      std::memcpy(acc.v, &a, 32);
+    } else {
+      for (int c = 0; c < 3; ++c) acc.v[c] += row.v[c];
+    }
+  }
+  template <class V>
+  [[gnu::always_inline]] static void subRow(Row& acc, const Row& row) {
+    if constexpr (std::is_same_v<V, Lanes4>) {
+      Lanes4 a, b;
+      std::memcpy(&a, acc.v, 32);
+      std::memcpy(&b, row.v, 32);
+      a = a - b;
+      std::memcpy(acc.v, &a, 32);
+    } else {
+      for (int c = 0; c < 3; ++c) acc.v[c] -= row.v[c];
+    }
+  }
+  template <class V>
+  [[gnu::always_inline]] static void addScaledRow(Row& acc, double s, const Row& row) {
+    if constexpr (std::is_same_v<V, Lanes4>) {
+      Lanes4 a, b;
+      std::memcpy(&a, acc.v, 32);
+      std::memcpy(&b, row.v, 32);
+      a = a + s * b;
+      std::memcpy(acc.v, &a, 32);
+    } else {
+      for (int c = 0; c < 3; ++c) acc.v[c] += s * row.v[c];
+    }
+  }
+
   template <class V, std::size_t... L>
-  [[gnu::always_inline]] inline std::size_t contacts3(Particles& p, NeighbourList& list,
-                                                      std::size_t c, std::size_t end,
+  [[gnu::always_inline]] inline std::size_t contacts3(NeighbourList& list, std::size_t c,
+                                                      std::size_t end,
                                                       std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
     constexpr int hw = Tangential::history_width;
@@ -276,15 +405,11 @@ class ContactForcesOf final : public ContactForces {
     const Pair* __restrict pairs = list.pairs().data();
     [[maybe_unused]] double* __restrict hist = list.history().data();
     const std::uint32_t* __restrict cand = candidates_.data();
-    const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
-    const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
-                 *__restrict vz = p.vz.data();
-    [[maybe_unused]] const double *__restrict wx = p.omega_x.data(),
-                                  *__restrict wy = p.omega_y.data(), *__restrict wz = p.omega.data();
-    const double* __restrict r = p.radius.data();
-    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
-    [[maybe_unused]] double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
-                            *__restrict tz = p.torque.data();
+    const Row* __restrict pos = pos_.data();
+    const Row* __restrict vel = vel_.data();
+    [[maybe_unused]] const Row* __restrict spin = spin_.data();
+    Row* __restrict force = force_.data();
+    [[maybe_unused]] Row* __restrict torque = torque_.data();
     for (; c + W <= end; c += W) {
       const std::uint32_t k[W] = {cand[c + L]...};
       const std::uint32_t i[W] = {pairs[k[L]].i...};
@@ -292,35 +417,34 @@ class ContactForcesOf final : public ContactForces {
       Vec3Of<V> psi{};
       if constexpr (Tangential::active)
         psi = {V{hist[k[L] * hw]...}, V{hist[k[L] * hw + 1]...}, V{hist[k[L] * hw + 2]...}};
-      PairKinematics3<V> kin{V{(x[j[L]] - x[i[L]])...},     V{(y[j[L]] - y[i[L]])...},
-                             V{(z[j[L]] - z[i[L]])...},     V{(r[i[L]] + r[j[L]])...},
-                             V{(vx[i[L]] - vx[j[L]])...},   V{(vy[i[L]] - vy[j[L]])...},
-                             V{(vz[i[L]] - vz[j[L]])...},   {}};
-      if constexpr (Tangential::active)
-        kin.spin = {V{(r[i[L]] * wx[i[L]] + r[j[L]] * wx[j[L]])...},
-                    V{(r[i[L]] * wy[i[L]] + r[j[L]] * wy[j[L]])...},
-                    V{(r[i[L]] * wz[i[L]] + r[j[L]] * wz[j[L]])...}};
+      const Row* const pi[W] = {&pos[i[L]]...};
+      const Row* const pj[W] = {&pos[j[L]]...};
+      const Row* const vi[W] = {&vel[i[L]]...};
+      const Row* const vj[W] = {&vel[j[L]]...};
+      const Columns<V> Pi = columnsOf<V, W>(pi), Pj = columnsOf<V, W>(pj);
+      const Columns<V> Vi = columnsOf<V, W>(vi), Vj = columnsOf<V, W>(vj);
+      PairKinematics3<V> kin{Pj.c0 - Pi.c0, Pj.c1 - Pi.c1, Pj.c2 - Pi.c2, Pi.c3 + Pj.c3,
+                             Vi.c0 - Vj.c0, Vi.c1 - Vj.c1, Vi.c2 - Vj.c2, {}};
+      if constexpr (Tangential::active) {
+        const Row* const si[W] = {&spin[i[L]]...};
+        const Row* const sj[W] = {&spin[j[L]]...};
+        const Columns<V> Si = columnsOf<V, W>(si), Sj = columnsOf<V, W>(sj);
+        kin.spin = {Si.c0 + Sj.c0, Si.c1 + Sj.c1, Si.c2 + Sj.c2};
+      }
       const PairForce3<V> f = resolve3<V>(model, kin, psi);
+      Row fr[W];
+      rowsOf<V, W>(f.f.x, f.f.y, f.f.z, fr);
+      [[maybe_unused]] Row tr[W];
+      if constexpr (Tangential::active) rowsOf<V, W>(f.nt.x, f.nt.y, f.nt.z, tr);
       for (std::size_t l = 0; l < W; ++l) {
-        const double cx = laneOf(f.f.x, l), cy = laneOf(f.f.y, l), cz = laneOf(f.f.z, l);
-        fx[i[l]] += cx;
-        fy[i[l]] += cy;
-        fz[i[l]] += cz;
-        fx[j[l]] -= cx;
-        fy[j[l]] -= cy;
-        fz[j[l]] -= cz;
+        addRow<V>(force[i[l]], fr[l]);
+        subRow<V>(force[j[l]], fr[l]);
         if constexpr (Tangential::active) {
           hist[k[l] * hw] = laneOf(psi.x, l);
           hist[k[l] * hw + 1] = laneOf(psi.y, l);
           hist[k[l] * hw + 2] = laneOf(psi.z, l);
-          const double ax = laneOf(f.nt.x, l), ay = laneOf(f.nt.y, l), az = laneOf(f.nt.z, l);
-          const double ri = r[i[l]], rj = r[j[l]];
-          tx[i[l]] += ri * ax;
-          ty[i[l]] += ri * ay;
-          tz[i[l]] += ri * az;
-          tx[j[l]] += rj * ax;
-          ty[j[l]] += rj * ay;
-          tz[j[l]] += rj * az;
+          addScaledRow<V>(torque[i[l]], pos[i[l]].v[3], tr[l]);
+          addScaledRow<V>(torque[j[l]], pos[j[l]].v[3], tr[l]);
         }
       }
     }
@@ -409,6 +533,7 @@ class ContactForcesOf final : public ContactForces {
   bool gravity_;
   bool avx_;  // four lanes where the CPU has AVX: the same bits, sooner
   double plate_radius_;  // 3D: the plate's radius, 0 without a plate
+  mutable std::vector<Row> pos_, vel_, spin_, force_, torque_;  // 3D: packed per particle
   mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates
   mutable std::vector<double> xRef_, yRef_, zRef_; // positions when they were selected
   mutable std::uint64_t candidatesBuild_ = ~0ULL;  // the list build they were selected from
