@@ -262,29 +262,61 @@ class ContactForcesOf final : public ContactForces {
       spin_.resize(n);
       torque_.resize(n);
     }
-    for (std::size_t i = 0; i < n; ++i) {
-      pos_[i] = {{p.x[i], p.y[i], p.z[i], p.radius[i]}};
-      vel_[i] = {{p.vx[i], p.vy[i], p.vz[i], 0.0}};
-      force_[i] = {{p.fx[i], p.fy[i], p.fz[i], 0.0}};
-      if constexpr (Tangential::active) {
-        const double r = p.radius[i];
-        spin_[i] = {{r * p.omega_x[i], r * p.omega_y[i], r * p.omega[i], 0.0}};
-        torque_[i] = {{p.torque_x[i], p.torque_y[i], p.torque[i], 0.0}};
-      }
-    }
+    pack(p);
     const std::size_t nc = candidates_.size();
     std::size_t c = 0;
     if (avx_) c = contactsAvx3(list, c, nc);
     c = contacts3<Lanes2>(list, c, nc, std::make_index_sequence<2>{});
     contacts3<double>(list, c, nc, std::make_index_sequence<1>{});
+    unpack(p);
+  }
+
+  // Local pointers: the rows' stores cannot then change where the arrays are, and the loops
+  // keep them in registers.
+  [[gnu::noinline]] void pack(Particles& p) const {
+    const std::size_t n = p.size();
+    const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+    const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
+                 *__restrict vz = p.vz.data(), *__restrict rad = p.radius.data();
+    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
+    Row *__restrict pos = pos_.data(), *__restrict vel = vel_.data(),
+        *__restrict force = force_.data();
     for (std::size_t i = 0; i < n; ++i) {
-      p.fx[i] = force_[i].v[0];
-      p.fy[i] = force_[i].v[1];
-      p.fz[i] = force_[i].v[2];
-      if constexpr (Tangential::active) {
-        p.torque_x[i] = torque_[i].v[0];
-        p.torque_y[i] = torque_[i].v[1];
-        p.torque[i] = torque_[i].v[2];
+      pos[i] = {{x[i], y[i], z[i], rad[i]}};
+      vel[i] = {{vx[i], vy[i], vz[i], 0.0}};
+      force[i] = {{fx[i], fy[i], fz[i], 0.0}};
+    }
+    if constexpr (Tangential::active) {
+      const double *__restrict wx = p.omega_x.data(), *__restrict wy = p.omega_y.data(),
+                   *__restrict wz = p.omega.data();
+      const double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
+                   *__restrict tz = p.torque.data();
+      Row *__restrict spin = spin_.data(), *__restrict torque = torque_.data();
+      for (std::size_t i = 0; i < n; ++i) {
+        const double r = rad[i];
+        spin[i] = {{r * wx[i], r * wy[i], r * wz[i], 0.0}};
+        torque[i] = {{tx[i], ty[i], tz[i], 0.0}};
+      }
+    }
+  }
+
+  [[gnu::noinline]] void unpack(Particles& p) const {
+    const std::size_t n = p.size();
+    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
+    const Row* __restrict force = force_.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      fx[i] = force[i].v[0];
+      fy[i] = force[i].v[1];
+      fz[i] = force[i].v[2];
+    }
+    if constexpr (Tangential::active) {
+      double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
+             *__restrict tz = p.torque.data();
+      const Row* __restrict torque = torque_.data();
+      for (std::size_t i = 0; i < n; ++i) {
+        tx[i] = torque[i].v[0];
+        ty[i] = torque[i].v[1];
+        tz[i] = torque[i].v[2];
       }
     }
   }
