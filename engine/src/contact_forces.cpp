@@ -525,40 +525,87 @@ class ContactForcesOf final : public ContactForces {
 
   // The plate: the normal from particle i to the plate is -z; it is immovable and at rest.
   // A particle touches it when its centre is above the disc (x² + y² <= R²) and z < r.
+  // The particles touching it are listed first (Ψ = 0 for the others), then resolved four at
+  // a time in AVX lanes, two, then one: the same IEEE operations at every width.
   void plateForces(Particles& p, std::vector<double>& hist) const {
-    constexpr int hw = 3;  // the plate's history is 3 wide whatever the law
+    constexpr std::size_t hw = 3;  // the plate's history is 3 wide whatever the law
+    const std::size_t n = p.size();
     const double r2 = plate_radius_ * plate_radius_;
-    for (std::size_t i = p.fixed; i < p.size(); ++i) {
-      const double overlap = p.radius[i] - p.z[i];
-      Vec3Of<double> psi{hist[i * hw], hist[i * hw + 1], hist[i * hw + 2]};
-      const bool touching = overlap > 0 && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= r2;
-      if (!touching) {
-        hist[i * hw] = hist[i * hw + 1] = hist[i * hw + 2] = 0.0;
-        continue;
+    plateTouching_.resize(n);
+    {
+      const double *__restrict x = p.x.data(), *__restrict y = p.y.data(),
+                   *__restrict z = p.z.data(), *__restrict rad = p.radius.data();
+      double* __restrict h = hist.data();
+      std::uint32_t* __restrict out = plateTouching_.data();
+      std::size_t m = 0;
+      for (std::size_t i = p.fixed; i < n; ++i) {
+        const bool touching = rad[i] - z[i] > 0 && x[i] * x[i] + y[i] * y[i] <= r2;
+        out[m] = static_cast<std::uint32_t>(i);  // written always, kept by advancing m
+        m += touching;
+        for (std::size_t c = 0; c < hw; ++c) h[i * hw + c] = touching ? h[i * hw + c] : 0.0;
       }
-      ContactGeometry3Of<double> g{};
-      g.nx = 0;
-      g.ny = 0;
-      g.nz = -1;
-      g.overlap = overlap;
-      g.vn = -p.vz[i];
-      Vec3Of<double> spin{};
+      plateCount_ = m;
+    }
+    std::size_t c = 0;
+    if (avx_) c = plateAvx(p, hist, c, plateCount_);
+    c = plateLanes<Lanes2>(p, hist, c, plateCount_, std::make_index_sequence<2>{});
+    plateLanes<double>(p, hist, c, plateCount_, std::make_index_sequence<1>{});
+  }
+
+  [[gnu::target("avx")]] std::size_t plateAvx(Particles& p, std::vector<double>& hist,
+                                              std::size_t c, std::size_t end) const {
+    return plateLanes<Lanes4>(p, hist, c, end, std::make_index_sequence<4>{});
+  }
+
+  template <class V, std::size_t... L>
+  [[gnu::always_inline]] inline std::size_t plateLanes(Particles& p, std::vector<double>& hist,
+                                                       std::size_t c, std::size_t end,
+                                                       std::index_sequence<L...>) const {
+    constexpr std::size_t W = sizeof...(L);
+    constexpr std::size_t hw = 3;
+    const ContactModel<Normal, Tangential> model = model_;
+    const std::uint32_t* __restrict idx = plateTouching_.data();
+    double* __restrict h = hist.data();
+    const double *__restrict z = p.z.data();
+    const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
+                 *__restrict vz = p.vz.data();
+    [[maybe_unused]] const double *__restrict wx = p.omega_x.data(),
+                                  *__restrict wy = p.omega_y.data(), *__restrict wz = p.omega.data();
+    const double* __restrict rad = p.radius.data();
+    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
+    [[maybe_unused]] double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
+                            *__restrict tz = p.torque.data();
+    for (; c + W <= end; c += W) {
+      const std::uint32_t i[W] = {idx[c + L]...};
+      const V r{rad[i[L]]...};
+      Vec3Of<V> psi{V{h[i[L] * hw]...}, V{h[i[L] * hw + 1]...}, V{h[i[L] * hw + 2]...}};
+      ContactGeometry3Of<V> g{};
+      g.nx = V{};
+      g.ny = V{};
+      g.nz = V{} - 1.0;
+      g.overlap = r - V{z[i[L]]...};
+      const V pvz{vz[i[L]]...};
+      g.vn = -pvz;
+      Vec3Of<V> spin{};
       if constexpr (Tangential::active)
-        spin = {p.radius[i] * p.omega_x[i], p.radius[i] * p.omega_y[i], p.radius[i] * p.omega[i]};
-      const PairForce3<double> f =
-          contact3<double>(model_, g, {p.vx[i], p.vy[i], p.vz[i]}, spin, 1.0, psi);
-      p.fx[i] += f.f.x;
-      p.fy[i] += f.f.y;
-      p.fz[i] += f.f.z;
-      if constexpr (Tangential::active) {
-        hist[i * hw] = psi.x;
-        hist[i * hw + 1] = psi.y;
-        hist[i * hw + 2] = psi.z;
-        p.torque_x[i] += p.radius[i] * f.nt.x;
-        p.torque_y[i] += p.radius[i] * f.nt.y;
-        p.torque[i] += p.radius[i] * f.nt.z;
+        spin = {r * V{wx[i[L]]...}, r * V{wy[i[L]]...}, r * V{wz[i[L]]...}};
+      const PairForce3<V> f = contact3<V>(model, g, {V{vx[i[L]]...}, V{vy[i[L]]...}, pvz}, spin,
+                                          V{} + 1.0, psi);
+      for (std::size_t l = 0; l < W; ++l) {
+        fx[i[l]] += laneOf(f.f.x, l);
+        fy[i[l]] += laneOf(f.f.y, l);
+        fz[i[l]] += laneOf(f.f.z, l);
+        if constexpr (Tangential::active) {
+          h[i[l] * hw] = laneOf(psi.x, l);
+          h[i[l] * hw + 1] = laneOf(psi.y, l);
+          h[i[l] * hw + 2] = laneOf(psi.z, l);
+          tx[i[l]] += laneOf(r, l) * laneOf(f.nt.x, l);
+          ty[i[l]] += laneOf(r, l) * laneOf(f.nt.y, l);
+          tz[i[l]] += laneOf(r, l) * laneOf(f.nt.z, l);
+        }
       }
     }
+    return c;
   }
 
   ContactModel<Normal, Tangential> model_;
@@ -566,6 +613,8 @@ class ContactForcesOf final : public ContactForces {
   bool avx_;  // four lanes where the CPU has AVX: the same bits, sooner
   double plate_radius_;  // 3D: the plate's radius, 0 without a plate
   mutable std::vector<Row> pos_, vel_, spin_, force_, torque_;  // 3D: packed per particle
+  mutable std::vector<std::uint32_t> plateTouching_;  // 3D: the particles on the plate
+  mutable std::size_t plateCount_ = 0;               // (the first plateCount_ of them)
   mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates
   mutable std::vector<double> xRef_, yRef_, zRef_; // positions when they were selected
   mutable std::uint64_t candidatesBuild_ = ~0ULL;  // the list build they were selected from
