@@ -45,10 +45,13 @@ using Lanes4Mask = std::int64_t __attribute__((vector_size(32)));
 [[gnu::always_inline]] inline Lanes4 absOf(Lanes4 a) {
   return reinterpret_cast<Lanes4>(reinterpret_cast<Lanes4Mask>(a) & 0x7fffffffffffffffLL);
 }
-// Two SSE2 square roots of the halves: no target-specific intrinsic, so it inlines anywhere.
+// One 256-bit vsqrtpd (correctly rounded, as sqrtpd is), written as inline assembly: an AVX
+// intrinsic could not be inlined into the target-neutral law templates, and four-lane values
+// only exist in code compiled for the "avx" target, where the ymm operands are legal.
 [[gnu::always_inline]] inline Lanes4 sqrtOf(Lanes4 a) {
-  const Lanes2 lo = _mm_sqrt_pd(Lanes2{a[0], a[1]}), hi = _mm_sqrt_pd(Lanes2{a[2], a[3]});
-  return Lanes4{lo[0], lo[1], hi[0], hi[1]};
+  Lanes4 r;
+  asm("vsqrtpd %1, %0" : "=x"(r) : "x"(a));
+  return r;
 }
 [[gnu::always_inline]] inline Lanes4 touchingFactor(Lanes4 d2, Lanes4 reach2) {
   return d2 < reach2 ? Lanes4{1.0, 1.0, 1.0, 1.0} : Lanes4{0.0, 0.0, 0.0, 0.0};
