@@ -25,12 +25,12 @@ class ContactForcesOf final : public ContactForces {
 
   void compute(Particles& p, NeighbourList& list, const std::vector<Wall>& walls,
                WallHistory& wall_history) const override {
-    resetForces(p);
-    if constexpr (D == 3) {
+    if constexpr (D == 3) {  // the forces start in the packed rows (pack), not here
       if (candidatesStale(p, list)) selectCandidates(p, list);
       pairForces3(p, list);
       if (plate_radius_ > 0) plateForces(p, wall_history[0]);
     } else {
+      resetForces(p);
       pairForces(p, list);
       for (std::size_t w = 0; w < walls.size(); ++w) wallForces(p, walls[w], wall_history[w]);
     }
@@ -271,31 +271,32 @@ class ContactForcesOf final : public ContactForces {
     unpack(p);
   }
 
-  // Local pointers: the rows' stores cannot then change where the arrays are, and the loops
-  // keep them in registers.
+  // The rows of this step; the force rows start as gravity and the torque rows as 0 (what
+  // resetForces does in 2D: unpack then overwrites every 3D force and torque). Local
+  // pointers: the rows' stores cannot then change where the arrays are, and the loops keep
+  // them in registers.
   [[gnu::noinline]] void pack(Particles& p) const {
     const std::size_t n = p.size();
     const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
     const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
                  *__restrict vz = p.vz.data(), *__restrict rad = p.radius.data();
-    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
+    const double* __restrict mass = p.mass.data();
     Row *__restrict pos = pos_.data(), *__restrict vel = vel_.data(),
         *__restrict force = force_.data();
+    const double g = gravity_ ? 1.0 : 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       pos[i] = {{x[i], y[i], z[i], rad[i]}};
       vel[i] = {{vx[i], vy[i], vz[i], 0.0}};
-      force[i] = {{fx[i], fy[i], fz[i], 0.0}};
+      force[i] = {{0.0, 0.0, g > 0 ? -mass[i] : 0.0, 0.0}};  // m g, g = 1 along -z
     }
     if constexpr (Tangential::active) {
       const double *__restrict wx = p.omega_x.data(), *__restrict wy = p.omega_y.data(),
                    *__restrict wz = p.omega.data();
-      const double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
-                   *__restrict tz = p.torque.data();
       Row *__restrict spin = spin_.data(), *__restrict torque = torque_.data();
       for (std::size_t i = 0; i < n; ++i) {
         const double r = rad[i];
         spin[i] = {{r * wx[i], r * wy[i], r * wz[i], 0.0}};
-        torque[i] = {{tx[i], ty[i], tz[i], 0.0}};
+        torque[i] = {{0.0, 0.0, 0.0, 0.0}};
       }
     }
   }
