@@ -198,6 +198,19 @@ json link(const std::string& rel, const std::string& href, const std::string& ty
   return {{"rel", rel}, {"href", href}, {"type", type}, {"title", title}};
 }
 
+// A list page's links: self (with the cursor it was asked with, if any) and, when there are
+// more, next (the cursor after the last record's seq; next_seq < 0 when there are none).
+json pageLinks(const std::string& base, const ApiRequest& request, std::int64_t after,
+               std::int64_t next_seq) {
+  json links = json::array(
+      {link("self", base + (request.param("cursor") ? "&cursor=" + std::to_string(after) : ""),
+            "application/json", "this page")});
+  if (next_seq >= 0)
+    links.push_back(link("next", base + "&cursor=" + std::to_string(next_seq), "application/json",
+                         "the next page"));
+  return links;
+}
+
 // 0..100, rounded down while the job runs so that 100 means done.
 int progressPercent(const JobRecord& job) {
   if (job.status == JobStatus::Successful) return 100;
@@ -479,14 +492,7 @@ struct HttpApi::Impl {
     std::string query = status ? std::string("status=") + toString(*status) + "&" : "";
     if (!sweep.empty()) query += "sweep=" + sweep + "&";
     query += "limit=" + std::to_string(limit);
-    json links = json::array(
-        {link("self", "/jobs?" + query + (request.param("cursor") ? "&cursor=" +
-                                                                        std::to_string(after)
-                                                                  : ""),
-              "application/json", "this page")});
-    if (more)
-      links.push_back(link("next", "/jobs?" + query + "&cursor=" + std::to_string(jobs.back().seq),
-                           "application/json", "the next page"));
+    const json links = pageLinks("/jobs?" + query, request, after, more ? jobs.back().seq : -1);
     return jsonResponse(200, {{"jobs", documents}, {"links", links}});
   }
 
@@ -812,10 +818,8 @@ struct HttpApi::Impl {
     if (more) list.resize(static_cast<std::size_t>(limit));
     json documents = json::array();
     for (const SweepRecord& sw : list) documents.push_back(sweeps.status(sw));
-    json links = json::array({link("self", "/sweeps?limit=" + std::to_string(limit), "application/json", "this page")});
-    if (more)
-      links.push_back(link("next", "/sweeps?limit=" + std::to_string(limit) + "&cursor=" + std::to_string(list.back().seq),
-                           "application/json", "the next page"));
+    const json links =
+        pageLinks("/sweeps?limit=" + std::to_string(limit), request, after, more ? list.back().seq : -1);
     return jsonResponse(200, {{"sweeps", documents}, {"links", links}});
   }
 

@@ -234,14 +234,16 @@ JobCostEstimate estimateJobCost(const JobConfig& config) {
 }
 
 json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source, int workers) {
-  double total = 0;
-  for (const SweepChild& c : plan.children) total += estimateJobCost(c.config).particle_steps;
-  const double cpu = rate > 0 ? total / rate : NAN;
-  const int w = std::max(1, workers);
   // Children run whole on one worker each: the wall time is at least the longest child.
-  double longest = 0;
-  for (const SweepChild& c : plan.children)
-    longest = std::max(longest, estimateJobCost(c.config).particle_steps / rate);
+  double total = 0, largest = 0;
+  for (const SweepChild& c : plan.children) {
+    const double steps = estimateJobCost(c.config).particle_steps;
+    total += steps;
+    largest = std::max(largest, steps);
+  }
+  const double cpu = rate > 0 ? total / rate : NAN;
+  const double longest = rate > 0 ? largest / rate : NAN;
+  const int w = std::max(1, workers);
   return {{"children", plan.children.size()},
           {"points", plan.points.size()},
           {"particle_steps", total},

@@ -217,7 +217,7 @@ int SweepService::dismiss(const SweepRecord& sweep) {
   return n;
 }
 
-json SweepService::pointRow(const SweepRecord& sweep, int point, const json& parameters,
+json SweepService::pointRow(int point, const json& parameters,
                             const std::vector<JobRecord>& children) {
   std::vector<JobAnalysis> analyses;
   std::optional<JobConfig> config;
@@ -261,7 +261,6 @@ json SweepService::pointRow(const SweepRecord& sweep, int point, const json& par
   row["Ts_over_Ta"] = a.time_scales ? number(a.time_scales->ratio) : json(nullptr);
   row["T_star"] = a.time_scales ? number(a.time_scales->T_star) : json(nullptr);
   row["messages"] = a.messages;
-  (void)sweep;
   return row;
 }
 
@@ -298,7 +297,7 @@ json SweepService::results(const SweepRecord& sweep) {
       if (c.successful == successful && c.finished == finished) row = c.row;
     }
     if (row.is_null()) {  // outside the lock: the analyses take a while
-      row = pointRow(sweep, point, parametersOf(point), jobs);
+      row = pointRow(point, parametersOf(point), jobs);
       std::lock_guard lock(cache_mutex_);
       cache_[sweep.id][point] = {successful, finished, row};
     }

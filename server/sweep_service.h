@@ -58,7 +58,7 @@ class SweepService {
   static std::string alphaVsRatioSvg(const nlohmann::json& results);
 
  private:
-  nlohmann::json pointRow(const SweepRecord& sweep, int point, const nlohmann::json& parameters,
+  nlohmann::json pointRow(int point, const nlohmann::json& parameters,
                           const std::vector<JobRecord>& children);
 
   JobStore& store_;
