@@ -463,3 +463,18 @@ TEST(Freezing3D, SpecValidation) {
   EXPECT_EQ(c.scene.freezing.speed, 0.01);
   EXPECT_EQ(c.scene.freezing.rest_time, 20.0);
 }
+
+// Golden hash of a small fed 3D pile (pile building, contact loop, plate, rim, feeding,
+// removal, observables). As the 2D one (determinism_test): it changes only when the 3D physics,
+// the pile builder or the observables change on purpose; then update it and say why.
+TEST(Sphere3D, GoldenHash) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 10,
+      "pile": {"settle_time": 5}, "feed": {"interval": 0.5, "height": 6}},
+    "run": {"duration": 10, "sample_interval": 0.1, "seed": 7}})");
+  Simulation sim(c, buildInitialPile(c));
+  EXPECT_GT(sim.state().particles.mobileCount(), 50u);
+  sim.run(sim.totalSteps());
+  EXPECT_EQ(sim.failure(), "");
+  EXPECT_GT(sim.fedCount(), 10u);
+  EXPECT_EQ(sim.stateHash(), 0xbed38b8cf0da9ad7ULL) << std::hex << "actual 0x" << sim.stateHash();
+}
