@@ -264,7 +264,12 @@ class ContactForcesOf final : public ContactForces {
     }
     pack(p);
     const std::size_t nc = candidates_.size();
+    geometry_.resize(kGeometryColumns * nc + 4);
     std::size_t c = 0;
+    if (avx_) c = geometryAvx3(list, c, nc);
+    c = geometry3<Lanes2>(list, c, nc, std::make_index_sequence<2>{});
+    geometry3<double>(list, c, nc, std::make_index_sequence<1>{});
+    c = 0;
     if (avx_) c = contactsAvx3(list, c, nc);
     c = contacts3<Lanes2>(list, c, nc, std::make_index_sequence<2>{});
     contacts3<double>(list, c, nc, std::make_index_sequence<1>{});
@@ -326,12 +331,61 @@ class ContactForcesOf final : public ContactForces {
                                                   std::size_t end) const {
     return contacts3<Lanes4>(list, c, end, std::make_index_sequence<4>{});
   }
+  [[gnu::target("avx")]] std::size_t geometryAvx3(NeighbourList& list, std::size_t c,
+                                                  std::size_t end) const {
+    return geometry3<Lanes4>(list, c, end, std::make_index_sequence<4>{});
+  }
 
-  template <class T>
-  struct PairKinematics3 {
-    T dx, dy, dz, reach, dvx, dvy, dvz;  // x_j - x_i, r_i + r_j, v_i - v_j
-    Vec3Of<T> spin;                      // r_i ω_i + r_j ω_j
-  };
+  // The contact geometry of every candidate, computed in a pass of its own before the forces:
+  // its square root and division then stand in no chain with the force sums, and run back to
+  // back at the divider's throughput instead of delaying each group's forces by their
+  // latency. Stored per candidate, one column per quantity (kGeometryColumns of nc each):
+  // n_x, n_y, n_z, the overlap X and the touching factor (1 or 0). The same IEEE operations as
+  // when computed in the force loop, so the split changes no bit.
+  static constexpr std::size_t kGeometryColumns = 5;
+
+  template <class V>
+  [[gnu::always_inline]] static V loadLanes(const double* from) {
+    if constexpr (std::is_same_v<V, double>) {
+      return *from;
+    } else {
+      V v;
+      std::memcpy(&v, from, sizeof(V));
+      return v;
+    }
+  }
+  template <class V>
+  [[gnu::always_inline]] static void storeLanes(double* to, V v) {
+    std::memcpy(to, &v, sizeof(V));
+  }
+
+  template <class V, std::size_t... L>
+  [[gnu::always_inline]] inline std::size_t geometry3(NeighbourList& list, std::size_t c,
+                                                      std::size_t end,
+                                                      std::index_sequence<L...>) const {
+    constexpr std::size_t W = sizeof...(L);
+    const std::size_t nc = candidates_.size();
+    const Pair* __restrict pairs = list.pairs().data();
+    const std::uint32_t* __restrict cand = candidates_.data();
+    const Row* __restrict pos = pos_.data();
+    double* __restrict geo = geometry_.data();
+    for (; c + W <= end; c += W) {
+      const Row* const pi[W] = {&pos[pairs[cand[c + L]].i]...};
+      const Row* const pj[W] = {&pos[pairs[cand[c + L]].j]...};
+      const Columns<V> Pi = columnsOf<V, W>(pi), Pj = columnsOf<V, W>(pj);
+      const V dx = Pj.c0 - Pi.c0, dy = Pj.c1 - Pi.c1, dz = Pj.c2 - Pi.c2, reach = Pi.c3 + Pj.c3;
+      const V d2 = dx * dx + dy * dy + dz * dz;
+      const V d = sqrtOf(d2);
+      const V inv = 1.0 / maxOf(d, V{} + 1e-300);  // coincident centres: no force, no NaN
+      storeLanes(geo + c, dx * inv);
+      storeLanes(geo + nc + c, dy * inv);
+      storeLanes(geo + 2 * nc + c, dz * inv);
+      storeLanes(geo + 3 * nc + c, reach - d);
+      storeLanes(geo + 4 * nc + c, touchingFactor(d2, reach * reach));
+    }
+    return c;
+  }
+
   template <class T>
   struct PairForce3 {
     Vec3Of<T> f;   // force on i
@@ -443,6 +497,8 @@ class ContactForcesOf final : public ContactForces {
     [[maybe_unused]] const Row* __restrict spin = spin_.data();
     Row* __restrict force = force_.data();
     [[maybe_unused]] Row* __restrict torque = torque_.data();
+    const std::size_t nc = candidates_.size();
+    const double* __restrict geo = geometry_.data();
     for (; c + W <= end; c += W) {
       const std::uint32_t k[W] = {cand[c + L]...};
       const std::uint32_t i[W] = {pairs[k[L]].i...};
@@ -450,21 +506,25 @@ class ContactForcesOf final : public ContactForces {
       Vec3Of<V> psi{};
       if constexpr (Tangential::active)
         psi = {V{hist[k[L] * hw]...}, V{hist[k[L] * hw + 1]...}, V{hist[k[L] * hw + 2]...}};
-      const Row* const pi[W] = {&pos[i[L]]...};
-      const Row* const pj[W] = {&pos[j[L]]...};
       const Row* const vi[W] = {&vel[i[L]]...};
       const Row* const vj[W] = {&vel[j[L]]...};
-      const Columns<V> Pi = columnsOf<V, W>(pi), Pj = columnsOf<V, W>(pj);
       const Columns<V> Vi = columnsOf<V, W>(vi), Vj = columnsOf<V, W>(vj);
-      PairKinematics3<V> kin{Pj.c0 - Pi.c0, Pj.c1 - Pi.c1, Pj.c2 - Pi.c2, Pi.c3 + Pj.c3,
-                             Vi.c0 - Vj.c0, Vi.c1 - Vj.c1, Vi.c2 - Vj.c2, {}};
+      const Vec3Of<V> dv{Vi.c0 - Vj.c0, Vi.c1 - Vj.c1, Vi.c2 - Vj.c2};
+      Vec3Of<V> spinSum{};
       if constexpr (Tangential::active) {
         const Row* const si[W] = {&spin[i[L]]...};
         const Row* const sj[W] = {&spin[j[L]]...};
         const Columns<V> Si = columnsOf<V, W>(si), Sj = columnsOf<V, W>(sj);
-        kin.spin = {Si.c0 + Sj.c0, Si.c1 + Sj.c1, Si.c2 + Sj.c2};
+        spinSum = {Si.c0 + Sj.c0, Si.c1 + Sj.c1, Si.c2 + Sj.c2};
       }
-      const PairForce3<V> f = resolve3<V>(model, kin, psi);
+      ContactGeometry3Of<V> g;
+      g.nx = loadLanes<V>(geo + c);
+      g.ny = loadLanes<V>(geo + nc + c);
+      g.nz = loadLanes<V>(geo + 2 * nc + c);
+      g.overlap = loadLanes<V>(geo + 3 * nc + c);
+      g.vn = g.nx * dv.x + g.ny * dv.y + g.nz * dv.z;
+      const PairForce3<V> f =
+          contact3<V>(model, g, dv, spinSum, loadLanes<V>(geo + 4 * nc + c), psi);
       Row fr[W];
       rowsOf<V, W>(f.f.x, f.f.y, f.f.z, fr);
       [[maybe_unused]] Row tr[W];
@@ -505,23 +565,6 @@ class ContactForcesOf final : public ContactForces {
       f.nt = {g.ny * ft.z - g.nz * ft.y, g.nz * ft.x - g.nx * ft.z, g.nx * ft.y - g.ny * ft.x};
     }
     return f;
-  }
-
-  template <class T>
-  [[gnu::always_inline]] static PairForce3<T> resolve3(const ContactModel<Normal, Tangential>& model,
-                                                       const PairKinematics3<T>& k,
-                                                       Vec3Of<T>& psi) {
-    const T d2 = k.dx * k.dx + k.dy * k.dy + k.dz * k.dz;
-    const T touching = touchingFactor(d2, k.reach * k.reach);
-    const T d = sqrtOf(d2);
-    const T inv = 1.0 / maxOf(d, T{} + 1e-300);  // coincident centres: no force, no NaN
-    ContactGeometry3Of<T> g;
-    g.nx = k.dx * inv;
-    g.ny = k.dy * inv;
-    g.nz = k.dz * inv;
-    g.overlap = k.reach - d;
-    g.vn = g.nx * k.dvx + g.ny * k.dvy + g.nz * k.dvz;
-    return contact3<T>(model, g, {k.dvx, k.dvy, k.dvz}, k.spin, touching, psi);
   }
 
   // The plate: the normal from particle i to the plate is -z; it is immovable and at rest.
@@ -614,6 +657,7 @@ class ContactForcesOf final : public ContactForces {
   bool avx_;  // four lanes where the CPU has AVX: the same bits, sooner
   double plate_radius_;  // 3D: the plate's radius, 0 without a plate
   mutable std::vector<Row> pos_, vel_, spin_, force_, torque_;  // 3D: packed per particle
+  mutable std::vector<double> geometry_;  // 3D: per candidate (geometry3)
   mutable std::vector<std::uint32_t> plateTouching_;  // 3D: the particles on the plate
   mutable std::size_t plateCount_ = 0;               // (the first plateCount_ of them)
   mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates
