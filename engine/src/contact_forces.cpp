@@ -27,8 +27,7 @@ class ContactForcesOf final : public ContactForces {
                WallHistory& wall_history) const override {
     if constexpr (D == 3) {  // the forces start in the packed rows (pack), not here
       if (candidatesStale(p, list)) selectCandidates(p, list);
-      pairForces3(p, list);
-      if (plate_radius_ > 0) plateForces(p, wall_history[0]);
+      forces3(p, list, wall_history[0]);
     } else {
       resetForces(p);
       pairForces(p, list);
@@ -57,13 +56,15 @@ class ContactForcesOf final : public ContactForces {
   // were selected. They are reselected when the list was rebuilt or some particle has moved
   // more than margin/2 since, so every touching pair is a candidate; in a settled w = 80 pile
   // 1547 of 1669 candidates touch (of 2312 listed pairs), so the force loop can treat them
-  // all alike, without branching (a
-  // candidate out of contact contributes exact zeros, which change no sum, and gets u_t = 0).
+  // all alike, without branching (a candidate out of contact contributes exact zeros, which
+  // change no sum, and gets u_t = 0).
   // Candidates keep the list's order: the summation order is that of the sorted list. They are
   // derived state: reselecting at any time gives the same forces, so checkpoints omit them.
   // Measured on the w = 80 pile, settled and fed at T = 2: 0.01 is faster than 0.02 and 0.05
   // (fewer candidates outweigh more frequent reselection); 0.005 is not measurably faster.
-  static constexpr double kCandidateMargin = 0.01;  // [d]
+  // In 3D (settled w = 30 pile: 7619 candidates at 0.01, 6825 of them touching) 0.004 is a
+  // few per cent faster than 0.01 and 0.002 slower.
+  static constexpr double kCandidateMargin = D == 3 ? 0.004 : 0.01;  // [d]
 
   bool candidatesStale(const Particles& p, const NeighbourList& list) const {
     if (candidatesBuild_ != list.builds() || xRef_.size() != p.size()) return true;
@@ -245,7 +246,7 @@ class ContactForcesOf final : public ContactForces {
   // As in 2D: four at a time in AVX lanes where the CPU has them, then two in SSE2 lanes,
   // then one alone, the same IEEE operations on each contact at every width.
   // Per particle, packed once per step so that a contact reads three 32-byte rows per
-  // particle instead of ten arrays: (x, y, z, r), (vx, vy, vz, 0), (r ωx, r ωy, r ωz, 0); the
+  // particle instead of ten arrays: (x, y, z, r), (vx, vy, vz, r), (r ωx, r ωy, r ωz, 0); the
   // forces and torques are summed into packed rows (fx, fy, fz, 0), (tx, ty, tz, 0) and
   // unpacked after the loop. Each component gets the same IEEE operations in the same order
   // as when summed in place, so the packing changes no bit.
@@ -253,7 +254,8 @@ class ContactForcesOf final : public ContactForces {
     double v[4];
   };
 
-  void pairForces3(Particles& p, NeighbourList& list) const {
+  // Pairs, then the plate, summed into the packed rows.
+  void forces3(Particles& p, NeighbourList& list, std::vector<double>& plate_history) const {
     const std::size_t n = p.size();
     pos_.resize(n);
     vel_.resize(n);
@@ -264,15 +266,19 @@ class ContactForcesOf final : public ContactForces {
     }
     pack(p);
     const std::size_t nc = candidates_.size();
-    geometry_.resize(kGeometryColumns * nc + 4);
-    std::size_t c = 0;
-    if (avx_) c = geometryAvx3(list, c, nc);
-    c = geometry3<Lanes2>(list, c, nc, std::make_index_sequence<2>{});
-    geometry3<double>(list, c, nc, std::make_index_sequence<1>{});
-    c = 0;
-    if (avx_) c = contactsAvx3(list, c, nc);
-    c = contacts3<Lanes2>(list, c, nc, std::make_index_sequence<2>{});
-    contacts3<double>(list, c, nc, std::make_index_sequence<1>{});
+    geometry_.resize(kGeometryColumns * kGeometryBlock);
+    for (std::size_t b = 0; b < nc; b += kGeometryBlock) {
+      const std::size_t e = std::min(nc, b + kGeometryBlock);
+      std::size_t c = b;
+      if (avx_) c = geometryAvx3(list, c, e, b);
+      c = geometry3<Lanes2>(list, c, e, b, std::make_index_sequence<2>{});
+      geometry3<double>(list, c, e, b, std::make_index_sequence<1>{});
+      c = b;
+      if (avx_) c = contactsAvx3(list, c, e, b);
+      c = contacts3<Lanes2>(list, c, e, b, std::make_index_sequence<2>{});
+      contacts3<double>(list, c, e, b, std::make_index_sequence<1>{});
+    }
+    if (plate_radius_ > 0) plateForces(p, plate_history);
     unpack(p);
   }
 
@@ -291,7 +297,7 @@ class ContactForcesOf final : public ContactForces {
     const double g = gravity_ ? 1.0 : 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       pos[i] = {{x[i], y[i], z[i], rad[i]}};
-      vel[i] = {{vx[i], vy[i], vz[i], 0.0}};
+      vel[i] = {{vx[i], vy[i], vz[i], rad[i]}};  // r here too: the torques need it
       force[i] = {{0.0, 0.0, g > 0 ? -mass[i] : 0.0, 0.0}};  // m g, g = 1 along -z
     }
     if constexpr (Tangential::active) {
@@ -328,21 +334,24 @@ class ContactForcesOf final : public ContactForces {
   }
 
   [[gnu::target("avx")]] std::size_t contactsAvx3(NeighbourList& list, std::size_t c,
-                                                  std::size_t end) const {
-    return contacts3<Lanes4>(list, c, end, std::make_index_sequence<4>{});
+                                                  std::size_t end, std::size_t block) const {
+    return contacts3<Lanes4>(list, c, end, block, std::make_index_sequence<4>{});
   }
   [[gnu::target("avx")]] std::size_t geometryAvx3(NeighbourList& list, std::size_t c,
-                                                  std::size_t end) const {
-    return geometry3<Lanes4>(list, c, end, std::make_index_sequence<4>{});
+                                                  std::size_t end, std::size_t block) const {
+    return geometry3<Lanes4>(list, c, end, block, std::make_index_sequence<4>{});
   }
 
   // The contact geometry of every candidate, computed in a pass of its own before the forces:
   // its square root and division then stand in no chain with the force sums, and run back to
   // back at the divider's throughput instead of delaying each group's forces by their
-  // latency. Stored per candidate, one column per quantity (kGeometryColumns of nc each):
-  // n_x, n_y, n_z, the overlap X and the touching factor (1 or 0). The same IEEE operations as
-  // when computed in the force loop, so the split changes no bit.
+  // latency. The candidates go in blocks of kGeometryBlock, geometry then forces, so that the
+  // geometry stays in the L1 cache between the two passes. Stored per candidate of the block
+  // starting at `block`, one column per quantity: n_x, n_y, n_z, the overlap X and the
+  // touching factor (1 or 0). The same IEEE operations as when computed in the force loop, so
+  // the split changes no bit.
   static constexpr std::size_t kGeometryColumns = 5;
+  static constexpr std::size_t kGeometryBlock = 256;
 
   template <class V>
   [[gnu::always_inline]] static V loadLanes(const double* from) {
@@ -361,15 +370,16 @@ class ContactForcesOf final : public ContactForces {
 
   template <class V, std::size_t... L>
   [[gnu::always_inline]] inline std::size_t geometry3(NeighbourList& list, std::size_t c,
-                                                      std::size_t end,
+                                                      std::size_t end, std::size_t block,
                                                       std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
-    const std::size_t nc = candidates_.size();
+    constexpr std::size_t nc = kGeometryBlock;
     const Pair* __restrict pairs = list.pairs().data();
     const std::uint32_t* __restrict cand = candidates_.data();
     const Row* __restrict pos = pos_.data();
     double* __restrict geo = geometry_.data();
     for (; c + W <= end; c += W) {
+      const std::size_t o = c - block;
       const Row* const pi[W] = {&pos[pairs[cand[c + L]].i]...};
       const Row* const pj[W] = {&pos[pairs[cand[c + L]].j]...};
       const Columns<V> Pi = columnsOf<V, W>(pi), Pj = columnsOf<V, W>(pj);
@@ -377,11 +387,11 @@ class ContactForcesOf final : public ContactForces {
       const V d2 = dx * dx + dy * dy + dz * dz;
       const V d = sqrtOf(d2);
       const V inv = 1.0 / maxOf(d, V{} + 1e-300);  // coincident centres: no force, no NaN
-      storeLanes(geo + c, dx * inv);
-      storeLanes(geo + nc + c, dy * inv);
-      storeLanes(geo + 2 * nc + c, dz * inv);
-      storeLanes(geo + 3 * nc + c, reach - d);
-      storeLanes(geo + 4 * nc + c, touchingFactor(d2, reach * reach));
+      storeLanes(geo + o, dx * inv);
+      storeLanes(geo + nc + o, dy * inv);
+      storeLanes(geo + 2 * nc + o, dz * inv);
+      storeLanes(geo + 3 * nc + o, reach - d);
+      storeLanes(geo + 4 * nc + o, touchingFactor(d2, reach * reach));
     }
     return c;
   }
@@ -484,7 +494,7 @@ class ContactForcesOf final : public ContactForces {
 
   template <class V, std::size_t... L>
   [[gnu::always_inline]] inline std::size_t contacts3(NeighbourList& list, std::size_t c,
-                                                      std::size_t end,
+                                                      std::size_t end, std::size_t block,
                                                       std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
     constexpr int hw = Tangential::history_width;
@@ -492,12 +502,11 @@ class ContactForcesOf final : public ContactForces {
     const Pair* __restrict pairs = list.pairs().data();
     [[maybe_unused]] double* __restrict hist = list.history().data();
     const std::uint32_t* __restrict cand = candidates_.data();
-    const Row* __restrict pos = pos_.data();
     const Row* __restrict vel = vel_.data();
     [[maybe_unused]] const Row* __restrict spin = spin_.data();
     Row* __restrict force = force_.data();
     [[maybe_unused]] Row* __restrict torque = torque_.data();
-    const std::size_t nc = candidates_.size();
+    constexpr std::size_t nc = kGeometryBlock;
     const double* __restrict geo = geometry_.data();
     for (; c + W <= end; c += W) {
       const std::uint32_t k[W] = {cand[c + L]...};
@@ -518,13 +527,14 @@ class ContactForcesOf final : public ContactForces {
         spinSum = {Si.c0 + Sj.c0, Si.c1 + Sj.c1, Si.c2 + Sj.c2};
       }
       ContactGeometry3Of<V> g;
-      g.nx = loadLanes<V>(geo + c);
-      g.ny = loadLanes<V>(geo + nc + c);
-      g.nz = loadLanes<V>(geo + 2 * nc + c);
-      g.overlap = loadLanes<V>(geo + 3 * nc + c);
+      const std::size_t o = c - block;
+      g.nx = loadLanes<V>(geo + o);
+      g.ny = loadLanes<V>(geo + nc + o);
+      g.nz = loadLanes<V>(geo + 2 * nc + o);
+      g.overlap = loadLanes<V>(geo + 3 * nc + o);
       g.vn = g.nx * dv.x + g.ny * dv.y + g.nz * dv.z;
       const PairForce3<V> f =
-          contact3<V>(model, g, dv, spinSum, loadLanes<V>(geo + 4 * nc + c), psi);
+          contact3<V>(model, g, dv, spinSum, loadLanes<V>(geo + 4 * nc + o), psi);
       Row fr[W];
       rowsOf<V, W>(f.f.x, f.f.y, f.f.z, fr);
       [[maybe_unused]] Row tr[W];
@@ -536,8 +546,8 @@ class ContactForcesOf final : public ContactForces {
           hist[k[l] * hw] = laneOf(psi.x, l);
           hist[k[l] * hw + 1] = laneOf(psi.y, l);
           hist[k[l] * hw + 2] = laneOf(psi.z, l);
-          addScaledRow<V>(torque[i[l]], pos[i[l]].v[3], tr[l]);
-          addScaledRow<V>(torque[j[l]], pos[j[l]].v[3], tr[l]);
+          addScaledRow<V>(torque[i[l]], laneOf(Vi.c3, l), tr[l]);
+          addScaledRow<V>(torque[j[l]], laneOf(Vj.c3, l), tr[l]);
         }
       }
     }
@@ -602,7 +612,7 @@ class ContactForcesOf final : public ContactForces {
   }
 
   template <class V, std::size_t... L>
-  [[gnu::always_inline]] inline std::size_t plateLanes(Particles& p, std::vector<double>& hist,
+  [[gnu::always_inline]] inline std::size_t plateLanes(Particles&, std::vector<double>& hist,
                                                        std::size_t c, std::size_t end,
                                                        std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
@@ -610,42 +620,42 @@ class ContactForcesOf final : public ContactForces {
     const ContactModel<Normal, Tangential> model = model_;
     const std::uint32_t* __restrict idx = plateTouching_.data();
     double* __restrict h = hist.data();
-    const double *__restrict z = p.z.data();
-    const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
-                 *__restrict vz = p.vz.data();
-    [[maybe_unused]] const double *__restrict wx = p.omega_x.data(),
-                                  *__restrict wy = p.omega_y.data(), *__restrict wz = p.omega.data();
-    const double* __restrict rad = p.radius.data();
-    double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(), *__restrict fz = p.fz.data();
-    [[maybe_unused]] double *__restrict tx = p.torque_x.data(), *__restrict ty = p.torque_y.data(),
-                            *__restrict tz = p.torque.data();
+    const Row* __restrict pos = pos_.data();
+    const Row* __restrict vel = vel_.data();
+    [[maybe_unused]] const Row* __restrict spin = spin_.data();
+    Row* __restrict force = force_.data();
+    [[maybe_unused]] Row* __restrict torque = torque_.data();
     for (; c + W <= end; c += W) {
       const std::uint32_t i[W] = {idx[c + L]...};
-      const V r{rad[i[L]]...};
+      const Row* const pi[W] = {&pos[i[L]]...};
+      const Row* const vi[W] = {&vel[i[L]]...};
+      const Columns<V> P = columnsOf<V, W>(pi), Vi = columnsOf<V, W>(vi);
       Vec3Of<V> psi{V{h[i[L] * hw]...}, V{h[i[L] * hw + 1]...}, V{h[i[L] * hw + 2]...}};
       ContactGeometry3Of<V> g{};
       g.nx = V{};
       g.ny = V{};
       g.nz = V{} - 1.0;
-      g.overlap = r - V{z[i[L]]...};
-      const V pvz{vz[i[L]]...};
-      g.vn = -pvz;
-      Vec3Of<V> spin{};
-      if constexpr (Tangential::active)
-        spin = {r * V{wx[i[L]]...}, r * V{wy[i[L]]...}, r * V{wz[i[L]]...}};
-      const PairForce3<V> f = contact3<V>(model, g, {V{vx[i[L]]...}, V{vy[i[L]]...}, pvz}, spin,
-                                          V{} + 1.0, psi);
+      g.overlap = P.c3 - P.c2;  // r - z
+      g.vn = -Vi.c2;
+      Vec3Of<V> spinOf{};
+      if constexpr (Tangential::active) {
+        const Row* const si[W] = {&spin[i[L]]...};
+        const Columns<V> S = columnsOf<V, W>(si);
+        spinOf = {S.c0, S.c1, S.c2};
+      }
+      const PairForce3<V> f =
+          contact3<V>(model, g, {Vi.c0, Vi.c1, Vi.c2}, spinOf, V{} + 1.0, psi);
+      Row fr[W];
+      rowsOf<V, W>(f.f.x, f.f.y, f.f.z, fr);
+      [[maybe_unused]] Row tr[W];
+      if constexpr (Tangential::active) rowsOf<V, W>(f.nt.x, f.nt.y, f.nt.z, tr);
       for (std::size_t l = 0; l < W; ++l) {
-        fx[i[l]] += laneOf(f.f.x, l);
-        fy[i[l]] += laneOf(f.f.y, l);
-        fz[i[l]] += laneOf(f.f.z, l);
+        addRow<V>(force[i[l]], fr[l]);
         if constexpr (Tangential::active) {
           h[i[l] * hw] = laneOf(psi.x, l);
           h[i[l] * hw + 1] = laneOf(psi.y, l);
           h[i[l] * hw + 2] = laneOf(psi.z, l);
-          tx[i[l]] += laneOf(r, l) * laneOf(f.nt.x, l);
-          ty[i[l]] += laneOf(r, l) * laneOf(f.nt.y, l);
-          tz[i[l]] += laneOf(r, l) * laneOf(f.nt.z, l);
+          addScaledRow<V>(torque[i[l]], vel[i[l]].v[3], tr[l]);
         }
       }
     }
