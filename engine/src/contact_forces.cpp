@@ -267,12 +267,19 @@ class ContactForcesOf final : public ContactForces {
     pack(p);
     const std::size_t nc = candidates_.size();
     geometry_.resize(kGeometryColumns * kGeometryBlock);
+    if constexpr (Tangential::active) stage_.resize(kStageColumns * kGeometryBlock);
     for (std::size_t b = 0; b < nc; b += kGeometryBlock) {
       const std::size_t e = std::min(nc, b + kGeometryBlock);
       std::size_t c = b;
       if (avx_) c = geometryAvx3(list, c, e, b);
       c = geometry3<Lanes2>(list, c, e, b, std::make_index_sequence<2>{});
       geometry3<double>(list, c, e, b, std::make_index_sequence<1>{});
+      if constexpr (Tangential::active) {
+        c = b;
+        if (avx_) c = trialsAvx3(list, c, e, b);
+        c = trials3<Lanes2>(list, c, e, b, std::make_index_sequence<2>{});
+        trials3<double>(list, c, e, b, std::make_index_sequence<1>{});
+      }
       c = b;
       if (avx_) c = contactsAvx3(list, c, e, b);
       c = contacts3<Lanes2>(list, c, e, b, std::make_index_sequence<2>{});
@@ -341,6 +348,10 @@ class ContactForcesOf final : public ContactForces {
                                                   std::size_t end, std::size_t block) const {
     return geometry3<Lanes4>(list, c, end, block, std::make_index_sequence<4>{});
   }
+  [[gnu::target("avx")]] std::size_t trialsAvx3(NeighbourList& list, std::size_t c,
+                                                std::size_t end, std::size_t block) const {
+    return trials3<Lanes4>(list, c, end, block, std::make_index_sequence<4>{});
+  }
 
   // The contact geometry of every candidate, computed in a pass of its own before the forces:
   // its square root and division then stand in no chain with the force sums, and run back to
@@ -351,7 +362,12 @@ class ContactForcesOf final : public ContactForces {
   // touching factor (1 or 0). The same IEEE operations as when computed in the force loop, so
   // the split changes no bit.
   static constexpr std::size_t kGeometryColumns = 5;
-  static constexpr std::size_t kGeometryBlock = 256;
+  static constexpr std::size_t kGeometryBlock = 128;
+  // With friction the forces take two more passes per block for the same reason: the
+  // tangential law's trial (trials3: F_n, v_t, F*, |F*|², the cap and the two radii, stored
+  // per candidate in kStageColumns), then its limit with the square root and division, and
+  // the sums (contacts3).
+  static constexpr std::size_t kStageColumns = 11;
 
   template <class V>
   [[gnu::always_inline]] static V loadLanes(const double* from) {
@@ -492,49 +508,132 @@ class ContactForcesOf final : public ContactForces {
     }
   }
 
+  // What the first stage of a contact with friction hands the second.
+  template <class T>
+  struct Stage3 {
+    T fn;          // F_n (0 when apart)
+    Vec3Of<T> vt;  // the slip velocity
+    typename Tangential::template Trial<T> trial;
+  };
+
+  // The velocities' columns of a group's pairs: v_i - v_j, r_i ω_i + r_j ω_j and the radii.
+  template <class V>
+  struct PairMotion {
+    Vec3Of<V> dv, spin;
+    V ri, rj;
+  };
+  template <class V, std::size_t W>
+  [[gnu::always_inline]] PairMotion<V> motionOf(const std::uint32_t (&i)[W],
+                                                const std::uint32_t (&j)[W]) const {
+    const Row* __restrict vel = vel_.data();
+    [[maybe_unused]] const Row* __restrict spin = spin_.data();
+    const Row* vi[W];
+    const Row* vj[W];
+    for (std::size_t l = 0; l < W; ++l) {
+      vi[l] = &vel[i[l]];
+      vj[l] = &vel[j[l]];
+    }
+    const Columns<V> Vi = columnsOf<V, W>(vi), Vj = columnsOf<V, W>(vj);
+    PairMotion<V> m{{Vi.c0 - Vj.c0, Vi.c1 - Vj.c1, Vi.c2 - Vj.c2}, {}, Vi.c3, Vj.c3};
+    if constexpr (Tangential::active) {
+      const Row* si[W];
+      const Row* sj[W];
+      for (std::size_t l = 0; l < W; ++l) {
+        si[l] = &spin[i[l]];
+        sj[l] = &spin[j[l]];
+      }
+      const Columns<V> Si = columnsOf<V, W>(si), Sj = columnsOf<V, W>(sj);
+      m.spin = {Si.c0 + Sj.c0, Si.c1 + Sj.c1, Si.c2 + Sj.c2};
+    }
+    return m;
+  }
+
+  // The geometry of a group from the block's columns, with v_n = n·(v_i - v_j).
+  template <class V>
+  [[gnu::always_inline]] static ContactGeometry3Of<V> geometryAt(const double* geo,
+                                                                 std::size_t o,
+                                                                 const Vec3Of<V>& dv) {
+    constexpr std::size_t nc = kGeometryBlock;
+    ContactGeometry3Of<V> g;
+    g.nx = loadLanes<V>(geo + o);
+    g.ny = loadLanes<V>(geo + nc + o);
+    g.nz = loadLanes<V>(geo + 2 * nc + o);
+    g.overlap = loadLanes<V>(geo + 3 * nc + o);
+    g.vn = g.nx * dv.x + g.ny * dv.y + g.nz * dv.z;
+    return g;
+  }
+
+  // Stage 1 with friction: everything up to the tangential law's trial, into the block's
+  // stage columns.
+  template <class V, std::size_t... L>
+  [[gnu::always_inline]] inline std::size_t trials3(NeighbourList& list, std::size_t c,
+                                                    std::size_t end, std::size_t block,
+                                                    std::index_sequence<L...>) const {
+    constexpr std::size_t W = sizeof...(L);
+    constexpr int hw = Tangential::history_width;
+    constexpr std::size_t nc = kGeometryBlock;
+    const ContactModel<Normal, Tangential> model = model_;
+    const Pair* __restrict pairs = list.pairs().data();
+    const double* __restrict hist = list.history().data();
+    const std::uint32_t* __restrict cand = candidates_.data();
+    const double* __restrict geo = geometry_.data();
+    double* __restrict st = stage_.data();
+    for (; c + W <= end; c += W) {
+      const std::uint32_t k[W] = {cand[c + L]...};
+      const std::uint32_t i[W] = {pairs[k[L]].i...};
+      const std::uint32_t j[W] = {pairs[k[L]].j...};
+      Vec3Of<V> psi{V{hist[k[L] * hw]...}, V{hist[k[L] * hw + 1]...}, V{hist[k[L] * hw + 2]...}};
+      const PairMotion<V> m = motionOf<V, W>(i, j);
+      const std::size_t o = c - block;
+      const ContactGeometry3Of<V> g = geometryAt<V>(geo, o, m.dv);
+      const Stage3<V> s = trial3<V>(model, g, m.dv, m.spin, loadLanes<V>(geo + 4 * nc + o), psi);
+      const V out[kStageColumns] = {s.fn,          s.vt.x,       s.vt.y,       s.vt.z,
+                                    s.trial.f.x,   s.trial.f.y,  s.trial.f.z,
+                                    s.trial.magnitude2, s.trial.cap, m.ri, m.rj};
+      for (std::size_t q = 0; q < kStageColumns; ++q) storeLanes(st + q * nc + o, out[q]);
+    }
+    return c;
+  }
+
+  // The forces of a block's candidates (with friction: stage 2, from the stage columns), summed
+  // into the rows in candidate order.
   template <class V, std::size_t... L>
   [[gnu::always_inline]] inline std::size_t contacts3(NeighbourList& list, std::size_t c,
                                                       std::size_t end, std::size_t block,
                                                       std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
     constexpr int hw = Tangential::history_width;
+    constexpr std::size_t nc = kGeometryBlock;
     const ContactModel<Normal, Tangential> model = model_;
     const Pair* __restrict pairs = list.pairs().data();
     [[maybe_unused]] double* __restrict hist = list.history().data();
     const std::uint32_t* __restrict cand = candidates_.data();
-    const Row* __restrict vel = vel_.data();
-    [[maybe_unused]] const Row* __restrict spin = spin_.data();
     Row* __restrict force = force_.data();
     [[maybe_unused]] Row* __restrict torque = torque_.data();
-    constexpr std::size_t nc = kGeometryBlock;
     const double* __restrict geo = geometry_.data();
+    [[maybe_unused]] const double* __restrict st = stage_.data();
     for (; c + W <= end; c += W) {
       const std::uint32_t k[W] = {cand[c + L]...};
       const std::uint32_t i[W] = {pairs[k[L]].i...};
       const std::uint32_t j[W] = {pairs[k[L]].j...};
-      Vec3Of<V> psi{};
-      if constexpr (Tangential::active)
-        psi = {V{hist[k[L] * hw]...}, V{hist[k[L] * hw + 1]...}, V{hist[k[L] * hw + 2]...}};
-      const Row* const vi[W] = {&vel[i[L]]...};
-      const Row* const vj[W] = {&vel[j[L]]...};
-      const Columns<V> Vi = columnsOf<V, W>(vi), Vj = columnsOf<V, W>(vj);
-      const Vec3Of<V> dv{Vi.c0 - Vj.c0, Vi.c1 - Vj.c1, Vi.c2 - Vj.c2};
-      Vec3Of<V> spinSum{};
-      if constexpr (Tangential::active) {
-        const Row* const si[W] = {&spin[i[L]]...};
-        const Row* const sj[W] = {&spin[j[L]]...};
-        const Columns<V> Si = columnsOf<V, W>(si), Sj = columnsOf<V, W>(sj);
-        spinSum = {Si.c0 + Sj.c0, Si.c1 + Sj.c1, Si.c2 + Sj.c2};
-      }
-      ContactGeometry3Of<V> g;
       const std::size_t o = c - block;
-      g.nx = loadLanes<V>(geo + o);
-      g.ny = loadLanes<V>(geo + nc + o);
-      g.nz = loadLanes<V>(geo + 2 * nc + o);
-      g.overlap = loadLanes<V>(geo + 3 * nc + o);
-      g.vn = g.nx * dv.x + g.ny * dv.y + g.nz * dv.z;
-      const PairForce3<V> f =
-          contact3<V>(model, g, dv, spinSum, loadLanes<V>(geo + 4 * nc + o), psi);
+      const V touching = loadLanes<V>(geo + 4 * nc + o);
+      PairForce3<V> f;
+      [[maybe_unused]] Vec3Of<V> psi;
+      [[maybe_unused]] V ri, rj;
+      if constexpr (Tangential::active) {
+        V in[kStageColumns];
+        for (std::size_t q = 0; q < kStageColumns; ++q) in[q] = loadLanes<V>(st + q * nc + o);
+        const Stage3<V> s{in[0], {in[1], in[2], in[3]}, {{in[4], in[5], in[6]}, in[7], in[8]}};
+        ri = in[9];
+        rj = in[10];
+        f = limit3<V>(model, loadLanes<V>(geo + o), loadLanes<V>(geo + nc + o),
+                      loadLanes<V>(geo + 2 * nc + o), s, touching, psi);
+      } else {
+        const PairMotion<V> m = motionOf<V, W>(i, j);
+        Vec3Of<V> none{};
+        f = contact3<V>(model, geometryAt<V>(geo, o, m.dv), m.dv, m.spin, touching, none);
+      }
       Row fr[W];
       rowsOf<V, W>(f.f.x, f.f.y, f.f.z, fr);
       [[maybe_unused]] Row tr[W];
@@ -546,35 +645,55 @@ class ContactForcesOf final : public ContactForces {
           hist[k[l] * hw] = laneOf(psi.x, l);
           hist[k[l] * hw + 1] = laneOf(psi.y, l);
           hist[k[l] * hw + 2] = laneOf(psi.z, l);
-          addScaledRow<V>(torque[i[l]], laneOf(Vi.c3, l), tr[l]);
-          addScaledRow<V>(torque[j[l]], laneOf(Vj.c3, l), tr[l]);
+          addScaledRow<V>(torque[i[l]], laneOf(ri, l), tr[l]);
+          addScaledRow<V>(torque[j[l]], laneOf(rj, l), tr[l]);
         }
       }
     }
     return c;
   }
 
-  // The 3D contact from the normal and the kinematics; zero force and Ψ = 0 when apart.
+  // The 3D contact from the normal and the kinematics; zero force and Ψ = 0 when apart. With
+  // friction it is trial3 then limit3 (the pair loop runs them in separate passes).
   template <class T>
   [[gnu::always_inline]] static PairForce3<T> contact3(const ContactModel<Normal, Tangential>& model,
-                                                       const ContactGeometry3Of<T>& g0,
+                                                       const ContactGeometry3Of<T>& g,
                                                        const Vec3Of<T>& dv, const Vec3Of<T>& spin,
                                                        T touching, Vec3Of<T>& psi) {
+    if constexpr (Tangential::active) {
+      return limit3<T>(model, g.nx, g.ny, g.nz, trial3<T>(model, g, dv, spin, touching, psi),
+                       touching, psi);
+    } else {
+      const T fn = model.normal.force(g) * touching;
+      PairForce3<T> f;
+      f.f = {fn * g.nx, fn * g.ny, fn * g.nz};
+      return f;
+    }
+  }
+
+  template <class T>
+  [[gnu::always_inline]] static Stage3<T> trial3(const ContactModel<Normal, Tangential>& model,
+                                                 const ContactGeometry3Of<T>& g0,
+                                                 const Vec3Of<T>& dv, const Vec3Of<T>& spin,
+                                                 T touching, Vec3Of<T> psi) {
     ContactGeometry3Of<T> g = g0;
     const T fn = model.normal.force(g) * touching;
-    PairForce3<T> f{{fn * g.nx, fn * g.ny, fn * g.nz}, {}};
-    if constexpr (Tangential::active) {
-      psi = {psi.x * touching, psi.y * touching, psi.z * touching};
-      // v_t = dv - vn n + spin × n
-      g.vt = {dv.x - g.vn * g.nx + (spin.y * g.nz - spin.z * g.ny),
-              dv.y - g.vn * g.ny + (spin.z * g.nx - spin.x * g.nz),
-              dv.z - g.vn * g.nz + (spin.x * g.ny - spin.y * g.nx)};
-      const Vec3Of<T> ft = model.tangential.force(g, fn, psi);
-      psi = {psi.x * touching, psi.y * touching, psi.z * touching};
-      f.f = {f.f.x + ft.x, f.f.y + ft.y, f.f.z + ft.z};
-      f.nt = {g.ny * ft.z - g.nz * ft.y, g.nz * ft.x - g.nx * ft.z, g.nx * ft.y - g.ny * ft.x};
-    }
-    return f;
+    psi = {psi.x * touching, psi.y * touching, psi.z * touching};
+    // v_t = dv - vn n + spin × n
+    g.vt = {dv.x - g.vn * g.nx + (spin.y * g.nz - spin.z * g.ny),
+            dv.y - g.vn * g.ny + (spin.z * g.nx - spin.x * g.nz),
+            dv.z - g.vn * g.nz + (spin.x * g.ny - spin.y * g.nx)};
+    return {fn, g.vt, model.tangential.trial(g, fn, psi)};
+  }
+
+  template <class T>
+  [[gnu::always_inline]] static PairForce3<T> limit3(const ContactModel<Normal, Tangential>& model,
+                                                     T nx, T ny, T nz, const Stage3<T>& s,
+                                                     T touching, Vec3Of<T>& psi) {
+    const Vec3Of<T> ft = model.tangential.limit(s.trial, s.vt, psi);
+    psi = {psi.x * touching, psi.y * touching, psi.z * touching};
+    return {{s.fn * nx + ft.x, s.fn * ny + ft.y, s.fn * nz + ft.z},
+            {ny * ft.z - nz * ft.y, nz * ft.x - nx * ft.z, nx * ft.y - ny * ft.x}};
   }
 
   // The plate: the normal from particle i to the plate is -z; it is immovable and at rest.
@@ -667,7 +786,8 @@ class ContactForcesOf final : public ContactForces {
   bool avx_;  // four lanes where the CPU has AVX: the same bits, sooner
   double plate_radius_;  // 3D: the plate's radius, 0 without a plate
   mutable std::vector<Row> pos_, vel_, spin_, force_, torque_;  // 3D: packed per particle
-  mutable std::vector<double> geometry_;  // 3D: per candidate (geometry3)
+  mutable std::vector<double> geometry_;  // 3D: per candidate of a block (geometry3)
+  mutable std::vector<double> stage_;     // 3D with friction: per candidate of a block (trials3)
   mutable std::vector<std::uint32_t> plateTouching_;  // 3D: the particles on the plate
   mutable std::size_t plateCount_ = 0;               // (the first plateCount_ of them)
   mutable std::vector<std::uint32_t> candidates_;  // list indices of contact candidates

@@ -131,25 +131,39 @@ struct ProjectedSpringDashpot {
   static constexpr bool active = true;
   static constexpr int history_width = 3;
   double k_t, eta_t, mu, dt;
+  // The law in two stages, so that a contact loop can run the square root and division of the
+  // second for many contacts back to back: the trial force F* = k_t Ψ'' - η_t v_t with |F*|²
+  // and the cap μ|F_n|, then the capped force and the new Ψ.
   template <class T>
-  Vec3Of<T> force(const ContactGeometry3Of<T>& g, T normal_force, Vec3Of<T>& psi) const {
+  struct Trial {
+    Vec3Of<T> f;    // F*
+    T magnitude2;   // |F*|²
+    T cap;          // μ|F_n|
+  };
+  template <class T>
+  Trial<T> trial(const ContactGeometry3Of<T>& g, T normal_force, const Vec3Of<T>& psi) const {
     T px = psi.x - g.vt.x * dt, py = psi.y - g.vt.y * dt, pz = psi.z - g.vt.z * dt;
     const T along = px * g.nx + py * g.ny + pz * g.nz;
     px = px - along * g.nx;
     py = py - along * g.ny;
     pz = pz - along * g.nz;
-    T fx = k_t * px - eta_t * g.vt.x, fy = k_t * py - eta_t * g.vt.y,
-      fz = k_t * pz - eta_t * g.vt.z;
-    const T magnitude = sqrtOf(fx * fx + fy * fy + fz * fz);
-    const T cap = mu * absOf(normal_force);
-    const T scale = minOf(T{} + 1.0, cap / maxOf(magnitude, T{} + 1e-300));
-    fx = fx * scale;
-    fy = fy * scale;
-    fz = fz * scale;
+    const T fx = k_t * px - eta_t * g.vt.x, fy = k_t * py - eta_t * g.vt.y,
+            fz = k_t * pz - eta_t * g.vt.z;
+    return {{fx, fy, fz}, fx * fx + fy * fy + fz * fz, mu * absOf(normal_force)};
+  }
+  template <class T>
+  Vec3Of<T> limit(const Trial<T>& t, const Vec3Of<T>& vt, Vec3Of<T>& psi) const {
+    const T magnitude = sqrtOf(t.magnitude2);
+    const T scale = minOf(T{} + 1.0, t.cap / maxOf(magnitude, T{} + 1e-300));
+    const T fx = t.f.x * scale, fy = t.f.y * scale, fz = t.f.z * scale;
     const double inv_k_t = 1.0 / k_t;
-    psi = {(fx + eta_t * g.vt.x) * inv_k_t, (fy + eta_t * g.vt.y) * inv_k_t,
-           (fz + eta_t * g.vt.z) * inv_k_t};
+    psi = {(fx + eta_t * vt.x) * inv_k_t, (fy + eta_t * vt.y) * inv_k_t,
+           (fz + eta_t * vt.z) * inv_k_t};
     return {fx, fy, fz};
+  }
+  template <class T>
+  Vec3Of<T> force(const ContactGeometry3Of<T>& g, T normal_force, Vec3Of<T>& psi) const {
+    return limit(trial(g, normal_force, psi), g.vt, psi);
   }
 };
 
