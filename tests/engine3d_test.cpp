@@ -246,6 +246,22 @@ TEST(Sphere3D, GuardRefusesAB2AtThePapersDtAcceptsTheDefault) {
   EXPECT_FALSE(parseJobSpec(R"({"scene": {"dimension": 3}, "run": {"accuracy": "paper"}})").ok());
   c.run.dt = 5e-4;
   EXPECT_TRUE(validate(c).empty());
+  // Accepted, but above half the pair's limit the results warn that spheres with several
+  // contacts chatter under AB2 (docs/model.md "dt guard in 3D"); at 4.5e-4, or under velocity
+  // Verlet at 1e-3, they do not.
+  auto manyContactWarnings = [](const JobConfig& k) {
+    int n = 0;
+    for (const std::string& w : stabilityWarnings(k)) n += w.find("several contacts") != std::string::npos;
+    return n;
+  };
+  c.run.dt = 7e-4;
+  EXPECT_TRUE(validate(c).empty());
+  EXPECT_GE(manyContactWarnings(c), 1);
+  c.run.dt = 4.5e-4;
+  EXPECT_EQ(manyContactWarnings(c), 0);
+  c.run.integrator = IntegratorKind::VelocityVerlet;
+  c.run.dt = 1e-3;
+  EXPECT_EQ(manyContactWarnings(c), 0);
 }
 
 // Why the guard refuses it (a hazard pinned, physics notes §3): a small cone of the paper's
