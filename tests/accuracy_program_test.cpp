@@ -46,6 +46,21 @@ TEST(AccuracyProgram, QuickModeWritesTheTableAndPlots) {
   for (const char* preset : {"| fast |", "| paper |", "| accurate |"})
     EXPECT_NE(md.find(preset), std::string::npos) << preset;
   EXPECT_NE(md.find("## Statistics against dt"), std::string::npos);
+  // The 3D table: 4 integrators x 2 dt, 10 cells a row, each measured or refused; velocity
+  // Verlet at 1e-3 (the 3D default) measured, AB2 at 1e-3 refused.
+  const std::size_t at3 = md.find("| integrator | dt | e plate");
+  ASSERT_NE(at3, std::string::npos) << md;
+  std::istringstream lines3(md.substr(at3));
+  int rows3 = 0;
+  for (std::getline(lines3, line); std::getline(lines3, line) && !line.empty();) {
+    if (line.starts_with("|---")) continue;
+    ++rows3;
+    EXPECT_EQ(std::count(line.begin(), line.end(), '|'), 10) << line;
+    EXPECT_EQ(line.find("nan"), std::string::npos) << line;
+    if (line.starts_with("| velocity_verlet | 0.001 |")) EXPECT_EQ(line.find("refused"), std::string::npos) << line;
+    if (line.starts_with("| ab2 | 0.001 |")) EXPECT_NE(line.find("refused"), std::string::npos) << line;
+  }
+  EXPECT_EQ(rows3, 8);
   for (const char* name : {"ab2", "velocity_verlet", "symplectic_euler", "ab3"}) {
     const std::string svg = readAll(dir.path / (std::string("accuracy-cost-") + name + ".svg"));
     EXPECT_NE(svg.find("<svg"), std::string::npos) << name;

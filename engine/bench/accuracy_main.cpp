@@ -2,7 +2,8 @@
 // measures the error of the restitution, the energy drift of an elastic frictionless scene,
 // the deviation of a short fed pile run from a dt = 1e-5 reference, the change of x_top's
 // statistics and alpha against the finest dt, and the cost per particle-step on the paper's
-// w = 80, T = 2 pile; then alpha's standard error against the number of segments. Writes
+// w = 80, T = 2 pile; then alpha's standard error against the number of segments; in 3D the
+// restitution, a cone left at rest and the cost on the w = 30 pile. Writes
 // OUT/accuracy-cost.md and OUT/accuracy-cost-*.svg (docs/accuracy-cost.md says how to read them).
 //
 //   sandpile-accuracy [--out DIR] [--pile-cache DIR] [--quick]
@@ -20,6 +21,7 @@
 
 #include "sandpile/calibration.h"
 #include "sandpile/initial_pile.h"
+#include "sandpile/reference_cases.h"
 #include "sandpile/simulation.h"
 #include "sandpile/spectrum.h"
 #include "svg_plot.h"
@@ -211,14 +213,11 @@ Stats statistics(const std::vector<double>& x_top, std::size_t samples, const Pl
   return s;
 }
 
-// ---- Cost: CPU seconds per particle-step on the fed paper pile over cost_time.
-double nsPerParticleStep(const SimulationState& pile, double width, IntegratorKind kind, double dt,
-                         const Plan& plan) {
+// ---- Cost: CPU ns per particle-step of the scene c (its integrator, dt and duration) from
+// the pile, median over repeats.
+double nsPerParticleStep(const SimulationState& pile, const JobConfig& c, int repeats) {
   std::vector<double> ns;
-  for (int r = 0; r < plan.cost_repeats; ++r) {
-    JobConfig c = pileConfig(kind, dt, plan.cost_time);
-    c.scene.table_width = width;
-    c.observables = Observables{};  // the paper's observables, all on
+  for (int r = 0; r < repeats; ++r) {
     Simulation sim(c, pile);
     sim.setTiming(false);
     const double t0 = cpuSeconds();
@@ -227,6 +226,49 @@ double nsPerParticleStep(const SimulationState& pile, double width, IntegratorKi
   }
   return median(ns);
 }
+
+// ---- 3D (paper §6): per integrator x dt, the restitution of a sphere d = 1 on the plate and
+// of a free pair (as in 2D), the small cone left at rest (reference_cases.h coneAtRest), and
+// the cost on the fed w = 30 pile.
+struct Plan3 {
+  std::vector<double> dts = {2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4};
+  double cost_width = 30;
+  double cost_time = 2;
+  int cost_repeats = 3;
+  double rest_time = 60, rest_from = 40;
+};
+
+Plan3 quickPlan3() {
+  Plan3 p;
+  p.dts = {2e-3, 1e-3};
+  p.cost_width = 10;
+  p.cost_time = 0.2;
+  p.cost_repeats = 1;
+  p.rest_time = 6;
+  p.rest_from = 3;
+  return p;
+}
+
+JobConfig pile3Config(IntegratorKind kind, double dt, double duration, double width) {
+  JobConfig c = paperDefaults(3);
+  c.scene.table_width = width;
+  c.scene.feed.interval = 2;
+  c.run.integrator = kind;
+  c.run.dt = dt;
+  c.run.duration = duration;
+  return c;
+}
+
+struct Row3 {
+  IntegratorKind kind;
+  double dt;
+  std::string refused;  // the dt guard's message, when refused
+  bool many_contact_warning = false;
+  RestitutionError restitution;
+  RestingEnergy rest;
+  double ns_per_particle_step = 0;
+  double paper_set_hours = 0;
+};
 
 struct Row {
   IntegratorKind kind;
@@ -268,6 +310,7 @@ int main(int argc, char** argv) {
     }
   }
   const Plan plan = quick ? quickPlan() : fullPlan();
+  const Plan3 plan3 = quick ? quickPlan3() : Plan3{};
   const auto wallStart = std::chrono::steady_clock::now();
   const PileCache cache(cacheDir);
   const SimulationState pile = cache.get(pileConfig(IntegratorKind::AdamsBashforth2, 1e-3, 1));
@@ -299,11 +342,42 @@ int main(int argc, char** argv) {
         row.x_top_rms = rmsDeviation(run.x_top, reference.x_top, deviationSamples);
         row.stats = statistics(run.x_top, statsSamples, plan);
         row.stats_cpu = run.cpu_seconds;
-        row.ns_per_particle_step = nsPerParticleStep(costPile, plan.cost_width, kind, dt, plan);
+        JobConfig cost = pileConfig(kind, dt, plan.cost_time);
+        cost.scene.table_width = plan.cost_width;
+        cost.observables = Observables{};  // the paper's observables, all on
+        row.ns_per_particle_step = nsPerParticleStep(costPile, cost, plan.cost_repeats);
         row.paper_set_hours = row.ns_per_particle_step * 1e-9 * costParticles *
                               (plan.paper_set_time / dt) / 3600.0;
       }
       rows.push_back(row);
+    }
+  }
+
+  // 3D.
+  const SimulationState cone = buildInitialPile(coneAtRestConfig());
+  const SimulationState pile3 =
+      cache.get(pile3Config(IntegratorKind::VelocityVerlet, 1e-3, 1, plan3.cost_width));
+  const double particles3 = static_cast<double>(pile3.particles.size());
+  std::vector<Row3> rows3;
+  for (IntegratorKind kind : kIntegrators) {
+    for (double dt : plan3.dts) {
+      std::fprintf(stderr, "3D %s dt = %g ...\n", toString(kind), dt);
+      Row3 row{kind, dt, {}, false, {}, {}, 0, 0};
+      const JobConfig c = pile3Config(kind, dt, plan3.cost_time, plan3.cost_width);
+      for (const FieldError& e : validate(c))
+        if (e.path == "run.dt") row.refused = e.allowed;
+      if (!row.refused.empty()) {
+        rows3.push_back(row);
+        continue;
+      }
+      for (const std::string& w : stabilityWarnings(c))
+        row.many_contact_warning |= w.find("several contacts") != std::string::npos;
+      row.restitution = restitutionError(c);
+      row.rest = coneAtRest(cone, kind, dt, plan3.rest_time, plan3.rest_from);
+      row.ns_per_particle_step = nsPerParticleStep(pile3, c, plan3.cost_repeats);
+      row.paper_set_hours =
+          row.ns_per_particle_step * 1e-9 * particles3 * (plan.paper_set_time / dt) / 3600.0;
+      rows3.push_back(row);
     }
   }
 
@@ -440,6 +514,44 @@ int main(int argc, char** argv) {
           " | " + fmt("%.3g", row->x_top_rms) + " | " + fmt("%.1f", row->ns_per_particle_step) + " | " +
           fmt("%.2g", row->paper_set_hours) + " |\n";
   }
+
+  md += "\n## 3D (paper §6)\n\n";
+  md += "The paper's 3D spheres (d in [0.8, 1], k_n 1e4, η_n 140, k_t 2500, η_t 72, μ 0.2). "
+        "**e plate / e pair**: as in 2D, a sphere d = 1 on the plate / two free spheres. "
+        "**at rest**: the small cone of docs/model.md \"dt guard in 3D\" (plate of diameter 10, " +
+        std::to_string(cone.particles.mobileCount()) + " spheres) left at rest for " +
+        fmt("%g", plan3.rest_time) + " time units; kinetic energy per sphere after t = " +
+        fmt("%g", plan3.rest_from) + ", mean (max), and the rotational share at the end. A steady "
+        "few 1e-6, almost all rotational, is spheres spinning about z on the plate (nothing "
+        "resists it); a max well above the mean is integrator chatter. **ns/p-step**: the fed "
+        "w = " + fmt("%g", plan3.cost_width) + " pile (" + fmt("%.0f", particles3) +
+        " particles, T = 2, H' = 30, the 3D observables), over " + fmt("%g", plan3.cost_time) +
+        " time units; **paper set**: " + fmt("%g", plan.paper_set_time) +
+        " time units at that rate. **guard**: the dt guard's verdict (a refusal, or the warning "
+        "that AB2 above half the pair's tangential limit chatters in a pile). Symplectic Euler "
+        "is velocity Verlet with the velocities read half a step apart (the same positions, "
+        "forces evaluated with the same velocities), so its rows match velocity Verlet's to "
+        "rounding.\n\n";
+  md += "| integrator | dt | e plate (worst) | e pair (worst) | at rest: mean (max) | rotational | "
+        "ns/p-step | paper set [h] | guard |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row3& r : rows3) {
+    md += std::string("| ") + toString(r.kind) + " | " + fmt("%g", r.dt) + " | ";
+    if (!r.refused.empty()) {
+      md += "|||||| refused: run.dt " + r.refused + " |\n";
+      continue;
+    }
+    md += fmt("%.2g", r.restitution.table_mean) + " (" + fmt("%.2g", r.restitution.table_worst) +
+          ") | " + fmt("%.2g", r.restitution.pair_mean) + " (" +
+          fmt("%.2g", r.restitution.pair_worst) + ") | " +
+          (r.rest.failure.empty() ? fmt("%.2g", r.rest.mean) + " (" + fmt("%.2g", r.rest.max) + ")"
+                                  : "stopped: " + r.rest.failure) +
+          " | " + fmt("%.0f %%", 100 * r.rest.rotational_share) + " | " +
+          fmt("%.1f", r.ns_per_particle_step) + " | " + fmt("%.2g", r.paper_set_hours) + " | " +
+          (r.many_contact_warning ? "warns: several contacts" : "") + " |\n";
+  }
+  md += "\nNot measured in 3D: α_φ against dt. Its standard error on a run this program could "
+        "afford is larger than any change with dt seen in 2D; the one 3D α_φ comparison is "
+        "freezing on and off (docs/model.md \"Freezing\").\n";
 
   // The plots: per integrator, the restitution error against the cost of a paper parameter
   // set, one point per accepted dt (sandpile_svg draws one series per plot).

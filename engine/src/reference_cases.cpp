@@ -48,4 +48,47 @@ DiskTrace traceDisk(Simulation& sim, double window) {
   return out;
 }
 
+JobConfig coneAtRestConfig() {
+  JobConfig c = paperDefaults(3);
+  c.scene.table_width = 10;
+  c.scene.effects.feeding = false;
+  c.scene.pile.settle_time = 0;
+  c.run.duration = 60;
+  c.observables = Observables{false, false, false, false, false, false};
+  return c;
+}
+
+RestingEnergy coneAtRest(const SimulationState& cone, IntegratorKind integrator, double dt,
+                         double duration, double from) {
+  JobConfig c = coneAtRestConfig();
+  c.run.integrator = integrator;
+  c.run.dt = dt;  // above the guard's limits for some: built without validate()
+  c.run.duration = duration;
+  Simulation sim(c, cone);
+  sim.setTiming(false);
+  const auto perUnit = static_cast<std::uint64_t>(std::llround(1.0 / dt));
+  RestingEnergy r;
+  int samples = 0;
+  double translational = 0, total = 0;
+  for (int t = 1; t <= static_cast<int>(std::lround(duration)) && sim.failure().empty(); ++t) {
+    sim.run(perUnit);
+    if (t <= from) continue;
+    const Particles& p = sim.particles();
+    translational = total = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      total += p.kineticEnergy<3>(i);
+      translational +=
+          0.5 * p.mass[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    }
+    const double e = total / static_cast<double>(p.mobileCount());
+    r.mean += e;
+    r.max = std::max(r.max, e);
+    ++samples;
+  }
+  r.mean = samples ? r.mean / samples : NAN;
+  r.rotational_share = total > 0 ? 1.0 - translational / total : 0.0;
+  r.failure = sim.failure();
+  return r;
+}
+
 }  // namespace sandpile

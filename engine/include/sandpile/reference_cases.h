@@ -3,6 +3,7 @@
 // that what a document shows is what a test asserts.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "sandpile/config.h"
@@ -25,5 +26,21 @@ struct DiskTrace {
   std::vector<double> t, slip, vx;
 };
 DiskTrace traceDisk(Simulation& sim, double window);
+
+// A small cone of the paper's 3D spheres (plate of diameter 10, no feeding, the cone as built,
+// no settling) to be left at rest; its observables off. docs/model.md "dt guard in 3D".
+JobConfig coneAtRestConfig();
+
+// The cone left at rest for `duration` under the integrator at dt: kinetic energy per mobile
+// sphere sampled every time unit after `from` (mean and largest), and the rotational share of
+// the kinetic energy at the end. A steady residue is spheres spinning about z on the plate
+// (nothing resists it); a fluctuating excess is integrator chatter. `failure` is the
+// watchdog's message, if it stopped the run.
+struct RestingEnergy {
+  double mean = 0, max = 0, rotational_share = 0;
+  std::string failure;
+};
+RestingEnergy coneAtRest(const SimulationState& cone, IntegratorKind integrator, double dt,
+                         double duration = 60, double from = 40);
 
 }  // namespace sandpile
