@@ -259,6 +259,11 @@ TEST(Sphere3D, GuardRefusesAB2AtThePapersDtAcceptsTheDefault) {
   EXPECT_GE(manyContactWarnings(c), 1);
   c.run.dt = 4.5e-4;
   EXPECT_EQ(manyContactWarnings(c), 0);
+  c.run.integrator = IntegratorKind::AdamsBashforth3;  // limit 5.49e-4: the same rule
+  c.run.dt = 4e-4;
+  EXPECT_GE(manyContactWarnings(c), 1);
+  c.run.dt = 2.5e-4;
+  EXPECT_EQ(manyContactWarnings(c), 0);
   c.run.integrator = IntegratorKind::VelocityVerlet;
   c.run.dt = 1e-3;
   EXPECT_EQ(manyContactWarnings(c), 0);

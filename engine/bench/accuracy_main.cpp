@@ -263,7 +263,7 @@ struct Row3 {
   IntegratorKind kind;
   double dt;
   std::string refused;  // the dt guard's message, when refused
-  bool many_contact_warning = false;
+  std::string warning;  // the guard's warning, if any: "within 20 %" or "several contacts"
   RestitutionError restitution;
   RestingEnergy rest;
   double ns_per_particle_step = 0;
@@ -362,7 +362,7 @@ int main(int argc, char** argv) {
   for (IntegratorKind kind : kIntegrators) {
     for (double dt : plan3.dts) {
       std::fprintf(stderr, "3D %s dt = %g ...\n", toString(kind), dt);
-      Row3 row{kind, dt, {}, false, {}, {}, 0, 0};
+      Row3 row{kind, dt, {}, {}, {}, {}, 0, 0};
       const JobConfig c = pile3Config(kind, dt, plan3.cost_time, plan3.cost_width);
       for (const FieldError& e : validate(c))
         if (e.path == "run.dt") row.refused = e.allowed;
@@ -370,8 +370,10 @@ int main(int argc, char** argv) {
         rows3.push_back(row);
         continue;
       }
-      for (const std::string& w : stabilityWarnings(c))
-        row.many_contact_warning |= w.find("several contacts") != std::string::npos;
+      for (const std::string& w : stabilityWarnings(c)) {
+        if (w.find("within 20 %") != std::string::npos) row.warning = "warns: within 20 % of the limit";
+        else if (w.find("several contacts") != std::string::npos) row.warning = "warns: several contacts";
+      }
       row.restitution = restitutionError(c);
       row.rest = coneAtRest(cone, kind, dt, plan3.rest_time, plan3.rest_from);
       row.ns_per_particle_step = nsPerParticleStep(pile3, c, plan3.cost_repeats);
@@ -527,11 +529,13 @@ int main(int argc, char** argv) {
         "w = " + fmt("%g", plan3.cost_width) + " pile (" + fmt("%.0f", particles3) +
         " particles, T = 2, H' = 30, the 3D observables), over " + fmt("%g", plan3.cost_time) +
         " time units; **paper set**: " + fmt("%g", plan.paper_set_time) +
-        " time units at that rate. **guard**: the dt guard's verdict (a refusal, or the warning "
-        "that AB2 above half the pair's tangential limit chatters in a pile). Symplectic Euler "
-        "is velocity Verlet with the velocities read half a step apart (the same positions, "
-        "forces evaluated with the same velocities), so its rows match velocity Verlet's to "
-        "rounding.\n\n";
+        " time units at that rate. **guard**: the dt guard's verdict (a refusal; a warning within "
+        "20 % of a limit; or the warning that AB2 and AB3 above half the pair's tangential limit "
+        "chatter in a pile). Symplectic Euler is velocity Verlet with the velocities read half a "
+        "step apart (the same positions, forces evaluated with the same velocities), so its "
+        "restitution is velocity Verlet's; its cone at rest is not, because the pile amplifies "
+        "the rounding differences and the trajectory decides whether a sphere is left "
+        "spinning.\n\n";
   md += "| integrator | dt | e plate (worst) | e pair (worst) | at rest: mean (max) | rotational | "
         "ns/p-step | paper set [h] | guard |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const Row3& r : rows3) {
@@ -547,7 +551,7 @@ int main(int argc, char** argv) {
                                   : "stopped: " + r.rest.failure) +
           " | " + fmt("%.0f %%", 100 * r.rest.rotational_share) + " | " +
           fmt("%.1f", r.ns_per_particle_step) + " | " + fmt("%.2g", r.paper_set_hours) + " | " +
-          (r.many_contact_warning ? "warns: several contacts" : "") + " |\n";
+          r.warning + " |\n";
   }
   md += "\nNot measured in 3D: α_φ against dt. Its standard error on a run this program could "
         "afford is larger than any change with dt seen in 2D; the one 3D α_φ comparison is "

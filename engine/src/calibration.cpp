@@ -266,17 +266,19 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
 }
 
 namespace {
-// AB2 in 3D and the tangential spring-dashpot (docs/model.md "dt guard in 3D"): the pair's
+// AB2 or AB3 in 3D and the tangential spring-dashpot (docs/model.md "dt guard in 3D"): the pair's
 // limit (0.99856e-3 for the paper's spheres) is not conservative for spheres with several
 // contacts. Measured on a small cone left at rest, kinetic energy per sphere over time units
 // 41-60, mean (max): AB2 at dt = 5e-4 2.9e-6 (3.0e-6), steady, the spin about z of spheres on
 // the plate that nothing resists (velocity Verlet at 2.5e-4 shows the same 2.2e-6); at 7e-4
-// 4.1e-6 (8.4e-6) and at 9e-4 4.4e-5 (3.4e-4), fluctuating: chatter. So above half the limit
-// the results warn.
+// 4.1e-6 (8.4e-6) and at 9e-4 4.4e-5 (3.4e-4), fluctuating: chatter. AB3 (limit 5.49e-4): at
+// 2.5e-4 7.5e-7, at 5e-4 2.5e-4 (docs/accuracy-cost.md). So above half the limit the results
+// warn.
 constexpr double kManyContactFraction = 0.5;
 bool manyContactHazard(const JobConfig& config, const StabilityLimit& l) {
+  const IntegratorKind k = config.run.integrator;
   return config.scene.dimension == 3 &&
-         config.run.integrator == IntegratorKind::AdamsBashforth2 &&
+         (k == IntegratorKind::AdamsBashforth2 || k == IntegratorKind::AdamsBashforth3) &&
          l.mode.find("tangential") != std::string::npos;
 }
 }  // namespace
@@ -317,8 +319,8 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
       std::snprintf(buf, sizeof buf,
                     "run.dt = %.6g is above %.0f %% of the stability limit %.6g of %s for %s: "
                     "a sphere with several contacts damps faster than the pair analysed, and "
-                    "measured, a 3D pile at rest keeps chattering under AB2 above about 0.6 of "
-                    "that limit (docs/model.md \"dt guard in 3D\")",
+                    "measured, a 3D pile at rest keeps chattering under Adams-Bashforth above "
+                    "about 0.6 of that limit (docs/model.md \"dt guard in 3D\")",
                     config.run.dt, 100 * kManyContactFraction, l.dt_limit,
                     toString(config.run.integrator), l.mode.c_str());
       out.push_back(buf);

@@ -508,6 +508,19 @@ class ContactForcesOf final : public ContactForces {
     }
   }
 
+  // The candidates c, c + 1, ... of a group of W: list indices k and their pairs (i, j).
+  template <std::size_t W>
+  struct Group {
+    std::uint32_t k[W], i[W], j[W];
+  };
+  template <std::size_t... L>
+  [[gnu::always_inline]] Group<sizeof...(L)> groupAt(const NeighbourList& list, std::size_t c,
+                                                     std::index_sequence<L...>) const {
+    const Pair* __restrict pairs = list.pairs().data();
+    const std::uint32_t* __restrict cand = candidates_.data();
+    return {{cand[c + L]...}, {pairs[cand[c + L]].i...}, {pairs[cand[c + L]].j...}};
+  }
+
   // What the first stage of a contact with friction hands the second.
   template <class T>
   struct Stage3 {
@@ -573,17 +586,14 @@ class ContactForcesOf final : public ContactForces {
     constexpr int hw = Tangential::history_width;
     constexpr std::size_t nc = kGeometryBlock;
     const ContactModel<Normal, Tangential> model = model_;
-    const Pair* __restrict pairs = list.pairs().data();
     const double* __restrict hist = list.history().data();
-    const std::uint32_t* __restrict cand = candidates_.data();
     const double* __restrict geo = geometry_.data();
     double* __restrict st = stage_.data();
     for (; c + W <= end; c += W) {
-      const std::uint32_t k[W] = {cand[c + L]...};
-      const std::uint32_t i[W] = {pairs[k[L]].i...};
-      const std::uint32_t j[W] = {pairs[k[L]].j...};
-      Vec3Of<V> psi{V{hist[k[L] * hw]...}, V{hist[k[L] * hw + 1]...}, V{hist[k[L] * hw + 2]...}};
-      const PairMotion<V> m = motionOf<V, W>(i, j);
+      const Group<W> at = groupAt(list, c, std::index_sequence<L...>{});
+      const Vec3Of<V> psi{V{hist[at.k[L] * hw]...}, V{hist[at.k[L] * hw + 1]...},
+                          V{hist[at.k[L] * hw + 2]...}};
+      const PairMotion<V> m = motionOf<V, W>(at.i, at.j);
       const std::size_t o = c - block;
       const ContactGeometry3Of<V> g = geometryAt<V>(geo, o, m.dv);
       const Stage3<V> s = trial3<V>(model, g, m.dv, m.spin, loadLanes<V>(geo + 4 * nc + o), psi);
@@ -605,17 +615,16 @@ class ContactForcesOf final : public ContactForces {
     constexpr int hw = Tangential::history_width;
     constexpr std::size_t nc = kGeometryBlock;
     const ContactModel<Normal, Tangential> model = model_;
-    const Pair* __restrict pairs = list.pairs().data();
     [[maybe_unused]] double* __restrict hist = list.history().data();
-    const std::uint32_t* __restrict cand = candidates_.data();
     Row* __restrict force = force_.data();
     [[maybe_unused]] Row* __restrict torque = torque_.data();
     const double* __restrict geo = geometry_.data();
     [[maybe_unused]] const double* __restrict st = stage_.data();
     for (; c + W <= end; c += W) {
-      const std::uint32_t k[W] = {cand[c + L]...};
-      const std::uint32_t i[W] = {pairs[k[L]].i...};
-      const std::uint32_t j[W] = {pairs[k[L]].j...};
+      const Group<W> at = groupAt(list, c, std::index_sequence<L...>{});
+      const auto& k = at.k;
+      const auto& i = at.i;
+      const auto& j = at.j;
       const std::size_t o = c - block;
       const V touching = loadLanes<V>(geo + 4 * nc + o);
       PairForce3<V> f;
