@@ -521,13 +521,30 @@ class ContactForcesOf final : public ContactForces {
     return {{cand[c + L]...}, {pairs[cand[c + L]].i...}, {pairs[cand[c + L]].j...}};
   }
 
-  // What the first stage of a contact with friction hands the second.
+  // What the first stage of a contact with friction hands the second, with the two radii
+  // for the torques; stored in and read from the block's kStageColumns stage columns.
   template <class T>
   struct Stage3 {
     T fn;          // F_n (0 when apart)
     Vec3Of<T> vt;  // the slip velocity
     typename Tangential::template Trial<T> trial;
+    T ri, rj;
   };
+  template <class V>
+  [[gnu::always_inline]] static void storeStage(double* st, std::size_t o, const Stage3<V>& s) {
+    constexpr std::size_t nc = kGeometryBlock;
+    const V out[kStageColumns] = {s.fn,          s.vt.x,       s.vt.y,         s.vt.z,
+                                  s.trial.f.x,   s.trial.f.y,  s.trial.f.z,
+                                  s.trial.magnitude2, s.trial.cap, s.ri,   s.rj};
+    for (std::size_t q = 0; q < kStageColumns; ++q) storeLanes(st + q * nc + o, out[q]);
+  }
+  template <class V>
+  [[gnu::always_inline]] static Stage3<V> loadStage(const double* st, std::size_t o) {
+    constexpr std::size_t nc = kGeometryBlock;
+    V in[kStageColumns];
+    for (std::size_t q = 0; q < kStageColumns; ++q) in[q] = loadLanes<V>(st + q * nc + o);
+    return {in[0], {in[1], in[2], in[3]}, {{in[4], in[5], in[6]}, in[7], in[8]}, in[9], in[10]};
+  }
 
   // The velocities' columns of a group's pairs: v_i - v_j, r_i ω_i + r_j ω_j and the radii.
   template <class V>
@@ -596,11 +613,10 @@ class ContactForcesOf final : public ContactForces {
       const PairMotion<V> m = motionOf<V, W>(at.i, at.j);
       const std::size_t o = c - block;
       const ContactGeometry3Of<V> g = geometryAt<V>(geo, o, m.dv);
-      const Stage3<V> s = trial3<V>(model, g, m.dv, m.spin, loadLanes<V>(geo + 4 * nc + o), psi);
-      const V out[kStageColumns] = {s.fn,          s.vt.x,       s.vt.y,       s.vt.z,
-                                    s.trial.f.x,   s.trial.f.y,  s.trial.f.z,
-                                    s.trial.magnitude2, s.trial.cap, m.ri, m.rj};
-      for (std::size_t q = 0; q < kStageColumns; ++q) storeLanes(st + q * nc + o, out[q]);
+      Stage3<V> s = trial3<V>(model, g, m.dv, m.spin, loadLanes<V>(geo + 4 * nc + o), psi);
+      s.ri = m.ri;
+      s.rj = m.rj;
+      storeStage(st, o, s);
     }
     return c;
   }
@@ -631,11 +647,9 @@ class ContactForcesOf final : public ContactForces {
       [[maybe_unused]] Vec3Of<V> psi;
       [[maybe_unused]] V ri, rj;
       if constexpr (Tangential::active) {
-        V in[kStageColumns];
-        for (std::size_t q = 0; q < kStageColumns; ++q) in[q] = loadLanes<V>(st + q * nc + o);
-        const Stage3<V> s{in[0], {in[1], in[2], in[3]}, {{in[4], in[5], in[6]}, in[7], in[8]}};
-        ri = in[9];
-        rj = in[10];
+        const Stage3<V> s = loadStage<V>(st, o);
+        ri = s.ri;
+        rj = s.rj;
         f = limit3<V>(model, loadLanes<V>(geo + o), loadLanes<V>(geo + nc + o),
                       loadLanes<V>(geo + 2 * nc + o), s, touching, psi);
       } else {
@@ -692,7 +706,12 @@ class ContactForcesOf final : public ContactForces {
     g.vt = {dv.x - g.vn * g.nx + (spin.y * g.nz - spin.z * g.ny),
             dv.y - g.vn * g.ny + (spin.z * g.nx - spin.x * g.nz),
             dv.z - g.vn * g.nz + (spin.x * g.ny - spin.y * g.nx)};
-    return {fn, g.vt, model.tangential.trial(g, fn, psi)};
+    Stage3<T> s;
+    s.fn = fn;
+    s.vt = g.vt;
+    s.trial = model.tangential.trial(g, fn, psi);
+    s.ri = s.rj = T{};  // filled by the caller that stores the stage
+    return s;
   }
 
   template <class T>
