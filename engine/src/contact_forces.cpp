@@ -363,7 +363,7 @@ class ContactForcesOf final : public ContactForces {
   // the split changes no bit.
   static constexpr std::size_t kGeometryColumns = 5;
   static constexpr std::size_t kGeometryBlock = 128;
-  // With friction the forces take two more passes per block for the same reason: the
+  // With friction the forces take one more pass per block, for the same reason: the
   // tangential law's trial (trials3: F_n, v_t, F*, |F*|², the cap and the two radii, stored
   // per candidate in kStageColumns), then its limit with the square root and division, and
   // the sums (contacts3).
@@ -390,14 +390,13 @@ class ContactForcesOf final : public ContactForces {
                                                       std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
     constexpr std::size_t nc = kGeometryBlock;
-    const Pair* __restrict pairs = list.pairs().data();
-    const std::uint32_t* __restrict cand = candidates_.data();
     const Row* __restrict pos = pos_.data();
     double* __restrict geo = geometry_.data();
     for (; c + W <= end; c += W) {
       const std::size_t o = c - block;
-      const Row* const pi[W] = {&pos[pairs[cand[c + L]].i]...};
-      const Row* const pj[W] = {&pos[pairs[cand[c + L]].j]...};
+      const Group<W> at = groupAt(list, c, std::index_sequence<L...>{});
+      const Row* const pi[W] = {&pos[at.i[L]]...};
+      const Row* const pj[W] = {&pos[at.j[L]]...};
       const Columns<V> Pi = columnsOf<V, W>(pi), Pj = columnsOf<V, W>(pj);
       const V dx = Pj.c0 - Pi.c0, dy = Pj.c1 - Pi.c1, dz = Pj.c2 - Pi.c2, reach = Pi.c3 + Pj.c3;
       const V d2 = dx * dx + dy * dy + dz * dz;
