@@ -290,7 +290,7 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
         "scene.effects.friction = literal_freeze is a HAZARD law, for stability tests only "
         "(physics notes §2, docs/model.md): u_t is frozen at the Coulomb cap instead of clipped, "
         "so a sliding disk accelerates backwards without bound; use clipped_spring for physics");
-  char buf[320];
+  char buf[640];
   const RunConfig& run = config.run;
   if (run.accuracy != AccuracyPreset::Custom) {
     const PresetChoice p = presetChoice(run.accuracy);
@@ -320,9 +320,11 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
                     "run.dt = %.6g is above %.0f %% of the stability limit %.6g of %s for %s: "
                     "a sphere with several contacts damps faster than the pair analysed, and "
                     "measured, a 3D pile at rest keeps chattering under Adams-Bashforth above "
-                    "about 0.6 of that limit (docs/model.md \"dt guard in 3D\")",
+                    "about 0.6 of that limit (docs/model.md \"dt guard in 3D\"); run.dt <= %.3g "
+                    "or run.integrator velocity_verlet (the 3D default) avoids it",
                     config.run.dt, 100 * kManyContactFraction, l.dt_limit,
-                    toString(config.run.integrator), l.mode.c_str());
+                    toString(config.run.integrator), l.mode.c_str(),
+                    kManyContactFraction * l.dt_limit);
       out.push_back(buf);
     }
   }

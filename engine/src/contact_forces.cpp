@@ -36,20 +36,15 @@ class ContactForcesOf final : public ContactForces {
   }
 
  private:
+  // 2D only: the 3D forces start in the packed rows (pack).
   void resetForces(Particles& p) const {
     const std::size_t n = p.size();
-    std::vector<double>& down = D == 3 ? p.fz : p.fy;
     if (gravity_)
-      for (std::size_t i = 0; i < n; ++i) down[i] = -p.mass[i];  // m g, g = 1 along -y (-z)
+      for (std::size_t i = 0; i < n; ++i) p.fy[i] = -p.mass[i];  // m g, g = 1 along -y
     else
-      std::fill(down.begin(), down.end(), 0.0);
+      std::fill(p.fy.begin(), p.fy.end(), 0.0);
     std::fill(p.fx.begin(), p.fx.end(), 0.0);
-    if constexpr (D == 3) std::fill(p.fy.begin(), p.fy.end(), 0.0);
     if constexpr (Tangential::active) std::fill(p.torque.begin(), p.torque.end(), 0.0);
-    if constexpr (D == 3 && Tangential::active) {
-      std::fill(p.torque_x.begin(), p.torque_x.end(), 0.0);
-      std::fill(p.torque_y.begin(), p.torque_y.end(), 0.0);
-    }
   }
 
   // Contact candidates: the pairs of the Verlet list closer than r_i + r_j + margin when they
@@ -747,18 +742,18 @@ class ContactForcesOf final : public ContactForces {
       plateCount_ = m;
     }
     std::size_t c = 0;
-    if (avx_) c = plateAvx(p, hist, c, plateCount_);
-    c = plateLanes<Lanes2>(p, hist, c, plateCount_, std::make_index_sequence<2>{});
-    plateLanes<double>(p, hist, c, plateCount_, std::make_index_sequence<1>{});
+    if (avx_) c = plateAvx(hist, c, plateCount_);
+    c = plateLanes<Lanes2>(hist, c, plateCount_, std::make_index_sequence<2>{});
+    plateLanes<double>(hist, c, plateCount_, std::make_index_sequence<1>{});
   }
 
-  [[gnu::target("avx")]] std::size_t plateAvx(Particles& p, std::vector<double>& hist,
-                                              std::size_t c, std::size_t end) const {
-    return plateLanes<Lanes4>(p, hist, c, end, std::make_index_sequence<4>{});
+  [[gnu::target("avx")]] std::size_t plateAvx(std::vector<double>& hist, std::size_t c,
+                                              std::size_t end) const {
+    return plateLanes<Lanes4>(hist, c, end, std::make_index_sequence<4>{});
   }
 
   template <class V, std::size_t... L>
-  [[gnu::always_inline]] inline std::size_t plateLanes(Particles&, std::vector<double>& hist,
+  [[gnu::always_inline]] inline std::size_t plateLanes(std::vector<double>& hist,
                                                        std::size_t c, std::size_t end,
                                                        std::index_sequence<L...>) const {
     constexpr std::size_t W = sizeof...(L);
