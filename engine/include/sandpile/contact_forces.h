@@ -18,8 +18,11 @@ using WallHistory = std::vector<std::vector<double>>;
 class ContactForces {
  public:
   virtual ~ContactForces() = default;
+  // Not const: the kernels' scratch (candidates, packed rows, block columns) lives in the
+  // object and is rewritten by every call; it is derived state, so checkpoints omit it.
+  // wall_history: 2D, one entry per wall; 3D, the plate's (empty without a plate).
   virtual void compute(Particles& p, NeighbourList& list, const std::vector<Wall>& walls,
-                       WallHistory& wall_history) const = 0;
+                       WallHistory& wall_history) = 0;
   // Values of contact history per contact (0 for frictionless models).
   virtual int historyWidth() const = 0;
 };
