@@ -29,13 +29,13 @@ template <std::size_t W>
 struct Group {
   std::uint32_t k[W], i[W], j[W];
 };
+// The passes load every array pointer into a local before their loop: their stores (memcpy)
+// may alias anything, so a pointer read through a reference would be reloaded per group.
 template <std::size_t... L>
-[[gnu::always_inline]] inline Group<sizeof...(L)> groupAt(const NeighbourList& list,
-                                                          const ContactCandidates& candidates,
+[[gnu::always_inline]] inline Group<sizeof...(L)> groupAt(const Pair* __restrict pairs,
+                                                          const std::uint32_t* __restrict cand,
                                                           std::size_t c,
                                                           std::index_sequence<L...>) {
-  const Pair* __restrict pairs = list.pairs().data();
-  const std::uint32_t* __restrict cand = candidates.pairs.data();
   return {{cand[c + L]...}, {pairs[cand[c + L]].i...}, {pairs[cand[c + L]].j...}};
 }
 
@@ -46,11 +46,10 @@ struct PairMotion {
   V ri, rj;
 };
 template <class V, bool Friction, std::size_t W>
-[[gnu::always_inline]] inline PairMotion<V> motionOf(const Workspace& ws,
+[[gnu::always_inline]] inline PairMotion<V> motionOf(const Row* __restrict vel,
+                                                     [[maybe_unused]] const Row* __restrict spin,
                                                      const std::uint32_t (&i)[W],
                                                      const std::uint32_t (&j)[W]) {
-  const Row* __restrict vel = ws.vel.data();
-  [[maybe_unused]] const Row* __restrict spin = ws.spin.data();
   const Row* vi[W];
   const Row* vj[W];
   for (std::size_t l = 0; l < W; ++l) {
@@ -105,9 +104,12 @@ struct GeometryPass : BlockPass<Normal, Tangential> {
     constexpr std::size_t nc = kBlock;
     const Row* __restrict pos = this->ws.pos.data();
     double* __restrict geo = this->ws.geometry.data();
+    const Pair* __restrict pairs = this->list.pairs().data();
+    const std::uint32_t* __restrict cand = this->ws.candidates.pairs.data();
+    const std::size_t block = this->block;
     for (; c + W <= end; c += W) {
-      const std::size_t o = c - this->block;
-      const Group<W> at = groupAt(this->list, this->ws.candidates, c, std::index_sequence<L...>{});
+      const std::size_t o = c - block;
+      const Group<W> at = groupAt(pairs, cand, c, std::index_sequence<L...>{});
       const Row* const pi[W] = {&pos[at.i[L]]...};
       const Row* const pj[W] = {&pos[at.j[L]]...};
       const Columns<V> Pi = columnsOf<V, W>(pi), Pj = columnsOf<V, W>(pj);
@@ -139,12 +141,17 @@ struct TrialPass : BlockPass<Normal, Tangential> {
     const double* __restrict hist = this->list.history().data();
     const double* __restrict geo = this->ws.geometry.data();
     double* __restrict st = this->ws.stage.data();
+    const Pair* __restrict pairs = this->list.pairs().data();
+    const std::uint32_t* __restrict cand = this->ws.candidates.pairs.data();
+    const Row* __restrict vel = this->ws.vel.data();
+    const Row* __restrict spin = this->ws.spin.data();
+    const std::size_t block = this->block;
     for (; c + W <= end; c += W) {
-      const Group<W> at = groupAt(this->list, this->ws.candidates, c, std::index_sequence<L...>{});
+      const Group<W> at = groupAt(pairs, cand, c, std::index_sequence<L...>{});
       const Vec3Of<V> psi{V{hist[at.k[L] * hw]...}, V{hist[at.k[L] * hw + 1]...},
                           V{hist[at.k[L] * hw + 2]...}};
-      const PairMotion<V> m = motionOf<V, true>(this->ws, at.i, at.j);
-      const std::size_t o = c - this->block;
+      const PairMotion<V> m = motionOf<V, true>(vel, spin, at.i, at.j);
+      const std::size_t o = c - block;
       const ContactGeometry3Of<V> g = geometryAt<V>(geo, o, m.dv);
       Stage<Tangential, V> s =
           trial<V>(model, g, m.dv, m.spin, loadLanes<V>(geo + 4 * nc + o), psi);
@@ -173,12 +180,17 @@ struct ForcePass : BlockPass<Normal, Tangential> {
     [[maybe_unused]] Row* __restrict torque = this->ws.torque.data();
     const double* __restrict geo = this->ws.geometry.data();
     [[maybe_unused]] const double* __restrict st = this->ws.stage.data();
+    const Pair* __restrict pairs = this->list.pairs().data();
+    const std::uint32_t* __restrict cand = this->ws.candidates.pairs.data();
+    [[maybe_unused]] const Row* __restrict vel = this->ws.vel.data();
+    [[maybe_unused]] const Row* __restrict spin = this->ws.spin.data();
+    const std::size_t block = this->block;
     for (; c + W <= end; c += W) {
-      const Group<W> at = groupAt(this->list, this->ws.candidates, c, std::index_sequence<L...>{});
+      const Group<W> at = groupAt(pairs, cand, c, std::index_sequence<L...>{});
       const auto& k = at.k;
       const auto& i = at.i;
       const auto& j = at.j;
-      const std::size_t o = c - this->block;
+      const std::size_t o = c - block;
       const V touching = loadLanes<V>(geo + 4 * nc + o);
       PairForce<V> f;
       [[maybe_unused]] Vec3Of<V> psi;
@@ -190,7 +202,7 @@ struct ForcePass : BlockPass<Normal, Tangential> {
         f = limit<V>(model, loadLanes<V>(geo + o), loadLanes<V>(geo + nc + o),
                      loadLanes<V>(geo + 2 * nc + o), s, touching, psi);
       } else {
-        const PairMotion<V> m = motionOf<V, false>(this->ws, i, j);
+        const PairMotion<V> m = motionOf<V, false>(vel, spin, i, j);
         Vec3Of<V> none{};
         f = contact<V>(model, geometryAt<V>(geo, o, m.dv), m.dv, m.spin, touching, none);
       }
