@@ -12,6 +12,7 @@ class AdamsBashforth2 final : public Integrator {
  public:
   explicit AdamsBashforth2(double dt) : dt_(dt) {}
   IntegratorKind kind() const override { return IntegratorKind::AdamsBashforth2; }
+  IntegratorHistory history() const override { return IntegratorHistory::OneStep; }
   void prime(Particles& p, std::size_t from, std::size_t to) const override {
     for (std::size_t i = std::max(from, p.fixed); i < to; ++i) {
       p.vx_prev[i] = p.vx[i];
@@ -89,6 +90,7 @@ class AdamsBashforth3 final : public Integrator {
  public:
   explicit AdamsBashforth3(double dt) : dt_(dt) {}
   IntegratorKind kind() const override { return IntegratorKind::AdamsBashforth3; }
+  IntegratorHistory history() const override { return IntegratorHistory::TwoSteps; }
   void prime(Particles& p, std::size_t from, std::size_t to) const override {
     for (std::size_t i = std::max(from, p.fixed); i < to; ++i) {
       p.vx_prev[i] = p.vx_prev2[i] = p.vx[i];
@@ -166,6 +168,7 @@ class VelocityVerlet final : public Integrator {
  public:
   explicit VelocityVerlet(double dt) : dt_(dt) {}
   IntegratorKind kind() const override { return IntegratorKind::VelocityVerlet; }
+  IntegratorHistory history() const override { return IntegratorHistory::Accelerations; }
   void prime(Particles& p, std::size_t from, std::size_t to) const override {
     for (std::size_t i = std::max(from, p.fixed); i < to; ++i) {
       p.ax_prev[i] = p.fx[i] * p.inv_mass[i];
@@ -238,6 +241,7 @@ class SymplecticEuler final : public Integrator {
  public:
   explicit SymplecticEuler(double dt) : dt_(dt) {}
   IntegratorKind kind() const override { return IntegratorKind::SymplecticEuler; }
+  IntegratorHistory history() const override { return IntegratorHistory::None; }
   void prime(Particles&, std::size_t, std::size_t) const override {}
   void beforeForces(Particles&) const override {}
   void afterForces(Particles& p) const override {

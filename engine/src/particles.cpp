@@ -13,19 +13,13 @@ std::size_t Particles::addDisk(double px, double py, double r, bool immovable) {
   const double m = (2.0 * r) * (2.0 * r);
   const double inertia = 0.5 * m * r * r;
   const std::size_t i = size();
-  x.push_back(px);
-  y.push_back(py);
-  vx.push_back(0.0);
-  vy.push_back(0.0);
-  omega.push_back(0.0);
-  radius.push_back(r);
-  mass.push_back(m);
-  inv_mass.push_back(immovable ? 0.0 : 1.0 / m);
-  inv_inertia.push_back(immovable ? 0.0 : 1.0 / inertia);
-  for (auto* a : {&fx, &fy, &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev,
-                  &alpha_prev, &vx_prev2, &vy_prev2, &omega_prev2, &ax_prev2, &ay_prev2,
-                  &alpha_prev2})
-    a->push_back(0.0);
+  forEachArray([](std::vector<double>& a) { a.push_back(0.0); });  // 3D arrays too, if 3D
+  x[i] = px;
+  y[i] = py;
+  radius[i] = r;
+  mass[i] = m;
+  inv_mass[i] = immovable ? 0.0 : 1.0 / m;
+  inv_inertia[i] = immovable ? 0.0 : 1.0 / inertia;
   id.push_back(next_id++);
   if (immovable) fixed = size();  // immovable particles are only added before mobile ones
   return i;
@@ -38,7 +32,6 @@ std::size_t Particles::addSphere(double px, double py, double pz, double r, bool
   mass[i] = m;
   inv_mass[i] = immovable ? 0.0 : 1.0 / m;
   inv_inertia[i] = immovable ? 0.0 : 1.0 / inertia;
-  forEach3DArray([](std::vector<double>& a) { a.push_back(0.0); });
   z[i] = pz;
   return i;
 }
@@ -135,11 +128,27 @@ double maxSquaredDisplacement(const Particles& p, const std::vector<double>& x_r
   return maxSquaredDisplacementIn<2>(p, x_ref, y_ref, z_ref);
 }
 
+void Particles::setHistory(IntegratorHistory level) {
+  const std::size_t n = size();
+  history = level;
+  forEachArrayWithLevel([&](std::vector<double>& a, IntegratorHistory need) {
+    if (need > level) {
+      a.clear();
+      a.shrink_to_fit();
+    } else if (a.size() != n) {
+      a.assign(n, 0.0);
+    }
+  });
+}
+
+// Every array in the fixed order, the unallocated history as empty vectors: the layout of
+// every earlier version, whatever the level.
 void Particles::serialize(ByteWriter& w) const {
   w.put<std::int32_t>(dimension);
   w.put<std::uint64_t>(fixed);
   w.put<std::uint64_t>(next_id);
-  const_cast<Particles*>(this)->forEachArray([&](std::vector<double>& a) { w.putVector(a); });
+  const_cast<Particles*>(this)->forEachArrayWithLevel(
+      [&](std::vector<double>& a, IntegratorHistory) { w.putVector(a); });
   w.putVector(id);
 }
 
@@ -148,8 +157,14 @@ void Particles::deserialize(ByteReader& r) {
   if (dimension != 2 && dimension != 3) throw std::runtime_error("particles: bad dimension");
   fixed = r.get<std::uint64_t>();
   next_id = r.get<std::uint64_t>();
-  forEachArray([&](std::vector<double>& a) { r.getVector(a); });
+  forEachArrayWithLevel([&](std::vector<double>& a, IntegratorHistory) { r.getVector(a); });
   r.getVector(id);
+  // The level the arrays were written with (a simulation then sets its integrator's).
+  using H = IntegratorHistory;
+  history = x.empty() || !vx_prev2.empty() ? H::TwoSteps
+            : !vx_prev.empty()              ? H::OneStep
+            : !ax_prev.empty()              ? H::Accelerations
+                                            : H::None;
 }
 
 }  // namespace sandpile

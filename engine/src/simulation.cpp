@@ -55,6 +55,7 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   forces_ = makeContactForces(scene, run.dt);
   const bool rotation = scene.effects.rotation && scene.effects.friction != FrictionLaw::None;
   integrator_ = makeIntegrator(run.integrator, run.dt, rotation, scene.dimension);
+  state_.particles.setHistory(integrator_->history());  // only what the integrator reads
   body_width_ = scene.dimension == 3 ? 3 : 1;
   if (prime) {
     // A fresh neighbour list sized for this model's history; histories carried over when

@@ -20,6 +20,8 @@ class Integrator {
   virtual void beforeForces(Particles& p) const = 0;
   virtual void afterForces(Particles& p) const = 0;
   virtual IntegratorKind kind() const = 0;
+  // The per-particle history it reads and writes (the only history Particles allocates).
+  virtual IntegratorHistory history() const = 0;
 };
 
 // dimension 2 or 3: the same schemes, instantiated for the dimension's coordinates (z and the

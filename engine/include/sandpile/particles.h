@@ -1,6 +1,7 @@
 // Particle data as flat arrays (structure of arrays). Indices [0, fixed) are immovable
 // particles (the table); [fixed, size()) are mobile. Integrator history lives here too, so
-// that adding and removing particles keeps every per-particle array in step.
+// that adding and removing particles keeps every per-particle array in step; only the history
+// the scene's integrator reads is allocated (history, setHistory).
 //
 // One container for both dimensions (docs/model.md "Dimension"): 2D disks move in the xy
 // plane (gravity along -y) and spin about z (omega, torque); 3D spheres add z, vz, fz and the
@@ -15,6 +16,11 @@
 #include "sandpile/byte_stream.h"
 
 namespace sandpile {
+
+// The integrator history a scheme keeps per particle, each level including the ones before:
+// none (symplectic Euler), the previous accelerations (velocity Verlet), the previous
+// velocities too (AB2), and the step before that (AB3). Arrays above the level stay empty.
+enum class IntegratorHistory { None, Accelerations, OneStep, TwoSteps };
 
 struct Particles {
   int dimension = 2;       // 2: disks, 3: spheres (set before the first particle is added)
@@ -34,6 +40,11 @@ struct Particles {
       alpha_y_prev2;
   std::vector<std::uint64_t> id;                   // stable identity, creation order
   std::uint64_t next_id = 0;
+  // The history arrays allocated (all of them until a simulation chooses its integrator).
+  IntegratorHistory history = IntegratorHistory::TwoSteps;
+
+  // Allocates (zeroed) the history arrays of `level` and frees the others.
+  void setHistory(IntegratorHistory level);
 
   std::size_t size() const { return x.size(); }
   std::size_t mobileCount() const { return size() - fixed; }
@@ -66,22 +77,32 @@ struct Particles {
   void serialize(ByteWriter& w) const;
   void deserialize(ByteReader& r);
 
+  // Every per-particle array of the dimension in the serialized order, each with the history
+  // level that needs it (None: always allocated).
+  template <class F>
+  void forEachArrayWithLevel(F&& f) {
+    using H = IntegratorHistory;
+    for (auto* a : {&x, &y, &vx, &vy, &omega, &radius, &mass, &inv_mass, &inv_inertia, &fx, &fy,
+                    &torque})
+      f(*a, H::None);
+    for (auto* a : {&vx_prev, &vy_prev, &omega_prev}) f(*a, H::OneStep);
+    for (auto* a : {&ax_prev, &ay_prev, &alpha_prev}) f(*a, H::Accelerations);
+    for (auto* a : {&vx_prev2, &vy_prev2, &omega_prev2, &ax_prev2, &ay_prev2, &alpha_prev2})
+      f(*a, H::TwoSteps);
+    if (dimension != 3) return;
+    for (auto* a : {&z, &vz, &omega_x, &omega_y, &fz, &torque_x, &torque_y}) f(*a, H::None);
+    for (auto* a : {&vz_prev, &omega_x_prev, &omega_y_prev}) f(*a, H::OneStep);
+    for (auto* a : {&az_prev, &alpha_x_prev, &alpha_y_prev}) f(*a, H::Accelerations);
+    for (auto* a : {&vz_prev2, &omega_x_prev2, &omega_y_prev2, &az_prev2, &alpha_x_prev2,
+                    &alpha_y_prev2})
+      f(*a, H::TwoSteps);
+  }
+  // The allocated per-particle arrays (those of the dimension and the history level).
   template <class F>
   void forEachArray(F&& f) {
-    for (auto* a : {&x, &y, &vx, &vy, &omega, &radius, &mass, &inv_mass, &inv_inertia, &fx, &fy,
-                    &torque, &vx_prev, &vy_prev, &omega_prev, &ax_prev, &ay_prev, &alpha_prev,
-                    &vx_prev2, &vy_prev2, &omega_prev2, &ax_prev2, &ay_prev2, &alpha_prev2})
-      f(*a);
-    if (dimension == 3) forEach3DArray(f);
-  }
-  // The 3D-only arrays (empty in 2D).
-  template <class F>
-  void forEach3DArray(F&& f) {
-    for (auto* a : {&z, &vz, &omega_x, &omega_y, &fz, &torque_x, &torque_y, &vz_prev,
-                    &omega_x_prev, &omega_y_prev, &az_prev, &alpha_x_prev, &alpha_y_prev,
-                    &vz_prev2, &omega_x_prev2, &omega_y_prev2, &az_prev2, &alpha_x_prev2,
-                    &alpha_y_prev2})
-      f(*a);
+    forEachArrayWithLevel([&](std::vector<double>& a, IntegratorHistory level) {
+      if (level <= history) f(a);
+    });
   }
 };
 
