@@ -5,7 +5,7 @@ target_include_directories(sandpile_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(sandpile_engine PUBLIC Eigen3::Eigen PRIVATE PkgConfig::FFTW3)
 # Four-lane (AVX) values live only inside code compiled for the "avx" target and never cross
 # a call, so GCC's note that passing them would change the ABI is moot there.
-set_source_files_properties(src/contact_forces.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/contact_law_table.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 
 add_executable(sandpile-bench bench/bench_main.cpp)
 target_link_libraries(sandpile-bench PRIVATE sandpile_engine)

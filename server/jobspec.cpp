@@ -5,10 +5,13 @@
 // and its properties in api/job-spec.schema.json (the tests compare the two).
 #include "jobspec.h"
 
+#include "sandpile/contact_law_table.h"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <set>
 #include <span>
 #include <string>
@@ -50,9 +53,24 @@ std::string excerpt(const json& value) {
 // ---- Enums: the names are toString()'s (engine/src/config.cpp); only the lists live here.
 
 template <class E> struct EnumValues;
-template <> struct EnumValues<FrictionLaw> {
+template <> struct EnumValues<FrictionLaw> {  // the old scene.effects.friction
   static constexpr std::array values{FrictionLaw::ClippedSpring, FrictionLaw::None,
                                      FrictionLaw::LiteralFreeze};
+};
+// The laws' names are the law table's rows (sandpile/contact_law_table.h), in its order.
+template <> struct EnumValues<NormalLaw> {
+  static inline const std::vector<NormalLaw> values = [] {
+    std::vector<NormalLaw> v;
+    for (const NormalLawInfo& row : normalLaws()) v.push_back(row.law);
+    return v;
+  }();
+};
+template <> struct EnumValues<TangentialLaw> {
+  static inline const std::vector<TangentialLaw> values = [] {
+    std::vector<TangentialLaw> v;
+    for (const TangentialLawInfo& row : tangentialLaws()) v.push_back(row.law);
+    return v;
+  }();
 };
 template <> struct EnumValues<IntegratorKind> {
   static constexpr std::array values{IntegratorKind::AdamsBashforth2,
@@ -251,14 +269,14 @@ template <> struct Section<ContactParams> {
       field<&ContactParams::k_t>("k_t"),
       field<&ContactParams::eta_t>("eta_t"),
       field<&ContactParams::mu>("mu"),
+      field<&ContactParams::normal>("normal"),
+      field<&ContactParams::tangential>("tangential"),
   };
 };
 
 template <> struct Section<Effects> {
   static constexpr std::array fields{
       field<&Effects::gravity>("gravity"),
-      field<&Effects::normal_damping>("normal_damping"),
-      field<&Effects::friction>("friction"),
       field<&Effects::rotation>("rotation"),
       field<&Effects::feeding>("feeding"),
       field<&Effects::removal>("removal"),
@@ -270,6 +288,7 @@ template <> struct Section<FreezingConfig> {
   static constexpr std::array fields{
       field<&FreezingConfig::speed>("speed"),
       field<&FreezingConfig::rest_time>("rest_time"),
+      field<&FreezingConfig::check_interval>("check_interval"),
   };
 };
 
@@ -313,6 +332,7 @@ template <> struct Section<SceneConfig> {
       field<&SceneConfig::freezing>("freezing"),
       field<&SceneConfig::walls>("walls"),
       field<&SceneConfig::removal_depth>("removal_depth"),
+      field<&SceneConfig::removal_interval>("removal_interval"),
       field<&SceneConfig::initial_pile>("initial_pile"),
   };
 };
@@ -329,6 +349,7 @@ template <> struct Section<RunConfig> {
       field<&RunConfig::skin>("skin"),
       field<&RunConfig::max_overlap>("max_overlap"),
       field<&RunConfig::max_kinetic_energy>("max_kinetic_energy"),
+      field<&RunConfig::watchdog_interval>("watchdog_interval"),
   };
 };
 
@@ -488,11 +509,75 @@ int dimensionOf(const json& document) {
   return d != scene->end() && d->is_number_integer() && d->get<long long>() == 3 ? 3 : 2;
 }
 
-SpecResult finish(const json& document, Problems problems) {
+// The old law fields scene.effects.normal_damping and scene.effects.friction: still accepted
+// (every stored spec keeps its meaning), never written; each is mapped to its law slot by the
+// law table's explicit rule (normalLawFromLegacy, tangentialLawFromLegacy; docs/model.md
+// "Contact laws by keyword"). Giving an old field beside its slot is an error: the spec would
+// say one thing twice. They are taken out of the document before the table-driven read.
+struct LegacyLaws {
+  std::optional<bool> normal_damping;
+  std::optional<FrictionLaw> friction;
+};
+
+LegacyLaws takeLegacyLaws(json& document, Problems& problems) {
+  LegacyLaws legacy;
+  if (!document.is_object()) return legacy;
+  const auto scene = document.find("scene");
+  if (scene == document.end() || !scene->is_object()) return legacy;
+  const auto effects = scene->find("effects");
+  if (effects == scene->end() || !effects->is_object()) return legacy;
+  if (const auto d = effects->find("normal_damping"); d != effects->end()) {
+    bool value = true;
+    const std::size_t before = problems.errors.size();
+    readValue(*d, value, "scene.effects.normal_damping", problems);
+    if (problems.errors.size() == before) legacy.normal_damping = value;
+    effects->erase(d);
+  }
+  if (const auto f = effects->find("friction"); f != effects->end()) {
+    FrictionLaw value = FrictionLaw::ClippedSpring;
+    const std::size_t before = problems.errors.size();
+    readValue(*f, value, "scene.effects.friction", problems);
+    if (problems.errors.size() == before) legacy.friction = value;
+    effects->erase(f);
+  }
+  return legacy;
+}
+
+void applyLegacyLaws(const json& document, const LegacyLaws& legacy, SceneConfig& scene,
+                     Problems& problems) {
+  const json* contact = nullptr;
+  if (const auto s = document.find("scene"); s != document.end() && s->is_object())
+    if (const auto c = s->find("contact"); c != s->end() && c->is_object()) contact = &*c;
+  auto given = [&](const char* key) { return contact && contact->contains(key); };
+  if (legacy.normal_damping) {
+    if (given("normal"))
+      problems.add("scene.effects.normal_damping", *legacy.normal_damping ? "true" : "false",
+                   "absent with scene.contact.normal (the old field maps to it: true is "
+                   "\"spring_dashpot\", false is \"spring\")");
+    else
+      scene.contact.normal = normalLawFromLegacy(*legacy.normal_damping);
+  }
+  if (legacy.friction) {
+    if (given("tangential"))
+      problems.add("scene.effects.friction", std::string("\"") + toString(*legacy.friction) + "\"",
+                   "absent with scene.contact.tangential (the old field maps to it: "
+                   "docs/model.md, Contact laws by keyword)");
+    else
+      scene.contact.tangential =
+          tangentialLawFromLegacy(*legacy.friction, scene.dimension, scene.contact.eta_t);
+  }
+}
+
+SpecResult finish(const json& original, Problems problems) {
   SpecResult result;
+  json document = original;
+  const LegacyLaws legacy = takeLegacyLaws(document, problems);
   result.config = paperDefaults(dimensionOf(document));
   readValue(document, result.config, "", problems);
-  if (document.is_object()) applyAccuracyPreset(document, result.config.run);
+  if (document.is_object()) {
+    applyAccuracyPreset(document, result.config.run);
+    applyLegacyLaws(document, legacy, result.config.scene, problems);
+  }
   result.errors = std::move(problems.errors);
   // Range errors for a field that already has a structural error would be about the
   // default standing in for it: leave them out.

@@ -143,7 +143,7 @@ TEST(JobSpec, EnumNames) {
   const SpecResult r = parseJobSpec(R"({"scene": {"effects": {"friction": "none"},
       "feed": {"position": "uniform"}}, "run": {"integrator": "velocity_verlet"}})");
   ASSERT_TRUE(r.ok()) << describe(r.errors);
-  EXPECT_EQ(r.config.scene.effects.friction, FrictionLaw::None);
+  EXPECT_EQ(r.config.scene.contact.tangential, TangentialLaw::None);  // the old field, mapped
   EXPECT_EQ(r.config.scene.feed.position, FeedPosition::Uniform);
   EXPECT_EQ(r.config.run.integrator, IntegratorKind::VelocityVerlet);
   EXPECT_STREQ(toString(IntegratorKind::SymplecticEuler), "symplectic_euler");
@@ -221,7 +221,8 @@ TEST(JobSpec, CanonicalRoundTripIsExact) {
   c.scene.contact.eta_n = 0.1;
   c.scene.contact.k_t = 5e-324;  // smallest subnormal
   c.scene.contact.mu = std::nextafter(0.5, 1.0);
-  c.scene.effects.friction = FrictionLaw::None;
+  c.scene.contact.tangential = TangentialLaw::None;
+  c.scene.contact.normal = NormalLaw::Spring;
   c.scene.effects.rotation = false;
   c.scene.feed.position = FeedPosition::Excluded;
   c.scene.feed.exclusion = 1.0 / 3.0;
@@ -611,8 +612,11 @@ TEST(JobSpecAnalysis, RunBoundsOnlyWhenEnabledShortRunsValid) {
 
 // ---- Schema against code.
 
-// Leaves of the schema: path -> schema node; array items appear as "path[]".
+// Leaves of the schema: path -> schema node; array items appear as "path[]". Deprecated
+// leaves (old fields that are read and mapped, never written) are left out: they have no code
+// field of their own (tests/contact_law_test.cpp checks them).
 void schemaLeaves(const json& node, const std::string& path, std::map<std::string, json>& out) {
+  if (node.value("deprecated", false)) return;
   if (node.contains("properties")) {
     for (const auto& [key, child] : node["properties"].items()) {
       schemaLeaves(child, path.empty() ? key : path + "." + key, out);
@@ -727,9 +731,8 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
   std::map<std::string, json> schema;
   schemaLeaves(loadSchema(), "", schema);
   const std::map<std::string, std::set<std::string>> names = {
-      {"scene.effects.friction",
-       {toString(FrictionLaw::None), toString(FrictionLaw::ClippedSpring),
-        toString(FrictionLaw::LiteralFreeze)}},
+      {"scene.contact.normal",
+       {toString(NormalLaw::SpringDashpot), toString(NormalLaw::Spring)}},
       {"scene.feed.position",
        {toString(FeedPosition::Centre), toString(FeedPosition::Uniform),
         toString(FeedPosition::Excluded)}},
@@ -746,7 +749,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
        {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
-    if (!node.contains("enum")) continue;
+    if (!node.contains("enum") || path == "scene.contact.tangential") continue;
     ++enums;
     SCOPED_TRACE(path);
     ASSERT_TRUE(names.count(path));
@@ -758,7 +761,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 8);
+  EXPECT_EQ(enums, 8);  // scene.contact.tangential is checked against the law table instead
 }
 
 // The schema's numeric bounds are validate()'s: just outside a bound is an error at that

@@ -26,7 +26,7 @@ constexpr double kRollingSlip = 0.005;
 // never growing; the disk keeps rolling at 1 - slip/3 under all four.
 inline void expectRollingDiskBounded(IntegratorKind kind, double duration) {
   SCOPED_TRACE(toString(kind));
-  const JobConfig c = diskOnFloorConfig(kind, FrictionLaw::ClippedSpring, duration);
+  const JobConfig c = diskOnFloorConfig(kind, TangentialLaw::ClippedSpring, duration);
   Simulation sim(c, diskOnFloor(c, 1.0, -2.0 * (1.0 - kRollingSlip)));
   const DiskTrace trace = traceDisk(sim, 1.0);
   ASSERT_TRUE(sim.failure().empty()) << sim.failure();

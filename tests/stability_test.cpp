@@ -30,7 +30,7 @@ TEST(Stability, RollingDiskOscillationStaysBounded) {
 TEST(Stability, LiteralFreezeRunsAwayClippedEndsRolling) {
   for (IntegratorKind kind : kIntegrators) {
     SCOPED_TRACE(toString(kind));
-    JobConfig literal = diskOnFloorConfig(kind, FrictionLaw::LiteralFreeze, 200);
+    JobConfig literal = diskOnFloorConfig(kind, TangentialLaw::LiteralFreeze, 200);
     {  // The watchdog stops the runaway, on the kinetic energy.
       Simulation stopped(literal, diskOnFloor(literal, 1.0, 0.0));
       stopped.run(stopped.totalSteps());
@@ -47,7 +47,7 @@ TEST(Stability, LiteralFreezeRunsAwayClippedEndsRolling) {
     EXPECT_LT(t.vx.back(), -100.0);
     for (std::size_t k = 1; k < t.vx.size(); ++k) EXPECT_LT(t.vx[k], t.vx[k - 1]);  // no end
 
-    const JobConfig clipped = diskOnFloorConfig(kind, FrictionLaw::ClippedSpring, 200);
+    const JobConfig clipped = diskOnFloorConfig(kind, TangentialLaw::ClippedSpring, 200);
     Simulation rolls(clipped, diskOnFloor(clipped, 1.0, 0.0));
     rolls.run(rolls.totalSteps());
     EXPECT_NEAR(rolls.particles().vx[0], 2.0 / 3.0, 2e-3);
@@ -56,8 +56,8 @@ TEST(Stability, LiteralFreezeRunsAwayClippedEndsRolling) {
 
 // The hazard law is never a default, is named in the results' warnings, and has no dashpot.
 TEST(Stability, LiteralFreezeIsAnOptInHazard) {
-  EXPECT_EQ(JobConfig{}.scene.effects.friction, FrictionLaw::ClippedSpring);
-  EXPECT_EQ(parseJobSpec("{}").config.scene.effects.friction, FrictionLaw::ClippedSpring);
+  EXPECT_EQ(JobConfig{}.scene.contact.tangential, TangentialLaw::ClippedSpring);
+  EXPECT_EQ(parseJobSpec("{}").config.scene.contact.tangential, TangentialLaw::ClippedSpring);
   for (const std::string& w : stabilityWarnings(JobConfig{}))
     EXPECT_EQ(w.find("HAZARD"), std::string::npos) << w;
   const SpecResult r = parseJobSpec(R"({"scene": {"effects": {"friction": "literal_freeze"}}})");

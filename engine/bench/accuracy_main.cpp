@@ -104,7 +104,9 @@ double energyDrift(IntegratorKind kind, double dt, double duration) {
   JobConfig c;
   c.scene.table = false;
   c.scene.initial_pile = false;
-  c.scene.effects = Effects{true, false, FrictionLaw::None, false, false, false};
+  c.scene.effects = Effects{true, false, false, false, false};  // gravity only
+  c.scene.contact.normal = NormalLaw::Spring;
+  c.scene.contact.tangential = TangentialLaw::None;
   c.scene.walls = {Wall{0, 0, 0, 1}, Wall{-3, 0, 1, 0}, Wall{3, 0, -1, 0}};
   c.run.integrator = kind;
   c.run.dt = dt;

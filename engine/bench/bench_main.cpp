@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "sandpile/contact_forces.h"
+#include "sandpile/contact_law_table.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
 
@@ -49,14 +50,15 @@ double median(std::vector<double> v) {
 Measurement measure(const Scene& sc, std::uint64_t steps, int repeats, const PileCache& cache) {
   JobConfig c = paperDefaults(sc.dimension);
   c.scene.table_width = sc.width;
-  c.scene.effects.friction = sc.friction;
+  c.scene.contact.tangential =
+      tangentialLawFromLegacy(sc.friction, sc.dimension, c.scene.contact.eta_t);
   c.scene.effects.feeding = sc.feeding;
   c.scene.feed.interval = sc.interval;
   c.run.duration = 1e9;
   if (!sc.observe) c.observables = Observables{false, false, false, false, false, false};
   // The pile is always the frictional paper pile; a frictionless scene starts from it too.
   JobConfig pileConfig = c;
-  pileConfig.scene.effects.friction = FrictionLaw::ClippedSpring;
+  pileConfig.scene.contact.tangential = paperDefaults(sc.dimension).scene.contact.tangential;
   const SimulationState pile = cache.get(pileConfig);
 
   Measurement m;
@@ -104,7 +106,7 @@ LawCost contactStageCost(const PileCache& cache, int calls, int repeats) {
   const SimulationState pile = cache.get(c);
   auto cost = [&](FrictionLaw law) {
     SceneConfig scene = c.scene;
-    scene.effects.friction = law;
+    scene.contact.tangential = tangentialLawFromLegacy(law, 2, scene.contact.eta_t);
     auto forces = makeContactForces(scene, c.run.dt);
     std::vector<double> secs;
     for (int r = 0; r < repeats; ++r) {

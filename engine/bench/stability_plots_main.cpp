@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   const double slip = 0.005;  // tests/stability_checks.h kRollingSlip
   for (IntegratorKind kind : {IntegratorKind::AdamsBashforth2, IntegratorKind::VelocityVerlet,
                               IntegratorKind::SymplecticEuler, IntegratorKind::AdamsBashforth3}) {
-    const JobConfig c = diskOnFloorConfig(kind, FrictionLaw::ClippedSpring, duration);
+    const JobConfig c = diskOnFloorConfig(kind, TangentialLaw::ClippedSpring, duration);
     Simulation sim(c, diskOnFloor(c, 1.0, -2.0 * (1.0 - slip)));
     const DiskTrace t = traceDisk(sim, 1.0);
     SeriesPlot p;
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
     write(std::filesystem::path(out) / (std::string("stability-rolling-") + toString(kind) + ".svg"),
           seriesSvg(p));
   }
-  for (FrictionLaw law : {FrictionLaw::LiteralFreeze, FrictionLaw::ClippedSpring}) {
+  for (TangentialLaw law : {TangentialLaw::LiteralFreeze, TangentialLaw::ClippedSpring}) {
     JobConfig c = diskOnFloorConfig(IntegratorKind::AdamsBashforth2, law, 200);
     c.run.max_kinetic_energy = 1e12;  // the watchdog would stop the runaway near t = 45
     Simulation sim(c, diskOnFloor(c, 1.0, 0.0));

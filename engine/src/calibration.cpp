@@ -1,4 +1,5 @@
 #include "sandpile/calibration.h"
+#include "sandpile/contact_law_table.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -64,7 +65,7 @@ Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double on
   auto targetSpeed = [&] { return plate ? 0.0 : vq[0]; };
   // The contact lasts while the normal force is non-zero: the overlap outlives it, since the
   // cut-off (paper eq. dem3) ends the force while the disks still overlap and separate.
-  const bool damping = c.scene.effects.normal_damping;
+  const bool damping = lawInfo(c.scene.contact.normal).damped;
   auto pushing = [&] {
     const double overlap = 1.0 - (q[1] - target());
     const double approach = targetSpeed() - vq[1];  // n·(v_i - v_j) with i the upper disk
@@ -235,7 +236,7 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
   const SceneConfig& s = config.scene;
   const bool sphere = s.dimension == 3;
   const double m = std::pow(2 * s.radius_min, s.dimension);  // the smallest disk or sphere
-  const double eta_n = s.effects.normal_damping ? s.contact.eta_n : 0.0;
+  const double eta_n = lawInfo(s.contact.normal).damped ? s.contact.eta_n : 0.0;
   std::vector<StabilityLimit> modes;
   const IntegratorKind kind = config.run.integrator;
   auto add = [&](std::string name, double k, double c, bool tangential) {
@@ -254,7 +255,7 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
         {sphere ? "a sphere of radius_min on the plate" : "a disk of radius_min on a fixed one", 1 / m}}) {
     add(std::string("normal spring") + (eta_n > 0 ? "-dashpot" : "") + ", " + who,
         s.contact.k_n * invMass, eta_n * invMass, false);
-    if (s.effects.friction != FrictionLaw::None) {
+    if (lawInfo(s.contact.tangential).spring) {
       // 1 + r^2 m / I: 3 for a disk (I = m r^2/2), 3.5 for a sphere (I = 2 m r^2/5)
       const double coupling = s.effects.rotation ? (sphere ? 3.5 : 3.0) : 1.0;
       add(std::string("tangential spring") + (s.contact.eta_t > 0 ? "-dashpot" : "") +
@@ -285,9 +286,9 @@ bool manyContactHazard(const JobConfig& config, const StabilityLimit& l) {
 
 std::vector<std::string> stabilityWarnings(const JobConfig& config) {
   std::vector<std::string> out;
-  if (config.scene.effects.friction == FrictionLaw::LiteralFreeze)
+  if (lawInfo(config.scene.contact.tangential).hazard)
     out.push_back(
-        "scene.effects.friction = literal_freeze is a HAZARD law, for stability tests only "
+        "scene.contact.tangential = literal_freeze is a HAZARD law, for stability tests only "
         "(physics notes §2, docs/model.md): u_t is frozen at the Coulomb cap instead of clipped, "
         "so a sliding disk accelerates backwards without bound; use clipped_spring for physics");
   char buf[640];
@@ -334,7 +335,7 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
 ContactCalibration calibrateContacts(const JobConfig& config) {
   ContactCalibration out;
   const ContactParams& cp = config.scene.contact;
-  const double eta = config.scene.effects.normal_damping ? cp.eta_n : 0.0;
+  const double eta = lawInfo(cp.normal).damped ? cp.eta_n : 0.0;
   JobConfig fine = config;
   fine.run.dt = std::min(config.run.dt, out.dt_converged);
   out.dt_converged = fine.run.dt;
@@ -354,7 +355,7 @@ ContactCalibration calibrateContacts(const JobConfig& config) {
   // Rolling disk d = 1 on the table: the tangential spring acts on v_t = v + r ω with
   // 1/m_t = 1/m + r^2/I = 3/m for a disk (eta_t = 0 in the paper's 2D law), integrated as the
   // engine does (tangentialAmplification).
-  if (config.scene.effects.friction != FrictionLaw::None) {
+  if (lawInfo(cp.tangential).spring) {
     const double coupling = config.scene.dimension == 3 ? 3.5 : 3.0;  // sphere: 1/m + r^2/I = 3.5/m
     const double rho =
         tangentialAmplification(kind, config.run.dt, coupling * cp.k_t / 1.0, coupling * cp.eta_t / 1.0);

@@ -3,6 +3,7 @@
 // minimum/maximum are kept equal by tests/jobspec_test.cpp.
 #include "sandpile/config.h"
 #include "sandpile/calibration.h"
+#include "sandpile/contact_law_table.h"
 #include "sandpile/number_text.h"
 
 #include <algorithm>
@@ -82,6 +83,30 @@ constexpr double kMaxRadius = 0.5;
 // |n| - 1 tolerated for a wall normal: room for 16-digit decimal input, no more.
 constexpr double kUnitNormalTolerance = 1e-9;
 
+// The law table's constraints (contact_law_table.h): the dimension a law supports and what it
+// asks of eta_t.
+void checkLaws(const SceneConfig& s, bool etaOk, Checker& check) {
+  const TangentialLawInfo& law = lawInfo(s.contact.tangential);
+  if (s.dimension == 2 || s.dimension == 3) {
+    if (!(s.dimension == 3 ? law.in_3d : law.in_2d)) {
+      std::string names;
+      for (const TangentialLawInfo& row : tangentialLaws())
+        if (s.dimension == 3 ? row.in_3d : row.in_2d)
+          names += std::string(names.empty() ? "" : ", ") + "\"" + row.name + "\"";
+      check.fail("scene.contact.tangential", law.name,
+                 "one of " + names + " with scene.dimension " + std::to_string(s.dimension));
+    }
+  }
+  if (!etaOk) return;
+  const std::string with = std::string(" with scene.contact.tangential \"") + law.name + "\"";
+  if (law.eta_t == EtaTUse::Zero && s.contact.eta_t != 0)
+    check.fail("scene.contact.eta_t", formatNumber(s.contact.eta_t),
+               "0" + with + " (it has no tangential dashpot)");
+  if (law.eta_t == EtaTUse::Positive && !(s.contact.eta_t > 0))
+    check.fail("scene.contact.eta_t", formatNumber(s.contact.eta_t),
+               "> 0" + with + " (without a dashpot it is \"clipped_spring\")");
+}
+
 void checkScene(const SceneConfig& s, Checker& check) {
   if (s.dimension != 2 && s.dimension != 3)
     check.fail("scene.dimension", std::to_string(s.dimension), "2 or 3");
@@ -92,9 +117,6 @@ void checkScene(const SceneConfig& s, Checker& check) {
       check.fail("scene.walls", std::to_string(s.walls.size()) + " walls", "none with scene.dimension 3");
     if (s.feed.position != FeedPosition::Centre)
       check.fail("scene.feed.position", toString(s.feed.position), "\"centre\" with scene.dimension 3");
-    if (s.effects.friction == FrictionLaw::LiteralFreeze)
-      check.fail("scene.effects.friction", toString(s.effects.friction),
-                 "\"none\" or \"clipped_spring\" with scene.dimension 3");
   } else if (s.effects.freezing) {
     check.fail("scene.effects.freezing", "true", "false with scene.dimension 2 (freezing is 3D only)");
   }
@@ -112,15 +134,11 @@ void checkScene(const SceneConfig& s, Checker& check) {
   check.check("scene.contact.k_n", c.k_n, greaterThan(0.0));
   check.check("scene.contact.eta_n", c.eta_n, atLeast(0.0));
   // The Coulomb cap of the clipped spring is mu|F_n|/k_t: k_t = 0 is no spring at all (for no
-  // friction, effects.friction is "none").
+  // friction, scene.contact.tangential is "none").
   check.check("scene.contact.k_t", c.k_t, greaterThan(0.0));
-  if (check.check("scene.contact.eta_t", c.eta_t, atLeast(0.0)) && c.eta_t > 0 &&
-      s.effects.friction == FrictionLaw::LiteralFreeze) {
-    // The hazard law reproduces the paper's undamped 2D rule literally; it has no dashpot.
-    check.fail("scene.contact.eta_t", formatNumber(c.eta_t),
-               "0 with scene.effects.friction \"literal_freeze\"");
-  }
+  const bool etaOk = check.check("scene.contact.eta_t", c.eta_t, atLeast(0.0));
   check.check("scene.contact.mu", c.mu, atLeast(0.0));
+  checkLaws(s, etaOk, check);
 
   const FeedConfig& f = s.feed;
   check.check("scene.feed.interval", f.interval, greaterThan(0.0));
@@ -163,6 +181,16 @@ void checkScene(const SceneConfig& s, Checker& check) {
   check.check("scene.removal_depth", s.removal_depth, greaterThan(0.0));
 }
 
+// An effect's cadence: at least one step, at most 1e4 time units (its effect runs at least
+// once in a run that long).
+void checkInterval(const std::string& path, double interval, const RunConfig& r, bool dtOk,
+                   Checker& check) {
+  if (dtOk)
+    check.check(path, interval, closed(r.dt, 1.0e4), "(lower bound run.dt)");
+  else
+    check.check(path, interval, leftOpen(0.0, 1.0e4));
+}
+
 // Returns whether run.sample_interval is valid (the analysis bounds depend on it).
 bool checkRun(const RunConfig& r, Checker& check) {
   const bool dtOk = check.check("run.dt", r.dt, leftOpen(0.0, 0.1));
@@ -180,6 +208,7 @@ bool checkRun(const RunConfig& r, Checker& check) {
   check.check("run.skin", r.skin, leftOpen(0.0, 2.0));
   check.check("run.max_overlap", r.max_overlap, leftOpen(0.0, 1.0));
   check.check("run.max_kinetic_energy", r.max_kinetic_energy, greaterThan(0.0));
+  checkInterval("run.watchdog_interval", r.watchdog_interval, r, dtOk, check);
   return sampleOk;
 }
 
@@ -308,7 +337,8 @@ JobConfig paperDefaults(int dimension) {
   SceneConfig& s = c.scene;
   s.dimension = 3;
   s.table_width = 30.0;
-  s.contact = {1.0e4, 1.4e2, 2.5e3, 72.0, 0.2};
+  s.contact = {1.0e4, 1.4e2, 2.5e3, 72.0, 0.2, NormalLaw::SpringDashpot,
+               TangentialLaw::ProjectedSpringDashpot};
   s.feed.height = 30.0;
   s.pile.slope = 1.2;  // the LAMMPS peer's cone (shared/peer/lammps/in.pile3d_build.lmp)
   c.observables.k_lr = false;
@@ -327,6 +357,11 @@ std::vector<FieldError> validate(const JobConfig& config) {
   checkScene(config.scene, check);
   checkObservables(config, check);
   const bool sampleOk = checkRun(config.run, check);
+  // The effects' own cadences (docs/architecture.md "Effects").
+  const bool dtOk = leftOpen(0.0, 0.1).contains(config.run.dt);
+  checkInterval("scene.removal_interval", config.scene.removal_interval, config.run, dtOk, check);
+  checkInterval("scene.freezing.check_interval", config.scene.freezing.check_interval, config.run,
+                dtOk, check);
   checkAnalysis(config.analysis, config.run, sampleOk, check);
   std::vector<FieldError> errors = check.take();
   if (errors.empty()) {  // the limits need valid parameters
@@ -335,88 +370,6 @@ std::vector<FieldError> validate(const JobConfig& config) {
     errors = stability.take();
   }
   return errors;
-}
-
-const char* toString(FrictionLaw law) {
-  switch (law) {
-    case FrictionLaw::None: return "none";
-    case FrictionLaw::ClippedSpring: return "clipped_spring";
-    case FrictionLaw::LiteralFreeze: return "literal_freeze";
-  }
-  return "invalid";
-}
-
-// Chosen from docs/accuracy-cost.md (sandpile-accuracy); docs/model.md lists each preset's
-// measured cost and error. Paper must stay RunConfig's defaults: the golden hash rests on it.
-PresetChoice presetChoice(AccuracyPreset preset) {
-  switch (preset) {
-    case AccuracyPreset::Fast: return {IntegratorKind::VelocityVerlet, 2e-3};
-    case AccuracyPreset::Accurate: return {IntegratorKind::AdamsBashforth3, 2.5e-4};
-    case AccuracyPreset::Paper:
-    case AccuracyPreset::Custom: break;
-  }
-  return {IntegratorKind::AdamsBashforth2, 1e-3};
-}
-
-const char* toString(AccuracyPreset preset) {
-  switch (preset) {
-    case AccuracyPreset::Paper: return "paper";
-    case AccuracyPreset::Fast: return "fast";
-    case AccuracyPreset::Accurate: return "accurate";
-    case AccuracyPreset::Custom: return "custom";
-  }
-  return "invalid";
-}
-
-const char* toString(IntegratorKind kind) {
-  switch (kind) {
-    case IntegratorKind::AdamsBashforth2: return "ab2";
-    case IntegratorKind::VelocityVerlet: return "velocity_verlet";
-    case IntegratorKind::AdamsBashforth3: return "ab3";
-    case IntegratorKind::SymplecticEuler: return "symplectic_euler";
-  }
-  return "invalid";
-}
-
-const char* toString(Detrend detrend) {
-  switch (detrend) {
-    case Detrend::Mean: return "mean";
-    case Detrend::Linear: return "linear";
-  }
-  return "invalid";
-}
-
-const char* toString(Window window) {
-  switch (window) {
-    case Window::None: return "none";
-    case Window::Hann: return "hann";
-  }
-  return "invalid";
-}
-
-const char* toString(FitBinning binning) {
-  switch (binning) {
-    case FitBinning::None: return "none";
-    case FitBinning::LogBins: return "log_bins";
-  }
-  return "invalid";
-}
-
-const char* toString(LifetimeSides sides) {
-  switch (sides) {
-    case LifetimeSides::EitherSide: return "either";
-    case LifetimeSides::EachSide: return "each";
-  }
-  return "invalid";
-}
-
-const char* toString(FeedPosition position) {
-  switch (position) {
-    case FeedPosition::Centre: return "centre";
-    case FeedPosition::Uniform: return "uniform";
-    case FeedPosition::Excluded: return "excluded";
-  }
-  return "invalid";
 }
 
 }  // namespace sandpile

@@ -1,6 +1,7 @@
 #include "sandpile/fingerprint.h"
 
 #include "sandpile/byte_stream.h"
+#include "sandpile/contact_law_table.h"
 
 namespace sandpile {
 namespace {
@@ -18,8 +19,10 @@ void putPileScene(ByteWriter& w, const JobConfig& c) {
   if (s.contact.eta_t != 0) w.put(s.contact.eta_t);  // absent when 0: older snapshots stay valid
   w.put(s.contact.mu);
   w.put<std::uint8_t>(s.effects.gravity);
-  w.put<std::uint8_t>(s.effects.normal_damping);
-  w.put<std::int32_t>(static_cast<std::int32_t>(s.effects.friction));
+  // The laws as the old fields wrote them (the law table's codes), so that every stored job
+  // and pile keeps its fingerprint; a new law has a code of its own.
+  w.put<std::uint8_t>(lawInfo(s.contact.normal).legacy_damping);
+  w.put<std::int32_t>(lawInfo(s.contact.tangential).fingerprint_code);
   w.put<std::uint8_t>(s.effects.rotation);
   w.put<std::uint8_t>(s.effects.removal);
   w.put(s.pile.slope);
@@ -28,6 +31,7 @@ void putPileScene(ByteWriter& w, const JobConfig& c) {
   w.put<std::uint64_t>(s.walls.size());
   for (const Wall& wall : s.walls) w.put(wall);
   w.put(s.removal_depth);
+  if (s.removal_interval != 0.1) w.put(s.removal_interval);  // absent at the old cadence
   w.put<std::uint8_t>(s.initial_pile);
   w.put(c.run.dt);
   w.put<std::int32_t>(static_cast<std::int32_t>(c.run.integrator));
@@ -62,7 +66,9 @@ std::uint64_t runFingerprint(const JobConfig& c) {
     w.put<std::uint8_t>(1);
     w.put(c.scene.freezing.speed);
     w.put(c.scene.freezing.rest_time);
+    if (c.scene.freezing.check_interval != 0.1) w.put(c.scene.freezing.check_interval);
   }
+  if (c.run.watchdog_interval != 0.1) w.put(c.run.watchdog_interval);  // absent at the old cadence
   return hashOf(w);
 }
 

@@ -5,14 +5,14 @@
 
 namespace sandpile {
 
-JobConfig diskOnFloorConfig(IntegratorKind integrator, FrictionLaw friction, double duration,
+JobConfig diskOnFloorConfig(IntegratorKind integrator, TangentialLaw friction, double duration,
                             double dt) {
   JobConfig c;
   c.scene.table = false;
   c.scene.initial_pile = false;
   c.scene.effects.feeding = false;
   c.scene.effects.removal = false;
-  c.scene.effects.friction = friction;
+  c.scene.contact.tangential = friction;
   c.scene.walls = {Wall{}};  // the floor y = 0, normal +y
   c.run.integrator = integrator;
   c.run.dt = dt;

@@ -12,10 +12,21 @@
 
 namespace sandpile {
 
-// 2D tangential law. ClippedSpring: u_t integrates the slip and |k_t u_t| <= mu|F_n| is
-// enforced by clipping (physics notes §2). None: frictionless contacts. LiteralFreeze: a
-// documented HAZARD, the paper's Θ-rule read literally (u_t frozen at the cap, never clipped),
-// which runs away (contact_law.h, docs/model.md); offered for the stability tests only.
+// The contact laws, one per slot, chosen by keyword (scene.contact.normal,
+// scene.contact.tangential). Every law's name, dimensions, parameters, calibration and schema
+// text are its row of the one law table (sandpile/contact_law_table.h); a new law adds a value
+// here, a law type (contact_law.h) and a row there (docs/architecture.md).
+enum class NormalLaw { SpringDashpot, Spring };
+enum class TangentialLaw {
+  None,                            // frictionless: no tangential force, no rotation
+  ClippedSpring,                   // 2D, the paper's law read as a clipped Coulomb spring
+  ClippedSpringDashpot,            // 2D, the same with a tangential dashpot (eta_t > 0)
+  ProjectedSpringDashpot,          // 3D, the paper's law with Psi rescaled on slip (LAMMPS)
+  ProjectedSpringDashpotUnbounded, // 3D, the paper's law with no limit on the shear Psi (§6)
+  LiteralFreeze,                   // 2D, a documented HAZARD for the stability tests only
+};
+// The old field scene.effects.friction, still accepted by the job spec and mapped to a
+// TangentialLaw by lawsFromLegacy (contact_law_table.h); it is not a law of its own.
 enum class FrictionLaw { None, ClippedSpring, LiteralFreeze };
 // Time integrators. AdamsBashforth2 is the paper's (§2); the others are for comparison
 // (AdamsBashforth3: third order, and stable on undamped oscillations for dt omega < 0.72).
@@ -35,14 +46,18 @@ struct ContactParams {
   double k_t = 2.0e3;    // tangential spring constant [m g / d]
   double eta_t = 0.0;    // tangential viscous coefficient [m sqrt(g/d)] (paper's 2D: 0)
   double mu = 0.5;       // Coulomb friction coefficient [1]
+  // The laws (contact_law_table.h lists them). Defaults: the paper's 2D laws; paperDefaults(3)
+  // gives the 3D paper's projected_spring_dashpot.
+  NormalLaw normal = NormalLaw::SpringDashpot;              // scene.contact.normal
+  TangentialLaw tangential = TangentialLaw::ClippedSpring;  // scene.contact.tangential
 };
 
 // The effects a scene simulates. What is off has no code in the step loop.
 struct Effects {
-  bool gravity = true;          // constant g = -1 along y
-  bool normal_damping = true;   // eta_n term of the normal law, paper eq. (dem4)
-  FrictionLaw friction = FrictionLaw::ClippedSpring;
-  bool rotation = true;         // integrate omega (only meaningful with friction)
+  bool gravity = true;          // constant g = 1 along -y in 2D, along -z in 3D [g]
+  // The contact laws are scene.contact.normal and .tangential (the old effects.normal_damping
+  // and effects.friction are mapped to them by the job spec: lawsFromLegacy).
+  bool rotation = true;         // integrate omega (only with a tangential law)
   bool feeding = true;          // one particle every T
   bool removal = true;          // remove particles that fell off the table
   // 3D only: particles of the initial pile that stayed at rest for freezing.rest_time become
@@ -52,12 +67,13 @@ struct Effects {
 };
 
 // Thresholds of effects.freezing. A particle of the initial pile is at rest while its speed
-// and |omega| r both stay below `speed`; one that has been at rest at every watchdog check
-// (every 0.1 time units) for `rest_time` is moved into the fixed prefix: immovable, never
+// and |omega| r both stay below `speed`; one that has been at rest at every freezing check
+// (every check_interval) for `rest_time` is moved into the fixed prefix: immovable, never
 // integrated, still a contact partner and still part of the pile's surface.
 struct FreezingConfig {
   double speed = 1.0e-2;        // rest threshold on |v| and |omega| r [sqrt(g d)]
   double rest_time = 20.0;      // time at rest before a particle is fixed [sqrt(d/g)]
+  double check_interval = 0.1;  // time between two rest checks [sqrt(d/g)]
 };
 
 struct FeedConfig {
@@ -102,6 +118,8 @@ struct SceneConfig {
   FreezingConfig freezing;      // used only with effects.freezing
   std::vector<Wall> walls;      // extra flat walls (none in the paper's scene)
   double removal_depth = 1.0;   // remove particles whose centre falls below y = -removal_depth [d]
+                                // (3D: z = -removal_depth)
+  double removal_interval = 0.1;// time between two removal passes (effects.removal) [sqrt(d/g)]
   bool initial_pile = true;     // start from the settled initial pile (false: empty table)
 };
 
@@ -128,13 +146,14 @@ struct RunConfig {
   // The preset the integrator and dt come from; Paper is the defaults above (AB2, 1e-3).
   AccuracyPreset accuracy = AccuracyPreset::Paper;
   double skin = 0.2;            // Verlet skin of the neighbour list [d]
-  // Watchdog, checked every 0.1 time units: the run stops with a diagnostic when a state
+  // Watchdog, checked every watchdog_interval: the run stops with a diagnostic when a state
   // value is not finite, an overlap exceeds this fraction of the smaller diameter, or the
   // kinetic energy per mobile particle exceeds max_kinetic_energy.
   // The checks sample the state; they catch blow-ups, not every peak of a 0.024-long impact.
   // Measured: drops from H = 100 (the paper's §4.4) on w = 20 reach 5 % within 200 time units.
   double max_overlap = 0.1;          // [1] (fraction of the smaller diameter of the pair)
   double max_kinetic_energy = 1e3;   // per mobile particle [m g d]
+  double watchdog_interval = 0.1;    // time between two watchdog checks [sqrt(d/g)]
 };
 
 struct JobConfig {
@@ -170,6 +189,8 @@ struct PresetChoice {
 PresetChoice presetChoice(AccuracyPreset preset);
 
 const char* toString(FrictionLaw);
+const char* toString(NormalLaw);
+const char* toString(TangentialLaw);
 const char* toString(AccuracyPreset);
 const char* toString(IntegratorKind);
 const char* toString(FeedPosition);

@@ -1,5 +1,6 @@
 // Contact laws as small value types, composed once per scene into a ContactModel
-// (MercuryDPM-style). A law that is switched off is an empty type and compiles away.
+// (MercuryDPM-style). A law that is switched off is an empty type and compiles away. Each is
+// chosen by its keyword through its row of the law table (contact_law_table.h).
 //
 // Sign conventions (paper §2): n = (x_j - x_i)/|x_j - x_i| points from i to j; the overlap is
 // X = r_i + r_j - |x_i - x_j|; the tangent is t = z × n = (-n_y, n_x). The force on i is
@@ -46,6 +47,7 @@ struct ContactGeometry3Of {
 // The normal laws read only overlap and vn, so they serve both dimensions' geometries.
 struct LinearSpring {
   double k_n;
+  template <class P> static LinearSpring from(const P& c) { return {c.k_n}; }
   template <class G>
   auto force(const G& g) const { return -k_n * g.overlap; }
 };
@@ -53,6 +55,7 @@ struct LinearSpring {
 // Paper eq. (dem3)-(dem4): F~ = -k_n X - η_n n·(v_i - v_j), F_n = F~ Θ(-F~): never attractive.
 struct LinearSpringDashpot {
   double k_n, eta_n;
+  template <class P> static LinearSpringDashpot from(const P& c) { return {c.k_n, c.eta_n}; }
   template <class G>
   auto force(const G& g) const {
     return minOf(-k_n * g.overlap - eta_n * g.vn, decltype(g.overlap){});
@@ -63,6 +66,7 @@ struct LinearSpringDashpot {
 struct Frictionless {
   static constexpr bool active = false;
   static constexpr int history_width = 0;
+  template <class P> static Frictionless from(const P&, double) { return {}; }
 };
 
 // The paper's 2D tangential law read as a clipped Coulomb spring (physics notes §2):
@@ -73,6 +77,9 @@ struct ClippedCoulombSpring {
   static constexpr int history_width = 1;
   double k_t, mu, dt;
   double mu_over_k_t = mu / k_t;  // resolved once: no division per contact
+  template <class P> static ClippedCoulombSpring from(const P& c, double dt) {
+    return {c.k_t, c.mu, dt};
+  }
   // Updates the history u_t and returns F_t; the Coulomb coupling shows in the signature.
   template <class T>
   T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
@@ -91,6 +98,9 @@ struct LiteralFreezeSpring {
   static constexpr bool active = true;
   static constexpr int history_width = 1;
   double k_t, mu, dt;
+  template <class P> static LiteralFreezeSpring from(const P& c, double dt) {
+    return {c.k_t, c.mu, dt};
+  }
   template <class T>
   T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
     // Θ(μ|F_n| - |F_t|) with the F_t of the stored u_t: 1 below the cap, else 0
@@ -109,6 +119,9 @@ struct ClippedCoulombSpringDashpot {
   static constexpr bool active = true;
   static constexpr int history_width = 1;
   double k_t, eta_t, mu, dt;
+  template <class P> static ClippedCoulombSpringDashpot from(const P& c, double dt) {
+    return {c.k_t, c.eta_t, c.mu, dt};
+  }
   template <class T>
   T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
     u_t = u_t - g.vt * dt;
@@ -131,6 +144,9 @@ struct ProjectedSpringDashpot {
   static constexpr bool active = true;
   static constexpr int history_width = 3;
   double k_t, eta_t, mu, dt;
+  template <class P> static ProjectedSpringDashpot from(const P& c, double dt) {
+    return {c.k_t, c.eta_t, c.mu, dt};
+  }
   // The law in two stages, so that a contact loop can run the square root and division of the
   // second for many contacts back to back: the trial force F* = k_t Ψ'' - η_t v_t with |F*|²
   // and the cap μ|F_n|, then the capped force and the new Ψ.
@@ -160,6 +176,51 @@ struct ProjectedSpringDashpot {
     psi = {(fx + eta_t * vt.x) * inv_k_t, (fy + eta_t * vt.y) * inv_k_t,
            (fz + eta_t * vt.z) * inv_k_t};
     return {fx, fy, fz};
+  }
+  template <class T>
+  Vec3Of<T> force(const ContactGeometry3Of<T>& g, T normal_force, Vec3Of<T>& psi) const {
+    return limit(trial(g, normal_force, psi), g.vt, psi);
+  }
+};
+
+// The paper's 3D tangential law as written (§6: "there is no limit on the shear in the
+// three-dimensional system"; physics notes §2): the same projected history and capped force
+// as ProjectedSpringDashpot, but the shear Ψ is never rescaled on slip,
+//   Ψ = Ψ'' = (Ψ - v_t dt) - ((Ψ - v_t dt)·n) n,   F_t = F* min(1, μ|F_n| / |F*|),
+// so a sustained slip winds up |Ψ| without bound while |F_t| stays at μ|F_n|, and after the
+// slip reverses the force keeps its sign until the stored shear has unwound below the cap.
+// An option beside the capped history, never a default. Ψ is reset to 0 when the contact opens.
+struct ProjectedSpringDashpotUnbounded {
+  static constexpr bool active = true;
+  static constexpr int history_width = 3;
+  double k_t, eta_t, mu, dt;
+  template <class P> static ProjectedSpringDashpotUnbounded from(const P& c, double dt) {
+    return {c.k_t, c.eta_t, c.mu, dt};
+  }
+  template <class T>
+  struct Trial {
+    Vec3Of<T> f;    // F*
+    T magnitude2;   // |F*|²
+    T cap;          // μ|F_n|
+    Vec3Of<T> psi;  // Ψ'', the new history whatever the cap
+  };
+  template <class T>
+  Trial<T> trial(const ContactGeometry3Of<T>& g, T normal_force, const Vec3Of<T>& psi) const {
+    T px = psi.x - g.vt.x * dt, py = psi.y - g.vt.y * dt, pz = psi.z - g.vt.z * dt;
+    const T along = px * g.nx + py * g.ny + pz * g.nz;
+    px = px - along * g.nx;
+    py = py - along * g.ny;
+    pz = pz - along * g.nz;
+    const T fx = k_t * px - eta_t * g.vt.x, fy = k_t * py - eta_t * g.vt.y,
+            fz = k_t * pz - eta_t * g.vt.z;
+    return {{fx, fy, fz}, fx * fx + fy * fy + fz * fz, mu * absOf(normal_force), {px, py, pz}};
+  }
+  template <class T>
+  Vec3Of<T> limit(const Trial<T>& t, const Vec3Of<T>&, Vec3Of<T>& psi) const {
+    const T magnitude = sqrtOf(t.magnitude2);
+    const T scale = minOf(T{} + 1.0, t.cap / maxOf(magnitude, T{} + 1e-300));
+    psi = t.psi;
+    return {t.f.x * scale, t.f.y * scale, t.f.z * scale};
   }
   template <class T>
   Vec3Of<T> force(const ContactGeometry3Of<T>& g, T normal_force, Vec3Of<T>& psi) const {

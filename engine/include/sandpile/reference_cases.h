@@ -13,7 +13,7 @@ namespace sandpile {
 
 // A disk of diameter 1 on a flat frictional floor (a wall at y = 0) with the paper's 2D
 // contact laws and gravity; no table, no pile, no feeding, no observables.
-JobConfig diskOnFloorConfig(IntegratorKind integrator, FrictionLaw friction, double duration,
+JobConfig diskOnFloorConfig(IntegratorKind integrator, TangentialLaw friction, double duration,
                             double dt = 1e-3);
 // The disk resting on the floor (overlap m g / k_n) with velocity vx and spin omega: vx = 1,
 // omega = 0 slides (it ends rolling at 2/3 under the clipped law); omega = -2 (1 - slip) rolls

@@ -1,7 +1,8 @@
 // The sandpile simulation, 2D or 3D: a scene resolved once into its contact model, integrator
-// and the list of effects it needs, advanced by step(). The hot stages (contacts, integration,
-// neighbour search) are instantiated for the scene's dimension; feeding, removal and the
-// observables pick their dimension's variant once per call. See docs/model.md.
+// and the list of effects it needs, advanced by step(): the fixed physics stages (integrate,
+// neighbours, contacts, integrate), then the effects' hook lists (effects.h: feeding, removal,
+// sampling, watchdog, freezing; an effect that is off is not in the list). The hot stages are
+// instantiated for the scene's dimension. See docs/architecture.md and docs/model.md.
 #pragma once
 
 #include <chrono>
@@ -15,7 +16,6 @@
 #include "sandpile/integrator.h"
 #include "sandpile/neighbour_list.h"
 #include "sandpile/particles.h"
-#include "sandpile/rng.h"
 #include "sandpile/series.h"
 
 namespace sandpile {
@@ -33,12 +33,17 @@ struct StageTimes {
   double total() const { return neighbours + contacts + integrate + observe + feed_remove; }
 };
 
+class Effect;
+
 class Simulation {
  public:
   // A job starting from `initial` (a settled pile or an empty table) at time 0.
   Simulation(const JobConfig& config, SimulationState initial);
   // Resumes from checkpoint() bytes written by a simulation of the same config.
   static Simulation fromCheckpoint(const JobConfig& config, const std::vector<std::uint8_t>& bytes);
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+  ~Simulation();
 
   void step();
   void run(std::uint64_t steps) {
@@ -83,15 +88,12 @@ class Simulation {
   double landingHeight(double x, double r) const;
 
  private:
+  // The effects (effects.h) reach the state through their base class's accessors only.
+  friend class Effect;
+
   Simulation(const JobConfig& config, SimulationState initial, bool prime);
   void setUpSeries();
   void computeForces();
-  void feed();
-  void removeFallen();
-  void observe();
-  void observe3D();
-  void checkHealth();
-  void freeze();
   // A new particle at rest (z only in 3D), overlapping nothing.
   std::size_t spawn(double x, double y, double z, double r);
 
@@ -107,23 +109,14 @@ class Simulation {
   std::uint64_t step_ = 0;
   std::uint64_t total_steps_ = 0;
   std::uint64_t transient_steps_ = 0;
-  std::uint64_t sample_every_ = 1;
-  std::uint64_t removal_every_ = 1;
-  // Scheduled effects: the next step at which each happens (UINT64_MAX: never).
-  std::uint64_t next_feed_ = UINT64_MAX, next_removal_ = UINT64_MAX, next_sample_ = UINT64_MAX;
-  std::uint64_t next_check_ = UINT64_MAX;
   std::string failure_;
-  std::uint64_t fed_ = 0, removed_ = 0;
+  std::uint64_t fed_ = 0, removed_ = 0;  // kept by Feeding and Removal
+  std::size_t frozen_ = 0;               // kept by Freezing
   std::uint64_t particle_steps_ = 0;
-  Rng feed_rng_;
-  // Freezing (effects.freezing, 3D): particles with id < freeze_ids_ (the initial pile)
-  // qualify; rest_checks_[id] counts the consecutive watchdog checks at which the particle
-  // was at rest; rest_checks_needed_ of them freeze it.
-  bool freezing_ = false;
-  std::uint64_t freeze_ids_ = 0;
-  std::uint64_t rest_checks_needed_ = 0;
-  std::vector<std::uint32_t> rest_checks_;
-  std::size_t frozen_ = 0;
+  // The scene's effects, built once (makeEffects), in their run order; hooks_[h] lists those
+  // that run at hook h.
+  std::vector<std::unique_ptr<Effect>> effects_;
+  std::vector<std::vector<Effect*>> hooks_;
 };
 
 }  // namespace sandpile

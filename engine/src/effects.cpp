@@ -1,0 +1,408 @@
+// The effects of a scene (effects.h): feeding, removal, sampling, watchdog and freezing.
+#include "effects.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+#include "sandpile/rng.h"
+
+namespace sandpile {
+
+std::uint64_t stepsFor(double time, double dt) {
+  return static_cast<std::uint64_t>(std::llround(time / dt));
+}
+
+namespace {
+
+// Removal (scene.effects.removal): particles whose centre fell below -removal_depth (y in
+// 2D, z in 3D: off the plate) are removed, every scene.removal_interval.
+class Removal final : public Effect {
+ public:
+  explicit Removal(std::uint64_t every) : Effect(Hook::Population, every), every_(every) {}
+  void run(Simulation& sim) override {
+    removeFallen(sim);
+    next_ += every_;
+  }
+
+ private:
+  void saveState(const Simulation& sim, ByteWriter& w) const override { w.put(sim.removedCount()); }
+  void loadState(Simulation& sim, ByteReader& r) override { removed(sim) = r.get<std::uint64_t>(); }
+  void removeFallen(Simulation& sim) {
+    SimulationState& st = state(sim);
+    const JobConfig& cfg = config(sim);
+    Particles& p = st.particles;
+    const double floorY = -cfg.scene.removal_depth;
+    const std::vector<double>& height = p.dimension == 3 ? p.z : p.y;  // 3D: off the plate
+    std::size_t gone = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) gone += height[i] < floorY;
+    if (gone == 0) return;
+    std::vector<std::uint8_t> keep(p.size(), 1);
+    for (std::size_t i = p.fixed; i < p.size(); ++i) keep[i] = height[i] >= floorY;
+    const auto map = p.compact(keep);
+    st.neighbours.remap(map);
+    const std::size_t w = bodyWidth(sim);
+    for (auto& h : st.wall_history) {
+      std::size_t o = 0;
+      for (std::size_t i = 0; i < keep.size(); ++i)
+        if (keep[i])
+          for (std::size_t c = 0; c < w; ++c) h[o++] = h[i * w + c];
+      h.resize(o);
+    }
+    removed(sim) += gone;
+  }
+  std::uint64_t every_;
+};
+
+// Feeding (paper §2): one disk every T, its lowest point H above where it first touches the
+// pile at x_f. Draw order per drop: radius, then x_f (and side for case B).
+// Its own random stream (RngStream::Feed), so feeding draws nothing from any other stream.
+class Feeding final : public Effect {
+ public:
+  Feeding(const JobConfig& c)
+      : Effect(Hook::Population, std::max<std::uint64_t>(1, stepsFor(c.scene.feed.interval, c.run.dt))),
+        rng_(makeRng(c.run.seed, RngStream::Feed)) {}
+  void run(Simulation& sim) override {
+    SimulationState& st = state(sim);
+    const JobConfig& cfg = config(sim);
+    const SceneConfig& s = cfg.scene;
+    const double half = 0.5 * s.table_width;
+    const double r = rng_.uniform(s.radius_min, s.radius_max);
+    if (s.dimension == 3) {
+      // 3D (paper §6): above the origin, the sphere's lowest point H' above the plate, lifted
+      // above any sphere it would overlap (the previous drop still in flight).
+      const Particles& p = st.particles;
+      double z = s.feed.height + r;
+      for (bool moved = true; moved;) {
+        moved = false;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+          const double rho2 = p.x[i] * p.x[i] + p.y[i] * p.y[i], dz = z - p.z[i];
+          const double reach = p.radius[i] + r;
+          if (rho2 + dz * dz < reach * reach) {
+            z = p.z[i] + std::sqrt(reach * reach - rho2) + 1e-9;
+            moved = true;
+          }
+        }
+      }
+      spawn(sim, 0.0, 0.0, z, r);
+      ++fed(sim);
+      next_ = stepsFor(static_cast<double>(fed(sim) + 1) * s.feed.interval, cfg.run.dt);
+      return;
+    }
+    double xf = 0.0;
+    switch (s.feed.position) {
+      case FeedPosition::Centre: break;
+      case FeedPosition::Uniform: xf = rng_.uniform(-half, half); break;
+      case FeedPosition::Excluded: {
+        const double side = rng_.uniform() < 0.5 ? -1.0 : 1.0;
+        xf = side * rng_.uniform(s.feed.exclusion, half);
+        break;
+      }
+    }
+    double y = sim.landingHeight(xf, r) + s.feed.height;
+    // Never spawn overlapping another particle (e.g. the previous drop still in flight):
+    // lift the new disk just above any disk it would overlap, until it overlaps none.
+    const Particles& p = st.particles;
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double dx = xf - p.x[i], dy = y - p.y[i], reach = p.radius[i] + r;
+        if (dx * dx + dy * dy < reach * reach) {
+          y = p.y[i] + std::sqrt(reach * reach - dx * dx) + 1e-9;
+          moved = true;
+        }
+      }
+    }
+    spawn(sim, xf, y, 0.0, r);
+    ++fed(sim);
+    next_ = stepsFor(static_cast<double>(fed(sim) + 1) * s.feed.interval, cfg.run.dt);
+  }
+
+ private:
+  void saveState(const Simulation& sim, ByteWriter& w) const override {
+    w.put(sim.fedCount());
+    w.put(rng_.state());
+  }
+  void loadState(Simulation& sim, ByteReader& r) override {
+    fed(sim) = r.get<std::uint64_t>();
+    rng_.setState(r.get<std::array<std::uint64_t, 4>>());
+  }
+  Rng rng_;
+};
+
+// Observables (paper §3-§5), each only when requested.
+// Sampling: one row of the series every run.sample_interval after the transient.
+class Sampling final : public Effect {
+ public:
+  Sampling(std::uint64_t first, std::uint64_t every) : Effect(Hook::Observation, first), every_(every) {}
+  void run(Simulation& sim) override {
+    observe(sim, state(sim), config(sim));
+    next_ += every_;
+  }
+
+ private:
+  static void observe(Simulation& sim, SimulationState& st, const JobConfig& cfg) {
+    if (cfg.scene.dimension == 3) return observe3D(sim, st, cfg);
+    const Particles& p = st.particles;
+    const Observables& o = cfg.observables;
+    auto& cols = series(sim).columns();
+    std::size_t c = 0;
+    cols[c++].values.push_back(sim.time());
+    std::vector<std::uint8_t> inPile;
+    if (o.x_top || o.n_lr) inPile = sim.contactFlags();
+    if (o.x_top) {
+      // Centre of the highest particle in contact with another or the table.
+      double best = std::numeric_limits<double>::lowest(), xt = std::nan("");
+      for (std::size_t i = p.fixed; i < p.size(); ++i)
+        if (inPile[i] && p.y[i] > best) {
+          best = p.y[i];
+          xt = p.x[i];
+        }
+      cols[c++].values.push_back(xt);
+      cols[c++].values.push_back(inPile.empty() || std::isnan(xt) ? std::nan("") : best);
+    }
+    if (o.k_lr) {
+      double kl = 0, kr = 0;
+      for (std::size_t i = p.fixed; i < p.size(); ++i) {
+        if (p.x[i] < -1.0) kl += p.kineticEnergy(i);
+        else if (p.x[i] > 1.0) kr += p.kineticEnergy(i);
+      }
+      cols[c++].values.push_back(kl);
+      cols[c++].values.push_back(kr);
+    }
+    if (o.n_lr) {
+      const double half = 0.5 * cfg.scene.table_width;
+      double nl = 0, nr = 0;
+      for (std::size_t i = p.fixed; i < p.size(); ++i) {
+        if (!inPile[i]) continue;
+        if (p.x[i] > -half && p.x[i] < -1.5) ++nl;
+        else if (p.x[i] > 1.5 && p.x[i] < half) ++nr;
+      }
+      cols[c++].values.push_back(nl);
+      cols[c++].values.push_back(nr);
+    }
+    if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount()));
+    if (o.kinetic_energy) {
+      double k = 0;
+      for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
+      cols[c++].values.push_back(k);
+    }
+  }
+
+  // 3D observables (paper §6): the top in cylindrical coordinates, its azimuth φ ∈ [-π, π];
+  // θ, the azimuth of the mean horizontal momentum of the mobile particles above the plate.
+  static void observe3D(Simulation& sim, SimulationState& st, const JobConfig& cfg) {
+    const Particles& p = st.particles;
+    const Observables& o = cfg.observables;
+    auto& cols = series(sim).columns();
+    std::size_t c = 0;
+    cols[c++].values.push_back(sim.time());
+    if (o.x_top) {
+      const std::vector<std::uint8_t> inPile = sim.contactFlags();
+      double best = std::numeric_limits<double>::lowest();
+      std::size_t top = p.size();
+      // Frozen particles are part of the pile's surface; the rim spheres are not.
+      for (std::size_t i = p.fixed - frozen(sim); i < p.size(); ++i)
+        if (inPile[i] && p.z[i] > best) {
+          best = p.z[i];
+          top = i;
+        }
+      const bool found = top < p.size();
+      cols[c++].values.push_back(found ? std::hypot(p.x[top], p.y[top]) : std::nan(""));
+      cols[c++].values.push_back(found ? std::atan2(p.y[top], p.x[top]) : std::nan(""));
+      cols[c++].values.push_back(found ? best : std::nan(""));
+    }
+    if (o.theta) {
+      const double plate = 0.5 * cfg.scene.table_width;
+      double px = 0, py = 0;
+      for (std::size_t i = p.fixed; i < p.size(); ++i)
+        if (p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) {
+          px += p.mass[i] * p.vx[i];
+          py += p.mass[i] * p.vy[i];
+        }
+      cols[c++].values.push_back(std::atan2(py, px));
+    }
+    if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount() + frozen(sim)));
+    if (o.kinetic_energy) {
+      double k = 0;
+      for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy<3>(i);
+      cols[c++].values.push_back(k);
+    }
+  }
+  std::uint64_t every_;
+};
+
+// The watchdog: what a blow-up looks like before it poisons the series. Every run.watchdog_interval; sets the failure,
+// which stops the run (Simulation::failure()).
+class Watchdog final : public Effect {
+ public:
+  explicit Watchdog(std::uint64_t every) : Effect(Hook::Check, every), every_(every) {}
+  void run(Simulation& sim) override {
+    checkHealth(sim);
+    next_ += every_;
+  }
+
+ private:
+  static void checkHealth(Simulation& sim) {
+    SimulationState& st = state(sim);
+    const JobConfig& cfg = config(sim);
+    const Particles& p = st.particles;
+    const RunConfig& run = cfg.run;
+    char buf[256];
+    auto fail = [&](std::uint64_t id, const char* quantity, double value, const char* limit) {
+      std::snprintf(buf, sizeof buf, "watchdog at t = %.17g: particle %llu: %s = %.17g (%s)", sim.time(),
+                    static_cast<unsigned long long>(id), quantity, value, limit);
+      failure(sim) = buf;
+    };
+    const bool sphere = p.dimension == 3;
+    double kinetic = 0;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      const double values[] = {p.x[i], p.y[i], p.vx[i], p.vy[i], p.omega[i]};
+      const char* names[] = {"x", "y", "vx", "vy", "omega"};
+      for (int q = 0; q < 5; ++q)
+        if (!std::isfinite(values[q])) return fail(p.id[i], names[q], values[q], "not finite");
+      if (sphere) {
+        const double more[] = {p.z[i], p.vz[i], p.omega_x[i], p.omega_y[i]};
+        const char* moreNames[] = {"z", "vz", "omega_x", "omega_y"};
+        for (int q = 0; q < 4; ++q)
+          if (!std::isfinite(more[q])) return fail(p.id[i], moreNames[q], more[q], "not finite");
+      }
+      kinetic += sphere ? p.kineticEnergy<3>(i) : p.kineticEnergy(i);
+    }
+    const double perParticle = p.mobileCount() ? kinetic / p.mobileCount() : 0.0;
+    if (perParticle > run.max_kinetic_energy) {
+      std::snprintf(buf, sizeof buf,
+                    "watchdog at t = %.17g: kinetic energy per particle = %.6g (run.max_kinetic_energy = %.6g)",
+                    sim.time(), perParticle, run.max_kinetic_energy);
+      failure(sim) = buf;
+      return;
+    }
+    for (const Pair& q : st.neighbours.pairs()) {
+      const double d = sphere ? std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i], p.z[q.j] - p.z[q.i])
+                              : std::hypot(p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i]);
+      const double overlap = p.radius[q.i] + p.radius[q.j] - d;
+      const double smaller = 2 * std::min(p.radius[q.i], p.radius[q.j]);
+      if (overlap > run.max_overlap * smaller) {
+        std::snprintf(buf, sizeof buf,
+                      "watchdog at t = %.17g: particles %llu and %llu: overlap = %.6g of the smaller "
+                      "diameter (run.max_overlap = %.6g)",
+                      sim.time(), static_cast<unsigned long long>(p.id[q.i]),
+                      static_cast<unsigned long long>(p.id[q.j]), overlap / smaller, run.max_overlap);
+        failure(sim) = buf;
+        return;
+      }
+    }
+  }
+  std::uint64_t every_;
+};
+
+// Freezing (paper §6): a particle of the initial pile at rest (|v| and |omega| r below
+// freezing.speed) at every check for freezing.rest_time joins the fixed prefix. The arrays are
+// permuted so that the fixed prefix is [table | frozen | newly frozen], the mobile particles
+// keep their order; the frozen particle's velocities are zeroed and its inverse mass and
+// inertia set to 0 like the table's. What is fixed is never integrated, has no plate contact
+// and no pairs with other fixed particles, so it costs only its pairs with mobile ones.
+// Only the initial pile qualifies (paper §6): particles with id < ids_ (fed particles have ids
+// from there on); rest_checks_[id] counts the consecutive checks (every
+// scene.freezing.check_interval) at which the particle was at rest, needed_ of them freeze it.
+class Freezing final : public Effect {
+ public:
+  Freezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids)
+      : Effect(Hook::Check, every),
+        every_(every),
+        needed_(std::max<std::uint64_t>(
+            1, static_cast<std::uint64_t>(std::ceil(
+                   c.scene.freezing.rest_time / c.scene.freezing.check_interval - 1e-9)))),
+        ids_(ids),
+        rest_checks_(ids, 0) {}
+  void run(Simulation& sim) override {
+    freeze(sim);
+    next_ += every_;
+  }
+
+ private:
+  void saveState(const Simulation& sim, ByteWriter& w) const override {
+    w.put(ids_);
+    w.put<std::uint64_t>(sim.frozenCount());
+    w.putVector(rest_checks_);
+  }
+  void loadState(Simulation& sim, ByteReader& r) override {
+    ids_ = r.get<std::uint64_t>();
+    frozen(sim) = r.get<std::uint64_t>();
+    r.getVector(rest_checks_);
+  }
+  void freeze(Simulation& sim) {
+    SimulationState& st = state(sim);
+    const JobConfig& cfg = config(sim);
+    Particles& p = st.particles;
+    const double limit2 = cfg.scene.freezing.speed * cfg.scene.freezing.speed;
+    std::vector<std::uint32_t> chosen;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      const std::uint64_t id = p.id[i];
+      if (id >= ids_) continue;
+      const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+      const double w2 = (p.omega_x[i] * p.omega_x[i] + p.omega_y[i] * p.omega_y[i] +
+                         p.omega[i] * p.omega[i]) * p.radius[i] * p.radius[i];
+      if (v2 < limit2 && w2 < limit2) {
+        if (++rest_checks_[id] >= needed_) chosen.push_back(static_cast<std::uint32_t>(i));
+      } else {
+        rest_checks_[id] = 0;
+      }
+    }
+    if (chosen.empty()) return;
+    const std::size_t n = p.size(), oldFixed = p.fixed, newFixed = oldFixed + chosen.size();
+    std::vector<std::uint32_t> order;
+    order.reserve(n);
+    for (std::size_t i = 0; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
+    order.insert(order.end(), chosen.begin(), chosen.end());
+    std::vector<std::uint8_t> isChosen(n, 0);
+    for (auto i : chosen) isChosen[i] = 1;
+    for (std::size_t i = oldFixed; i < n; ++i)
+      if (!isChosen[i]) order.push_back(static_cast<std::uint32_t>(i));
+    const std::vector<std::uint32_t> map = p.permute(order, newFixed);
+    for (std::size_t i = oldFixed; i < newFixed; ++i) {
+      p.vx[i] = p.vy[i] = p.vz[i] = 0.0;
+      p.omega[i] = p.omega_x[i] = p.omega_y[i] = 0.0;
+      p.inv_mass[i] = p.inv_inertia[i] = 0.0;
+    }
+    st.neighbours.renumber(map, newFixed);
+    const std::size_t w = bodyWidth(sim);
+    for (auto& h : st.wall_history) {
+      std::vector<double> permuted(h.size());
+      for (std::size_t k = 0; k < n; ++k)
+        for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
+      h.swap(permuted);
+    }
+    frozen(sim) += chosen.size();
+  }
+  std::uint64_t every_, needed_, ids_;
+  std::vector<std::uint32_t> rest_checks_;
+};
+
+}  // namespace
+
+// The run order within a hook is this list's: removal before feeding (a drop never lands
+// where a particle is just being removed), the watchdog before freezing (nothing freezes in
+// a failed state).
+std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& c, const SimulationState& initial,
+                                                 std::uint64_t transient_steps, bool sampling) {
+  const SceneConfig& s = c.scene;
+  const double dt = c.run.dt;
+  auto every = [dt](double interval) { return std::max<std::uint64_t>(1, stepsFor(interval, dt)); };
+  std::vector<std::unique_ptr<Effect>> list;
+  if (s.effects.removal) list.push_back(std::make_unique<Removal>(every(s.removal_interval)));
+  if (s.effects.feeding) list.push_back(std::make_unique<Feeding>(c));
+  if (sampling) {
+    const std::uint64_t e = every(c.run.sample_interval);
+    list.push_back(std::make_unique<Sampling>(transient_steps + e, e));
+  }
+  list.push_back(std::make_unique<Watchdog>(every(c.run.watchdog_interval)));
+  if (s.effects.freezing && s.dimension == 3)
+    list.push_back(std::make_unique<Freezing>(c, every(s.freezing.check_interval),
+                                              initial.particles.next_id));
+  return list;
+}
+
+}  // namespace sandpile

@@ -1,0 +1,80 @@
+// The effects of a scene as objects (LAMMPS-style fixes): each declares the hook it runs at,
+// its cadence (the next step it runs at, advanced by itself), and what it adds to the
+// checkpoint. makeEffects builds the scene's list once, only with the effects that are on, in
+// the run order; Simulation::step() runs the fixed physics stages and then, hook by hook, the
+// effects whose step has come. An effect that sets the failure ends the step's effects.
+//
+// Adding an effect (docs/architecture.md "Add an effect"): a class below deriving from Effect,
+// one line in makeEffects, its config fields with a cadence of its own, its part of the
+// fingerprint when it changes results, and a test; no other effect changes.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sandpile/byte_stream.h"
+#include "sandpile/simulation.h"
+
+namespace sandpile {
+
+// The hooks after the physics stages, in their run order.
+enum class Hook : std::size_t {
+  Population,   // removal, feeding: change the particle set (timed as feed_remove)
+  Observation,  // sampling (timed as observe)
+  Check,        // watchdog, freezing (timed as observe)
+};
+inline constexpr std::size_t kHookCount = 3;
+
+class Effect {
+ public:
+  Effect(Hook hook, std::uint64_t first_step) : next_(first_step), hook_(hook) {}
+  virtual ~Effect() = default;
+  Hook hook() const { return hook_; }
+  // The step after which it runs next; run() advances it.
+  std::uint64_t next() const { return next_; }
+  virtual void run(Simulation& sim) = 0;
+  // Its part of the checkpoint: the next step, then its own state.
+  void save(const Simulation& sim, ByteWriter& w) const {
+    w.put(next_);
+    saveState(sim, w);
+  }
+  void load(Simulation& sim, ByteReader& r) {
+    next_ = r.get<std::uint64_t>();
+    loadState(sim, r);
+  }
+
+ protected:
+  virtual void saveState(const Simulation&, ByteWriter&) const {}
+  virtual void loadState(Simulation&, ByteReader&) {}
+
+  // What an effect may reach of the simulation (Simulation befriends this class only).
+  static const JobConfig& config(const Simulation& s) { return s.config_; }
+  static SimulationState& state(Simulation& s) { return s.state_; }
+  static Series& series(Simulation& s) { return s.series_; }
+  static std::string& failure(Simulation& s) { return s.failure_; }
+  static std::uint64_t& fed(Simulation& s) { return s.fed_; }
+  static std::uint64_t& removed(Simulation& s) { return s.removed_; }
+  static std::size_t& frozen(Simulation& s) { return s.frozen_; }
+  static std::size_t bodyWidth(const Simulation& s) { return s.body_width_; }
+  static std::size_t spawn(Simulation& s, double x, double y, double z, double r) {
+    return s.spawn(x, y, z, r);
+  }
+
+  std::uint64_t next_;
+
+ private:
+  Hook hook_;
+};
+
+// The steps of `time` at step dt (rounded).
+std::uint64_t stepsFor(double time, double dt);
+
+// The scene's effects that are on, in run order, from the config (and, for freezing, the
+// initial state's ids).
+std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& config,
+                                                 const SimulationState& initial,
+                                                 std::uint64_t transient_steps, bool sampling);
+
+}  // namespace sandpile
