@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "analysis_output.h"
 #include "jobspec.h"
@@ -138,6 +139,20 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
   };
   results.update(analysisResults(analysis));
   return results;
+}
+
+nlohmann::json jobResults(const JobRun& run) {
+  return jobResults(*run.simulation, run.contact, run.analysis, run.timings);
+}
+
+SpectrumOutputs spectrumOutputs(const JobAnalysis& analysis) {
+  SpectrumOutputs out;
+  if (!hasSpectrum(analysis)) return out;
+  std::ostringstream csv;
+  writeSpectrumCsv(analysis, csv);
+  out.csv = csv.str();
+  out.json = spectrumJson(analysis).dump();
+  return out;
 }
 
 }  // namespace sandpile

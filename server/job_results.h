@@ -11,21 +11,10 @@
 
 #include "sandpile/analysis.h"
 #include "sandpile/calibration.h"
+#include "sandpile/job_pipeline.h"  // RunTimings, JobRun
 #include "sandpile/simulation.h"
 
 namespace sandpile {
-
-struct RunTimings {
-  double wall_seconds = 0;         // calibration + pile + run + analysis [s]
-  double run_seconds = 0;          // the step loop (this process, since start or resume) [s]
-  double calibration_seconds = 0;  // [s]
-  double analysis_seconds = 0;     // [s]
-  double pile_seconds = 0;         // loading or building the initial pile [s]
-  bool pile_built = false;         // built now, not taken from the cache
-  std::size_t pile_particles = 0;  // mobile particles of the initial pile
-  std::uint64_t particle_steps = 0;  // particle-steps of the step loop timed by run_seconds
-  bool resumed = false;            // continued from a checkpoint
-};
 
 nlohmann::json toJson(const ContactCalibration& calibration);
 // 64-bit hashes as hex text: JSON numbers above 2^53 do not survive most readers.
@@ -41,5 +30,13 @@ Series readSeriesCsv(std::istream& in);
 
 nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& contact,
                           const JobAnalysis& analysis, const RunTimings& timings);
+// The same for a finished run of the job pipeline (run.simulation set).
+nlohmann::json jobResults(const JobRun& run);
+
+// spectrum.csv and spectrum.json of an analysis, both "" when it computed no spectrum.
+struct SpectrumOutputs {
+  std::string csv, json;
+};
+SpectrumOutputs spectrumOutputs(const JobAnalysis& analysis);
 
 }  // namespace sandpile

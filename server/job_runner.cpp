@@ -2,16 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <exception>
-#include <sstream>
 
-#include "analysis_output.h"
 #include "job_results.h"
 #include "jobspec.h"
-#include "sandpile/analysis.h"
-#include "sandpile/calibration.h"
-#include "sandpile/initial_pile.h"
-#include "sandpile/simulation.h"
+#include "sandpile/checkpoint.h"
+#include "sandpile/job_pipeline.h"
+#include "sweep.h"
 
 namespace sandpile {
 namespace {
@@ -20,6 +18,11 @@ using Clock = std::chrono::steady_clock;
 
 double secondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void logLine(const std::string& line) {
+  std::fprintf(stderr, "sandpile-server: %s\n", line.c_str());
+  std::fflush(stderr);
 }
 
 }  // namespace
@@ -31,24 +34,53 @@ JobRunner::JobRunner(JobStore& store, RunnerOptions options)
 
 JobRunner::~JobRunner() { stop(); }
 
-void JobRunner::stop() {
+void JobRunner::requestStop() {
   {
     std::lock_guard lock(mutex_);
-    if (stopping_) return;
     stopping_ = true;
+    for (auto& [id, token] : running_) token->request(StopKind::Suspend);
   }
   wake_.notify_all();
-  for (auto& t : threads_) t.join();
+}
+
+void JobRunner::stop() {
+  requestStop();
+  for (auto& t : threads_)
+    if (t.joinable()) t.join();
+}
+
+template <class F>
+auto JobRunner::withRetry(F&& f) -> decltype(f()) {
+  const auto t0 = Clock::now();
+  double pause = 0.02;
+  for (;;) {
+    try {
+      return f();
+    } catch (const StoreError& e) {
+      if (!e.transient || secondsSince(t0) + pause > options_.store_retry_seconds) throw;
+      std::this_thread::sleep_for(std::chrono::duration<double>(pause));
+      pause = std::min(1.0, 2 * pause);
+    }
+  }
 }
 
 void JobRunner::resumeFromStore() {
   // Jobs left running by a killed server first (they resume from their checkpoints), then the
-  // accepted ones, each in creation order.
+  // accepted ones, each in creation order. An attempt still open belongs to a process that
+  // ended during it; a job with max_process_ends of those is not run again.
   for (JobStatus s : {JobStatus::Running, JobStatus::Accepted})
     for (std::int64_t after = 0;;) {
       const std::vector<JobRecord> page = store_.jobs(s, 1000, after);
-      for (const JobRecord& job : page)
-        if (job.executor == "local") enqueue(job.id, job.sweep_id);
+      for (const JobRecord& job : page) {
+        if (job.executor != "local") continue;
+        const int ended = job.attempts > 0 ? withRetry([&] { return store_.abandonAttempts(job.id); }) : 0;
+        if (ended >= options_.max_process_ends)
+          fail(job.id, "not resumed: its run ended the process " + std::to_string(ended) +
+                           " times (killed, crashed or out of memory; the limit is " +
+                           std::to_string(options_.max_process_ends) + ", server option --max-process-ends)");
+        else
+          enqueue(job.id, job.sweep_id);
+      }
       if (page.size() < 1000) break;
       after = page.back().seq;
     }
@@ -95,44 +127,70 @@ double JobRunner::measuredRate(int* jobs) const {
 }
 
 bool JobRunner::dismiss(const std::string& id) {
-  // The store decides: a final job stays as it is. A worker running the job sees the flag
-  // within one chunk of steps (well under a second) and stops without storing outputs.
+  // The store decides: a final job stays as it is. A worker running the job has its token
+  // set, sees it within one step of whatever stage it is in, and stops without storing
+  // outputs (the store already refuses them: the job is no longer running).
   if (!store_.setStatus(id, JobStatus::Dismissed, "dismissed by request")) return false;
   std::lock_guard lock(mutex_);
   cancelled_.insert(id);
+  if (const auto it = running_.find(id); it != running_.end()) it->second->request(StopKind::Dismiss);
   return true;
 }
 
 void JobRunner::work() {
   for (;;) {
     std::string id;
+    auto token = std::make_shared<CancelToken>();
     {
       std::unique_lock lock(mutex_);
       wake_.wait(lock, [&] { return stopping_ || !turns_.empty(); });
       if (stopping_) return;
       takeNext(id);
       if (cancelled_.count(id)) continue;
+      running_[id] = token;
     }
     busy_.fetch_add(1);
     try {
-      runJob(id);
+      runJob(id, *token);
     } catch (const std::exception& e) {
       fail(id, std::string("internal error: ") + e.what());
     } catch (...) {
       fail(id, "internal error");
     }
+    {
+      std::lock_guard lock(mutex_);
+      running_.erase(id);
+    }
     busy_.fetch_sub(1);
   }
 }
 
-// The store lets a job fail only once it runs (accepted -> failed is not a transition).
-void JobRunner::fail(const std::string& id, const std::string& message) {
-  store_.setStatus(id, JobStatus::Running, "failing");
-  store_.setStatus(id, JobStatus::Failed, message);
+void JobRunner::fail(const std::string& id, const std::string& message, int attempt) noexcept {
+  try {
+    withRetry([&] {
+      // The store lets a job fail only once it runs (accepted -> failed is not a transition).
+      store_.setStatus(id, JobStatus::Running, "failing");
+      store_.setStatus(id, JobStatus::Failed, message);
+    });
+    if (attempt > 0) withRetry([&] { store_.endAttempt(id, attempt, "failed"); });
+  } catch (const std::exception& e) {
+    try {
+      logLine("job " + id + " could not be marked failed (" + message + "): " + e.what());
+    } catch (...) {
+    }
+  } catch (...) {
+  }
 }
 
-void JobRunner::runJob(const std::string& id) {
-  const std::optional<JobRecord> record = store_.job(id);
+std::optional<std::string> JobRunner::capProblem(const JobConfig& config) const {
+  const JobCostEstimate cost = estimateJobCost(config);
+  if (cost.particle_steps <= options_.max_particle_steps) return std::nullopt;
+  return "estimated particle-steps " + std::to_string(cost.particle_steps) + " exceed the cap " +
+         std::to_string(options_.max_particle_steps) + " of this server";
+}
+
+void JobRunner::runJob(const std::string& id, const CancelToken& token) {
+  const std::optional<JobRecord> record = withRetry([&] { return store_.job(id); });
   if (!record || isFinal(record->status) || record->executor != "local") return;
   const SpecResult spec = parseJobSpec(record->spec_json);
   if (!spec.ok()) {
@@ -140,96 +198,103 @@ void JobRunner::runJob(const std::string& id) {
     return;
   }
   const JobConfig& config = spec.config;
-  auto isCancelled = [&] {
-    std::lock_guard lock(mutex_);
-    return stopping_ || cancelled_.count(id) > 0;
-  };
-
-  const auto t0 = Clock::now();
-  RunTimings timings;
-  std::optional<Simulation> sim;
-  if (record->status == JobStatus::Running) {
-    if (const auto bytes = store_.checkpoint(id)) {
-      sim.emplace(Simulation::fromCheckpoint(config, *bytes));
-      timings.resumed = true;
-    }
-  }
-  if (!store_.setStatus(id, JobStatus::Running,
-                        timings.resumed ? "resumed from its checkpoint at step " +
-                                              std::to_string(sim->stepCount())
-                                        : (record->status == JobStatus::Running
-                                               ? "restarted: no checkpoint was stored"
-                                               : "running")))
-    return;  // dismissed meanwhile
-  if (!sim) {
-    const auto tPile = Clock::now();
-    SimulationState pile = PileCache(options_.pile_cache).get(config, &timings.pile_built);
-    timings.pile_seconds = secondsSince(tPile);
-    timings.pile_particles = pile.particles.mobileCount();
-    sim.emplace(config, std::move(pile));
-  }
-
-  // The step loop in chunks short enough to notice a dismissal within a second.
-  const auto tRun = Clock::now();
-  auto lastProgress = tRun, lastCheckpoint = tRun;
-  const std::uint64_t chunk = 500;
-  const std::uint64_t startSteps = sim->particleSteps(), firstStep = sim->stepCount();
-  std::uint64_t stepsAtLastReport = sim->stepCount();
-  while (!sim->finished()) {
-    if (isCancelled()) return;
-    const std::uint64_t n = std::min<std::uint64_t>(chunk, sim->totalSteps() - sim->stepCount());
-    sim->run(n);
-    steps_.fetch_add(n);
-    if (secondsSince(lastProgress) >= options_.progress_interval) {
-      const double el = secondsSince(lastProgress);
-      const double rate = static_cast<double>(sim->stepCount() - stepsAtLastReport) / el;
-      stepsAtLastReport = sim->stepCount();
-      lastProgress = Clock::now();
-      const double left = static_cast<double>(sim->totalSteps() - sim->stepCount());
-      store_.setProgress(id, 100.0 * sim->stepCount() / sim->totalSteps(), sim->time(), rate,
-                         rate > 0 ? left / rate : -1.0);
-    }
-    if (secondsSince(lastCheckpoint) >= options_.checkpoint_interval) {
-      store_.saveCheckpoint(id, sim->stepCount(), sim->checkpoint());
-      lastCheckpoint = Clock::now();
-    }
-  }
-  timings.run_seconds = secondsSince(tRun);
-  timings.particle_steps = sim->particleSteps() - startSteps;
-  if (isCancelled()) return;
-  if (timings.run_seconds > 0.5 && sim->failure().empty()) {  // short runs time mostly overhead
-    std::lock_guard lock(mutex_);
-    rates_.push_back(static_cast<double>(timings.particle_steps) / timings.run_seconds);
-    if (rates_.size() > 20) rates_.pop_front();
-  }
-  if (!sim->failure().empty()) {  // nothing of a blown-up run is stored
-    store_.setStatus(id, JobStatus::Failed, sim->failure());
+  if (const auto why = capProblem(config)) {
+    fail(id, "refused before running: " + *why);
     return;
   }
-  store_.setProgress(id, 100.0, sim->time(),
-                     timings.run_seconds > 0
-                         ? static_cast<double>(sim->stepCount() - firstStep) / timings.run_seconds
-                         : 0.0,
-                     0.0);
+  // The attempt is recorded before anything that could end the process (loading the
+  // checkpoint included).
+  const int attempt = withRetry([&] { return store_.beginAttempt(id); });
+  const auto endAttempt = [&](const char* outcome) {
+    withRetry([&] { store_.endAttempt(id, attempt, outcome); });
+  };
 
-  const auto tCal = Clock::now();
-  const ContactCalibration contact = calibrateContacts(config);
-  timings.calibration_seconds = secondsSince(tCal);
-  const auto tAnalysis = Clock::now();
-  const JobAnalysis analysis = analyseSeries(sim->series(), config);
-  timings.analysis_seconds = secondsSince(tAnalysis);
-  timings.wall_seconds = secondsSince(t0);
-
-  JobOutputs outputs;
-  outputs.series = sim->series();
-  outputs.results_json = jobResults(*sim, contact, analysis, timings).dump(2);
-  if (hasSpectrum(analysis)) {
-    std::ostringstream csv;
-    writeSpectrumCsv(analysis, csv);
-    outputs.spectrum_csv = csv.str();
-    outputs.spectrum_json = spectrumJson(analysis).dump();
+  // A job found running resumes from its checkpoint and the series stored with it; without
+  // one, or with a damaged one, it starts again from the start, saying why.
+  std::optional<Simulation> resumed;
+  std::string warning;
+  if (record->status == JobStatus::Running) {
+    const auto bytes = withRetry([&] { return store_.checkpoint(id); });
+    if (!bytes) {
+      warning = "restarted from the start: no checkpoint was stored";
+    } else {
+      Series recorded;
+      std::string why;
+      try {
+        recorded = withRetry([&] { return store_.series(id); });
+      } catch (const StoreError& e) {
+        if (e.transient) throw;
+        why = e.what();
+      }
+      if (why.empty()) {
+        CheckpointLoad load = loadCheckpoint(config, *bytes, std::move(recorded));
+        if (load.ok()) resumed.emplace(std::move(*load.simulation));
+        else why = load.error;
+      }
+      if (!resumed) warning = "warning: restarted from the start: " + why;
+    }
+    if (!resumed) withRetry([&] { store_.discardProgress(id); });
   }
-  store_.finishJob(id, outputs, "finished");
+  const bool started = withRetry([&] {
+    return store_.setStatus(id, JobStatus::Running,
+                            resumed ? "resumed from its checkpoint at step " +
+                                          std::to_string(resumed->stepCount())
+                                    : (warning.empty() ? "running" : warning));
+  });
+  if (!started) {  // dismissed meanwhile
+    endAttempt("dismissed");
+    return;
+  }
+  if (!warning.empty()) logLine("job " + id + ": " + warning);
+
+  JobHooks hooks;
+  hooks.cancel = &token;
+  hooks.pile_cache = options_.pile_cache;
+  hooks.progress_interval = options_.progress_interval;
+  hooks.checkpoint_interval = options_.checkpoint_interval;
+  std::uint64_t stepsCounted = resumed ? resumed->stepCount() : 0;
+  hooks.progress = [&](const JobProgress& p) {
+    steps_.fetch_add(p.step - stepsCounted);
+    stepsCounted = p.step;
+    try {
+      store_.setProgress(id, p.percent, p.sim_time, p.steps_per_second, p.eta_seconds);
+    } catch (const StoreError& e) {
+      if (!e.transient) throw;  // a busy store only delays the next progress report
+    }
+  };
+  hooks.checkpoint = [&](const Simulation& sim) {
+    const std::vector<std::uint8_t> bytes = sealCheckpoint(sim);
+    withRetry([&] { return store_.saveCheckpoint(id, sim.stepCount(), bytes, sim.series()); });
+  };
+
+  const JobRun run = resumed ? sandpile::resumeJob(config, std::move(*resumed), hooks)
+                             : sandpile::runJob(config, hooks);
+  switch (run.outcome) {
+    case JobRun::Outcome::Cancelled:
+      // Dismissed: the store says so already. Suspended (shutdown): it stays running, with
+      // its final checkpoint, and resumes at the next start.
+      endAttempt(run.stop == StopKind::Dismiss ? "dismissed" : "suspended");
+      return;
+    case JobRun::Outcome::Failed:  // nothing of a blown-up run is stored
+      fail(id, run.failure, attempt);
+      return;
+    case JobRun::Outcome::Finished: break;
+  }
+  if (run.timings.run_seconds > 0.5) {  // short runs time mostly overhead
+    std::lock_guard lock(mutex_);
+    rates_.push_back(static_cast<double>(run.timings.particle_steps) / run.timings.run_seconds);
+    if (rates_.size() > 20) rates_.pop_front();
+  }
+  JobOutputs outputs;
+  outputs.series = run.simulation->series();
+  outputs.results_json = jobResults(run).dump(2);
+  const SpectrumOutputs spectrum = spectrumOutputs(run.analysis);
+  outputs.spectrum_csv = spectrum.csv;
+  outputs.spectrum_json = spectrum.json;
+  const bool stored = withRetry([&] {
+    return store_.finishJob(id, outputs, warning.empty() ? "finished" : "finished (" + warning + ")");
+  });
+  endAttempt(stored ? "finished" : "dismissed");
 }
 
 }  // namespace sandpile

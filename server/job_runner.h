@@ -1,44 +1,71 @@
 // Runs jobs from the store in a worker pool of its own (never in HTTP threads): each worker
-// takes an accepted job, runs the engine with periodic progress updates and checkpoints in the
-// store, analyses the series, and stores the outputs. A job found running at start (the
-// server was killed) resumes from its last checkpoint, bit-identically.
+// takes an accepted job and runs the job pipeline (sandpile/job_pipeline.h) on it, with
+// progress updates, and checkpoints that store the series sampled so far beside the state,
+// then stores the outputs. A job found running at start (the process ended during it) resumes
+// from its last checkpoint, bit-identically; a damaged checkpoint restarts it from the start
+// with a warning in its status message.
+//
+// Durability and stopping (docs/reliability-durability.md):
+// - dismiss() stops a running job within a second, in any stage (pile build, steps,
+//   calibration, analysis); requestStop() (shutdown) has every running job write a final
+//   checkpoint and stop, and takes no more work.
+// - Each run of a job is an attempt in the store; a job whose attempts ended the process
+//   max_process_ends times is failed at start instead of resumed again.
+// - Store errors that are transient (SQLITE_BUSY) are retried with backoff for
+//   store_retry_seconds; any other error fails the job, and an error while failing it is
+//   logged: no exception leaves a worker.
 #pragma once
 
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "job_store.h"
+#include "sandpile/cancel.h"
+#include "sandpile/config.h"
 
 namespace sandpile {
 
 struct RunnerOptions {
   int workers = 1;                     // worker threads
   std::string pile_cache = "var/piles";
-  double progress_interval = 0.5;      // seconds between progress updates in the store
-  double checkpoint_interval = 10.0;   // seconds between checkpoints
+  double progress_interval = 0.5;      // seconds between progress updates in the store [s]
+  double checkpoint_interval = 10.0;   // seconds between checkpoints [s]
+  // A job whose runs ended the process (killed, crashed, out of memory) this many times is
+  // failed when found at start, with a message saying so, instead of resumed again [1].
+  int max_process_ends = 3;
+  // How long a store error that is transient (database busy or locked) is retried, with
+  // backoff from 20 ms doubling to 1 s, before it counts as a failure [s].
+  double store_retry_seconds = 10.0;
+  // The cap on a job's estimated particle-steps (estimateJobCost, server/sweep.h) checked
+  // once more before the job runs (capProblem); +inf: no check here [particle-steps].
+  double max_particle_steps = std::numeric_limits<double>::infinity();
 };
 
 class JobRunner {
  public:
   JobRunner(JobStore& store, RunnerOptions options);
-  ~JobRunner();  // stops the workers (running jobs stay "running" and resume next start)
+  ~JobRunner();  // stop()
   // Queues every accepted job and every job left running, oldest first (jobs of an external
-  // executor stay in the store for their batch system).
+  // executor stay in the store for their batch system). A job whose attempts ended the
+  // process max_process_ends times is failed instead.
   void resumeFromStore();
   // Queues a job. Jobs are taken fairly across groups, round robin: each sweep is one group
   // (its children in order), each single job a group of its own, so a large sweep does not
   // starve jobs submitted after it. group "" means the job's own id.
   void enqueue(const std::string& id, const std::string& group = "");
-  // Dismisses a job: a queued one never starts, a running one stops within a second.
-  // Returns false if the job is unknown or already final.
+  // Dismisses a job: a queued one never starts, a running one stops within a second and its
+  // worker is free again. Returns false if the job is unknown or already final.
   bool dismiss(const std::string& id);
   int busyWorkers() const { return busy_.load(); }
   std::uint64_t simulatedSteps() const { return steps_.load(); }
@@ -48,12 +75,27 @@ class JobRunner {
   double measuredRate(int* jobs = nullptr) const;
   // Jobs waiting in the queue.
   std::size_t queued() const;
+  // Shutdown, without waiting: no job starts any more, and each running job writes a final
+  // checkpoint and stops (it stays "running" in the store and resumes at the next start).
+  void requestStop();
+  // requestStop(), then waits for the workers.
   void stop();
+
+  // The one place where a job is checked against the service's caps before it runs (the
+  // HTTP layer refuses at POST; this catches jobs stored under other caps): why the job may
+  // not run, or nothing.
+  std::optional<std::string> capProblem(const JobConfig& config) const;
 
  private:
   void work();
-  void runJob(const std::string& id);
-  void fail(const std::string& id, const std::string& message);
+  void runJob(const std::string& id, const CancelToken& token);
+  // Marks the job failed (and its attempt, when > 0); never throws: a store that cannot
+  // record it is logged and the job stays as the store has it.
+  void fail(const std::string& id, const std::string& message, int attempt = 0) noexcept;
+  // f(), retried with backoff while it throws a transient StoreError, for up to
+  // options_.store_retry_seconds.
+  template <class F>
+  auto withRetry(F&& f) -> decltype(f());
 
   JobStore& store_;
   RunnerOptions options_;
@@ -65,6 +107,7 @@ class JobRunner {
   std::deque<std::string> turns_;                          // groups with queued jobs, in turn
   std::deque<double> rates_;                               // recent jobs' particle-steps/s
   std::set<std::string> cancelled_;
+  std::map<std::string, std::shared_ptr<CancelToken>> running_;  // the token of each running job
   bool stopping_ = false;
   std::atomic<int> busy_{0};
   std::atomic<std::uint64_t> steps_{0};

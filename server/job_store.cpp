@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <initializer_list>
 #include <limits>
 #include <mutex>
 #include <random>
@@ -46,7 +47,6 @@ namespace {
 
 // Rows of one column in one series_chunks BLOB: 64 KiB of float64 per chunk.
 constexpr std::size_t kChunkRows = 8192;
-constexpr int kBusyTimeoutMs = 5000;
 
 
 bool allowedTransition(JobStatus from, JobStatus to) {
@@ -99,7 +99,9 @@ void readLittleEndian(const std::uint8_t* bytes, std::size_t n, std::vector<doub
 }
 
 [[noreturn]] void fail(sqlite3* db, const std::string& what) {
-  throw StoreError("job store: " + what + ": " + sqlite3_errmsg(db));
+  const int code = sqlite3_errcode(db) & 0xff;  // the primary result code
+  throw StoreError("job store: " + what + ": " + sqlite3_errmsg(db),
+                   code == SQLITE_BUSY || code == SQLITE_LOCKED);
 }
 
 // One prepared statement. Parameters are 1-based, columns 0-based, as in SQLite.
@@ -305,8 +307,22 @@ void migrateTo2(sqlite3* db) {
   for (const char* sql : statements) execute(db, sql);
 }
 
+// Version 3: each job's attempts (runs started by a worker, and how each ended), so that a
+// job whose runs keep ending the process is failed instead of resumed for ever.
+void migrateTo3(sqlite3* db) {
+  execute(db, R"(CREATE TABLE job_attempts (
+           job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+           attempt INTEGER NOT NULL,
+           started TEXT NOT NULL,
+           ended TEXT NOT NULL DEFAULT '',
+           outcome TEXT NOT NULL DEFAULT 'running'
+             CHECK (outcome IN ('running', 'finished', 'failed', 'dismissed', 'suspended',
+                                'process_ended')),
+           PRIMARY KEY (job_id, attempt)))");
+}
+
 using Migration = void (*)(sqlite3*);
-constexpr std::array<Migration, 2> kMigrations = {&migrateTo1, &migrateTo2};
+constexpr std::array<Migration, 3> kMigrations = {&migrateTo1, &migrateTo2, &migrateTo3};
 static_assert(kMigrations.size() == JobStore::kSchemaVersion, "one migration per schema version");
 
 int userVersion(sqlite3* db) {
@@ -317,7 +333,8 @@ int userVersion(sqlite3* db) {
 
 constexpr const char* kJobColumns =
     "id, seq, status, spec_json, idempotency_key, created, started, finished, updated, message, "
-    "progress, sim_time, steps_per_second, eta_seconds, sweep_id, sweep_point, sweep_replica, executor";
+    "progress, sim_time, steps_per_second, eta_seconds, sweep_id, sweep_point, sweep_replica, executor, "
+    "(SELECT COUNT(*) FROM job_attempts WHERE job_attempts.job_id = jobs.id)";
 
 JobRecord readJob(const Statement& s) {
   JobRecord r;
@@ -342,6 +359,7 @@ JobRecord readJob(const Statement& s) {
   r.sweep_point = static_cast<int>(s.int64(15));
   r.sweep_replica = static_cast<int>(s.int64(16));
   r.executor = s.text(17);
+  r.attempts = static_cast<int>(s.int64(18));
   return r;
 }
 
@@ -399,6 +417,74 @@ std::optional<std::string> selectText(sqlite3* db, const char* sql, const std::s
   return s.text(0);
 }
 
+// Rows of the job's stored series (those of its first column; all columns are stored
+// together) and the next chunk index.
+std::pair<std::size_t, std::int64_t> storedRows(sqlite3* db, const std::string& id) {
+  Statement s(db,
+              "SELECT COALESCE(SUM(rows), 0), COUNT(*) FROM series_chunks"
+              " WHERE job_id = ? AND column_index = 0");
+  s.bindText(1, id);
+  if (!s.step()) throw StoreError("job store: counting series chunks returned nothing");
+  return {static_cast<std::size_t>(s.int64(0)), s.int64(1)};
+}
+
+// Appends the rows of `series` beyond those stored (series is the whole series so far), and
+// the columns when none are stored yet; inside the caller's write transaction.
+void appendSeries(sqlite3* db, const std::string& id, const Series& series) {
+  const auto& columns = series.columns();
+  std::vector<std::pair<std::string, std::string>> stored;
+  {
+    Statement s(db, "SELECT name, unit FROM series_columns WHERE job_id = ? ORDER BY column_index");
+    s.bindText(1, id);
+    while (s.step()) stored.emplace_back(s.text(0), s.text(1));
+  }
+  if (stored.empty()) {
+    Statement s(db, "INSERT INTO series_columns (job_id, column_index, name, unit) VALUES (?, ?, ?, ?)");
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(c));
+      s.bindText(3, columns[c].name).bindText(4, columns[c].unit);
+      s.run();
+      s.reset();
+    }
+  } else {
+    bool same = stored.size() == columns.size();
+    for (std::size_t c = 0; same && c < columns.size(); ++c)
+      same = stored[c].first == columns[c].name && stored[c].second == columns[c].unit;
+    if (!same) throw StoreError("job store: job " + id + ": the series' columns differ from the stored ones");
+  }
+  const auto [have, nextChunk] = storedRows(db, id);
+  const std::size_t rows = series.rows();
+  if (rows < have)
+    throw StoreError("job store: job " + id + " has " + std::to_string(have) +
+                     " series rows stored, more than the " + std::to_string(rows) + " given");
+  Statement s(db,
+              "INSERT INTO series_chunks (job_id, column_index, chunk_index, rows, data)"
+              " VALUES (?, ?, ?, ?, ?)");
+  std::vector<std::uint8_t> bytes;
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    const std::vector<double>& values = columns[c].values;
+    std::int64_t chunk = nextChunk;
+    for (std::size_t first = have; first < rows; first += kChunkRows, ++chunk) {
+      const std::size_t n = std::min(kChunkRows, rows - first);
+      bytes.clear();
+      appendLittleEndian(bytes, values.data() + first, n);
+      s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(c));
+      s.bindInt64(3, chunk).bindInt64(4, static_cast<std::int64_t>(n));
+      s.bindBlob(5, bytes.data(), bytes.size());
+      s.run();
+      s.reset();
+    }
+  }
+}
+
+void deleteRows(sqlite3* db, const std::string& id, std::initializer_list<const char*> tables) {
+  for (const char* table : tables) {
+    Statement s(db, std::string("DELETE FROM ") + table + " WHERE job_id = ?");
+    s.bindText(1, id);
+    s.run();
+  }
+}
+
 }  // namespace
 
 struct JobStore::Impl {
@@ -406,7 +492,7 @@ struct JobStore::Impl {
   sqlite3* db = nullptr;
 };
 
-JobStore::JobStore(const std::string& path) : impl_(std::make_unique<Impl>()) {
+JobStore::JobStore(const std::string& path, StoreOptions options) : impl_(std::make_unique<Impl>()) {
   sqlite3*& db = impl_->db;
   const int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
   if (sqlite3_open_v2(path.c_str(), &db, flags, nullptr) != SQLITE_OK) {
@@ -419,7 +505,7 @@ JobStore::JobStore(const std::string& path) : impl_(std::make_unique<Impl>()) {
   try {
     if (sqlite3_extended_result_codes(db, 1) != SQLITE_OK) fail(db, "cannot enable extended result codes");
     // The busy timeout first, so that switching to WAL waits for other connections too.
-    execute(db, "PRAGMA busy_timeout = " + std::to_string(kBusyTimeoutMs));
+    execute(db, "PRAGMA busy_timeout = " + std::to_string(std::max(0, options.busy_timeout_ms)));
     {
       Statement s(db, "PRAGMA journal_mode = WAL");
       const std::string mode = s.step() ? s.text(0) : "";
@@ -644,6 +730,9 @@ bool JobStore::setStatus(const std::string& id, JobStatus status, const std::str
     s.bindInt64(5, isFinal(status) ? 1 : 0);
     s.run();
   }
+  // A final job keeps no checkpoint; one that did not succeed no partial series either.
+  if (status == JobStatus::Successful) deleteRows(db, id, {"checkpoints"});
+  else if (isFinal(status)) deleteRows(db, id, {"checkpoints", "series_chunks", "series_columns"});
   insertHistory(db, id, status, message, now);
   transaction.commit();
   return true;
@@ -694,6 +783,121 @@ void JobStore::saveCheckpoint(const std::string& id, std::uint64_t step,
   s.run();
 }
 
+bool JobStore::saveCheckpoint(const std::string& id, std::uint64_t step,
+                              const std::vector<std::uint8_t>& bytes, const Series& series) {
+  if (step > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+    throw StoreError("job store: checkpoint step " + std::to_string(step) + " out of range");
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Write);
+  if (selectStatus(db, id) != JobStatus::Running) return false;  // rolls back: nothing stored
+  appendSeries(db, id, series);
+  Statement s(db,
+              "INSERT INTO checkpoints (job_id, step, bytes, at) VALUES (?1, ?2, ?3, ?4)"
+              " ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, bytes = excluded.bytes,"
+              " at = excluded.at");
+  s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(step));
+  s.bindBlob(3, bytes.data(), bytes.size()).bindText(4, utcNow());
+  s.run();
+  transaction.commit();
+  return true;
+}
+
+void JobStore::discardProgress(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Write);
+  deleteRows(db, id, {"checkpoints", "series_chunks", "series_columns"});
+  transaction.commit();
+}
+
+Series JobStore::series(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Read);  // one snapshot: columns and chunks
+  Series out;
+  {
+    Statement s(db, "SELECT name, unit FROM series_columns WHERE job_id = ? ORDER BY column_index");
+    s.bindText(1, id);
+    while (s.step()) out.addColumn(s.text(0), s.text(1));
+  }
+  Statement s(db,
+              "SELECT column_index, rows, data FROM series_chunks WHERE job_id = ?"
+              " ORDER BY column_index, chunk_index");
+  s.bindText(1, id);
+  std::vector<double> block;
+  while (s.step()) {
+    const auto c = static_cast<std::size_t>(s.int64(0));
+    const auto n = static_cast<std::size_t>(s.int64(1));
+    const auto [data, size] = s.blob(2);
+    if (c >= out.columns().size() || size != 8 * n)
+      throw StoreError("job store: a series chunk of job " + id + " is damaged");
+    readLittleEndian(data, n, block);
+    auto& values = out.columns()[c].values;
+    values.insert(values.end(), block.begin(), block.end());
+  }
+  for (const auto& column : out.columns())
+    if (column.values.size() != out.rows())
+      throw StoreError("job store: the series columns of job " + id + " differ in length");
+  transaction.commit();
+  return out;
+}
+
+int JobStore::beginAttempt(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Write);
+  int number = 1;
+  {
+    Statement s(db, "SELECT COALESCE(MAX(attempt), 0) + 1 FROM job_attempts WHERE job_id = ?");
+    s.bindText(1, id);
+    if (s.step()) number = static_cast<int>(s.int64(0));
+  }
+  Statement s(db, "INSERT INTO job_attempts (job_id, attempt, started) VALUES (?, ?, ?)");
+  s.bindText(1, id).bindInt64(2, number).bindText(3, utcNow());
+  s.run();
+  transaction.commit();
+  return number;
+}
+
+void JobStore::endAttempt(const std::string& id, int attempt, const std::string& outcome) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "UPDATE job_attempts SET ended = ?3, outcome = ?4 WHERE job_id = ?1 AND attempt = ?2");
+  s.bindText(1, id).bindInt64(2, attempt).bindText(3, utcNow()).bindText(4, outcome);
+  s.run();
+}
+
+int JobStore::abandonAttempts(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Write);
+  {
+    Statement s(db,
+                "UPDATE job_attempts SET outcome = 'process_ended'"
+                " WHERE job_id = ? AND outcome = 'running'");
+    s.bindText(1, id);
+    s.run();
+  }
+  Statement s(db, "SELECT COUNT(*) FROM job_attempts WHERE job_id = ? AND outcome = 'process_ended'");
+  s.bindText(1, id);
+  const int ended = s.step() ? static_cast<int>(s.int64(0)) : 0;
+  s.reset();
+  transaction.commit();
+  return ended;
+}
+
+std::vector<JobAttempt> JobStore::attempts(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  Statement s(impl_->db,
+              "SELECT attempt, started, ended, outcome FROM job_attempts WHERE job_id = ? ORDER BY attempt");
+  s.bindText(1, id);
+  std::vector<JobAttempt> out;
+  while (s.step())
+    out.push_back({static_cast<int>(s.int64(0)), s.text(1), s.text(2), s.text(3)});
+  return out;
+}
+
 std::optional<std::vector<std::uint8_t>> JobStore::checkpoint(const std::string& id) {
   std::lock_guard lock(impl_->mutex);
   Statement s(impl_->db, "SELECT bytes FROM checkpoints WHERE job_id = ?");
@@ -709,35 +913,8 @@ bool JobStore::finishJob(const std::string& id, const JobOutputs& outputs, const
   Transaction transaction(db, Transaction::Kind::Write);
   if (selectStatus(db, id) != JobStatus::Running) return false;  // rolls back: nothing stored
 
-  const auto& columns = outputs.series.columns();
-  {
-    Statement s(db, "INSERT INTO series_columns (job_id, column_index, name, unit) VALUES (?, ?, ?, ?)");
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(c));
-      s.bindText(3, columns[c].name).bindText(4, columns[c].unit);
-      s.run();
-      s.reset();
-    }
-  }
-  {
-    Statement s(db,
-                "INSERT INTO series_chunks (job_id, column_index, chunk_index, rows, data)"
-                " VALUES (?, ?, ?, ?, ?)");
-    std::vector<std::uint8_t> bytes;
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      const std::vector<double>& values = columns[c].values;
-      for (std::size_t first = 0, chunk = 0; first < values.size(); first += kChunkRows, ++chunk) {
-        const std::size_t rows = std::min(kChunkRows, values.size() - first);
-        bytes.clear();
-        appendLittleEndian(bytes, values.data() + first, rows);
-        s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(c));
-        s.bindInt64(3, static_cast<std::int64_t>(chunk)).bindInt64(4, static_cast<std::int64_t>(rows));
-        s.bindBlob(5, bytes.data(), bytes.size());
-        s.run();
-        s.reset();
-      }
-    }
-  }
+  appendSeries(db, id, outputs.series);
+  deleteRows(db, id, {"checkpoints"});
   if (!outputs.results_json.empty()) {
     Statement s(db, "INSERT INTO results (job_id, json) VALUES (?, ?)");
     s.bindText(1, id).bindText(2, outputs.results_json);

@@ -21,7 +21,26 @@ namespace sandpile {
 
 
 struct StoreError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit StoreError(const std::string& what, bool transient_ = false)
+      : std::runtime_error(what), transient(transient_) {}
+  // The database was busy or locked by another connection past the busy timeout: trying again
+  // later may succeed (JobRunner retries these with backoff). Anything else (disk full, a
+  // read-only or damaged file) is not transient.
+  bool transient = false;
+};
+
+struct StoreOptions {
+  int busy_timeout_ms = 5000;  // how long a statement waits for another connection's lock [ms]
+};
+
+// One run of a job by a worker: started, and how it ended ("running" while it runs, or
+// when the process ended during it and no server has looked since).
+struct JobAttempt {
+  int number = 0;  // 1, 2, ...
+  std::string started, ended;  // RFC 3339 UTC; ended "" while running
+  // running | finished | failed | dismissed | suspended (the server shut down in order) |
+  // process_ended (the process died during it: killed, crashed, out of memory)
+  std::string outcome;
 };
 
 struct JobRecord {
@@ -42,6 +61,7 @@ struct JobRecord {
   std::string sweep_id;
   int sweep_point = -1, sweep_replica = -1;
   std::string executor = "local";
+  int attempts = 0;             // runs started by a worker so far (job_attempts)
 };
 
 // A sweep: its request as submitted (canonical JSON), the cost estimate made before
@@ -73,12 +93,12 @@ class JobStore {
  public:
   // Opens or creates the database at path (its folder must exist), sets WAL and a busy
   // timeout, and migrates the schema (PRAGMA user_version) from any earlier version.
-  explicit JobStore(const std::string& path);
+  explicit JobStore(const std::string& path, StoreOptions options = {});
   ~JobStore();
   JobStore(const JobStore&) = delete;
   JobStore& operator=(const JobStore&) = delete;
 
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;  // 3: job_attempts
   int schemaVersion();
 
   // A new accepted job, or, when idempotency_key is not empty and already used, the job
@@ -120,11 +140,33 @@ class JobStore {
 
   // The latest checkpoint of a job replaces the previous one (a no-op for an unknown job).
   void saveCheckpoint(const std::string& id, std::uint64_t step, const std::vector<std::uint8_t>& bytes);
+  // A running job's checkpoint of the state at `step` and, in the same transaction, the rows
+  // of `series` (the whole series so far) that are not stored yet: what is stored is always a
+  // checkpoint and the series up to it, whenever the process dies. False (nothing stored)
+  // when the job is not running. StoreError when `series` does not extend the stored one.
+  bool saveCheckpoint(const std::string& id, std::uint64_t step, const std::vector<std::uint8_t>& bytes,
+                      const Series& series);
   std::optional<std::vector<std::uint8_t>> checkpoint(const std::string& id);
+  // Deletes a job's checkpoint and stored series rows (its run starts again from the start).
+  void discardProgress(const std::string& id);
+  // Every stored column and row of a job's series (empty for an unknown job).
+  Series series(const std::string& id);
 
   // Stores the outputs and marks the job successful in one transaction; false (and nothing
-  // stored) when the job is no longer running (e.g. dismissed meanwhile).
+  // stored) when the job is no longer running (e.g. dismissed meanwhile). Series rows stored
+  // already by saveCheckpoint are kept and the rest appended (outputs.series is the whole
+  // series); the checkpoint is deleted. Reaching any final state deletes the checkpoint, and
+  // a final state other than successful the stored series too.
   bool finishJob(const std::string& id, const JobOutputs& outputs, const std::string& message);
+
+  // Attempts: beginAttempt records a new run of a job and returns its number; endAttempt
+  // records how it ended (outcome as in JobAttempt). abandonAttempts marks the job's attempts
+  // still "running" as process_ended (call it before running a job found running at start)
+  // and returns how many of its attempts ended the process, these included.
+  int beginAttempt(const std::string& id);
+  void endAttempt(const std::string& id, int attempt, const std::string& outcome);
+  int abandonAttempts(const std::string& id);
+  std::vector<JobAttempt> attempts(const std::string& id);
 
   std::optional<std::string> results(const std::string& id);
   std::optional<std::string> spectrumCsv(const std::string& id);

@@ -1,12 +1,11 @@
 // sandpile-run: runs one job spec without any server.
 //   sandpile-run SPEC.json --out DIR [--pile-cache DIR] [--quiet]
-// Progress goes to stderr; DIR/series.csv and DIR/results.json are written at the end, with
+// The job pipeline (sandpile/job_pipeline.h) the server runs too. Progress goes to stderr;
+// DIR/series.csv and DIR/results.json are written at the end, with
 // the analysis of the series (docs/analysis.md): its keys in results.json, DIR/spectrum.csv
 // and DIR/modes.csv.
 // An invalid spec exits with status 2 and one line per problem naming the field, the value
 // and the allowed range.
-#include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,19 +16,11 @@
 #include "analysis_output.h"
 #include "job_results.h"
 #include "jobspec.h"
-#include "sandpile/analysis.h"
-#include "sandpile/calibration.h"
-#include "sandpile/initial_pile.h"
-#include "sandpile/simulation.h"
+#include "sandpile/job_pipeline.h"
 
 using namespace sandpile;
-using Clock = std::chrono::steady_clock;
 
 namespace {
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 void writeSeriesCsv(const Series& s, const std::string& path) {
   std::vector<std::string> names, units;
@@ -93,57 +84,34 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  const auto t0 = Clock::now();
-  const ContactCalibration contact = calibrateContacts(config);
-  const double calibrationSeconds = secondsSince(t0);
-
-  const auto tPile = Clock::now();
-  bool built = false;
-  SimulationState pile = PileCache(cacheDir).get(config, &built);
-  const double pileSeconds = secondsSince(tPile);
-  const std::size_t pileParticles = pile.particles.mobileCount();
-  if (!quiet)
-    std::cerr << "pile: " << pileParticles << " particles, " << (built ? "built" : "from cache")
-              << " in " << pileSeconds << " s\n";
-
-  Simulation sim(config, std::move(pile));
-  const auto tRun = Clock::now();
-  auto lastReport = tRun;
-  while (!sim.finished()) {
-    const std::uint64_t chunk = std::min<std::uint64_t>(1000, sim.totalSteps() - sim.stepCount());
-    sim.run(chunk);
-    if (!quiet && secondsSince(lastReport) > 2.0) {
-      lastReport = Clock::now();
-      const double frac = static_cast<double>(sim.stepCount()) / sim.totalSteps();
-      const double el = secondsSince(tRun);
-      std::fprintf(stderr, "t = %.1f / %.1f (%.1f%%), %zu particles, %.3g particle-steps/s, eta %.0f s\n",
-                   sim.time(), sim.totalSteps() * config.run.dt, 100 * frac, sim.particleCount(),
-                   sim.particleSteps() / el, el * (1 - frac) / std::max(frac, 1e-9));
-    }
+  JobHooks hooks;
+  hooks.pile_cache = cacheDir;
+  hooks.progress_interval = 2.0;
+  if (!quiet) {
+    hooks.stage = [](JobStage stage) { std::cerr << "stage: " << toString(stage) << "\n"; };
+    hooks.progress = [&](const JobProgress& p) {
+      std::fprintf(stderr, "t = %.1f / %.1f (%.1f%%), %zu particles, %.3g steps/s, eta %.0f s\n",
+                   p.sim_time, static_cast<double>(p.total_steps) * config.run.dt, p.percent,
+                   p.particles, p.steps_per_second, p.eta_seconds);
+    };
   }
-  const double runSeconds = secondsSince(tRun);
+  const JobRun run = runJob(config, hooks);
+  const Simulation& sim = *run.simulation;
+  if (!quiet)
+    std::cerr << "pile: " << run.timings.pile_particles << " particles, "
+              << (run.timings.pile_built ? "built" : "from cache") << " in " << run.timings.pile_seconds
+              << " s\n";
   if (!quiet && config.scene.effects.freezing)
     std::cerr << "frozen: " << sim.frozenCount() << " particles of the initial pile, "
-              << sim.particles().mobileCount() << " mobile, " << runSeconds << " s\n";
-  if (!sim.failure().empty()) {
-    std::cerr << "sandpile-run: the run failed: " << sim.failure() << "\n";
+              << sim.particles().mobileCount() << " mobile, " << run.timings.run_seconds << " s\n";
+  if (run.outcome == JobRun::Outcome::Failed) {
+    std::cerr << "sandpile-run: the run failed: " << run.failure << "\n";
     return 1;
   }
 
   writeSeriesCsv(sim.series(), (std::filesystem::path(outDir) / "series.csv").string());
-  const auto tAnalysis = Clock::now();
-  const JobAnalysis analysis = analyseSeries(sim.series(), config);
-  const std::vector<std::string> analysisFiles = writeAnalysisFiles(analysis, outDir);
-  RunTimings timings;
-  timings.analysis_seconds = secondsSince(tAnalysis);
-  timings.run_seconds = runSeconds;
-  timings.calibration_seconds = calibrationSeconds;
-  timings.pile_seconds = pileSeconds;
-  timings.pile_built = built;
-  timings.pile_particles = pileParticles;
-  timings.particle_steps = sim.particleSteps();
-  timings.wall_seconds = secondsSince(t0);
-  nlohmann::json results = jobResults(sim, contact, analysis, timings);
+  const std::vector<std::string> analysisFiles = writeAnalysisFiles(run.analysis, outDir);
+  nlohmann::json results = jobResults(run);
   results["analysis_files"] = analysisFiles;
   std::ofstream(std::filesystem::path(outDir) / "results.json") << results.dump(2) << "\n";
   if (!quiet) std::cout << results.dump(2) << "\n";

@@ -1,10 +1,17 @@
 // sandpile-server: the HTTP job service (api/openapi.yaml) over an SQLite store.
 //   sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]
 //                   [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]
+//                   [--max-process-ends N]
 // Prints "listening on http://HOST:PORT" once it serves (port 0: any free port). Jobs found
 // running in the store (a killed server) resume from their last checkpoints.
+// SIGTERM/SIGINT: stop taking requests and jobs, write a final checkpoint of each running job,
+// exit (status 0) within 5 s; a second signal, or 4.5 s without having stopped, exits at once
+// (status 1); the jobs then resume from their previous checkpoints.
+#include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -24,7 +31,7 @@ int usage(const std::string& why) {
   std::cerr << "sandpile-server: " << why << "\n"
             << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]\n"
                "                       [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
-               "                       [--max-sweep-cpu-hours H] [--sweep-rate R]\n";
+               "                       [--max-sweep-cpu-hours H] [--sweep-rate R] [--max-process-ends N]\n";
   return 2;
 }
 
@@ -50,6 +57,7 @@ int main(int argc, char** argv) {
       else if (a == "--max-particle-steps") server.max_particle_steps = std::stod(v);
       else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
       else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
+      else if (a == "--max-process-ends") runner.max_process_ends = std::stoi(v);
       else return usage("unknown option " + a);
     } catch (const std::exception&) {
       return usage("bad value '" + v + "' for " + a);
@@ -57,6 +65,7 @@ int main(int argc, char** argv) {
   }
   if (server.port < 0 || server.port > 65535) return usage("--port must be in [0, 65535]");
   if (runner.workers < 1) return usage("--workers must be at least 1");
+  if (runner.max_process_ends < 1) return usage("--max-process-ends must be at least 1");
   if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
   if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
   if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
@@ -77,16 +86,27 @@ int main(int argc, char** argv) {
     JobRunner jobs(store, runner);
     jobs.resumeFromStore();
     HttpApi api(store, jobs, server);
+    std::atomic<bool> done{false};
     std::thread stopper([&] {
       int sig = 0;
       sigwait(&stopSignals, &sig);
+      if (done) return;  // main's own wake-up: run() ended by itself
+      std::fprintf(stderr, "sandpile-server: signal %d: stopping (a second signal exits at once)\n", sig);
+      jobs.requestStop();  // running jobs checkpoint and stop; main joins them below
       api.stop();
+      const timespec limit{4, 500'000'000};
+      sigtimedwait(&stopSignals, nullptr, &limit);  // a second signal, or the time is up
+      if (done) return;
+      std::fputs("sandpile-server: exiting now, without waiting for the jobs\n", stderr);
+      std::_Exit(1);
     });
     const bool ok = api.run([&](int port) {
       std::printf("listening on http://%s:%d\n", server.host.c_str(), port);
       std::fflush(stdout);
     });
-    // Wake the stopper if no signal came (run() ended on its own), before api goes away.
+    jobs.stop();  // final checkpoints written, workers joined
+    // Wake the stopper (waiting for a first or a second signal) before api goes away.
+    done = true;
     pthread_kill(stopper.native_handle(), SIGTERM);
     stopper.join();
     if (!ok) {

@@ -28,7 +28,7 @@
 #include "job_results.h"
 #include "job_store.h"
 #include "jobspec.h"
-#include "sandpile/analysis.h"
+#include "sandpile/job_pipeline.h"
 
 using namespace sandpile;
 namespace fs = std::filesystem;
@@ -166,14 +166,11 @@ int importSweep(JobStore& store, const fs::path& dir) {
       JobOutputs outputs;
       outputs.series = readSeriesCsv(csv);
       outputs.results_json = slurp(ok / "results.json");
+      // The analysis stage of the job pipeline, as the server's runner does it.
       const JobConfig config = parseJobSpec(job->spec_json).config;
-      const JobAnalysis analysis = analyseSeries(outputs.series, config);
-      if (hasSpectrum(analysis)) {
-        std::ostringstream spectrum;
-        writeSpectrumCsv(analysis, spectrum);
-        outputs.spectrum_csv = spectrum.str();
-        outputs.spectrum_json = spectrumJson(analysis).dump();
-      }
+      const SpectrumOutputs spectrum = spectrumOutputs(analyseJob(config, outputs.series, JobHooks{}));
+      outputs.spectrum_csv = spectrum.csv;
+      outputs.spectrum_json = spectrum.json;
       store.setStatus(id, JobStatus::Running, "importing the results of SLURM task " + std::to_string(index));
       if (store.finishJob(id, outputs, "finished on SLURM (task " + std::to_string(index) + "), imported"))
         ++imported;

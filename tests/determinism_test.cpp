@@ -66,9 +66,12 @@ TEST(Determinism, CheckpointRejectsOtherConfigAndDamage) {
   std::vector<std::uint8_t> bytes = sim.checkpoint();
   JobConfig other = c;
   other.scene.feed.interval = 7;
-  EXPECT_THROW(Simulation::fromCheckpoint(other, bytes), std::runtime_error);
+  EXPECT_THROW(Simulation::fromCheckpoint(other, bytes, sim.series()), std::runtime_error);
+  Series longer = sim.series();  // the series must be the one recorded up to the checkpoint
+  for (auto& column : longer.columns()) column.values.push_back(0.0);
+  EXPECT_THROW(Simulation::fromCheckpoint(c, bytes, longer), std::runtime_error);
   bytes.resize(bytes.size() / 2);
-  EXPECT_THROW(Simulation::fromCheckpoint(c, bytes), std::runtime_error);
+  EXPECT_THROW(Simulation::fromCheckpoint(c, bytes, sim.series()), std::runtime_error);
 }
 
 // The pile snapshot cache returns exactly what a fresh build gives.

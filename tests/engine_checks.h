@@ -42,9 +42,9 @@ inline void expectLaneWidthsAgree(const JobConfig& c, const SimulationState& sta
   }
 }
 
-// Checkpoint at each of `at` steps, resume from the bytes, and compare with the uninterrupted
-// run bit for bit (state hash and series length); the resumed checkpoint re-serialises to the
-// same bytes.
+// Checkpoint at each of `at` steps, resume from the bytes and the series recorded so far (the
+// checkpoint holds state, not history), and compare with the uninterrupted run bit for bit
+// (state hash and series length); the resumed checkpoint re-serialises to the same bytes.
 inline void expectResumeBitIdentical(const JobConfig& c, const SimulationState& initial,
                                      std::initializer_list<std::uint64_t> at) {
   Simulation whole(c, initial);
@@ -53,7 +53,7 @@ inline void expectResumeBitIdentical(const JobConfig& c, const SimulationState& 
     Simulation first(c, initial);
     first.run(step);
     const std::vector<std::uint8_t> bytes = first.checkpoint();
-    Simulation resumed = Simulation::fromCheckpoint(c, bytes);
+    Simulation resumed = Simulation::fromCheckpoint(c, bytes, first.series());
     EXPECT_EQ(resumed.checkpoint(), bytes) << step;
     resumed.run(resumed.totalSteps() - resumed.stepCount());
     EXPECT_EQ(resumed.stateHash(), whole.stateHash()) << "checkpoint at step " << step;

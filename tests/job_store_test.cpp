@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "store_lock.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -92,13 +94,13 @@ TEST(JobStore, CreatesSchemaAndReopeningKeepsData) {
   std::string id;
   {
     JobStore store(db.path());
-    EXPECT_EQ(store.schemaVersion(), 2);
+    EXPECT_EQ(store.schemaVersion(), 3);
     EXPECT_EQ(store.schemaVersion(), JobStore::kSchemaVersion);
     id = store.createJob(R"({"a":1})", "key").id;
     store.saveCheckpoint(id, 7, {1, 2, 3});
   }
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 2);
+  EXPECT_EQ(store.schemaVersion(), 3);
   const auto job = store.job(id);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->spec_json, R"({"a":1})");
@@ -113,7 +115,7 @@ TEST(JobStore, MigratesAnEmptyFile) {
   std::ofstream(db.path()).close();  // version 0: an existing, empty file
   ASSERT_EQ(std::filesystem::file_size(db.path()), 0u);
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 2);
+  EXPECT_EQ(store.schemaVersion(), 3);
   EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 0u);
   EXPECT_EQ(store.createJob("{}", "").seq, 1);
 }
@@ -125,24 +127,24 @@ TEST(JobStore, RefusesANewerSchema) {
     // user_version is the big-endian 32-bit integer at offset 60 of the database header.
     std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
     file.seekp(60);
-    const char three[4] = {0, 0, 0, 3};
-    file.write(three, 4);
+    const char four[4] = {0, 0, 0, 4};
+    file.write(four, 4);
   }
   try {
     JobStore store(db.path());
     FAIL() << "opened a database of a newer schema";
   } catch (const StoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("schema version 4"), std::string::npos) << e.what();
   }
 }
 
 // tests/data/store-v1.db was written by the server of schema version 1 (before sweeps): one
-// successful job with its series. Opening it migrates to version 2 and loses nothing.
+// successful job with its series. Opening it migrates to the current version and loses nothing.
 TEST(JobStore, MigratesAVersion1DatabaseKeepingItsJobs) {
   TempDatabase db;
   std::filesystem::copy_file(SANDPILE_SOURCE_DIR "/tests/data/store-v1.db", db.path());
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 2);
+  EXPECT_EQ(store.schemaVersion(), 3);
   const auto jobs = store.jobs(std::nullopt, 10, 0);
   ASSERT_EQ(jobs.size(), 1u);
   const JobRecord& job = jobs[0];
@@ -159,6 +161,144 @@ TEST(JobStore, MigratesAVersion1DatabaseKeepingItsJobs) {
   const SweepRecord sweep = store.createSweep("{}", "{}", "local", {{"{}", 0, 0}}, "");
   EXPECT_EQ(store.sweepJobs(sweep.id).size(), 1u);
   EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 2u);
+}
+
+// tests/data/store-v2.db (made by tests/data/store-v2.sql from the version-2 schema): a
+// successful job with its series, a running job with an old-format checkpoint, an accepted
+// job. Opening it migrates to version 3 (job_attempts) and keeps every job as it was.
+TEST(JobStore, MigratesAVersion2DatabaseKeepingItsJobs) {
+  TempDatabase db;
+  std::filesystem::copy_file(SANDPILE_SOURCE_DIR "/tests/data/store-v2.db", db.path());
+  JobStore store(db.path());
+  EXPECT_EQ(store.schemaVersion(), 3);
+  const auto jobs = store.jobs(std::nullopt, 10, 0);
+  ASSERT_EQ(jobs.size(), 3u);
+  EXPECT_EQ(jobs[0].status, JobStatus::Successful);
+  EXPECT_EQ(jobs[1].status, JobStatus::Running);
+  EXPECT_EQ(jobs[2].status, JobStatus::Accepted);
+  for (const JobRecord& job : jobs) EXPECT_EQ(job.attempts, 0) << job.id;
+  EXPECT_EQ(store.results(jobs[0].id), R"({"state_hash":"0000000000000001"})");
+  const Series series = store.series(jobs[0].id);
+  ASSERT_EQ(series.rows(), 10u);
+  EXPECT_EQ(series.columns()[0].values[9], 5.0);
+  const auto old = store.checkpoint(jobs[1].id);
+  ASSERT_TRUE(old);
+  EXPECT_EQ(old->size(), 16u);
+  EXPECT_EQ(store.statusHistory(jobs[1].id).size(), 2u);
+  // and the new table works beside them
+  EXPECT_EQ(store.beginAttempt(jobs[1].id), 1);
+  EXPECT_EQ(store.job(jobs[1].id)->attempts, 1);
+}
+
+// Checkpoints carry state only; the series rows are stored beside them as the run goes, in
+// the same transaction, and finishJob appends the rest: the series read back is exactly the
+// whole one, and nothing of the checkpoint is left once the job is final.
+TEST(JobStore, CheckpointsStoreTheSeriesAsTheRunGoes) {
+  TempDatabase db;
+  JobStore store(db.path());
+  const JobRecord job = runningJob(store);
+  const Series whole = makeSeries(20000);
+  auto prefix = [&](std::size_t rows) {
+    Series s = whole;
+    for (auto& c : s.columns()) c.values.resize(rows);
+    return s;
+  };
+  ASSERT_TRUE(store.saveCheckpoint(job.id, 10, {1}, prefix(0)));
+  EXPECT_EQ(store.series(job.id).rows(), 0u);
+  EXPECT_EQ(store.series(job.id).columns().size(), 3u);
+  ASSERT_TRUE(store.saveCheckpoint(job.id, 20, {2}, prefix(5000)));
+  ASSERT_TRUE(store.saveCheckpoint(job.id, 30, {3}, prefix(9000)));  // across a chunk boundary
+  ASSERT_TRUE(store.saveCheckpoint(job.id, 40, {4}, prefix(9000)));  // nothing new
+  EXPECT_EQ(store.checkpoint(job.id), (std::vector<std::uint8_t>{4}));
+  const Series mid = store.series(job.id);
+  ASSERT_EQ(mid.rows(), 9000u);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_EQ(std::memcmp(mid.columns()[c].values.data(), whole.columns()[c].values.data(), 9000 * 8), 0);
+  EXPECT_THROW(store.saveCheckpoint(job.id, 50, {5}, prefix(100)), StoreError);  // shorter than stored
+  Series renamed = prefix(9500);
+  renamed.columns()[1].name = "y_top";
+  EXPECT_THROW(store.saveCheckpoint(job.id, 50, {5}, renamed), StoreError);
+
+  JobOutputs outputs;
+  outputs.series = whole;
+  outputs.results_json = "{}";
+  ASSERT_TRUE(store.finishJob(job.id, outputs, "finished"));
+  EXPECT_FALSE(store.checkpoint(job.id)) << "a final job keeps no checkpoint";
+  const Series done = store.series(job.id);
+  ASSERT_EQ(done.rows(), 20000u);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_EQ(std::memcmp(done.columns()[c].values.data(), whole.columns()[c].values.data(), 20000 * 8), 0);
+  std::size_t streamed = 0;
+  store.readSeries(job.id, {"t"}, [&](std::size_t first, const auto& block) {
+    EXPECT_EQ(first, streamed);
+    for (std::size_t r = 0; r < block[0].size(); ++r) EXPECT_EQ(block[0][r], value(0, first + r));
+    streamed += block[0].size();
+  });
+  EXPECT_EQ(streamed, 20000u);
+  EXPECT_FALSE(store.saveCheckpoint(job.id, 60, {6}, whole)) << "only a running job checkpoints";
+}
+
+TEST(JobStore, FailedOrDismissedJobsKeepNoCheckpointNorPartialSeries) {
+  TempDatabase db;
+  JobStore store(db.path());
+  for (JobStatus end : {JobStatus::Failed, JobStatus::Dismissed}) {
+    const JobRecord job = runningJob(store);
+    ASSERT_TRUE(store.saveCheckpoint(job.id, 10, {1, 2}, makeSeries(100)));
+    ASSERT_TRUE(store.setStatus(job.id, end, "end"));
+    EXPECT_FALSE(store.checkpoint(job.id));
+    EXPECT_EQ(store.series(job.id).columns().size(), 0u);
+  }
+  const JobRecord job = runningJob(store);
+  ASSERT_TRUE(store.saveCheckpoint(job.id, 10, {1, 2}, makeSeries(100)));
+  store.discardProgress(job.id);
+  EXPECT_FALSE(store.checkpoint(job.id));
+  EXPECT_EQ(store.series(job.id).rows(), 0u);
+}
+
+TEST(JobStore, AttemptsAreNumberedAndAbandonedOnesCounted) {
+  TempDatabase db;
+  JobStore store(db.path());
+  const JobRecord job = runningJob(store);
+  EXPECT_EQ(store.beginAttempt(job.id), 1);
+  store.endAttempt(job.id, 1, "suspended");
+  EXPECT_EQ(store.abandonAttempts(job.id), 0);  // a shutdown in order is not a process end
+  EXPECT_EQ(store.beginAttempt(job.id), 2);     // then the process dies during attempt 2
+  EXPECT_EQ(store.abandonAttempts(job.id), 1);
+  EXPECT_EQ(store.abandonAttempts(job.id), 1);  // counted once
+  EXPECT_EQ(store.beginAttempt(job.id), 3);
+  EXPECT_EQ(store.abandonAttempts(job.id), 2);
+  const auto attempts = store.attempts(job.id);
+  ASSERT_EQ(attempts.size(), 3u);
+  EXPECT_EQ(attempts[0].outcome, "suspended");
+  EXPECT_FALSE(attempts[0].ended.empty());
+  EXPECT_EQ(attempts[1].outcome, "process_ended");
+  EXPECT_EQ(attempts[2].outcome, "process_ended");
+  EXPECT_EQ(store.job(job.id)->attempts, 3);
+}
+
+// A second connection holding the write lock makes a write wait out the busy timeout and
+// throw a StoreError marked transient (the runner retries those); other errors are not.
+TEST(JobStore, BusyDatabaseThrowsATransientError) {
+  TempDatabase db;
+  JobStore store(db.path(), StoreOptions{50});
+  const JobRecord job = store.createJob("{}", "");
+  {
+    test::WriteLock lock(db.path());
+    try {
+      store.setStatus(job.id, JobStatus::Running, "blocked");
+      FAIL() << "wrote past another connection's write lock";
+    } catch (const StoreError& e) {
+      EXPECT_TRUE(e.transient) << e.what();
+    }
+  }
+  EXPECT_TRUE(store.setStatus(job.id, JobStatus::Running, "free again"));
+  const int attempt = store.beginAttempt(job.id);
+  try {
+    store.endAttempt(job.id, attempt, "exploded");  // a CHECK constraint: not transient
+    FAIL();
+  } catch (const StoreError& e) {
+    EXPECT_FALSE(e.transient) << e.what();
+  }
 }
 
 TEST(JobStore, SweepAndItsChildrenAreStoredTogether) {

@@ -114,7 +114,8 @@ void analyseTimeScales(const JobConfig& config, JobAnalysis& out) {
 
 }  // namespace
 
-JobAnalysis analyseSeries(const Series& series, const JobConfig& config) {
+JobAnalysis analyseSeries(const Series& series, const JobConfig& config,
+                          const CancelToken* cancel) {
   JobAnalysis out;
   const AnalysisConfig& a = config.analysis;
   out.feed_interval = config.scene.feed.interval;
@@ -135,6 +136,7 @@ JobAnalysis analyseSeries(const Series& series, const JobConfig& config) {
   out.sample_interval = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
   const double dt_s = out.sample_interval;
 
+  throwIfCancelled(cancel);
   if (config.scene.dimension == 3) {
     // 3D (paper §6): α_φ of the top's azimuth and α_θ of the avalanche direction.
     const std::span<const double> phi = column(series, "phi_top"), theta = column(series, "theta");
@@ -143,6 +145,7 @@ JobAnalysis analyseSeries(const Series& series, const JobConfig& config) {
     else
       analyseTop(phi, dt_s, a, "alpha_phi", "phi_top", out.phi_spectrum, out.alpha_phi,
                  out.phi_leading_nan, out);
+    throwIfCancelled(cancel);
     if (theta.empty())
       out.messages.push_back("alpha_theta: skipped: observables.theta is off");
     else
@@ -159,6 +162,7 @@ JobAnalysis analyseSeries(const Series& series, const JobConfig& config) {
     }
   }
 
+  throwIfCancelled(cancel);
   const std::span<const double> k_l = column(series, "k_l"), k_r = column(series, "k_r");
   if (k_l.empty() || k_r.empty()) {
     for (const char* part : {"alpha_K", "T_a", "T_a_deflickered", "modes"})
@@ -167,6 +171,7 @@ JobAnalysis analyseSeries(const Series& series, const JobConfig& config) {
     analyseSides(k_l, k_r, dt_s, a, out);
   }
 
+  throwIfCancelled(cancel);
   const std::span<const double> n_l = column(series, "N_l"), n_r = column(series, "N_r");
   if (n_l.empty() || n_r.empty()) {
     out.messages.push_back("f_w: skipped: observables.n_lr is off");

@@ -19,7 +19,8 @@ struct Collision {
 // Head-on collision along y (3D: z) at closing speed 1 (no gravity, no friction effects:
 // head-on), the contact starting `onset` (in [0, 1)) of a step after a step boundary. The
 // fixed target is a table disk in 2D and the plate in 3D.
-Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double onset) {
+Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double onset,
+                  const CancelToken* cancel) {
   JobConfig c = scene;
   c.run.dt = dt;
   c.run.transient = 0;
@@ -75,6 +76,7 @@ Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double on
   bool touched = false;
   const std::uint64_t maxSteps = static_cast<std::uint64_t>(10.0 / dt);
   for (std::uint64_t k = 0; k < maxSteps; ++k) {
+    throwIfCancelled(cancel);
     sim.step();
     const bool inContact = pushing();
     if (inContact && !touched) {
@@ -89,10 +91,11 @@ Collision collide(const JobConfig& scene, double dt, bool fixedTarget, double on
   return {vq[1] - targetSpeed(), static_cast<double>(forceEnd - first) * dt};
 }
 
-RestitutionAtDt overOnsets(const JobConfig& c, bool fixedTarget, int onsets) {
+RestitutionAtDt overOnsets(const JobConfig& c, bool fixedTarget, int onsets,
+                           const CancelToken* cancel) {
   RestitutionAtDt r{0, 1e300, -1e300};
   for (int k = 0; k < onsets; ++k) {
-    const double e = collide(c, c.run.dt, fixedTarget, (k + 0.5) / onsets).restitution;
+    const double e = collide(c, c.run.dt, fixedTarget, (k + 0.5) / onsets, cancel).restitution;
     r.mean += e / onsets;
     r.min = std::min(r.min, e);
     r.max = std::max(r.max, e);
@@ -331,19 +334,19 @@ std::vector<std::string> stabilityWarnings(const JobConfig& config) {
   return out;
 }
 
-ContactCalibration calibrateContacts(const JobConfig& config) {
+ContactCalibration calibrateContacts(const JobConfig& config, const CancelToken* cancel) {
   ContactCalibration out;
   const ContactParams& cp = config.scene.contact;
   const double eta = config.scene.effects.normal_damping ? cp.eta_n : 0.0;
   JobConfig fine = config;
   fine.run.dt = std::min(config.run.dt, out.dt_converged);
   out.dt_converged = fine.run.dt;
-  const Collision table = collide(fine, fine.run.dt, true, 0.5);
+  const Collision table = collide(fine, fine.run.dt, true, 0.5, cancel);
   out.restitution_table = table.restitution;
   out.contact_time = table.contact_time;
-  out.restitution_pair = collide(fine, fine.run.dt, false, 0.5).restitution;
-  out.restitution_table_at_dt = overOnsets(config, true, out.onsets);
-  out.restitution_pair_at_dt = overOnsets(config, false, out.onsets);
+  out.restitution_pair = collide(fine, fine.run.dt, false, 0.5, cancel).restitution;
+  out.restitution_table_at_dt = overOnsets(config, true, out.onsets, cancel);
+  out.restitution_pair_at_dt = overOnsets(config, false, out.onsets, cancel);
   out.restitution_table_closed_form = restitutionClosedForm(cp.k_n, eta, 1.0);
   out.restitution_pair_closed_form = restitutionClosedForm(cp.k_n, eta, 0.5);
 

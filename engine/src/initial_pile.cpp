@@ -41,7 +41,7 @@ namespace {
 // 3D: a simple cubic lattice filling the cone z - z0 <= slope (R' - rho) over the plate (as
 // the LAMMPS peer's in.pile3d_build.lmp), bottom layer clear of the plate, and every site clear
 // of the rim spheres: R' = R - 0.8 - radius_max - 0.05.
-void fillCone(const JobConfig& config, Particles& p) {
+void fillCone(const JobConfig& config, Particles& p, const CancelToken* cancel) {
   const SceneConfig& s = config.scene;
   Rng rng = makeRng(config.run.seed, RngStream::Pile);
   const double a = s.pile.lattice_spacing;
@@ -51,6 +51,7 @@ void fillCone(const JobConfig& config, Particles& p) {
     const double z = z0 + layer * a;
     const double reach = half - (z - z0) / s.pile.slope;
     if (reach < 0) break;
+    throwIfCancelled(cancel);
     const int k = static_cast<int>(std::floor(reach / a));
     for (int iy = -k; iy <= k; ++iy)
       for (int ix = -k; ix <= k; ++ix) {
@@ -67,12 +68,12 @@ void fillCone(const JobConfig& config, Particles& p) {
 
 }  // namespace
 
-SimulationState buildInitialPile(const JobConfig& config) {
+SimulationState buildInitialPile(const JobConfig& config, const CancelToken* cancel) {
   const SceneConfig& s = config.scene;
   SimulationState state;
   state.particles = makeTable(s);
   if (!s.initial_pile) return state;
-  if (s.dimension == 3) fillCone(config, state.particles);
+  if (s.dimension == 3) fillCone(config, state.particles, cancel);
 
   // Hex lattice inside the heap y - y0 <= slope (w/2 - 1 - |x|), bottom row clear of the table.
   Rng rng = makeRng(config.run.seed, RngStream::Pile);
@@ -84,6 +85,7 @@ SimulationState buildInitialPile(const JobConfig& config) {
     const double y = y0 + row * rowHeight;
     const double reach = half - (y - y0) / s.pile.slope;
     if (reach < 0) break;
+    throwIfCancelled(cancel);
     const double offset = (row % 2) * 0.5 * a;
     const int k = static_cast<int>(std::floor((reach + offset) / a));
     for (int i = -k; i <= k; ++i) {
@@ -105,7 +107,11 @@ SimulationState buildInitialPile(const JobConfig& config) {
   settle.run.duration = s.pile.settle_time;
   Simulation sim(settle, std::move(state));
   sim.setTiming(false);
-  sim.run(sim.totalSteps());
+  // Step by step, so that a cancellation is seen within one step (the same steps as run()).
+  while (!sim.finished()) {
+    throwIfCancelled(cancel);
+    sim.step();
+  }
   return sim.state();
 }
 
@@ -116,9 +122,10 @@ std::string PileCache::pathFor(const JobConfig& config) const {
   return (std::filesystem::path(dir_) / name).string();
 }
 
-SimulationState PileCache::get(const JobConfig& config, bool* built) const {
+SimulationState PileCache::get(const JobConfig& config, bool* built,
+                               const CancelToken* cancel) const {
   if (built) *built = true;
-  if (dir_.empty()) return buildInitialPile(config);
+  if (dir_.empty()) return buildInitialPile(config, cancel);
   const std::string path = pathFor(config);
   const std::uint64_t key = pileFingerprint(config);
   if (std::ifstream in{path, std::ios::binary}) {
@@ -138,7 +145,7 @@ SimulationState PileCache::get(const JobConfig& config, bool* built) const {
       // A damaged snapshot is rebuilt below.
     }
   }
-  SimulationState state = buildInitialPile(config);
+  SimulationState state = buildInitialPile(config, cancel);
   ByteWriter w;
   w.put(kPileMagic);
   w.put(key);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace sandpile {
 
@@ -205,6 +206,10 @@ void NeighbourList::deserialize(ByteReader& r) {
   r.getVector(y_ref_);
   r.getVector(z_ref_);
   builds_ = r.get<std::uint64_t>();
+  // Damaged bytes must not leave lists that index out of their own arrays.
+  if (width_ < 0 || history_.size() != pairs_.size() * static_cast<std::size_t>(width_) ||
+      y_ref_.size() != x_ref_.size() || (!z_ref_.empty() && z_ref_.size() != x_ref_.size()))
+    throw std::runtime_error("neighbour list: arrays of inconsistent lengths");
 }
 
 }  // namespace sandpile

@@ -150,6 +150,15 @@ void Particles::deserialize(ByteReader& r) {
   next_id = r.get<std::uint64_t>();
   forEachArray([&](std::vector<double>& a) { r.getVector(a); });
   r.getVector(id);
+  // Damaged bytes must not leave arrays of different lengths behind (the kernels index them
+  // all by particle): every array holds one value per particle (or none, when unused).
+  const std::size_t n = x.size();
+  bool consistent = id.size() == n && fixed <= n;
+  forEachArray([&](std::vector<double>& a) { consistent = consistent && (a.size() == n || a.empty()); });
+  for (const auto* a : {&y, &vx, &vy, &omega, &radius, &mass, &inv_mass, &inv_inertia})
+    consistent = consistent && a->size() == n;
+  if (dimension == 3) consistent = consistent && z.size() == n && vz.size() == n;
+  if (!consistent) throw std::runtime_error("particles: arrays of different lengths");
 }
 
 }  // namespace sandpile

@@ -13,7 +13,8 @@ namespace sandpile {
 namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4b435053;  // "SPCK"
-constexpr std::uint32_t kCheckpointVersion = 3;  // 2: AB3's second history; 3: the dimension
+// 2: AB3's second history; 3: the dimension; 4: the series' row count instead of its values
+constexpr std::uint32_t kCheckpointVersion = 4;
 constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
 
 std::uint64_t stepsFor(double time, double dt) {
@@ -511,7 +512,7 @@ std::vector<std::uint8_t> Simulation::checkpoint() const {
   state_.neighbours.serialize(w);
   w.put<std::uint64_t>(state_.wall_history.size());
   for (const auto& h : state_.wall_history) w.putVector(h);
-  series_.serialize(w);
+  w.put<std::uint64_t>(series_.rows());
   if (freezing_) {  // only a freezing scene (its fingerprint says so) has these
     w.put(freeze_ids_);
     w.put<std::uint64_t>(frozen_);
@@ -520,8 +521,8 @@ std::vector<std::uint8_t> Simulation::checkpoint() const {
   return std::move(w.bytes());
 }
 
-Simulation Simulation::fromCheckpoint(const JobConfig& config,
-                                      const std::vector<std::uint8_t>& bytes) {
+Simulation Simulation::fromCheckpoint(const JobConfig& config, const std::vector<std::uint8_t>& bytes,
+                                      Series recorded) {
   ByteReader r(bytes);
   if (r.get<std::uint32_t>() != kCheckpointMagic) throw std::runtime_error("not a sandpile checkpoint");
   if (r.get<std::uint32_t>() != kCheckpointVersion)
@@ -539,7 +540,22 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config,
   state.wall_history.resize(r.get<std::uint64_t>());
   for (auto& h : state.wall_history) r.getVector(h);
   Simulation sim(config, std::move(state), false);
-  sim.series_.deserialize(r);
+  if (sim.state_.neighbours.historyWidth() != sim.forces_->historyWidth())
+    throw std::runtime_error("checkpoint: its contact history width differs from the model's");
+  const auto rows = r.get<std::uint64_t>();
+  const auto& expected = sim.series_.columns();
+  bool same = recorded.columns().size() == expected.size();
+  for (std::size_t c = 0; same && c < expected.size(); ++c)
+    same = recorded.columns()[c].name == expected[c].name &&
+           recorded.columns()[c].unit == expected[c].unit &&
+           recorded.columns()[c].values.size() == rows;
+  if (expected.empty()) same = same && rows == 0;
+  if (!same)
+    throw std::runtime_error("checkpoint at " + std::to_string(rows) +
+                             " samples: the recorded series does not match (" +
+                             std::to_string(recorded.columns().size()) + " columns, " +
+                             std::to_string(recorded.rows()) + " rows)");
+  sim.series_ = std::move(recorded);
   if (sim.freezing_) {
     sim.freeze_ids_ = r.get<std::uint64_t>();
     sim.frozen_ = r.get<std::uint64_t>();

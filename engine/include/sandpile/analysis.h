@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "sandpile/avalanche.h"
+#include "sandpile/cancel.h"
 #include "sandpile/config.h"
 #include "sandpile/series.h"
 #include "sandpile/spectrum.h"
@@ -67,7 +68,9 @@ struct JobAnalysis {
 
 // The analysis of a job's series (columns "t", "x_top", "k_l", "k_r", "N_l", "N_r", starting
 // after the transient). Never throws for the series' contents; with config.analysis.enabled
-// false it computes nothing and says so.
-JobAnalysis analyseSeries(const Series& series, const JobConfig& config);
+// false it computes nothing and says so. A set `cancel` stops it between its parts by throwing
+// Cancelled (each part takes well under a second for a series the caps allow).
+JobAnalysis analyseSeries(const Series& series, const JobConfig& config,
+                          const CancelToken* cancel = nullptr);
 
 }  // namespace sandpile

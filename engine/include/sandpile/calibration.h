@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "sandpile/cancel.h"
 #include "sandpile/config.h"
 
 namespace sandpile {
@@ -46,7 +47,8 @@ double amplification(IntegratorKind kind, double dt, double k_over_m, double c_o
 // dt = 1e-3), where AB2 on (u, v) alone would amplify it (physics notes §3's 0.009).
 double tangentialAmplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m);
 
-ContactCalibration calibrateContacts(const JobConfig& config);
+// A set `cancel` stops it (checked every step of its collisions) by throwing Cancelled.
+ContactCalibration calibrateContacts(const JobConfig& config, const CancelToken* cancel = nullptr);
 
 // One linearised contact mode and the largest dt for which the scene's integrator is stable
 // on it (physics notes §3): x'' = -(k/m) x - (c/m) x'.

@@ -7,6 +7,7 @@
 
 #include <string>
 
+#include "sandpile/cancel.h"
 #include "sandpile/config.h"
 #include "sandpile/simulation.h"
 
@@ -16,15 +17,19 @@ namespace sandpile {
 // at x = 0.
 Particles makeTable(const SceneConfig& scene);
 
-// Deterministic in the config: the same config gives the same bytes.
-SimulationState buildInitialPile(const JobConfig& config);
+// Deterministic in the config: the same config gives the same bytes. A set `cancel` stops the
+// lattice fill (checked every row or layer) and the settle (checked every step) by throwing
+// Cancelled.
+SimulationState buildInitialPile(const JobConfig& config, const CancelToken* cancel = nullptr);
 
 class PileCache {
  public:
   // dir empty: no caching, every call builds.
   explicit PileCache(std::string dir) : dir_(std::move(dir)) {}
-  // The settled pile for this config; `built` tells whether it had to be built.
-  SimulationState get(const JobConfig& config, bool* built = nullptr) const;
+  // The settled pile for this config; `built` tells whether it had to be built. A build stops
+  // with Cancelled when `cancel` is set (nothing is cached then).
+  SimulationState get(const JobConfig& config, bool* built = nullptr,
+                      const CancelToken* cancel = nullptr) const;
   std::string pathFor(const JobConfig& config) const;
 
  private:

@@ -37,8 +37,12 @@ class Simulation {
  public:
   // A job starting from `initial` (a settled pile or an empty table) at time 0.
   Simulation(const JobConfig& config, SimulationState initial);
-  // Resumes from checkpoint() bytes written by a simulation of the same config.
-  static Simulation fromCheckpoint(const JobConfig& config, const std::vector<std::uint8_t>& bytes);
+  // Resumes from checkpoint() bytes written by a simulation of the same config, with
+  // `recorded` the series it had sampled by then (the checkpoint holds state, not history:
+  // its columns and row count must match, else std::runtime_error). Callers that store
+  // checkpoints go through loadCheckpoint() (checkpoint.h), which checks them first.
+  static Simulation fromCheckpoint(const JobConfig& config, const std::vector<std::uint8_t>& bytes,
+                                   Series recorded);
 
   void step();
   void run(std::uint64_t steps) {
@@ -73,6 +77,8 @@ class Simulation {
   // Sum over the steps taken of the particles present (immovable included).
   std::uint64_t particleSteps() const { return particle_steps_; }
 
+  // The dynamic state, enough to continue bit-identically, without the series (only its
+  // row count): its size does not grow with the run's length.
   std::vector<std::uint8_t> checkpoint() const;
   // FNV-1a over the dynamic state and the series: a golden value for determinism tests.
   std::uint64_t stateHash() const;
