@@ -17,6 +17,7 @@ foreach(src ${TEST_SOURCES})
 endforeach()
 # The integration suites run the real programs.
 add_dependencies(server_test sandpile-server)
+add_dependencies(durability_test sandpile-server)
 add_dependencies(client_test sandpile-server sandpile-client)
 add_dependencies(accuracy_program_test sandpile-accuracy)
 

@@ -63,6 +63,34 @@ class ServerProcess {
     pid_ = -1;
   }
 
+  // Sends sig (and then second, when not 0, right after it) and waits up to timeout for the
+  // exit: its wait status (WIFEXITED, WEXITSTATUS) and how long it took, or -1 when it did not
+  // exit in time (it is then killed).
+  struct Exit {
+    int status = -1;
+    std::chrono::duration<double> took{0};
+  };
+  Exit signalAndWait(int sig, std::chrono::milliseconds timeout, int second = 0) {
+    Exit out;
+    if (pid_ <= 0) return out;
+    const auto t0 = Clock::now();
+    ::kill(pid_, sig);
+    if (second != 0) ::kill(pid_, second);
+    while (Clock::now() < t0 + timeout) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        out.status = status;
+        out.took = Clock::now() - t0;
+        pid_ = -1;
+        return out;
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+    out.took = Clock::now() - t0;
+    kill9();
+    return out;
+  }
+
   void terminate() {
     if (pid_ <= 0) return;
     ::kill(pid_, SIGTERM);

@@ -1,0 +1,280 @@
+// Durability and shutdown against the real sandpile-server (docs/reliability-durability.md):
+// SIGKILL at random moments of one job, twenty times, and the result is the bits of an
+// uninterrupted run; DELETE frees the worker within a second in the pile build and in the
+// step loop; SIGTERM exits within 5 s after a final checkpoint and the job resumes
+// bit-identically; a second signal exits at once; a dismissed queued job never runs after a
+// restart; a job whose runs keep ending the process is failed, not resumed for ever.
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "http_curl.h"
+#include "job_store.h"
+#include "server_harness.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+using sandpile::test::ServerProcess;
+using sandpile::test::TempDir;
+using namespace sandpile::test;
+using namespace sandpile::test::http;
+
+// A small 2D job: a table of 12 disks, a short settle (the pile builds in a fraction of a
+// second), 300 time units of feeding sampled every 0.1 (3000 rows), spectrum on.
+json smallSpec(double duration = 300) {
+  return {{"scene", {{"table_width", 12}, {"feed", {{"interval", 5}}}, {"pile", {{"settle_time", 10}}}}},
+          {"run", {{"duration", duration}, {"transient", 5}, {"sample_interval", 0.1}, {"seed", 3}}},
+          {"analysis", {{"spectrum", {{"segment_length", 10}}}, {"fit", {{"f_lo", 0.15}, {"f_hi", 2}}}}}};
+}
+
+bool isFinal(const json& d) {
+  return hasStatus(d, "successful") || hasStatus(d, "failed") || hasStatus(d, "dismissed");
+}
+
+std::string submit(const ServerProcess& server, const fs::path& dir, const json& spec) {
+  const HttpResult created = postText(server.url(), dir, spec.dump());
+  EXPECT_EQ(created.status, 201) << created.raw;
+  return created.document().value("jobID", "");
+}
+
+json waitFinal(const ServerProcess& server, const std::string& id, std::chrono::milliseconds timeout = 120s) {
+  return pollJob(server.url(), id, isFinal, timeout, 50ms);
+}
+
+// The bits of a finished job: its series CSV and its results' state hash.
+struct Bits {
+  std::string series, state_hash;
+};
+Bits bitsOf(const ServerProcess& server, const std::string& id) {
+  const HttpResult series = get(server.url() + "/jobs/" + id + "/series");
+  EXPECT_EQ(series.status, 200) << series.raw.substr(0, 400);
+  const json results = get(server.url() + "/jobs/" + id + "/results").document();
+  return {series.body, results.value("state_hash", "")};
+}
+
+// sandpile_busy_workers from /metrics (-1 when unreadable).
+int busyWorkers(const ServerProcess& server) {
+  const HttpResult r = get(server.url() + "/metrics");
+  const std::string key = "sandpile_busy_workers ";
+  const std::size_t at = r.body.find("\n" + key);
+  if (r.status != 200 || at == std::string::npos) return -1;
+  return std::stoi(r.body.substr(at + 1 + key.size()));
+}
+
+// Seconds from now until sandpile_busy_workers reads 0 (polled), or +inf after `limit`.
+double secondsUntilIdle(const ServerProcess& server, std::chrono::milliseconds limit = 10s) {
+  const auto t0 = Clock::now();
+  while (Clock::now() - t0 < limit) {
+    if (busyWorkers(server) == 0) return std::chrono::duration<double>(Clock::now() - t0).count();
+    std::this_thread::sleep_for(10ms);
+  }
+  return 1e9;
+}
+
+// Twenty SIGKILLs at moments drawn from a seeded generator: three within 0.15 s of the server
+// listening (the pile build), thirteen within 0.6 s (the step loop between checkpoints,
+// loading one), one as soon as the store shows the run at 100 %, and three within 5 ms of a
+// restart's worker taking the job (its attempt appears in the store), which resumes from the
+// run's end straight into the calibration, the analysis and storing the outputs. Where each
+// kill landed is read from the store afterwards. Each time the server restarts on the same
+// database; the job's series and state hash are those of the same job run uninterrupted.
+TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
+  const std::vector<std::string> options = {"--checkpoint-interval", "0.2", "--max-process-ends", "100"};
+  TempDir refDir, killDir;
+  ServerProcess reference(refDir.path, options);
+  ASSERT_TRUE(reference.started()) << reference.log();
+  const std::string refId = submit(reference, refDir.path, smallSpec(500));
+
+  auto server = std::make_unique<ServerProcess>(killDir.path, options);
+  ASSERT_TRUE(server->started()) << server->log();
+  const std::string id = submit(*server, killDir.path, smallSpec(500));
+  ASSERT_EQ(id.size(), 32u);
+
+  std::mt19937_64 rng(20261216);
+  std::uniform_int_distribution<int> start(0, 150), early(0, 600), late(0, 5);
+  int kills = 0, inPileOrQueue = 0, stepping = 0, afterRun = 0, afterStoring = 0;
+  const std::string db = (killDir.path / "sandpile.db").string();
+  // Polls the store itself (a millisecond apart, no HTTP in between) until pred(job).
+  auto watch = [&](const std::function<bool(const sandpile::JobRecord&)>& pred) {
+    sandpile::JobStore store(db);
+    for (const auto deadline = Clock::now() + 60s; Clock::now() < deadline;) {
+      const auto job = store.job(id);
+      if (job && pred(*job)) return;
+      std::this_thread::sleep_for(1ms);
+    }
+  };
+  for (int k = 0; k < 20; ++k) {
+    if (k < 16) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(k < 3 ? start(rng) : early(rng)));
+    } else if (k == 16) {  // the run's end: the calibration, the analysis and storing follow
+      watch([](const sandpile::JobRecord& j) { return j.progress >= 100 || sandpile::isFinal(j.status); });
+    } else {  // a restart resumes from the run's end straight into them: kill as it does
+      const int attempts = sandpile::JobStore(db).job(id)->attempts;
+      watch([&](const sandpile::JobRecord& j) { return j.attempts > attempts || sandpile::isFinal(j.status); });
+      std::this_thread::sleep_for(std::chrono::milliseconds(late(rng)));
+    }
+    server->kill9();
+    ++kills;
+    {  // where the kill landed, as the store has it
+      sandpile::JobStore store(db);
+      const auto job = store.job(id);
+      ASSERT_TRUE(job);
+      if (job->status == sandpile::JobStatus::Successful) ++afterStoring;
+      else if (job->progress <= 0) ++inPileOrQueue;
+      else if (job->progress < 100) ++stepping;
+      else ++afterRun;
+    }
+    server = std::make_unique<ServerProcess>(killDir.path, options);
+    ASSERT_TRUE(server->started()) << "restart " << k << ":\n" << server->log();
+  }
+  EXPECT_EQ(kills, 20);
+  EXPECT_GE(inPileOrQueue, 1) << "at least one kill before the run (pile build)";
+  EXPECT_GE(stepping, 8) << "most kills in the step loop";
+  EXPECT_GE(afterRun, 1) << "at least one kill after the run, in its calibration, analysis or storing";
+
+  const json done = waitFinal(*server, id);
+  ASSERT_TRUE(hasStatus(done, "successful")) << done.dump() << "\n" << server->log();
+  const json refDone = waitFinal(reference, refId);
+  ASSERT_TRUE(hasStatus(refDone, "successful")) << refDone.dump();
+  const Bits a = bitsOf(reference, refId), b = bitsOf(*server, id);
+  EXPECT_EQ(lines(b.series).size(), 2u + 5000u);
+  EXPECT_TRUE(a.series == b.series) << "the series differs after 20 kills";
+  EXPECT_FALSE(a.state_hash.empty());
+  EXPECT_EQ(b.state_hash, a.state_hash);
+  std::printf("kills: %d (pile or queue %d, stepping %d, after the run %d, after storing %d)\n", kills,
+              inPileOrQueue, stepping, afterRun, afterStoring);
+}
+
+// DELETE during the pile build of a big scene (3D, table width 40: its cone fills and settles
+// for many seconds) frees the worker within a second.
+TEST(Durability, DeleteDuringThePileBuildFreesTheWorkerWithinASecond) {
+  TempDir dir;
+  ServerProcess server(dir.path, {"--workers", "1"});
+  ASSERT_TRUE(server.started()) << server.log();
+  const json spec = {{"scene", {{"dimension", 3}, {"table_width", 40}}}, {"run", {{"duration", 1}}}};
+  const std::string id = submit(server, dir.path, spec);
+  const json running = pollJob(server.url(), id, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+  ASSERT_TRUE(hasStatus(running, "running")) << running.dump();
+  std::this_thread::sleep_for(1500ms);  // well inside the build
+  ASSERT_EQ(get(server.url() + "/jobs/" + id).document().value("progress", -1.0), 0.0) << "still building";
+  ASSERT_EQ(busyWorkers(server), 1);
+  const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + id});
+  ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
+  EXPECT_LT(secondsUntilIdle(server), 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
+  EXPECT_TRUE(hasStatus(get(server.url() + "/jobs/" + id).document(), "dismissed"));
+}
+
+TEST(Durability, DeleteDuringTheStepLoopFreesTheWorkerWithinASecond) {
+  TempDir dir;
+  ServerProcess server(dir.path, {"--workers", "1"});
+  ASSERT_TRUE(server.started()) << server.log();
+  const std::string id = submit(server, dir.path, smallSpec(5000));
+  const json midway = pollJob(server.url(), id, [](const json& d) { return d.value("progress", 0.0) > 1; }, 30s, 20ms);
+  ASSERT_GT(midway.value("progress", 0.0), 1) << midway.dump();
+  const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + id});
+  ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
+  EXPECT_LT(secondsUntilIdle(server), 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
+}
+
+// SIGTERM mid-run: the server exits (status 0) within 5 s, having written a final checkpoint
+// (the periodic ones are an hour apart here, so it can only be that one); restarted, the job
+// resumes from it and ends with the bits of an uninterrupted run.
+TEST(Durability, SigtermExitsWithinFiveSecondsAndTheJobResumesBitIdentically) {
+  const std::vector<std::string> options = {"--checkpoint-interval", "3600"};
+  TempDir refDir, dir;
+  ServerProcess reference(refDir.path, options);
+  auto server = std::make_unique<ServerProcess>(dir.path, options);
+  ASSERT_TRUE(reference.started() && server->started()) << server->log();
+  const std::string refId = submit(reference, refDir.path, smallSpec(150));
+  const std::string id = submit(*server, dir.path, smallSpec(150));
+  const json midway = pollJob(server->url(), id, [](const json& d) { return d.value("progress", 0.0) > 20; }, 60s, 20ms);
+  ASSERT_TRUE(hasStatus(midway, "running")) << midway.dump();
+  const ServerProcess::Exit exit = server->signalAndWait(SIGTERM, 10s);
+  ASSERT_TRUE(WIFEXITED(exit.status)) << exit.status;
+  EXPECT_EQ(WEXITSTATUS(exit.status), 0);
+  EXPECT_LT(exit.took.count(), 5.0);
+
+  server = std::make_unique<ServerProcess>(dir.path, options);
+  ASSERT_TRUE(server->started()) << server->log();
+  const json done = waitFinal(*server, id);
+  ASSERT_TRUE(hasStatus(done, "successful")) << done.dump() << "\n" << server->log();
+  const json results = get(server->url() + "/jobs/" + id + "/results").document();
+  EXPECT_EQ(results.value("resumed", false), true) << "it must resume from the final checkpoint";
+  ASSERT_TRUE(hasStatus(waitFinal(reference, refId), "successful"));
+  const Bits a = bitsOf(reference, refId), b = bitsOf(*server, id);
+  EXPECT_TRUE(a.series == b.series);
+  EXPECT_EQ(b.state_hash, a.state_hash);
+}
+
+// SIGTERM and SIGINT back to back: the second exits at once (status 1), without waiting.
+TEST(Durability, ASecondSignalExitsAtOnce) {
+  TempDir dir;
+  ServerProcess server(dir.path);
+  ASSERT_TRUE(server.started()) << server.log();
+  const std::string id = submit(server, dir.path, smallSpec(5000));
+  pollJob(server.url(), id, [](const json& d) { return d.value("progress", 0.0) > 1; }, 30s, 20ms);
+  const ServerProcess::Exit exit = server.signalAndWait(SIGTERM, 10s, SIGINT);
+  ASSERT_TRUE(WIFEXITED(exit.status)) << exit.status;
+  EXPECT_EQ(WEXITSTATUS(exit.status), 1);
+  EXPECT_LT(exit.took.count(), 1.0);
+}
+
+// One worker, a long job running and a second one queued; the queued one is dismissed, the
+// server killed and restarted: the dismissed job stays dismissed and never runs (no attempt).
+TEST(Durability, ADismissedQueuedJobNeverRunsAfterARestart) {
+  TempDir dir;
+  const std::vector<std::string> options = {"--workers", "1"};
+  auto server = std::make_unique<ServerProcess>(dir.path, options);
+  ASSERT_TRUE(server->started()) << server->log();
+  const std::string first = submit(*server, dir.path, smallSpec(5000));
+  const std::string second = submit(*server, dir.path, smallSpec(5000));
+  pollJob(server->url(), first, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+  ASSERT_EQ(curl({"-X", "DELETE", server->url() + "/jobs/" + second}).status, 200);
+  server->kill9();
+  server = std::make_unique<ServerProcess>(dir.path, options);
+  ASSERT_TRUE(server->started()) << server->log();
+  ASSERT_EQ(curl({"-X", "DELETE", server->url() + "/jobs/" + first}).status, 200);  // frees the worker
+  std::this_thread::sleep_for(500ms);  // a worker that took the dismissed job would run it now
+  EXPECT_TRUE(hasStatus(get(server->url() + "/jobs/" + second).document(), "dismissed"));
+  server->terminate();
+  sandpile::JobStore store((dir.path / "sandpile.db").string());
+  EXPECT_EQ(store.attempts(second).size(), 0u) << "the dismissed job was started";
+  EXPECT_GE(store.attempts(first).size(), 2u);
+}
+
+// A job whose run ended the process --max-process-ends (here 2) times is failed at the next
+// start with a message saying so, instead of being resumed (and perhaps crashing) again.
+TEST(Durability, AJobThatKeepsEndingTheProcessIsFailedNotResumedForEver) {
+  TempDir dir;
+  const std::vector<std::string> options = {"--max-process-ends", "2"};
+  auto server = std::make_unique<ServerProcess>(dir.path, options);
+  ASSERT_TRUE(server->started()) << server->log();
+  const std::string id = submit(*server, dir.path, smallSpec(5000));
+  for (int k = 0; k < 2; ++k) {
+    pollJob(server->url(), id, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+    std::this_thread::sleep_for(200ms);
+    server->kill9();
+    server = std::make_unique<ServerProcess>(dir.path, options);
+    ASSERT_TRUE(server->started()) << server->log();
+  }
+  const json failed = waitFinal(*server, id, 10s);
+  ASSERT_TRUE(hasStatus(failed, "failed")) << failed.dump();
+  EXPECT_NE(failed.value("message", "").find("ended the process 2 times"), std::string::npos) << failed.dump();
+  EXPECT_EQ(busyWorkers(*server), 0);
+}
+
+}  // namespace
