@@ -23,7 +23,8 @@ std::string inconsistency(const Simulation& sim) {
     if (q.i >= n || q.j >= n) return "a neighbour pair names a particle beyond the " + std::to_string(n);
   if (list.history().size() != list.pairs().size() * static_cast<std::size_t>(list.historyWidth()))
     return "the contact history does not match the neighbour pairs";
-  if (!list.first().empty()) {
+  // A list that will be used as it is (no rebuild due) indexes every particle's pairs.
+  if (!list.needsRebuild(p)) {
     if (list.first().size() != n + 1) return "the neighbour index does not match the particles";
     for (std::uint32_t f : list.first())
       if (f > list.pairs().size()) return "the neighbour index points beyond the pairs";
