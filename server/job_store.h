@@ -1,6 +1,7 @@
 // The job store: one SQLite file holding jobs, their specs (canonical JSON), status history,
-// progress, periodic engine checkpoints, and the outputs (time series as chunked float64
-// BLOBs, spectrum, results). Job state lives only here. sqlite3 appears in job_store.cpp
+// progress, attempts, the latest engine checkpoint of each running job (state only: the
+// series rows sampled so far are stored beside it, as chunked float64 BLOBs, in the same
+// transaction), and the outputs (the whole series, spectrum, results). Job state lives only here. sqlite3 appears in job_store.cpp
 // alone. Every method is safe to call from several threads (one connection per call site is
 // not needed: the store serialises on an internal mutex and SQLite's busy timeout).
 #pragma once

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <random>
@@ -174,7 +175,9 @@ TEST(Durability, DeleteDuringThePileBuildFreesTheWorkerWithinASecond) {
   ASSERT_EQ(busyWorkers(server), 1);
   const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + id});
   ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
-  EXPECT_LT(secondsUntilIdle(server), 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
+  const double idle = secondsUntilIdle(server);
+  EXPECT_LT(idle, 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
+  std::printf("sandpile_busy_workers 0 %.3f s after the DELETE's answer\n", idle);
   EXPECT_TRUE(hasStatus(get(server.url() + "/jobs/" + id).document(), "dismissed"));
 }
 
@@ -187,7 +190,9 @@ TEST(Durability, DeleteDuringTheStepLoopFreesTheWorkerWithinASecond) {
   ASSERT_GT(midway.value("progress", 0.0), 1) << midway.dump();
   const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + id});
   ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
-  EXPECT_LT(secondsUntilIdle(server), 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
+  const double idle = secondsUntilIdle(server);
+  EXPECT_LT(idle, 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
+  std::printf("sandpile_busy_workers 0 %.3f s after the DELETE's answer\n", idle);
 }
 
 // SIGTERM mid-run: the server exits (status 0) within 5 s, having written a final checkpoint
@@ -207,6 +212,7 @@ TEST(Durability, SigtermExitsWithinFiveSecondsAndTheJobResumesBitIdentically) {
   ASSERT_TRUE(WIFEXITED(exit.status)) << exit.status;
   EXPECT_EQ(WEXITSTATUS(exit.status), 0);
   EXPECT_LT(exit.took.count(), 5.0);
+  std::printf("SIGTERM: exited after %.3f s\n", exit.took.count());
 
   server = std::make_unique<ServerProcess>(dir.path, options);
   ASSERT_TRUE(server->started()) << server->log();
@@ -231,6 +237,7 @@ TEST(Durability, ASecondSignalExitsAtOnce) {
   ASSERT_TRUE(WIFEXITED(exit.status)) << exit.status;
   EXPECT_EQ(WEXITSTATUS(exit.status), 1);
   EXPECT_LT(exit.took.count(), 1.0);
+  std::printf("SIGTERM + SIGINT: exited after %.3f s\n", exit.took.count());
 }
 
 // One worker, a long job running and a second one queued; the queued one is dismissed, the
