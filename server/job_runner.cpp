@@ -273,6 +273,9 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
     case JobRun::Outcome::Cancelled:
       // Dismissed: the store says so already. Suspended (shutdown): it stays running, with
       // its final checkpoint, and resumes at the next start.
+      if (!run.checkpoint_error.empty())
+        logLine("job " + id + ": no final checkpoint (it resumes from the previous one): " +
+                run.checkpoint_error);
       endAttempt(run.stop == StopKind::Dismiss ? "dismissed" : "suspended");
       return;
     case JobRun::Outcome::Failed:  // nothing of a blown-up run is stored

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <utility>
 
 #include "sandpile/initial_pile.h"
@@ -99,8 +100,15 @@ void stoppable(const JobHooks& hooks, JobRun& out, Body&& body) {
   } catch (const Cancelled& stop) {
     out.outcome = JobRun::Outcome::Cancelled;
     out.stop = stop.kind();
-    if (stop.kind() == StopKind::Suspend && out.simulation && hooks.checkpoint)
-      hooks.checkpoint(*out.simulation);
+    // Best effort: without it the job resumes from its previous checkpoint, with the same
+    // result, so a failure here is reported, not thrown.
+    if (stop.kind() == StopKind::Suspend && out.simulation && hooks.checkpoint) {
+      try {
+        hooks.checkpoint(*out.simulation);
+      } catch (const std::exception& e) {
+        out.checkpoint_error = e.what();
+      }
+    }
   }
 }
 

@@ -66,6 +66,7 @@ struct JobRun {
   Outcome outcome = Outcome::Finished;
   StopKind stop = StopKind::None;  // why it was cancelled
   std::string failure;             // the watchdog's diagnostic when Failed
+  std::string checkpoint_error;    // why a Suspend's final checkpoint was not written ("" if it was)
   std::optional<Simulation> simulation;  // the final state (Finished, Failed)
   ContactCalibration contact;            // Finished only
   JobAnalysis analysis;                  // Finished only
