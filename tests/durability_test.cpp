@@ -87,8 +87,8 @@ double secondsUntilIdle(const ServerProcess& server, std::chrono::milliseconds l
 }
 
 // Twenty SIGKILLs at moments drawn from a seeded generator: three within 0.15 s of the server
-// listening (the pile build), thirteen within 0.6 s (the step loop between checkpoints,
-// loading one), one as soon as the store shows the run at 100 %, and three within 5 ms of a
+// listening (the pile build), thirteen within 0.6 s once the run has begun (the step loop
+// between checkpoints, loading one), one as soon as the store shows the run at 100 %, and three within 5 ms of a
 // restart's worker taking the job (its attempt appears in the store), which resumes from the
 // run's end straight into the calibration, the analysis and storing the outputs. Where each
 // kill landed is read from the store afterwards. Each time the server restarts on the same
@@ -119,8 +119,11 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
     }
   };
   for (int k = 0; k < 20; ++k) {
-    if (k < 16) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(k < 3 ? start(rng) : early(rng)));
+    if (k < 3) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(start(rng)));
+    } else if (k < 16) {  // once the pile was built and the run began, at any moment of it
+      watch([](const sandpile::JobRecord& j) { return j.progress > 0 || sandpile::isFinal(j.status); });
+      std::this_thread::sleep_for(std::chrono::milliseconds(early(rng)));
     } else if (k == 16) {  // the run's end: the calibration, the analysis and storing follow
       watch([](const sandpile::JobRecord& j) { return j.progress >= 100 || sandpile::isFinal(j.status); });
     } else {  // a restart resumes from the run's end straight into them: kill as it does
