@@ -16,8 +16,9 @@ namespace {
 
 constexpr std::uint32_t kCheckpointMagic = 0x4b435053;  // "SPCK"
 // 2: AB3's second history; 3: the dimension; 4: the effects' sections (effects.h), each
-// effect that is on writing its next step and its own state, in the list's order.
-constexpr std::uint32_t kCheckpointVersion = 4;
+// effect that is on writing its next step and its own state, in the list's order; 5: the
+// series' row count instead of its values (the checkpoint holds state, not history).
+constexpr std::uint32_t kCheckpointVersion = 5;
 
 // Adds the wall-clock time of a scope to one stage's total.
 class StageTimer {
@@ -221,15 +222,15 @@ std::vector<std::uint8_t> Simulation::checkpoint() const {
   state_.neighbours.serialize(w);
   w.put<std::uint64_t>(state_.wall_history.size());
   for (const auto& h : state_.wall_history) w.putVector(h);
-  series_.serialize(w);
+  w.put<std::uint64_t>(series_.rows());
   // The effects' sections; the fingerprint fixes which effects the scene has.
   w.put<std::uint64_t>(effects_.size());
   for (const auto& e : effects_) e->save(*this, w);
   return std::move(w.bytes());
 }
 
-Simulation Simulation::fromCheckpoint(const JobConfig& config,
-                                      const std::vector<std::uint8_t>& bytes) {
+Simulation Simulation::fromCheckpoint(const JobConfig& config, const std::vector<std::uint8_t>& bytes,
+                                      Series recorded) {
   ByteReader r(bytes);
   if (r.get<std::uint32_t>() != kCheckpointMagic) throw std::runtime_error("not a sandpile checkpoint");
   if (r.get<std::uint32_t>() != kCheckpointVersion)
@@ -243,7 +244,22 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config,
   state.wall_history.resize(r.get<std::uint64_t>());
   for (auto& h : state.wall_history) r.getVector(h);
   Simulation sim(config, std::move(state), false);
-  sim.series_.deserialize(r);
+  if (sim.state_.neighbours.historyWidth() != sim.forces_->historyWidth())
+    throw std::runtime_error("checkpoint: its contact history width differs from the model's");
+  const auto rows = r.get<std::uint64_t>();
+  const auto& expected = sim.series_.columns();
+  bool same = recorded.columns().size() == expected.size();
+  for (std::size_t c = 0; same && c < expected.size(); ++c)
+    same = recorded.columns()[c].name == expected[c].name &&
+           recorded.columns()[c].unit == expected[c].unit &&
+           recorded.columns()[c].values.size() == rows;
+  if (expected.empty()) same = same && rows == 0;
+  if (!same)
+    throw std::runtime_error("checkpoint at " + std::to_string(rows) +
+                             " samples: the recorded series does not match (" +
+                             std::to_string(recorded.columns().size()) + " columns, " +
+                             std::to_string(recorded.rows()) + " rows)");
+  sim.series_ = std::move(recorded);
   if (r.get<std::uint64_t>() != sim.effects_.size())
     throw std::runtime_error("checkpoint has another list of effects");
   for (const auto& e : sim.effects_) e->load(sim, r);
