@@ -22,6 +22,8 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
 
+add_subdirectory(plot)
+add_subdirectory(protocol)
 add_subdirectory(engine)
 add_subdirectory(server)
 add_subdirectory(client)

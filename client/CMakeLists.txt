@@ -1,6 +1,7 @@
 # sandpile-client: the command-line client of the job service. The API's types come from the
-# server's sandpile_protocol library (server/job_document.h), not a copy; cpp-httplib (found
-# with pkg-config, as in server/) appears in http_client.cpp alone.
+# protocol library (protocol/job_document.h) that the server uses too, not a copy, and no
+# server library is linked; cpp-httplib (found with pkg-config, as in server/) appears in
+# http_client.cpp alone.
 pkg_check_modules(CLIENT_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(sandpile_http_client STATIC http_client.cpp)
 target_include_directories(sandpile_http_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,6 +1,6 @@
 // sandpile-client: submits job specs to a sandpile-server, follows them and downloads their
 // outputs and plots (api/openapi.yaml). The status and problem documents are read with the
-// server's own types (server/job_document.h).
+// server's own types (protocol/job_document.h).
 #include <signal.h>
 #include <unistd.h>
 

@@ -14,10 +14,10 @@ add_executable(sandpile-analysis-bench bench/analysis_bench_main.cpp)
 target_link_libraries(sandpile-analysis-bench PRIVATE sandpile_engine)
 
 # sandpile-accuracy: accuracy against cost per integrator x dt (docs/accuracy-cost.md); it
-# draws its plots with the project's SVG writer (server/svg_plot, no HTTP in it).
+# draws its plots with the project's SVG writer (plot/svg_plot, below the engine's tools and the server).
 add_executable(sandpile-accuracy bench/accuracy_main.cpp)
-target_link_libraries(sandpile-accuracy PRIVATE sandpile_engine sandpile_svg)
+target_link_libraries(sandpile-accuracy PRIVATE sandpile_engine sandpile_plot)
 
 # sandpile-stability-plots: the curves of docs/stability.md.
 add_executable(sandpile-stability-plots bench/stability_plots_main.cpp)
-target_link_libraries(sandpile-stability-plots PRIVATE sandpile_engine sandpile_svg)
+target_link_libraries(sandpile-stability-plots PRIVATE sandpile_engine sandpile_plot)

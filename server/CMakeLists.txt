@@ -21,15 +21,6 @@ target_link_libraries(sandpile_runner PUBLIC Threads::Threads)
 add_executable(sandpile-server server_main.cpp)
 target_link_libraries(sandpile-server PRIVATE sandpile_http sandpile_runner)
 
-# The API's request/response types (status and problem documents), shared with the client.
-add_library(sandpile_protocol STATIC job_document.cpp)
-target_include_directories(sandpile_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sandpile_protocol PUBLIC nlohmann_json::nlohmann_json)
-
-# Plots as SVG text (pure functions, no HTTP): spectrum and time series.
-add_library(sandpile_svg STATIC svg_plot.cpp)
-target_include_directories(sandpile_svg PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-
 # The job store: jobs, history, checkpoints and outputs in one SQLite file (sqlite3 only here).
 add_library(sandpile_store STATIC job_store.cpp)
 target_include_directories(sandpile_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -40,12 +31,12 @@ target_link_libraries(sandpile_store PUBLIC sandpile_engine sandpile_protocol PR
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(sandpile_http STATIC http_api.cpp)
 target_include_directories(sandpile_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_svg sandpile_sweeps
+target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_plot sandpile_sweeps
                       PRIVATE PkgConfig::HTTPLIB)
 
 # Sweeps on the store and the runner: status, dismissal, results pooled over replicas, plots.
 add_library(sandpile_sweeps STATIC sweep_service.cpp)
-target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_svg)
+target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_plot)
 
 # sandpile-sweep: export a sweep to SLURM, import its results (docs/sweeps.md).
 add_executable(sandpile-sweep sweep_main.cpp)

@@ -4,7 +4,7 @@ file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE sandpile_engine sandpile_jobspec sandpile_store sandpile_svg sandpile_sweeps
+  target_link_libraries(${name} PRIVATE sandpile_engine sandpile_jobspec sandpile_store sandpile_plot sandpile_sweeps
                         GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     SANDPILE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SANDPILE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")

@@ -558,7 +558,7 @@ int main(int argc, char** argv) {
         "freezing on and off (docs/model.md \"Freezing\").\n";
 
   // The plots: per integrator, the restitution error against the cost of a paper parameter
-  // set, one point per accepted dt (sandpile_svg draws one series per plot).
+  // set, one point per accepted dt (sandpile_plot draws one series per plot).
   md += "\n## Plots\n\n";
   md += "Per integrator: log10 of the restitution error (table, mean over onsets) against log10 "
         "of the hours of a paper parameter set; each point is one dt of the table, the cheapest "
