@@ -26,13 +26,15 @@ add_library(sandpile_store STATIC job_store.cpp)
 target_include_directories(sandpile_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_store PUBLIC sandpile_engine sandpile_protocol PRIVATE SQLite::SQLite3)
 
-# The HTTP API (api/openapi.yaml); cpp-httplib is Debian's compiled library, found with
-# pkg-config, and appears in http_api.cpp alone.
+# The HTTP API (api/openapi.yaml): the handlers (api_handlers.cpp, no HTTP library) and the
+# cpp-httplib adapter (http_api.cpp, the only file with httplib.h; Debian's compiled library,
+# found with pkg-config).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(sandpile_api STATIC api_handlers.cpp)
+target_include_directories(sandpile_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sandpile_api PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_plot sandpile_sweeps)
 add_library(sandpile_http STATIC http_api.cpp)
-target_include_directories(sandpile_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sandpile_http PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_plot sandpile_sweeps
-                      PRIVATE PkgConfig::HTTPLIB)
+target_link_libraries(sandpile_http PUBLIC sandpile_api PRIVATE PkgConfig::HTTPLIB)
 
 # Sweeps on the store and the runner: status, dismissal, results pooled over replicas, plots.
 add_library(sandpile_sweeps STATIC sweep_service.cpp)

@@ -1,13 +1,14 @@
-// The HTTP API of the job service (api/openapi.yaml is its contract): job specs in, status
-// documents in OGC API - Processes vocabulary, series, spectra and results out, errors as
-// RFC 9457 problem documents. The HTTP library (cpp-httplib) appears in http_api.cpp alone;
-// the handlers there are plain request -> response functions that do not throw.
+// The HTTP server of the job service (api/openapi.yaml is its contract): the cpp-httplib
+// adapter over the handlers of api_handlers.h, with the connection handling that bounds what a
+// client can hold (workers, queue, timeouts, header and body sizes). cpp-httplib appears in
+// http_api.cpp alone.
 #pragma once
 
 #include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "job_runner.h"
 #include "job_store.h"
@@ -20,11 +21,33 @@ struct ServerOptions {
   int port = 8080;                    // 0: any free port (run() reports the one bound)
   std::string token;                  // when not empty, every route but /health needs
                                       // "Authorization: Bearer <token>"
+  // Without a token the server binds only loopback addresses and checks Host against them;
+  // insecure = true lets it bind another address without a token (then Host is checked
+  // against that address, or not at all for a wildcard such as 0.0.0.0).
+  bool insecure = false;
   std::size_t max_body_bytes = 1 << 20;  // request bodies, chunked ones included [bytes]
   double max_particle_steps = 2e12;   // resource cap: estimated particles x steps of a job
-  int http_threads = 8;               // bounded HTTP thread pool
+  std::size_t max_list_items = 16;    // names in a list parameter (channels)
+  // HTTP workers and their queue: a connection whose request headers have arrived waits in
+  // the queue for a worker; when the queue is full it is answered 503 with Retry-After.
+  // Idle keep-alive connections and requests still arriving hold no worker.
+  int http_threads = 8;               // HTTP worker threads
+  int http_queue = 64;                // connections with a complete request waiting [count]
+  int max_connections = 512;          // open connections; more are answered 503 [count]
+  int retry_after_seconds = 1;        // Retry-After of a 503 [s]
+  int read_timeout_ms = 5000;         // a request's headers and body must arrive within [ms]
+  int write_timeout_ms = 5000;        // longest wait for the client to take response bytes [ms]
+  int keep_alive_ms = 5000;           // an idle keep-alive connection is closed after [ms]
+  int keep_alive_requests = 100;      // requests per connection before it is closed [count]
+  std::size_t max_header_bytes = 8192;  // request line and headers together; more: 431 [bytes]
   SweepOptions sweeps;                // the sweeps' cost cap and default engine rate
 };
+
+// Whether a --host value is a loopback address (127.0.0.0/8, ::1, localhost).
+bool isLoopbackHost(const std::string& host);
+// The names a Host header may carry when no token is set (see ServerOptions::insecure); empty:
+// Host is not checked.
+std::vector<std::string> allowedHostNames(const std::string& host);
 
 class HttpApi {
  public:

@@ -1,12 +1,19 @@
-// sandpile-server: the HTTP job service (api/openapi.yaml) over an SQLite store.
-//   sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]
-//                   [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]
-// Prints "listening on http://HOST:PORT" once it serves (port 0: any free port). Jobs found
-// running in the store (a killed server) resume from their last checkpoints.
+// sandpile-server: the HTTP job service (api/openapi.yaml) over an SQLite store; the options
+// are listed by usage() below and in README.md. Prints "listening on http://HOST:PORT" once it
+// serves (port 0: any free port). Jobs found running in the store (a killed server) resume
+// from their last checkpoints.
+//
+// Exposure: without a bearer token it binds only a loopback address (another one needs
+// --insecure) and answers only requests whose Host names that address (DNS rebinding). The
+// token comes from --token-file or $SANDPILE_TOKEN (argv, which other users can read in ps,
+// still works as --token).
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -22,10 +29,50 @@ namespace {
 
 int usage(const std::string& why) {
   std::cerr << "sandpile-server: " << why << "\n"
-            << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]\n"
-               "                       [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
-               "                       [--max-sweep-cpu-hours H] [--sweep-rate R]\n";
+            << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N]\n"
+               "         [--token-file FILE | --token T] [--insecure]     (else $SANDPILE_TOKEN)\n"
+               "         [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
+               "         [--max-sweep-cpu-hours H] [--sweep-rate R]\n"
+               "         [--http-threads N] [--http-queue N] [--max-connections N] [--retry-after S]\n"
+               "         [--read-timeout-ms MS] [--write-timeout-ms MS] [--keep-alive-ms MS]\n"
+               "         [--keep-alive-requests N] [--max-header-bytes B] [--max-body-bytes B]\n"
+               "         [--max-list-items N]\n";
   return 2;
+}
+
+// An integer option within [lo, hi], or the usage error naming option, value and range.
+bool intOption(const std::string& name, const std::string& text, long long lo, long long hi, long long* out,
+               std::string* why) {
+  std::size_t used = 0;
+  long long value = 0;
+  try {
+    value = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || text.empty() || value < lo || value > hi) {
+    *why = name + ": value '" + text + "'; allowed an integer in [" + std::to_string(lo) + ", " +
+           std::to_string(hi) + "]";
+    return false;
+  }
+  *out = value;
+  return true;
+}
+
+// The token file's first line (without its line end); refused when missing or empty.
+bool readTokenFile(const std::string& path, std::string* token, std::string* why) {
+  std::ifstream in(path);
+  if (!in) {
+    *why = "--token-file: cannot read '" + path + "'";
+    return false;
+  }
+  std::getline(in, *token);
+  while (!token->empty() && (token->back() == '\r' || token->back() == ' ')) token->pop_back();
+  if (token->empty()) {
+    *why = "--token-file: '" + path + "' holds no token on its first line";
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -35,32 +82,65 @@ int main(int argc, char** argv) {
   RunnerOptions runner;
   runner.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::string db = "var/sandpile.db";
+  std::string token_file;
+  bool token_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--insecure") {
+      server.insecure = true;
+      continue;
+    }
     if (i + 1 >= argc) return usage("missing value after " + a);
     const std::string v = argv[++i];
+    long long n = 0;
+    std::string why;
+    const auto integer = [&](long long lo, long long hi) {
+      if (!intOption(a, v, lo, hi, &n, &why)) throw std::invalid_argument(why);
+      return n;
+    };
     try {
       if (a == "--host") server.host = v;
       else if (a == "--port") server.port = std::stoi(v);
       else if (a == "--db") db = v;
       else if (a == "--workers") runner.workers = std::stoi(v);
-      else if (a == "--token") server.token = v;
+      else if (a == "--token") server.token = v, token_given = true;
+      else if (a == "--token-file") token_file = v;
       else if (a == "--pile-cache") runner.pile_cache = v;
       else if (a == "--checkpoint-interval") runner.checkpoint_interval = std::stod(v);
       else if (a == "--max-particle-steps") server.max_particle_steps = std::stod(v);
       else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
       else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
+      else if (a == "--http-threads") server.http_threads = static_cast<int>(integer(1, 256));
+      else if (a == "--http-queue") server.http_queue = static_cast<int>(integer(0, 4096));
+      else if (a == "--retry-after") server.retry_after_seconds = static_cast<int>(integer(1, 3600));
+      else if (a == "--max-connections") server.max_connections = static_cast<int>(integer(1, 10000));
+      else if (a == "--read-timeout-ms") server.read_timeout_ms = static_cast<int>(integer(100, 600000));
+      else if (a == "--write-timeout-ms") server.write_timeout_ms = static_cast<int>(integer(100, 600000));
+      else if (a == "--keep-alive-ms") server.keep_alive_ms = static_cast<int>(integer(0, 600000));
+      else if (a == "--keep-alive-requests") server.keep_alive_requests = static_cast<int>(integer(1, 100000));
+      else if (a == "--max-header-bytes") server.max_header_bytes = static_cast<std::size_t>(integer(1024, 8192));
+      else if (a == "--max-body-bytes") server.max_body_bytes = static_cast<std::size_t>(integer(1024, 64 << 20));
+      else if (a == "--max-list-items") server.max_list_items = static_cast<std::size_t>(integer(1, 1024));
       else return usage("unknown option " + a);
+    } catch (const std::invalid_argument& e) {
+      return usage(why.empty() ? "bad value '" + v + "' for " + a : why);
     } catch (const std::exception&) {
       return usage("bad value '" + v + "' for " + a);
     }
   }
-  if (server.port < 0 || server.port > 65535) return usage("--port must be in [0, 65535]");
-  if (runner.workers < 1) return usage("--workers must be at least 1");
-  if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
-  if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
-  if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
-
+  if (!token_file.empty()) {
+    if (token_given) return usage("--token and --token-file: give one of them");
+    std::string why;
+    if (!readTokenFile(token_file, &server.token, &why)) return usage(why);
+  } else if (!token_given) {
+    if (const char* env = std::getenv("SANDPILE_TOKEN")) server.token = env;
+  }
+  if (token_given && server.token.empty()) return usage("--token: the token is empty");
+  if (server.token.empty() && !isLoopbackHost(server.host) && !server.insecure)
+    return usage("--host " + server.host +
+                 " is not a loopback address and no token is set: anyone who can reach it could run "
+                 "jobs. Set a token (--token-file FILE or $SANDPILE_TOKEN), bind 127.0.0.1, or pass "
+                 "--insecure to serve it without one");
   // SIGINT/SIGTERM end the server in an orderly way, handled by one thread with sigwait.
   sigset_t stopSignals;
   sigemptyset(&stopSignals);
@@ -82,6 +162,9 @@ int main(int argc, char** argv) {
       sigwait(&stopSignals, &sig);
       api.stop();
     });
+    if (server.token.empty() && !isLoopbackHost(server.host))
+      std::fprintf(stderr, "sandpile-server: warning: --insecure: %s serves without a token\n",
+                   server.host.c_str());
     const bool ok = api.run([&](int port) {
       std::printf("listening on http://%s:%d\n", server.host.c_str(), port);
       std::fflush(stdout);

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <set>
+#include <stdexcept>
 
 #include "jobspec.h"
 #include "sandpile/number_text.h"
@@ -109,7 +111,95 @@ Series loadSeries(JobStore& store, const std::string& job_id) {
 }
 
 SweepService::SweepService(JobStore& store, JobRunner& runner, SweepOptions options)
-    : store_(store), runner_(runner), options_(options) {}
+    : store_(store), runner_(runner), options_(options), publisher_([this] { publish(); }) {}
+
+SweepService::~SweepService() {
+  {
+    std::lock_guard lock(outputs_mutex_);
+    outputs_stopping_ = true;
+  }
+  outputs_wake_.notify_all();
+  outputs_done_.notify_all();
+  publisher_.join();
+}
+
+namespace {
+// A state of a sweep's children: how many succeeded, how many are final. Both only grow.
+std::pair<int, int> generationOf(const std::vector<JobRecord>& children) {
+  std::pair<int, int> g{0, 0};
+  for (const JobRecord& job : children) {
+    g.first += job.status == JobStatus::Successful;
+    g.second += isFinal(job.status);
+  }
+  return g;
+}
+}  // namespace
+
+std::shared_ptr<const SweepOutputs> SweepService::outputs(const SweepRecord& sweep, double wait_seconds) {
+  const std::pair<int, int> wanted = generationOf(store_.sweepJobs(sweep.id));
+  std::unique_lock lock(outputs_mutex_);
+  const auto fresh = [&]() -> std::shared_ptr<const SweepOutputs> {
+    const auto it = outputs_.find(sweep.id);
+    if (it != outputs_.end() && it->second->generation.first >= wanted.first &&
+        it->second->generation.second >= wanted.second)
+      return it->second;
+    return nullptr;
+  };
+  // Ask the worker unless it has the sweep queued or in hand already; a computation that
+  // started before the wanted state is followed by one more.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_seconds);
+  const std::uint64_t failures = failures_;
+  while (true) {
+    if (auto ready = fresh()) return ready;
+    if (outputs_stopping_ || failures_ != failures) return nullptr;
+    if (!outputs_pending_.count(sweep.id) && !outputs_computing_.count(sweep.id)) {
+      outputs_pending_.insert(sweep.id);
+      outputs_wake_.notify_one();
+    }
+    if (outputs_done_.wait_until(lock, deadline) == std::cv_status::timeout) return fresh();
+  }
+}
+
+void SweepService::publish() {
+  while (true) {
+    std::string id;
+    {
+      std::unique_lock lock(outputs_mutex_);
+      outputs_wake_.wait(lock, [&] { return outputs_stopping_ || !outputs_pending_.empty(); });
+      if (outputs_stopping_) return;
+      id = *outputs_pending_.begin();
+      outputs_pending_.erase(outputs_pending_.begin());
+      outputs_computing_.insert(id);
+    }
+    auto computed = std::make_shared<SweepOutputs>();
+    try {
+      const std::optional<SweepRecord> sweep = store_.sweep(id);
+      if (!sweep) throw std::runtime_error("no sweep " + id);
+      // The state first: results() may see a later one, which is then recomputed once more
+      // on the next request, never served as older than it is.
+      computed->generation = generationOf(store_.sweepJobs(id));
+      computed->results = results(*sweep);
+      computed->results_csv = resultsCsv(computed->results);
+      computed->alpha_svg = alphaSvg(computed->results, "");
+      computed->ratio_svg = alphaVsRatioSvg(computed->results);
+    } catch (...) {
+      {  // the waiting requests answer without outputs; the next request asks again
+        std::lock_guard lock(outputs_mutex_);
+        ++failures_;
+        outputs_computing_.erase(id);
+      }
+      outputs_done_.notify_all();
+      continue;
+    }
+    ++computed_;
+    {
+      std::lock_guard lock(outputs_mutex_);
+      outputs_[id] = std::move(computed);
+      outputs_computing_.erase(id);
+    }
+    outputs_done_.notify_all();
+  }
+}
 
 json SweepService::estimate(const SweepPlan& plan) const {
   int jobs = 0;

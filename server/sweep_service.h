@@ -4,9 +4,16 @@
 // ordinary jobs; this class only groups them.
 #pragma once
 
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
 #include <map>
+#include <memory>
 #include <mutex>
+#include <set>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -28,9 +35,21 @@ struct SweepOptions {
   double default_rate = 2.0e7;
 };
 
+// A sweep's results table and plots as computed once for one state of its children.
+struct SweepOutputs {
+  std::pair<int, int> generation{-1, -1};  // children successful, children final
+  nlohmann::json results;                  // results()
+  std::string results_csv;                 // resultsCsv(results)
+  std::string alpha_svg;                   // alphaSvg(results, "")
+  std::string ratio_svg;                   // alphaVsRatioSvg(results)
+};
+
 class SweepService {
  public:
   SweepService(JobStore& store, JobRunner& runner, SweepOptions options);
+  ~SweepService();  // stops the outputs worker
+  SweepService(const SweepService&) = delete;
+  SweepService& operator=(const SweepService&) = delete;
 
   const SweepOptions& options() const { return options_; }
   // The estimate of a plan at this server's rate (measured, else the default).
@@ -49,6 +68,14 @@ class SweepService {
   // {"sweepID", "complete", "axes", "rows": [...]}: one row per grid point, from its
   // successful replicas; rows are recomputed only when a point gains a finished replica.
   nlohmann::json results(const SweepRecord& sweep);
+  // results() with its CSV and plots, for the request threads: computed by one worker thread
+  // of this service, once for each state of the children (a child that finishes makes a new
+  // one), and kept for every later request; concurrent requests for a state not computed yet
+  // wait for the one computation. Null if the worker did not answer within wait_seconds.
+  std::shared_ptr<const SweepOutputs> outputs(const SweepRecord& sweep, double wait_seconds = 120);
+  // Outputs computed by the worker so far (each a results table, its CSV and two plots).
+  std::uint64_t outputsComputed() const { return computed_.load(); }
+
   // The same table as CSV, one row per grid point, under a '# units:' line.
   static std::string resultsCsv(const nlohmann::json& results);
   // alpha against x_field (default the feed interval when on the grid, else the first
@@ -76,6 +103,18 @@ class SweepService {
   mutable std::map<std::string, double> costs_;
   std::mutex cache_mutex_;
   std::map<std::string, std::map<int, CachedRow>> cache_;  // sweep id -> point -> row
+
+  // The outputs worker: sweep ids asked for, and the latest outputs of each sweep.
+  void publish();
+  std::mutex outputs_mutex_;
+  std::condition_variable outputs_wake_, outputs_done_;
+  std::set<std::string> outputs_pending_;    // asked for, not started
+  std::set<std::string> outputs_computing_;  // in the worker's hands
+  std::map<std::string, std::shared_ptr<const SweepOutputs>> outputs_;
+  bool outputs_stopping_ = false;
+  std::uint64_t failures_ = 0;  // computations that threw
+  std::atomic<std::uint64_t> computed_{0};
+  std::thread publisher_;
 };
 
 // The stored series of a successful job, every column.

@@ -4,7 +4,7 @@ file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE sandpile_engine sandpile_jobspec sandpile_store sandpile_plot sandpile_sweeps
+  target_link_libraries(${name} PRIVATE sandpile_engine sandpile_jobspec sandpile_store sandpile_plot sandpile_sweeps sandpile_api
                         GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     SANDPILE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SANDPILE_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
@@ -17,6 +17,7 @@ foreach(src ${TEST_SOURCES})
 endforeach()
 # The integration suites run the real programs.
 add_dependencies(server_test sandpile-server)
+add_dependencies(http_limits_test sandpile-server)
 add_dependencies(client_test sandpile-server sandpile-client)
 add_dependencies(accuracy_program_test sandpile-accuracy)
 
