@@ -21,9 +21,21 @@ info:
     Every error is an RFC 9457 problem document (`application/problem+json`); see the
     `Problem` schema for the problem types.
 
-    Authentication: when the server is started with `--token T`, every route but `/health`
-    needs `Authorization: Bearer T` (401 with `WWW-Authenticate: Bearer` otherwise); without
-    `--token` no route needs it.
+    Authentication: when the server has a token (`--token-file FILE`, `$SANDPILE_TOKEN` or
+    `--token T`), every route but `/health` needs `Authorization: Bearer T` (401 with
+    `WWW-Authenticate: Bearer` otherwise). Without a token no route needs it, the server binds
+    only a loopback address (another needs `--insecure`) and answers only requests whose
+    `Host` names its address (421 otherwise, against DNS rebinding).
+
+    HTTP limits (server options, docs/reliability.md): only `POST /jobs` and `POST /sweeps`
+    take a body (at most `--max-body-bytes`, 1 MiB, chunked too); a body on any other request
+    is refused unread (400 `body-not-allowed`, or 405 where the method is not allowed) and the
+    connection closed. Request line and headers at most `--max-header-bytes` (431). A request
+    whose headers have arrived waits for one of `--http-threads` workers in a queue of
+    `--http-queue`; when that is full, 503 with `Retry-After`. Idle keep-alive connections
+    (closed after `--keep-alive-ms`) and requests still arriving hold no worker; a request's
+    headers and body must arrive within `--read-timeout-ms`. One byte range or none (416).
+    List parameters (`channels`) are de-duplicated and hold at most `--max-list-items` names.
 servers:
   - url: http://127.0.0.1:8080
     description: a local server (sandpile-server --port 8080)
@@ -56,8 +68,14 @@ paths:
                 $ref: "#/components/schemas/Health"
         "405":
           $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /metrics:
     get:
@@ -92,8 +110,14 @@ paths:
                 sandpile_busy_workers 1
         "401":
           $ref: "#/components/responses/Unauthorized"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /jobs:
     post:
@@ -217,8 +241,14 @@ paths:
                     cap: 2.0e+12
                     particles: 668666.6666666666
                     steps: 1.0e+10
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
     get:
       tags: [jobs]
       operationId: listJobs
@@ -263,8 +293,14 @@ paths:
           $ref: "#/components/responses/InvalidParameter"
         "401":
           $ref: "#/components/responses/Unauthorized"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /jobs/{jobId}:
     parameters:
@@ -284,8 +320,14 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
     delete:
       tags: [jobs]
       operationId: dismissJob
@@ -308,8 +350,14 @@ paths:
             application/problem+json:
               schema:
                 $ref: "#/components/schemas/Problem"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /jobs/{jobId}/results:
     parameters:
@@ -331,8 +379,16 @@ paths:
           $ref: "#/components/responses/NotFound"
         "409":
           $ref: "#/components/responses/NotSuccessful"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /jobs/{jobId}/series:
     parameters:
@@ -349,7 +405,10 @@ paths:
       parameters:
         - name: channels
           in: query
-          description: Comma-separated channel names, in the order wanted; all channels when absent.
+          description: |
+            Comma-separated channel names, in the order wanted; all channels when absent. A
+            name given more than once is sent once (where first given); at most
+            `--max-list-items` names (16 by default), else 400 `invalid-parameter` with `limit`.
           schema:
             type: string
           example: t,x_top
@@ -381,8 +440,14 @@ paths:
           $ref: "#/components/responses/NotFound"
         "409":
           $ref: "#/components/responses/NotSuccessful"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /jobs/{jobId}/spectrum:
     parameters:
@@ -418,8 +483,16 @@ paths:
                 $ref: "#/components/schemas/Problem"
         "409":
           $ref: "#/components/responses/NotSuccessful"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
   /jobs/{jobId}/spectrum.svg:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -449,8 +522,16 @@ paths:
                 $ref: "#/components/schemas/Problem"
         "409":
           $ref: "#/components/responses/NotSuccessful"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
   /jobs/{jobId}/series.svg:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -489,8 +570,16 @@ paths:
           $ref: "#/components/responses/NotFound"
         "409":
           $ref: "#/components/responses/NotSuccessful"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /sweeps:
     post:
@@ -733,8 +822,14 @@ paths:
                     detail: 'grid point {"scene.table_width":2000} needs an estimated 8.1243e+12 particle-steps per job, over the per-job cap 2e+12'
                     estimate: 8.1243e+12
                     cap: 2.0e+12
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
     get:
       tags: [sweeps]
       operationId: listSweeps
@@ -765,8 +860,14 @@ paths:
           $ref: "#/components/responses/InvalidParameter"
         "401":
           $ref: "#/components/responses/Unauthorized"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /sweeps/{sweepId}:
     parameters:
@@ -787,8 +888,14 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/SweepNotFound"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
     delete:
       tags: [sweeps]
       operationId: dismissSweep
@@ -821,8 +928,14 @@ paths:
                 status: 409
                 detail: sweep is already successful; only a sweep with children still accepted or running can be dismissed
                 sweep_status: successful
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /sweeps/{sweepId}/results:
     parameters:
@@ -866,8 +979,16 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/SweepNotFound"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /sweeps/{sweepId}/alpha.svg:
     parameters:
@@ -905,8 +1026,16 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/SweepNotFound"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /sweeps/{sweepId}/alpha-vs-ratio.svg:
     parameters:
@@ -931,8 +1060,16 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/SweepNotFound"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
         "500":
           $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
 components:
   securitySchemes:
@@ -1063,6 +1200,54 @@ components:
         application/problem+json:
           schema:
             $ref: "#/components/schemas/Problem"
+    RangeNotSatisfiable:
+      description: |
+        A `Range: bytes=a-b` (one range) that starts at or past the end of the document
+        (`range-not-satisfiable`). One range is served as 206 with `Content-Range`; several
+        ranges, another unit or a malformed value are ignored (the whole document, 200); a
+        streamed body (series CSV) ignores Range.
+      headers:
+        Content-Range:
+          description: bytes */SIZE, the document's size.
+          schema:
+            type: string
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Misdirected:
+      description: |
+        A server without a token answers only requests whose `Host` names the address it is
+        bound to (`misdirected-request`; for a loopback address also localhost, 127.0.0.1 and
+        [::1], with the bound port or none): a page elsewhere whose DNS name was rebound to
+        this address is refused. `allowed_hosts` lists the names. Not checked with a token.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    HeadersTooLarge:
+      description: |
+        The request line and headers together are over `--max-header-bytes` (8192 by
+        default) (`headers-too-large`, `limit` in bytes); the connection is closed.
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
+    Overloaded:
+      description: |
+        Every HTTP worker is busy and the request queue (`--http-queue`, 64 by default) is
+        full, or the server has `--max-connections` open (`overloaded`); retry after
+        `Retry-After` seconds. The connection is closed. Also when a sweep's results are
+        still being computed after 120 s.
+      headers:
+        Retry-After:
+          description: Seconds to wait before retrying (`--retry-after`, 1 by default).
+          schema:
+            type: integer
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
     Internal:
       description: An unexpected error (`internal`); the detail names nothing of it.
       content:
@@ -1178,9 +1363,12 @@ components:
         one of: malformed-json (400), invalid-parameter (400), bad-request (400),
         unauthorized (401), not-found (404), method-not-allowed (405), job-not-ready (409),
         job-failed (409), job-dismissed (409), job-final (409, also for a finished sweep),
-        length-required (411), payload-too-large (413), uri-too-long (414),
-        unsupported-media-type (415), validation (422), sweep-validation (422),
-        resource-cap (422), idempotency-key-reused (422), internal (500).
+        body-not-allowed (400: a body on a request that takes none, refused unread and the
+        connection closed), length-required (411), payload-too-large (413), uri-too-long (414),
+        unsupported-media-type (415), range-not-satisfiable (416), misdirected-request (421),
+        validation (422), sweep-validation (422), resource-cap (422),
+        idempotency-key-reused (422), headers-too-large (431), internal (500),
+        overloaded (503).
       required: [type, title, status, detail]
       properties:
         type:

@@ -9,3 +9,8 @@ target_link_libraries(sandpile_http_client PRIVATE PkgConfig::CLIENT_HTTPLIB)
 
 add_executable(sandpile-client client_main.cpp)
 target_link_libraries(sandpile-client PRIVATE sandpile_http_client sandpile_protocol)
+
+# sandpile-load-bench: keep-alive clients polling a running server (scripts/load-bench.sh).
+find_package(Threads REQUIRED)
+add_executable(sandpile-load-bench load_bench_main.cpp)
+target_link_libraries(sandpile-load-bench PRIVATE sandpile_http_client Threads::Threads)

@@ -9,7 +9,9 @@
 //   and headers have arrived complete (peeked, not read), within max_header_bytes (else 431,
 //   answered by the watcher); after the response it goes back to the watcher. Idle and
 //   slow-header clients hold no worker. A complete request that finds every worker busy waits
-//   in a bounded queue; when the queue is full it is answered 503 with Retry-After.
+//   in a bounded queue; when the queue is full it is answered 503 with Retry-After. Downloads
+//   of outputs (series, spectra, plots, tables) are served by at most 3/4 of the workers, at
+//   a lower CPU priority, so that a status poll never waits behind them.
 //   A worker serves one request with httplib's process_request over a stream of ours, whose
 //   reads share one deadline per request (read_timeout_ms) and whose writes each wait at most
 //   write_timeout_ms.
@@ -30,7 +32,9 @@
 #include <poll.h>
 #include <sys/epoll.h>
 #include <sys/eventfd.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -188,6 +192,17 @@ void refuseRaw(int fd, const ApiResponse& response) {
   ::shutdown(fd, SHUT_WR);
 }
 
+// A request for a job's or a sweep's outputs ("/jobs/{id}/..." or "/sweeps/{id}/..."), from
+// its request line: these are the long ones (a series can be megabytes of CSV).
+bool isBulk(const char* data, std::size_t size) {
+  const std::string_view text(data, size);
+  const std::size_t space = text.find(' ');
+  if (space == std::string_view::npos) return false;
+  std::string_view target = text.substr(space + 1, text.find_first_of(" ?\r", space + 1) - space - 1);
+  if (target.rfind("/jobs/", 0) != 0 && target.rfind("/sweeps/", 0) != 0) return false;
+  return std::count(target.begin(), target.end(), '/') >= 3;
+}
+
 // Where the end of the request line and headers ("\r\n\r\n") is within the first bytes.
 bool headersComplete(const char* data, std::size_t size) {
   return std::string_view(data, size).find("\r\n\r\n") != std::string_view::npos;
@@ -218,7 +233,9 @@ class ConnectionPool {
     if (started_) return;
     started_ = true;
     watcher_ = std::thread([this] { watch(); });
-    for (int i = 0; i < std::max(1, options_.http_threads); ++i) workers_.emplace_back([this] { work(); });
+    const int n = std::max(1, options_.http_threads);
+    const int light_only = n == 1 ? 0 : std::max(1, n / 4);
+    for (int i = 0; i < n; ++i) workers_.emplace_back([this, bulk = i >= light_only] { work(bulk); });
   }
 
   void stop() {
@@ -235,7 +252,8 @@ class ConnectionPool {
     workers_.clear();
     std::lock_guard<std::mutex> lock(mutex_);
     watched_.clear();
-    ready_.clear();
+    light_.clear();
+    bulk_.clear();
   }
 
   // From the accepting thread: a new connection, watched until its first request arrives.
@@ -293,15 +311,16 @@ class ConnectionPool {
         }
         const auto size = static_cast<std::size_t>(got);
         if (headersComplete(peek.data(), std::min(size, options_.max_header_bytes + 4))) {
-          if (ready_.size() >= idle_workers_ + static_cast<std::size_t>(std::max(0, options_.http_queue))) {
+          if (light_.size() + bulk_.size() >=
+              idle_workers_ + static_cast<std::size_t>(std::max(0, options_.http_queue))) {
             refuseRaw(fd, overloadedProblem(options_.retry_after_seconds));
             closeLocked(it);
             continue;
           }
           epoll_ctl(epoll_, EPOLL_CTL_DEL, fd, nullptr);
-          ready_.push_back(std::move(it->second));
+          (isBulk(peek.data(), size) ? bulk_ : light_).push_back(std::move(it->second));
           watched_.erase(it);
-          ready_cv_.notify_one();
+          ready_cv_.notify_all();
         } else if (size > options_.max_header_bytes) {
           ApiResponse response = problem(problems::kHeadersTooLarge,
                                          "the request line and headers are longer than " +
@@ -322,17 +341,21 @@ class ConnectionPool {
     }
   }
 
-  void work() {
+  // bulk_worker: takes downloads first, other requests when none wait, at a lower CPU
+  // priority (nice + 5) than the workers that take only the light requests.
+  void work(bool bulk_worker) {
+    if (bulk_worker) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 5);
     while (true) {
       std::unique_ptr<Connection> connection;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         ++idle_workers_;
-        ready_cv_.wait(lock, [&] { return stopping_ || !ready_.empty(); });
+        ready_cv_.wait(lock, [&] { return stopping_ || !light_.empty() || (bulk_worker && !bulk_.empty()); });
         --idle_workers_;
         if (stopping_) return;
-        connection = std::move(ready_.front());
-        ready_.pop_front();
+        auto& from = bulk_worker && !bulk_.empty() ? bulk_ : light_;
+        connection = std::move(from.front());
+        from.pop_front();
       }
       connection->stream.beginRequest(Clock::now() + std::chrono::milliseconds(options_.read_timeout_ms));
       ++connection->requests;
@@ -351,7 +374,11 @@ class ConnectionPool {
   std::mutex mutex_;
   std::condition_variable ready_cv_;
   std::map<int, std::unique_ptr<Connection>> watched_;
-  std::deque<std::unique_ptr<Connection>> ready_;
+  // Connections with a complete request, waiting for a worker: light requests (status, lists,
+  // submissions) and bulk ones (a job's or sweep's outputs: series, spectra, plots, tables).
+  // A quarter of the workers (at least one, unless there is only one) take only light ones,
+  // so downloads never hold every worker and a status poll does not wait behind them.
+  std::deque<std::unique_ptr<Connection>> light_, bulk_;
   std::size_t open_ = 0;
   std::size_t idle_workers_ = 0;  // workers waiting for a connection
   bool started_ = false, stopping_ = false;

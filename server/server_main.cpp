@@ -13,11 +13,15 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
 
 #include <pthread.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "http_api.h"
 #include "job_runner.h"
@@ -73,6 +77,25 @@ bool readTokenFile(const std::string& path, std::string* token, std::string* why
     return false;
   }
   return true;
+}
+
+// The job workers run at a lower CPU priority (nice + 10) than the HTTP threads: where the
+// simulations fill every core, a status poll is still served at once, and the jobs lose
+// nothing while the API is idle (results do not depend on it). Linux's nice is per thread and
+// inherited by the threads a thread creates, so the runner is constructed on such a thread.
+std::unique_ptr<JobRunner> startRunner(JobStore& store, const RunnerOptions& options) {
+  std::unique_ptr<JobRunner> runner;
+  std::exception_ptr failure;
+  std::thread([&] {
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+    try {
+      runner = std::make_unique<JobRunner>(store, options);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  }).join();
+  if (failure) std::rethrow_exception(failure);
+  return runner;
 }
 
 }  // namespace
@@ -154,7 +177,8 @@ int main(int argc, char** argv) {
   if (!folder.empty()) std::filesystem::create_directories(folder, ec);
   try {
     JobStore store(db);
-    JobRunner jobs(store, runner);
+    std::unique_ptr<JobRunner> runner_ptr = startRunner(store, runner);
+    JobRunner& jobs = *runner_ptr;
     jobs.resumeFromStore();
     HttpApi api(store, jobs, server);
     std::thread stopper([&] {
