@@ -62,8 +62,6 @@ ApiResponse jsonResponse(int status, const json& document) {
   return response;
 }
 
-
-
 // Text from a request quoted in a detail: cut short.
 std::string quote(const std::string& text) {
   constexpr std::size_t kMax = 64;
@@ -541,7 +539,6 @@ std::optional<JobRecord> ApiHandlers::findJob(const ApiRequest& request, ApiResp
   return findRecord(request, "job", notFound, [this](const std::string& id) { return store_.job(id); });
 }
 
-
 ApiResponse ApiHandlers::health(const ApiRequest&) { return jsonResponse(200, {{"status", "ok"}}); }
 
 ApiResponse ApiHandlers::metrics(const ApiRequest&) {
@@ -571,6 +568,29 @@ ApiResponse ApiHandlers::metrics(const ApiRequest&) {
   return response;
 }
 
+// The server's caps on one job spec, checked before anything is stored: POST /jobs calls it,
+// and POST /sweeps checks each child in createSweep. nullopt: within the caps.
+std::optional<ApiResponse> ApiHandlers::jobCapProblem(const JobConfig& config) const {
+  // The resource cap, from the spec alone: the service's estimate of the particles over a
+  // table of width w is w^2/6 + w (the heap, and the row of table disks); nothing else
+  // (settling, walls, feeding) enters it. The formula is spelled out in the problem.
+  const double w = config.scene.table_width;
+  const double particles = w * w / 6.0 + w;
+  const double steps = (config.run.transient + config.run.duration) / config.run.dt;
+  const double estimate = particles * steps;
+  if (!(estimate <= options_.max_particle_steps))
+    return problem(
+        problems::kResourceCap,
+        "estimated particles x steps " + numberText(estimate) + " exceeds the cap " +
+            numberText(options_.max_particle_steps) + " (particles ~ w^2/6 + w = " +
+            numberText(particles) + " for table width w = " + numberText(w) +
+            "; steps = (run.transient + run.duration) / run.dt = " + numberText(steps) + ")",
+        {{"estimate", estimate},
+         {"cap", options_.max_particle_steps},
+         {"particles", particles},
+         {"steps", steps}});
+  return std::nullopt;
+}
 
 // POST /jobs; the body size and the content type were checked by handle().
 ApiResponse ApiHandlers::createJob(const ApiRequest& request) {
@@ -593,26 +613,8 @@ ApiResponse ApiHandlers::createJob(const ApiRequest& request) {
                    {{"errors", errors}});
   }
 
-  // The resource cap, from the spec alone: the service's estimate of the particles over a
-  // table of width w is w^2/6 + w (the heap, and the row of table disks); nothing else
-  // (settling, walls, feeding) enters it. The formula is spelled out in the problem.
   const JobConfig& config = spec.config;
-  const double w = config.scene.table_width;
-  const double particles = w * w / 6.0 + w;
-  const double steps = (config.run.transient + config.run.duration) / config.run.dt;
-  const double estimate = particles * steps;
-  if (!(estimate <= options_.max_particle_steps)) {
-    return problem(
-        problems::kResourceCap,
-        "estimated particles x steps " + numberText(estimate) + " exceeds the cap " +
-            numberText(options_.max_particle_steps) + " (particles ~ w^2/6 + w = " +
-            numberText(particles) + " for table width w = " + numberText(w) +
-            "; steps = (run.transient + run.duration) / run.dt = " + numberText(steps) + ")",
-        {{"estimate", estimate},
-         {"cap", options_.max_particle_steps},
-         {"particles", particles},
-         {"steps", steps}});
-  }
+  if (auto refused = jobCapProblem(config)) return *refused;
 
   const std::string canonical = canonicalJson(config);
   bool created = false;
@@ -1067,6 +1069,5 @@ ApiResponse ApiHandlers::sweepRatioPlot(const ApiRequest& request) {
   if (!outputs) return sweepOutputsPending(*sweep);
   return svgResponse(outputs->ratio_svg);
 }
-
 
 }  // namespace sandpile

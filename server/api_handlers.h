@@ -175,6 +175,7 @@ class ApiHandlers {
   ApiResponse sweepAlphaPlot(const ApiRequest&);
   ApiResponse sweepRatioPlot(const ApiRequest&);
 
+  std::optional<ApiResponse> jobCapProblem(const JobConfig& config) const;
   std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound);
   std::optional<SweepRecord> findSweep(const ApiRequest& request, ApiResponse* notFound);
 

@@ -13,15 +13,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
 
 #include <pthread.h>
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
 
 #include "http_api.h"
 #include "job_runner.h"
@@ -77,25 +73,6 @@ bool readTokenFile(const std::string& path, std::string* token, std::string* why
     return false;
   }
   return true;
-}
-
-// The job workers run at a lower CPU priority (nice + 10) than the HTTP threads: where the
-// simulations fill every core, a status poll is still served at once, and the jobs lose
-// nothing while the API is idle (results do not depend on it). Linux's nice is per thread and
-// inherited by the threads a thread creates, so the runner is constructed on such a thread.
-std::unique_ptr<JobRunner> startRunner(JobStore& store, const RunnerOptions& options) {
-  std::unique_ptr<JobRunner> runner;
-  std::exception_ptr failure;
-  std::thread([&] {
-    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
-    try {
-      runner = std::make_unique<JobRunner>(store, options);
-    } catch (...) {
-      failure = std::current_exception();
-    }
-  }).join();
-  if (failure) std::rethrow_exception(failure);
-  return runner;
 }
 
 }  // namespace
@@ -158,6 +135,11 @@ int main(int argc, char** argv) {
   } else if (!token_given) {
     if (const char* env = std::getenv("SANDPILE_TOKEN")) server.token = env;
   }
+  if (server.port < 0 || server.port > 65535) return usage("--port must be in [0, 65535]");
+  if (runner.workers < 1) return usage("--workers must be at least 1");
+  if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
+  if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
+  if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
   if (token_given && server.token.empty()) return usage("--token: the token is empty");
   if (server.token.empty() && !isLoopbackHost(server.host) && !server.insecure)
     return usage("--host " + server.host +
@@ -177,8 +159,7 @@ int main(int argc, char** argv) {
   if (!folder.empty()) std::filesystem::create_directories(folder, ec);
   try {
     JobStore store(db);
-    std::unique_ptr<JobRunner> runner_ptr = startRunner(store, runner);
-    JobRunner& jobs = *runner_ptr;
+    JobRunner jobs(store, runner);
     jobs.resumeFromStore();
     HttpApi api(store, jobs, server);
     std::thread stopper([&] {
