@@ -48,6 +48,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -243,6 +244,9 @@ class ConnectionPool {
       std::lock_guard<std::mutex> lock(mutex_);
       if (stopping_) return;
       stopping_ = true;
+      // Requests still arriving on a worker end now (their reads see the end of the stream);
+      // responses being written finish, each write bounded by the write timeout.
+      for (const int fd : serving_) ::shutdown(fd, SHUT_RD);
     }
     ready_cv_.notify_all();
     const std::uint64_t one = 1;
@@ -356,11 +360,13 @@ class ConnectionPool {
         auto& from = bulk_worker && !bulk_.empty() ? bulk_ : light_;
         connection = std::move(from.front());
         from.pop_front();
+        serving_.insert(connection->fd);
       }
       connection->stream.beginRequest(Clock::now() + std::chrono::milliseconds(options_.read_timeout_ms));
       ++connection->requests;
       const bool keep = serve_(*connection) && connection->stream.buffered() == 0;
       std::lock_guard<std::mutex> lock(mutex_);
+      serving_.erase(connection->fd);
       if (keep && !stopping_)
         watchLocked(std::move(connection), Clock::now() + std::chrono::milliseconds(options_.keep_alive_ms));
       else
@@ -379,6 +385,7 @@ class ConnectionPool {
   // A quarter of the workers (at least one, unless there is only one) take only light ones,
   // so downloads never hold every worker and a status poll does not wait behind them.
   std::deque<std::unique_ptr<Connection>> light_, bulk_;
+  std::set<int> serving_;  // sockets a worker is serving now
   std::size_t open_ = 0;
   std::size_t idle_workers_ = 0;  // workers waiting for a connection
   bool started_ = false, stopping_ = false;

@@ -258,6 +258,25 @@ TEST(HttpLimits, OverLongHeadersAre431AndAFullQueueIs503WithRetryAfter) {
   EXPECT_EQ(get(server.url() + "/health").status, 200);
 }
 
+TEST(HttpLimits, StoppingDoesNotWaitForIdleConnectionsOrRequestsStillArriving) {
+  TempDir dir;
+  // A minute for a request to arrive and for idle connections: a stop that waited for either
+  // would take that long.
+  ServerProcess server(dir.path, {"--read-timeout-ms", "60000", "--keep-alive-ms", "60000"});
+  ASSERT_TRUE(server.started()) << server.log();
+  std::vector<std::unique_ptr<Socket>> idle;
+  for (int i = 0; i < 10; ++i) {
+    idle.push_back(std::make_unique<Socket>(portOf(server)));
+    idle.back()->send(getRequest("/health"));
+    ASSERT_EQ(idle.back()->response().status, 200);
+  }
+  Socket holder(portOf(server));  // a worker reading a body that does not come
+  holder.send("POST /jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+              "Content-Length: 100\r\n\r\n{");
+  std::this_thread::sleep_for(300ms);
+  EXPECT_TRUE(server.stopWithin(10s)) << server.log();
+}
+
 // ---- Exposure ---------------------------------------------------------------------------------
 
 TEST(HttpExposure, NoTokenOnANonLoopbackAddressIsRefusedAndTheTokenComesFromEnvOrFile) {
@@ -267,6 +286,13 @@ TEST(HttpExposure, NoTokenOnANonLoopbackAddressIsRefusedAndTheTokenComesFromEnvO
   const std::string db = (dir.path / "x.db").string();
   EXPECT_EQ(sandpile::test::runCommand(kServer + " --host 0.0.0.0 --port 0 --db " + db, &out), 2) << out;
   EXPECT_NE(out.find("--insecure"), std::string::npos) << out;
+  // Each HTTP limit option is checked, naming the option, the value and the range.
+  out.clear();
+  EXPECT_EQ(sandpile::test::runCommand(kServer + " --port 0 --db " + db + " --http-threads 0", &out), 2) << out;
+  EXPECT_NE(out.find("--http-threads: value '0'; allowed an integer in [1, 256]"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(sandpile::test::runCommand(kServer + " --port 0 --db " + db + " --max-header-bytes 100k", &out), 2) << out;
+  EXPECT_NE(out.find("--max-header-bytes: value '100k'"), std::string::npos) << out;
   out.clear();
   EXPECT_EQ(sandpile::test::runCommand(kServer + " --port 0 --db " + db + " --token-file " +
                                            (dir.path / "missing").string(), &out), 2) << out;

@@ -63,6 +63,21 @@ class ServerProcess {
     pid_ = -1;
   }
 
+  // SIGTERM, then true if the server exits within limit (else it is left to terminate()).
+  bool stopWithin(std::chrono::milliseconds limit) {
+    if (pid_ <= 0) return true;
+    ::kill(pid_, SIGTERM);
+    const auto deadline = Clock::now() + limit;
+    while (Clock::now() < deadline) {
+      if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
+        pid_ = -1;
+        return true;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    return false;
+  }
+
   void terminate() {
     if (pid_ <= 0) return;
     ::kill(pid_, SIGTERM);
