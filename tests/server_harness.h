@@ -91,6 +91,11 @@ class ServerProcess {
     return out;
   }
 
+  // SIGTERM, then true if the server exits within limit (else it is killed).
+  bool stopWithin(std::chrono::milliseconds limit) {
+    return pid_ <= 0 || signalAndWait(SIGTERM, limit).status != -1;
+  }
+
   void terminate() {
     if (pid_ <= 0) return;
     ::kill(pid_, SIGTERM);
