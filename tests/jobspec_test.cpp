@@ -363,11 +363,11 @@ TEST(JobSpec, OutOfRangeValue) {
   ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
   EXPECT_EQ(r.errors[0].path, "scene.contact.k_n");
   EXPECT_EQ(r.errors[0].value, "-1");
-  EXPECT_NE(r.errors[0].allowed.find("> 0"), std::string::npos) << r.errors[0].allowed;
+  EXPECT_EQ(r.errors[0].allowed, "(0, 1e+08]");
 
   const SpecResult dt = parseJobSpec(R"({"run": {"dt": 0.5}})");
   ASSERT_NE(findError(dt, "run.dt"), nullptr) << describe(dt.errors);
-  EXPECT_EQ(findError(dt, "run.dt")->allowed, "(0, 0.1]");
+  EXPECT_EQ(findError(dt, "run.dt")->allowed, "[1e-06, 0.1]");
 }
 
 TEST(JobSpec, AllErrorsAreReported) {
@@ -543,7 +543,7 @@ TEST(JobSpecAnalysis, BadValuesNameTheirPaths) {
   EXPECT_EQ(findError(r, "analysis.avalanche.hysteresis_factor")->allowed, "(0, 1]");
   EXPECT_NE(findError(r, "analysis.spectrum.detrend")->allowed.find(R"("linear")"),
             std::string::npos);
-  EXPECT_EQ(findError(r, "analysis.fit.bins_per_decade")->allowed, ">= 1");
+  EXPECT_EQ(findError(r, "analysis.fit.bins_per_decade")->allowed, "[1, 1000]");
 }
 
 TEST(JobSpecAnalysis, BinsPerDecadeIsAnInteger) {
@@ -572,7 +572,7 @@ TEST(JobSpecAnalysis, CrossFieldBounds) {
   EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"f_hi": 5}}})").ok());
   const SpecResult low = parseJobSpec(R"({"analysis": {"fit": {"f_lo": 5e-5}}})");
   ASSERT_NE(e = findError(low, "analysis.fit.f_lo"), nullptr) << describe(low.errors);
-  EXPECT_EQ(e->allowed.substr(0, 9), ">= 1e-04 ") << e->allowed;
+  EXPECT_EQ(e->allowed.substr(0, 15), "[1e-04, 5e+05] ") << e->allowed;
   EXPECT_NE(e->allowed.find("segment_length"), std::string::npos);
   EXPECT_TRUE(parseJobSpec(R"({"analysis": {"fit": {"f_lo": 1e-4}}})").ok());
 
@@ -580,7 +580,7 @@ TEST(JobSpecAnalysis, CrossFieldBounds) {
   const SpecResult segment =
       parseJobSpec(R"({"analysis": {"spectrum": {"segment_length": 0.1}}})");
   ASSERT_NE(e = findError(segment, "analysis.spectrum.segment_length"), nullptr);
-  EXPECT_EQ(e->allowed.substr(0, 6), ">= 0.2") << e->allowed;
+  EXPECT_EQ(e->allowed.substr(0, 13), "[0.2, 1e+07] ") << e->allowed;
 
   // Fewer than 3 fit points: (0.0101, 0.0104) holds 0.0102 and 0.0103 only at Δf = 1e-4.
   const SpecResult few = parseJobSpec(R"({"analysis": {"fit": {"f_lo": 0.0101, "f_hi": 0.0104}}})");
@@ -761,35 +761,150 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
   EXPECT_EQ(enums, 8);
 }
 
+// A leaf of `base` (the default spec unless given) set to value and parsed; a wall field
+// ("scene.walls[].px") is set in the one wall of the spec, the floor y = -1.
+SpecResult parseAt(const std::string& path, const json& value, json base = toJson(JobConfig{})) {
+  std::string leaf = path;
+  if (const std::size_t at = path.find("[]."); at != std::string::npos) {
+    base["scene"]["walls"] = json::array({{{"px", 0.0}, {"py", -1.0}, {"nx", 0.0}, {"ny", 1.0}}});
+    base["scene"]["walls"][0][path.substr(at + 3)] = value;
+    return parseJobSpec(base.dump());
+  }
+  json* node = &base;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = leaf.find('.', start);
+    node = &(*node)[leaf.substr(start, dot - start)];
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  *node = value;
+  return parseJobSpec(base.dump());
+}
+
+// The path an error of a schema leaf is reported at ("scene.walls[0].px" for a wall field).
+std::string errorPath(const std::string& path) {
+  const std::size_t at = path.find("[]");
+  return at == std::string::npos ? path : path.substr(0, at) + "[0]" + path.substr(at + 2);
+}
+
 // The schema's numeric bounds are validate()'s: just outside a bound is an error at that
 // field, an inclusive bound itself is not. (Bounds that depend on other fields are only in
-// the descriptions; CrossFieldBounds tests them.)
+// the descriptions; CrossFieldBounds tests them.) Every number and integer has both bounds
+// (issue 13: no field without an upper bound).
 TEST(JobSpecSchema, NumericBoundsMatchValidate) {
   std::map<std::string, json> schema;
   schemaLeaves(loadSchema(), "", schema);
   const double inf = std::numeric_limits<double>::infinity();
+  // Hard caps above a bound that depends on other fields for the default spec (the sample
+  // interval's run.duration, f_hi's Nyquist frequency): their own bound is accepted where the
+  // other field allows it, a spec with a run of the longest duration and no analysis.
+  json roomy = toJson(JobConfig{});
+  roomy["run"]["duration"] = 1e7;
+  roomy["analysis"]["enabled"] = false;
+  const std::set<std::string> crossBounded = {"run.sample_interval", "analysis.fit.f_hi"};
   int bounds = 0;
   for (const auto& [path, node] : schema) {
-    if (node.value("type", "") != "number") continue;
+    const std::string type = node.value("type", "");
+    if (type != "number" && type != "integer") continue;
     SCOPED_TRACE(path);
+    const bool hasLower = node.contains("minimum") || node.contains("exclusiveMinimum");
+    const bool hasUpper = node.contains("maximum") || node.contains("exclusiveMaximum");
+    EXPECT_TRUE(hasLower && hasUpper) << "every numeric field has a lower and an upper bound";
     for (const char* key : {"minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"}) {
       if (!node.contains(key)) continue;
       ++bounds;
       const std::string k = key;
-      const double bound = node[key].get<double>();
       const bool isMin = k.find("inimum") != std::string::npos;
       const bool exclusive = k.starts_with("exclusive");
-      const double outside = exclusive ? bound : std::nextafter(bound, isMin ? -inf : inf);
-      EXPECT_NE(findError(parseWith(path, outside), path), nullptr) << key << " " << outside;
+      json outside, bound = node[key];
+      if (type == "integer") {
+        // One past the bound; past 2^64 - 1 the JSON number is no longer an integer.
+        if (bound.is_number_unsigned() && !isMin &&
+            bound.get<std::uint64_t>() == std::numeric_limits<std::uint64_t>::max())
+          outside = 18446744073709551616.0;
+        else
+          outside = bound.get<std::int64_t>() + (exclusive ? 0 : (isMin ? -1 : 1));
+      } else {
+        const double b = bound.get<double>();
+        outside = exclusive ? b : std::nextafter(b, isMin ? -inf : inf);
+      }
+      EXPECT_NE(findError(parseAt(path, outside), errorPath(path)), nullptr) << key << " " << outside;
       // run.dt's schema maximum is a hard cap; below it the dt guard (validate's stability
       // limit, tested in engine_physics_test) refuses more for the default scene.
       if (!exclusive && !(path == "run.dt" && !isMin)) {
-        const SpecResult r = parseWith(path, bound);
-        EXPECT_EQ(findError(r, path), nullptr) << key << " " << bound << "\n" << describe(r.errors);
+        const SpecResult r = crossBounded.count(path) && !isMin ? parseAt(path, bound, roomy) : parseAt(path, bound);
+        EXPECT_EQ(findError(r, errorPath(path)), nullptr) << key << " " << bound << "\n" << describe(r.errors);
       }
     }
   }
-  EXPECT_GE(bounds, 20);
+  EXPECT_GE(bounds, 80);
+}
+
+// A few bounds by their values as a physicist reads them, with the error naming the field,
+// the value and the range (issue 13, findings 2 and 4).
+TEST(JobSpecBounds, RefusalsNameFieldValueAndBound) {
+  struct Case {
+    const char* spec;
+    const char* path;
+    const char* allowed;  // a part of the allowed text
+  };
+  const Case cases[] = {
+      {R"({"scene": {"feed": {"height": 1e308}}})", "scene.feed.height", "[0, 1000]"},
+      {R"({"scene": {"feed": {"height": 9.2e18}}})", "scene.feed.height", "[0, 1000]"},
+      {R"({"run": {"duration": 1e300}})", "run.duration", "[0, 1e+07]"},
+      {R"({"run": {"dt": 1e-9}})", "run.dt", "[1e-06, 0.1]"},
+      {R"({"scene": {"contact": {"mu": 11}}})", "scene.contact.mu", "[0, 10]"},
+      {R"({"analysis": {"fit": {"bins_per_decade": 1001}}})", "analysis.fit.bins_per_decade", "[1, 1000]"},
+      {R"({"run": {"seed": -1}})", "run.seed", "unsigned 64-bit"},
+      {R"({"run": {"seed": 18446744073709551616}})", "run.seed", "unsigned 64-bit"},
+      {R"({"run": {"seed": 1.5}})", "run.seed", "unsigned 64-bit"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.spec);
+    const SpecResult r = parseJobSpec(c.spec);
+    const FieldError* e = findError(r, c.path);
+    ASSERT_NE(e, nullptr) << describe(r.errors);
+    EXPECT_NE(e->allowed.find(c.allowed), std::string::npos) << e->allowed;
+  }
+  // The largest seed is accepted.
+  EXPECT_TRUE(parseJobSpec(R"({"run": {"seed": 18446744073709551615}})").ok());
+  // 17 walls are refused at scene.walls, once (not once per wall).
+  json spec = {{"scene", {{"walls", json::array()}}}};
+  for (int i = 0; i < 17; ++i) spec["scene"]["walls"].push_back({{"px", 0}, {"py", -1}, {"nx", 0}, {"ny", 1}});
+  const SpecResult walls = parseJobSpec(spec.dump());
+  ASSERT_NE(findError(walls, "scene.walls"), nullptr) << describe(walls.errors);
+  EXPECT_NE(findError(walls, "scene.walls")->allowed.find("at most 16"), std::string::npos);
+}
+
+// Non-finite numbers cannot come from JSON text (1e400 is refused by the parser as not finite)
+// but can come from code: validate() refuses them at every numeric field.
+TEST(JobSpecBounds, ValidateRefusesNonFiniteEverywhere) {
+  std::map<std::string, json> schema;
+  schemaLeaves(loadSchema(), "", schema);
+  const SpecResult huge = parseJobSpec(R"({"run": {"duration": 1e400}})");
+  ASSERT_FALSE(huge.ok());
+  EXPECT_EQ(huge.errors[0].path, "");
+  int checked = 0;
+  for (const auto& [path, node] : schema) {
+    if (node.value("type", "") != "number" || path.find("[]") != std::string::npos) continue;
+    for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                       -std::numeric_limits<double>::infinity()}) {
+      SCOPED_TRACE(path + " = " + std::to_string(bad));
+      json spec = toJson(JobConfig{});
+      json* at = &spec;
+      for (std::size_t start = 0;;) {
+        const std::size_t dot = path.find('.', start);
+        at = &(*at)[path.substr(start, dot - start)];
+        if (dot == std::string::npos) break;
+        start = dot + 1;
+      }
+      *at = bad;  // a json double holding NaN or inf (dump() would write null)
+      const SpecResult r = jobSpecFromJson(spec);
+      EXPECT_NE(findError(r, path), nullptr) << describe(r.errors);
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 90);
 }
 
 }  // namespace

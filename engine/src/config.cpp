@@ -49,7 +49,6 @@ Range greaterThan(double lo) { return {lo, kInf, true, false}; }
 Range atLeast(double lo) { return {lo, kInf, false, false}; }
 Range closed(double lo, double hi) { return {lo, hi, false, false}; }
 Range leftOpen(double lo, double hi) { return {lo, hi, true, false}; }
-Range anyFinite() { return {}; }
 
 // Collects every problem; never stops at the first.
 class Checker {
@@ -79,6 +78,26 @@ class Checker {
 
 // Table disks have diameter 1 = d, the largest diameter (physics notes §1).
 constexpr double kMaxRadius = 0.5;
+
+// ---- Upper bounds (docs/reliability-limits.md gives each one's reason). They are physical
+// limits far outside the paper's values, so that no value can overflow a step count, a
+// position's rounding or an allocation; what a job may cost on a server is capped separately
+// (cost_model.h, checkCaps).
+// Times: 1e7 sqrt(d/g) is 1e10 steps at the paper's dt, 100 x the paper's longest runs.
+constexpr double kMaxTime = 1e7;
+// The smallest dt: 1e-3 / 1000; with kMaxTime, at most 1e13 steps (exact in a double).
+constexpr double kMinDt = 1e-6;
+// Contact stiffness and damping up to 1e4 x the paper's: still resolved at kMinDt.
+constexpr double kMaxStiffness = 1e8, kMaxDamping = 1e6, kMaxFriction = 10.0;
+// Lengths of the domain: drops, walls, removal depth [d]. A drop of 1000 d hits at 45
+// sqrt(g d); far above it a disk's position no longer changes by its fall in one step
+// (finding 4 of issue 13: H = 1e308 never lands and the spawn loop never ends).
+constexpr double kMaxHeight = 1000.0, kMaxWallOffset = 1e4;
+constexpr std::size_t kMaxWalls = 16;
+// Samples per spectral segment: the FFT length is an int.
+constexpr double kMaxSegmentSamples = 1e9;
+// Frequencies: the Nyquist frequency at the smallest sample interval (kMinDt).
+constexpr double kMaxFrequency = 0.5 / kMinDt;
 // |n| - 1 tolerated for a wall normal: room for 16-digit decimal input, no more.
 constexpr double kUnitNormalTolerance = 1e-9;
 
@@ -98,8 +117,8 @@ void checkScene(const SceneConfig& s, Checker& check) {
   } else if (s.effects.freezing) {
     check.fail("scene.effects.freezing", "true", "false with scene.dimension 2 (freezing is 3D only)");
   }
-  check.check("scene.freezing.speed", s.freezing.speed, greaterThan(0.0));
-  check.check("scene.freezing.rest_time", s.freezing.rest_time, greaterThan(0.0));
+  check.check("scene.freezing.speed", s.freezing.speed, leftOpen(0.0, 100.0));
+  check.check("scene.freezing.rest_time", s.freezing.rest_time, leftOpen(0.0, kMaxTime));
 
   const bool rminOk = check.check("scene.radius_min", s.radius_min, leftOpen(0.0, kMaxRadius));
   const bool rmaxOk = check.check("scene.radius_max", s.radius_max, leftOpen(0.0, kMaxRadius));
@@ -109,28 +128,28 @@ void checkScene(const SceneConfig& s, Checker& check) {
   }
 
   const ContactParams& c = s.contact;
-  check.check("scene.contact.k_n", c.k_n, greaterThan(0.0));
-  check.check("scene.contact.eta_n", c.eta_n, atLeast(0.0));
+  check.check("scene.contact.k_n", c.k_n, leftOpen(0.0, kMaxStiffness));
+  check.check("scene.contact.eta_n", c.eta_n, closed(0.0, kMaxDamping));
   // The Coulomb cap of the clipped spring is mu|F_n|/k_t: k_t = 0 is no spring at all (for no
   // friction, effects.friction is "none").
-  check.check("scene.contact.k_t", c.k_t, greaterThan(0.0));
-  if (check.check("scene.contact.eta_t", c.eta_t, atLeast(0.0)) && c.eta_t > 0 &&
+  check.check("scene.contact.k_t", c.k_t, leftOpen(0.0, kMaxStiffness));
+  if (check.check("scene.contact.eta_t", c.eta_t, closed(0.0, kMaxDamping)) && c.eta_t > 0 &&
       s.effects.friction == FrictionLaw::LiteralFreeze) {
     // The hazard law reproduces the paper's undamped 2D rule literally; it has no dashpot.
     check.fail("scene.contact.eta_t", formatNumber(c.eta_t),
                "0 with scene.effects.friction \"literal_freeze\"");
   }
-  check.check("scene.contact.mu", c.mu, atLeast(0.0));
+  check.check("scene.contact.mu", c.mu, closed(0.0, kMaxFriction));
 
   const FeedConfig& f = s.feed;
-  check.check("scene.feed.interval", f.interval, greaterThan(0.0));
-  check.check("scene.feed.height", f.height, atLeast(0.0));
+  check.check("scene.feed.interval", f.interval, leftOpen(0.0, kMaxTime));
+  check.check("scene.feed.height", f.height, closed(0.0, kMaxHeight));
   // w_e only matters for case (B); there the drop range w_e < |x_f| < w/2 must not be empty.
   if (f.position == FeedPosition::Excluded && widthOk) {
     check.check("scene.feed.exclusion", f.exclusion, {0.0, s.table_width / 2, false, true},
                 "(scene.table_width / 2, with feed.position \"excluded\")");
   } else {
-    check.check("scene.feed.exclusion", f.exclusion, atLeast(0.0));
+    check.check("scene.feed.exclusion", f.exclusion, closed(0.0, kMaxHeight));
   }
 
   const PileConfig& p = s.pile;
@@ -142,15 +161,18 @@ void checkScene(const SceneConfig& s, Checker& check) {
   } else {
     check.check("scene.pile.lattice_spacing", p.lattice_spacing, leftOpen(0.0, 2.0));
   }
-  check.check("scene.pile.settle_time", p.settle_time, atLeast(0.0));
+  check.check("scene.pile.settle_time", p.settle_time, closed(0.0, 1e4));
 
-  for (std::size_t i = 0; i < s.walls.size(); ++i) {
+  if (s.walls.size() > kMaxWalls)
+    check.fail("scene.walls", std::to_string(s.walls.size()) + " walls",
+               "at most " + std::to_string(kMaxWalls) + " walls (each is a contact body of every particle)");
+  for (std::size_t i = 0; i < s.walls.size() && i < kMaxWalls; ++i) {
     const Wall& w = s.walls[i];
     const std::string prefix = "scene.walls[" + std::to_string(i) + "]";
-    check.check(prefix + ".px", w.px, anyFinite());
-    check.check(prefix + ".py", w.py, anyFinite());
-    const bool nxOk = check.check(prefix + ".nx", w.nx, anyFinite());
-    const bool nyOk = check.check(prefix + ".ny", w.ny, anyFinite());
+    check.check(prefix + ".px", w.px, closed(-kMaxWallOffset, kMaxWallOffset));
+    check.check(prefix + ".py", w.py, closed(-kMaxWallOffset, kMaxWallOffset));
+    const bool nxOk = check.check(prefix + ".nx", w.nx, closed(-1.0, 1.0));
+    const bool nyOk = check.check(prefix + ".ny", w.ny, closed(-1.0, 1.0));
     const double norm = std::hypot(w.nx, w.ny);
     if (nxOk && nyOk && !(std::abs(norm - 1.0) < kUnitNormalTolerance)) {
       check.fail(prefix,
@@ -160,16 +182,17 @@ void checkScene(const SceneConfig& s, Checker& check) {
     }
   }
 
-  check.check("scene.removal_depth", s.removal_depth, greaterThan(0.0));
+  check.check("scene.removal_depth", s.removal_depth, leftOpen(0.0, kMaxHeight));
 }
 
 // Returns whether run.sample_interval is valid (the analysis bounds depend on it).
 bool checkRun(const RunConfig& r, Checker& check) {
-  const bool dtOk = check.check("run.dt", r.dt, leftOpen(0.0, 0.1));
-  const bool durationOk = check.check("run.duration", r.duration, atLeast(0.0));
-  check.check("run.transient", r.transient, atLeast(0.0));
+  const bool dtOk = check.check("run.dt", r.dt, closed(kMinDt, 0.1));
+  const bool durationOk = check.check("run.duration", r.duration, closed(0.0, kMaxTime));
+  check.check("run.transient", r.transient, closed(0.0, kMaxTime));
   // At least one step between samples; at least one sample in a non-empty run.
   Range sample = dtOk ? atLeast(r.dt) : greaterThan(0.0);
+  sample.hi = kMaxTime;
   std::string note = dtOk ? "(lower bound run.dt" : "";
   if (durationOk && r.duration > 0) {
     sample.hi = r.duration;
@@ -179,7 +202,7 @@ bool checkRun(const RunConfig& r, Checker& check) {
   const bool sampleOk = check.check("run.sample_interval", r.sample_interval, sample, note);
   check.check("run.skin", r.skin, leftOpen(0.0, 2.0));
   check.check("run.max_overlap", r.max_overlap, leftOpen(0.0, 1.0));
-  check.check("run.max_kinetic_energy", r.max_kinetic_energy, greaterThan(0.0));
+  check.check("run.max_kinetic_energy", r.max_kinetic_energy, leftOpen(0.0, 1e12));
   return sampleOk;
 }
 
@@ -226,21 +249,23 @@ void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, C
   bool segmentOk = false;
   if (runOk) {
     segmentOk = check.check("analysis.spectrum.segment_length", s.segment_length,
-                            atLeast(2 * dt_s), "(lower bound 2 * run.sample_interval)");
+                            closed(2 * dt_s, std::min(kMaxTime, kMaxSegmentSamples * dt_s)),
+                            "(lower bound 2 * run.sample_interval, upper bound 1e7 and 1e9 samples "
+                            "of run.sample_interval)");
   } else {
-    segmentOk = check.check("analysis.spectrum.segment_length", s.segment_length, greaterThan(0.0));
+    segmentOk = check.check("analysis.spectrum.segment_length", s.segment_length, leftOpen(0.0, kMaxTime));
   }
 
   const PowerLawFitConfig& f = a.fit;
   bool loOk = false;
   if (runOk && segmentOk) {
     // Below the lowest frequency 1 / segment_length the range holds no periodogram point.
-    loOk = check.check("analysis.fit.f_lo", f.f_lo, atLeast(1.0 / s.segment_length),
+    loOk = check.check("analysis.fit.f_lo", f.f_lo, closed(1.0 / s.segment_length, kMaxFrequency),
                        "(lower bound 1 / analysis.spectrum.segment_length)");
   } else {
-    loOk = check.check("analysis.fit.f_lo", f.f_lo, greaterThan(0.0));
+    loOk = check.check("analysis.fit.f_lo", f.f_lo, leftOpen(0.0, kMaxFrequency));
   }
-  Range hiRange = greaterThan(loOk ? f.f_lo : 0.0);
+  Range hiRange = leftOpen(loOk ? f.f_lo : 0.0, kMaxFrequency);
   std::string hiNote = loOk ? "(lower bound analysis.fit.f_lo" : "";
   if (runOk) {
     hiRange.hi = 1.0 / (2 * dt_s);  // Nyquist
@@ -249,8 +274,8 @@ void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, C
   }
   if (!hiNote.empty()) hiNote += ")";
   const bool hiOk = check.check("analysis.fit.f_hi", f.f_hi, hiRange, hiNote);
-  const bool binsOk = f.bins_per_decade >= 1;
-  if (!binsOk) check.fail("analysis.fit.bins_per_decade", std::to_string(f.bins_per_decade), ">= 1");
+  const bool binsOk = f.bins_per_decade >= 1 && f.bins_per_decade <= 1000;
+  if (!binsOk) check.fail("analysis.fit.bins_per_decade", std::to_string(f.bins_per_decade), "[1, 1000]");
   if (runOk && segmentOk && loOk && hiOk && binsOk) {
     const double samples = std::round(s.segment_length / dt_s);
     const int points = fitPointCount(f, samples, dt_s);
@@ -264,11 +289,11 @@ void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, C
   }
 
   const AvalancheAnalysisConfig& v = a.avalanche;
-  check.check("analysis.avalanche.k_a", v.k_a, greaterThan(0.0));
-  check.check("analysis.avalanche.k_eq", v.k_eq, atLeast(0.0));
-  check.check("analysis.avalanche.mode_window_T", v.mode_window_T, greaterThan(0.0));
+  check.check("analysis.avalanche.k_a", v.k_a, leftOpen(0.0, 1e6));
+  check.check("analysis.avalanche.k_eq", v.k_eq, closed(0.0, 1e6));
+  check.check("analysis.avalanche.mode_window_T", v.mode_window_T, leftOpen(0.0, kMaxTime));
   check.check("analysis.avalanche.gamma", v.gamma, {0.5, 1.0, false, true});
-  check.check("analysis.avalanche.merge_gap", v.merge_gap, atLeast(0.0));
+  check.check("analysis.avalanche.merge_gap", v.merge_gap, closed(0.0, kMaxTime));
   check.check("analysis.avalanche.hysteresis_factor", v.hysteresis_factor, leftOpen(0.0, 1.0));
 }
 
