@@ -693,7 +693,7 @@ paths:
                     errors:
                       - path: grid[0].values[1]
                         value: "-1"
-                        allowed: "> 0"
+                        allowed: "(0, 1e+07]"
                 seedAxis:
                   summary: run.seed as a grid field
                   value:

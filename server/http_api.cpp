@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "job_document.h"
+#include "job_limits.h"
 #include "job_results.h"
 #include "jobspec.h"
 #include "svg_plot.h"
@@ -129,6 +130,7 @@ constexpr ProblemKind kSweepValidation{422, "sweep-validation", "Invalid sweep r
 constexpr ProblemKind kResourceCap{422, "resource-cap", "Job exceeds the resource cap"};
 constexpr ProblemKind kIdempotencyKeyReused{422, "idempotency-key-reused",
                                             "Idempotency key reused with another spec"};
+constexpr ProblemKind kQueueFull{503, "queue-full", "Too many queued jobs"};
 constexpr ProblemKind kInternal{500, "internal", "Internal server error"};
 }  // namespace problems
 
@@ -397,6 +399,18 @@ struct HttpApi::Impl {
     return response;
   }
 
+  // 503 + Retry-After when `adding` more jobs would pass --max-queued-jobs accepted jobs.
+  std::optional<ApiResponse> queueFull(std::int64_t adding) {
+    const auto counts = store.countsByStatus();
+    const auto it = counts.find(JobStatus::Accepted);
+    const std::int64_t queued = it == counts.end() ? 0 : static_cast<std::int64_t>(it->second);
+    auto refused = queueRefusal(queued, adding, options.max_queued_jobs);
+    if (!refused) return std::nullopt;
+    ApiResponse response = problem(problems::kQueueFull, refused->detail, refused->extra);
+    response.headers.emplace_back("Retry-After", "60");
+    return response;
+  }
+
   static std::optional<ApiResponse> badIdempotencyKey(const ApiRequest& request) {
     if (request.has_idempotency_key &&
         (request.idempotency_key.empty() || request.idempotency_key.size() > kMaxIdempotencyKey ||
@@ -429,26 +443,10 @@ struct HttpApi::Impl {
                      {{"errors", errors}});
     }
 
-    // The resource cap, from the spec alone: the service's estimate of the particles over a
-    // table of width w is w^2/6 + w (the heap, and the row of table disks); nothing else
-    // (settling, walls, feeding) enters it. The formula is spelled out in the problem.
+    // The resource caps and the queue bound, from the spec alone (job_limits.h).
     const JobConfig& config = spec.config;
-    const double w = config.scene.table_width;
-    const double particles = w * w / 6.0 + w;
-    const double steps = (config.run.transient + config.run.duration) / config.run.dt;
-    const double estimate = particles * steps;
-    if (!(estimate <= options.max_particle_steps)) {
-      return problem(
-          problems::kResourceCap,
-          "estimated particles x steps " + numberText(estimate) + " exceeds the cap " +
-              numberText(options.max_particle_steps) + " (particles ~ w^2/6 + w = " +
-              numberText(particles) + " for table width w = " + numberText(w) +
-              "; steps = (run.transient + run.duration) / run.dt = " + numberText(steps) + ")",
-          {{"estimate", estimate},
-           {"cap", options.max_particle_steps},
-           {"particles", particles},
-           {"steps", steps}});
-    }
+    if (auto refused = capRefusal(config, options.caps())) return problem(problems::kResourceCap, refused->detail, refused->extra);
+    if (auto full = queueFull(1)) return *full;
 
     const std::string canonical = canonicalJson(config);
     bool created = false;
@@ -751,10 +749,15 @@ struct HttpApi::Impl {
       return problem(problems::kInvalidParameter, "dry_run must be true or false, not " + quote(dry),
                      {{"parameter", "dry_run"}});
     json document;
-    try {
-      document = json::parse(request.body);
-    } catch (const json::parse_error& e) {
-      return problem(problems::kMalformedJson, std::string("the request body is not valid JSON: ") + e.what());
+    FieldError unreadable;
+    bool malformed = false;
+    if (!parseSweepRequest(request.body, document, unreadable, malformed)) {
+      const json errors = json::array({toJson(unreadable)});
+      if (malformed)
+        return problem(problems::kMalformedJson, "the request body is not valid JSON: " + unreadable.value,
+                       {{"errors", errors}});
+      return problem(problems::kSweepValidation, "the sweep request cannot be read: " + unreadable.value,
+                     {{"errors", errors}});
     }
     const SweepPlanResult planned = planSweep(document);
     if (!planned.ok()) {
@@ -768,14 +771,12 @@ struct HttpApi::Impl {
                      {{"errors", errors}});
     }
     const SweepPlan& plan = planned.plan;
+    // Every child within the per-job caps (replicas differ only in their seeds: one per point).
     for (const SweepChild& c : plan.children) {
-      const JobCostEstimate cost = estimateJobCost(c.config);
-      if (!(cost.particle_steps <= options.max_particle_steps))
-        return problem(problems::kResourceCap,
-                       "grid point " + dumpJson(plan.points.at(static_cast<std::size_t>(c.point))) +
-                           " needs an estimated " + numberText(cost.particle_steps) +
-                           " particle-steps per job, over the per-job cap " + numberText(options.max_particle_steps),
-                       {{"estimate", cost.particle_steps}, {"cap", options.max_particle_steps}});
+      if (c.replica != 0) continue;
+      const std::string point = "grid point " + dumpJson(plan.points.at(static_cast<std::size_t>(c.point))) + ": ";
+      if (auto refused = capRefusal(c.config, options.caps(), point))
+        return problem(problems::kResourceCap, refused->detail, refused->extra);
     }
     const json estimate = sweeps.estimate(plan);
     const double hours = estimate.value("cpu_hours", 0.0);
@@ -790,6 +791,8 @@ struct HttpApi::Impl {
                          "bring it down, or run it on SLURM (executor \"external\") on a server with a higher "
                          "--max-sweep-cpu-hours",
                      {{"sweep_estimate", estimate}, {"cap_cpu_hours", sweeps.options().max_cpu_hours}});
+    if (dry != "true" && plan.executor == "local")
+      if (auto full = queueFull(static_cast<std::int64_t>(plan.children.size()))) return *full;
     if (dry == "true")
       return jsonResponse(200, {{"dry_run", true},
                                 {"estimate", estimate},

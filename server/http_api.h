@@ -5,12 +5,14 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 
 #include "job_runner.h"
 #include "job_store.h"
+#include "sandpile/cost_model.h"
 #include "sweep_service.h"
 
 namespace sandpile {
@@ -21,7 +23,14 @@ struct ServerOptions {
   std::string token;                  // when not empty, every route but /health needs
                                       // "Authorization: Bearer <token>"
   std::size_t max_body_bytes = 1 << 20;  // request bodies, chunked ones included [bytes]
-  double max_particle_steps = 2e12;   // resource cap: estimated particles x steps of a job
+  // The per-job resource caps (sandpile/cost_model.h, docs/reliability-limits.md), estimated
+  // from the spec alone, and the bound on queued jobs. Defaults keep a 2-core, 23 GB machine
+  // running two workers alive.
+  double max_particle_steps = 2e12;   // particle-steps of one job [1]
+  double max_particles = 1e6;         // peak particles of one job [1]
+  double max_job_memory_bytes = 4.0 * 1024 * 1024 * 1024;  // peak memory of one job [bytes]
+  std::int64_t max_queued_jobs = 20000;  // accepted jobs not yet started, sweeps' included [1]
+  ResourceCaps caps() const { return {max_particles, max_particle_steps, max_job_memory_bytes}; }
   int http_threads = 8;               // bounded HTTP thread pool
   SweepOptions sweeps;                // the sweeps' cost cap and default engine rate
 };

@@ -1,8 +1,13 @@
 // sandpile-server: the HTTP job service (api/openapi.yaml) over an SQLite store.
 //   sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]
 //                   [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]
+//                   [--max-particles N] [--max-job-memory MIB] [--max-queued-jobs N]
+// The caps (docs/reliability-limits.md) refuse a job from its spec alone: peak particles
+// (default 1e6), particle-steps (2e12), peak memory per job (4096 MiB) and accepted jobs not
+// yet started (20000).
 // Prints "listening on http://HOST:PORT" once it serves (port 0: any free port). Jobs found
 // running in the store (a killed server) resume from their last checkpoints.
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -24,6 +29,7 @@ int usage(const std::string& why) {
   std::cerr << "sandpile-server: " << why << "\n"
             << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N] [--token T]\n"
                "                       [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
+               "                       [--max-particles N] [--max-job-memory MIB] [--max-queued-jobs N]\n"
                "                       [--max-sweep-cpu-hours H] [--sweep-rate R]\n";
   return 2;
 }
@@ -48,6 +54,9 @@ int main(int argc, char** argv) {
       else if (a == "--pile-cache") runner.pile_cache = v;
       else if (a == "--checkpoint-interval") runner.checkpoint_interval = std::stod(v);
       else if (a == "--max-particle-steps") server.max_particle_steps = std::stod(v);
+      else if (a == "--max-particles") server.max_particles = std::stod(v);
+      else if (a == "--max-job-memory") server.max_job_memory_bytes = std::stod(v) * 1024 * 1024;
+      else if (a == "--max-queued-jobs") server.max_queued_jobs = std::stoll(v);
       else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
       else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
       else return usage("unknown option " + a);
@@ -59,6 +68,13 @@ int main(int argc, char** argv) {
   if (runner.workers < 1) return usage("--workers must be at least 1");
   if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
   if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
+  if (!(server.max_particle_steps > 0 && std::isfinite(server.max_particle_steps)))
+    return usage("--max-particle-steps must be a finite number > 0");
+  if (!(server.max_particles >= 1 && std::isfinite(server.max_particles)))
+    return usage("--max-particles must be a finite number >= 1");
+  if (!(server.max_job_memory_bytes >= 64.0 * 1024 * 1024 && std::isfinite(server.max_job_memory_bytes)))
+    return usage("--max-job-memory must be a finite number of MiB >= 64");
+  if (server.max_queued_jobs < 1) return usage("--max-queued-jobs must be at least 1");
   if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
 
   // SIGINT/SIGTERM end the server in an orderly way, handled by one thread with sigwait.

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "jobspec.h"
+#include "sandpile/cost_model.h"
 #include "sandpile/number_text.h"
 
 namespace sandpile {
@@ -124,6 +125,39 @@ std::uint64_t replicaSeed(std::uint64_t base_seed, const json& point_values, int
   return h >> 11;  // 53 bits
 }
 
+namespace {
+struct TooDeep {};
+
+// nlohmann's messages start with "[json.exception.parse_error.101] "; drop that tag.
+std::string parserMessage(const json::exception& error) {
+  const std::string text = error.what();
+  const std::size_t end = text.find("] ");
+  return end == std::string::npos ? text : text.substr(end + 2);
+}
+}  // namespace
+
+bool parseSweepRequest(const std::string& text, json& document, FieldError& error, bool& malformed) {
+  malformed = false;
+  try {
+    document = json::parse(text, [](int depth, json::parse_event_t, json&) {
+      if (depth > kMaxSweepDepth) throw TooDeep{};
+      return true;
+    });
+    return true;
+  } catch (const json::parse_error& e) {
+    malformed = true;
+    error = {"", "malformed JSON at byte " + std::to_string(e.byte) + ": " + parserMessage(e), "JSON text (RFC 8259)"};
+  } catch (const json::exception& e) {  // out_of_range.406: 1e400 overflows a double
+    malformed = !json::accept(text);      // as POST /jobs decides it (nlohmann's acceptor refuses it too)
+    error = {"", "invalid JSON: " + parserMessage(e), "JSON text (RFC 8259) with finite numbers"};
+  } catch (const TooDeep&) {
+    malformed = !json::accept(text);  // the acceptor keeps no document and does not recurse
+    error = {"", "nesting deeper than " + std::to_string(kMaxSweepDepth), "a sweep request object"};
+  }
+  document = json();
+  return false;
+}
+
 SweepPlanResult planSweep(const json& request) {
   SweepPlanResult out;
   SweepPlan& plan = out.plan;
@@ -163,12 +197,17 @@ SweepPlanResult planSweep(const json& request) {
   if (!errors.empty()) return out;
   const std::uint64_t baseSeed = base.config.run.seed;
 
+  // Stops multiplying once past the cap: 8 axes of 512 values are 2^72 points, which wrap to
+  // 0 in 64 bits.
   std::size_t points = 1;
-  for (const SweepAxis& a : plan.axes) points *= a.values.size();
+  for (const SweepAxis& a : plan.axes)
+    points = std::min<std::size_t>(points * a.values.size(), kMaxSweepChildren + 1);
   if (points * static_cast<std::size_t>(plan.replicas) > static_cast<std::size_t>(kMaxSweepChildren)) {
     add(errors, "replicas", std::to_string(plan.replicas),
         "at most " + std::to_string(kMaxSweepChildren) + " children in all; this grid has " +
-            std::to_string(points) + " points");
+            (points > static_cast<std::size_t>(kMaxSweepChildren) ? "more than " + std::to_string(kMaxSweepChildren)
+                                                                   : std::to_string(points)) +
+            " points");
     return out;
   }
 
@@ -224,13 +263,8 @@ SweepPlanResult planSweep(const json& request) {
 }
 
 JobCostEstimate estimateJobCost(const JobConfig& config) {
-  JobCostEstimate e;
-  const double w = config.scene.table_width;
-  e.particles = w * w / 6.0 + w;
-  const double settle = config.scene.initial_pile ? config.scene.pile.settle_time : 0.0;
-  e.steps = (settle + config.run.transient + config.run.duration) / config.run.dt;
-  e.particle_steps = e.particles * e.steps;
-  return e;
+  const CostEstimate e = estimateCost(config);
+  return {e.peak_particles, e.steps, e.particle_steps};
 }
 
 json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source, int workers) {
@@ -254,9 +288,11 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
           {"rate", rate},
           {"rate_source", rate_source},
           {"formula",
-           "per child: particles (w^2/6 + w) x steps ((scene.pile.settle_time + run.transient + "
-           "run.duration) / run.dt); cpu_seconds = particle_steps / rate; wall_seconds = "
-           "max(cpu_seconds / workers, longest child)"}};
+           "per child (sandpile/cost_model.h): settle steps (scene.pile.settle_time / run.dt) x "
+           "(initial pile + table particles) + run steps ((run.transient + run.duration) / run.dt) x "
+           "(initial pile + table + half the fed particles); the initial pile is the lattice fill "
+           "of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / rate; "
+           "wall_seconds = max(cpu_seconds / workers, longest child)"}};
 }
 
 }  // namespace sandpile

@@ -55,6 +55,19 @@ constexpr int kMaxSweepAxes = 8;
 constexpr int kMaxSweepReplicas = 1000;
 constexpr int kMaxSweepChildren = 10000;
 
+// Nesting deeper than this in a request is refused before anything is built from it (a
+// request nests 6 deep: grid, an axis, its values, a wall; deeper input is pathological, and
+// the recursive dump and copy of a 400 000-deep document overflow the stack: issue 13,
+// finding 1).
+constexpr int kMaxSweepDepth = 32;
+
+// Reads the JSON text of a request into `document`. On failure returns false with one error
+// at path "" naming what is wrong (malformed JSON at byte N, a number that overflows a double
+// such as 1e400, nesting deeper than kMaxSweepDepth), and `malformed` true when nlohmann's
+// acceptor refuses the text too (the server answers 400 then, as for POST /jobs: 1e400 is
+// one; 422 otherwise: too deep nesting of valid JSON).
+bool parseSweepRequest(const std::string& text, nlohmann::json& document, FieldError& error, bool& malformed);
+
 // Validates the request and every child spec. An error in a grid value is reported at
 // "grid[i].values[j]" with the child-spec field's own allowed range; an error of the base spec
 // at "base.<path>" (once, not once per child).
@@ -64,9 +77,10 @@ SweepPlanResult planSweep(const nlohmann::json& request);
 // index, kept to 53 bits (exact in every JSON reader).
 std::uint64_t replicaSeed(std::uint64_t base_seed, const nlohmann::json& point_values, int replica);
 
-// What a job will cost, from its spec alone: particles ~ w^2/6 + w (the heap over a table of
-// width w, and the table's disks), steps = (pile settle_time + transient + duration) / dt (the
-// pile's settling counted once per job, as every replica seed builds its own pile).
+// What a job will cost, from its spec alone: the cost model's (sandpile/cost_model.h) peak
+// particles (the initial pile's lattice sites in 2D or 3D, the table, the fed particles),
+// steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt, the settle counted
+// once per job, as every replica seed builds its own pile) and particle-steps.
 struct JobCostEstimate {
   double particles = 0, steps = 0, particle_steps = 0;
 };

@@ -153,7 +153,7 @@ TEST_F(ClientTest, InvalidSpecPrintsFieldPathsAndExits4) {
   const ClientRun r = run({"submit", writeJson(dir(), "bad.json", spec).string()});
   EXPECT_EQ(r.rc, 4);
   EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_NE(r.err.find("scene.contact.k_n: value -5; allowed > 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("scene.contact.k_n: value -5; allowed (0, 1e+08]"), std::string::npos) << r.err;
   // An unknown job is a rejected request too.
   EXPECT_EQ(run({"status", std::string(32, 'a')}).rc, 4);
 }

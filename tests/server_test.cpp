@@ -291,7 +291,7 @@ TEST_F(ServerTest, BadInputsAreProblemsAndStoreNothing) {
   validation(R"({"scene": {"table_width": "wide"}})", "scene.table_width", "wrong type");
   validation(R"({"run": {"dt": 0.001, "speed": 3}})", "run.speed", "unknown field");
   validation(R"({"run": {"dt": 5}})", "run.dt", "out of range");
-  validation(R"({"scene": {"walls": [{"nx": 0, "ny": 2}]}})", "scene.walls[0]", "wall normal");
+  validation(R"({"scene": {"walls": [{"nx": 0.6, "ny": 0.6}]}})", "scene.walls[0]", "wall normal");
   validation(R"([1, 2])", "", "not an object");
 
   // Content type: 415.
@@ -320,7 +320,8 @@ TEST_F(ServerTest, BadInputsAreProblemsAndStoreNothing) {
   expectProblem(cap, 422, "resource-cap", "resource cap");
   EXPECT_TRUE(cap.document()["estimate"].is_number());
   EXPECT_EQ(cap.document().value("cap", 0.0), 2e12);
-  EXPECT_NE(cap.document().value("detail", "").find("w^2/6 + w"), std::string::npos);
+  EXPECT_NE(cap.document().value("detail", "").find("run.duration = 1e+07"), std::string::npos) << cap.body;
+  EXPECT_EQ(cap.document()["errors"][0].value("path", ""), "scene.table_width") << cap.body;
 
   // Unknown jobs and malformed ids: 404 on every job route.
   const std::string unknown = "/jobs/0123456789abcdef0123456789abcdef";

@@ -43,7 +43,7 @@ TEST(SweepServer, RefusesBadGridsAndOverCapSweepsStoringNothing) {
   ASSERT_EQ(errors.size(), 1u) << r.body;
   EXPECT_EQ(errors[0]["path"], "grid[0].values[1]");
   EXPECT_EQ(errors[0]["value"], "-1");
-  EXPECT_EQ(errors[0]["allowed"], "> 0");
+  EXPECT_EQ(errors[0]["allowed"], "(0, 1e+07]");
 
   r = postSweep(server.url(), dir, tinySweep());
   expectProblem(r, 422, "resource-cap", "over the CPU-hour cap");

@@ -4,6 +4,7 @@
 #include "sweep.h"
 #include "sweep_service.h"
 #include "jobspec.h"
+#include "sandpile/cost_model.h"
 #include "sandpile/replicas.h"
 #include "test_support.h"
 
@@ -26,6 +27,8 @@ json tinyBase(double duration = 60) {
           {"run", {{"duration", duration}, {"transient", 10}, {"seed", 3}}},
           {"analysis", {{"spectrum", {{"segment_length", 20}}}, {"fit", {{"f_lo", 0.1}, {"f_hi", 2}}}}}};
 }
+
+std::string minimalRequestText() { return R"({"grid": [{"field": "scene.feed.interval", "values": [5]}]})"; }
 
 json request(json base, json grid, int replicas) {
   return {{"base", std::move(base)}, {"grid", std::move(grid)}, {"replicas", replicas}};
@@ -89,7 +92,7 @@ TEST(SweepPlan, ABadGridValueIsNamedByItsPositionWithTheFieldsRange) {
   const FieldError* e = findError(r, "grid[0].values[1]");
   ASSERT_NE(e, nullptr) << allErrors(r);
   EXPECT_EQ(e->value, "-1");
-  EXPECT_EQ(e->allowed, "> 0");
+  EXPECT_EQ(e->allowed, "(0, 1e+07]");
   EXPECT_NE(findError(r, "grid[0].values[3]"), nullptr) << allErrors(r);
   EXPECT_EQ(r.errors.size(), 2u) << allErrors(r);
 }
@@ -139,14 +142,22 @@ TEST(SweepPlan, ACombinationErrorNamesTheGridPoint) {
   EXPECT_NE(r.errors[0].path.find("run.dt"), std::string::npos) << allErrors(r);
 }
 
-TEST(SweepCost, EstimateIsTheSumOverChildrenOfParticlesTimesSteps) {
+TEST(SweepCost, EstimateIsTheSumOverChildrenOfTheCostModel) {
   const SweepPlanResult r = planSweep(
       request(tinyBase(), {{{"field", "scene.table_width"}, {"values", {6, 12}}}}, 2));
   ASSERT_TRUE(r.ok()) << allErrors(r);
-  // (w^2/6 + w) x (20 + 10 + 60) / 1e-3 for w = 6 and 12, two replicas each.
-  const double expected = 2 * ((6.0 + 6) + (24.0 + 12)) * 90e3;
+  // Per child (sandpile/cost_model.h): 20e3 settle steps x (pile + table) + 70e3 run steps x
+  // (pile + table + 14 / 2 fed), the pile being the lattice fill (cost_model_test checks it
+  // against the builder) and the table w disks; two replicas of w = 6 and of w = 12.
+  double expected = 0;
+  for (const double w : {6.0, 12.0}) {
+    const JobConfig& c = r.plan.children[w == 6.0 ? 0 : 2].config;
+    ASSERT_EQ(c.scene.table_width, w);
+    const double standing = static_cast<double>(initialPileSites(c)) + w;
+    expected += 2 * (20e3 * standing + 70e3 * (standing + 7));
+  }
   const JobCostEstimate one = estimateJobCost(r.plan.children[0].config);
-  EXPECT_DOUBLE_EQ(one.particles, 12.0);
+  EXPECT_EQ(one.particles, static_cast<double>(initialPileSites(r.plan.children[0].config)) + 6 + 14);
   EXPECT_NEAR(one.steps, 90e3, 1e-6);
   const json e = estimateSweepCost(r.plan, 2e7, "test", 2);
   EXPECT_NEAR(e["particle_steps"].get<double>(), expected, expected * 1e-12);
@@ -154,6 +165,42 @@ TEST(SweepCost, EstimateIsTheSumOverChildrenOfParticlesTimesSteps) {
   EXPECT_NEAR(e["cpu_hours"].get<double>(), expected / 2e7 / 3600, 1e-12);
   EXPECT_NEAR(e["wall_seconds"].get<double>(), expected / 2e7 / 2, 1e-9);
   EXPECT_EQ(e["children"], 4);
+}
+
+// Issue 13, findings 1 and 2, and a grid whose point count wraps in 64 bits: each is an error
+// of the request, never a crash or an empty sweep.
+TEST(SweepParse, DeepNestingHugeNumbersAndWrappingGridsAreRefused) {
+  json document;
+  FieldError error;
+  bool malformed = false;
+  const std::string deep = "{\"executor\":" + std::string(400000, '[') + std::string(400000, ']') + "}";
+  EXPECT_FALSE(parseSweepRequest(deep, document, error, malformed));
+  EXPECT_FALSE(malformed);
+  EXPECT_EQ(error.path, "");
+  EXPECT_NE(error.value.find("nesting deeper than 32"), std::string::npos) << error.value;
+
+  EXPECT_FALSE(parseSweepRequest(R"({"base":{"run":{"duration":1e400}},"grid":[]})", document, error, malformed));
+  EXPECT_TRUE(malformed);
+  EXPECT_NE(error.value.find("1e400"), std::string::npos) << error.value;
+
+  EXPECT_FALSE(parseSweepRequest(R"({"grid": [)", document, error, malformed));
+  EXPECT_TRUE(malformed);
+  EXPECT_NE(error.value.find("malformed JSON at byte"), std::string::npos) << error.value;
+
+  ASSERT_TRUE(parseSweepRequest(minimalRequestText(), document, error, malformed));
+  EXPECT_TRUE(planSweep(document).ok());
+
+  // 8 axes of 512 values: 2^72 points, 0 in 64-bit arithmetic.
+  const std::vector<std::string> fields = {"scene.feed.interval", "scene.table_width", "run.dt",
+                                           "run.duration", "run.transient", "scene.radius_min",
+                                           "scene.radius_max", "run.sample_interval"};
+  json grid = json::array();
+  for (const std::string& f : fields) grid.push_back({{"field", f}, {"values", std::vector<double>(512, 0.0)}});
+  const SweepPlanResult wrapped = planSweep({{"grid", grid}});
+  ASSERT_FALSE(wrapped.ok());
+  ASSERT_NE(findError(wrapped, "replicas"), nullptr) << allErrors(wrapped);
+  EXPECT_NE(findError(wrapped, "replicas")->allowed.find("more than 10000 points"), std::string::npos);
+  EXPECT_TRUE(wrapped.plan.children.empty());
 }
 
 // ---- The service on a store and runner ---------------------------------------------------
