@@ -15,6 +15,16 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-math-errno)
 
 option(SANDPILE_BUILD_TESTS "Build the GoogleTest suites" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer on everything we compile, stopping at the first
+# report (-fno-sanitize-recover): scripts/test-sanitize.sh builds the whole suite so in
+# build-asan, and scripts/fuzz.sh runs the parsers' fuzz targets there. Debian's compiled
+# cpp-httplib, sqlite3 and FFTW are not instrumented (their calls are, and ASan's allocator
+# covers what they allocate).
+option(SANDPILE_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(SANDPILE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)

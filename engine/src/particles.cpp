@@ -150,6 +150,11 @@ void Particles::deserialize(ByteReader& r) {
   next_id = r.get<std::uint64_t>();
   forEachArray([&](std::vector<double>& a) { r.getVector(a); });
   r.getVector(id);
+  // Every array one value per particle, the fixed ones a prefix, ids below next_id.
+  bool same = id.size() == x.size();
+  forEachArray([&](std::vector<double>& a) { same = same && a.size() == x.size(); });
+  if (!same || fixed > x.size() || next_id < x.size())
+    throw std::runtime_error("particles: array lengths, fixed count or next id inconsistent");
 }
 
 }  // namespace sandpile

@@ -80,7 +80,9 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
         1, static_cast<std::uint64_t>(std::ceil(scene.freezing.rest_time / 0.1 - 1e-9)));
     // Only the initial pile qualifies (paper §6): fed particles have ids from here on.
     freeze_ids_ = state_.particles.next_id;
-    rest_checks_.assign(freeze_ids_, 0);
+    // A resumed run reads its counts from the checkpoint (fromCheckpoint), whose next_id
+    // is not to be trusted for an allocation before they are checked.
+    rest_checks_.assign(prime ? freeze_ids_ : 0, 0);
   }
   setUpSeries();
   if (!series_.columns().empty()) next_sample_ = transient_steps_ + sample_every_;
@@ -536,14 +538,26 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config,
   SimulationState state;
   state.particles.deserialize(r);
   state.neighbours.deserialize(r);
-  state.wall_history.resize(r.get<std::uint64_t>());
-  for (auto& h : state.wall_history) r.getVector(h);
+  // The structure the constructor and the step rely on, checked before either runs: a
+  // damaged checkpoint is refused here rather than trusted (tests/fuzz_test.cpp).
+  const Particles& p = state.particles;
+  if (p.dimension != config.scene.dimension) throw std::runtime_error("checkpoint: dimension differs from the job's");
+  const std::size_t bodies = config.scene.dimension == 3 ? (config.scene.table ? 1 : 0) : config.scene.walls.size();
+  if (r.get<std::uint64_t>() != bodies) throw std::runtime_error("checkpoint: wall histories differ from the scene's bodies");
+  state.wall_history.resize(bodies);
+  for (auto& h : state.wall_history) {
+    r.getVector(h);
+    if (h.size() != p.size() * (config.scene.dimension == 3 ? 3 : 1))
+      throw std::runtime_error("checkpoint: a wall history differs from the particle count");
+  }
   Simulation sim(config, std::move(state), false);
   sim.series_.deserialize(r);
   if (sim.freezing_) {
     sim.freeze_ids_ = r.get<std::uint64_t>();
     sim.frozen_ = r.get<std::uint64_t>();
     r.getVector(sim.rest_checks_);
+    if (sim.rest_checks_.size() != sim.freeze_ids_ || sim.frozen_ > sim.state_.particles.fixed)
+      throw std::runtime_error("checkpoint: freezing counts differ from the particles");
   }
   if (!r.atEnd()) throw std::runtime_error("checkpoint has trailing bytes");
   sim.step_ = step;

@@ -1,0 +1,59 @@
+// The fuzz targets (tests/fuzz_test.cpp, scripts/fuzz.sh): one function per parser that takes
+// untrusted bytes, runs everything the service runs on them, and reports whether the input was
+// accepted. A target may refuse an input (a FieldError, or for the checkpoint loader a
+// std::runtime_error); it must never crash, hang or throw anything else. The checkpoint target
+// is the one place that names the loader: point it at the runner's loader entry point when
+// there is one.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "jobspec.h"
+#include "sandpile/cost_model.h"
+#include "sandpile/simulation.h"
+#include "sweep.h"
+
+namespace sandpile::fuzz {
+
+// POST /jobs: the spec parser, then what the server does with a valid spec (the caps from the
+// cost model, the canonical form stored and read back).
+inline bool jobSpecTarget(const std::string& text) {
+  const SpecResult spec = parseJobSpec(text);
+  if (!spec.ok()) return false;
+  (void)checkCaps(spec.config, ResourceCaps{});
+  const SpecResult again = parseJobSpec(canonicalJson(spec.config));
+  if (!again.ok() || canonicalJson(again.config) != canonicalJson(spec.config))
+    throw std::logic_error("canonical form does not read back: " + canonicalJson(spec.config));
+  return true;
+}
+
+// POST /sweeps: the request parser, the plan and the per-child caps and cost of the server.
+inline bool sweepTarget(const std::string& text) {
+  nlohmann::json document;
+  FieldError error;
+  bool malformed = false;
+  if (!parseSweepRequest(text, document, error, malformed)) return false;
+  const SweepPlanResult plan = planSweep(document);
+  if (!plan.ok()) return false;
+  for (const SweepChild& c : plan.plan.children)
+    if (c.replica == 0) (void)checkCaps(c.config, ResourceCaps{});
+  (void)estimateSweepCost(plan.plan, 2e7, "fuzz", 2);
+  return true;
+}
+
+// The checkpoint loader, for a job of `config`: a std::runtime_error is its refusal.
+inline bool checkpointTarget(const JobConfig& config, const std::vector<std::uint8_t>& bytes) {
+  try {
+    const Simulation sim = Simulation::fromCheckpoint(config, bytes);
+    return sim.stepCount() <= sim.totalSteps();
+  } catch (const std::runtime_error&) {
+    return false;
+  }
+}
+
+}  // namespace sandpile::fuzz
