@@ -50,3 +50,8 @@ target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_svg)
 # sandpile-sweep: export a sweep to SLURM, import its results (docs/sweeps.md).
 add_executable(sandpile-sweep sweep_main.cpp)
 target_link_libraries(sandpile-sweep PRIVATE sandpile_store sandpile_results)
+
+# sandpile-cost-bench: the cost model's estimate of a spec against the job run in-process
+# (peak particles, particle-steps, peak resident memory); docs/reliability-limits.md.
+add_executable(sandpile-cost-bench cost_bench_main.cpp)
+target_link_libraries(sandpile-cost-bench PRIVATE sandpile_jobspec)

@@ -139,8 +139,8 @@ TEST(CostModel, CapsNameFieldValueAndBound) {
   ASSERT_FALSE(errors.empty());
   EXPECT_EQ(errors.back().path, "run.sample_interval");
   EXPECT_NE(errors.back().allowed.find("--max-job-memory"), std::string::npos);
-  // 1e9 samples x 9 channels (t, x_top, y_top, k_l, k_r, N_l, N_r, count, kinetic_energy) x 24 bytes.
-  EXPECT_EQ(estimateCost(sampled).series_bytes, 24.0 * 1e9 * 9);
+  // 1e9 samples x 9 channels (t, x_top, y_top, k_l, k_r, N_l, N_r, count, kinetic_energy) x 16 bytes.
+  EXPECT_EQ(estimateCost(sampled).series_bytes, 16.0 * 1e9 * 9);
 }
 
 // Every estimate is finite at the extremes validate() allows.

@@ -141,9 +141,9 @@ CostEstimate estimateCost(const JobConfig& c) {
   e.fft_samples = c.analysis.enabled && e.channels > 0 && segment <= e.samples ? segment : 0.0;
 
   e.particle_bytes = e.peak_particles * bytesPerParticle(s);
-  // The series grows by push_back (capacity up to 2x), and the runner holds a copy of it for
-  // the results and the stored chunks: 3 x 8 bytes per value.
-  e.series_bytes = 3 * 8 * e.samples * e.channels;
+  // The series grows by push_back: its capacity is up to twice its size, 2 x 8 bytes per value
+  // (measured: 1.5 x 8 for 2e6 samples, docs/reliability-limits.md).
+  e.series_bytes = 2 * 8 * e.samples * e.channels;
   // Per analysed column (the top, and k_l, k_r in 2D): the periodogram of every segment (half
   // a segment of doubles each, so half the series), the averaged spectrum and its error; the
   // FFT's real input, complex output and window (8 + 16 + 8 bytes per segment sample).

@@ -33,13 +33,14 @@ struct CostEstimate {
   double fft_samples = 0;      // samples per analysis segment (0 when no spectrum is computed)
   // Peak memory [bytes], by part.
   double particle_bytes = 0;   // particle arrays, neighbour list, histories, cell list
-  double series_bytes = 0;     // the series in memory, and its copy for the results
+  double series_bytes = 0;     // the series in memory (with its vectors' growth slack)
   double analysis_bytes = 0;   // FFT buffers and periodograms of the analysis
   double memory_bytes = 0;     // kBaseBytes + the three parts
 };
 
-// The process's own footprint under a job (code, FFTW plans, SQLite page cache) [bytes].
-constexpr double kBaseBytes = 32.0 * 1024 * 1024;
+// The process's own footprint under a job (code, libraries, FFTW plans) [bytes]: a small
+// job's measured peak is 10 MiB in all (docs/reliability-limits.md).
+constexpr double kBaseBytes = 8.0 * 1024 * 1024;
 
 // The number of lattice sites the initial pile is filled with (exactly what buildInitialPile
 // places before settling; settling only removes what spills off the table).
