@@ -395,6 +395,8 @@ template <> struct Section<JobConfig> {
 
 // A valid spec nests 4 deep; this only stops pathological input early.
 constexpr int kMaxDepth = 32;
+// Errors listed in one answer.
+constexpr std::size_t kMaxErrors = 100;
 struct TooDeep {};
 
 // nlohmann::json keeps the last of two equal keys without a word; a spec must not say one
@@ -500,6 +502,14 @@ SpecResult finish(const json& document, Problems problems) {
   for (const FieldError& error : result.errors) reported.insert(error.path);
   for (FieldError& error : validate(result.config)) {
     if (!reported.contains(error.path)) result.errors.push_back(std::move(error));
+  }
+  // A 1 MiB body of tiny bad elements ([{"a":1},{"a":1},...]) would make a 50 MB answer:
+  // the first kMaxErrors are reported, and how many more there were.
+  if (result.errors.size() > kMaxErrors) {
+    const std::size_t more = result.errors.size() - kMaxErrors;
+    result.errors.resize(kMaxErrors);
+    result.errors.push_back({"", std::to_string(more) + " more errors not listed",
+                             "at most " + std::to_string(kMaxErrors) + " errors are listed"});
   }
   return result;
 }

@@ -876,6 +876,17 @@ TEST(JobSpecBounds, RefusalsNameFieldValueAndBound) {
   EXPECT_NE(findError(walls, "scene.walls")->allowed.find("at most 16"), std::string::npos);
 }
 
+// An answer lists at most 100 errors and says how many more there were.
+TEST(JobSpecBounds, ErrorListIsBounded) {
+  std::string walls = R"({"scene": {"walls": [)";
+  for (int i = 0; i < 5000; ++i) walls += std::string(i ? "," : "") + R"({"a": 1})";
+  const SpecResult r = parseJobSpec(walls + "]}}");
+  ASSERT_EQ(r.errors.size(), 101u);
+  EXPECT_EQ(r.errors[0].path, "scene.walls[0].a");
+  EXPECT_EQ(r.errors.back().path, "");
+  EXPECT_NE(r.errors.back().value.find("more errors not listed"), std::string::npos) << r.errors.back().value;
+}
+
 // Non-finite numbers cannot come from JSON text (1e400 is refused by the parser as not finite)
 // but can come from code: validate() refuses them at every numeric field.
 TEST(JobSpecBounds, ValidateRefusesNonFiniteEverywhere) {
