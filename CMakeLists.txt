@@ -22,7 +22,7 @@ option(SANDPILE_BUILD_TESTS "Build the GoogleTest suites" ON)
 # covers what they allocate).
 option(SANDPILE_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 if(SANDPILE_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -102,15 +102,21 @@ paths:
       summary: Submit a job
       description: |
         The body is a job spec; every field is optional and takes the default of the schema.
-        The spec is validated in full (every error reported with its field path) and checked
-        against the resource cap: the estimated particles x steps must not exceed the
-        server's `--max-particle-steps` (default 2e12), where particles ~ w^2/6 + w for the
-        table width w (`scene.table_width`) and steps = (`run.transient` + `run.duration`) /
-        `run.dt`. The job is stored in its canonical form (every field present).
+        The spec is validated in full (every error reported with its field path; at most 100
+        listed, then one saying how many more) and checked against the server's resource
+        caps, estimated from the spec alone by the cost model (engine
+        `sandpile/cost_model.h`, docs/reliability-limits.md): the peak particles (the initial
+        pile's lattice sites of the 2D heap or 3D cone over the table, the table's disks or
+        rim spheres, the fed particles) at most `--max-particles` (default 1e6), the
+        particle-steps (settle + transient + run) at most `--max-particle-steps` (default
+        2e12), the peak memory at most `--max-job-memory` (default 4096 MiB). Then the queue:
+        at most `--max-queued-jobs` (default 20000) accepted jobs not yet started, or 503
+        `queue-full` with Retry-After. The job is stored in its canonical form (every field
+        present).
 
         Order of the checks: token (401), a body length at all (411), body size (413, also
         for chunked uploads), content type (415), Idempotency-Key (400), JSON syntax (400),
-        spec (422), resource cap (422).
+        spec (422), resource caps (422), queue (503).
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
@@ -187,9 +193,12 @@ paths:
         "422":
           description: |
             The spec is not valid (`validation`: wrong types, unknown or duplicate fields,
-            out-of-range values; every one in `errors`), exceeds the resource cap
-            (`resource-cap`: `estimate`, `cap`, `particles` and `steps` given), or the
-            Idempotency-Key was used before for another spec (`idempotency-key-reused`).
+            out-of-range values; every one in `errors`), exceeds a resource cap
+            (`resource-cap`: `errors` names the spec field that drives each cap exceeded,
+            its value with the estimate, and the cap with its server option; `cost` is the
+            whole estimate, `caps` the three caps; `estimate` and `cap` are the particle-steps
+            and their cap, `particles` and `steps` the estimate's peak particles and steps), or
+            the Idempotency-Key was used before for another spec (`idempotency-key-reused`).
           content:
             application/problem+json:
               schema:
@@ -205,18 +214,44 @@ paths:
                     errors:
                       - path: run.dt
                         value: "5"
-                        allowed: (0, 0.1]
+                        allowed: "[1e-06, 0.1]"
                 resourceCap:
-                  summary: A job over the resource cap
+                  summary: A job over the resource caps (a 3D plate of 2000, issue 13)
                   value:
                     type: https://sandpile.example/problems/resource-cap
                     title: Job exceeds the resource cap
                     status: 422
-                    detail: "estimated particles x steps 6686666666666666 exceeds the cap 2e+12 (particles ~ w^2/6 + w = 668666.6666666666 for table width w = 2000; steps = (run.transient + run.duration) / run.dt = 1e+10)"
-                    estimate: 6.686666666666666e+15
+                    detail: "the job exceeds this server's resource caps (estimated from the spec alone, sandpile/cost_model.h): scene.table_width = 2000 (3D): an estimated 1180881985 particles (1180874135 pile + 7850 table + 0 fed particles): at most 1e+06 particles per job (server option --max-particles): ..."
+                    errors:
+                      - path: scene.table_width
+                        value: "2000 (3D): an estimated 1180881985 particles (1180874135 pile + 7850 table + 0 fed particles)"
+                        allowed: "at most 1e+06 particles per job (server option --max-particles): more would not fit this server's memory and time per job; a smaller table_width, a shorter run or a longer feed.interval bring it down"
+                      - path: run.duration
+                        value: "1: an estimated 178313179735000 particle-steps (150000 settle steps x 1180881985 pile and table particles + 1000 steps of run.transient + run.duration at run.dt = 0.001 x 1180881985 particles on average)"
+                        allowed: "at most 2e+12 particle-steps per job (server option --max-particle-steps): the job's CPU time is particle-steps / rate"
+                      - path: scene.table_width
+                        value: "2000: an estimated peak memory of 1414510 MiB (particles 1414478 MiB for 1180881985 particles, series 0 MiB for 10 samples x 7 channels, analysis 0 MiB)"
+                        allowed: "at most 4096 MiB per job (server option --max-job-memory): the workers share this machine's memory"
+                    cost: {pile_particles: 1180874135, table_particles: 7850, walls: 1, fed_particles: 0, peak_particles: 1180881985, settle_steps: 150000, run_steps: 1000, steps: 151000, particle_steps: 178313179735000, samples: 10, channels: 7, fft_samples: 0, particle_bytes: 1483187773160, series_bytes: 1680, analysis_bytes: 0, memory_bytes: 1483221329272}
+                    caps: {max_particles: 1000000, max_particle_steps: 2.0e+12, max_memory_bytes: 4294967296}
+                    estimate: 178313179735000
                     cap: 2.0e+12
-                    particles: 668666.6666666666
-                    steps: 1.0e+10
+                    particles: 1180881985
+                    steps: 151000
+        "503":
+          description: |
+            Too many queued jobs (`queue-full`): the accepted jobs not yet started, with this
+            request's, would pass the server's `--max-queued-jobs` (default 20000); the problem
+            gives `queued`, `adding` and `max_queued_jobs`. Nothing was stored; retry later.
+          headers:
+            Retry-After:
+              description: Seconds to wait before retrying (60).
+              schema:
+                type: integer
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "500":
           $ref: "#/components/responses/Internal"
     get:
@@ -517,11 +552,14 @@ paths:
         `grid[i].field`, `replicas` or `executor`. `run.seed` may not be a grid field (each
         replica has its own seed: set `replicas`).
 
-        **Cost estimate and cap.** Each child's cost is estimated from its spec alone:
-        particles (w^2/6 + w for the table width w) x steps ((`scene.pile.settle_time`, when
-        `scene.initial_pile`, + `run.transient` + `run.duration`) / `run.dt`) particle-steps.
-        Each child must be within the per-job cap `--max-particle-steps` (422 `resource-cap`
-        with `estimate` and `cap`, naming the grid point). The sweep's `cpu_seconds` = the
+        **Cost estimate and cap.** Each child's cost is estimated from its spec alone by the
+        cost model of POST /jobs (docs/reliability-limits.md): settle steps
+        (`scene.pile.settle_time` / `run.dt`, when `scene.initial_pile`) x (initial pile +
+        table particles) + run steps ((`run.transient` + `run.duration`) / `run.dt`) x (initial
+        pile + table + half the fed particles), the initial pile being the lattice fill of the
+        2D heap or 3D cone. Each child must be within the per-job caps of POST /jobs (422
+        `resource-cap`, its `errors` paths prefixed with the grid point), and the children
+        together within `--max-queued-jobs` (503 `queue-full`; not for a dry run). The sweep's `cpu_seconds` = the
         children's particle-steps / `rate`, where `rate` is the median particle-steps per
         second of one worker over the last (up to 20) jobs this server ran, or `--sweep-rate`
         (default 1e7) until the server has timed a job of its own (`rate_source` says which);
@@ -544,8 +582,10 @@ paths:
 
         Order of the checks: token (401), a body length at all (411), body size (413, also
         for chunked uploads), content type (415), Idempotency-Key (400), `dry_run` (400), JSON
-        syntax (400), the request and every child (422 `sweep-validation`), the per-job cap
-        (422), the CPU-hour cap (422), then the Idempotency-Key's earlier request (200 or 422
+        syntax (400: also a number that overflows a double, such as 1e400, as for POST /jobs),
+        nesting deeper than 32 (422 `sweep-validation`), the request and every child (422
+        `sweep-validation`), the per-job caps (422), the CPU-hour cap (422), the queue bound
+        (503 `queue-full`), then the Idempotency-Key's earlier request (200 or 422
         `idempotency-key-reused`).
       parameters:
         - name: dry_run
@@ -620,7 +660,7 @@ paths:
                       workers: 2
                       rate: 1.0e+7
                       rate_source: "default: no job timed on this server yet (--sweep-rate sets it)"
-                      formula: "per child: particles (w^2/6 + w) x steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt); cpu_seconds = particle_steps / rate; wall_seconds = max(cpu_seconds / workers, longest child)"
+                      formula: "per child (sandpile/cost_model.h): settle steps (scene.pile.settle_time / run.dt) x (initial pile + table particles) + run steps ((run.transient + run.duration) / run.dt) x (initial pile + table + half the fed particles); the initial pile is the lattice fill of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / rate; wall_seconds = max(cpu_seconds / workers, longest child)"
                     points:
                       - scene.feed.interval: 2
                       - scene.feed.interval: 5
@@ -722,7 +762,7 @@ paths:
                       workers: 4
                       rate: 1.0e+7
                       rate_source: "default: no job timed on this server yet (--sweep-rate sets it)"
-                      formula: "per child: particles (w^2/6 + w) x steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt); cpu_seconds = particle_steps / rate; wall_seconds = max(cpu_seconds / workers, longest child)"
+                      formula: "per child (sandpile/cost_model.h): settle steps (scene.pile.settle_time / run.dt) x (initial pile + table particles) + run steps ((run.transient + run.duration) / run.dt) x (initial pile + table + half the fed particles); the initial pile is the lattice fill of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / rate; wall_seconds = max(cpu_seconds / workers, longest child)"
                     cap_cpu_hours: 48
                 jobCap:
                   summary: A grid point over the per-job cap
@@ -730,9 +770,25 @@ paths:
                     type: https://sandpile.example/problems/resource-cap
                     title: Job exceeds the resource cap
                     status: 422
-                    detail: 'grid point {"scene.table_width":2000} needs an estimated 8.1243e+12 particle-steps per job, over the per-job cap 2e+12'
-                    estimate: 8.1243e+12
-                    cap: 2.0e+12
+                    detail: "the job exceeds this server's resource caps (estimated from the spec alone, sandpile/cost_model.h): grid point {\"scene.table_width\":400}: scene.table_width = 400 (3D): an estimated 9343817 particles (9342250 pile + 1567 table + 0 fed particles): at most 1e+06 particles per job (server option --max-particles): ..."
+                    errors:
+                      - path: 'grid point {"scene.table_width":400}: scene.table_width'
+                        value: "400 (3D): an estimated 9343817 particles (9342250 pile + 1567 table + 0 fed particles)"
+                        allowed: "at most 1e+06 particles per job (server option --max-particles): more would not fit this server's memory and time per job; a smaller table_width, a shorter run or a longer feed.interval bring it down"
+        "503":
+          description: |
+            Too many queued jobs (`queue-full`): the accepted jobs not yet started, with this
+            request's, would pass the server's `--max-queued-jobs` (default 20000); the problem
+            gives `queued`, `adding` and `max_queued_jobs`. Nothing was stored; retry later.
+          headers:
+            Retry-After:
+              description: Seconds to wait before retrying (60).
+              schema:
+                type: integer
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "500":
           $ref: "#/components/responses/Internal"
     get:
@@ -1180,7 +1236,8 @@ components:
         job-failed (409), job-dismissed (409), job-final (409, also for a finished sweep),
         length-required (411), payload-too-large (413), uri-too-long (414),
         unsupported-media-type (415), validation (422), sweep-validation (422),
-        resource-cap (422), idempotency-key-reused (422), internal (500).
+        resource-cap (422), idempotency-key-reused (422), queue-full (503, with Retry-After),
+        internal (500).
       required: [type, title, status, detail]
       properties:
         type:
@@ -1209,16 +1266,35 @@ components:
           $ref: "#/components/schemas/JobStatus"
         estimate:
           type: number
-          description: For resource-cap of a job (or of one child of a sweep), the estimated particles x steps.
+          description: For resource-cap of a job (or of one child of a sweep), the estimated particle-steps (settle + transient + run, sandpile/cost_model.h).
         cap:
           type: number
-          description: For resource-cap of a job (or of one child of a sweep), the server's per-job cap (--max-particle-steps).
+          description: For resource-cap of a job (or of one child of a sweep), the server's per-job cap on particle-steps (--max-particle-steps).
         particles:
           type: number
-          description: For resource-cap, the estimated particles, w^2/6 + w.
+          description: For resource-cap, the estimated peak particles (initial pile + table + fed).
         steps:
           type: number
-          description: For resource-cap, the steps, (run.transient + run.duration) / run.dt.
+          description: For resource-cap, the steps, (scene.pile.settle_time + run.transient + run.duration) / run.dt.
+        cost:
+          type: object
+          description: For resource-cap, the whole cost estimate (sandpile/cost_model.h CostEstimate, every member by its name, counts [1] and bytes).
+          additionalProperties:
+            type: number
+        caps:
+          type: object
+          description: For resource-cap, the server's per-job caps (max_particles, max_particle_steps, max_memory_bytes).
+          additionalProperties:
+            type: number
+        queued:
+          type: integer
+          description: For queue-full, the accepted jobs not yet started.
+        adding:
+          type: integer
+          description: For queue-full, the jobs this request would have added.
+        max_queued_jobs:
+          type: integer
+          description: For queue-full, the server's bound (--max-queued-jobs).
         jobID:
           type: string
           description: For idempotency-key-reused, the job created with the key.

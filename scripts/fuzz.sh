@@ -14,7 +14,7 @@ jobs=${JOBS:-$(nproc)}
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 if [ ! -f "$build/CMakeCache.txt" ]; then
-  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSANDPILE_SANITIZE=ON "${launcher[@]}"
+  cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -DNDEBUG" -DSANDPILE_SANITIZE=ON "${launcher[@]}"
 fi
 cmake --build "$build" -j"$jobs" --target fuzz_test
 export SANDPILE_FUZZ_OUT=${SANDPILE_FUZZ_OUT:-$build/fuzz}

@@ -9,7 +9,7 @@ build=${1:-build-asan}
 jobs=${JOBS:-$(nproc)}
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSANDPILE_SANITIZE=ON "${launcher[@]}"
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Sanitize -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -DNDEBUG" -DSANDPILE_SANITIZE=ON "${launcher[@]}"
 cmake --build "$build" -j"$jobs"
 # halt_on_error: stop at the first report; detect_leaks: leaks fail the test too.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-halt_on_error=1:detect_leaks=1:abort_on_error=0:strict_string_checks=1}

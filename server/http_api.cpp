@@ -791,7 +791,7 @@ struct HttpApi::Impl {
                          "bring it down, or run it on SLURM (executor \"external\") on a server with a higher "
                          "--max-sweep-cpu-hours",
                      {{"sweep_estimate", estimate}, {"cap_cpu_hours", sweeps.options().max_cpu_hours}});
-    if (dry != "true" && plan.executor == "local")
+    if (dry != "true")
       if (auto full = queueFull(static_cast<std::int64_t>(plan.children.size()))) return *full;
     if (dry == "true")
       return jsonResponse(200, {{"dry_run", true},

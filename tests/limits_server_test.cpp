@@ -157,6 +157,11 @@ TEST_F(LimitsServerTest, QueueBoundAnswers503WithRetryAfter) {
   EXPECT_EQ(r.header("retry-after"), "60");
   EXPECT_EQ(r.document().value("max_queued_jobs", 0), 2);
   EXPECT_EQ(r.document().value("queued", 0), 2);
+  // A sweep's children count as a whole: 2 more are refused, a dry run is not.
+  expectProblem(postTo(server.url(), dir.path, "/sweeps", external), 503, "queue-full", "second sweep");
+  const fs::path dry = dir.path / "dry.json";
+  std::ofstream(dry) << external;
+  EXPECT_EQ(postFileTo(server.url() + "/sweeps?dry_run=true", dry).status, 200);
   EXPECT_EQ(get(server.url() + "/health").status, 200);
 }
 
