@@ -1,6 +1,8 @@
 // Admission limits (job_limits.h).
 #include "job_limits.h"
 
+#include <cmath>
+
 #include "jobspec.h"
 #include "sandpile/number_text.h"
 
@@ -9,14 +11,18 @@ namespace sandpile {
 using json = nlohmann::json;
 
 json toJson(const CostEstimate& e) {
-  return {{"pile_particles", e.pile_particles}, {"table_particles", e.table_particles},
+  json out = {{"pile_particles", e.pile_particles}, {"table_particles", e.table_particles},
           {"walls", e.walls},                   {"fed_particles", e.fed_particles},
+          {"mean_fed_particles", e.mean_fed_particles},
           {"peak_particles", e.peak_particles}, {"settle_steps", e.settle_steps},
           {"run_steps", e.run_steps},           {"steps", e.steps},
           {"particle_steps", e.particle_steps}, {"samples", e.samples},
           {"channels", e.channels},             {"fft_samples", e.fft_samples},
           {"particle_bytes", e.particle_bytes}, {"series_bytes", e.series_bytes},
           {"analysis_bytes", e.analysis_bytes}, {"memory_bytes", e.memory_bytes}};
+  // Absent when every fed particle may stay (no removal, no table, or walls).
+  if (std::isfinite(e.fed_capacity)) out["fed_capacity"] = e.fed_capacity;
+  return out;
 }
 
 std::optional<CapRefusal> capRefusal(const JobConfig& config, const ResourceCaps& caps, const std::string& where) {

@@ -31,7 +31,7 @@ std::optional<CapRefusal> capRefusal(const JobConfig& config, const ResourceCaps
 // max_queued; otherwise the 503's detail and members ("queued", "adding", "max_queued_jobs").
 std::optional<CapRefusal> queueRefusal(std::int64_t queued, std::int64_t adding, std::int64_t max_queued);
 
-// The estimate as JSON: every member of CostEstimate, by its name.
+// The estimate as JSON: every member of CostEstimate, by its name (fed_capacity only when finite).
 nlohmann::json toJson(const CostEstimate& estimate);
 
 }  // namespace sandpile

@@ -97,6 +97,32 @@ TEST(CostModel, FedStepsAndSamplesMatchARun) {
   EXPECT_EQ(e.analysis_bytes, 0);
 }
 
+// With removal, what lands beyond the heap the table carries rolls off: the estimate bounds
+// the particles present without counting every drop (T = 0.25 on w = 8 for 100 time units:
+// 400 drops, a few dozen stay), and is an upper bound of a real run's peak and work.
+TEST(CostModel, RemovalBoundsTheFedParticlesThatStay) {
+  const JobConfig c = spec(R"({"scene": {"table_width": 8, "pile": {"settle_time": 5}, "feed": {"interval": 0.25}},
+                               "run": {"duration": 100}, "analysis": {"enabled": false}})");
+  const CostEstimate e = estimateCost(c);
+  EXPECT_EQ(e.fed_particles, 400);
+  EXPECT_LT(e.fed_capacity, 100);
+  Simulation sim(c, buildInitialPile(c));
+  std::size_t peak = sim.particleCount();
+  while (!sim.finished()) {
+    sim.run(std::min<std::uint64_t>(500, sim.totalSteps() - sim.stepCount()));
+    peak = std::max(peak, sim.particleCount());
+  }
+  EXPECT_GE(e.peak_particles, static_cast<double>(peak));
+  EXPECT_LE(e.peak_particles, 3.0 * static_cast<double>(peak));
+  const double runPart = e.particle_steps - e.settle_steps * (e.pile_particles + e.table_particles);
+  EXPECT_GE(runPart, static_cast<double>(sim.particleSteps()));
+  EXPECT_LE(runPart, 3.0 * static_cast<double>(sim.particleSteps()));
+  // Without removal every drop stays.
+  JobConfig kept = c;
+  kept.scene.effects.removal = false;
+  EXPECT_EQ(estimateCost(kept).peak_particles, e.pile_particles + e.table_particles + 400);
+}
+
 // The finding of issue 13: a 3D plate of diameter 2000 is about 1.3e9 spheres (the cone of
 // radius 998.6 and height 1.2 x 998.6 over a 1.02 lattice), where w^2/6 + w said 6.7e5.
 TEST(CostModel, ThreeDPlateOf2000IsAboutAConeOfSpheres) {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -97,6 +98,24 @@ double channelsOf(const JobConfig& c) {
 
 std::string num(double v) { return numberText(v); }
 
+// The most fed particles that can stay: with removal on, a table and no walls to hold them,
+// what lands beyond the heap the table can carry rolls off and is removed. That heap is taken
+// generously: the lattice fill of the pile's geometry over a table 2 d wider, at slope 2
+// (63 degrees, far steeper than the repose angle of these grains) or twice the pile's; and
+// the drops still in flight, 1.5 x the fall time sqrt(2 (H + heap height + removal depth))
+// over T. Without removal, a table, or with walls, every fed particle may stay. Measured: 74
+// particles at the peak of a w = 8, T = 0.25 run where this gives 105 (cost_model_test).
+double fedCapacity(const SceneConfig& s) {
+  const bool held = s.effects.removal && s.table && (s.dimension == 3 || s.walls.empty());
+  if (!held) return std::numeric_limits<double>::infinity();
+  SceneConfig steep = s;
+  steep.pile.slope = std::max(2.0, 2 * s.pile.slope);
+  steep.table_width = s.table_width + 2;
+  const double heap = static_cast<double>(s.dimension == 3 ? coneSites3D(steep) : heapSites2D(steep));
+  const double height = steep.pile.slope * 0.5 * steep.table_width;
+  const double fall = std::sqrt(2 * (s.feed.height + height + s.removal_depth));
+  return heap + std::ceil(1.5 * fall / s.feed.interval) + 1;
+}
 }  // namespace
 
 std::uint64_t initialPileSites(const JobConfig& config) {
@@ -123,16 +142,22 @@ CostEstimate estimateCost(const JobConfig& c) {
   e.walls = s.dimension == 3 ? (s.table ? 1.0 : 0.0) : static_cast<double>(s.walls.size());
   // One drop every T from t = T on (Simulation::feed), over the transient and the run.
   e.fed_particles = s.effects.feeding ? std::floor((r.transient + r.duration) / s.feed.interval + 1e-9) : 0.0;
-  e.peak_particles = e.pile_particles + e.table_particles + e.fed_particles;
+  e.fed_capacity = fedCapacity(s);
+  const double fedStaying = std::min(e.fed_particles, e.fed_capacity);
+  e.peak_particles = e.pile_particles + e.table_particles + fedStaying;
 
   e.settle_steps = s.initial_pile ? stepsOf(s.pile.settle_time, r.dt) : 0.0;
   e.run_steps = stepsOf(r.transient, r.dt) + stepsOf(r.duration, r.dt);
   e.steps = e.settle_steps + e.run_steps;
   // Counted as Simulation::particleSteps() counts them (every particle present, the fixed
   // ones included), so that the runner's measured rate applies. The fed particles arrive
-  // evenly over the run: on average half of them are present (none removed: an upper bound).
+  // evenly over the run and stay until the capacity C is reached: on average F / 2 of F drops
+  // while F <= C, then C - C^2 / (2 F) (an upper bound: the initial pile's spill is not
+  // subtracted).
   const double standing = e.pile_particles + e.table_particles;
-  e.particle_steps = e.settle_steps * standing + e.run_steps * (standing + 0.5 * e.fed_particles);
+  const double F = e.fed_particles, C = e.fed_capacity;
+  e.mean_fed_particles = F <= C ? 0.5 * F : C - C * C / (2 * F);
+  e.particle_steps = e.settle_steps * standing + e.run_steps * (standing + e.mean_fed_particles);
 
   e.channels = channelsOf(c);
   const double sampleEvery = std::max(1.0, stepsOf(r.sample_interval, r.dt));
@@ -163,7 +188,8 @@ std::vector<FieldError> checkCaps(const JobConfig& c, const CostEstimate& e, con
   std::vector<FieldError> errors;
   const std::string dim = c.scene.dimension == 3 ? "3D" : "2D";
   const std::string particles = num(e.pile_particles) + " pile + " + num(e.table_particles) +
-                                " table + " + num(e.fed_particles) + " fed particles";
+                                " table + " + num(std::min(e.fed_particles, e.fed_capacity)) +
+                                " fed particles that can stay";
   if (!(e.peak_particles <= caps.max_particles)) {
     errors.push_back({"scene.table_width",
                       num(c.scene.table_width) + " (" + dim + "): an estimated " + num(e.peak_particles) +
@@ -179,7 +205,7 @@ std::vector<FieldError> checkCaps(const JobConfig& c, const CostEstimate& e, con
                           " particle-steps (" + num(e.settle_steps) + " settle steps x " +
                           num(e.pile_particles + e.table_particles) + " pile and table particles + " + num(e.run_steps) +
                           " steps of run.transient + run.duration at run.dt = " + num(c.run.dt) +
-                          " x " + num(e.pile_particles + e.table_particles + 0.5 * e.fed_particles) +
+                          " x " + num(e.pile_particles + e.table_particles + e.mean_fed_particles) +
                           " particles on average)",
                       "at most " + num(caps.max_particle_steps) +
                           " particle-steps per job (server option --max-particle-steps): the "

@@ -20,13 +20,16 @@ struct CostEstimate {
   double table_particles = 0;  // fixed table disks (2D) or rim spheres (3D)
   double walls = 0;            // flat bodies: scene.walls (2D), the plate (3D)
   double fed_particles = 0;    // drops over run.transient + run.duration
-  double peak_particles = 0;   // pile + table + fed: nothing removed (an upper bound)
+  double fed_capacity = 0;     // the most fed particles that can stay (infinite without
+                               // removal, a table, or with walls; cost_model.cpp)
+  double mean_fed_particles = 0;  // fed particles present on average over the run
+  double peak_particles = 0;   // pile + table + min(fed, fed_capacity) (an upper bound)
   // Steps [1] and work [particle-steps]: particles present per step (the fixed ones included,
   // as Simulation::particleSteps() counts them), summed over the steps.
   double settle_steps = 0;     // scene.pile.settle_time / run.dt (0 without an initial pile)
   double run_steps = 0;        // (run.transient + run.duration) / run.dt
   double steps = 0;            // settle_steps + run_steps
-  double particle_steps = 0;   // settle_steps x (pile + table) + run_steps x (pile + table + fed / 2)
+  double particle_steps = 0;   // settle_steps x (pile + table) + run_steps x (pile + table + mean fed)
   // Series [1].
   double samples = 0;          // rows kept: run.duration / run.sample_interval
   double channels = 0;         // columns per row (t and each observable's columns)
