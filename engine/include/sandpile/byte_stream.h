@@ -55,6 +55,7 @@ class ByteReader {
     const auto n = get<std::uint64_t>();
     if (n > (size_ - pos_) / sizeof(T)) throw std::runtime_error("checkpoint truncated");
     v.resize(n);
+    if (n == 0) return;  // an empty vector's data() may be null: no memcpy (UBSan)
     std::memcpy(v.data(), data_ + pos_, n * sizeof(T));
     pos_ += n * sizeof(T);
   }
