@@ -1,5 +1,5 @@
 # The job-spec layer: JSON job specs <-> the engine's JobConfig (the only JSON of specs).
-add_library(sandpile_jobspec STATIC jobspec.cpp sweep.cpp)
+add_library(sandpile_jobspec STATIC jobspec.cpp sweep.cpp job_limits.cpp)
 target_include_directories(sandpile_jobspec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_jobspec PUBLIC sandpile_engine nlohmann_json::nlohmann_json)
 
@@ -43,3 +43,8 @@ target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_plot)
 # sandpile-sweep: export a sweep to SLURM, import its results (docs/sweeps.md).
 add_executable(sandpile-sweep sweep_main.cpp)
 target_link_libraries(sandpile-sweep PRIVATE sandpile_store sandpile_results)
+
+# sandpile-cost-bench: the cost model's estimate of a spec against the job run in-process
+# (peak particles, particle-steps, peak resident memory); docs/reliability-limits.md.
+add_executable(sandpile-cost-bench cost_bench_main.cpp)
+target_link_libraries(sandpile-cost-bench PRIVATE sandpile_jobspec)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "job_document.h"
+#include "job_limits.h"
 #include "job_results.h"
 #include "jobspec.h"
 #include "svg_plot.h"
@@ -571,25 +572,22 @@ ApiResponse ApiHandlers::metrics(const ApiRequest&) {
 // The server's caps on one job spec, checked before anything is stored: POST /jobs calls it,
 // and POST /sweeps checks each child in createSweep. nullopt: within the caps.
 std::optional<ApiResponse> ApiHandlers::jobCapProblem(const JobConfig& config) const {
-  // The resource cap, from the spec alone: the service's estimate of the particles over a
-  // table of width w is w^2/6 + w (the heap, and the row of table disks); nothing else
-  // (settling, walls, feeding) enters it. The formula is spelled out in the problem.
-  const double w = config.scene.table_width;
-  const double particles = w * w / 6.0 + w;
-  const double steps = (config.run.transient + config.run.duration) / config.run.dt;
-  const double estimate = particles * steps;
-  if (!(estimate <= options_.max_particle_steps))
-    return problem(
-        problems::kResourceCap,
-        "estimated particles x steps " + numberText(estimate) + " exceeds the cap " +
-            numberText(options_.max_particle_steps) + " (particles ~ w^2/6 + w = " +
-            numberText(particles) + " for table width w = " + numberText(w) +
-            "; steps = (run.transient + run.duration) / run.dt = " + numberText(steps) + ")",
-        {{"estimate", estimate},
-         {"cap", options_.max_particle_steps},
-         {"particles", particles},
-         {"steps", steps}});
+  // The resource caps, from the spec alone (job_limits.h, the cost model of
+  // sandpile/cost_model.h): peak particles, particle-steps and peak memory.
+  if (auto refused = capRefusal(config, options_.caps))
+    return problem(problems::kResourceCap, refused->detail, refused->extra);
   return std::nullopt;
+}
+
+std::optional<ApiResponse> ApiHandlers::queueFull(std::int64_t adding) const {
+  const auto counts = store_.countsByStatus();
+  const auto it = counts.find(JobStatus::Accepted);
+  const std::int64_t queued = it == counts.end() ? 0 : static_cast<std::int64_t>(it->second);
+  auto refused = queueRefusal(queued, adding, options_.max_queued_jobs);
+  if (!refused) return std::nullopt;
+  ApiResponse response = problem(problems::kQueueFull, refused->detail, refused->extra);
+  response.headers.emplace_back("Retry-After", "60");
+  return response;
 }
 
 // POST /jobs; the body size and the content type were checked by handle().
@@ -615,6 +613,7 @@ ApiResponse ApiHandlers::createJob(const ApiRequest& request) {
 
   const JobConfig& config = spec.config;
   if (auto refused = jobCapProblem(config)) return *refused;
+  if (auto full = queueFull(1)) return *full;
 
   const std::string canonical = canonicalJson(config);
   bool created = false;
@@ -926,10 +925,15 @@ ApiResponse ApiHandlers::createSweep(const ApiRequest& request) {
     return problem(problems::kInvalidParameter, "dry_run must be true or false, not " + quote(dry),
                    {{"parameter", "dry_run"}});
   json document;
-  try {
-    document = json::parse(request.body);
-  } catch (const json::parse_error& e) {
-    return problem(problems::kMalformedJson, std::string("the request body is not valid JSON: ") + e.what());
+  FieldError unreadable;
+  bool malformed = false;
+  if (!parseSweepRequest(request.body, document, unreadable, malformed)) {
+    const json errors = json::array({toJson(unreadable)});
+    if (malformed)
+      return problem(problems::kMalformedJson, "the request body is not valid JSON: " + unreadable.value,
+                     {{"errors", errors}});
+    return problem(problems::kSweepValidation, "the sweep request cannot be read: " + unreadable.value,
+                   {{"errors", errors}});
   }
   const SweepPlanResult planned = planSweep(document);
   if (!planned.ok()) {
@@ -943,14 +947,12 @@ ApiResponse ApiHandlers::createSweep(const ApiRequest& request) {
                    {{"errors", errors}});
   }
   const SweepPlan& plan = planned.plan;
+  // Every child within the per-job caps (replicas differ only in their seeds: one per point).
   for (const SweepChild& c : plan.children) {
-    const JobCostEstimate cost = estimateJobCost(c.config);
-    if (!(cost.particle_steps <= options_.max_particle_steps))
-      return problem(problems::kResourceCap,
-                     "grid point " + dumpJson(plan.points.at(static_cast<std::size_t>(c.point))) +
-                         " needs an estimated " + numberText(cost.particle_steps) +
-                         " particle-steps per job, over the per-job cap " + numberText(options_.max_particle_steps),
-                     {{"estimate", cost.particle_steps}, {"cap", options_.max_particle_steps}});
+    if (c.replica != 0) continue;
+    const std::string point = "grid point " + dumpJson(plan.points.at(static_cast<std::size_t>(c.point))) + ": ";
+    if (auto refused = capRefusal(c.config, options_.caps, point))
+      return problem(problems::kResourceCap, refused->detail, refused->extra);
   }
   const json estimate = sweeps_.estimate(plan);
   const double hours = estimate.value("cpu_hours", 0.0);
@@ -965,6 +967,8 @@ ApiResponse ApiHandlers::createSweep(const ApiRequest& request) {
                        "bring it down, or run it on SLURM (executor \"external\") on a server with a higher "
                        "--max-sweep-cpu-hours",
                    {{"sweep_estimate", estimate}, {"cap_cpu_hours", sweeps_.options().max_cpu_hours}});
+  if (dry != "true")
+    if (auto full = queueFull(static_cast<std::int64_t>(plan.children.size()))) return *full;
   if (dry == "true")
     return jsonResponse(200, {{"dry_run", true},
                               {"estimate", estimate},

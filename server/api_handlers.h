@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sandpile/cost_model.h"
 #include "job_runner.h"
 #include "job_store.h"
 #include "sweep_service.h"
@@ -90,6 +91,7 @@ inline constexpr ProblemKind kIdempotencyKeyReused{422, "idempotency-key-reused"
 inline constexpr ProblemKind kHeadersTooLarge{431, "headers-too-large", "Request header fields too large"};
 inline constexpr ProblemKind kInternal{500, "internal", "Internal server error"};
 inline constexpr ProblemKind kOverloaded{503, "overloaded", "Server busy"};
+inline constexpr ProblemKind kQueueFull{503, "queue-full", "Too many queued jobs"};
 }  // namespace problems
 
 // A problem response; extra: members added to the document (e.g. "errors").
@@ -119,7 +121,10 @@ struct ApiOptions {
   std::vector<std::string> allowed_hosts;
   int bound_port = 0;                      // the port Host may name (0: any)
   std::size_t max_body_bytes = 1 << 20;    // request bodies, chunked ones included [bytes]
-  double max_particle_steps = 2e12;        // resource cap: estimated particles x steps of a job
+  // The per-job resource caps (sandpile/cost_model.h, docs/reliability.md "Input limits"),
+  // estimated from the spec alone, and the bound on accepted jobs not yet started.
+  ResourceCaps caps;
+  std::int64_t max_queued_jobs = 20000;    // accepted jobs not yet started, sweeps' included [1]
   std::size_t max_list_items = 16;         // names in a list parameter such as channels
 };
 
@@ -176,6 +181,8 @@ class ApiHandlers {
   ApiResponse sweepRatioPlot(const ApiRequest&);
 
   std::optional<ApiResponse> jobCapProblem(const JobConfig& config) const;
+  // 503 + Retry-After when `adding` more jobs would pass max_queued_jobs accepted jobs.
+  std::optional<ApiResponse> queueFull(std::int64_t adding) const;
   std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound);
   std::optional<SweepRecord> findSweep(const ApiRequest& request, ApiResponse* notFound);
 

@@ -449,7 +449,8 @@ struct HttpApi::Impl {
     a.token = o.token;
     if (o.token.empty()) a.allowed_hosts = allowedHostNames(o.host);
     a.max_body_bytes = o.max_body_bytes;
-    a.max_particle_steps = o.max_particle_steps;
+    a.caps = o.caps();
+    a.max_queued_jobs = o.max_queued_jobs;
     a.max_list_items = o.max_list_items;
     return a;
   }

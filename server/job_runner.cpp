@@ -183,10 +183,11 @@ void JobRunner::fail(const std::string& id, const std::string& message, int atte
 }
 
 std::optional<std::string> JobRunner::capProblem(const JobConfig& config) const {
-  const JobCostEstimate cost = estimateJobCost(config);
-  if (cost.particle_steps <= options_.max_particle_steps) return std::nullopt;
-  return "estimated particle-steps " + std::to_string(cost.particle_steps) + " exceed the cap " +
-         std::to_string(options_.max_particle_steps) + " of this server";
+  const std::vector<FieldError> over = checkCaps(config, options_.caps);
+  if (over.empty()) return std::nullopt;
+  std::string why;
+  for (const FieldError& e : over) why += (why.empty() ? "" : "; ") + e.path + " = " + e.value + ": " + e.allowed;
+  return why;
 }
 
 void JobRunner::runJob(const std::string& id, const CancelToken& token) {

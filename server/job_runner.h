@@ -33,6 +33,7 @@
 #include "job_store.h"
 #include "sandpile/cancel.h"
 #include "sandpile/config.h"
+#include "sandpile/cost_model.h"
 
 namespace sandpile {
 
@@ -47,9 +48,12 @@ struct RunnerOptions {
   // How long a store error that is transient (database busy or locked) is retried, with
   // backoff from 20 ms doubling to 1 s, before it counts as a failure [s].
   double store_retry_seconds = 10.0;
-  // The cap on a job's estimated particle-steps (estimateJobCost, server/sweep.h) checked
-  // once more before the job runs (capProblem); +inf: no check here [particle-steps].
-  double max_particle_steps = std::numeric_limits<double>::infinity();
+  // The per-job resource caps of the cost model (sandpile/cost_model.h), checked once more
+  // before the job runs (capProblem): a job stored by a server with looser caps, or queued
+  // before a restart with tighter ones, is refused, not run. Infinite: no check here. The
+  // server sets the caps of its --max-particles, --max-particle-steps, --max-job-memory.
+  ResourceCaps caps{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                    std::numeric_limits<double>::infinity()};
 };
 
 class JobRunner {

@@ -11,7 +11,12 @@
 // SIGTERM/SIGINT: stop taking requests and jobs, write a final checkpoint of each running job,
 // exit (status 0) within 5 s; a second signal, or 4.5 s without having stopped, exits at once
 // (status 1); the jobs then resume from their previous checkpoints.
+//
+// The caps (docs/reliability-limits.md) refuse a job from its spec alone: peak particles
+// (default 1e6), particle-steps (2e12), peak memory per job (4096 MiB) and accepted jobs not
+// yet started (20000).
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -38,6 +43,7 @@ int usage(const std::string& why) {
             << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N]\n"
                "         [--token-file FILE | --token T] [--insecure]     (else $SANDPILE_TOKEN)\n"
                "         [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
+               "         [--max-particles N] [--max-job-memory MIB] [--max-queued-jobs N]\n"
                "         [--max-sweep-cpu-hours H] [--sweep-rate R] [--max-process-ends N]\n"
                "         [--http-threads N] [--http-queue N] [--max-connections N] [--retry-after S]\n"
                "         [--read-timeout-ms MS] [--write-timeout-ms MS] [--keep-alive-ms MS]\n"
@@ -114,6 +120,9 @@ int main(int argc, char** argv) {
       else if (a == "--pile-cache") runner.pile_cache = v;
       else if (a == "--checkpoint-interval") runner.checkpoint_interval = std::stod(v);
       else if (a == "--max-particle-steps") server.max_particle_steps = std::stod(v);
+      else if (a == "--max-particles") server.max_particles = std::stod(v);
+      else if (a == "--max-job-memory") server.max_job_memory_bytes = std::stod(v) * 1024 * 1024;
+      else if (a == "--max-queued-jobs") server.max_queued_jobs = std::stoll(v);
       else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
       else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
       else if (a == "--max-process-ends") runner.max_process_ends = std::stoi(v);
@@ -147,6 +156,14 @@ int main(int argc, char** argv) {
   if (runner.max_process_ends < 1) return usage("--max-process-ends must be at least 1");
   if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
   if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
+  if (!(server.max_particle_steps > 0 && std::isfinite(server.max_particle_steps)))
+    return usage("--max-particle-steps must be a finite number > 0");
+  if (!(server.max_particles >= 1 && std::isfinite(server.max_particles)))
+    return usage("--max-particles must be a finite number >= 1");
+  if (!(server.max_job_memory_bytes >= 64.0 * 1024 * 1024 && std::isfinite(server.max_job_memory_bytes)))
+    return usage("--max-job-memory must be a finite number of MiB >= 64");
+  if (server.max_queued_jobs < 1) return usage("--max-queued-jobs must be at least 1");
+  runner.caps = server.caps();  // the runner checks them once more before each job
   if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
   if (token_given && server.token.empty()) return usage("--token: the token is empty");
   if (server.token.empty() && !isLoopbackHost(server.host) && !server.insecure)

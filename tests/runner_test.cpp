@@ -175,7 +175,7 @@ TEST(JobRunner, CapProblemRefusesAJobBeforeItRuns) {
   JobStore store(db.path());
   const JobRecord job = store.createJob(kSmallSpec, "");
   RunnerOptions options = quietOptions();
-  options.max_particle_steps = 1000;
+  options.caps.max_particle_steps = 1000;
   JobRunner runner(store, options);
   EXPECT_TRUE(runner.capProblem(parseJobSpec(kSmallSpec).config));
   runner.enqueue(job.id);

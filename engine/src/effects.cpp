@@ -2,6 +2,7 @@
 #include "effects.h"
 
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -332,6 +333,8 @@ class Freezing final : public Effect {
     ids_ = r.get<std::uint64_t>();
     frozen(sim) = r.get<std::uint64_t>();
     r.getVector(rest_checks_);
+    if (rest_checks_.size() != ids_ || sim.frozenCount() > state(sim).particles.fixed)
+      throw std::runtime_error("checkpoint: freezing counts differ from the particles");
   }
   void freeze(Simulation& sim) {
     SimulationState& st = state(sim);

@@ -162,7 +162,7 @@ void Particles::deserialize(ByteReader& r) {
   // Damaged bytes must not leave arrays of different lengths behind (the kernels index them
   // all by particle): every array holds one value per particle (or none, when unused).
   const std::size_t n = x.size();
-  bool consistent = id.size() == n && fixed <= n;
+  bool consistent = id.size() == n && fixed <= n && next_id >= n;  // ids below next_id
   forEachArrayWithLevel([&](std::vector<double>& a, IntegratorHistory) { consistent = consistent && (a.size() == n || a.empty()); });
   for (const auto* a : {&y, &vx, &vy, &omega, &radius, &mass, &inv_mass, &inv_inertia})
     consistent = consistent && a->size() == n;

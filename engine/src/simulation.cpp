@@ -241,8 +241,18 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config, const std::vector
   SimulationState state;
   state.particles.deserialize(r);
   state.neighbours.deserialize(r);
-  state.wall_history.resize(r.get<std::uint64_t>());
-  for (auto& h : state.wall_history) r.getVector(h);
+  // The structure the constructor and the step rely on, checked before either runs: a
+  // damaged checkpoint is refused here rather than trusted (tests/fuzz_test.cpp).
+  const Particles& p = state.particles;
+  if (p.dimension != config.scene.dimension) throw std::runtime_error("checkpoint: dimension differs from the job's");
+  const std::size_t bodies = config.scene.dimension == 3 ? (config.scene.table ? 1 : 0) : config.scene.walls.size();
+  if (r.get<std::uint64_t>() != bodies) throw std::runtime_error("checkpoint: wall histories differ from the scene's bodies");
+  state.wall_history.resize(bodies);
+  for (auto& h : state.wall_history) {
+    r.getVector(h);
+    if (h.size() != p.size() * (config.scene.dimension == 3 ? 3 : 1))
+      throw std::runtime_error("checkpoint: a wall history differs from the particle count");
+  }
   Simulation sim(config, std::move(state), false);
   if (sim.state_.neighbours.historyWidth() != sim.forces_->historyWidth())
     throw std::runtime_error("checkpoint: its contact history width differs from the model's");
