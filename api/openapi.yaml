@@ -129,7 +129,7 @@ paths:
         The spec is validated in full (every error reported with its field path; at most 100
         listed, then one saying how many more) and checked against the server's resource
         caps, estimated from the spec alone by the cost model (engine
-        `sandpile/cost_model.h`, docs/reliability-limits.md): the peak particles (the initial
+        `sandpile/cost_model.h`, docs/reliability.md "Input limits"): the peak particles (the initial
         pile's lattice sites of the 2D heap or 3D cone over the table, the table's disks or
         rim spheres, the fed particles) at most `--max-particles` (default 1e6), the
         particle-steps (settle + transient + run) at most `--max-particle-steps` (default
@@ -628,7 +628,7 @@ paths:
         replica has its own seed: set `replicas`).
 
         **Cost estimate and cap.** Each child's cost is estimated from its spec alone by the
-        cost model of POST /jobs (docs/reliability-limits.md): settle steps
+        cost model of POST /jobs (docs/reliability.md "Input limits"): settle steps
         (`scene.pile.settle_time` / `run.dt`, when `scene.initial_pile`) x (initial pile +
         table particles) + run steps ((`run.transient` + `run.duration`) / `run.dt`) x (initial
         pile + table + half the fed particles), the initial pile being the lattice fill of the

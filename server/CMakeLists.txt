@@ -45,6 +45,6 @@ add_executable(sandpile-sweep sweep_main.cpp)
 target_link_libraries(sandpile-sweep PRIVATE sandpile_store sandpile_results)
 
 # sandpile-cost-bench: the cost model's estimate of a spec against the job run in-process
-# (peak particles, particle-steps, peak resident memory); docs/reliability-limits.md.
+# (peak particles, particle-steps, peak resident memory); docs/reliability.md "Input limits".
 add_executable(sandpile-cost-bench cost_bench_main.cpp)
 target_link_libraries(sandpile-cost-bench PRIVATE sandpile_jobspec)

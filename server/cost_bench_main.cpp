@@ -1,7 +1,7 @@
 // sandpile-cost-bench: the cost model's estimate of one job spec against the job itself. Prints
 // the estimate (sandpile/cost_model.h) as JSON, then runs the job as the runner does (pile
 // build and settle, the run, the analysis) in this process and prints the particles it had and
-// the process's peak resident memory, so that docs/reliability-limits.md can compare them.
+// the process's peak resident memory, so that docs/reliability.md "Input limits" can compare them.
 //   sandpile-cost-bench SPEC.json [--estimate-only]
 // A timing and memory figure: not a test.
 #include <sys/resource.h>

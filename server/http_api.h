@@ -28,7 +28,7 @@ struct ServerOptions {
   // against that address, or not at all for a wildcard such as 0.0.0.0).
   bool insecure = false;
   std::size_t max_body_bytes = 1 << 20;  // request bodies, chunked ones included [bytes]
-  // The per-job resource caps (sandpile/cost_model.h, docs/reliability-limits.md), estimated
+  // The per-job resource caps (sandpile/cost_model.h, docs/reliability.md "Input limits"), estimated
   // from the spec alone, and the bound on queued jobs. Defaults keep a 2-core, 23 GB machine
   // running two workers alive.
   double max_particle_steps = 2e12;   // particle-steps of one job [1]

@@ -1,4 +1,4 @@
-// The admission limits of the job service (docs/reliability-limits.md): the per-job resource
+// The admission limits of the job service (docs/reliability.md "Input limits"): the per-job resource
 // caps of the cost model (sandpile/cost_model.h) turned into the members of a 422 problem, and
 // the bound on queued jobs. Pure: no HTTP, no store; the handlers call these.
 #pragma once

@@ -5,7 +5,7 @@
 // from its last checkpoint, bit-identically; a damaged checkpoint restarts it from the start
 // with a warning in its status message.
 //
-// Durability and stopping (docs/reliability-durability.md):
+// Durability and stopping (docs/reliability.md "Durability and shutdown"):
 // - dismiss() stops a running job within a second, in any stage (pile build, steps,
 //   calibration, analysis); requestStop() (shutdown) has every running job write a final
 //   checkpoint and stop, and takes no more work.

@@ -12,7 +12,7 @@
 // exit (status 0) within 5 s; a second signal, or 4.5 s without having stopped, exits at once
 // (status 1); the jobs then resume from their previous checkpoints.
 //
-// The caps (docs/reliability-limits.md) refuse a job from its spec alone: peak particles
+// The caps (docs/reliability.md "Input limits") refuse a job from its spec alone: peak particles
 // (default 1e6), particle-steps (2e12), peak memory per job (4096 MiB) and accepted jobs not
 // yet started (20000).
 #include <atomic>

@@ -1,4 +1,4 @@
-// Durability and shutdown against the real sandpile-server (docs/reliability-durability.md):
+// Durability and shutdown against the real sandpile-server (docs/reliability.md "Durability and shutdown"):
 // SIGKILL at random moments of one job, twenty times, and the result is the bits of an
 // uninterrupted run; DELETE frees the worker within a second in the pile build and in the
 // step loop; SIGTERM exits within 5 s after a final checkpoint and the job resumes

@@ -1,5 +1,5 @@
 // Issue 13's findings 1-4 against the real sandpile-server binary, and its caps as server
-// options (docs/reliability-limits.md). Each refusal is problem+json naming the field, the
+// options (docs/reliability.md "Input limits"). Each refusal is problem+json naming the field, the
 // value and the bound; none stores a job; the server stays up and healthy after every one.
 #include <gtest/gtest.h>
 

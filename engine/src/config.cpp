@@ -80,7 +80,7 @@ class Checker {
 // Table disks have diameter 1 = d, the largest diameter (physics notes §1).
 constexpr double kMaxRadius = 0.5;
 
-// ---- Upper bounds (docs/reliability-limits.md gives each one's reason). They are physical
+// ---- Upper bounds (docs/reliability.md "Input limits" gives each one's reason). They are physical
 // limits far outside the paper's values, so that no value can overflow a step count, a
 // position's rounding or an allocation; what a job may cost on a server is capped separately
 // (cost_model.h, checkCaps).

@@ -2,7 +2,7 @@
 // initial_pile.cpp (same expressions, so the same sites), per row in 2D and per lattice line in
 // 3D, so that counting a pile of 1e9 spheres takes milliseconds, not a build. The memory
 // per particle is the engine's arrays, counted from particles.h and neighbour_list.h, times the
-// growth slack of std::vector; docs/reliability-limits.md compares it with measured peaks.
+// growth slack of std::vector; docs/reliability.md "Input limits" compares it with measured peaks.
 #include "sandpile/cost_model.h"
 
 #include <algorithm>
@@ -167,7 +167,7 @@ CostEstimate estimateCost(const JobConfig& c) {
 
   e.particle_bytes = e.peak_particles * bytesPerParticle(s);
   // The series grows by push_back: its capacity is up to twice its size, 2 x 8 bytes per value
-  // (measured: 1.5 x 8 for 2e6 samples, docs/reliability-limits.md).
+  // (measured: 1.5 x 8 for 2e6 samples, docs/reliability.md "Input limits").
   e.series_bytes = 2 * 8 * e.samples * e.channels;
   // Per analysed column (the top, and k_l, k_r in 2D): the periodogram of every segment (half
   // a segment of doubles each, so half the series), the averaged spectrum and its error; the

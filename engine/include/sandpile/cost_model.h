@@ -4,7 +4,7 @@
 // transient and the run, the samples kept, and an estimate of the peak memory. One model for
 // every caller: POST /jobs, every child of POST /sweeps, the sweep's CPU-hour estimate and the
 // runner. checkCaps() compares it with the service's caps and names the field, the value, the
-// bound and why (docs/reliability-limits.md).
+// bound and why (docs/reliability.md "Input limits").
 #pragma once
 
 #include <cstdint>
@@ -42,7 +42,7 @@ struct CostEstimate {
 };
 
 // The process's own footprint under a job (code, libraries, FFTW plans) [bytes]: a small
-// job's measured peak is 10 MiB in all (docs/reliability-limits.md).
+// job's measured peak is 10 MiB in all (docs/reliability.md "Input limits").
 constexpr double kBaseBytes = 8.0 * 1024 * 1024;
 
 // The number of lattice sites the initial pile is filled with (exactly what buildInitialPile
@@ -55,7 +55,7 @@ std::uint64_t tableParticles(const SceneConfig& scene);
 CostEstimate estimateCost(const JobConfig& config);
 
 // The service's caps on one job (server options; defaults for a 2-core, 23 GB machine running
-// two workers, docs/reliability-limits.md).
+// two workers, docs/reliability.md "Input limits").
 struct ResourceCaps {
   double max_particles = 1.0e6;        // peak particles of one job [1] (--max-particles)
   double max_particle_steps = 2.0e12;  // particle-steps of one job [1] (--max-particle-steps)
