@@ -6,7 +6,8 @@
 //
 // Adding an effect (docs/architecture.md "Add an effect"): a class below deriving from Effect,
 // one line in makeEffects, its config fields with a cadence of its own, its part of the
-// fingerprint when it changes results, and a test; no other effect changes.
+// fingerprint (a static fingerprint() called from putEffectsFingerprint) when it changes
+// results, and a test; no other effect changes.
 #pragma once
 
 #include <cstdint>
@@ -67,6 +68,16 @@ class Effect {
  private:
   Hook hook_;
 };
+
+// The effects' parts of the run fingerprint (runFingerprint, sandpile/fingerprint.h): each
+// effect class declares its own (feeding, sampling, freezing, watchdog). Removal's fields are
+// in the pile's fingerprint, since the pile builder's settle runs removal too.
+void putEffectsFingerprint(ByteWriter& w, const JobConfig& c);
+
+// Freezing (freezing.cpp): the effect for initial-pile particles with ids below `ids`, checked
+// every `every` steps, and its part of the run fingerprint.
+std::unique_ptr<Effect> makeFreezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids);
+void putFreezingFingerprint(ByteWriter& w, const JobConfig& c);
 
 // The steps of `time` at step dt (rounded).
 std::uint64_t stepsFor(double time, double dt);

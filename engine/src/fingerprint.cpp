@@ -2,6 +2,7 @@
 
 #include "sandpile/byte_stream.h"
 #include "sandpile/contact_law_table.h"
+#include "effects.h"
 
 namespace sandpile {
 namespace {
@@ -54,21 +55,7 @@ std::uint64_t pileFingerprint(const JobConfig& c) {
 std::uint64_t runFingerprint(const JobConfig& c) {
   ByteWriter w;
   putPileScene(w, c);
-  w.put<std::uint8_t>(c.scene.effects.feeding);
-  w.put(c.scene.feed.interval);
-  w.put(c.scene.feed.height);
-  w.put<std::int32_t>(static_cast<std::int32_t>(c.scene.feed.position));
-  w.put(c.scene.feed.exclusion);
-  w.put(c.run.transient);
-  w.put(c.run.sample_interval);
-  w.put(c.observables);
-  if (c.scene.effects.freezing) {  // absent when off: older checkpoints stay valid
-    w.put<std::uint8_t>(1);
-    w.put(c.scene.freezing.speed);
-    w.put(c.scene.freezing.rest_time);
-    if (c.scene.freezing.check_interval != 0.1) w.put(c.scene.freezing.check_interval);
-  }
-  if (c.run.watchdog_interval != 0.1) w.put(c.run.watchdog_interval);  // absent at the old cadence
+  putEffectsFingerprint(w, c);  // each effect's own part (effects.h)
   return hashOf(w);
 }
 

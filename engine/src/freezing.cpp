@@ -1,0 +1,113 @@
+// The freezing effect (effects.h, scene.effects.freezing, 3D only; docs/model.md "Freezing").
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "effects.h"
+
+namespace sandpile {
+namespace {
+
+// Freezing (paper §6): a particle of the initial pile at rest (|v| and |omega| r below
+// freezing.speed) at every check for freezing.rest_time joins the fixed prefix. The arrays are
+// permuted so that the fixed prefix is [table | frozen | newly frozen], the mobile particles
+// keep their order; the frozen particle's velocities are zeroed and its inverse mass and
+// inertia set to 0 like the table's. What is fixed is never integrated, has no plate contact
+// and no pairs with other fixed particles, so it costs only its pairs with mobile ones.
+// Only the initial pile qualifies (paper §6): particles with id < ids_ (fed particles have ids
+// from there on); rest_checks_[id] counts the consecutive checks (every
+// scene.freezing.check_interval) at which the particle was at rest, needed_ of them freeze it.
+class Freezing final : public Effect {
+ public:
+  // Its part of the run fingerprint, absent when off (older checkpoints stay valid).
+  static void fingerprint(ByteWriter& w, const JobConfig& c) {
+    if (!c.scene.effects.freezing) return;
+    w.put<std::uint8_t>(1);
+    w.put(c.scene.freezing.speed);
+    w.put(c.scene.freezing.rest_time);
+    if (c.scene.freezing.check_interval != 0.1) w.put(c.scene.freezing.check_interval);
+  }
+  Freezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids)
+      : Effect(Hook::Check, every),
+        every_(every),
+        needed_(std::max<std::uint64_t>(
+            1, static_cast<std::uint64_t>(std::ceil(
+                   c.scene.freezing.rest_time / c.scene.freezing.check_interval - 1e-9)))),
+        ids_(ids),
+        rest_checks_(ids, 0) {}
+  void run(Simulation& sim) override {
+    freeze(sim);
+    next_ += every_;
+  }
+
+ private:
+  void saveState(const Simulation& sim, ByteWriter& w) const override {
+    w.put(ids_);
+    w.put<std::uint64_t>(sim.frozenCount());
+    w.putVector(rest_checks_);
+  }
+  void loadState(Simulation& sim, ByteReader& r) override {
+    ids_ = r.get<std::uint64_t>();
+    frozen(sim) = r.get<std::uint64_t>();
+    r.getVector(rest_checks_);
+    if (rest_checks_.size() != ids_ || sim.frozenCount() > state(sim).particles.fixed)
+      throw std::runtime_error("checkpoint: freezing counts differ from the particles");
+  }
+  void freeze(Simulation& sim) {
+    SimulationState& st = state(sim);
+    const JobConfig& cfg = config(sim);
+    Particles& p = st.particles;
+    const double limit2 = cfg.scene.freezing.speed * cfg.scene.freezing.speed;
+    std::vector<std::uint32_t> chosen;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      const std::uint64_t id = p.id[i];
+      if (id >= ids_) continue;
+      const double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+      const double w2 = (p.omega_x[i] * p.omega_x[i] + p.omega_y[i] * p.omega_y[i] +
+                         p.omega[i] * p.omega[i]) * p.radius[i] * p.radius[i];
+      if (v2 < limit2 && w2 < limit2) {
+        if (++rest_checks_[id] >= needed_) chosen.push_back(static_cast<std::uint32_t>(i));
+      } else {
+        rest_checks_[id] = 0;
+      }
+    }
+    if (chosen.empty()) return;
+    const std::size_t n = p.size(), oldFixed = p.fixed, newFixed = oldFixed + chosen.size();
+    std::vector<std::uint32_t> order;
+    order.reserve(n);
+    for (std::size_t i = 0; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
+    order.insert(order.end(), chosen.begin(), chosen.end());
+    std::vector<std::uint8_t> isChosen(n, 0);
+    for (auto i : chosen) isChosen[i] = 1;
+    for (std::size_t i = oldFixed; i < n; ++i)
+      if (!isChosen[i]) order.push_back(static_cast<std::uint32_t>(i));
+    const std::vector<std::uint32_t> map = p.permute(order, newFixed);
+    for (std::size_t i = oldFixed; i < newFixed; ++i) {
+      p.vx[i] = p.vy[i] = p.vz[i] = 0.0;
+      p.omega[i] = p.omega_x[i] = p.omega_y[i] = 0.0;
+      p.inv_mass[i] = p.inv_inertia[i] = 0.0;
+    }
+    st.neighbours.renumber(map, newFixed);
+    const std::size_t w = bodyWidth(sim);
+    for (auto& h : st.wall_history) {
+      std::vector<double> permuted(h.size());
+      for (std::size_t k = 0; k < n; ++k)
+        for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
+      h.swap(permuted);
+    }
+    frozen(sim) += chosen.size();
+  }
+  std::uint64_t every_, needed_, ids_;
+  std::vector<std::uint32_t> rest_checks_;
+};
+
+}  // namespace
+
+std::unique_ptr<Effect> makeFreezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids) {
+  return std::make_unique<Freezing>(c, every, ids);
+}
+
+void putFreezingFingerprint(ByteWriter& w, const JobConfig& c) { Freezing::fingerprint(w, c); }
+
+}  // namespace sandpile
