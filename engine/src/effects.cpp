@@ -333,7 +333,8 @@ void putEffectsFingerprint(ByteWriter& w, const JobConfig& c) {
 // where a particle is just being removed), the watchdog before freezing (nothing freezes in
 // a failed state).
 std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& c, const SimulationState& initial,
-                                                 std::uint64_t transient_steps, bool sampling) {
+                                                 std::uint64_t transient_steps, bool sampling,
+                                                 bool resuming) {
   const SceneConfig& s = c.scene;
   const double dt = c.run.dt;
   auto every = [dt](double interval) { return std::max<std::uint64_t>(1, stepsFor(interval, dt)); };
@@ -347,7 +348,7 @@ std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& c, const Simul
   list.push_back(std::make_unique<Watchdog>(every(c.run.watchdog_interval)));
   if (s.effects.freezing && s.dimension == 3)
     list.push_back(makeFreezing(c, every(s.freezing.check_interval),
-                                initial.particles.next_id));
+                                resuming ? 0 : initial.particles.next_id));
   return list;
 }
 

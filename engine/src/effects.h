@@ -83,9 +83,12 @@ void putFreezingFingerprint(ByteWriter& w, const JobConfig& c);
 std::uint64_t stepsFor(double time, double dt);
 
 // The scene's effects that are on, in run order, from the config (and, for freezing, the
-// initial state's ids).
+// initial state's ids). resuming: the effects' state comes next from a checkpoint (load()),
+// so nothing is sized from the state's counts, which are not yet checked (a damaged next_id
+// must not size an allocation: tests/fuzz_test.cpp).
 std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& config,
                                                  const SimulationState& initial,
-                                                 std::uint64_t transient_steps, bool sampling);
+                                                 std::uint64_t transient_steps, bool sampling,
+                                                 bool resuming);
 
 }  // namespace sandpile

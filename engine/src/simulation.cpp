@@ -75,7 +75,7 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   total_steps_ = transient_steps_ + stepsFor(run.duration, run.dt);
   setUpSeries();
   // The scene's effects, once: those that are off are not in the lists.
-  effects_ = makeEffects(config_, state_, transient_steps_, !series_.columns().empty());
+  effects_ = makeEffects(config_, state_, transient_steps_, !series_.columns().empty(), !prime);
   hooks_.assign(kHookCount, {});
   for (const auto& e : effects_) hooks_[static_cast<std::size_t>(e->hook())].push_back(e.get());
   if (prime) {
