@@ -201,10 +201,12 @@ std::optional<ApiResponse> pageParameters(const ApiRequest& request, int* limit,
   return std::nullopt;
 }
 
-std::optional<std::string> formatParameter(const ApiRequest& request, std::string* format) {
+// The format query parameter (csv by default, or json); its problem when it is another.
+std::optional<ApiResponse> formatParameter(const ApiRequest& request, std::string* format) {
   *format = request.param("format").value_or("csv");
   if (*format == "csv" || *format == "json") return std::nullopt;
-  return "format must be csv or json, not " + quote(*format);
+  return problem(problems::kInvalidParameter, "format must be csv or json, not " + quote(*format),
+                 {{"parameter", "format"}});
 }
 
 // The media type of a Content-Type value, lower case, without parameters.
@@ -707,8 +709,7 @@ ApiResponse ApiHandlers::results(const ApiRequest& request) {
 ApiResponse ApiHandlers::series(const ApiRequest& request) {
   if (auto bad = repeatedParameter(request, {"channels", "format"})) return *bad;
   std::string format;
-  if (auto bad = formatParameter(request, &format))
-    return problem(problems::kInvalidParameter, *bad, {{"parameter", "format"}});
+  if (auto bad = formatParameter(request, &format)) return *bad;
   ApiResponse notFound;
   const auto job = findJob(request, &notFound);
   if (!job) return notFound;
@@ -810,8 +811,7 @@ ApiResponse ApiHandlers::seriesJson(const std::string& id, const std::vector<std
 ApiResponse ApiHandlers::spectrum(const ApiRequest& request) {
   if (auto bad = repeatedParameter(request, {"format"})) return *bad;
   std::string format;
-  if (auto bad = formatParameter(request, &format))
-    return problem(problems::kInvalidParameter, *bad, {{"parameter", "format"}});
+  if (auto bad = formatParameter(request, &format)) return *bad;
   ApiResponse notFound;
   const auto job = findJob(request, &notFound);
   if (!job) return notFound;
@@ -1031,8 +1031,7 @@ ApiResponse ApiHandlers::dismissSweep(const ApiRequest& request) {
 ApiResponse ApiHandlers::sweepResults(const ApiRequest& request) {
   if (auto bad = repeatedParameter(request, {"format"})) return *bad;
   std::string format;
-  if (auto bad = formatParameter(request, &format))
-    return problem(problems::kInvalidParameter, *bad, {{"parameter", "format"}});
+  if (auto bad = formatParameter(request, &format)) return *bad;
   ApiResponse notFound;
   const auto sweep = findSweep(request, &notFound);
   if (!sweep) return notFound;

@@ -11,20 +11,14 @@
 #include <vector>
 
 #include "jobspec.h"
+#include "small_job.h"
 #include "sandpile/byte_stream.h"
 #include "sandpile/initial_pile.h"
 
 namespace sandpile {
 namespace {
 
-// A small fed 2D job: a table of 8 disks, a short settle, 3 time units sampled every 0.05.
-JobConfig smallJob() {
-  const SpecResult r = parseJobSpec(
-      R"({"scene": {"table_width": 8, "feed": {"interval": 0.5}, "pile": {"settle_time": 2}},
-          "run": {"duration": 3, "transient": 0, "sample_interval": 0.05, "seed": 5}})");
-  EXPECT_TRUE(r.ok());
-  return r.config;
-}
+using test::smallJob;
 
 struct Fixture {
   JobConfig config = smallJob();

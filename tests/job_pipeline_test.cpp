@@ -10,18 +10,13 @@
 #include <vector>
 
 #include "jobspec.h"
+#include "small_job.h"
 #include "sandpile/checkpoint.h"
 
 namespace sandpile {
 namespace {
 
-JobConfig smallJob() {
-  const SpecResult r = parseJobSpec(
-      R"({"scene": {"table_width": 8, "feed": {"interval": 0.5}, "pile": {"settle_time": 2}},
-          "run": {"duration": 3, "transient": 0, "sample_interval": 0.05, "seed": 5}})");
-  EXPECT_TRUE(r.ok());
-  return r.config;
-}
+using test::smallJob;
 
 TEST(JobPipeline, RunsPileRunCalibrationAnalysisInOrder) {
   std::vector<JobStage> stages;

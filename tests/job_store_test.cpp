@@ -2,6 +2,7 @@
 // concurrency), status rules, checkpoints, chunked series streamed back exactly, and that
 // unknown or hostile ids are harmless. Every database is a temporary file.
 #include "job_store.h"
+#include "temp_database.h"
 
 #include <gtest/gtest.h>
 
@@ -23,24 +24,7 @@
 namespace sandpile {
 namespace {
 
-// A fresh database path per test, removed (with its WAL files) before and after.
-class TempDatabase {
- public:
-  TempDatabase() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = ::testing::TempDir() + "job_store_test_" + info->name() + "_" +
-            std::to_string(::getpid()) + ".db";
-    remove();
-  }
-  ~TempDatabase() { remove(); }
-  const std::string& path() const { return path_; }
-
- private:
-  void remove() {
-    for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(path_ + suffix);
-  }
-  std::string path_;
-};
+using test::TempDatabase;
 
 // text has the shape of pattern, where 'd' is a decimal digit and 'h' a lowercase hex one.
 bool shaped(const std::string& text, const std::string& pattern) {

@@ -3,6 +3,7 @@
 // restarts the job from the start with a warning, the count of runs that ended the process,
 // the cap check before running, and DELETE in the pile build freeing the worker.
 #include "job_runner.h"
+#include "temp_database.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -26,22 +27,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-class TempDatabase {
- public:
-  TempDatabase() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = ::testing::TempDir() + "runner_test_" + info->name() + "_" + std::to_string(::getpid()) + ".db";
-    remove();
-  }
-  ~TempDatabase() { remove(); }
-  const std::string& path() const { return path_; }
-
- private:
-  void remove() {
-    for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(path_ + suffix);
-  }
-  std::string path_;
-};
+using test::TempDatabase;
 
 // A small job that runs in well under a second.
 const char* kSmallSpec =
