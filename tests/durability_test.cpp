@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -87,8 +88,8 @@ double secondsUntilIdle(const ServerProcess& server, std::chrono::milliseconds l
 }
 
 // Twenty SIGKILLs at moments drawn from a seeded generator: three within 0.15 s of the server
-// listening (the pile build), thirteen within 0.6 s once the run has begun (the step loop
-// between checkpoints, loading one), one as soon as the store shows the run at 100 %, and three within 5 ms of a
+// listening (the pile build), thirteen as the store reports the run past progress marks drawn
+// in [3, 90] % (the step loop between checkpoints, loading one), one as soon as the store shows the run at 100 %, and three within 2 ms of a
 // restart's worker taking the job (its attempt appears in the store), which resumes from the
 // run's end straight into the calibration, the analysis and storing the outputs. Where each
 // kill landed is read from the store afterwards. Each time the server restarts on the same
@@ -106,8 +107,15 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
   ASSERT_EQ(id.size(), 32u);
 
   std::mt19937_64 rng(20261216);
-  std::uniform_int_distribution<int> start(0, 150), early(0, 600), late(0, 5);
-  int kills = 0, inPileOrQueue = 0, stepping = 0, afterRun = 0, afterStoring = 0;
+  std::uniform_int_distribution<int> start(0, 150), late(0, 2);
+  // The step-loop kills land at progress marks, not at wall-clock moments, so that a fast
+  // machine cannot finish the run before they are spent (CI did, with 0.6 s sleeps): thirteen
+  // marks drawn in [3, 90] % and sorted; each kill waits for the store to report its mark.
+  std::uniform_real_distribution<double> mark(3, 90);
+  std::vector<double> marks(13);
+  for (double& m : marks) m = mark(rng);
+  std::sort(marks.begin(), marks.end());
+  int kills = 0, inPileOrQueue = 0, stepping = 0, afterRun = 0, afterStoring = 0, attemptsBeforeRestart = 0;
   const std::string db = (killDir.path / "sandpile.db").string();
   // Polls the store itself (a millisecond apart, no HTTP in between) until pred(job).
   auto watch = [&](const std::function<bool(const sandpile::JobRecord&)>& pred) {
@@ -121,14 +129,17 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
   for (int k = 0; k < 20; ++k) {
     if (k < 3) {
       std::this_thread::sleep_for(std::chrono::milliseconds(start(rng)));
-    } else if (k < 16) {  // once the pile was built and the run began, at any moment of it
-      watch([](const sandpile::JobRecord& j) { return j.progress > 0 || sandpile::isFinal(j.status); });
-      std::this_thread::sleep_for(std::chrono::milliseconds(early(rng)));
+    } else if (k < 16) {  // once the run has passed its mark
+      const double at = marks[static_cast<std::size_t>(k - 3)];
+      watch([at](const sandpile::JobRecord& j) { return j.progress >= at || sandpile::isFinal(j.status); });
     } else if (k == 16) {  // the run's end: the calibration, the analysis and storing follow
       watch([](const sandpile::JobRecord& j) { return j.progress >= 100 || sandpile::isFinal(j.status); });
     } else {  // a restart resumes from the run's end straight into them: kill as it does
-      const int attempts = sandpile::JobStore(db).job(id)->attempts;
-      watch([&](const sandpile::JobRecord& j) { return j.attempts > attempts || sandpile::isFinal(j.status); });
+      // (the count was read before the restart: read here, the restart's worker may have
+      // claimed the job already and the watch would wait for an attempt that never comes)
+      watch([&](const sandpile::JobRecord& j) {
+        return j.attempts > attemptsBeforeRestart || sandpile::isFinal(j.status);
+      });
       std::this_thread::sleep_for(std::chrono::milliseconds(late(rng)));
     }
     server->kill9();
@@ -137,6 +148,7 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
       sandpile::JobStore store(db);
       const auto job = store.job(id);
       ASSERT_TRUE(job);
+      attemptsBeforeRestart = job->attempts;
       if (job->status == sandpile::JobStatus::Successful) ++afterStoring;
       else if (job->progress <= 0) ++inPileOrQueue;
       else if (job->progress < 100) ++stepping;
