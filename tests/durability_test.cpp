@@ -97,11 +97,14 @@ double secondsUntilIdle(const ServerProcess& server, std::chrono::milliseconds l
 TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
   const std::vector<std::string> options = {"--checkpoint-interval", "0.2", "--max-process-ends", "100"};
   TempDir refDir, killDir;
-  ServerProcess reference(refDir.path, options);
+  // Both servers run at nice 5: the after-run window (calibration, analysis, storing) is a few
+  // milliseconds, and a test polling the store every millisecond must not lose the CPU to them.
+  constexpr int kNice = 5;
+  ServerProcess reference(refDir.path, options, kNice);
   ASSERT_TRUE(reference.started()) << reference.log();
   const std::string refId = submit(reference, refDir.path, smallSpec(500));
 
-  auto server = std::make_unique<ServerProcess>(killDir.path, options);
+  auto server = std::make_unique<ServerProcess>(killDir.path, options, kNice);
   ASSERT_TRUE(server->started()) << server->log();
   const std::string id = submit(*server, killDir.path, smallSpec(500));
   ASSERT_EQ(id.size(), 32u);
@@ -154,7 +157,7 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
       else if (job->progress < 100) ++stepping;
       else ++afterRun;
     }
-    server = std::make_unique<ServerProcess>(killDir.path, options);
+    server = std::make_unique<ServerProcess>(killDir.path, options, kNice);
     ASSERT_TRUE(server->started()) << "restart " << k << ":\n" << server->log();
   }
   EXPECT_EQ(kills, 20);

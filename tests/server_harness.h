@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -42,7 +43,10 @@ inline std::string slurp(const fs::path& path) {
 class ServerProcess {
  public:
   // Starts sandpile-server on a free port with its database and pile cache in dir.
-  ServerProcess(const fs::path& dir, std::vector<std::string> extra = {}) : dir_(dir) {
+  // niceness > 0 starts it at that nice level (inherited by all its threads), so that a test
+  // polling its store under load keeps up with it.
+  ServerProcess(const fs::path& dir, std::vector<std::string> extra = {}, int niceness = 0)
+      : dir_(dir), niceness_(niceness) {
     std::vector<std::string> args = {kServer, "--port", "0", "--db", (dir / "sandpile.db").string(),
                                      "--workers", "2", "--pile-cache", (dir / "piles").string()};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -122,6 +126,7 @@ class ServerProcess {
       const int err = open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       dup2(out, STDOUT_FILENO);
       dup2(err, STDERR_FILENO);
+      if (niceness_ > 0 && setpriority(PRIO_PROCESS, 0, niceness_) != 0) _exit(126);
       std::vector<char*> argv;
       for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
       argv.push_back(nullptr);
@@ -144,6 +149,7 @@ class ServerProcess {
   }
 
   fs::path dir_, out_, err_;
+  int niceness_ = 0;
   pid_t pid_ = -1;
   int port_ = 0;
 };
