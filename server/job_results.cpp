@@ -115,7 +115,7 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
       {"spec", toJson(sim.config())},
       {"contact", toJson(contact)},
       {"stability_limits", toJson(stabilityLimits(sim.config()))},
-      {"particles", sim.particles().mobileCount()},
+      {"particles", sim.particles().mobileCount() + sim.sleepingCount()},
       {"particles_with_table", sim.particleCount()},
       {"initial_particles", t.pile_particles},
       {"removed", sim.removedCount()},
@@ -137,6 +137,24 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
       {"state_hash", hexHash(sim.stateHash())},
       {"warnings", stabilityWarnings(sim.config())},
   };
+  if (sim.config().scene.effects.sleeping) {
+    const SleepStats& z = sim.sleepStats();
+    results["sleeping"] = {
+        {"asleep_now", sim.sleepingCount()},
+        {"asleep_particle_time", static_cast<double>(z.asleep_particle_steps) * sim.config().run.dt},
+        {"asleep_fraction", z.particle_steps > 0 ? static_cast<double>(z.asleep_particle_steps) /
+                                                       static_cast<double>(z.particle_steps)
+                                                 : 0.0},
+        {"skipped_time", static_cast<double>(z.skipped_steps) * sim.config().run.dt},
+        {"skipped_fraction", sim.stepCount() > 0 ? static_cast<double>(z.skipped_steps) /
+                                                       static_cast<double>(sim.stepCount())
+                                                 : 0.0},
+        {"skips", z.skips},
+        {"sleeps", z.sleeps},
+        {"wakes", {{"approach", z.wakes_approach}, {"force", z.wakes_force}, {"neighbour", z.wakes_neighbour}}},
+        {"energy_removed", z.energy_removed},
+    };
+  }
   results.update(analysisResults(analysis));
   return results;
 }

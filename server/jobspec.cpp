@@ -281,6 +281,18 @@ template <> struct Section<Effects> {
       field<&Effects::feeding>("feeding"),
       field<&Effects::removal>("removal"),
       field<&Effects::freezing>("freezing"),
+      field<&Effects::sleeping>("sleeping"),
+  };
+};
+
+template <> struct Section<SleepingConfig> {
+  static constexpr std::array fields{
+      field<&SleepingConfig::speed>("speed"),
+      field<&SleepingConfig::rest_time>("rest_time"),
+      field<&SleepingConfig::check_interval>("check_interval"),
+      field<&SleepingConfig::wake_force>("wake_force"),
+      field<&SleepingConfig::margin>("margin"),
+      field<&SleepingConfig::skip>("skip"),
   };
 };
 
@@ -330,6 +342,7 @@ template <> struct Section<SceneConfig> {
       field<&SceneConfig::feed>("feed"),
       field<&SceneConfig::pile>("pile"),
       field<&SceneConfig::freezing>("freezing"),
+      field<&SceneConfig::sleeping>("sleeping"),
       field<&SceneConfig::walls>("walls"),
       field<&SceneConfig::removal_depth>("removal_depth"),
       field<&SceneConfig::removal_interval>("removal_interval"),

@@ -141,6 +141,10 @@ void checkScene(const SceneConfig& s, Checker& check) {
   }
   check.check("scene.freezing.speed", s.freezing.speed, leftOpen(0.0, 100.0));
   check.check("scene.freezing.rest_time", s.freezing.rest_time, leftOpen(0.0, kMaxTime));
+  check.check("scene.sleeping.speed", s.sleeping.speed, leftOpen(0.0, 100.0));
+  check.check("scene.sleeping.rest_time", s.sleeping.rest_time, leftOpen(0.0, kMaxTime));
+  check.check("scene.sleeping.wake_force", s.sleeping.wake_force, leftOpen(0.0, 1.0e3));
+  check.check("scene.sleeping.margin", s.sleeping.margin, closed(0.0, 1.0));
 
   const bool rminOk = check.check("scene.radius_min", s.radius_min, leftOpen(0.0, kMaxRadius));
   const bool rmaxOk = check.check("scene.radius_max", s.radius_max, leftOpen(0.0, kMaxRadius));
@@ -386,6 +390,8 @@ std::vector<FieldError> validate(const JobConfig& config) {
   const bool dtOk = leftOpen(0.0, 0.1).contains(config.run.dt);
   checkInterval("scene.removal_interval", config.scene.removal_interval, config.run, dtOk, check);
   checkInterval("scene.freezing.check_interval", config.scene.freezing.check_interval, config.run,
+                dtOk, check);
+  checkInterval("scene.sleeping.check_interval", config.scene.sleeping.check_interval, config.run,
                 dtOk, check);
   checkAnalysis(config.analysis, config.run, sampleOk, check);
   std::vector<FieldError> errors = check.take();

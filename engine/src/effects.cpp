@@ -17,6 +17,23 @@ std::uint64_t stepsFor(double time, double dt) {
   return static_cast<std::uint64_t>(std::llround(time / dt));
 }
 
+std::vector<std::uint32_t> Effect::regroup(Simulation& sim, const std::vector<std::uint32_t>& order,
+                                           std::size_t new_fixed, NeighbourList::SetAside* dropped) {
+  SimulationState& st = state(sim);
+  const std::size_t n = st.particles.size();
+  const std::vector<std::uint32_t> map = st.particles.permute(order, new_fixed);
+  st.neighbours.renumber(map, new_fixed, dropped);
+  const std::size_t w = bodyWidth(sim);
+  std::vector<double> permuted;
+  for (auto& h : st.wall_history) {
+    permuted.resize(h.size());
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
+    h.swap(permuted);
+  }
+  return map;
+}
+
 namespace {
 
 // Removal (scene.effects.removal): particles whose centre fell below -removal_depth (y in
@@ -171,7 +188,7 @@ class Sampling final : public Effect {
     if (o.x_top) {
       // Centre of the highest particle in contact with another or the table.
       double best = std::numeric_limits<double>::lowest(), xt = std::nan("");
-      for (std::size_t i = p.fixed; i < p.size(); ++i)
+      for (std::size_t i = sim.pileBegin(); i < p.size(); ++i)  // sleepers are the pile too
         if (inPile[i] && p.y[i] > best) {
           best = p.y[i];
           xt = p.x[i];
@@ -191,7 +208,7 @@ class Sampling final : public Effect {
     if (o.n_lr) {
       const double half = 0.5 * cfg.scene.table_width;
       double nl = 0, nr = 0;
-      for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      for (std::size_t i = sim.pileBegin(); i < p.size(); ++i) {
         if (!inPile[i]) continue;
         if (p.x[i] > -half && p.x[i] < -1.5) ++nl;
         else if (p.x[i] > 1.5 && p.x[i] < half) ++nr;
@@ -199,7 +216,7 @@ class Sampling final : public Effect {
       cols[c++].values.push_back(nl);
       cols[c++].values.push_back(nr);
     }
-    if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount()));
+    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - sim.pileBegin()));
     if (o.kinetic_energy) {
       double k = 0;
       for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
@@ -220,7 +237,7 @@ class Sampling final : public Effect {
       double best = std::numeric_limits<double>::lowest();
       std::size_t top = p.size();
       // Frozen particles are part of the pile's surface; the rim spheres are not.
-      for (std::size_t i = p.fixed - frozen(sim); i < p.size(); ++i)
+      for (std::size_t i = sim.pileBegin(); i < p.size(); ++i)
         if (inPile[i] && p.z[i] > best) {
           best = p.z[i];
           top = i;
@@ -240,7 +257,7 @@ class Sampling final : public Effect {
         }
       cols[c++].values.push_back(std::atan2(py, px));
     }
-    if (o.count) cols[c++].values.push_back(static_cast<double>(p.mobileCount() + frozen(sim)));
+    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - sim.pileBegin()));
     if (o.kinetic_energy) {
       double k = 0;
       for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy<3>(i);
@@ -327,6 +344,7 @@ void putEffectsFingerprint(ByteWriter& w, const JobConfig& c) {
   Sampling::fingerprint(w, c);
   putFreezingFingerprint(w, c);
   Watchdog::fingerprint(w, c);
+  putSleepingFingerprint(w, c);
 }
 
 // The run order within a hook is this list's: removal before feeding (a drop never lands
@@ -349,6 +367,8 @@ std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& c, const Simul
   if (s.effects.freezing && s.dimension == 3)
     list.push_back(makeFreezing(c, every(s.freezing.check_interval),
                                 resuming ? 0 : initial.particles.next_id));
+  // Last: it sees the step's forces, and the simulation takes its quiet-time jump from it.
+  if (s.effects.sleeping) list.push_back(makeSleeping(c));
   return list;
 }
 

@@ -36,6 +36,13 @@ class Effect {
   // The step after which it runs next; run() advances it.
   std::uint64_t next() const { return next_; }
   virtual void run(Simulation& sim) = 0;
+  // The quiet-time jump (the sleeping effect's, sleeping.cpp): the step the simulation may
+  // jump to from its current step, at most `limit` (0: none; a jump under way answers its
+  // own end), and the jump itself, to that step or, cut short by Simulation::run(), to an
+  // earlier one (the particles moved there; the simulation then sets its step and runs the
+  // hooks whose step has come).
+  virtual std::uint64_t quietUntil(Simulation&, std::uint64_t /*limit*/) { return 0; }
+  virtual void jumpTo(Simulation&, std::uint64_t /*step*/) {}
   // Its part of the checkpoint: the next step, then its own state.
   void save(const Simulation& sim, ByteWriter& w) const {
     w.put(next_);
@@ -62,6 +69,16 @@ class Effect {
   static std::size_t spawn(Simulation& s, double x, double y, double z, double r) {
     return s.spawn(x, y, z, r);
   }
+  static std::size_t& sleeping(Simulation& s) { return s.sleeping_; }
+  static const Integrator& integrator(const Simulation& s) { return *s.integrator_; }
+  static SleepStats& sleepStats(Simulation& s) { return s.sleep_stats_; }
+  // Reorders the particles so that new index k holds old particle order[k], the first
+  // new_fixed of them immovable (Particles::permute), with the neighbour list (renumber:
+  // pairs of two fixed particles are dropped, into `dropped` when given) and the wall
+  // histories in step; returns old index -> new index. Freezing and sleeping use it.
+  static std::vector<std::uint32_t> regroup(Simulation& s, const std::vector<std::uint32_t>& order,
+                                            std::size_t new_fixed,
+                                            NeighbourList::SetAside* dropped = nullptr);
 
   std::uint64_t next_;
 
@@ -78,6 +95,11 @@ void putEffectsFingerprint(ByteWriter& w, const JobConfig& c);
 // every `every` steps, and its part of the run fingerprint.
 std::unique_ptr<Effect> makeFreezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids);
 void putFreezingFingerprint(ByteWriter& w, const JobConfig& c);
+
+// Sleeping (sleeping.cpp): the effect of scene.effects.sleeping, run at every step, and its
+// part of the run fingerprint. It is also the simulation's quiet-time skipper (QuietTime).
+std::unique_ptr<Effect> makeSleeping(const JobConfig& c);
+void putSleepingFingerprint(ByteWriter& w, const JobConfig& c);
 
 // The steps of `time` at step dt (rounded).
 std::uint64_t stepsFor(double time, double dt);

@@ -73,28 +73,23 @@ class Freezing final : public Effect {
       }
     }
     if (chosen.empty()) return;
+    // [table | frozen | newly frozen | sleeping (effects.sleeping) | the other mobile ones]
     const std::size_t n = p.size(), oldFixed = p.fixed, newFixed = oldFixed + chosen.size();
+    const std::size_t frozenEnd = oldFixed - sleeping(sim);
     std::vector<std::uint32_t> order;
     order.reserve(n);
-    for (std::size_t i = 0; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
+    for (std::size_t i = 0; i < frozenEnd; ++i) order.push_back(static_cast<std::uint32_t>(i));
     order.insert(order.end(), chosen.begin(), chosen.end());
+    for (std::size_t i = frozenEnd; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
     std::vector<std::uint8_t> isChosen(n, 0);
     for (auto i : chosen) isChosen[i] = 1;
     for (std::size_t i = oldFixed; i < n; ++i)
       if (!isChosen[i]) order.push_back(static_cast<std::uint32_t>(i));
-    const std::vector<std::uint32_t> map = p.permute(order, newFixed);
-    for (std::size_t i = oldFixed; i < newFixed; ++i) {
+    regroup(sim, order, newFixed);
+    for (std::size_t i = frozenEnd; i < frozenEnd + chosen.size(); ++i) {
       p.vx[i] = p.vy[i] = p.vz[i] = 0.0;
       p.omega[i] = p.omega_x[i] = p.omega_y[i] = 0.0;
       p.inv_mass[i] = p.inv_inertia[i] = 0.0;
-    }
-    st.neighbours.renumber(map, newFixed);
-    const std::size_t w = bodyWidth(sim);
-    for (auto& h : st.wall_history) {
-      std::vector<double> permuted(h.size());
-      for (std::size_t k = 0; k < n; ++k)
-        for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
-      h.swap(permuted);
     }
     frozen(sim) += chosen.size();
   }

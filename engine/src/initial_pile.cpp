@@ -102,6 +102,7 @@ SimulationState buildInitialPile(const JobConfig& config, const CancelToken* can
   JobConfig settle = config;
   settle.scene.effects.feeding = false;
   settle.scene.effects.freezing = false;  // the pile does not depend on it (nor does its key)
+  settle.scene.effects.sleeping = false;  // nor on sleeping
   settle.observables = Observables{false, false, false, false, false, false};
   settle.run.transient = 0;
   settle.run.duration = s.pile.settle_time;

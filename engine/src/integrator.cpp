@@ -35,6 +35,26 @@ class AdamsBashforth2 final : public Integrator {
       }
     }
   }
+  // The previous velocity is the current one plus g dt along gravity; accelerations constant.
+  void seedFreeFlight(Particles& p, std::size_t i, double g) const override {
+    p.vx_prev[i] = p.vx[i];
+    p.ax_prev[i] = 0.0;
+    p.vy_prev[i] = D == 3 ? p.vy[i] : p.vy[i] + g * dt_;
+    p.ay_prev[i] = D == 3 ? 0.0 : -g;
+    if constexpr (Rotation) {
+      p.omega_prev[i] = p.omega[i];
+      p.alpha_prev[i] = 0.0;
+    }
+    if constexpr (D == 3) {
+      p.vz_prev[i] = p.vz[i] + g * dt_;
+      p.az_prev[i] = -g;
+      if constexpr (Rotation) {
+        p.omega_x_prev[i] = p.omega_x[i];
+        p.omega_y_prev[i] = p.omega_y[i];
+        p.alpha_x_prev[i] = p.alpha_y_prev[i] = 0.0;
+      }
+    }
+  }
   void beforeForces(Particles&) const override {}
   void afterForces(Particles& p) const override {
     const double c1 = 1.5 * dt_, c0 = 0.5 * dt_;
@@ -113,6 +133,29 @@ class AdamsBashforth3 final : public Integrator {
       }
     }
   }
+  // Velocities one and two steps back along gravity; accelerations constant.
+  void seedFreeFlight(Particles& p, std::size_t i, double g) const override {
+    const double up1 = g * dt_, up2 = 2.0 * g * dt_;
+    p.vx_prev[i] = p.vx_prev2[i] = p.vx[i];
+    p.ax_prev[i] = p.ax_prev2[i] = 0.0;
+    p.vy_prev[i] = D == 3 ? p.vy[i] : p.vy[i] + up1;
+    p.vy_prev2[i] = D == 3 ? p.vy[i] : p.vy[i] + up2;
+    p.ay_prev[i] = p.ay_prev2[i] = D == 3 ? 0.0 : -g;
+    if constexpr (Rotation) {
+      p.omega_prev[i] = p.omega_prev2[i] = p.omega[i];
+      p.alpha_prev[i] = p.alpha_prev2[i] = 0.0;
+    }
+    if constexpr (D == 3) {
+      p.vz_prev[i] = p.vz[i] + up1;
+      p.vz_prev2[i] = p.vz[i] + up2;
+      p.az_prev[i] = p.az_prev2[i] = -g;
+      if constexpr (Rotation) {
+        p.omega_x_prev[i] = p.omega_x_prev2[i] = p.omega_x[i];
+        p.omega_y_prev[i] = p.omega_y_prev2[i] = p.omega_y[i];
+        p.alpha_x_prev[i] = p.alpha_x_prev2[i] = p.alpha_y_prev[i] = p.alpha_y_prev2[i] = 0.0;
+      }
+    }
+  }
   void beforeForces(Particles&) const override {}
   void afterForces(Particles& p) const override {
     const double c0 = 23.0 / 12.0 * dt_, c1 = -16.0 / 12.0 * dt_, c2 = 5.0 / 12.0 * dt_;
@@ -183,6 +226,16 @@ class VelocityVerlet final : public Integrator {
       }
     }
   }
+  // The previous acceleration is the weight's.
+  void seedFreeFlight(Particles& p, std::size_t i, double g) const override {
+    p.ax_prev[i] = 0.0;
+    p.ay_prev[i] = D == 3 ? 0.0 : -g;
+    if constexpr (Rotation) p.alpha_prev[i] = 0.0;
+    if constexpr (D == 3) {
+      p.az_prev[i] = -g;
+      if constexpr (Rotation) p.alpha_x_prev[i] = p.alpha_y_prev[i] = 0.0;
+    }
+  }
   // One loop per coordinate (each element gets the same operations as in one loop over
   // particles, so the same bits), so that each vectorises.
   void beforeForces(Particles& p) const override {
@@ -243,6 +296,7 @@ class SymplecticEuler final : public Integrator {
   IntegratorKind kind() const override { return IntegratorKind::SymplecticEuler; }
   IntegratorHistory history() const override { return IntegratorHistory::None; }
   void prime(Particles&, std::size_t, std::size_t) const override {}
+  void seedFreeFlight(Particles&, std::size_t, double) const override {}  // no history
   void beforeForces(Particles&) const override {}
   void afterForces(Particles& p) const override {
     const double h = dt_;

@@ -137,14 +137,22 @@ void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
   valid_ = false;
 }
 
-void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t fixed) {
+void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t fixed,
+                             SetAside* dropped) {
   std::vector<Pair> pairs;
   std::vector<double> sign;
   pairs.reserve(pairs_.size());
   std::vector<std::uint32_t> from;
   for (std::size_t a = 0; a < pairs_.size(); ++a) {
     std::uint32_t i = map[pairs_[a].i], j = map[pairs_[a].j];
-    if (i < fixed && j < fixed) continue;
+    if (i < fixed && j < fixed) {
+      if (dropped) {
+        dropped->pairs.push_back(pairs_[a]);
+        dropped->history.insert(dropped->history.end(), history_.begin() + a * width_,
+                                history_.begin() + (a + 1) * width_);
+      }
+      continue;
+    }
     const bool swapped = i > j;
     if (swapped) std::swap(i, j);
     pairs.push_back({i, j});
@@ -165,6 +173,33 @@ void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t 
       history[k * width_ + c] = sign[b] * history_[from[b] * width_ + c];
   }
   pairs_.swap(sorted);
+  history_.swap(history);
+  valid_ = false;
+}
+
+void NeighbourList::restore(const SetAside& back) {
+  const auto before = [](const Pair& a, const Pair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); };
+  std::vector<std::uint32_t> order(back.pairs.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::uint32_t>(k);
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return before(back.pairs[a], back.pairs[b]); });
+  std::vector<Pair> pairs;
+  std::vector<double> history;
+  pairs.reserve(pairs_.size() + order.size());
+  history.reserve(history_.size() + back.history.size());
+  std::size_t a = 0;
+  auto take = [&](const Pair& q, const std::vector<double>& from, std::size_t at) {
+    pairs.push_back(q);
+    for (int c = 0; c < width_; ++c) history.push_back(from[at * width_ + c]);
+  };
+  for (const std::uint32_t b : order) {
+    const Pair& q = back.pairs[b];
+    for (; a < pairs_.size() && before(pairs_[a], q); ++a) take(pairs_[a], history_, a);
+    if (a < pairs_.size() && pairs_[a] == q) continue;  // already listed: the list's own history
+    take(q, back.history, b);
+  }
+  for (; a < pairs_.size(); ++a) take(pairs_[a], history_, a);
+  pairs_.swap(pairs);
   history_.swap(history);
   valid_ = false;
 }

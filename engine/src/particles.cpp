@@ -1,6 +1,7 @@
 #include "sandpile/particles.h"
 
 #include <cstdint>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -139,6 +140,23 @@ void Particles::setHistory(IntegratorHistory level) {
       a.assign(n, 0.0);
     }
   });
+}
+
+void Particles::stop(std::size_t i) {
+  forEachArrayWithLevel([&](std::vector<double>& a, IntegratorHistory level) {
+    if (level != IntegratorHistory::None && a.size() > i) a[i] = 0.0;
+  });
+  vx[i] = vy[i] = omega[i] = 0.0;
+  if (dimension == 3) vz[i] = omega_x[i] = omega_y[i] = 0.0;
+}
+
+void Particles::setSleepState() {
+  sleep_state = true;
+  rest_checks.assign(size(), 0.0);
+  const double pending = std::nan("");
+  fx_ref.assign(size(), pending);
+  fy_ref.assign(size(), pending);
+  fz_ref.assign(dimension == 3 ? size() : 0, pending);
 }
 
 // Every array in the fixed order, the unallocated history as empty vectors: the layout of

@@ -78,6 +78,10 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   effects_ = makeEffects(config_, state_, transient_steps_, !series_.columns().empty(), !prime);
   hooks_.assign(kHookCount, {});
   for (const auto& e : effects_) hooks_[static_cast<std::size_t>(e->hook())].push_back(e.get());
+  if (scene.effects.sleeping) {
+    if (!state_.particles.sleep_state) state_.particles.setSleepState();
+    if (scene.sleeping.skip) quiet_time_ = effects_.back().get();  // makeEffects puts it last
+  }
   if (prime) {
     // Seed the integrator history from the forces of the initial state, without letting this
     // extra evaluation advance the contact histories.
@@ -127,10 +131,24 @@ void Simulation::computeForces() {
   forces_->compute(state_.particles, state_.neighbours, config_.scene.walls, state_.wall_history);
 }
 
-// One time step: the stages in order, each timed.
+// One time step: the stages in order, each timed; or, with nothing awake but free flight
+// (effects.sleeping), one jump over the quiet time (docs/model.md "Sleeping").
 void Simulation::step() {
   if (!failure_.empty()) return;
   Particles& p = state_.particles;
+  if (quiet_time_) {
+    if (const std::uint64_t planned = quietTarget()) {
+      const std::uint64_t to = std::min(planned, stop_at_);  // run() may end inside a jump
+      {
+        StageTimer t(times_.integrate, timing_);
+        quiet_time_->jumpTo(*this, to);
+      }
+      particle_steps_ += p.size() * (to - step_);
+      step_ = to;
+      runHooks();
+      return;
+    }
+  }
   {
     StageTimer t(times_.integrate, timing_);
     integrator_->beforeForces(p);
@@ -149,7 +167,21 @@ void Simulation::step() {
   }
   ++step_;
   particle_steps_ += p.size();
-  // The hooks' lists, in hook order; an effect that fails the run ends the step's effects.
+  runHooks();
+}
+
+// The next step any effect but the skipper runs at and the end bound the jump. run()'s end
+// does not: a jump it cuts short goes on where it stopped, to the same step, so the bits do
+// not depend on how a run is cut into parts.
+std::uint64_t Simulation::quietTarget() {
+  std::uint64_t limit = total_steps_;
+  for (const auto& e : effects_)
+    if (e.get() != quiet_time_) limit = std::min(limit, e->next());
+  return quiet_time_->quietUntil(*this, limit);
+}
+
+// The hooks' lists, in hook order; an effect that fails the run ends the step's effects.
+void Simulation::runHooks() {
   for (std::size_t h = 0; h < kHookCount; ++h) {
     double& stage = static_cast<Hook>(h) == Hook::Population ? times_.feed_remove : times_.observe;
     for (Effect* e : hooks_[h]) {
@@ -171,9 +203,12 @@ std::vector<std::uint8_t> Simulation::contactFlags() const {
     const double reach = p.radius[q.i] + p.radius[q.j];
     if (dx * dx + dy * dy + dz * dz < reach * reach) flag[q.i] = flag[q.j] = 1;
   }
+  // A sleeper rests on something: it fell asleep in contact and nothing has moved it since.
+  std::fill(flag.begin() + static_cast<std::ptrdiff_t>(p.fixed - sleeping_),
+            flag.begin() + static_cast<std::ptrdiff_t>(p.fixed), std::uint8_t{1});
   if (sphere && config_.scene.table) {  // the plate
     const double plate = 0.5 * config_.scene.table_width;
-    for (std::size_t i = p.fixed - frozen_; i < p.size(); ++i)  // frozen particles count
+    for (std::size_t i = pileBegin(); i < p.size(); ++i)  // frozen particles count
       if (p.z[i] < p.radius[i] && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) flag[i] = 1;
   }
   for (const Wall& w : config_.scene.walls)

@@ -64,6 +64,11 @@ struct Effects {
   // immovable (paper §6, "we fix the particles remained in the sandpile for a long time to
   // reduce calculation cost"); docs/model.md "Freezing".
   bool freezing = false;
+  // Reversible sleep (docs/model.md "Sleeping"): a particle that stayed at rest for
+  // sleeping.rest_time is taken out of the integration and its contacts with other resting
+  // particles are no longer evaluated, until something wakes it; with everything asleep the
+  // run jumps over the quiet time. Off by default: the paper's scene is always awake.
+  bool sleeping = false;
 };
 
 // Thresholds of effects.freezing. A particle of the initial pile is at rest while its speed
@@ -74,6 +79,24 @@ struct FreezingConfig {
   double speed = 1.0e-2;        // rest threshold on |v| and |omega| r [sqrt(g d)]
   double rest_time = 20.0;      // time at rest before a particle is fixed [sqrt(d/g)]
   double check_interval = 0.1;  // time between two rest checks [sqrt(d/g)]
+};
+
+// Thresholds of effects.sleeping (docs/model.md "Sleeping"). An awake particle in contact is at
+// rest while its speed and |omega| r stay below `speed` at every check (every check_interval);
+// after rest_time it falls asleep: its velocities are zeroed, it joins the fixed prefix, and its
+// contacts with other sleeping or immovable particles keep their history aside. It wakes (with
+// the sleeping particles touching it) when an awake particle faster than `speed` comes within
+// `margin` of it, or when the force of its awake contacts (gravity included) differs from the
+// one it had when it fell asleep by more than wake_force times its weight. skip: with every
+// mobile particle asleep or in free flight, the run jumps to the next event (a drop, a sample,
+// a check), moving the free particles in closed form.
+struct SleepingConfig {
+  double speed = 1.0e-2;        // rest threshold on |v| and |omega| r [sqrt(g d)]
+  double rest_time = 1.0;       // time at rest before a particle sleeps [sqrt(d/g)]
+  double check_interval = 0.05; // time between two rest checks [sqrt(d/g)]
+  double wake_force = 1.0;      // force change that wakes a sleeper [its weight m g]
+  double margin = 0.05;         // gap at which an approaching particle wakes a sleeper [d]
+  bool skip = true;             // jump over quiet time
 };
 
 struct FeedConfig {
@@ -116,6 +139,7 @@ struct SceneConfig {
   FeedConfig feed;
   PileConfig pile;
   FreezingConfig freezing;      // used only with effects.freezing
+  SleepingConfig sleeping;      // used only with effects.sleeping
   std::vector<Wall> walls;      // extra flat walls (none in the paper's scene)
   double removal_depth = 1.0;   // remove particles whose centre falls below y = -removal_depth [d]
                                 // (3D: z = -removal_depth)

@@ -19,6 +19,10 @@ class Integrator {
   virtual void prime(Particles& p, std::size_t from, std::size_t to) const = 0;
   virtual void beforeForces(Particles& p) const = 0;
   virtual void afterForces(Particles& p) const = 0;
+  // Particle i has been in free flight, its only force its weight (acceleration -g along y in
+  // 2D, along z in 3D), for two steps at least: the history the scheme's own steps leave with
+  // its current velocities (the quiet-time jump of effects.sleeping moves it in closed form).
+  virtual void seedFreeFlight(Particles& p, std::size_t i, double g) const = 0;
   virtual IntegratorKind kind() const = 0;
   // The per-particle history it reads and writes (the only history Particles allocates).
   virtual IntegratorHistory history() const = 0;

@@ -61,7 +61,17 @@ class NeighbourList {
   // pairs of two now-fixed particles, restore the (i < j) order, negating the history of a
   // pair whose ends swapped (the tangential spring of i on j is minus that of j on i), sort,
   // then rebuild at the next step with the histories carried over.
-  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed);
+  // dropped (when given) receives the dropped pairs, in their old numbering and order, with
+  // their histories (the sleeping effect keeps them aside).
+  struct SetAside {
+    std::vector<Pair> pairs;
+    std::vector<double> history;  // historyWidth() values per pair
+  };
+  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed,
+                SetAside* dropped = nullptr);
+  // Puts pairs (i < j, not in the list) back with their histories, e.g. the contacts of woken
+  // particles; the next rebuild carries the histories of those still in reach.
+  void restore(const SetAside& pairs);
   void invalidate() { valid_ = false; }
   // A new skin, taking effect at the next rebuild (histories carried over as always).
   void setSkin(double skin) {

@@ -38,6 +38,11 @@ struct Particles {
   std::vector<double> vz_prev, omega_x_prev, omega_y_prev, az_prev, alpha_x_prev, alpha_y_prev;
   std::vector<double> vz_prev2, omega_x_prev2, omega_y_prev2, az_prev2, alpha_x_prev2,
       alpha_y_prev2;
+  // The sleeping effect's per-particle state (scene.effects.sleeping; unallocated otherwise,
+  // and written by that effect's checkpoint section, not by serialize()): the consecutive rest
+  // checks of an awake particle, and a sleeper's reference force (NaN until it is taken).
+  std::vector<double> rest_checks, fx_ref, fy_ref, fz_ref;
+  bool sleep_state = false;
   std::vector<std::uint64_t> id;                   // stable identity, creation order
   std::uint64_t next_id = 0;
   // The history arrays allocated (all of them until a simulation chooses its integrator).
@@ -45,6 +50,11 @@ struct Particles {
 
   // Allocates (zeroed) the history arrays of `level` and frees the others.
   void setHistory(IntegratorHistory level);
+  // Particle i brought to rest: its velocities, angular velocities and integrator history
+  // zeroed (the state of a particle that has been at rest in equilibrium).
+  void stop(std::size_t i);
+  // Allocates (rest_checks 0, references NaN) the sleeping effect's arrays.
+  void setSleepState();
 
   std::size_t size() const { return x.size(); }
   std::size_t mobileCount() const { return size() - fixed; }
@@ -97,12 +107,21 @@ struct Particles {
                     &alpha_y_prev2})
       f(*a, H::TwoSteps);
   }
-  // The allocated per-particle arrays (those of the dimension and the history level).
+  // The sleeping effect's arrays, when allocated (fz_ref: 3D only).
+  template <class F>
+  void forEachSleepArray(F&& f) {
+    if (!sleep_state) return;
+    for (auto* a : {&rest_checks, &fx_ref, &fy_ref}) f(*a);
+    if (dimension == 3) f(fz_ref);
+  }
+  // The allocated per-particle arrays (those of the dimension and the history level, and the
+  // sleeping effect's).
   template <class F>
   void forEachArray(F&& f) {
     forEachArrayWithLevel([&](std::vector<double>& a, IntegratorHistory level) {
       if (level <= history) f(a);
     });
+    forEachSleepArray(f);
   }
 };
 

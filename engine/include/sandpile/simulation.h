@@ -33,6 +33,20 @@ struct StageTimes {
   double total() const { return neighbours + contacts + integrate + observe + feed_remove; }
 };
 
+// What the sleeping effect did (scene.effects.sleeping; all 0 without it).
+// Counted in steps, so that the totals do not depend on how a run was cut into parts.
+struct SleepStats {
+  std::uint64_t asleep_particle_steps = 0;  // sum over particles of the steps they slept
+  std::uint64_t particle_steps = 0;         // sum over pile particles of the steps simulated
+  std::uint64_t skipped_steps = 0;  // steps jumped over with nothing awake but free flight
+  std::uint64_t skips = 0;          // jumps
+  std::uint64_t sleeps = 0;         // particles put to sleep
+  std::uint64_t wakes_approach = 0; // woken by a moving particle within the margin
+  std::uint64_t wakes_force = 0;    // woken by a change of the force of its awake contacts
+  std::uint64_t wakes_neighbour = 0;// woken with a touching particle that woke
+  double energy_removed = 0;        // kinetic energy zeroed when falling asleep [m g d]
+};
+
 class Effect;
 
 class Simulation {
@@ -49,9 +63,14 @@ class Simulation {
   Simulation& operator=(Simulation&&) noexcept;
   ~Simulation();
 
+  // One time step; with effects.sleeping and nothing awake but particles in free flight, one
+  // jump over the quiet time instead (to the next effect's step at most, or the end, or the
+  // end of run()), so stepCount() may advance by more than one.
   void step();
   void run(std::uint64_t steps) {
-    for (std::uint64_t s = 0; s < steps; ++s) step();
+    stop_at_ = step_ + steps;
+    while (step_ < stop_at_ && failure_.empty()) step();
+    stop_at_ = ~0ULL;
   }
 
   std::uint64_t stepCount() const { return step_; }
@@ -77,6 +96,13 @@ class Simulation {
   // Particles of the initial pile frozen so far (effects.freezing): they are the indices
   // [particles().fixed - frozenCount(), particles().fixed), after the table's.
   std::size_t frozenCount() const { return frozen_; }
+  // Particles asleep (effects.sleeping): the indices [particles().fixed - sleepingCount(),
+  // particles().fixed), after the frozen ones.
+  std::size_t sleepingCount() const { return sleeping_; }
+  const SleepStats& sleepStats() const { return sleep_stats_; }
+  // The first particle that is not the table's: the pile is [pileBegin(), size()), frozen and
+  // sleeping particles included.
+  std::size_t pileBegin() const { return state_.particles.fixed - frozen_ - sleeping_; }
   // Immovable + mobile particles, as LAMMPS counts them.
   std::size_t particleCount() const { return state_.particles.size(); }
   // Sum over the steps taken of the particles present (immovable included).
@@ -100,6 +126,10 @@ class Simulation {
   Simulation(const JobConfig& config, SimulationState initial, bool prime);
   void setUpSeries();
   void computeForces();
+  // The effects whose step has come, hook by hook.
+  void runHooks();
+  // The quiet-time jump (effects.sleeping): the step it may jump to, or 0 when it may not.
+  std::uint64_t quietTarget();
   // A new particle at rest (z only in 3D), overlapping nothing.
   std::size_t spawn(double x, double y, double z, double r);
 
@@ -118,11 +148,15 @@ class Simulation {
   std::string failure_;
   std::uint64_t fed_ = 0, removed_ = 0;  // kept by Feeding and Removal
   std::size_t frozen_ = 0;               // kept by Freezing
+  std::size_t sleeping_ = 0;             // kept by Sleeping
+  SleepStats sleep_stats_;               // kept by Sleeping
+  std::uint64_t stop_at_ = ~0ULL;        // run()'s end: no jump beyond it
   std::uint64_t particle_steps_ = 0;
   // The scene's effects, built once (makeEffects), in their run order; hooks_[h] lists those
   // that run at hook h.
   std::vector<std::unique_ptr<Effect>> effects_;
   std::vector<std::vector<Effect*>> hooks_;
+  Effect* quiet_time_ = nullptr;  // the sleeping effect when it may jump (sleeping.skip)
 };
 
 }  // namespace sandpile

@@ -1,0 +1,443 @@
+// The sleeping effect (effects.h, scene.effects.sleeping; docs/model.md "Sleeping"): reversible
+// sleep of the particles at rest, and the jump over quiet time.
+//
+// Layout: [table | frozen | sleeping | awake]. A sleeper is in the fixed prefix, so nothing
+// integrates it and the neighbour list holds no pair of it with another fixed particle: it
+// costs only its pairs with awake particles, which are evaluated as usual (an awake particle
+// resting on a sleeper feels it). The pairs a sleeper had with other fixed particles are set
+// aside with their contact histories (by particle id, since other effects renumber the
+// particles) and put back when one of their ends wakes, so a woken contact keeps its spring.
+//
+// Each step: a sleeper wakes when an awake particle faster than sleeping.speed is within
+// sleeping.margin of it (before it touches), or when the force on it (its weight plus its
+// awake contacts: the contact stage sums them into its force) differs from the one it had
+// after it fell asleep by more than wake_force times its weight; the sleepers touching a
+// woken one wake with it. A sleeper's reference force is taken again (NaN: pending) whenever
+// the set of its awake contacts changes by a sleep or a wake, not by motion. Every
+// check_interval: an awake particle in contact, with |v| and |omega| r below speed at every
+// check for rest_time, falls asleep (velocities and integrator history zeroed).
+// Quiet time: when nothing is awake, or only particles in free flight (no contact within the
+// margin for two steps), the simulation jumps to the next step any other effect runs at (a
+// drop, a sample, a check), moving the free particles in closed form; they stay farther than
+// the margin from anything during the jump, so nothing it jumps over would have woken a
+// sleeper, and the rest checks it jumps over would have found them out of contact.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <unordered_map>
+#include <vector>
+
+#include "effects.h"
+
+namespace sandpile {
+namespace {
+
+// A jump is considered only with at most this many particles awake (drops in flight).
+constexpr std::size_t kMostInFlight = 16;
+
+class Sleeping final : public Effect {
+ public:
+  // Its part of the run fingerprint, absent when off (older checkpoints stay valid).
+  static void fingerprint(ByteWriter& w, const JobConfig& c) {
+    if (!c.scene.effects.sleeping) return;
+    const SleepingConfig& s = c.scene.sleeping;
+    w.put<std::uint8_t>(2);
+    w.put(s.speed);
+    w.put(s.rest_time);
+    w.put(s.check_interval);
+    w.put(s.wake_force);
+    w.put(s.margin);
+    w.put<std::uint8_t>(s.skip);
+  }
+  explicit Sleeping(const JobConfig& c)
+      : Effect(Hook::Check, 1),
+        cfg_(c.scene.sleeping),
+        dt_(c.run.dt),
+        g_(c.scene.effects.gravity ? 1.0 : 0.0),
+        every_(std::max<std::uint64_t>(1, stepsFor(c.scene.sleeping.check_interval, c.run.dt))),
+        needed_(std::max(1.0, std::ceil(c.scene.sleeping.rest_time / c.scene.sleeping.check_interval - 1e-9))),
+        walls_(c.scene.walls),
+        plate_(c.scene.dimension == 3 && c.scene.table ? 0.5 * c.scene.table_width : -1.0),
+        next_check_(every_) {}
+
+  void run(Simulation& sim) override {
+    account(sim);
+    wakeTest(sim);
+    if (sim.stepCount() >= next_check_) {
+      sleepTest(sim);
+      next_check_ += every_;
+    }
+    free_steps_ = inFlightOnly(sim) ? free_steps_ + 1 : 0;
+    next_ = sim.stepCount() + 1;
+  }
+
+  std::uint64_t quietUntil(Simulation& sim, std::uint64_t limit) override {
+    const std::uint64_t now = sim.stepCount();
+    if (jump_to_ > now) return jump_to_;  // one under way
+    const std::uint64_t to = plan(sim, limit);
+    if (to == 0) return 0;
+    // The jump is planned once, from the state at its start (the anchor): the free particles'
+    // positions at any step of it come from there, however many parts it is done in.
+    const Particles& p = state(sim).particles;
+    jump_to_ = next_ = to;
+    anchor_step_ = now;
+    anchor_.clear();
+    for (std::size_t i = p.fixed; i < p.size(); ++i)
+      anchor_.insert(anchor_.end(), {p.x[i], p.y[i], p.dimension == 3 ? p.z[i] : 0.0, p.vx[i], p.vy[i],
+                                     p.dimension == 3 ? p.vz[i] : 0.0});
+    return to;
+  }
+
+  void jumpTo(Simulation& sim, std::uint64_t to) override {
+    Particles& p = state(sim).particles;
+    const double t = static_cast<double>(to - anchor_step_) * dt_;
+    const bool sphere = p.dimension == 3;
+    for (std::size_t i = p.fixed, k = 0; i < p.size(); ++i, k += kAnchorWidth) {
+      const double* a = anchor_.data() + k;  // x, y, z, vx, vy, vz at the jump's start
+      p.x[i] = a[0] + a[3] * t;
+      if (sphere) {
+        p.y[i] = a[1] + a[4] * t;
+        p.z[i] = a[2] + a[5] * t - 0.5 * g_ * t * t;
+        p.vz[i] = a[5] - g_ * t;
+      } else {
+        p.y[i] = a[1] + a[4] * t - 0.5 * g_ * t * t;
+        p.vy[i] = a[4] - g_ * t;
+      }
+      integrator(sim).seedFreeFlight(p, i, g_);
+    }
+    SleepStats& stats = sleepStats(sim);
+    stats.skipped_steps += to - sim.stepCount();
+    // The rest checks jumped over found the free particles out of contact; the next check is
+    // the first at or after the jump's end.
+    for (std::size_t i = p.fixed; i < p.size(); ++i) p.rest_checks[i] = 0;
+    if (next_check_ < to) next_check_ += every_ * ((to - next_check_ + every_ - 1) / every_);
+    if (to == jump_to_) {
+      ++stats.skips;
+      jump_to_ = 0;
+    }
+  }
+
+ private:
+  static constexpr std::size_t kAnchorWidth = 6;
+
+  // The step a jump from now may go to, at most limit (0: none).
+  std::uint64_t plan(Simulation& sim, std::uint64_t limit) const {
+    const Particles& p = state(sim).particles;
+    const std::uint64_t now = sim.stepCount();
+    if (free_steps_ < 2 || limit <= now + 1) return 0;
+    if (p.fixed == p.size()) return limit;  // nothing awake
+    // The free particles' displacements are below vmax t + g t^2 / 2 each: the jump keeps
+    // every gap involving one of them above the margin, so that no approach would have woken
+    // anything in the steps it jumps over.
+    double vmax = 0, gap = std::numeric_limits<double>::infinity();
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      vmax = std::max(vmax, std::sqrt(speed2(p, i)));
+      gap = std::min(gap, gapOf(p, i));
+    }
+    const double budget = 0.5 * (gap - cfg_.margin);  // each end may use half
+    if (!(budget > 0)) return 0;
+    const double t = g_ > 0 ? (std::sqrt(vmax * vmax + 2 * g_ * budget) - vmax) / g_
+                   : vmax > 0 ? budget / vmax
+                              : std::numeric_limits<double>::infinity();
+    const double steps = std::floor(t / dt_);
+    if (!(steps >= 2)) return 0;
+    return steps >= static_cast<double>(limit - now) ? limit : now + static_cast<std::uint64_t>(steps);
+  }
+
+  static double speed2(const Particles& p, std::size_t i) {
+    double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+    if (p.dimension == 3) v2 += p.vz[i] * p.vz[i];
+    return v2;
+  }
+  static double spin2(const Particles& p, std::size_t i) {
+    double w2 = p.omega[i] * p.omega[i];
+    if (p.dimension == 3) w2 += p.omega_x[i] * p.omega_x[i] + p.omega_y[i] * p.omega_y[i];
+    return w2 * p.radius[i] * p.radius[i];
+  }
+  static double distance(const Particles& p, std::size_t i, std::size_t j) {
+    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
+    const double dz = p.dimension == 3 ? p.z[j] - p.z[i] : 0.0;
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  // The smallest gap of particle i to any other particle, wall or the plate (brute force: the
+  // neighbour list may not hold a drop spawned this step).
+  double gapOf(const Particles& p, std::size_t i) const {
+    double gap = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < p.size(); ++j)
+      if (j != i) gap = std::min(gap, distance(p, i, j) - p.radius[i] - p.radius[j]);
+    for (const Wall& w : walls_)
+      gap = std::min(gap, (p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny - p.radius[i]);
+    if (plate_ > 0)  // contact needs z < r over the disc: both gaps must close
+      gap = std::min(gap, std::max(p.z[i] - p.radius[i], std::hypot(p.x[i], p.y[i]) - plate_));
+    return gap;
+  }
+
+  // Adds the steps since the last call to the particle-step totals.
+  void account(Simulation& sim) {
+    const std::uint64_t steps = sim.stepCount() - accounted_;
+    SleepStats& stats = sleepStats(sim);
+    stats.asleep_particle_steps += sleeping(sim) * steps;
+    stats.particle_steps += (state(sim).particles.size() - sim.pileBegin()) * steps;
+    accounted_ = sim.stepCount();
+  }
+
+  // True when at most kMostInFlight particles are awake and none of them has a listed pair or
+  // a wall or the plate within the margin (the jump then checks every gap itself).
+  bool inFlightOnly(Simulation& sim) const {
+    const SimulationState& st = state(sim);
+    const Particles& p = st.particles;
+    if (p.size() - p.fixed > kMostInFlight) return false;
+    for (const Pair& q : st.neighbours.pairs())  // every listed pair has an awake end
+      if (distance(p, q.i, q.j) - p.radius[q.i] - p.radius[q.j] < cfg_.margin) return false;
+    for (std::size_t i = p.fixed; i < p.size(); ++i) {
+      for (const Wall& w : walls_)
+        if ((p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny - p.radius[i] < cfg_.margin) return false;
+      if (plate_ > 0 && p.z[i] - p.radius[i] < cfg_.margin && std::hypot(p.x[i], p.y[i]) < plate_ + cfg_.margin)
+        return false;
+    }
+    return true;
+  }
+
+  // The approach and force tests of every sleeper; the pending references are taken.
+  void wakeTest(Simulation& sim) {
+    SimulationState& st = state(sim);
+    Particles& p = st.particles;
+    const std::size_t begin = p.fixed - sleeping(sim), end = p.fixed;
+    if (begin == end) return;
+    woken_.clear();
+    mark_.assign(p.size(), 0);
+    // A sleeper's listed pairs are its rows (its index is below every awake one's).
+    const auto& pairs = st.neighbours.pairs();
+    const auto row = [&](std::size_t i) {
+      return std::lower_bound(pairs.begin(), pairs.end(), static_cast<std::uint32_t>(i),
+                              [](const Pair& q, std::uint32_t v) { return q.i < v; });
+    };
+    const double v2 = cfg_.speed * cfg_.speed;
+    for (auto q = row(begin), last = row(end); q != last; ++q) {
+      if (mark_[q->i] || q->j < p.fixed) continue;
+      const double gap = distance(p, q->i, q->j) - p.radius[q->i] - p.radius[q->j];
+      if (gap >= 0 && gap < cfg_.margin && speed2(p, q->j) > v2) {
+        mark_[q->i] = 1;
+        woken_.push_back(q->i);
+        ++sleepStats(sim).wakes_approach;
+      }
+    }
+    const bool sphere = p.dimension == 3;
+    for (std::size_t s = begin; s < end; ++s) {
+      if (std::isnan(p.fx_ref[s])) {
+        p.fx_ref[s] = p.fx[s];
+        p.fy_ref[s] = p.fy[s];
+        if (sphere) p.fz_ref[s] = p.fz[s];
+        continue;
+      }
+      if (mark_[s]) continue;
+      const double dx = p.fx[s] - p.fx_ref[s], dy = p.fy[s] - p.fy_ref[s];
+      const double dz = sphere ? p.fz[s] - p.fz_ref[s] : 0.0;
+      const double limit = cfg_.wake_force * p.mass[s];
+      if (dx * dx + dy * dy + dz * dz > limit * limit) {
+        mark_[s] = 1;
+        woken_.push_back(static_cast<std::uint32_t>(s));
+        ++sleepStats(sim).wakes_force;
+      }
+    }
+    if (!woken_.empty()) wake(sim);
+  }
+
+  // Wakes woken_ (marked in mark_) and the sleepers touching them; their set-aside contacts
+  // go back to the list.
+  void wake(Simulation& sim) {
+    SimulationState& st = state(sim);
+    Particles& p = st.particles;
+    const std::size_t begin = p.fixed - sleeping(sim), end = p.fixed, n = p.size();
+    std::unordered_map<std::uint64_t, std::uint32_t> index;  // id -> index, fixed prefix
+    index.reserve(end);
+    for (std::size_t i = 0; i < end; ++i) index.emplace(p.id[i], static_cast<std::uint32_t>(i));
+    const auto at = [&](std::uint64_t id) {
+      const auto f = index.find(id);
+      return f == index.end() ? std::numeric_limits<std::uint32_t>::max() : f->second;
+    };
+    const auto asleep = [&](std::uint32_t i) { return i >= begin && i < end; };
+    // The neighbourhood: sleepers touching a woken one (one hop).
+    const std::size_t first = woken_.size();
+    for (std::size_t e = 0; e < aside_ids_.size(); e += 2) {
+      const std::uint32_t a = at(aside_ids_[e]), b = at(aside_ids_[e + 1]);
+      if (a == std::numeric_limits<std::uint32_t>::max() || b == std::numeric_limits<std::uint32_t>::max()) continue;
+      for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
+        if (mark_[from] != 1 || !asleep(to) || mark_[to]) continue;
+        if (distance(p, from, to) < p.radius[from] + p.radius[to]) {
+          mark_[to] = 2;  // woken by a neighbour: it wakes no one in turn
+          woken_.push_back(to);
+        }
+      }
+    }
+    sleepStats(sim).wakes_neighbour += woken_.size() - first;
+    // [table | frozen | still asleep | woken | awake]
+    std::vector<std::uint32_t> order;
+    order.reserve(n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (i < begin || (asleep(static_cast<std::uint32_t>(i)) && !mark_[i])) order.push_back(static_cast<std::uint32_t>(i));
+    std::sort(woken_.begin(), woken_.end());
+    order.insert(order.end(), woken_.begin(), woken_.end());
+    for (std::size_t i = end; i < n; ++i) order.push_back(static_cast<std::uint32_t>(i));
+    const std::size_t newFixed = end - woken_.size();
+    const std::vector<std::uint32_t> map = regroup(sim, order, newFixed);
+    sleeping(sim) -= woken_.size();
+    for (std::size_t i = newFixed; i < end; ++i) p.rest_checks[i] = 0;
+    // Set-aside contacts with a woken end go back (i < j in the new numbering; a swapped pair's
+    // history changes sign, as in NeighbourList::renumber); a sleeper among their other ends
+    // takes its reference force again.
+    const std::size_t width = static_cast<std::size_t>(st.neighbours.historyWidth());
+    NeighbourList::SetAside back;
+    std::size_t kept = 0;
+    for (std::size_t e = 0; e < aside_ids_.size() / 2; ++e) {
+      const std::uint32_t a = at(aside_ids_[2 * e]), b = at(aside_ids_[2 * e + 1]);
+      const bool lost = a == std::numeric_limits<std::uint32_t>::max() || b == std::numeric_limits<std::uint32_t>::max();
+      if (!lost && (mark_[a] || mark_[b])) {
+        std::uint32_t i = map[a], j = map[b];
+        const double sign = i > j ? -1.0 : 1.0;
+        if (i > j) std::swap(i, j);
+        back.pairs.push_back({i, j});
+        for (std::size_t c = 0; c < width; ++c) back.history.push_back(sign * aside_history_[e * width + c]);
+        for (const std::uint32_t other : {a, b})
+          if (!mark_[other] && asleep(other)) markPending(p, map[other]);
+        continue;
+      }
+      if (lost) continue;  // an end no longer in the fixed prefix (a damaged state): dropped
+      aside_ids_[2 * kept] = aside_ids_[2 * e];
+      aside_ids_[2 * kept + 1] = aside_ids_[2 * e + 1];
+      for (std::size_t c = 0; c < width; ++c) aside_history_[kept * width + c] = aside_history_[e * width + c];
+      ++kept;
+    }
+    aside_ids_.resize(2 * kept);
+    aside_history_.resize(kept * width);
+    st.neighbours.restore(back);
+    free_steps_ = 0;
+  }
+
+  static void markPending(Particles& p, std::size_t i) {
+    p.fx_ref[i] = p.fy_ref[i] = std::nan("");
+    if (p.dimension == 3) p.fz_ref[i] = std::nan("");
+  }
+
+  // The rest check of every awake particle; those at rest for rest_time fall asleep.
+  void sleepTest(Simulation& sim) {
+    SimulationState& st = state(sim);
+    Particles& p = st.particles;
+    const std::size_t n = p.size(), oldFixed = p.fixed;
+    if (oldFixed == n) return;
+    const std::vector<std::uint8_t> touching = sim.contactFlags();
+    const double v2 = cfg_.speed * cfg_.speed;
+    std::vector<std::uint32_t> chosen;
+    for (std::size_t i = oldFixed; i < n; ++i) {
+      const bool rest = touching[i] && speed2(p, i) < v2 && spin2(p, i) < v2;
+      p.rest_checks[i] = rest ? p.rest_checks[i] + 1 : 0.0;
+      if (p.rest_checks[i] >= needed_) chosen.push_back(static_cast<std::uint32_t>(i));
+    }
+    if (chosen.empty()) return;
+    SleepStats& stats = sleepStats(sim);
+    for (const std::uint32_t i : chosen) {
+      stats.energy_removed += p.dimension == 3 ? p.kineticEnergy<3>(i) : p.kineticEnergy(i);
+      p.stop(i);
+      p.rest_checks[i] = 0;
+      markPending(p, i);
+    }
+    const std::size_t begin = oldFixed - sleeping(sim);
+    // [table | frozen | asleep | newly asleep | awake]
+    std::vector<std::uint32_t> order;
+    order.reserve(n);
+    for (std::size_t i = 0; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
+    order.insert(order.end(), chosen.begin(), chosen.end());
+    mark_.assign(n, 0);
+    for (const std::uint32_t i : chosen) mark_[i] = 1;
+    for (std::size_t i = oldFixed; i < n; ++i)
+      if (!mark_[i]) order.push_back(static_cast<std::uint32_t>(i));
+    NeighbourList::SetAside dropped;
+    const std::vector<std::uint32_t> map = regroup(sim, order, oldFixed + chosen.size(), &dropped);
+    sleeping(sim) += chosen.size();
+    stats.sleeps += chosen.size();
+    // The pairs that became fixed-fixed go aside by id; an older sleeper among their ends lost
+    // an awake contact, so it takes its reference again.
+    const std::size_t width = static_cast<std::size_t>(st.neighbours.historyWidth());
+    for (std::size_t k = 0; k < dropped.pairs.size(); ++k) {
+      const Pair q = dropped.pairs[k];
+      aside_ids_.push_back(p.id[map[q.i]]);
+      aside_ids_.push_back(p.id[map[q.j]]);
+      aside_history_.insert(aside_history_.end(), dropped.history.begin() + k * width,
+                            dropped.history.begin() + (k + 1) * width);
+      for (const std::uint32_t end : {q.i, q.j})
+        if (!mark_[end] && end >= begin && end < oldFixed) markPending(p, map[end]);
+    }
+  }
+
+  void saveState(const Simulation& sim, ByteWriter& w) const override {
+    const Particles& p = sim.particles();
+    w.put<std::uint64_t>(sim.sleepingCount());
+    w.put(next_check_);
+    w.put(accounted_);
+    w.put(free_steps_);
+    w.put(jump_to_);
+    w.put(anchor_step_);
+    w.putVector(anchor_);
+    w.put(sim.sleepStats());
+    w.putVector(p.rest_checks);
+    w.putVector(p.fx_ref);
+    w.putVector(p.fy_ref);
+    w.putVector(p.fz_ref);
+    w.putVector(aside_ids_);
+    w.putVector(aside_history_);
+  }
+  void loadState(Simulation& sim, ByteReader& r) override {
+    Particles& p = state(sim).particles;
+    sleeping(sim) = r.get<std::uint64_t>();
+    next_check_ = r.get<std::uint64_t>();
+    accounted_ = r.get<std::uint64_t>();
+    free_steps_ = r.get<std::uint64_t>();
+    jump_to_ = r.get<std::uint64_t>();
+    anchor_step_ = r.get<std::uint64_t>();
+    r.getVector(anchor_);
+    sleepStats(sim) = r.get<SleepStats>();
+    r.getVector(p.rest_checks);
+    r.getVector(p.fx_ref);
+    r.getVector(p.fy_ref);
+    r.getVector(p.fz_ref);
+    r.getVector(aside_ids_);
+    r.getVector(aside_history_);
+    const std::size_t n = p.size();
+    const std::size_t width = static_cast<std::size_t>(std::max(0, state(sim).neighbours.historyWidth()));
+    const bool ok = sim.sleepingCount() + sim.frozenCount() <= p.fixed && p.rest_checks.size() == n &&
+                    p.fx_ref.size() == n && p.fy_ref.size() == n &&
+                    p.fz_ref.size() == (p.dimension == 3 ? n : 0) && aside_ids_.size() % 2 == 0 &&
+                    aside_history_.size() == aside_ids_.size() / 2 * width &&
+                    jump_to_ <= sim.totalSteps() &&
+                    (jump_to_ == 0 || (anchor_.size() == (n - p.fixed) * kAnchorWidth &&
+                                       anchor_step_ <= jump_to_));
+    if (!ok) throw std::runtime_error("checkpoint: sleeping state differs from the particles");
+  }
+
+  SleepingConfig cfg_;
+  double dt_, g_;
+  std::uint64_t every_;
+  double needed_;
+  std::vector<Wall> walls_;
+  double plate_;  // 3D: the plate's radius; -1 without one
+  std::uint64_t next_check_, accounted_ = 0, free_steps_ = 0;
+  // The jump under way (0: none): its end, its start and the free particles' state there.
+  std::uint64_t jump_to_ = 0, anchor_step_ = 0;
+  std::vector<double> anchor_;
+  // The set-aside contacts: ids (two per contact, the lower index's first when set aside)
+  // and their histories (the list's width per contact).
+  std::vector<std::uint64_t> aside_ids_;
+  std::vector<double> aside_history_;
+  // Scratch: the sleepers waking this step, marks per particle.
+  std::vector<std::uint32_t> woken_;
+  std::vector<std::uint8_t> mark_;
+};
+
+}  // namespace
+
+std::unique_ptr<Effect> makeSleeping(const JobConfig& c) { return std::make_unique<Sleeping>(c); }
+
+void putSleepingFingerprint(ByteWriter& w, const JobConfig& c) { Sleeping::fingerprint(w, c); }
+
+}  // namespace sandpile

@@ -1,0 +1,379 @@
+// The sleeping effect (scene.effects.sleeping, docs/model.md "Sleeping") on small scenes:
+// what sleeps stays put and holds its load, what is disturbed wakes and moves as it would
+// awake, waking adds no energy, the quiet-time jump changes only rounding, and the promises
+// of every scene hold (same bits from the same spec, and after a checkpoint and resume).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "engine_checks.h"
+#include "jobspec.h"
+#include "sandpile/initial_pile.h"
+#include "sandpile/neighbour_list.h"
+#include "sandpile/simulation.h"
+
+using namespace sandpile;
+
+namespace {
+
+const std::vector<double>& column(const Simulation& sim, const char* name) {
+  const SeriesColumn* c = sim.series().find(name);
+  if (!c) throw std::runtime_error(std::string("no column ") + name);
+  return c->values;
+}
+
+JobConfig spec(const std::string& json) {
+  SpecResult r = parseJobSpec(json);
+  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0].path + ": " + r.errors[0].allowed);
+  return r.config;
+}
+
+// A floor (a wall at y = 0), no table, no pile, no feeding; sleeping with `sleeping` as its
+// thresholds (empty: off).
+JobConfig floorScene(double duration, const std::string& sleeping, const std::string& extra = "") {
+  std::string s = R"({"scene": {"table": false, "initial_pile": false,
+      "walls": [{"px": 0, "py": 0, "nx": 0, "ny": 1}],
+      "effects": {"feeding": false, "removal": false, "sleeping": )" +
+                  std::string(sleeping.empty() ? "false" : "true") + "}";
+  if (!sleeping.empty()) s += ", \"sleeping\": " + sleeping;
+  return spec(s + "}, \"run\": {\"duration\": " + std::to_string(duration) + "}" + extra + "}");
+}
+
+// A column of `n` disks of radius 0.5 standing on the floor at x = x0, barely overlapping.
+void addColumn(Particles& p, double x0, int n) {
+  for (int k = 0; k < n; ++k) p.addDisk(x0, 0.5 + k * (1.0 - 1e-4) - 1e-4, 0.5, false);
+}
+
+std::map<std::uint64_t, std::array<double, 2>> positions(const Simulation& sim) {
+  std::map<std::uint64_t, std::array<double, 2>> at;
+  const Particles& p = sim.particles();
+  for (std::size_t i = p.fixed - sim.sleepingCount(); i < p.size(); ++i) at[p.id[i]] = {p.x[i], p.y[i]};
+  return at;
+}
+
+double topOf(const Simulation& sim) {
+  const Particles& p = sim.particles();
+  double top = -1e300;
+  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.y[i]);
+  return top;
+}
+
+}  // namespace
+
+// A column of five disks on the floor comes to rest, falls asleep and then does not sink: the
+// top stays where the always-awake column's top is (the static contacts are not evaluated,
+// the load is held by the fixed sleepers), and nothing moves while asleep.
+TEST(Sleeping, ASleepingColumnUnderItsWeightDoesNotSink) {
+  const std::string thresholds = R"({"speed": 0.01, "rest_time": 0.5, "wake_force": 1})";
+  JobConfig on = floorScene(20, thresholds), off = floorScene(20, "");
+  SimulationState column;
+  addColumn(column.particles, 0, 5);
+  Simulation awake(off, column), asleep(on, column);
+  asleep.run(static_cast<std::uint64_t>(5 / on.run.dt));
+  ASSERT_EQ(asleep.sleepingCount(), 5u) << "a resting column falls asleep";
+  const auto before = positions(asleep);
+  asleep.run(asleep.totalSteps() - asleep.stepCount());
+  awake.run(awake.totalSteps());
+  EXPECT_EQ(positions(asleep), before) << "sleepers do not move";
+  EXPECT_EQ(asleep.sleepingCount(), 5u);
+  // The awake column settles to the static overlaps; the sleeping one stopped while its
+  // contacts still oscillated below the rest speed, by at most speed / omega_n per contact
+  // (omega_n = sqrt(2 k_n / m) = 141): within 1e-4 of the awake top.
+  EXPECT_NEAR(topOf(asleep), topOf(awake), 1e-4);
+  const SleepStats& z = asleep.sleepStats();
+  EXPECT_GT(z.skipped_steps, asleep.stepCount() / 2) << "with everything asleep, the run jumps";
+  EXPECT_EQ(z.wakes_force + z.wakes_approach + z.wakes_neighbour, 0u);
+  EXPECT_EQ(asleep.failure(), "");
+}
+
+// A tower of six disks asleep on the floor, its base hit from the side by a disk thrown at it
+// (in flight it is the only one awake: the run jumps), which wakes it before it touches: the
+// tower wakes (the base by the approach, the others as their support leaves) and falls as the
+// always-awake tower does, every disk within 0.02 d of its place in the awake run over the
+// first 1.5 time units after the hit (the fall is chaotic later).
+TEST(Sleeping, ASleepingTowerWhoseBaseIsKnockedAwayFallsAsTheAwakeOne) {
+  const std::string thresholds = R"({"speed": 0.01, "rest_time": 0.5, "wake_force": 1})";
+  JobConfig on = floorScene(4.5, thresholds), off = floorScene(4.5, "");
+  SimulationState tower;
+  addColumn(tower.particles, 0, 6);
+  // Thrown from (-12, 0.5) to reach (-1, 0.5), touching the base, at t = 3.
+  const std::size_t thrown = tower.particles.addDisk(-12, 0.5, 0.5, false);
+  tower.particles.vx[thrown] = 11.0 / 3.0;
+  tower.particles.vy[thrown] = 1.5;
+  Simulation awake(off, tower), asleep(on, tower);
+  asleep.run(static_cast<std::uint64_t>(2.9 / on.run.dt));
+  awake.run(static_cast<std::uint64_t>(2.9 / on.run.dt));
+  ASSERT_EQ(asleep.sleepingCount(), 6u) << "asleep before the hit";
+  EXPECT_GT(asleep.sleepStats().skipped_steps, 1000u) << "the flight was jumped over";
+  asleep.run(asleep.totalSteps() - asleep.stepCount());
+  awake.run(awake.totalSteps() - awake.stepCount());
+  EXPECT_EQ(asleep.sleepingCount(), 0u);
+  EXPECT_GT(asleep.sleepStats().wakes_approach, 0u);
+  const auto pa = positions(awake), pb = positions(asleep);
+  ASSERT_EQ(pa.size(), pb.size());
+  double worst = 0;
+  for (const auto& [id, xy] : pa)
+    worst = std::max(worst, std::hypot(xy[0] - pb.at(id)[0], xy[1] - pb.at(id)[1]));
+  EXPECT_LT(worst, 0.02) << "largest distance between the awake and the woken tower's disks";
+  EXPECT_LT(topOf(asleep), 5.0) << "the tower fell";
+}
+
+// A pyramid of three disks on the floor holds by friction: the pushed-apart base disks need
+// the tangential springs of their contacts with the top one. Asleep, those contacts are set
+// aside; a disk flying past just above the top (0.02 d gap, within the margin: it never
+// touches) wakes the top by approach and the base disks with it. The contacts come back with
+// their springs, so the woken pyramid stays where it slept: within 2e-5 d over the next two
+// time units (it was stopped while moving below the rest speed, by less than that), where a
+// pyramid that lost its springs would shift by F_t / k_t ~ 1e-4 d.
+TEST(Sleeping, WokenContactsKeepTheirSpringsSoAWokenPyramidStaysPut) {
+  JobConfig c = floorScene(4, R"({"speed": 0.01, "rest_time": 0.5, "wake_force": 1})");
+  SimulationState s;
+  Particles& p = s.particles;
+  p.addDisk(-0.6, 0.5 - 1e-4, 0.5, false);
+  p.addDisk(0.6, 0.5 - 1e-4, 0.5, false);
+  p.addDisk(0, 1.3 - 2e-4, 0.5, false);
+  // Apex at t = 1.8 right above the top disk's top: centre at 1.8 + 0.4 + 0.02.
+  const std::size_t flyer = p.addDisk(-9, 2.22 - 0.5 * 1.8 * 1.8, 0.4, false);
+  p.vx[flyer] = 5;
+  p.vy[flyer] = 1.8;
+  Simulation sim(c, std::move(s));
+  sim.run(static_cast<std::uint64_t>(1.6 / c.run.dt));
+  ASSERT_EQ(sim.sleepingCount(), 3u) << "the pyramid sleeps before the flyer passes";
+  std::map<std::uint64_t, std::array<double, 2>> slept;
+  for (const auto& [id, xy] : positions(sim))
+    if (id < 3) slept[id] = xy;
+  sim.run(sim.totalSteps() - sim.stepCount());
+  EXPECT_GE(sim.sleepStats().wakes_approach, 1u);
+  EXPECT_GE(sim.sleepStats().wakes_neighbour, 2u);
+  const Particles& q = sim.particles();
+  double worst = 0;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (q.id[i] < 3)
+      worst = std::max(worst, std::hypot(q.x[i] - slept[q.id[i]][0], q.y[i] - slept[q.id[i]][1]));
+  EXPECT_LT(worst, 2e-5) << "largest displacement of a woken pyramid disk since it slept";
+}
+
+// Frictionless (every energy is in the state: kinetic, potential, the normal springs), a kicked
+// heap flows out: particles fall asleep as they come to rest and are woken by those still
+// flowing. Falling asleep removes kinetic energy below speed^2 m / 2; waking adds none: the
+// total never rises by more than the sampling rise of the always-awake run (1e-5 m g d per
+// 0.01, engine_physics_test EnergyNeverRisesWithoutFeeding).
+TEST(Sleeping, WakingAddsNoEnergy) {
+  JobConfig c = spec(R"({"scene": {"table_width": 12, "pile": {"settle_time": 0},
+      "contact": {"tangential": "none"},
+      "effects": {"feeding": false, "sleeping": true},
+      "sleeping": {"speed": 0.02, "rest_time": 0.2, "wake_force": 0.05}},
+      "run": {"duration": 20}, "observables": {"x_top": false, "k_lr": false, "n_lr": false,
+      "count": false, "kinetic_energy": false}})");
+  Simulation sim(c, buildInitialPile(c));
+  const double kn = c.scene.contact.k_n;
+  auto energy = [&] {  // brute force over all pairs: sleeping pairs are not listed
+    const Particles& p = sim.particles();
+    double e = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (i >= p.fixed) e += p.kineticEnergy(i);
+      if (i >= sim.pileBegin()) e += p.mass[i] * p.y[i];
+      for (std::size_t j = std::max(i + 1, sim.pileBegin()); j < p.size(); ++j) {
+        const double X = p.radius[i] + p.radius[j] - std::hypot(p.x[j] - p.x[i], p.y[j] - p.y[i]);
+        if (X > 0) e += 0.5 * kn * X * X;
+      }
+    }
+    return e;
+  };
+  sim.run(1);  // AB2's forward-Euler first step
+  double e = energy(), rise = 0;
+  const double e0 = e;
+  while (!sim.finished()) {
+    sim.run(10);
+    const double now = energy();
+    rise = std::max(rise, now - e);
+    e = now;
+  }
+  const SleepStats& z = sim.sleepStats();
+  EXPECT_GT(z.sleeps, 20u);
+  EXPECT_GT(z.wakes_approach + z.wakes_force + z.wakes_neighbour, 5u) << "some woke";
+  EXPECT_LT(e, e0 - 1.0) << "it dissipated";
+  EXPECT_LT(rise, 1e-5);
+}
+
+// One drop from H = 5 onto a settled w = 12 pile, asleep in one run and awake in the other:
+// the pile wakes before the grain lands (approach), and the kinetic energy of the slopes
+// k_l + k_r matches the awake run's for the first contacts: its first 0.4 time units after
+// the landing within 2 % of the peak.
+TEST(Sleeping, ADropWakesASleepingPileAndItsFirstContactsMatchTheAwakeRun) {
+  auto scene = [](bool sleeping) {
+    return spec(std::string(R"({"scene": {"table_width": 12, "pile": {"settle_time": 60},
+        "feed": {"interval": 10, "height": 5, "position": "uniform"}, "effects": {"sleeping": )") +
+                (sleeping ? "true" : "false") + R"(},
+        "sleeping": {"speed": 0.01, "rest_time": 1, "wake_force": 1}},
+        "run": {"duration": 14, "sample_interval": 0.01, "seed": 4}})");
+  };
+  const JobConfig on = scene(true), off = scene(false);
+  const SimulationState pile = buildInitialPile(off);
+  Simulation a(off, pile), b(on, pile);
+  a.run(a.totalSteps());
+  b.run(b.totalSteps());
+  ASSERT_EQ(a.failure(), "");
+  ASSERT_EQ(b.failure(), "");
+  EXPECT_GT(b.sleepStats().sleeps, 0u);
+  EXPECT_GT(b.sleepStats().wakes_approach, 0u) << "the grain wakes the pile before it lands";
+  const auto& ta = column(a, "t");
+  const auto& ka = column(a, "k_l");
+  const auto& kra = column(a, "k_r");
+  const auto& kb = column(b, "k_l");
+  const auto& krb = column(b, "k_r");
+  ASSERT_EQ(ta, column(b, "t"));
+  // The landing: the first sample after the drop (t = 10) where the fall has ended, i.e. the
+  // kinetic energy first drops (the grain in flight counts in k_l or k_r).
+  std::size_t land = 0;
+  for (std::size_t k = 1; k < ta.size(); ++k)
+    if (ta[k] > 10.2 && ka[k] + kra[k] < ka[k - 1] + kra[k - 1]) {
+      land = k;
+      break;
+    }
+  ASSERT_GT(land, 0u);
+  double peak = 0, worst = 0;
+  for (std::size_t k = land - 20; k < land + 40 && k < ta.size(); ++k) {
+    peak = std::max(peak, ka[k] + kra[k]);
+    worst = std::max(worst, std::abs((ka[k] + kra[k]) - (kb[k] + krb[k])));
+  }
+  EXPECT_LT(worst, 0.02 * peak) << "peak " << peak;
+}
+
+// The quiet-time jump (sleeping.skip) against stepping through the same quiet time with the
+// same sleepers: the series has the same times, and until the first grain lands (t = 8 + its
+// fall of sqrt(2 H) = 6.3) the same counts, tops and pile counts, and kinetic energies within
+// rounding (the jump moves a grain in flight in closed form, AB2 along the same parabola but
+// for its first step's offset g dt^2 / 2). After the landing the two differ as any two runs
+// whose states differ by rounding do, which the accuracy study measures (docs/performance.md).
+TEST(Sleeping, TheJumpChangesNothingButRounding) {
+  auto scene = [](bool skip) {
+    return spec(std::string(R"({"scene": {"table_width": 10, "pile": {"settle_time": 40},
+        "feed": {"interval": 8}, "effects": {"sleeping": true},
+        "sleeping": {"speed": 0.01, "rest_time": 0.5, "wake_force": 1, "skip": )") +
+                (skip ? "true" : "false") + R"(}},
+        "run": {"duration": 40, "seed": 2}})");
+  };
+  const JobConfig jump = scene(true), walk = scene(false);
+  const SimulationState pile = buildInitialPile(jump);
+  Simulation a(jump, pile), b(walk, pile);
+  a.run(a.totalSteps());
+  b.run(b.totalSteps());
+  ASSERT_GT(a.sleepStats().skipped_steps, a.stepCount() / 4) << "quiet time was jumped over";
+  EXPECT_EQ(b.sleepStats().skipped_steps, 0u);
+  ASSERT_EQ(column(a, "t"), column(b, "t"));
+  const auto& t = column(a, "t");
+  std::size_t flight = 0;  // the rows before the first landing
+  while (flight < t.size() && t[flight] < 14.2) ++flight;
+  ASSERT_GT(flight, 100u);
+  for (const char* name : {"count", "N_l", "N_r", "x_top", "y_top", "k_l", "k_r", "kinetic_energy"}) {
+    const auto& u = column(a, name);
+    const auto& v = column(b, name);
+    for (std::size_t k = 0; k < flight; ++k)
+      ASSERT_NEAR(u[k], v[k], 1e-9 * (1 + std::abs(v[k]))) << name << " at t = " << t[k];
+  }
+  EXPECT_EQ(a.failure(), "");
+  EXPECT_EQ(b.failure(), "");
+}
+
+// The same spec and seed give the same bits, also after a checkpoint and resume taken while
+// particles sleep, inside a jump (cut there by run()) and while a grain is in flight.
+TEST(Sleeping, CheckpointResumeIsBitIdentical) {
+  const JobConfig c = spec(R"({"scene": {"table_width": 10, "pile": {"settle_time": 40},
+      "feed": {"interval": 6, "position": "uniform"}, "effects": {"sleeping": true},
+      "sleeping": {"speed": 0.01, "rest_time": 0.5, "wake_force": 1}},
+      "run": {"duration": 30, "seed": 5}})");
+  const SimulationState pile = buildInitialPile(c);
+  {
+    Simulation sim(c, pile);
+    sim.run(sim.totalSteps());
+    ASSERT_GT(sim.sleepStats().skips, 10u);
+    ASSERT_GT(sim.sleepStats().wakes_approach, 0u);
+  }
+  test::expectResumeBitIdentical(c, pile, {1, 2500, 5555, 6050, 12001, 17777, 29999});
+}
+
+// 3D, on the plate with its rim, with freezing: the cone sleeps, drops wake it, the watchdog
+// stays quiet and a resume gives the same bits.
+TEST(Sleeping, ThreeDimensionalPileWithThePlateAndFreezing) {
+  const JobConfig c = spec(R"({"scene": {"dimension": 3, "table_width": 8,
+      "pile": {"settle_time": 10}, "feed": {"interval": 2, "height": 6},
+      "effects": {"freezing": true, "sleeping": true},
+      "freezing": {"speed": 0.05, "rest_time": 2},
+      "sleeping": {"speed": 0.02, "rest_time": 0.5, "wake_force": 1}},
+    "run": {"duration": 12, "sample_interval": 0.1}})");
+  const SimulationState pile = buildInitialPile(c);
+  {
+    Simulation sim(c, pile);
+    sim.run(sim.totalSteps());
+    EXPECT_EQ(sim.failure(), "");
+    EXPECT_GT(sim.sleepStats().sleeps, 10u);
+    EXPECT_GT(sim.sleepStats().wakes_approach + sim.sleepStats().wakes_force, 0u);
+    EXPECT_GT(sim.frozenCount(), 0u);
+    EXPECT_GT(sim.fedCount(), 4u);
+    const Particles& p = sim.particles();
+    // No pair of two fixed particles is listed; sleepers and frozen ones have no velocity.
+    for (const Pair& q : sim.neighbours().pairs()) EXPECT_FALSE(q.i < p.fixed && q.j < p.fixed);
+    for (std::size_t i = sim.pileBegin(); i < p.fixed; ++i) EXPECT_EQ(p.vz[i], 0.0);
+  }
+  test::expectResumeBitIdentical(c, pile, {3000, 7001});
+}
+
+// The neighbour list hands back the pairs a renumbering drops, with their histories, and takes
+// them back, sorted, without touching the pairs it kept.
+TEST(Sleeping, TheListSetsDroppedPairsAsideAndRestoresThem) {
+  Particles p;
+  for (int k = 0; k < 6; ++k) p.addDisk(k * 0.95, 0, 0.5, false);
+  NeighbourList list(0.2, 1);
+  list.rebuild(p);
+  ASSERT_EQ(list.pairs().size(), 5u);
+  for (std::size_t k = 0; k < 5; ++k) list.history()[k] = static_cast<double>(k + 1);
+  const std::vector<Pair> before = list.pairs();
+  const std::vector<double> history = list.history();
+  // Particles 2 and 3 and 4 fixed (moved to the front, in that order): pairs (2,3) and (3,4)
+  // are dropped.
+  const std::vector<std::uint32_t> order = {2, 3, 4, 0, 1, 5};
+  std::vector<std::uint32_t> map(6);
+  for (std::uint32_t k = 0; k < 6; ++k) map[order[k]] = k;
+  NeighbourList::SetAside dropped;
+  list.renumber(map, 3, &dropped);
+  ASSERT_EQ(dropped.pairs.size(), 2u);
+  EXPECT_EQ(dropped.pairs[0], (Pair{2, 3}));
+  EXPECT_EQ(dropped.pairs[1], (Pair{3, 4}));
+  EXPECT_EQ(dropped.history, (std::vector<double>{3, 4}));
+  EXPECT_EQ(list.pairs().size(), 3u);
+  // Back in the new numbering: (2,3) -> (0,1), (3,4) -> (1,2).
+  NeighbourList::SetAside back;
+  back.pairs = {{1, 2}, {0, 1}};
+  back.history = {4, 3};
+  list.restore(back);
+  ASSERT_EQ(list.pairs().size(), 5u);
+  EXPECT_TRUE(std::is_sorted(list.pairs().begin(), list.pairs().end(), [](const Pair& a, const Pair& b) {
+    return a.i < b.i || (a.i == b.i && a.j < b.j);
+  }));
+  std::map<std::pair<std::uint64_t, std::uint64_t>, double> byIds;
+  for (std::size_t k = 0; k < 5; ++k) {
+    const std::uint64_t a = order[list.pairs()[k].i], b = order[list.pairs()[k].j];
+    byIds[{std::min(a, b), std::max(a, b)}] = (a < b ? 1.0 : -1.0) * list.history()[k];
+  }
+  for (std::size_t k = 0; k < 5; ++k)
+    EXPECT_DOUBLE_EQ(byIds.at({before[k].i, before[k].j}), history[k]) << k;
+}
+
+TEST(Sleeping, SpecValidationNamesTheField) {
+  const SpecResult bad = parseJobSpec(R"({"scene": {"effects": {"sleeping": true},
+      "sleeping": {"speed": 0, "rest_time": -1, "wake_force": 0, "margin": 2, "check_interval": 1e-5}}})");
+  EXPECT_FALSE(bad.ok());
+  std::set<std::string> paths;
+  for (const auto& e : bad.errors) paths.insert(e.path);
+  for (const char* p : {"scene.sleeping.speed", "scene.sleeping.rest_time", "scene.sleeping.wake_force",
+                        "scene.sleeping.margin", "scene.sleeping.check_interval"})
+    EXPECT_TRUE(paths.count(p)) << p;
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"sleeping": {"skip": 3}}})").ok());
+  // Off by default; the paper's scene is always awake.
+  EXPECT_FALSE(parseJobSpec("{}").config.scene.effects.sleeping);
+}
