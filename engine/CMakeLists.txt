@@ -21,3 +21,7 @@ target_link_libraries(sandpile-accuracy PRIVATE sandpile_engine sandpile_plot)
 # sandpile-stability-plots: the curves of docs/stability.md.
 add_executable(sandpile-stability-plots bench/stability_plots_main.cpp)
 target_link_libraries(sandpile-stability-plots PRIVATE sandpile_engine sandpile_plot)
+
+# sandpile-sleep-bench: sleeping / awake, simulated time per wall second (docs/performance.md "Sleeping").
+add_executable(sandpile-sleep-bench bench/sleep_bench_main.cpp)
+target_link_libraries(sandpile-sleep-bench PRIVATE sandpile_engine)
