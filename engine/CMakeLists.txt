@@ -25,3 +25,7 @@ target_link_libraries(sandpile-stability-plots PRIVATE sandpile_engine sandpile_
 # sandpile-sleep-bench: sleeping / awake, simulated time per wall second (docs/performance.md "Sleeping").
 add_executable(sandpile-sleep-bench bench/sleep_bench_main.cpp)
 target_link_libraries(sandpile-sleep-bench PRIVATE sandpile_engine)
+
+# sandpile-sleep-study: sleeping's accuracy cost, resumable, its CSVs under docs/sleeping/.
+add_executable(sandpile-sleep-study bench/sleep_study_main.cpp)
+target_link_libraries(sandpile-sleep-study PRIVATE sandpile_engine)
