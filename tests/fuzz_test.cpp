@@ -315,6 +315,10 @@ TEST(Fuzz, CheckpointLoaderSeedsLoadAndMutantsNeverCrash) {
                        "run": {"duration": 1, "sample_interval": 0.05}})"),
       checkpointOf(R"({"scene": {"dimension": 3, "table_width": 5, "pile": {"settle_time": 0.5},
                        "feed": {"interval": 0.2}, "effects": {"freezing": true}},
+                       "run": {"duration": 1, "sample_interval": 0.05}})"),
+      // Sleeping, with sleepers, set-aside contacts and rest counts in its section.
+      checkpointOf(R"({"scene": {"table_width": 6, "pile": {"settle_time": 0.5}, "feed": {"interval": 0.3},
+                       "effects": {"sleeping": true}, "sleeping": {"speed": 0.5, "rest_time": 0.1}},
                        "run": {"duration": 1, "sample_interval": 0.05}})")};
   std::vector<Bytes> all;
   for (const CheckpointSeed& s : seeds) {
