@@ -12,6 +12,7 @@
 
 #include "engine_checks.h"
 #include "jobspec.h"
+#include "sandpile/contact_forces.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/neighbour_list.h"
 #include "sandpile/simulation.h"
@@ -340,7 +341,7 @@ TEST(Sleeping, TheListSetsDroppedPairsAsideAndRestoresThem) {
   std::vector<std::uint32_t> map(6);
   for (std::uint32_t k = 0; k < 6; ++k) map[order[k]] = k;
   NeighbourList::SetAside dropped;
-  list.renumber(map, 3, &dropped);
+  list.renumber(map, 3, /*flip_on_swap=*/false, &dropped);
   ASSERT_EQ(dropped.pairs.size(), 2u);
   EXPECT_EQ(dropped.pairs[0], (Pair{2, 3}));
   EXPECT_EQ(dropped.pairs[1], (Pair{3, 4}));
@@ -356,9 +357,9 @@ TEST(Sleeping, TheListSetsDroppedPairsAsideAndRestoresThem) {
     return a.i < b.i || (a.i == b.i && a.j < b.j);
   }));
   std::map<std::pair<std::uint64_t, std::uint64_t>, double> byIds;
-  for (std::size_t k = 0; k < 5; ++k) {
+  for (std::size_t k = 0; k < 5; ++k) {  // 2D: a pair's history does not depend on its order
     const std::uint64_t a = order[list.pairs()[k].i], b = order[list.pairs()[k].j];
-    byIds[{std::min(a, b), std::max(a, b)}] = (a < b ? 1.0 : -1.0) * list.history()[k];
+    byIds[{std::min(a, b), std::max(a, b)}] = list.history()[k];
   }
   for (std::size_t k = 0; k < 5; ++k)
     EXPECT_DOUBLE_EQ(byIds.at({before[k].i, before[k].j}), history[k]) << k;
@@ -376,4 +377,41 @@ TEST(Sleeping, SpecValidationNamesTheField) {
   EXPECT_FALSE(parseJobSpec(R"({"scene": {"sleeping": {"skip": 3}}})").ok());
   // Off by default; the paper's scene is always awake.
   EXPECT_FALSE(parseJobSpec("{}").config.scene.effects.sleeping);
+}
+
+// Which history a pair keeps when its ends swap index order (renumber, restore): the same in
+// 2D, the negated one in 3D. The forces of one touching, sliding, spinning pair with history
+// h are computed with the pair in either order, h kept (2D) or negated (3D): the same forces
+// and torques on the same particles, bit for bit.
+TEST(Sleeping, APairsHistoryUnderASwapOfItsEndsIsKeptIn2DAndNegatedIn3D) {
+  for (const int dim : {2, 3}) {
+    const JobConfig c = paperDefaults(dim);
+    auto forcesWith = [&](bool swapped) {
+      Particles p;
+      p.dimension = dim;
+      auto add = [&](double x, double y, double vx, double w) {
+        const std::size_t i = dim == 3 ? p.addSphere(x, y, 0.1 * x, 0.5, false) : p.addDisk(x, y, 0.5, false);
+        p.vx[i] = vx;
+        p.omega[i] = w;
+        if (dim == 3) p.omega_x[i] = 0.3 * w;
+      };
+      if (!swapped) add(0, 0, 0.2, 1.0), add(0.9, 0.2, -0.1, -2.0);
+      else add(0.9, 0.2, -0.1, -2.0), add(0, 0, 0.2, 1.0);
+      NeighbourList list(0.2, dim == 3 ? 3 : 1);
+      list.rebuild(p);
+      EXPECT_EQ(list.pairs().size(), 1u);
+      const double sign = swapped && NeighbourList::historyFlipsOnSwap(dim) ? -1.0 : 1.0;
+      for (int k = 0; k < list.historyWidth(); ++k) list.history()[k] = sign * (0.002 + 0.001 * k);
+      WallHistory walls(dim == 3 ? 1 : 0, std::vector<double>(2 * (dim == 3 ? 3 : 1), 0.0));
+      SceneConfig scene = c.scene;
+      scene.table = false;  // no plate: the pair alone
+      makeContactForces(scene, c.run.dt)->compute(p, list, {}, walls);
+      // Forces and torques of the particle first added (A), then of B.
+      const std::size_t a = swapped ? 1 : 0, b = 1 - a;
+      std::vector<double> out = {p.fx[a], p.fy[a], p.torque[a], p.fx[b], p.fy[b], p.torque[b]};
+      if (dim == 3) out.insert(out.end(), {p.fz[a], p.torque_x[a], p.fz[b], p.torque_x[b]});
+      return out;
+    };
+    EXPECT_EQ(forcesWith(false), forcesWith(true)) << dim << "D";
+  }
 }

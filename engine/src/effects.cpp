@@ -22,7 +22,7 @@ std::vector<std::uint32_t> Effect::regroup(Simulation& sim, const std::vector<st
   SimulationState& st = state(sim);
   const std::size_t n = st.particles.size();
   const std::vector<std::uint32_t> map = st.particles.permute(order, new_fixed);
-  st.neighbours.renumber(map, new_fixed, dropped);
+  st.neighbours.renumber(map, new_fixed, NeighbourList::historyFlipsOnSwap(st.particles.dimension), dropped);
   const std::size_t w = bodyWidth(sim);
   std::vector<double> permuted;
   for (auto& h : st.wall_history) {

@@ -138,7 +138,7 @@ void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
 }
 
 void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t fixed,
-                             SetAside* dropped) {
+                             bool flip_on_swap, SetAside* dropped) {
   std::vector<Pair> pairs;
   std::vector<double> sign;
   pairs.reserve(pairs_.size());
@@ -156,7 +156,7 @@ void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t 
     const bool swapped = i > j;
     if (swapped) std::swap(i, j);
     pairs.push_back({i, j});
-    sign.push_back(swapped ? -1.0 : 1.0);
+    sign.push_back(swapped && flip_on_swap ? -1.0 : 1.0);
     from.push_back(static_cast<std::uint32_t>(a));
   }
   std::vector<std::uint32_t> order(pairs.size());

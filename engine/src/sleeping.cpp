@@ -8,8 +8,8 @@
 // aside with their contact histories (by particle id, since other effects renumber the
 // particles) and put back when one of their ends wakes, so a woken contact keeps its spring.
 //
-// Each step: a sleeper wakes when an awake particle faster than sleeping.speed is within
-// sleeping.margin of it (before it touches), or when the force on it (its weight plus its
+// Each step: a sleeper wakes when an awake particle within sleeping.margin of it closes in
+// faster than sleeping.speed and would touch it within check_interval, or when the force on it (its weight plus its
 // awake contacts: the contact stage sums them into its force) differs from the one it had
 // after it fell asleep by more than wake_force times its weight; the sleepers touching a
 // woken one wake with it. A sleeper's reference force is taken again (NaN: pending) whenever
@@ -213,17 +213,24 @@ class Sleeping final : public Effect {
       return std::lower_bound(pairs.begin(), pairs.end(), static_cast<std::uint32_t>(i),
                               [](const Pair& q, std::uint32_t v) { return q.i < v; });
     };
-    const double v2 = cfg_.speed * cfg_.speed;
+    // Approach: not yet touching, within the margin, and closing fast enough to touch within
+    // one rest check (a drop or a front does; a neighbour jiggling in the pile does not).
+    const bool sphere = p.dimension == 3;
     for (auto q = row(begin), last = row(end); q != last; ++q) {
       if (mark_[q->i] || q->j < p.fixed) continue;
-      const double gap = distance(p, q->i, q->j) - p.radius[q->i] - p.radius[q->j];
-      if (gap >= 0 && gap < cfg_.margin && speed2(p, q->j) > v2) {
+      const double d = distance(p, q->i, q->j);
+      const double gap = d - p.radius[q->i] - p.radius[q->j];
+      if (!(gap >= 0 && gap < cfg_.margin)) continue;
+      // Closing speed of the awake particle j towards the sleeper i (at rest).
+      double closing = p.vx[q->j] * (p.x[q->j] - p.x[q->i]) + p.vy[q->j] * (p.y[q->j] - p.y[q->i]);
+      if (sphere) closing += p.vz[q->j] * (p.z[q->j] - p.z[q->i]);
+      closing = -closing / d;
+      if (closing > cfg_.speed && closing * cfg_.check_interval > gap) {
         mark_[q->i] = 1;
         woken_.push_back(q->i);
         ++sleepStats(sim).wakes_approach;
       }
     }
-    const bool sphere = p.dimension == 3;
     for (std::size_t s = begin; s < end; ++s) {
       if (std::isnan(p.fx_ref[s])) {
         p.fx_ref[s] = p.fx[s];
@@ -283,9 +290,23 @@ class Sleeping final : public Effect {
     const std::size_t newFixed = end - woken_.size();
     const std::vector<std::uint32_t> map = regroup(sim, order, newFixed);
     sleeping(sim) -= woken_.size();
-    for (std::size_t i = newFixed; i < end; ++i) p.rest_checks[i] = 0;
+    // A woken particle starts at rest; its integrator history is primed (as for a new
+    // particle) with its acceleration estimated from what its sleeping contacts held: at rest
+    // in equilibrium its force was the reference one, so now the net force is the change
+    // since (the static contacts do not change). Unknown (reference pending): no force.
+    const bool sphere = p.dimension == 3;
+    for (std::size_t i = newFixed; i < end; ++i) {
+      p.rest_checks[i] = 0;
+      const bool known = !std::isnan(p.fx_ref[i]);
+      p.fx[i] = known ? p.fx[i] - p.fx_ref[i] : 0.0;
+      p.fy[i] = known ? p.fy[i] - p.fy_ref[i] : 0.0;
+      if (sphere) p.fz[i] = known ? p.fz[i] - p.fz_ref[i] : 0.0;
+      p.torque[i] = 0.0;
+      if (sphere) p.torque_x[i] = p.torque_y[i] = 0.0;
+      integrator(sim).prime(p, i, i + 1);
+    }
     // Set-aside contacts with a woken end go back (i < j in the new numbering; a swapped pair's
-    // history changes sign, as in NeighbourList::renumber); a sleeper among their other ends
+    // history as NeighbourList::renumber treats it); a sleeper among their other ends
     // takes its reference force again.
     const std::size_t width = static_cast<std::size_t>(st.neighbours.historyWidth());
     NeighbourList::SetAside back;
@@ -295,7 +316,7 @@ class Sleeping final : public Effect {
       const bool lost = a == std::numeric_limits<std::uint32_t>::max() || b == std::numeric_limits<std::uint32_t>::max();
       if (!lost && (mark_[a] || mark_[b])) {
         std::uint32_t i = map[a], j = map[b];
-        const double sign = i > j ? -1.0 : 1.0;
+        const double sign = i > j && NeighbourList::historyFlipsOnSwap(p.dimension) ? -1.0 : 1.0;
         if (i > j) std::swap(i, j);
         back.pairs.push_back({i, j});
         for (std::size_t c = 0; c < width; ++c) back.history.push_back(sign * aside_history_[e * width + c]);

@@ -57,18 +57,21 @@ class NeighbourList {
   void rebuild(const Particles& p);
   // After particles were removed: renumber pairs through old->new, then rebuild.
   void remap(const std::vector<std::uint32_t>& map);
-  // After a permutation of the particles (freezing): renumber pairs through old->new, drop
-  // pairs of two now-fixed particles, restore the (i < j) order, negating the history of a
-  // pair whose ends swapped (the tangential spring of i on j is minus that of j on i), sort,
-  // then rebuild at the next step with the histories carried over.
+  // After a permutation of the particles (freezing, sleeping): renumber pairs through
+  // old->new, drop pairs of two now-fixed particles, restore the (i < j) order, sort, then
+  // rebuild at the next step with the histories carried over. A pair whose ends swapped keeps
+  // its history in 2D (u_t integrates t.(v_i - v_j + spin) with t = (-n_y, n_x), n from i to
+  // j: both t and the relative velocity change sign) and negates it in 3D (the shear vector
+  // of i on j is minus that of j on i): historyFlipsOnSwap(dimension).
   // dropped (when given) receives the dropped pairs, in their old numbering and order, with
   // their histories (the sleeping effect keeps them aside).
   struct SetAside {
     std::vector<Pair> pairs;
     std::vector<double> history;  // historyWidth() values per pair
   };
-  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed,
+  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed, bool flip_on_swap,
                 SetAside* dropped = nullptr);
+  static bool historyFlipsOnSwap(int dimension) { return dimension == 3; }
   // Puts pairs (i < j, not in the list) back with their histories, e.g. the contacts of woken
   // particles; the next rebuild carries the histories of those still in reach.
   void restore(const SetAside& pairs);
