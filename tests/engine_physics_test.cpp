@@ -202,6 +202,9 @@ TEST(Neighbours, MatchesBruteForceOnRandomScenes) {
     const int n = 50 + 40 * scene;
     const double box = std::sqrt(n) * (0.8 + 0.1 * (scene % 4));
     for (int k = 0; k < n; ++k) p.addDisk(rng.uniform(-box, box), rng.uniform(0, 2 * box), rng.uniform(0.4, 0.5), false);
+    // Every fourth scene mostly fixed (as a sleeping or frozen pile is): the list searches
+    // from the mobile particles then, and must find the same pairs in the same order.
+    if (scene % 4 == 1) p.fixed = p.size() - p.size() / 5;
     const double skin = rng.uniform(0.05, 0.5);
     NeighbourList list(skin, 1);
     list.rebuild(p);

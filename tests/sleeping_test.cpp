@@ -324,45 +324,57 @@ TEST(Sleeping, ThreeDimensionalPileWithThePlateAndFreezing) {
   test::expectResumeBitIdentical(c, pile, {3000, 7001});
 }
 
-// The neighbour list hands back the pairs a renumbering drops, with their histories, and takes
-// them back, sorted, without touching the pairs it kept.
-TEST(Sleeping, TheListSetsDroppedPairsAsideAndRestoresThem) {
+// The neighbour list keeps aside the pairs a renumbering makes fixed-fixed, with their
+// histories, renumbers them with the others, and lists them again, sorted, with their
+// histories, when one of their ends is no longer fixed; the pairs it kept are untouched.
+TEST(Sleeping, TheListKeepsFixedPairsAsideAndListsThemAgain) {
   Particles p;
   for (int k = 0; k < 6; ++k) p.addDisk(k * 0.95, 0, 0.5, false);
   NeighbourList list(0.2, 1);
+  list.keepAside(true);
   list.rebuild(p);
   ASSERT_EQ(list.pairs().size(), 5u);
   for (std::size_t k = 0; k < 5; ++k) list.history()[k] = static_cast<double>(k + 1);
   const std::vector<Pair> before = list.pairs();
   const std::vector<double> history = list.history();
-  // Particles 2 and 3 and 4 fixed (moved to the front, in that order): pairs (2,3) and (3,4)
-  // are dropped.
-  const std::vector<std::uint32_t> order = {2, 3, 4, 0, 1, 5};
-  std::vector<std::uint32_t> map(6);
-  for (std::uint32_t k = 0; k < 6; ++k) map[order[k]] = k;
-  NeighbourList::SetAside dropped;
-  list.renumber(map, 3, /*flip_on_swap=*/false, &dropped);
-  ASSERT_EQ(dropped.pairs.size(), 2u);
-  EXPECT_EQ(dropped.pairs[0], (Pair{2, 3}));
-  EXPECT_EQ(dropped.pairs[1], (Pair{3, 4}));
-  EXPECT_EQ(dropped.history, (std::vector<double>{3, 4}));
+  auto mapOf = [](const std::vector<std::uint32_t>& order) {
+    std::vector<std::uint32_t> map(order.size());
+    for (std::uint32_t k = 0; k < order.size(); ++k) map[order[k]] = k;
+    return map;
+  };
+  // Particles 2, 3 and 4 fixed (moved to the front in that order): pairs (2,3) and (3,4) go
+  // aside as (0,1) and (1,2).
+  const std::vector<std::uint32_t> first = {2, 3, 4, 0, 1, 5};
+  list.renumber(mapOf(first), 3, /*flip_on_swap=*/false);
   EXPECT_EQ(list.pairs().size(), 3u);
-  // Back in the new numbering: (2,3) -> (0,1), (3,4) -> (1,2).
-  NeighbourList::SetAside back;
-  back.pairs = {{1, 2}, {0, 1}};
-  back.history = {4, 3};
-  list.restore(back);
+  ASSERT_EQ(list.aside().size(), 2u);
+  std::set<std::pair<std::uint32_t, std::uint32_t>> aside;
+  for (const Pair& q : list.aside()) aside.insert({q.i, q.j});
+  EXPECT_EQ(aside, (std::set<std::pair<std::uint32_t, std::uint32_t>>{{0, 1}, {1, 2}}));
+  // 3 (now index 1) is no longer fixed: [2, 4 | 3, 0, 1, 5]; both its pairs come back.
+  const std::vector<std::uint32_t> second = {0, 2, 1, 3, 4, 5};
+  list.renumber(mapOf(second), 2, false);
+  EXPECT_TRUE(list.aside().empty());
   ASSERT_EQ(list.pairs().size(), 5u);
   EXPECT_TRUE(std::is_sorted(list.pairs().begin(), list.pairs().end(), [](const Pair& a, const Pair& b) {
     return a.i < b.i || (a.i == b.i && a.j < b.j);
   }));
-  std::map<std::pair<std::uint64_t, std::uint64_t>, double> byIds;
+  // The original particle at each index now: first then second applied.
+  std::vector<std::uint32_t> original(6);
+  for (std::uint32_t k = 0; k < 6; ++k) original[k] = first[second[k]];
+  std::map<std::pair<std::uint32_t, std::uint32_t>, double> byOriginal;
   for (std::size_t k = 0; k < 5; ++k) {  // 2D: a pair's history does not depend on its order
-    const std::uint64_t a = order[list.pairs()[k].i], b = order[list.pairs()[k].j];
-    byIds[{std::min(a, b), std::max(a, b)}] = list.history()[k];
+    const std::uint32_t a = original[list.pairs()[k].i], b = original[list.pairs()[k].j];
+    byOriginal[{std::min(a, b), std::max(a, b)}] = list.history()[k];
   }
   for (std::size_t k = 0; k < 5; ++k)
-    EXPECT_DOUBLE_EQ(byIds.at({before[k].i, before[k].j}), history[k]) << k;
+    EXPECT_DOUBLE_EQ(byOriginal.at({before[k].i, before[k].j}), history[k]) << k;
+  // Without keepAside the pairs are dropped, as freezing alone has it.
+  NeighbourList plain(0.2, 1);
+  plain.rebuild(p);
+  plain.renumber(mapOf(first), 3, false);
+  EXPECT_TRUE(plain.aside().empty());
+  EXPECT_EQ(plain.pairs().size(), 3u);
 }
 
 TEST(Sleeping, SpecValidationNamesTheField) {

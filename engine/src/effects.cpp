@@ -18,11 +18,11 @@ std::uint64_t stepsFor(double time, double dt) {
 }
 
 std::vector<std::uint32_t> Effect::regroup(Simulation& sim, const std::vector<std::uint32_t>& order,
-                                           std::size_t new_fixed, NeighbourList::SetAside* dropped) {
+                                           std::size_t new_fixed) {
   SimulationState& st = state(sim);
   const std::size_t n = st.particles.size();
   const std::vector<std::uint32_t> map = st.particles.permute(order, new_fixed);
-  st.neighbours.renumber(map, new_fixed, NeighbourList::historyFlipsOnSwap(st.particles.dimension), dropped);
+  st.neighbours.renumber(map, new_fixed, NeighbourList::historyFlipsOnSwap(st.particles.dimension));
   const std::size_t w = bodyWidth(sim);
   std::vector<double> permuted;
   for (auto& h : st.wall_history) {

@@ -74,11 +74,10 @@ class Effect {
   static SleepStats& sleepStats(Simulation& s) { return s.sleep_stats_; }
   // Reorders the particles so that new index k holds old particle order[k], the first
   // new_fixed of them immovable (Particles::permute), with the neighbour list (renumber:
-  // pairs of two fixed particles are dropped, into `dropped` when given) and the wall
-  // histories in step; returns old index -> new index. Freezing and sleeping use it.
+  // pairs of two fixed particles leave it, kept aside with sleeping) and the wall histories in
+  // step; returns old index -> new index. Freezing and sleeping use it.
   static std::vector<std::uint32_t> regroup(Simulation& s, const std::vector<std::uint32_t>& order,
-                                            std::size_t new_fixed,
-                                            NeighbourList::SetAside* dropped = nullptr);
+                                            std::size_t new_fixed);
 
   std::uint64_t next_;
 

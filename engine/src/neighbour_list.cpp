@@ -85,20 +85,37 @@ void NeighbourList::rebuildIn(const Particles& p) {
 
   scratch_pairs_.clear();
   first_.assign(n + 1, 0);
-  std::vector<std::uint32_t> near;
-  for (std::size_t i = 0; i < n; ++i) {
-    first_[i] = static_cast<std::uint32_t>(scratch_pairs_.size());
-    near.clear();
-    const bool iFixed = i < p.fixed;
-    cells_.forEachNear(p.x[i], p.y[i], D == 3 ? p.z[i] : 0.0, [&](std::uint32_t j) {
-      if (j <= i || (iFixed && j < p.fixed)) return;
-      const double cut = p.radius[i] + p.radius[j] + skin_;
-      if (squaredDistance<D>(p, i, j) < cut * cut) near.push_back(j);
-    });
-    std::sort(near.begin(), near.end());
-    for (auto j : near) scratch_pairs_.push_back({static_cast<std::uint32_t>(i), j});
+  if (2 * p.fixed > n) {
+    // Mostly fixed (a sleeping or frozen pile): every pair has a mobile end, so they are found
+    // from the mobile ends only (a pair (i, j), i < j, from j: i is fixed or a mobile one
+    // below it) and sorted: the same pairs in the same order, without a search around every
+    // fixed particle.
+    for (std::size_t j = p.fixed; j < n; ++j)
+      cells_.forEachNear(p.x[j], p.y[j], D == 3 ? p.z[j] : 0.0, [&](std::uint32_t i) {
+        if (i >= j) return;
+        const double cut = p.radius[i] + p.radius[j] + skin_;
+        if (squaredDistance<D>(p, i, j) < cut * cut) scratch_pairs_.push_back({i, static_cast<std::uint32_t>(j)});
+      });
+    std::sort(scratch_pairs_.begin(), scratch_pairs_.end(),
+              [](const Pair& a, const Pair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); });
+    for (const Pair& q : scratch_pairs_) ++first_[q.i + 1];
+    for (std::size_t i = 0; i < n; ++i) first_[i + 1] += first_[i];
+  } else {
+    std::vector<std::uint32_t> near;
+    for (std::size_t i = 0; i < n; ++i) {
+      first_[i] = static_cast<std::uint32_t>(scratch_pairs_.size());
+      near.clear();
+      const bool iFixed = i < p.fixed;
+      cells_.forEachNear(p.x[i], p.y[i], D == 3 ? p.z[i] : 0.0, [&](std::uint32_t j) {
+        if (j <= i || (iFixed && j < p.fixed)) return;
+        const double cut = p.radius[i] + p.radius[j] + skin_;
+        if (squaredDistance<D>(p, i, j) < cut * cut) near.push_back(j);
+      });
+      std::sort(near.begin(), near.end());
+      for (auto j : near) scratch_pairs_.push_back({static_cast<std::uint32_t>(i), j});
+    }
+    first_[n] = static_cast<std::uint32_t>(scratch_pairs_.size());
   }
-  first_[n] = static_cast<std::uint32_t>(scratch_pairs_.size());
 
   // Carry histories over by merging the two sorted lists.
   scratch_history_.assign(scratch_pairs_.size() * width_, 0.0);
@@ -134,73 +151,54 @@ void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
   }
   pairs_.resize(o);
   history_.resize(o * width_);
+  std::size_t k = 0;  // the set-aside pairs (two fixed ends: removal keeps them)
+  for (std::size_t a = 0; a < aside_.size(); ++a) {
+    const auto i = map[aside_[a].i], j = map[aside_[a].j];
+    if (i == gone || j == gone) continue;
+    aside_[k] = {i, j};
+    for (int c = 0; c < width_; ++c) aside_history_[k * width_ + c] = aside_history_[a * width_ + c];
+    ++k;
+  }
+  aside_.resize(k);
+  aside_history_.resize(k * width_);
   valid_ = false;
 }
 
 void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t fixed,
-                             bool flip_on_swap, SetAside* dropped) {
-  std::vector<Pair> pairs;
-  std::vector<double> sign;
-  pairs.reserve(pairs_.size());
-  std::vector<std::uint32_t> from;
-  for (std::size_t a = 0; a < pairs_.size(); ++a) {
-    std::uint32_t i = map[pairs_[a].i], j = map[pairs_[a].j];
-    if (i < fixed && j < fixed) {
-      if (dropped) {
-        dropped->pairs.push_back(pairs_[a]);
-        dropped->history.insert(dropped->history.end(), history_.begin() + a * width_,
-                                history_.begin() + (a + 1) * width_);
-      }
-      continue;
-    }
+                             bool flip_on_swap) {
+  std::vector<Pair> pairs, aside;
+  std::vector<double> history, asideHistory;
+  pairs.reserve(pairs_.size() + aside_.size());
+  history.reserve(history_.size() + aside_history_.size());
+  // Each pair through the map, in the (i < j) order; two fixed ends: aside (when kept) or
+  // gone; otherwise listed.
+  auto place = [&](const Pair& old, const double* h) {
+    std::uint32_t i = map[old.i], j = map[old.j];
     const bool swapped = i > j;
     if (swapped) std::swap(i, j);
-    pairs.push_back({i, j});
-    sign.push_back(swapped && flip_on_swap ? -1.0 : 1.0);
-    from.push_back(static_cast<std::uint32_t>(a));
-  }
+    const double sign = swapped && flip_on_swap ? -1.0 : 1.0;
+    const bool bothFixed = i < fixed && j < fixed;
+    if (bothFixed && !keep_aside_) return;
+    (bothFixed ? aside : pairs).push_back({i, j});
+    std::vector<double>& to = bothFixed ? asideHistory : history;
+    for (int c = 0; c < width_; ++c) to.push_back(sign * h[c]);
+  };
+  for (std::size_t a = 0; a < aside_.size(); ++a) place(aside_[a], aside_history_.data() + a * width_);
+  for (std::size_t a = 0; a < pairs_.size(); ++a) place(pairs_[a], history_.data() + a * width_);
   std::vector<std::uint32_t> order(pairs.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::uint32_t>(k);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
     return pairs[a].i < pairs[b].i || (pairs[a].i == pairs[b].i && pairs[a].j < pairs[b].j);
   });
-  std::vector<Pair> sorted(pairs.size());
-  std::vector<double> history(pairs.size() * width_);
+  pairs_.resize(pairs.size());
+  history_.resize(history.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
     const std::uint32_t b = order[k];
-    sorted[k] = pairs[b];
-    for (int c = 0; c < width_; ++c)
-      history[k * width_ + c] = sign[b] * history_[from[b] * width_ + c];
+    pairs_[k] = pairs[b];
+    for (int c = 0; c < width_; ++c) history_[k * width_ + c] = history[b * width_ + c];
   }
-  pairs_.swap(sorted);
-  history_.swap(history);
-  valid_ = false;
-}
-
-void NeighbourList::restore(const SetAside& back) {
-  const auto before = [](const Pair& a, const Pair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); };
-  std::vector<std::uint32_t> order(back.pairs.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::uint32_t>(k);
-  std::sort(order.begin(), order.end(),
-            [&](std::uint32_t a, std::uint32_t b) { return before(back.pairs[a], back.pairs[b]); });
-  std::vector<Pair> pairs;
-  std::vector<double> history;
-  pairs.reserve(pairs_.size() + order.size());
-  history.reserve(history_.size() + back.history.size());
-  std::size_t a = 0;
-  auto take = [&](const Pair& q, const std::vector<double>& from, std::size_t at) {
-    pairs.push_back(q);
-    for (int c = 0; c < width_; ++c) history.push_back(from[at * width_ + c]);
-  };
-  for (const std::uint32_t b : order) {
-    const Pair& q = back.pairs[b];
-    for (; a < pairs_.size() && before(pairs_[a], q); ++a) take(pairs_[a], history_, a);
-    if (a < pairs_.size() && pairs_[a] == q) continue;  // already listed: the list's own history
-    take(q, back.history, b);
-  }
-  for (; a < pairs_.size(); ++a) take(pairs_[a], history_, a);
-  pairs_.swap(pairs);
-  history_.swap(history);
+  aside_.swap(aside);
+  aside_history_.swap(asideHistory);
   valid_ = false;
 }
 

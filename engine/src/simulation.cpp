@@ -80,6 +80,7 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   for (const auto& e : effects_) hooks_[static_cast<std::size_t>(e->hook())].push_back(e.get());
   if (scene.effects.sleeping) {
     if (!state_.particles.sleep_state) state_.particles.setSleepState();
+    state_.neighbours.keepAside(true);
     if (scene.sleeping.skip) quiet_time_ = effects_.back().get();  // makeEffects puts it last
   }
   if (prime) {

@@ -4,13 +4,14 @@
 // Layout: [table | frozen | sleeping | awake]. A sleeper is in the fixed prefix, so nothing
 // integrates it and the neighbour list holds no pair of it with another fixed particle: it
 // costs only its pairs with awake particles, which are evaluated as usual (an awake particle
-// resting on a sleeper feels it). The pairs a sleeper had with other fixed particles are set
-// aside with their contact histories (by particle id, since other effects renumber the
-// particles) and put back when one of their ends wakes, so a woken contact keeps its spring.
+// resting on a sleeper feels it). The pairs a sleeper had with other fixed particles are kept
+// aside by the neighbour list with their contact histories (NeighbourList::keepAside: renumbered
+// with every regrouping, freezing's and removal's too) and listed again when one of their ends
+// wakes, so a woken contact keeps its spring.
 //
 // Each step: a sleeper wakes when an awake particle within sleeping.margin of it closes in
-// faster than sleeping.speed and would touch it within check_interval, or when the force on it (its weight plus its
-// awake contacts: the contact stage sums them into its force) differs from the one it had
+// faster than sleeping.speed and would touch it within check_interval, or when the force on it
+// (its weight plus its awake contacts: the contact stage sums them into its force) differs from the one it had
 // after it fell asleep by more than wake_force times its weight; the sleepers touching a
 // woken one wake with it. A sleeper's reference force is taken again (NaN: pending) whenever
 // the set of its awake contacts changes by a sleep or a wake, not by motion. Every
@@ -25,7 +26,6 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <unordered_map>
 #include <vector>
 
 #include "effects.h"
@@ -231,54 +231,67 @@ class Sleeping final : public Effect {
         ++sleepStats(sim).wakes_approach;
       }
     }
-    for (std::size_t s = begin; s < end; ++s) {
-      if (std::isnan(p.fx_ref[s])) {
-        p.fx_ref[s] = p.fx[s];
-        p.fy_ref[s] = p.fy[s];
-        if (sphere) p.fz_ref[s] = p.fz[s];
-        continue;
+    // The force test, one pass over the sleepers without branches (NaN references, pending,
+    // compare false), then the pending references taken.
+    {
+      const double* __restrict fx = p.fx.data();
+      const double* __restrict fy = p.fy.data();
+      const double* __restrict fz = p.fz.data();
+      const double* __restrict rx = p.fx_ref.data();
+      const double* __restrict ry = p.fy_ref.data();
+      const double* __restrict rz = p.fz_ref.data();
+      const double* __restrict m = p.mass.data();
+      const double w2 = cfg_.wake_force * cfg_.wake_force;
+      std::size_t over = 0;
+      for (std::size_t s = begin; s < end; ++s) {
+        const double dx = fx[s] - rx[s], dy = fy[s] - ry[s], dz = sphere ? fz[s] - rz[s] : 0.0;
+        over += dx * dx + dy * dy + dz * dz > w2 * m[s] * m[s];
       }
-      if (mark_[s]) continue;
-      const double dx = p.fx[s] - p.fx_ref[s], dy = p.fy[s] - p.fy_ref[s];
-      const double dz = sphere ? p.fz[s] - p.fz_ref[s] : 0.0;
-      const double limit = cfg_.wake_force * p.mass[s];
-      if (dx * dx + dy * dy + dz * dz > limit * limit) {
+      for (std::size_t s = begin; over > 0 && s < end; ++s) {
+        const double dx = fx[s] - rx[s], dy = fy[s] - ry[s], dz = sphere ? fz[s] - rz[s] : 0.0;
+        if (!(dx * dx + dy * dy + dz * dz > w2 * m[s] * m[s]) || mark_[s]) continue;
         mark_[s] = 1;
         woken_.push_back(static_cast<std::uint32_t>(s));
         ++sleepStats(sim).wakes_force;
       }
     }
+    if (pending_) {
+      for (std::size_t s = begin; s < end; ++s)
+        if (std::isnan(p.fx_ref[s])) {
+          p.fx_ref[s] = p.fx[s];
+          p.fy_ref[s] = p.fy[s];
+          if (sphere) p.fz_ref[s] = p.fz[s];
+        }
+      pending_ = false;
+    }
     if (!woken_.empty()) wake(sim);
   }
 
-  // Wakes woken_ (marked in mark_) and the sleepers touching them; their set-aside contacts
-  // go back to the list.
+  // Wakes woken_ (marked in mark_) and the sleepers touching them; the renumbering puts their
+  // set-aside contacts back in the list.
   void wake(Simulation& sim) {
     SimulationState& st = state(sim);
     Particles& p = st.particles;
     const std::size_t begin = p.fixed - sleeping(sim), end = p.fixed, n = p.size();
-    std::unordered_map<std::uint64_t, std::uint32_t> index;  // id -> index, fixed prefix
-    index.reserve(end);
-    for (std::size_t i = 0; i < end; ++i) index.emplace(p.id[i], static_cast<std::uint32_t>(i));
-    const auto at = [&](std::uint64_t id) {
-      const auto f = index.find(id);
-      return f == index.end() ? std::numeric_limits<std::uint32_t>::max() : f->second;
-    };
     const auto asleep = [&](std::uint32_t i) { return i >= begin && i < end; };
+    const std::vector<Pair>& aside = st.neighbours.aside();
     // The neighbourhood: sleepers touching a woken one (one hop).
     const std::size_t first = woken_.size();
-    for (std::size_t e = 0; e < aside_ids_.size(); e += 2) {
-      const std::uint32_t a = at(aside_ids_[e]), b = at(aside_ids_[e + 1]);
-      if (a == std::numeric_limits<std::uint32_t>::max() || b == std::numeric_limits<std::uint32_t>::max()) continue;
-      for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
+    for (const Pair& q : aside)
+      for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}}) {
         if (mark_[from] != 1 || !asleep(to) || mark_[to]) continue;
         if (distance(p, from, to) < p.radius[from] + p.radius[to]) {
           mark_[to] = 2;  // woken by a neighbour: it wakes no one in turn
           woken_.push_back(to);
         }
       }
-    }
     sleepStats(sim).wakes_neighbour += woken_.size() - first;
+    // A sleeper with a set-aside contact to a woken one gains an awake contact: it takes its
+    // reference force again.
+    std::vector<std::uint32_t> pending;
+    for (const Pair& q : aside)
+      for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}})
+        if (mark_[from] && !mark_[to] && asleep(to)) pending.push_back(to);
     // [table | frozen | still asleep | woken | awake]
     std::vector<std::uint32_t> order;
     order.reserve(n);
@@ -290,6 +303,7 @@ class Sleeping final : public Effect {
     const std::size_t newFixed = end - woken_.size();
     const std::vector<std::uint32_t> map = regroup(sim, order, newFixed);
     sleeping(sim) -= woken_.size();
+    for (const std::uint32_t i : pending) markPending(p, map[i]);
     // A woken particle starts at rest; its integrator history is primed (as for a new
     // particle) with its acceleration estimated from what its sleeping contacts held: at rest
     // in equilibrium its force was the reference one, so now the net force is the change
@@ -305,40 +319,13 @@ class Sleeping final : public Effect {
       if (sphere) p.torque_x[i] = p.torque_y[i] = 0.0;
       integrator(sim).prime(p, i, i + 1);
     }
-    // Set-aside contacts with a woken end go back (i < j in the new numbering; a swapped pair's
-    // history as NeighbourList::renumber treats it); a sleeper among their other ends
-    // takes its reference force again.
-    const std::size_t width = static_cast<std::size_t>(st.neighbours.historyWidth());
-    NeighbourList::SetAside back;
-    std::size_t kept = 0;
-    for (std::size_t e = 0; e < aside_ids_.size() / 2; ++e) {
-      const std::uint32_t a = at(aside_ids_[2 * e]), b = at(aside_ids_[2 * e + 1]);
-      const bool lost = a == std::numeric_limits<std::uint32_t>::max() || b == std::numeric_limits<std::uint32_t>::max();
-      if (!lost && (mark_[a] || mark_[b])) {
-        std::uint32_t i = map[a], j = map[b];
-        const double sign = i > j && NeighbourList::historyFlipsOnSwap(p.dimension) ? -1.0 : 1.0;
-        if (i > j) std::swap(i, j);
-        back.pairs.push_back({i, j});
-        for (std::size_t c = 0; c < width; ++c) back.history.push_back(sign * aside_history_[e * width + c]);
-        for (const std::uint32_t other : {a, b})
-          if (!mark_[other] && asleep(other)) markPending(p, map[other]);
-        continue;
-      }
-      if (lost) continue;  // an end no longer in the fixed prefix (a damaged state): dropped
-      aside_ids_[2 * kept] = aside_ids_[2 * e];
-      aside_ids_[2 * kept + 1] = aside_ids_[2 * e + 1];
-      for (std::size_t c = 0; c < width; ++c) aside_history_[kept * width + c] = aside_history_[e * width + c];
-      ++kept;
-    }
-    aside_ids_.resize(2 * kept);
-    aside_history_.resize(kept * width);
-    st.neighbours.restore(back);
     free_steps_ = 0;
   }
 
-  static void markPending(Particles& p, std::size_t i) {
+  void markPending(Particles& p, std::size_t i) {
     p.fx_ref[i] = p.fy_ref[i] = std::nan("");
     if (p.dimension == 3) p.fz_ref[i] = std::nan("");
+    pending_ = true;
   }
 
   // The rest check of every awake particle; those at rest for rest_time fall asleep.
@@ -373,22 +360,16 @@ class Sleeping final : public Effect {
     for (const std::uint32_t i : chosen) mark_[i] = 1;
     for (std::size_t i = oldFixed; i < n; ++i)
       if (!mark_[i]) order.push_back(static_cast<std::uint32_t>(i));
-    NeighbourList::SetAside dropped;
-    const std::vector<std::uint32_t> map = regroup(sim, order, oldFixed + chosen.size(), &dropped);
+    // An older sleeper with a listed pair to a new one loses an awake contact (the pair goes
+    // aside): it takes its reference force again.
+    std::vector<std::uint32_t> pending;
+    for (const Pair& q : st.neighbours.pairs())
+      for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}})
+        if (from < n && to < oldFixed && to >= begin && mark_[from]) pending.push_back(to);
+    const std::vector<std::uint32_t> map = regroup(sim, order, oldFixed + chosen.size());
     sleeping(sim) += chosen.size();
     stats.sleeps += chosen.size();
-    // The pairs that became fixed-fixed go aside by id; an older sleeper among their ends lost
-    // an awake contact, so it takes its reference again.
-    const std::size_t width = static_cast<std::size_t>(st.neighbours.historyWidth());
-    for (std::size_t k = 0; k < dropped.pairs.size(); ++k) {
-      const Pair q = dropped.pairs[k];
-      aside_ids_.push_back(p.id[map[q.i]]);
-      aside_ids_.push_back(p.id[map[q.j]]);
-      aside_history_.insert(aside_history_.end(), dropped.history.begin() + k * width,
-                            dropped.history.begin() + (k + 1) * width);
-      for (const std::uint32_t end : {q.i, q.j})
-        if (!mark_[end] && end >= begin && end < oldFixed) markPending(p, map[end]);
-    }
+    for (const std::uint32_t i : pending) markPending(p, map[i]);
   }
 
   void saveState(const Simulation& sim, ByteWriter& w) const override {
@@ -405,8 +386,8 @@ class Sleeping final : public Effect {
     w.putVector(p.fx_ref);
     w.putVector(p.fy_ref);
     w.putVector(p.fz_ref);
-    w.putVector(aside_ids_);
-    w.putVector(aside_history_);
+    w.putVector(sim.neighbours().aside());
+    w.putVector(sim.neighbours().asideHistory());
   }
   void loadState(Simulation& sim, ByteReader& r) override {
     Particles& p = state(sim).particles;
@@ -422,14 +403,17 @@ class Sleeping final : public Effect {
     r.getVector(p.fx_ref);
     r.getVector(p.fy_ref);
     r.getVector(p.fz_ref);
-    r.getVector(aside_ids_);
-    r.getVector(aside_history_);
+    NeighbourList& list = state(sim).neighbours;
+    r.getVector(list.aside());
+    r.getVector(list.asideHistory());
     const std::size_t n = p.size();
     const std::size_t width = static_cast<std::size_t>(std::max(0, state(sim).neighbours.historyWidth()));
     const bool ok = sim.sleepingCount() + sim.frozenCount() <= p.fixed && p.rest_checks.size() == n &&
                     p.fx_ref.size() == n && p.fy_ref.size() == n &&
-                    p.fz_ref.size() == (p.dimension == 3 ? n : 0) && aside_ids_.size() % 2 == 0 &&
-                    aside_history_.size() == aside_ids_.size() / 2 * width &&
+                    p.fz_ref.size() == (p.dimension == 3 ? n : 0) &&
+                    list.asideHistory().size() == list.aside().size() * width &&
+                    std::all_of(list.aside().begin(), list.aside().end(),
+                                [&](const Pair& q) { return q.i < q.j && q.j < p.fixed; }) &&
                     jump_to_ <= sim.totalSteps() &&
                     (jump_to_ == 0 || (anchor_.size() == (n - p.fixed) * kAnchorWidth &&
                                        anchor_step_ <= jump_to_));
@@ -443,13 +427,10 @@ class Sleeping final : public Effect {
   std::vector<Wall> walls_;
   double plate_;  // 3D: the plate's radius; -1 without one
   std::uint64_t next_check_, accounted_ = 0, free_steps_ = 0;
+  bool pending_ = true;  // some sleeper's reference force is to be taken (NaN)
   // The jump under way (0: none): its end, its start and the free particles' state there.
   std::uint64_t jump_to_ = 0, anchor_step_ = 0;
   std::vector<double> anchor_;
-  // The set-aside contacts: ids (two per contact, the lower index's first when set aside)
-  // and their histories (the list's width per contact).
-  std::vector<std::uint64_t> aside_ids_;
-  std::vector<double> aside_history_;
   // Scratch: the sleepers waking this step, marks per particle.
   std::vector<std::uint32_t> woken_;
   std::vector<std::uint8_t> mark_;

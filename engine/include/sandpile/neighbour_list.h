@@ -63,18 +63,18 @@ class NeighbourList {
   // its history in 2D (u_t integrates t.(v_i - v_j + spin) with t = (-n_y, n_x), n from i to
   // j: both t and the relative velocity change sign) and negates it in 3D (the shear vector
   // of i on j is minus that of j on i): historyFlipsOnSwap(dimension).
-  // dropped (when given) receives the dropped pairs, in their old numbering and order, with
-  // their histories (the sleeping effect keeps them aside).
-  struct SetAside {
-    std::vector<Pair> pairs;
-    std::vector<double> history;  // historyWidth() values per pair
-  };
-  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed, bool flip_on_swap,
-                SetAside* dropped = nullptr);
+  // With keepAside(true) (effects.sleeping) a dropped pair is kept aside with its history,
+  // renumbered with the others, and listed again, history and all, by the renumbering in
+  // which one of its ends stops being fixed: a woken particle's contacts keep their springs.
+  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed, bool flip_on_swap);
+  void keepAside(bool on) { keep_aside_ = on; }
+  // The pairs kept aside (both ends fixed, i < j, in no particular order) and their
+  // histories; written and read by the sleeping effect's checkpoint section.
+  std::vector<Pair>& aside() { return aside_; }
+  const std::vector<Pair>& aside() const { return aside_; }
+  std::vector<double>& asideHistory() { return aside_history_; }
+  const std::vector<double>& asideHistory() const { return aside_history_; }
   static bool historyFlipsOnSwap(int dimension) { return dimension == 3; }
-  // Puts pairs (i < j, not in the list) back with their histories, e.g. the contacts of woken
-  // particles; the next rebuild carries the histories of those still in reach.
-  void restore(const SetAside& pairs);
   void invalidate() { valid_ = false; }
   // A new skin, taking effect at the next rebuild (histories carried over as always).
   void setSkin(double skin) {
@@ -106,6 +106,9 @@ class NeighbourList {
   std::vector<Pair> pairs_;
   std::vector<std::uint32_t> first_;
   std::vector<double> history_;      // width_ values per pair
+  bool keep_aside_ = false;
+  std::vector<Pair> aside_;          // pairs of two fixed particles, kept (keepAside)
+  std::vector<double> aside_history_;
   std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last build (z: 3D only)
   std::uint64_t builds_ = 0;
   CellList cells_;
