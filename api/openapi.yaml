@@ -133,7 +133,9 @@ paths:
         pile's lattice sites of the 2D heap or 3D cone over the table, the table's disks or
         rim spheres, the fed particles) at most `--max-particles` (default 1e6), the
         particle-steps (settle + transient + run) at most `--max-particle-steps` (default
-        2e12), the peak memory at most `--max-job-memory` (default 4096 MiB). Then the queue:
+        2e12), the peak memory at most `--max-job-memory` (default 4096 MiB), the values of the
+        kinetic-energy profile (samples x bins, `observables.kinetic_energy_profile`) at most
+        `--max-profile-values` (default 5e7). Then the queue:
         at most `--max-queued-jobs` (default 20000) accepted jobs not yet started, or 503
         `queue-full` with Retry-After. The job is stored in its canonical form (every field
         present).
@@ -256,8 +258,8 @@ paths:
                       - path: scene.table_width
                         value: "2000: an estimated peak memory of 1414510 MiB (particles 1414478 MiB for 1180881985 particles, series 0 MiB for 10 samples x 7 channels, analysis 0 MiB)"
                         allowed: "at most 4096 MiB per job (server option --max-job-memory): the workers share this machine's memory"
-                    cost: {pile_particles: 1180874135, table_particles: 7850, walls: 1, fed_particles: 0, peak_particles: 1180881985, settle_steps: 150000, run_steps: 1000, steps: 151000, particle_steps: 178313179735000, samples: 10, channels: 7, fft_samples: 0, particle_bytes: 1483187773160, series_bytes: 1680, analysis_bytes: 0, memory_bytes: 1483221329272}
-                    caps: {max_particles: 1000000, max_particle_steps: 2.0e+12, max_memory_bytes: 4294967296}
+                    cost: {pile_particles: 1180874135, table_particles: 7850, walls: 1, fed_particles: 0, peak_particles: 1180881985, settle_steps: 150000, run_steps: 1000, steps: 151000, particle_steps: 178313179735000, samples: 10, channels: 7, fft_samples: 0, profile_bins: 0, profile_values: 0, particle_bytes: 1483187773160, series_bytes: 1680, analysis_bytes: 0, memory_bytes: 1483221329272}
+                    caps: {max_particles: 1000000, max_particle_steps: 2.0e+12, max_memory_bytes: 4294967296, max_profile_values: 5.0e+7}
                     estimate: 178313179735000
                     cap: 2.0e+12
                     particles: 1180881985
@@ -430,6 +432,8 @@ paths:
             Comma-separated channel names, in the order wanted; all channels when absent. A
             name given more than once is sent once (where first given); at most
             `--max-list-items` names (16 by default), else 400 `invalid-parameter` with `limit`.
+            The kinetic-energy profile's columns (`ke_bin_0`, ...; `observables.kinetic_energy_profile`)
+            are not channels here: `/jobs/{jobId}/kinetic-energy` serves them.
           schema:
             type: string
           example: t,x_top
@@ -589,6 +593,114 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /jobs/{jobId}/kinetic-energy:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getKineticEnergyProfile
+      summary: The kinetic-energy time-space profile of a successful job as CSV
+      description: |
+        The profile of a job run with `observables.kinetic_energy_profile` true (2D; the
+        paper's Fig. ts): at every sample, the kinetic energy (translational + rotational) of
+        the mobile particles in each x bin of width `observables.kinetic_energy_bin` over the
+        table [-w/2, w/2] (the last bin ends at w/2). Particles with |x| > w/2 are in no bin, so
+        a row sums to the `kinetic_energy` channel less the particles off the table. Streamed:
+        a first line starting `# kinetic-energy profile:` saying what the numbers are and their
+        units, a header line `t` and the bin centres x [d] (shortest round-trip decimals), then
+        one row per sample: t [sqrt(d/g)] and each bin's energy [m g d], `%.17g`.
+      responses:
+        "200":
+          description: The profile.
+          content:
+            text/csv:
+              schema:
+                type: string
+              example: |
+                # kinetic-energy profile: t [sqrt(d/g)], then per x bin the kinetic energy (translational + rotational) [m g d] of the mobile particles in it; the header names each bin by its centre x [d]; bins of width 3 over the table [-4, 4], the last ending at 4; particles with |x| > 4 are in no bin
+                t,-2.5,0.5,3
+                0.050000000000000003,0.00061004532868497879,0.0091437152430260352,9.6141318361354802e-05
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or a job run without `observables.kinetic_energy_profile` (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+  /jobs/{jobId}/kinetic-energy.svg:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getKineticEnergyPlot
+      summary: The kinetic-energy time-space profile as a grey-scale heat map (SVG)
+      description: |
+        The profile of `/jobs/{jobId}/kinetic-energy` drawn as the paper's Fig. ts: time t along
+        the horizontal axis, x up the vertical one (the left slope in the lower half), white
+        for 0 and darker for more energy up to black at the largest value of the plot. At most
+        600 time columns, each the mean of its samples over time, and 400 x rows (adjacent bins
+        summed when there are more); the scale bar gives the range. A standalone SVG 1.1 document.
+      parameters:
+        - name: scale
+          in: query
+          description: The grey scale, `linear` (0 white) or `log` (white at or below `decades` decades under the largest value).
+          schema:
+            type: string
+            enum: [linear, log]
+            default: linear
+        - name: decades
+          in: query
+          description: With `scale=log`, the decades below the largest value the grey scale spans, 1 to 12.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 12
+            default: 4
+      responses:
+        "200":
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "400":
+          description: A `scale` other than linear or log, `decades` not an integer from 1 to 12, or a parameter given twice (`invalid-parameter`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or a job run without `observables.kinetic_energy_profile` (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "409":
           $ref: "#/components/responses/NotSuccessful"
         "416":
@@ -1445,7 +1557,7 @@ components:
             type: number
         caps:
           type: object
-          description: For resource-cap, the server's per-job caps (max_particles, max_particle_steps, max_memory_bytes).
+          description: For resource-cap, the server's per-job caps (max_particles, max_particle_steps, max_memory_bytes, max_profile_values).
           additionalProperties:
             type: number
         queued:

@@ -319,6 +319,89 @@ std::string pointsSvg(const PointsPlot& p) {
   return out;
 }
 
+double heatLevel(double v, double vmax, bool log_scale, int decades) {
+  if (!(v > 0) || !(vmax > 0) || !std::isfinite(v) || !std::isfinite(vmax)) return 0.0;
+  if (!log_scale) return std::min(1.0, v / vmax);
+  const double d = std::max(1, decades);
+  return std::clamp((std::log10(v) - std::log10(vmax) + d) / d, 0.0, 1.0);
+}
+
+std::string heatMapSvg(const HeatMapPlot& p) {
+  const Frame fr{80, p.note.empty() ? 40.0 : 56.0, p.width - 130.0, p.height - 60.0};
+  const std::size_t columns = p.t_edges.size() > 1 ? p.t_edges.size() - 1 : 0;
+  const std::size_t rows = p.x_edges.size() > 1 ? p.x_edges.size() - 1 : 0;
+  const bool shaped = columns > 0 && rows > 0 && p.values.size() == columns * rows;
+  double vmax = 0;
+  if (shaped)
+    for (double v : p.values)
+      if (std::isfinite(v)) vmax = std::max(vmax, v);
+  const double tlo = columns ? p.t_edges.front() : 0.0, thi = columns ? p.t_edges.back() : 1.0;
+  const double xlo = rows ? p.x_edges.front() : 0.0, xhi = rows ? p.x_edges.back() : 1.0;
+  const double tspan = thi > tlo ? thi - tlo : 1.0, xspan = xhi > xlo ? xhi - xlo : 1.0;
+  const auto X = [&](double t) { return fr.left + (t - tlo) / tspan * fr.width(); };
+  const auto Y = [&](double x) { return fr.bottom - (x - xlo) / xspan * fr.height(); };
+  // 64 grey levels: level 0 is white (not drawn).
+  constexpr int kLevels = 63;
+  const auto grey = [](int q) {
+    const int g = 255 - static_cast<int>(std::lround(q * 255.0 / kLevels));
+    char buffer[8];
+    std::snprintf(buffer, sizeof buffer, "#%02x%02x%02x", g, g, g);
+    return std::string(buffer);
+  };
+  const auto quantised = [&](double v) {
+    return static_cast<int>(std::lround(heatLevel(v, vmax, p.log_scale, p.decades) * kLevels));
+  };
+  std::vector<std::pair<double, std::string>> xticks, yticks;
+  for (double v : linearTicks(tlo, thi)) xticks.emplace_back(X(v), label(v));
+  for (double v : linearTicks(xlo, xhi)) yticks.emplace_back(Y(v), label(v));
+  std::string out = header(p.width, p.height, p.title);
+  out += text(p.width / 2.0, 24, p.title, "middle", " font-size=\"15\" font-weight=\"bold\"");
+  if (!p.note.empty()) out += text(p.width / 2.0, 42, p.note, "middle", " fill=\"#a05a00\"");
+  // Axes first: the cells cover the grid lines, and the frame is drawn again over the cells.
+  out += axes(fr, xticks, yticks, "time t [" + p.t_unit + "]", "x [" + p.x_unit + "]", false);
+  out += "<g shape-rendering=\"crispEdges\" stroke=\"none\">\n";
+  if (shaped && vmax > 0) {
+    for (std::size_t r = 0; r < rows; ++r) {
+      const double y0 = Y(p.x_edges[r + 1]), y1 = Y(p.x_edges[r]);
+      for (std::size_t c = 0; c < columns;) {
+        const int q = quantised(p.values[c * rows + r]);
+        std::size_t end = c + 1;
+        while (end < columns && quantised(p.values[end * rows + r]) == q) ++end;
+        if (q > 0)
+          out += "<rect x=\"" + num(X(p.t_edges[c])) + "\" y=\"" + num(y0) + "\" width=\"" +
+                 num(X(p.t_edges[end]) - X(p.t_edges[c])) + "\" height=\"" + num(y1 - y0) + "\" fill=\"" +
+                 grey(q) + "\"/>\n";
+        c = end;
+      }
+    }
+  }
+  out += "</g>\n";
+  out += "<rect x=\"" + num(fr.left) + "\" y=\"" + num(fr.top) + "\" width=\"" + num(fr.width()) +
+         "\" height=\"" + num(fr.height()) + "\" fill=\"none\" stroke=\"black\" stroke-width=\"1\"/>\n";
+  // The grey scale, bottom (white) to top (black).
+  const double bx = fr.right + 14, bw = 16;
+  for (int q = 0; q <= kLevels; ++q) {
+    const double y1 = fr.bottom - fr.height() * q / (kLevels + 1.0);
+    const double y0 = fr.bottom - fr.height() * (q + 1) / (kLevels + 1.0);
+    out += "<rect x=\"" + num(bx) + "\" y=\"" + num(y0) + "\" width=\"" + num(bw) + "\" height=\"" +
+           num(y1 - y0 + 0.5) + "\" fill=\"" + grey(q) + "\"/>\n";
+  }
+  out += "<rect x=\"" + num(bx) + "\" y=\"" + num(fr.top) + "\" width=\"" + num(bw) + "\" height=\"" +
+         num(fr.height()) + "\" fill=\"none\" stroke=\"black\" stroke-width=\"1\"/>\n";
+  const std::string top = vmax > 0 ? label(vmax) : "0";
+  const std::string bottom = p.log_scale && vmax > 0 ? label(vmax * std::pow(10.0, -std::max(1, p.decades))) : "0";
+  out += text(bx + bw + 4, fr.top + 10, top, "start", " font-size=\"11\"");
+  out += text(bx + bw + 4, fr.bottom, (p.log_scale && vmax > 0 ? "\xE2\x89\xA4 " : "") + bottom, "start",
+              " font-size=\"11\"");
+  const double ly = (fr.top + fr.bottom) / 2, lx = bx + bw + 30;
+  const std::string scale = p.value_label + (p.value_unit.empty() ? "" : " [" + p.value_unit + "]") +
+                            (p.log_scale ? ", log scale" : "");
+  out += "<text x=\"" + num(lx) + "\" y=\"" + num(ly) + "\" text-anchor=\"middle\" font-size=\"11\" transform=\"rotate(-90 " +
+         num(lx) + " " + num(ly) + ")\">" + escapeXml(scale) + "</text>\n";
+  out += "</svg>\n";
+  return out;
+}
+
 std::vector<std::size_t> minMaxDownsample(const std::vector<double>& t, const std::vector<double>& y,
                                           int columns) {
   const std::size_t n = std::min(t.size(), y.size());

@@ -43,7 +43,28 @@ struct PointsPlot {
   int width = 800, height = 500;           // [px]
 };
 
+// A heat map of values over time and x in grey scale, as the paper draws the kinetic energy
+// (Fig. ts): white is 0, black the largest value; on a log scale, white is `decades` decades
+// below the largest value or less. Time runs along the horizontal axis, x up the vertical one,
+// one cell per time column and x row. Cells of equal grey along a row are drawn as one
+// rectangle and white ones not at all, so a quiet pile makes a small document.
+struct HeatMapPlot {
+  std::vector<double> t_edges;   // cell boundaries in time, columns + 1, increasing
+  std::vector<double> x_edges;   // cell boundaries in x, rows + 1, increasing
+  std::vector<double> values;    // columns x rows, column by column: values[c * rows + r]
+  bool log_scale = false;
+  int decades = 4;               // log scale: the decades below the largest value shown
+  std::string t_unit = "sqrt(d/g)", x_unit = "d", value_label, value_unit;
+  std::string title = "Heat map";
+  std::string note;              // a line under the title
+  int width = 800, height = 500; // [px]
+};
+// The grey level of value v against the largest value vmax: 0 (white) to 1 (black), linear, or
+// logarithmic over `decades` decades below vmax; NaN or non-positive values are 0.
+double heatLevel(double v, double vmax, bool log_scale, int decades);
+
 std::string spectrumSvg(const SpectrumPlot& plot);
+std::string heatMapSvg(const HeatMapPlot& plot);
 std::string pointsSvg(const PointsPlot& plot);
 std::string seriesSvg(const SeriesPlot& plot);
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <set>
 #include <string>
 #include <string_view>
@@ -233,6 +234,43 @@ bool sameSecret(const std::string& given, const std::string& secret) {
 // Thrown from inside readSeries' callback to stop it when the client has gone.
 struct ClientGone {};
 
+// A column of the kinetic-energy profile (served by /kinetic-energy, not by /series).
+bool isProfileColumn(const std::string& name) {
+  return name.rfind(kKineticEnergyColumnPrefix, 0) == 0;
+}
+
+// Streams the CSV of `names` (head first), block by block from the store: never the whole
+// body in memory.
+ApiResponse csvStream(JobStore& store, const std::string& id, std::vector<std::string> names, std::string head) {
+  ApiResponse response;
+  response.content_type = "text/csv; charset=utf-8";
+  response.stream = [&store, id, names = std::move(names), head = std::move(head)](const ChunkWriter& write) {
+    std::string buffer = head;
+    buffer.reserve(kSeriesChunkBytes + 4096);
+    try {
+      store.readSeries(id, names, [&](std::size_t, const std::vector<std::vector<double>>& block) {
+        const std::size_t rows = block.empty() ? 0 : block.front().size();
+        for (std::size_t row = 0; row < rows; ++row) {
+          for (std::size_t c = 0; c < block.size(); ++c) {
+            if (c) buffer += ',';
+            appendCsvNumber(buffer, block[c][row]);
+          }
+          buffer += '\n';
+          if (buffer.size() >= kSeriesChunkBytes) {
+            if (!write(buffer.data(), buffer.size())) throw ClientGone{};
+            buffer.clear();
+          }
+        }
+      });
+    } catch (...) {
+      return false;
+    }
+    return buffer.empty() || write(buffer.data(), buffer.size());
+  };
+  return response;
+}
+
+
 std::optional<ApiResponse> badIdempotencyKey(const ApiRequest& request) {
   const std::string key = request.header("idempotency-key");
   if (request.hasHeader("idempotency-key") &&
@@ -400,6 +438,8 @@ ApiHandlers::Match ApiHandlers::route(const std::string& method_in, const std::s
     if (leaf == "spectrum") return pick({{"GET", &ApiHandlers::spectrum}}, parts[1]);
     if (leaf == "spectrum.svg") return pick({{"GET", &ApiHandlers::spectrumPlot}}, parts[1]);
     if (leaf == "series.svg") return pick({{"GET", &ApiHandlers::seriesPlot}}, parts[1]);
+    if (leaf == "kinetic-energy") return pick({{"GET", &ApiHandlers::kineticEnergy}}, parts[1]);
+    if (leaf == "kinetic-energy.svg") return pick({{"GET", &ApiHandlers::kineticEnergyPlot}}, parts[1]);
   }
   if (n >= 2 && n <= 3 && !parts[1].empty() && parts[0] == "sweeps") {
     if (n == 2)
@@ -718,8 +758,15 @@ ApiResponse ApiHandlers::series(const ApiRequest& request) {
   const auto columns = store_.seriesColumns(request.id);
   if (columns.empty())
     return problem(problems::kNotFound, "job " + request.id + " has no series stored");
+  // The kinetic-energy profile's columns are left out here: /kinetic-energy serves them.
   std::vector<std::string> available;
-  for (const auto& column : columns) available.push_back(column.first);
+  bool profile = false;
+  for (const auto& column : columns) {
+    if (isProfileColumn(column.first)) profile = true;
+    else available.push_back(column.first);
+  }
+  const std::string elsewhere =
+      profile ? " (the kinetic-energy profile's columns are at /jobs/" + request.id + "/kinetic-energy)" : "";
 
   std::vector<std::string> names;
   if (const auto channels = request.param("channels")) {
@@ -748,7 +795,7 @@ ApiResponse ApiHandlers::series(const ApiRequest& request) {
     if (!unknown.empty())
       return problem(problems::kInvalidParameter,
                      "unknown channel" + std::string(unknown.size() == 1 ? " " : "s ") +
-                         joined(unknown, ", ") + "; available: " + joined(available, ", "),
+                         joined(unknown, ", ") + "; available: " + joined(available, ", ") + elsewhere,
                      {{"parameter", "channels"}, {"available", available}});
   } else {
     names = available;
@@ -760,34 +807,7 @@ ApiResponse ApiHandlers::series(const ApiRequest& request) {
 
   if (format == "json") return seriesJson(request.id, names, units);
 
-  // CSV, streamed block by block from the store: never the whole body in memory.
-  const std::string head = seriesCsvHeader(names, units);
-  ApiResponse response;
-  response.content_type = "text/csv; charset=utf-8";
-  response.stream = [&store = store_, id = request.id, names, head](const ChunkWriter& write) {
-    std::string buffer = head;
-    buffer.reserve(kSeriesChunkBytes + 4096);
-    try {
-      store.readSeries(id, names, [&](std::size_t, const std::vector<std::vector<double>>& block) {
-        const std::size_t rows = block.empty() ? 0 : block.front().size();
-        for (std::size_t row = 0; row < rows; ++row) {
-          for (std::size_t c = 0; c < block.size(); ++c) {
-            if (c) buffer += ',';
-            appendCsvNumber(buffer, block[c][row]);
-          }
-          buffer += '\n';
-          if (buffer.size() >= kSeriesChunkBytes) {
-            if (!write(buffer.data(), buffer.size())) throw ClientGone{};
-            buffer.clear();
-          }
-        }
-      });
-    } catch (...) {
-      return false;
-    }
-    return buffer.empty() || write(buffer.data(), buffer.size());
-  };
-  return response;
+  return csvStream(store_, request.id, names, seriesCsvHeader(names, units));
 }
 
 ApiResponse ApiHandlers::seriesJson(const std::string& id, const std::vector<std::string>& names,
@@ -888,6 +908,7 @@ ApiResponse ApiHandlers::seriesPlot(const ApiRequest& request) {
   std::string unit, t_unit = "sqrt(d/g)";
   bool found = false, has_t = false;
   for (const auto& [name, u] : columns) {
+    if (isProfileColumn(name)) continue;  // /kinetic-energy.svg draws the profile
     available.push_back(name);
     if (name == channel) found = true, unit = u;
     if (name == "t") has_t = true, t_unit = u;
@@ -907,6 +928,118 @@ ApiResponse ApiHandlers::seriesPlot(const ApiRequest& request) {
   plot.t_unit = t_unit;
   plot.title = channel + " of job " + request.id;
   return svgResponse(seriesSvg(plot));
+}
+
+// ---- The kinetic-energy profile ----------------------------------------------------------
+
+std::optional<ApiHandlers::StoredProfile> ApiHandlers::storedProfile(const ApiRequest& request,
+                                                                     ApiResponse* refusal) {
+  const auto job = findJob(request, refusal);
+  if (!job) return std::nullopt;
+  if (job->status != JobStatus::Successful) {
+    *refusal = notSuccessfulProblem(*job);
+    return std::nullopt;
+  }
+  const SpecResult spec = parseJobSpec(job->spec_json);
+  if (!spec.ok() || !spec.config.observables.kinetic_energy_profile) {
+    *refusal = problem(problems::kNotFound,
+                       "job " + request.id +
+                           " has no kinetic-energy profile: its spec has observables.kinetic_energy_profile "
+                           "false (set it true, 2D only, to record one)");
+    return std::nullopt;
+  }
+  StoredProfile profile;
+  profile.bins = kineticEnergyBins(spec.config.scene, spec.config.observables);
+  profile.sample_interval = spec.config.run.sample_interval;
+  std::map<std::string, std::string> stored;
+  for (const auto& [name, unit] : store_.seriesColumns(request.id)) stored[name] = unit;
+  profile.columns.push_back("t");
+  for (std::size_t b = 0; b < profile.bins.count; ++b) profile.columns.push_back(kineticEnergyColumn(b));
+  for (const std::string& name : profile.columns)
+    if (!stored.count(name)) {
+      *refusal = problem(problems::kNotFound, "job " + request.id + " has no stored column " + name +
+                                                  " of its kinetic-energy profile");
+      return std::nullopt;
+    }
+  profile.t_unit = stored["t"];
+  return profile;
+}
+
+// GET /jobs/{id}/kinetic-energy: the profile as CSV, one row per sample, one column per bin.
+ApiResponse ApiHandlers::kineticEnergy(const ApiRequest& request) {
+  ApiResponse refusal;
+  const auto profile = storedProfile(request, &refusal);
+  if (!profile) return refusal;
+  return csvStream(store_, request.id, profile->columns, kineticEnergyCsvHeader(profile->bins, profile->t_unit));
+}
+
+// GET /jobs/{id}/kinetic-energy.svg?scale=linear|log&decades=N: the profile as a grey-scale
+// heat map, time along x, at most kMaxColumns time columns (each the mean of its samples) and
+// kMaxRows x rows (each the sum of its bins).
+ApiResponse ApiHandlers::kineticEnergyPlot(const ApiRequest& request) {
+  constexpr std::size_t kMaxColumns = 600, kMaxRows = 400;
+  if (auto bad = repeatedParameter(request, {"scale", "decades"})) return *bad;
+  const std::string scale = request.param("scale").value_or("linear");
+  if (scale != "linear" && scale != "log")
+    return problem(problems::kInvalidParameter, "scale must be linear or log, not " + quote(scale),
+                   {{"parameter", "scale"}});
+  int decades = 4;
+  if (const auto text = request.param("decades")) {
+    const auto value = parseInteger(*text);
+    if (!value || *value < 1 || *value > 12)
+      return problem(problems::kInvalidParameter,
+                     "decades (of the log scale) must be an integer from 1 to 12, not " + quote(*text),
+                     {{"parameter", "decades"}});
+    decades = static_cast<int>(*value);
+  }
+  ApiResponse refusal;
+  const auto profile = storedProfile(request, &refusal);
+  if (!profile) return refusal;
+
+  // The samples first (t alone), then every column once, into at most kMaxColumns means.
+  std::size_t samples = 0;
+  store_.readSeries(request.id, {"t"}, [&](std::size_t, const std::vector<std::vector<double>>& block) {
+    samples += block[0].size();
+  });
+  const std::size_t bins = profile->bins.count;
+  const std::size_t columns = std::min(samples, kMaxColumns);
+  const std::size_t group = (bins + kMaxRows - 1) / kMaxRows;  // bins per x row
+  const std::size_t rows = (bins + group - 1) / group;
+  HeatMapPlot plot;
+  plot.log_scale = scale == "log";
+  plot.decades = decades;
+  plot.t_unit = profile->t_unit;
+  plot.value_label = "kinetic energy";
+  plot.value_unit = "m g d";
+  plot.title = "Kinetic energy over x and t, job " + request.id;
+  plot.note = "per x bin of " + numberText(profile->bins.width * static_cast<double>(group)) + " d" +
+              (samples > columns ? ", each time column the mean of its samples" : "") +
+              (samples == 0 ? "; no samples" : "");
+  for (std::size_t r = 0; r <= rows; ++r)
+    plot.x_edges.push_back(r == rows ? profile->bins.right : profile->bins.lower(r * group));
+  // Column c holds the samples [first(c), first(c + 1)); a sample is drawn over the sample
+  // interval that ends at its time.
+  const auto columnOf = [&](std::size_t sample) { return sample * columns / samples; };
+  const auto first = [&](std::size_t c) { return (c * samples + columns - 1) / columns; };
+  plot.t_edges.assign(samples > 0 ? columns + 1 : 0, 0.0);
+  plot.values.assign(columns * rows, 0.0);
+  if (samples > 0) {
+    store_.readSeries(request.id, profile->columns, [&](std::size_t at, const std::vector<std::vector<double>>& block) {
+      const std::vector<double>& t = block[0];
+      for (std::size_t k = 0; k < t.size() && at + k < samples; ++k) {
+        const std::size_t c = columnOf(at + k);
+        if (at + k == first(c)) plot.t_edges[c] = t[k] - profile->sample_interval;
+        if (at + k + 1 == samples) plot.t_edges[columns] = t[k];
+        for (std::size_t b = 1; b < block.size(); ++b)
+          if (k < block[b].size()) plot.values[c * rows + (b - 1) / group] += block[b][k];
+      }
+    });
+    for (std::size_t c = 0; c < columns; ++c) {
+      const double n = static_cast<double>(first(c + 1) - first(c));
+      for (std::size_t r = 0; r < rows; ++r) plot.values[c * rows + r] /= n;
+    }
+  }
+  return svgResponse(heatMapSvg(plot));
 }
 
 // ---- Sweeps ----------------------------------------------------------------------------

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sandpile/cost_model.h"
+#include "sandpile/kinetic_energy_profile.h"
 #include "job_runner.h"
 #include "job_store.h"
 #include "sweep_service.h"
@@ -172,6 +173,17 @@ class ApiHandlers {
   ApiResponse spectrum(const ApiRequest&);
   ApiResponse spectrumPlot(const ApiRequest&);
   ApiResponse seriesPlot(const ApiRequest&);
+  ApiResponse kineticEnergy(const ApiRequest&);
+  ApiResponse kineticEnergyPlot(const ApiRequest&);
+  // The stored kinetic-energy profile of a successful job: its bins and the series columns
+  // (t first), or the problem to answer (job unknown, not successful, or without a profile).
+  struct StoredProfile {
+    KineticEnergyBins bins;
+    double sample_interval = 0;  // [sqrt(d/g)]
+    std::string t_unit;
+    std::vector<std::string> columns;
+  };
+  std::optional<StoredProfile> storedProfile(const ApiRequest& request, ApiResponse* refusal);
   ApiResponse createSweep(const ApiRequest&);
   ApiResponse listSweeps(const ApiRequest&);
   ApiResponse getSweep(const ApiRequest&);

@@ -35,7 +35,10 @@ struct ServerOptions {
   double max_particles = 1e6;         // peak particles of one job [1]
   double max_job_memory_bytes = 4.0 * 1024 * 1024 * 1024;  // peak memory of one job [bytes]
   std::int64_t max_queued_jobs = 20000;  // accepted jobs not yet started, sweeps' included [1]
-  ResourceCaps caps() const { return {max_particles, max_particle_steps, max_job_memory_bytes}; }
+  double max_profile_values = ResourceCaps{}.max_profile_values;  // kinetic-energy profile [1]
+  ResourceCaps caps() const {
+    return {max_particles, max_particle_steps, max_job_memory_bytes, max_profile_values};
+  }
   std::size_t max_list_items = 16;    // names in a list parameter (channels)
   // HTTP workers and their queue: a connection whose request headers have arrived waits in
   // the queue for a worker; when the queue is full it is answered 503 with Retry-After.

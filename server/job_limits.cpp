@@ -18,6 +18,7 @@ json toJson(const CostEstimate& e) {
           {"run_steps", e.run_steps},           {"steps", e.steps},
           {"particle_steps", e.particle_steps}, {"samples", e.samples},
           {"channels", e.channels},             {"fft_samples", e.fft_samples},
+          {"profile_bins", e.profile_bins},     {"profile_values", e.profile_values},
           {"particle_bytes", e.particle_bytes}, {"series_bytes", e.series_bytes},
           {"analysis_bytes", e.analysis_bytes}, {"memory_bytes", e.memory_bytes}};
   // Absent when every fed particle may stay (no removal, no table, or walls).
@@ -45,7 +46,8 @@ std::optional<CapRefusal> capRefusal(const JobConfig& config, const ResourceCaps
              {"caps",
               {{"max_particles", caps.max_particles},
                {"max_particle_steps", caps.max_particle_steps},
-               {"max_memory_bytes", caps.max_memory_bytes}}},
+               {"max_memory_bytes", caps.max_memory_bytes},
+               {"max_profile_values", caps.max_profile_values}}},
              {"estimate", e.particle_steps},
              {"cap", caps.max_particle_steps},
              {"particles", e.peak_particles},

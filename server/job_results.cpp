@@ -10,6 +10,7 @@
 
 #include "analysis_output.h"
 #include "jobspec.h"
+#include "sandpile/number_text.h"
 
 namespace sandpile {
 
@@ -50,6 +51,18 @@ std::string seriesCsvHeader(const std::vector<std::string>& names,
   for (std::size_t c = 0; c < names.size(); ++c) head += " " + names[c] + "=" + units[c];
   head += "\n";
   for (std::size_t c = 0; c < names.size(); ++c) head += (c ? "," : "") + names[c];
+  return head + "\n";
+}
+
+std::string kineticEnergyCsvHeader(const KineticEnergyBins& bins, const std::string& t_unit) {
+  const std::string right = numberText(bins.right);
+  std::string head = "# kinetic-energy profile: t [" + t_unit +
+                     "], then per x bin the kinetic energy (translational + rotational) [m g d] of "
+                     "the mobile particles in it; the header names each bin by its centre x [d]; "
+                     "bins of width " + numberText(bins.width) + " over the table [" + numberText(bins.left) +
+                     ", " + right + "], the last ending at " + right + "; particles with |x| > " + right +
+                     " are in no bin\nt";
+  for (std::size_t b = 0; b < bins.count; ++b) head += "," + numberText(bins.centre(b));
   return head + "\n";
 }
 

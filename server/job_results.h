@@ -12,6 +12,7 @@
 #include "sandpile/analysis.h"
 #include "sandpile/calibration.h"
 #include "sandpile/job_pipeline.h"  // RunTimings, JobRun
+#include "sandpile/kinetic_energy_profile.h"
 #include "sandpile/simulation.h"
 
 namespace sandpile {
@@ -24,6 +25,11 @@ std::string hexHash(std::uint64_t v);
 std::string seriesCsvHeader(const std::vector<std::string>& names,
                             const std::vector<std::string>& units);
 void appendCsvNumber(std::string& out, double value);
+// The kinetic-energy profile's CSV (observables.kinetic_energy_profile; GET
+// /jobs/{id}/kinetic-energy, sandpile-run's kinetic-energy.csv): a '#' line saying what the
+// numbers are, then a header row "t" and the bin centres, then one row per sample, t and the
+// energy of each bin (%.17g). The header's numbers are the centres in shortest round-trip form.
+std::string kineticEnergyCsvHeader(const KineticEnergyBins& bins, const std::string& t_unit);
 // Reads that CSV back, names, units and values bit for bit (sandpile-sweep import). Throws
 // std::runtime_error naming the line for a malformed file.
 Series readSeriesCsv(std::istream& in);

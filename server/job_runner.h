@@ -51,9 +51,10 @@ struct RunnerOptions {
   // The per-job resource caps of the cost model (sandpile/cost_model.h), checked once more
   // before the job runs (capProblem): a job stored by a server with looser caps, or queued
   // before a restart with tighter ones, is refused, not run. Infinite: no check here. The
-  // server sets the caps of its --max-particles, --max-particle-steps, --max-job-memory.
+  // server sets the caps of its --max-particles, --max-particle-steps, --max-job-memory,
+  // --max-profile-values.
   ResourceCaps caps{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
-                    std::numeric_limits<double>::infinity()};
+                    std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
 };
 
 class JobRunner {

@@ -361,6 +361,8 @@ template <> struct Section<Observables> {
       field<&Observables::count>("count"),
       field<&Observables::kinetic_energy>("kinetic_energy"),
       field<&Observables::theta>("theta"),
+      field<&Observables::kinetic_energy_profile>("kinetic_energy_profile"),
+      field<&Observables::kinetic_energy_bin>("kinetic_energy_bin"),
   };
 };
 

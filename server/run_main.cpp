@@ -1,7 +1,8 @@
 // sandpile-run: runs one job spec without any server.
 //   sandpile-run SPEC.json --out DIR [--pile-cache DIR] [--quiet]
 // The job pipeline (sandpile/job_pipeline.h) the server runs too. Progress goes to stderr;
-// DIR/series.csv and DIR/results.json are written at the end, with
+// DIR/series.csv and DIR/results.json are written at the end (and DIR/kinetic-energy.csv with
+// observables.kinetic_energy_profile: its columns are in series.csv too, for the SLURM import), with
 // the analysis of the series (docs/analysis.md): its keys in results.json, DIR/spectrum.csv
 // and DIR/modes.csv.
 // An invalid spec exits with status 2 and one line per problem naming the field, the value
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "analysis_output.h"
@@ -36,6 +38,26 @@ void writeSeriesCsv(const Series& s, const std::string& path) {
     for (std::size_t k = 0; k < s.columns().size(); ++k) {
       if (k) line += ',';
       appendCsvNumber(line, s.columns()[k].values[row]);
+    }
+    out << line << '\n';
+  }
+}
+
+// kinetic-energy.csv: t and the profile's bins (observables.kinetic_energy_profile).
+void writeKineticEnergyCsv(const Series& s, const JobConfig& config, const std::string& path) {
+  const KineticEnergyBins bins = kineticEnergyBins(config.scene, config.observables);
+  std::vector<const SeriesColumn*> columns = {s.find("t")};
+  for (std::size_t b = 0; b < bins.count; ++b) columns.push_back(s.find(kineticEnergyColumn(b)));
+  for (const SeriesColumn* c : columns)
+    if (c == nullptr) throw std::runtime_error("the series lacks a column of the kinetic-energy profile");
+  std::ofstream out(path);
+  out << kineticEnergyCsvHeader(bins, columns[0]->unit);
+  std::string line;
+  for (std::size_t row = 0; row < s.rows(); ++row) {
+    line.clear();
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      if (k) line += ',';
+      appendCsvNumber(line, columns[k]->values[row]);
     }
     out << line << '\n';
   }
@@ -110,6 +132,8 @@ int main(int argc, char** argv) {
   }
 
   writeSeriesCsv(sim.series(), (std::filesystem::path(outDir) / "series.csv").string());
+  if (config.observables.kinetic_energy_profile)
+    writeKineticEnergyCsv(sim.series(), config, (std::filesystem::path(outDir) / "kinetic-energy.csv").string());
   const std::vector<std::string> analysisFiles = writeAnalysisFiles(run.analysis, outDir);
   nlohmann::json results = jobResults(run);
   results["analysis_files"] = analysisFiles;

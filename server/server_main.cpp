@@ -44,6 +44,7 @@ int usage(const std::string& why) {
                "         [--token-file FILE | --token T] [--insecure]     (else $SANDPILE_TOKEN)\n"
                "         [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
                "         [--max-particles N] [--max-job-memory MIB] [--max-queued-jobs N]\n"
+               "         [--max-profile-values N]\n"
                "         [--max-sweep-cpu-hours H] [--sweep-rate R] [--max-process-ends N]\n"
                "         [--http-threads N] [--http-queue N] [--max-connections N] [--retry-after S]\n"
                "         [--read-timeout-ms MS] [--write-timeout-ms MS] [--keep-alive-ms MS]\n"
@@ -123,6 +124,7 @@ int main(int argc, char** argv) {
       else if (a == "--max-particles") server.max_particles = std::stod(v);
       else if (a == "--max-job-memory") server.max_job_memory_bytes = std::stod(v) * 1024 * 1024;
       else if (a == "--max-queued-jobs") server.max_queued_jobs = std::stoll(v);
+      else if (a == "--max-profile-values") server.max_profile_values = std::stod(v);
       else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
       else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
       else if (a == "--max-process-ends") runner.max_process_ends = std::stoi(v);
@@ -163,6 +165,8 @@ int main(int argc, char** argv) {
   if (!(server.max_job_memory_bytes >= 64.0 * 1024 * 1024 && std::isfinite(server.max_job_memory_bytes)))
     return usage("--max-job-memory must be a finite number of MiB >= 64");
   if (server.max_queued_jobs < 1) return usage("--max-queued-jobs must be at least 1");
+  if (!(server.max_profile_values >= 0 && std::isfinite(server.max_profile_values)))
+    return usage("--max-profile-values must be a finite number >= 0");
   runner.caps = server.caps();  // the runner checks them once more before each job
   if (!(server.sweeps.default_rate > 0)) return usage("--sweep-rate must be > 0 (particle-steps per second)");
   if (token_given && server.token.empty()) return usage("--token: the token is empty");

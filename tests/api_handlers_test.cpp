@@ -12,8 +12,11 @@
 #include <vector>
 
 #include "api_handlers.h"
+#include "job_results.h"
 #include "job_runner.h"
 #include "job_store.h"
+#include "jobspec.h"
+#include "sandpile/job_pipeline.h"
 #include "sweep_service.h"
 #include "test_support.h"
 
@@ -311,6 +314,97 @@ TEST_F(ApiHandlersTest, SweepOutputsAreComputedOnceForEachStateOfTheChildren) {
   EXPECT_EQ(sweeps_.outputsComputed(), 2u);
   sweeps_.outputs(sweep, 60);
   EXPECT_EQ(sweeps_.outputsComputed(), 2u);
+}
+
+// The kinetic-energy profile of a real small job: the CSV has the bin centres in its header and
+// the stored bins in its rows, the heat map answers on both scales, /series leaves the bins out,
+// and every refusal is a problem of its own type (unknown job, no profile, not finished, bad
+// parameter).
+TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
+  const SpecResult spec = parseJobSpec(
+      R"({"scene": {"table_width": 8, "feed": {"interval": 0.5}, "pile": {"settle_time": 2}},
+          "run": {"duration": 3, "transient": 0, "sample_interval": 0.05, "seed": 5},
+          "observables": {"kinetic_energy_profile": true, "kinetic_energy_bin": 3},
+          "analysis": {"enabled": false}})");
+  ASSERT_TRUE(spec.ok());
+  const JobRun run = runJob(spec.config, JobHooks{});
+  ASSERT_EQ(run.outcome, JobRun::Outcome::Finished);
+  const JobRecord job = store_.createJob(canonicalJson(spec.config), "");
+  ASSERT_TRUE(store_.setStatus(job.id, JobStatus::Running, ""));
+  JobOutputs outputs;
+  outputs.series = run.simulation->series();
+  outputs.results_json = "{}";
+  ASSERT_TRUE(store_.finishJob(job.id, outputs, ""));
+  const Series& series = outputs.series;
+  ASSERT_EQ(series.rows(), 60u);
+
+  const ApiResponse csv = api_.handle(request("GET", "/jobs/" + job.id + "/kinetic-energy"));
+  ASSERT_EQ(csv.status, 200) << csv.body;
+  EXPECT_EQ(csv.content_type, "text/csv; charset=utf-8");
+  const std::string text = bodyOf(csv);
+  std::vector<std::string> lines;
+  for (std::size_t at = 0; at < text.size();) {
+    const std::size_t end = text.find('\n', at);
+    lines.push_back(text.substr(at, end - at));
+    at = end + 1;
+  }
+  ASSERT_EQ(lines.size(), 2u + 60u);
+  EXPECT_EQ(lines[0].rfind("# kinetic-energy profile:", 0), 0u) << lines[0];
+  EXPECT_NE(lines[0].find("bins of width 3 over the table [-4, 4], the last ending at 4"), std::string::npos) << lines[0];
+  EXPECT_EQ(lines[1], "t,-2.5,0.5,3");  // 8 d in bins of 3 d: [-4, -1), [-1, 2), [2, 4]
+  for (std::size_t row = 0; row < 60; ++row) {
+    std::string expected;
+    appendCsvNumber(expected, series.find("t")->values[row]);
+    for (int b = 0; b < 3; ++b) {
+      expected += ',';
+      appendCsvNumber(expected, series.find("ke_bin_" + std::to_string(b))->values[row]);
+    }
+    EXPECT_EQ(lines[2 + row], expected) << row;
+  }
+
+  const ApiResponse svg = api_.handle(request("GET", "/jobs/" + job.id + "/kinetic-energy.svg"));
+  ASSERT_EQ(svg.status, 200) << svg.body;
+  EXPECT_EQ(svg.content_type, "image/svg+xml");
+  EXPECT_NE(svg.body.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  EXPECT_NE(svg.body.find("fill=\"#000000\""), std::string::npos);  // the most energetic cell
+  ApiRequest log = request("GET", "/jobs/" + job.id + "/kinetic-energy.svg");
+  log.query = {{"scale", "log"}, {"decades", "6"}};
+  const ApiResponse logSvg = api_.handle(log);
+  ASSERT_EQ(logSvg.status, 200) << logSvg.body;
+  EXPECT_NE(logSvg.body.find("log scale"), std::string::npos);
+  EXPECT_NE(logSvg.body, svg.body);
+
+  // /series serves the other columns only, and says where the bins are.
+  const ApiResponse plain = api_.handle(request("GET", "/jobs/" + job.id + "/series"));
+  ASSERT_EQ(plain.status, 200);
+  EXPECT_EQ(bodyOf(plain).find("ke_bin_"), std::string::npos);
+  ApiRequest bin = request("GET", "/jobs/" + job.id + "/series");
+  bin.query = {{"channels", "t,ke_bin_0"}};
+  const ApiResponse refused = api_.handle(bin);
+  expectProblem(refused, 400, "invalid-parameter");
+  EXPECT_NE(refused.body.find("/kinetic-energy"), std::string::npos) << refused.body;
+
+  for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
+           {"scale", "cubic"}, {"decades", "0"}, {"decades", "13"}, {"decades", "two"}}) {
+    ApiRequest bad = request("GET", "/jobs/" + job.id + "/kinetic-energy.svg");
+    bad.query = {{key, value}};
+    const ApiResponse r = api_.handle(bad);
+    expectProblem(r, 400, "invalid-parameter");
+    EXPECT_NE(r.body.find(key), std::string::npos) << r.body;
+  }
+  const std::string none = finishedJob(10);  // its spec has no profile
+  for (const char* leaf : {"/kinetic-energy", "/kinetic-energy.svg"}) {
+    SCOPED_TRACE(leaf);
+    const ApiResponse r = api_.handle(request("GET", "/jobs/" + none + leaf));
+    expectProblem(r, 404, "not-found");
+    EXPECT_NE(r.body.find("observables.kinetic_energy_profile"), std::string::npos) << r.body;
+    expectProblem(api_.handle(request("GET", std::string("/jobs/0123456789abcdef0123456789abcdef") + leaf)), 404,
+                  "not-found");
+    expectProblem(api_.handle(request("GET", std::string("/jobs/nope") + leaf)), 404, "not-found");
+    const JobRecord queued = store_.createJob(canonicalJson(spec.config), "");
+    expectProblem(api_.handle(request("GET", "/jobs/" + queued.id + leaf)), 409, "job-not-ready");
+    expectProblem(api_.handle(request("POST", "/jobs/" + job.id + leaf)), 405, "method-not-allowed");
+  }
 }
 
 TEST(ApiProblems, TheOverloadedAnswerIsACompleteHttpResponseWithRetryAfter) {

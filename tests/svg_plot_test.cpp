@@ -132,4 +132,51 @@ TEST(SvgPlot, ShortSeriesKeepsEveryFinitePoint) {
   EXPECT_EQ(sandpile::minMaxDownsample(t, y, 10), (std::vector<std::size_t>{0, 2, 3}));
 }
 
+// The grey level: linear from 0 (white) at 0 to 1 (black) at the largest value; on a log scale
+// over `decades` decades below it, and 0 at or below that.
+TEST(SvgPlot, HeatLevelIsLinearOrLogarithmic) {
+  using sandpile::heatLevel;
+  EXPECT_DOUBLE_EQ(heatLevel(0.25, 1.0, false, 4), 0.25);
+  EXPECT_DOUBLE_EQ(heatLevel(2.0, 2.0, false, 4), 1.0);
+  EXPECT_DOUBLE_EQ(heatLevel(0.0, 2.0, false, 4), 0.0);
+  EXPECT_DOUBLE_EQ(heatLevel(0.01, 1.0, true, 4), 0.5);
+  EXPECT_DOUBLE_EQ(heatLevel(1e-3, 10.0, true, 4), 0.0);
+  EXPECT_DOUBLE_EQ(heatLevel(1e-5, 1.0, true, 4), 0.0);  // below the scale: white
+  EXPECT_DOUBLE_EQ(heatLevel(0.1, 1.0, true, 1), 0.0);
+  EXPECT_DOUBLE_EQ(heatLevel(NAN, 1.0, true, 4), 0.0);
+  EXPECT_DOUBLE_EQ(heatLevel(-1.0, 1.0, false, 4), 0.0);
+}
+
+// Three time columns by two x rows: the upper row's first two cells (the largest value) are one
+// black rectangle, the lower row's last cell (half the largest) one mid grey, white cells none.
+TEST(SvgPlot, HeatMapDrawsEqualGreysAsOneRectAndWhiteNotAtAll) {
+  TempDir dir;
+  sandpile::HeatMapPlot plot;
+  plot.t_edges = {0, 1, 2, 3};
+  plot.x_edges = {-1, 0, 1};
+  plot.values = {0, 1, 0, 1, 0.5, 0};  // column by column: (lower, upper) x rows
+  plot.value_label = "kinetic energy";
+  plot.value_unit = "m g d";
+  const std::string svg = sandpile::heatMapSvg(plot);
+  // The frame is x 80 .. 670, y 40 .. 440: t = 0 .. 3 across, x = -1 .. 1 up.
+  EXPECT_NE(svg.find("<rect x=\"80.00\" y=\"40.00\" width=\"393.33\" height=\"200.00\" fill=\"#000000\"/>"),
+            std::string::npos) << svg;
+  EXPECT_NE(svg.find("<rect x=\"473.33\" y=\"240.00\" width=\"196.67\" height=\"200.00\" fill=\"#7d7d7d\"/>"),
+            std::string::npos) << svg;
+  const std::size_t cells = svg.find("</g>", svg.find("crispEdges"));
+  const std::string group = svg.substr(svg.find("crispEdges"), cells - svg.find("crispEdges"));
+  std::size_t rects = 0;
+  for (std::size_t at = 0; (at = group.find("<rect", at)) != std::string::npos; ++at) ++rects;
+  EXPECT_EQ(rects, 2u);
+  EXPECT_NE(svg.find("kinetic energy [m g d]"), std::string::npos);
+  expectValidAndRenders(svg, dir.path, "heat-map", 800, 500);
+  plot.log_scale = true;
+  const std::string log = sandpile::heatMapSvg(plot);
+  EXPECT_NE(log.find("kinetic energy [m g d], log scale"), std::string::npos);
+  EXPECT_NE(log.find("0.0001"), std::string::npos);  // the scale's white end, 4 decades down
+  expectValidAndRenders(log, dir.path, "heat-map-log", 800, 500);
+  sandpile::HeatMapPlot empty;  // no cells: axes only
+  expectValidAndRenders(sandpile::heatMapSvg(empty), dir.path, "heat-map-empty", 800, 500);
+}
+
 }  // namespace

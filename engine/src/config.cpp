@@ -4,6 +4,7 @@
 #include "sandpile/config.h"
 #include "sandpile/calibration.h"
 #include "sandpile/contact_law_table.h"
+#include "sandpile/kinetic_energy_profile.h"
 #include "sandpile/number_text.h"
 
 #include <algorithm>
@@ -354,6 +355,19 @@ void checkObservables(const JobConfig& config, Checker& check) {
   } else if (o.theta) {
     check.fail("observables.theta", "true", "false with scene.dimension 2");
   }
+  if (config.scene.dimension == 3 && o.kinetic_energy_profile)
+    check.fail("observables.kinetic_energy_profile", "true", "false with scene.dimension 3 (the profile is 2D only)");
+  // The profile's bins: at most kMaxKineticEnergyBins over the table (an upper bound on the
+  // series' width; the cost model bounds samples x bins, checkCaps).
+  const double w = config.scene.table_width;
+  const bool widthOk = closed(4.0, 2000.0).contains(w);
+  const double maxBins = static_cast<double>(kMaxKineticEnergyBins);
+  if (widthOk)
+    check.check("observables.kinetic_energy_bin", o.kinetic_energy_bin, closed(std::max(0.01, w / maxBins), 2000.0),
+                "(lower bound scene.table_width / " + formatNumber(maxBins) + ": at most " + formatNumber(maxBins) +
+                    " bins over the table)");
+  else
+    check.check("observables.kinetic_energy_bin", o.kinetic_energy_bin, closed(0.01, 2000.0));
 }
 
 JobConfig paperDefaults(int dimension) {

@@ -11,6 +11,7 @@
 #include <numbers>
 #include <string>
 
+#include "sandpile/kinetic_energy_profile.h"
 #include "sandpile/number_text.h"
 
 namespace sandpile {
@@ -84,16 +85,24 @@ double bytesPerParticle(const SceneConfig& s) {
   return 2 * (arrays + wallHistory) + neighbours;
 }
 
+// The kinetic-energy profile's columns (2D only).
+double profileBinsOf(const JobConfig& c) {
+  if (!c.observables.kinetic_energy_profile || c.scene.dimension != 2) return 0;
+  return static_cast<double>(kineticEnergyBins(c.scene, c.observables).count);
+}
+
 double channelsOf(const JobConfig& c) {
   const Observables& o = c.observables;
-  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta)) return 0;
+  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta ||
+        o.kinetic_energy_profile))
+    return 0;
   double n = 1;  // t
   if (c.scene.dimension == 3) {
     n += (o.x_top ? 3 : 0) + (o.theta ? 1 : 0);
   } else {
     n += (o.x_top ? 2 : 0) + (o.k_lr ? 2 : 0) + (o.n_lr ? 2 : 0);
   }
-  return n + (o.count ? 1 : 0) + (o.kinetic_energy ? 1 : 0);
+  return n + (o.count ? 1 : 0) + (o.kinetic_energy ? 1 : 0) + profileBinsOf(c);
 }
 
 std::string num(double v) { return numberText(v); }
@@ -164,6 +173,8 @@ CostEstimate estimateCost(const JobConfig& c) {
   e.samples = e.channels > 0 ? std::floor(stepsOf(r.duration, r.dt) / sampleEvery) : 0.0;
   const double segment = std::round(c.analysis.spectrum.segment_length / r.sample_interval);
   e.fft_samples = c.analysis.enabled && e.channels > 0 && segment <= e.samples ? segment : 0.0;
+  e.profile_bins = profileBinsOf(c);
+  e.profile_values = e.samples * e.profile_bins;
 
   e.particle_bytes = e.peak_particles * bytesPerParticle(s);
   // The series grows by push_back: its capacity is up to twice its size, 2 x 8 bytes per value
@@ -210,6 +221,17 @@ std::vector<FieldError> checkCaps(const JobConfig& c, const CostEstimate& e, con
                       "at most " + num(caps.max_particle_steps) +
                           " particle-steps per job (server option --max-particle-steps): the "
                           "job's CPU time is particle-steps / rate"});
+  }
+  if (!(e.profile_values <= caps.max_profile_values)) {
+    errors.push_back({"observables.kinetic_energy_bin",
+                      num(c.observables.kinetic_energy_bin) + ": an estimated " + num(e.profile_values) +
+                          " values of the kinetic-energy profile (" + num(e.samples) + " samples x " +
+                          num(e.profile_bins) + " bins over scene.table_width = " + num(c.scene.table_width) +
+                          ")",
+                      "at most " + num(caps.max_profile_values) +
+                          " values per job (server option --max-profile-values): each is 8 bytes in "
+                          "the store and in memory; a wider observables.kinetic_energy_bin, a longer "
+                          "run.sample_interval or a shorter run.duration bring it down"});
   }
   if (!(e.memory_bytes <= caps.max_memory_bytes)) {
     // The field of the largest part: the particles (table width), the series (sample

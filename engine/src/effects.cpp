@@ -9,6 +9,7 @@
 #include <limits>
 #include <string>
 
+#include "sandpile/kinetic_energy_profile.h"
 #include "sandpile/rng.h"
 
 namespace sandpile {
@@ -147,19 +148,32 @@ class Feeding final : public Effect {
 class Sampling final : public Effect {
  public:
   // Its part of the run fingerprint: when it starts, its cadence and what it records.
+  // The six flags are the bytes the whole Observables struct had when it held only them; each
+  // later field is absent at its old behaviour, so that every stored job keeps its fingerprint.
   static void fingerprint(ByteWriter& w, const JobConfig& c) {
+    const Observables& o = c.observables;
     w.put(c.run.transient);
     w.put(c.run.sample_interval);
-    w.put(c.observables);
+    for (bool flag : {o.x_top, o.k_lr, o.n_lr, o.count, o.kinetic_energy, o.theta}) w.put<std::uint8_t>(flag);
+    if (o.kinetic_energy_profile) {  // its columns are part of the series a checkpoint matches
+      w.put<std::uint32_t>(0x6b65'7072);  // "kepr"
+      w.put(o.kinetic_energy_bin);
+    }
   }
-  Sampling(std::uint64_t first, std::uint64_t every) : Effect(Hook::Observation, first), every_(every) {}
+  Sampling(const JobConfig& c, std::uint64_t first, std::uint64_t every)
+      : Effect(Hook::Observation, first), every_(every) {
+    if (c.observables.kinetic_energy_profile && c.scene.dimension == 2) {
+      bins_ = kineticEnergyBins(c.scene, c.observables);
+      energy_.assign(bins_.count, 0.0);
+    }
+  }
   void run(Simulation& sim) override {
     observe(sim, state(sim), config(sim));
     next_ += every_;
   }
 
  private:
-  static void observe(Simulation& sim, SimulationState& st, const JobConfig& cfg) {
+  void observe(Simulation& sim, SimulationState& st, const JobConfig& cfg) {
     if (cfg.scene.dimension == 3) return observe3D(sim, st, cfg);
     const Particles& p = st.particles;
     const Observables& o = cfg.observables;
@@ -205,6 +219,15 @@ class Sampling final : public Effect {
       for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
       cols[c++].values.push_back(k);
     }
+    if (o.kinetic_energy_profile) {
+      // Each mobile particle's energy into the bin of its x; off the table, into none.
+      std::fill(energy_.begin(), energy_.end(), 0.0);
+      for (std::size_t i = p.fixed; i < p.size(); ++i) {
+        const std::size_t b = bins_.binOf(p.x[i]);
+        if (b < bins_.count) energy_[b] += p.kineticEnergy(i);
+      }
+      for (double e : energy_) cols[c++].values.push_back(e);
+    }
   }
 
   // 3D observables (paper §6): the top in cylindrical coordinates, its azimuth φ ∈ [-π, π];
@@ -248,6 +271,8 @@ class Sampling final : public Effect {
     }
   }
   std::uint64_t every_;
+  KineticEnergyBins bins_;        // observables.kinetic_energy_profile only
+  std::vector<double> energy_;    // one sample's bins (scratch, not state)
 };
 
 // The watchdog: what a blow-up looks like before it poisons the series. Every run.watchdog_interval; sets the failure,
@@ -343,7 +368,7 @@ std::vector<std::unique_ptr<Effect>> makeEffects(const JobConfig& c, const Simul
   if (s.effects.feeding) list.push_back(std::make_unique<Feeding>(c));
   if (sampling) {
     const std::uint64_t e = every(c.run.sample_interval);
-    list.push_back(std::make_unique<Sampling>(transient_steps + e, e));
+    list.push_back(std::make_unique<Sampling>(c, transient_steps + e, e));
   }
   list.push_back(std::make_unique<Watchdog>(every(c.run.watchdog_interval)));
   if (s.effects.freezing && s.dimension == 3)

@@ -10,6 +10,7 @@
 #include "effects.h"
 #include "sandpile/contact_law_table.h"
 #include "sandpile/fingerprint.h"
+#include "sandpile/kinetic_energy_profile.h"
 
 namespace sandpile {
 namespace {
@@ -93,7 +94,9 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
 
 void Simulation::setUpSeries() {
   const Observables& o = config_.observables;
-  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta)) return;
+  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta ||
+        o.kinetic_energy_profile))
+    return;
   series_.addColumn("t", "sqrt(d/g)");
   if (config_.scene.dimension == 3) {
     if (o.x_top) {
@@ -120,6 +123,10 @@ void Simulation::setUpSeries() {
   }
   if (o.count) series_.addColumn("count", "1");
   if (o.kinetic_energy) series_.addColumn("kinetic_energy", "m g d");
+  if (o.kinetic_energy_profile) {  // 2D only (validate)
+    const KineticEnergyBins bins = kineticEnergyBins(config_.scene, o);
+    for (std::size_t b = 0; b < bins.count; ++b) series_.addColumn(kineticEnergyColumn(b), "m g d");
+  }
 }
 
 void Simulation::computeForces() {

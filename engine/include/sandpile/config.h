@@ -134,6 +134,11 @@ struct Observables {
   // rho_top, phi_top in [-pi, pi], z_top; theta is the azimuth of the mean horizontal
   // momentum of the particles above the plate (the avalanche direction, paper §6) [rad].
   bool theta = false;
+  // 2D only: the kinetic-energy time-space profile (paper Fig. ts): the kinetic energy of the
+  // mobile particles over the table binned along x, one column per bin (ke_bin_0, ...; the
+  // bins and what happens to particles off the table: sandpile/kinetic_energy_profile.h) [m g d].
+  bool kinetic_energy_profile = false;
+  double kinetic_energy_bin = 1.0;  // the profile's bin width along x, at least w / 2000 [d]
 };
 
 struct RunConfig {

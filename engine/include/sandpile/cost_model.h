@@ -34,6 +34,10 @@ struct CostEstimate {
   double samples = 0;          // rows kept: run.duration / run.sample_interval
   double channels = 0;         // columns per row (t and each observable's columns)
   double fft_samples = 0;      // samples per analysis segment (0 when no spectrum is computed)
+  // The kinetic-energy profile (observables.kinetic_energy_profile): its bins, and samples x
+  // bins, the values it adds to the series (its columns are in `channels` too) [1].
+  double profile_bins = 0;
+  double profile_values = 0;
   // Peak memory [bytes], by part.
   double particle_bytes = 0;   // particle arrays, neighbour list, histories, cell list
   double series_bytes = 0;     // the series in memory (with its vectors' growth slack)
@@ -61,6 +65,9 @@ struct ResourceCaps {
   double max_particle_steps = 2.0e12;  // particle-steps of one job [1] (--max-particle-steps)
   double max_memory_bytes = 4.0 * 1024 * 1024 * 1024;  // peak memory of one job [bytes]
                                                        // (--max-job-memory, in MiB there)
+  // Values of one job's kinetic-energy profile, samples x bins [1] (--max-profile-values):
+  // 5e7 float64 are 400 MB in the store and twice that in memory while the job runs.
+  double max_profile_values = 5.0e7;
 };
 
 // Every cap the estimate exceeds, as a field error: the spec field that drives the cost
