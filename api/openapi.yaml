@@ -1095,8 +1095,11 @@ paths:
         field path) then replicas, replicas_successful, complete (1 or 0), alpha,
         alpha_stderr, alpha_segments, alpha_K, alpha_K_stderr, T_a, T_a_stderr, T_a_runs,
         f_w, f_w_stderr, T_s, Ts_over_Ta, T_star, alpha_phi, alpha_phi_stderr, alpha_theta,
-        alpha_theta_stderr (the last four for 3D scenes; alpha, alpha_K and the avalanche
-        columns for 2D); then one row per point. An empty cell is a value not known (null in JSON).
+        alpha_theta_stderr (these four for 3D scenes; alpha, alpha_K and the avalanche
+        columns for 2D), T_star_reference, T_over_T_star (the paper's T* from the point of
+        the same other axes at the sweep's `t_star_reference_interval`, default 80, and T / T*;
+        T_s, Ts_over_Ta and T_star are the point's own); then one row per point. An empty cell
+        is a value not known (null in JSON).
       parameters:
         - $ref: "#/components/parameters/Format"
       responses:
@@ -1107,9 +1110,10 @@ paths:
               schema:
                 type: string
               example: |
-                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded
-                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr
-                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07,,,,
+                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded; T_s, Ts_over_Ta, T_star from the point's own T_a and f_w; T_star_reference [sqrt(d/g)], the paper's T* = T_a / f_w of the point of the same other axes at scene.feed.interval = 80 (empty when the sweep has none), and T_over_T_star = T / T_star_reference [1]
+                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr,T_star_reference,T_over_T_star
+                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07,,,,,1.05,1.91
+                80,2,2,1,-1.51,0.12,4,-0.70,0.08,4.4,0.1,40,4.2,0.3,336,76.4,1.05,,,,,1.05,76.4
             application/json:
               schema:
                 $ref: "#/components/schemas/SweepResults"
@@ -1183,12 +1187,23 @@ paths:
     get:
       tags: [sweeps]
       operationId: getSweepRatioPlot
-      summary: Plot of alpha against T_s / T_a as SVG
+      summary: Plot of alpha against T / T* (the paper's Fig. aTaTs) as SVG
       description: |
         The pooled alpha of x_top (+- 1 standard error) of every grid point against its
-        `Ts_over_Ta` (log x axis), one line per combination of the axes other than
-        scene.feed.interval. A point without T_s / T_a (null in the results) has no mark. A standalone SVG 1.1
-        document.
+        `T_over_T_star` (log x axis): T / T* with the paper's T* = T_a / f(w) of the point with
+        the same values of the other axes at the sweep's `t_star_reference_interval` (80 by
+        default), one line per combination of the axes other than scene.feed.interval. A line
+        without T* (no such point, or it has no T_a or f(w) yet) is not drawn and the note
+        under the title names it. With `t_star=point`, against each point's own `Ts_over_Ta`
+        (its own T_a and f(w)) instead. A standalone SVG 1.1 document.
+      parameters:
+        - name: t_star
+          in: query
+          description: Which T* the x axis uses, `reference` (the paper's, from the reference point) or `point` (each point's own).
+          schema:
+            type: string
+            enum: [reference, point]
+            default: reference
       responses:
         "200":
           description: The plot.
@@ -1196,6 +1211,12 @@ paths:
             image/svg+xml:
               schema:
                 type: string
+        "400":
+          description: A `t_star` other than reference or point, or given twice (`invalid-parameter`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":
@@ -1714,7 +1735,7 @@ components:
           description: Only in the answer to DELETE, the children it dismissed.
         links:
           type: array
-          description: self, results (JSON and CSV), alpha, alpha-vs-ratio (SVG) and jobs (GET /jobs?sweep=).
+          description: self, results (JSON and CSV), alpha, alpha-vs-ratio (SVG, alpha against the paper's T / T*) and jobs (GET /jobs?sweep=).
           items:
             $ref: "#/components/schemas/Link"
 
@@ -1789,7 +1810,7 @@ components:
     SweepRow:
       type: object
       description: One grid point, its successful replicas pooled.
-      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, alpha_phi, alpha_theta, T_a, f_w, T_s, Ts_over_Ta, T_star, messages]
+      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, alpha_phi, alpha_theta, T_a, f_w, T_s, Ts_over_Ta, T_star, T_star_reference, T_over_T_star, messages]
       properties:
         point:
           type: integer
@@ -1868,13 +1889,19 @@ components:
               description: Replicas with a value.
         T_s:
           type: [number, "null"]
-          description: T f(w), T the feed interval [sqrt(d/g)].
+          description: T f(w), T the feed interval, with the point's own f(w) [sqrt(d/g)].
         Ts_over_Ta:
           type: [number, "null"]
-          description: T_s / T_a [1].
+          description: T_s / T_a with the point's own T_a and f(w) (not the paper's T / T*, which is T_over_T_star) [1].
         T_star:
           type: [number, "null"]
-          description: T_a / f(w) [sqrt(d/g)].
+          description: T_a / f(w) of the point's own T_a and f(w) (the paper's T* only at the reference interval; see T_star_reference) [sqrt(d/g)].
+        T_star_reference:
+          type: [number, "null"]
+          description: The paper's T* = T_a / f(w) of the point with the same values of the other axes at the sweep's t_star_reference_interval (80 by default); null when there is no such point or it has no T_a or f(w) yet (messages says which) [sqrt(d/g)].
+        T_over_T_star:
+          type: [number, "null"]
+          description: T / T_star_reference, the x axis of the paper's Fig. aTaTs [1].
         messages:
           type: array
           description: 'Parts that could not be pooled, "part: why".'
@@ -1884,7 +1911,7 @@ components:
     SweepResults:
       type: object
       description: The sweep's results table; available while it runs (partial rows).
-      required: [sweepID, complete, axes, rows]
+      required: [sweepID, complete, axes, rows, t_star_reference_interval, t_star_references]
       properties:
         sweepID:
           type: string
@@ -1902,6 +1929,38 @@ components:
           description: One per grid point, in point order.
           items:
             $ref: "#/components/schemas/SweepRow"
+        t_star_reference_interval:
+          type: number
+          description: The feed interval whose points give T* (the request's, 80 by default) [sqrt(d/g)].
+        t_star_references:
+          type: array
+          description: One per combination of the axes other than scene.feed.interval (each table width), in the order of the rows.
+          items:
+            type: object
+            required: [parameters, point, feed_interval, T_a, f_w, T_star, message]
+            properties:
+              parameters:
+                type: object
+                description: The values of the other axes, {field path -> value}.
+                additionalProperties: true
+              point:
+                type: [integer, "null"]
+                description: The grid point at the reference interval, null when the grid has none.
+              feed_interval:
+                type: number
+                description: The reference interval [sqrt(d/g)].
+              T_a:
+                type: [number, "null"]
+                description: The reference point's pooled T_a [sqrt(d/g)].
+              f_w:
+                type: [number, "null"]
+                description: The reference point's f(w) [particles].
+              T_star:
+                type: [number, "null"]
+                description: T_a / f_w [sqrt(d/g)].
+              message:
+                type: [string, "null"]
+                description: Why there is no T*, or a note; null otherwise.
 
     Health:
       type: object

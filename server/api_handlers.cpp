@@ -1196,14 +1196,24 @@ ApiResponse ApiHandlers::sweepAlphaPlot(const ApiRequest& request) {
   return svgResponse(x.empty() ? outputs->alpha_svg : SweepService::alphaSvg(results, x));
 }
 
-// GET /sweeps/{id}/alpha-vs-ratio.svg
+// GET /sweeps/{id}/alpha-vs-ratio.svg?t_star=reference|point: alpha against the paper's
+// T / T* (T* from each line's point at the reference interval), or against each point's own
+// T_s / T_a.
 ApiResponse ApiHandlers::sweepRatioPlot(const ApiRequest& request) {
+  if (auto bad = repeatedParameter(request, {"t_star"})) return *bad;
+  const std::string t_star = request.param("t_star").value_or("reference");
+  if (t_star != "reference" && t_star != "point")
+    return problem(problems::kInvalidParameter,
+                   "t_star must be reference (the paper's T* = T_a / f(w) at the sweep's "
+                   "t_star_reference_interval) or point (each point's own T_s / T_a), not " + quote(t_star),
+                   {{"parameter", "t_star"}});
   ApiResponse notFound;
   const auto sweep = findSweep(request, &notFound);
   if (!sweep) return notFound;
   const auto outputs = sweeps_.outputs(*sweep);
   if (!outputs) return sweepOutputsPending(*sweep);
-  return svgResponse(outputs->ratio_svg);
+  // The paper's plot was drawn by the outputs worker; the other one is drawn from its table.
+  return svgResponse(t_star == "reference" ? outputs->ratio_svg : SweepService::alphaVsRatioSvg(outputs->results, t_star));
 }
 
 }  // namespace sandpile

@@ -163,12 +163,15 @@ SweepPlanResult planSweep(const json& request) {
   SweepPlan& plan = out.plan;
   std::vector<FieldError>& errors = out.errors;
   if (!request.is_object()) {
-    add(errors, "", shortDump(request), "a sweep request object {\"base\", \"grid\", \"replicas\", \"executor\"}");
+    add(errors, "", shortDump(request),
+        "a sweep request object {\"base\", \"grid\", \"replicas\", \"executor\", \"t_star_reference_interval\"}");
     return out;
   }
   for (const auto& [key, value] : request.items())
-    if (key != "base" && key != "grid" && key != "replicas" && key != "executor")
-      add(errors, key, shortDump(value), "unknown field; allowed keys: base, grid, replicas, executor");
+    if (key != "base" && key != "grid" && key != "replicas" && key != "executor" &&
+        key != "t_star_reference_interval")
+      add(errors, key, shortDump(value),
+          "unknown field; allowed keys: base, grid, replicas, executor, t_star_reference_interval");
 
   plan.base = request.value("base", json::object());
   if (!plan.base.is_object()) add(errors, "base", shortDump(plan.base), "a job spec object");
@@ -184,6 +187,14 @@ SweepPlanResult planSweep(const json& request) {
         "\"local\" (this server's workers) or \"external\" (export to SLURM, then import)");
   else
     plan.executor = executor.get<std::string>();
+  // As scene.feed.interval is bounded (engine/src/config.cpp): (0, 1e7] time units.
+  const json reference = request.value("t_star_reference_interval", json(kTStarReferenceInterval));
+  if (!reference.is_number() || !(reference.get<double>() > 0) || !(reference.get<double>() <= 1e7))
+    add(errors, "t_star_reference_interval", shortDump(reference),
+        "a number in (0, 1e+07], the feed interval T whose grid point gives T* = T_a / f(w) for its "
+        "table width (default 80, the paper's) [sqrt(d/g)]");
+  else
+    plan.t_star_reference_interval = reference.get<double>();
   if (!request.contains("grid")) add(errors, "grid", "(missing)", "an array of 1 to 8 axes");
   else plan.axes = readAxes(request["grid"], errors);
   if (!errors.empty() || !plan.base.is_object()) return out;
@@ -259,6 +270,10 @@ SweepPlanResult planSweep(const json& request) {
   for (const SweepAxis& a : plan.axes) grid.push_back({{"field", a.field}, {"values", a.values}});
   plan.request = {{"base", toJson(base.config)}, {"grid", grid}, {"replicas", plan.replicas},
                   {"executor", plan.executor}};
+  // Absent at the default, so that a request that leaves it out, or gives 80, is stored as
+  // before (the same idempotency comparison).
+  if (plan.t_star_reference_interval != kTStarReferenceInterval)
+    plan.request["t_star_reference_interval"] = plan.t_star_reference_interval;
   return out;
 }
 

@@ -4,7 +4,7 @@
 // store, no HTTP.
 //
 //   {"base": {job spec}, "grid": [{"field": "scene.feed.interval", "values": [1, 2, 5]}, ...],
-//    "replicas": 12, "executor": "local" | "external"}
+//    "replicas": 12, "executor": "local" | "external", "t_star_reference_interval": 80}
 //
 // Grid points are the Cartesian product of the axes, the last axis varying fastest. Replica r
 // of a point runs with run.seed = replicaSeed(base run.seed, the point's values, r): distinct
@@ -34,11 +34,18 @@ struct SweepChild {
   std::string spec_json;               // its canonical JSON (what the store keeps)
 };
 
+// The paper's feed interval for the T_a and f(w) of T* = T_a / f(w) (§5.1: "(H, T) = (20d,
+// 80)"), the default of a sweep's t_star_reference_interval (sweep_t_star.h) [sqrt(d/g)].
+inline constexpr double kTStarReferenceInterval = 80.0;
+
 struct SweepPlan {
   nlohmann::json base;                 // the base spec as given
   std::vector<SweepAxis> axes;
   int replicas = 1;
   std::string executor = "local";
+  // The feed interval whose grid point gives each group's T* in the results (sweep_t_star.h)
+  // [sqrt(d/g)]. In the canonical request only when not the default.
+  double t_star_reference_interval = kTStarReferenceInterval;
   std::vector<nlohmann::json> points;  // per grid point: {"field": value, ...}
   std::vector<SweepChild> children;    // point-major, replica-minor
   nlohmann::json request;              // the request, canonical (what the store keeps)

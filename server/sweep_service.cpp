@@ -11,6 +11,7 @@
 #include "sandpile/number_text.h"
 #include "sandpile/replicas.h"
 #include "svg_plot.h"
+#include "sweep_t_star.h"
 
 namespace sandpile {
 namespace {
@@ -284,7 +285,7 @@ json SweepService::status(const SweepRecord& sweep) const {
                         link("results", self + "/results?format=json", "application/json", "one row per grid point"),
                         link("results", self + "/results?format=csv", "text/csv", "the same as CSV"),
                         link("alpha", self + "/alpha.svg", "image/svg+xml", "alpha against the feed interval"),
-                        link("alpha-vs-ratio", self + "/alpha-vs-ratio.svg", "image/svg+xml", "alpha against T_s / T_a"),
+                        link("alpha-vs-ratio", self + "/alpha-vs-ratio.svg", "image/svg+xml", "alpha against T / T* (paper Fig. aTaTs)"),
                         link("jobs", "/jobs?sweep=" + sweep.id, "application/json", "the child jobs")})}};
 }
 
@@ -394,17 +395,28 @@ json SweepService::results(const SweepRecord& sweep) {
     complete = complete && row.value("complete", false);
     rows.push_back(std::move(row));
   }
-  return {{"sweepID", sweep.id}, {"complete", complete}, {"axes", fields}, {"rows", rows}};
+  // The paper's T* per table width from the reference row (sweep_t_star.h), recomputed with
+  // the rows: a reference point that finishes later gives its group T* then.
+  const json base = request.value("base", json::object());
+  double baseT = JobConfig{}.scene.feed.interval;
+  if (base.contains("scene") && base["scene"].contains("feed") && base["scene"]["feed"].value("interval", json()).is_number())
+    baseT = base["scene"]["feed"]["interval"].get<double>();
+  return withTStarReference({{"sweepID", sweep.id}, {"complete", complete}, {"axes", fields}, {"rows", rows}}, baseT,
+                            request.value("t_star_reference_interval", kTStarReferenceInterval));
 }
 
 std::string SweepService::resultsCsv(const json& results) {
   const std::vector<std::string> fields = results.at("axes").get<std::vector<std::string>>();
   std::string out = "# units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; "
-                    "f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded\n";
+                    "f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded; "
+                    "T_s, Ts_over_Ta, T_star from the point's own T_a and f_w; T_star_reference [sqrt(d/g)], the paper's "
+                    "T* = T_a / f_w of the point of the same other axes at scene.feed.interval = " +
+                    numberText(results.value("t_star_reference_interval", kTStarReferenceInterval)) +
+                    " (empty when the sweep has none), and T_over_T_star = T / T_star_reference [1]\n";
   for (const std::string& f : fields) out += f + ",";
   out += "replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,"
          "alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,"
-         "alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr\n";
+         "alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr,T_star_reference,T_over_T_star\n";
   const auto cell = [](const json& v) -> std::string {
     if (v.is_null()) return "";
     if (v.is_number_float()) return numberText(v.get<double>());
@@ -424,7 +436,8 @@ std::string SweepService::resultsCsv(const json& results) {
     out += cell(member(row["f_w"], "value")) + "," + cell(member(row["f_w"], "stderr")) + ",";
     out += cell(row["T_s"]) + "," + cell(row["Ts_over_Ta"]) + "," + cell(row["T_star"]) + ",";
     out += cell(member(row["alpha_phi"], "value")) + "," + cell(member(row["alpha_phi"], "stderr")) + ",";
-    out += cell(member(row["alpha_theta"], "value")) + "," + cell(member(row["alpha_theta"], "stderr")) + "\n";
+    out += cell(member(row["alpha_theta"], "value")) + "," + cell(member(row["alpha_theta"], "stderr")) + ",";
+    out += cell(row.value("T_star_reference", json())) + "," + cell(row.value("T_over_T_star", json())) + "\n";
   }
   return out;
 }
@@ -447,14 +460,35 @@ std::string SweepService::alphaSvg(const json& results, const std::string& x_fie
   return pointsSvg(plot);
 }
 
-std::string SweepService::alphaVsRatioSvg(const json& results) {
-  PointsPlot plot = linesBy(results, kFeedField, [](const json& row) {
-    return row.at("Ts_over_Ta").is_number() ? row.at("Ts_over_Ta").get<double>() : NAN;
+std::string SweepService::alphaVsRatioSvg(const json& results, const std::string& t_star) {
+  const bool own = t_star == "point";
+  const char* key = own ? "Ts_over_Ta" : "T_over_T_star";
+  PointsPlot plot = linesBy(results, kFeedField, [key](const json& row) {
+    const json v = row.value(key, json());
+    return v.is_number() ? v.get<double>() : NAN;
   });
   plot.log_x = true;
-  plot.title = "alpha of x_top against T_s / T_a";
-  plot.x_label = "T_s / T_a [1]";
   plot.y_label = "alpha, \xC2\xB1 1 standard error";
+  if (own) {
+    plot.title = "alpha of x_top against each point's own T_s / T_a";
+    plot.x_label = "T f(w) / T_a with the point's own T_a and f(w) [1] (not the paper's T*)";
+    return pointsSvg(plot);
+  }
+  const std::string T = numberText(results.value("t_star_reference_interval", kTStarReferenceInterval));
+  plot.title = "alpha of x_top against T / T* (paper Fig. aTaTs)";
+  plot.x_label = "T / T* [1], T* = T_a / f(w) at T = " + T + " of each line";
+  // The lines without a T* are not drawn: say which.
+  std::string missing;
+  for (const json& r : results.value("t_star_references", json::array()))
+    if (!r.value("T_star", json()).is_number()) {
+      std::string group;
+      for (const auto& [field, value] : r.at("parameters").items())
+        group += (group.empty() ? "" : ", ") + field + " = " + valueText(value);
+      missing += (missing.empty() ? "" : "; ") + (group.empty() ? std::string("the grid") : group);
+    }
+  for (std::size_t at; (at = missing.find("scene.")) != std::string::npos;) missing.erase(at, 6);
+  if (!missing.empty())
+    plot.note = (plot.note.empty() ? "" : plot.note + ". ") + "no T* (no finished point at T = " + T + ") for: " + missing;
   return pointsSvg(plot);
 }
 

@@ -41,7 +41,7 @@ struct SweepOutputs {
   nlohmann::json results;                  // results()
   std::string results_csv;                 // resultsCsv(results)
   std::string alpha_svg;                   // alphaSvg(results, "")
-  std::string ratio_svg;                   // alphaVsRatioSvg(results)
+  std::string ratio_svg;                   // alphaVsRatioSvg(results): against the paper's T / T*
 };
 
 class SweepService {
@@ -81,8 +81,11 @@ class SweepService {
   // alpha against x_field (default the feed interval when on the grid, else the first
   // axis), one line per combination of the other axes, error bars of one standard error.
   static std::string alphaSvg(const nlohmann::json& results, const std::string& x_field);
-  // alpha against T_s / T_a, one line per combination of the axes other than the feed interval.
-  static std::string alphaVsRatioSvg(const nlohmann::json& results);
+  // alpha against T / T* (the paper's Fig. aTaTs: T* = T_a / f(w) of the line's point at the
+  // sweep's t_star_reference_interval, sweep_t_star.h), one line per combination of the axes
+  // other than the feed interval; a line without T* is left out and named in the note.
+  // t_star "point": against each point's own T_s / T_a (Ts_over_Ta) instead.
+  static std::string alphaVsRatioSvg(const nlohmann::json& results, const std::string& t_star = "reference");
 
  private:
   nlohmann::json pointRow(int point, const nlohmann::json& parameters,

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -56,13 +57,14 @@ TEST(SweepSchema, IsADraft2020ObjectWithNoOtherProperties) {
 TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   std::set<std::string> keys;
   for (const auto& [key, value] : schema().at("properties").items()) keys.insert(key);
-  EXPECT_EQ(keys, (std::set<std::string>{"base", "grid", "replicas", "executor"}));
+  EXPECT_EQ(keys, (std::set<std::string>{"base", "grid", "replicas", "executor", "t_star_reference_interval"}));
 
   // planSweep takes each of them (a full request plans) and refuses any other key.
   json full = minimalRequest();
   full["base"] = json::object();
   full["replicas"] = 2;
   full["executor"] = "external";
+  full["t_star_reference_interval"] = 40;
   const SweepPlanResult ok = planSweep(full);
   EXPECT_TRUE(ok.ok()) << describe(ok.errors);
   json extra = minimalRequest();
@@ -142,6 +144,16 @@ TEST(SweepSchema, DefaultsArePlanSweepsDefaults) {
   EXPECT_EQ(properties.at("executor").at("default"), r.plan.executor);
   EXPECT_EQ(r.plan.request.at("replicas"), properties.at("replicas").at("default"));
   EXPECT_EQ(r.plan.request.at("executor"), properties.at("executor").at("default"));
+  EXPECT_EQ(properties.at("t_star_reference_interval").at("default"), r.plan.t_star_reference_interval);
+  // Its bounds are planSweep's: just outside each is refused, the inclusive one is not.
+  const json& reference = properties.at("t_star_reference_interval");
+  json request = minimalRequest();
+  request["t_star_reference_interval"] = reference.at("exclusiveMinimum");
+  EXPECT_FALSE(planSweep(request).ok());
+  request["t_star_reference_interval"] = reference.at("maximum");
+  EXPECT_TRUE(planSweep(request).ok());
+  request["t_star_reference_interval"] = std::nextafter(reference.at("maximum").get<double>(), 2e7);
+  EXPECT_FALSE(planSweep(request).ok());
   EXPECT_EQ(r.plan.children.size(), 1u);
 }
 
