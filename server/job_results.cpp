@@ -62,8 +62,12 @@ std::string kineticEnergyCsvHeader(const KineticEnergyBins& bins, const std::str
                      "bins of width " + numberText(bins.width) + " over the table [" + numberText(bins.left) +
                      ", " + right + "], the last ending at " + right + "; particles with |x| > " + right +
                      " are in no bin\nt";
-  for (std::size_t b = 0; b < bins.count; ++b) head += "," + numberText(bins.centre(b));
-  return head + "\n";
+  for (std::size_t b = 0; b < bins.count; ++b) {
+    head += ',';
+    head += numberText(bins.centre(b));
+  }
+  head += '\n';
+  return head;
 }
 
 void appendCsvNumber(std::string& out, double value) {
