@@ -1976,7 +1976,10 @@ components:
         results.json of the job: among others `alpha` and `alpha_K` (power-law exponents of
         the spectra with their fits), `T_a`, `T_a_deflickered`, `f_w`, `T_s`, `T_star`,
         `modes`, `analysis_messages` (docs/analysis.md), and `state_hash`, the hash of the
-        final engine state (the same spec and seed give the same hash).
+        final engine state and series (the same spec and seed give the same hash). `alpha_K`,
+        `T_a`, `T_a_deflickered` and `modes` come from k_l and k_r, which count the particles
+        on the pile by default (`observables.k_lr_counts` "pile"; "all" for every mobile
+        particle, as jobs stored before issue 16 do): docs/model.md "What k_l and k_r count".
       additionalProperties: true
 
     SeriesDocument:

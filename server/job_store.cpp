@@ -13,6 +13,8 @@
 
 #include <sqlite3.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -29,6 +31,16 @@
 #include <string_view>
 
 namespace sandpile {
+
+std::string withStoredKlrCounts(const std::string& spec_json) {
+  nlohmann::json spec = nlohmann::json::parse(spec_json, nullptr, false);
+  if (!spec.is_object()) return spec_json;  // not a spec: left as it is
+  if (spec.contains("observables") && !spec["observables"].is_object()) return spec_json;
+  nlohmann::json& observables = spec["observables"];
+  if (observables.contains("k_lr_counts")) return spec_json;
+  observables["k_lr_counts"] = "all";
+  return spec.dump();
+}
 
 std::string utcNow() {
   const auto now = std::chrono::system_clock::now();
@@ -321,8 +333,48 @@ void migrateTo3(sqlite3* db) {
            PRIMARY KEY (job_id, attempt)))");
 }
 
+// Version 4: since issue 16 k_l and k_r count the particles on the pile by default
+// (observables.k_lr_counts "pile"); every job stored before counted every mobile particle, so
+// its spec now says "all" (withStoredKlrCounts): it keeps its meaning, its results match its
+// spec, and its run fingerprint and checkpoints stay valid. The same for each sweep's base
+// spec, which its children were made from.
+void migrateTo4(sqlite3* db) {
+  std::vector<std::pair<std::string, std::string>> rows;
+  {
+    Statement s(db, "SELECT id, spec_json FROM jobs");
+    while (s.step()) rows.emplace_back(s.text(0), s.text(1));
+  }
+  {
+    Statement update(db, "UPDATE jobs SET spec_json = ? WHERE id = ?");
+    for (const auto& [id, spec] : rows) {
+      const std::string rewritten = withStoredKlrCounts(spec);
+      if (rewritten == spec) continue;
+      update.bindText(1, rewritten).bindText(2, id);
+      update.run();
+      update.reset();
+    }
+  }
+  rows.clear();
+  {
+    Statement s(db, "SELECT id, request_json FROM sweeps");
+    while (s.step()) rows.emplace_back(s.text(0), s.text(1));
+  }
+  Statement update(db, "UPDATE sweeps SET request_json = ? WHERE id = ?");
+  for (const auto& [id, text] : rows) {
+    nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
+    if (!request.is_object() || !request.contains("base") || !request["base"].is_object()) continue;
+    const std::string base = request["base"].dump();
+    const std::string rewritten = withStoredKlrCounts(base);
+    if (rewritten == base) continue;
+    request["base"] = nlohmann::json::parse(rewritten);
+    update.bindText(1, request.dump()).bindText(2, id);
+    update.run();
+    update.reset();
+  }
+}
+
 using Migration = void (*)(sqlite3*);
-constexpr std::array<Migration, 3> kMigrations = {&migrateTo1, &migrateTo2, &migrateTo3};
+constexpr std::array<Migration, 4> kMigrations = {&migrateTo1, &migrateTo2, &migrateTo3, &migrateTo4};
 static_assert(kMigrations.size() == JobStore::kSchemaVersion, "one migration per schema version");
 
 int userVersion(sqlite3* db) {

@@ -99,7 +99,7 @@ class JobStore {
   JobStore(const JobStore&) = delete;
   JobStore& operator=(const JobStore&) = delete;
 
-  static constexpr int kSchemaVersion = 3;  // 3: job_attempts
+  static constexpr int kSchemaVersion = 4;  // 3: job_attempts; 4: stored specs say k_lr_counts "all"
   int schemaVersion();
 
   // A new accepted job, or, when idempotency_key is not empty and already used, the job
@@ -189,5 +189,12 @@ class JobStore {
 
 // RFC 3339 UTC timestamp of now, e.g. "2026-12-12T10:24:41.123Z".
 std::string utcNow();
+
+// Schema 4's rewrite of a job spec stored before it (canonical JSON): observables.k_lr_counts
+// set to "all", what k_l and k_r counted then (the default is "pile" since issue 16), unless
+// the spec names it; a text that is not a JSON object, or whose observables is not one, is
+// returned as it is. Applied to every stored job and each sweep's base spec when the store
+// migrates; the stored jobs' run fingerprints stay those they were written with.
+std::string withStoredKlrCounts(const std::string& spec_json);
 
 }  // namespace sandpile

@@ -87,6 +87,10 @@ template <> struct EnumValues<FeedPosition> {
                                      FeedPosition::Excluded};
 };
 
+template <> struct EnumValues<KlrCounts> {
+  static constexpr std::array values{KlrCounts::Pile, KlrCounts::All};
+};
+
 template <> struct EnumValues<Detrend> {
   static constexpr std::array values{Detrend::Mean, Detrend::Linear};
 };
@@ -363,6 +367,7 @@ template <> struct Section<Observables> {
       field<&Observables::theta>("theta"),
       field<&Observables::kinetic_energy_profile>("kinetic_energy_profile"),
       field<&Observables::kinetic_energy_bin>("kinetic_energy_bin"),
+      field<&Observables::k_lr_counts>("k_lr_counts"),
   };
 };
 

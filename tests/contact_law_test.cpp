@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "job_store.h"  // withStoredKlrCounts
 #include "jobspec.h"
 #include "sandpile/contact_law.h"
 #include "sandpile/contact_law_table.h"
@@ -101,12 +102,22 @@ TEST(ContactLawTable, OldFieldsKeepTheirMeaningAndFingerprints) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.spec);
-    const SpecResult r = parseJobSpec(c.spec);
+    // A job stored before issue 16 is stored now as the store's schema 4 rewrote it: with
+    // observables.k_lr_counts "all", the k_l and k_r it was run with.
+    const SpecResult r = parseJobSpec(withStoredKlrCounts(c.spec));
     ASSERT_TRUE(r.ok()) << r.errors[0].path << ": " << r.errors[0].allowed;
+    EXPECT_EQ(r.config.observables.k_lr_counts, KlrCounts::All);
     EXPECT_EQ(r.config.scene.contact.normal, c.normal);
     EXPECT_EQ(r.config.scene.contact.tangential, c.tangential);
     EXPECT_EQ(runFingerprint(r.config), c.run);
     EXPECT_EQ(pileFingerprint(r.config), c.pile);
+    // The same text submitted now counts the pile's particles: another run in 2D (its
+    // checkpoints are not the stored job's), the same pile; 3D has no k_l, k_r.
+    const SpecResult now = parseJobSpec(c.spec);
+    ASSERT_TRUE(now.ok());
+    EXPECT_EQ(now.config.observables.k_lr_counts, KlrCounts::Pile);
+    EXPECT_EQ(runFingerprint(now.config) == c.run, now.config.scene.dimension == 3);
+    EXPECT_EQ(pileFingerprint(now.config), c.pile);
     // The canonical JSON writes the slots, not the old fields, and reads back the same.
     const json canonical = toJson(r.config);
     EXPECT_FALSE(canonical["scene"]["effects"].contains("friction"));

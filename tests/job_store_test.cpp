@@ -78,13 +78,13 @@ TEST(JobStore, CreatesSchemaAndReopeningKeepsData) {
   std::string id;
   {
     JobStore store(db.path());
-    EXPECT_EQ(store.schemaVersion(), 3);
+    EXPECT_EQ(store.schemaVersion(), 4);
     EXPECT_EQ(store.schemaVersion(), JobStore::kSchemaVersion);
     id = store.createJob(R"({"a":1})", "key").id;
     store.saveCheckpoint(id, 7, {1, 2, 3});
   }
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 3);
+  EXPECT_EQ(store.schemaVersion(), 4);
   const auto job = store.job(id);
   ASSERT_TRUE(job);
   EXPECT_EQ(job->spec_json, R"({"a":1})");
@@ -99,7 +99,7 @@ TEST(JobStore, MigratesAnEmptyFile) {
   std::ofstream(db.path()).close();  // version 0: an existing, empty file
   ASSERT_EQ(std::filesystem::file_size(db.path()), 0u);
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 3);
+  EXPECT_EQ(store.schemaVersion(), 4);
   EXPECT_EQ(store.jobs(std::nullopt, 10, 0).size(), 0u);
   EXPECT_EQ(store.createJob("{}", "").seq, 1);
 }
@@ -111,14 +111,14 @@ TEST(JobStore, RefusesANewerSchema) {
     // user_version is the big-endian 32-bit integer at offset 60 of the database header.
     std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
     file.seekp(60);
-    const char four[4] = {0, 0, 0, 4};
-    file.write(four, 4);
+    const char five[4] = {0, 0, 0, 5};
+    file.write(five, 4);
   }
   try {
     JobStore store(db.path());
     FAIL() << "opened a database of a newer schema";
   } catch (const StoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("schema version 4"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("schema version 5"), std::string::npos) << e.what();
   }
 }
 
@@ -128,7 +128,7 @@ TEST(JobStore, MigratesAVersion1DatabaseKeepingItsJobs) {
   TempDatabase db;
   std::filesystem::copy_file(SANDPILE_SOURCE_DIR "/tests/data/store-v1.db", db.path());
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 3);
+  EXPECT_EQ(store.schemaVersion(), 4);
   const auto jobs = store.jobs(std::nullopt, 10, 0);
   ASSERT_EQ(jobs.size(), 1u);
   const JobRecord& job = jobs[0];
@@ -149,12 +149,13 @@ TEST(JobStore, MigratesAVersion1DatabaseKeepingItsJobs) {
 
 // tests/data/store-v2.db (made by tests/data/store-v2.sql from the version-2 schema): a
 // successful job with its series, a running job with an old-format checkpoint, an accepted
-// job. Opening it migrates to version 3 (job_attempts) and keeps every job as it was.
+// job. Opening it migrates to version 3 (job_attempts) and 4 (k_lr_counts "all" in the specs)
+// and keeps every job as it was.
 TEST(JobStore, MigratesAVersion2DatabaseKeepingItsJobs) {
   TempDatabase db;
   std::filesystem::copy_file(SANDPILE_SOURCE_DIR "/tests/data/store-v2.db", db.path());
   JobStore store(db.path());
-  EXPECT_EQ(store.schemaVersion(), 3);
+  EXPECT_EQ(store.schemaVersion(), 4);
   const auto jobs = store.jobs(std::nullopt, 10, 0);
   ASSERT_EQ(jobs.size(), 3u);
   EXPECT_EQ(jobs[0].status, JobStatus::Successful);
@@ -162,6 +163,7 @@ TEST(JobStore, MigratesAVersion2DatabaseKeepingItsJobs) {
   EXPECT_EQ(jobs[2].status, JobStatus::Accepted);
   for (const JobRecord& job : jobs) EXPECT_EQ(job.attempts, 0) << job.id;
   EXPECT_EQ(store.results(jobs[0].id), R"({"state_hash":"0000000000000001"})");
+  EXPECT_EQ(jobs[0].spec_json, R"({"observables":{"k_lr_counts":"all"},"run":{"duration":5}})");
   const Series series = store.series(jobs[0].id);
   ASSERT_EQ(series.rows(), 10u);
   EXPECT_EQ(series.columns()[0].values[9], 5.0);
@@ -172,6 +174,47 @@ TEST(JobStore, MigratesAVersion2DatabaseKeepingItsJobs) {
   // and the new table works beside them
   EXPECT_EQ(store.beginAttempt(jobs[1].id), 1);
   EXPECT_EQ(store.job(jobs[1].id)->attempts, 1);
+}
+
+// Schema 4: every job and sweep stored before it had k_l, k_r of all mobile particles, and its
+// spec now says "all" (the new default is "pile"): the text is the old canonical JSON with that
+// one member added, nothing else changes, and a spec that names k_lr_counts or is not a spec
+// object is left alone.
+TEST(JobStore, Version4WritesTheOldKlrCountsIntoStoredSpecs) {
+  const std::string before = R"({"observables":{"count":true,"k_lr":true},"run":{"seed":18446744073709551615,"dt":0.001}})";
+  EXPECT_EQ(withStoredKlrCounts(before),
+            R"({"observables":{"count":true,"k_lr":true,"k_lr_counts":"all"},"run":{"dt":0.001,"seed":18446744073709551615}})");
+  EXPECT_EQ(withStoredKlrCounts("{}"), R"({"observables":{"k_lr_counts":"all"}})");
+  for (const char* kept : {R"({"observables":{"k_lr_counts":"pile"}})", "[1,2]", "not json", R"({"observables":3})"})
+    EXPECT_EQ(withStoredKlrCounts(kept), kept);
+
+  TempDatabase db;
+  std::string job, sweep, child;
+  const std::string old = R"({"observables":{"k_lr":true},"scene":{"table_width":20.0}})";
+  {
+    JobStore store(db.path());
+    job = store.createJob(old, "").id;
+    const SweepRecord s = store.createSweep(R"({"base":)" + old + R"(,"grid":[],"replicas":1})", "{}", "local",
+                                            {{old, 0, 0}}, "");
+    sweep = s.id;
+    child = store.sweepJobs(s.id).at(0).id;
+  }
+  {  // back to version 3, as a server of that schema left it
+    std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(60);
+    const char three[4] = {0, 0, 0, 3};
+    file.write(three, 4);
+  }
+  JobStore store(db.path());
+  EXPECT_EQ(store.schemaVersion(), 4);
+  const std::string migrated = R"({"observables":{"k_lr":true,"k_lr_counts":"all"},"scene":{"table_width":20.0}})";
+  EXPECT_EQ(store.job(job)->spec_json, migrated);
+  EXPECT_EQ(store.job(child)->spec_json, migrated);
+  EXPECT_EQ(store.sweep(sweep)->request_json, R"({"base":)" + migrated + R"(,"grid":[],"replicas":1})");
+  // A job stored by this version keeps what it says.
+  const std::string fresh = R"({"observables":{"k_lr_counts":"pile"}})";
+  const std::string id = store.createJob(fresh, "").id;
+  EXPECT_EQ(store.job(id)->spec_json, fresh);
 }
 
 // Checkpoints carry state only; the series rows are stored beside them as the run goes, in

@@ -746,7 +746,8 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
       {"analysis.spectrum.window", {toString(Window::None), toString(Window::Hann)}},
       {"analysis.fit.binning", {toString(FitBinning::None), toString(FitBinning::LogBins)}},
       {"analysis.avalanche.sides",
-       {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}}};
+       {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}},
+      {"observables.k_lr_counts", {toString(KlrCounts::Pile), toString(KlrCounts::All)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
     if (!node.contains("enum") || path == "scene.contact.tangential") continue;
@@ -761,7 +762,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 8);  // scene.contact.tangential is checked against the law table instead
+  EXPECT_EQ(enums, 9);  // scene.contact.tangential is checked against the law table instead
 }
 
 // A leaf of `base` (the default spec unless given) set to value and parsed; a wall field

@@ -86,4 +86,12 @@ const char* toString(FeedPosition position) {
   return "invalid";
 }
 
+const char* toString(KlrCounts counts) {
+  switch (counts) {
+    case KlrCounts::Pile: return "pile";
+    case KlrCounts::All: return "all";
+  }
+  return "invalid";
+}
+
 }  // namespace sandpile

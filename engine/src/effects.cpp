@@ -159,6 +159,12 @@ class Sampling final : public Effect {
       w.put<std::uint32_t>(0x6b65'7072);  // "kepr"
       w.put(o.kinetic_energy_bin);
     }
+    // k_l, k_r of the pile only (the default since issue 16) change the series; "all" is the
+    // old definition and writes nothing, so that the stored jobs, which say "all", keep theirs.
+    if (o.k_lr && o.k_lr_counts != KlrCounts::All) {
+      w.put<std::uint32_t>(0x6b6c'7263);  // "klrc"
+      w.put<std::int32_t>(static_cast<std::int32_t>(o.k_lr_counts));
+    }
   }
   Sampling(const JobConfig& c, std::uint64_t first, std::uint64_t every)
       : Effect(Hook::Observation, first), every_(every) {
@@ -181,7 +187,8 @@ class Sampling final : public Effect {
     std::size_t c = 0;
     cols[c++].values.push_back(sim.time());
     std::vector<std::uint8_t> inPile;
-    if (o.x_top || o.n_lr) inPile = sim.contactFlags();
+    const bool slopesOnly = o.k_lr && o.k_lr_counts == KlrCounts::Pile;
+    if (o.x_top || o.n_lr || slopesOnly) inPile = sim.contactFlags();
     if (o.x_top) {
       // Centre of the highest particle in contact with another or the table.
       double best = std::numeric_limits<double>::lowest(), xt = std::nan("");
@@ -194,8 +201,12 @@ class Sampling final : public Effect {
       cols[c++].values.push_back(inPile.empty() || std::isnan(xt) ? std::nan("") : best);
     }
     if (o.k_lr) {
+      // The slopes' kinetic energy (§4.1): x < -1 and x > 1; by default only the particles on
+      // the pile over the table (observables.k_lr_counts), not one in flight or fallen off.
+      const double half = 0.5 * cfg.scene.table_width;
       double kl = 0, kr = 0;
       for (std::size_t i = p.fixed; i < p.size(); ++i) {
+        if (slopesOnly && !(inPile[i] && std::abs(p.x[i]) <= half)) continue;
         if (p.x[i] < -1.0) kl += p.kineticEnergy(i);
         else if (p.x[i] > 1.0) kr += p.kineticEnergy(i);
       }

@@ -39,6 +39,12 @@ enum class AccuracyPreset { Paper, Fast, Accurate, Custom };
 // Where fed particles are dropped (paper §4.4): above the origin, case (A) uniform over the
 // table, case (B) uniform over w_e < |x_f| < w/2.
 enum class FeedPosition { Centre, Uniform, Excluded };
+// Which particles k_l and k_r count (observables.k_lr_counts; docs/model.md "What k_l and k_r
+// count"). Pile: the paper's "kinetic energy of the sandpile's slopes", the particles in
+// contact with another particle or the table (the flags x_top uses) and over the table
+// (|x| <= w/2). All: every mobile particle, also one in flight or fallen off the table, the
+// definition before issue 16.
+enum class KlrCounts { Pile, All };
 
 struct ContactParams {
   double k_n = 1.0e4;    // normal spring constant [m g / d]
@@ -127,6 +133,7 @@ struct SceneConfig {
 struct Observables {
   bool x_top = true;            // x of the highest particle in contact [d]
   bool k_lr = true;             // k_l, k_r: kinetic energy of particles with x < -1, x > 1 [m g d]
+                                // (which particles: k_lr_counts, at the end)
   bool n_lr = true;             // N_l, N_r: pile particles in -w/2<x<-1.5, 1.5<x<w/2 [1]
   bool count = true;            // number of mobile particles [1]
   bool kinetic_energy = true;   // total kinetic energy of mobile particles [m g d]
@@ -139,6 +146,9 @@ struct Observables {
   // bins and what happens to particles off the table: sandpile/kinetic_energy_profile.h) [m g d].
   bool kinetic_energy_profile = false;
   double kinetic_energy_bin = 1.0;  // the profile's bin width along x, at least w / 2000 [d]
+  // Which particles k_l and k_r count: on the pile over the table (the default), or all
+  // mobile ones (before issue 16; the stored jobs of that time say "all").
+  KlrCounts k_lr_counts = KlrCounts::Pile;
 };
 
 struct RunConfig {
@@ -199,5 +209,6 @@ const char* toString(TangentialLaw);
 const char* toString(AccuracyPreset);
 const char* toString(IntegratorKind);
 const char* toString(FeedPosition);
+const char* toString(KlrCounts);
 
 }  // namespace sandpile
