@@ -48,3 +48,8 @@ target_link_libraries(sandpile-sweep PRIVATE sandpile_store sandpile_results)
 # (peak particles, particle-steps, peak resident memory); docs/reliability.md "Input limits".
 add_executable(sandpile-cost-bench cost_bench_main.cpp)
 target_link_libraries(sandpile-cost-bench PRIVATE sandpile_jobspec)
+
+# sandpile-klr-breakdown: T_a of k_l, k_r over four particle sets (observables.k_lr_counts and
+# its two criteria apart) on one spec; docs/model.md "What k_l and k_r count".
+add_executable(sandpile-klr-breakdown klr_breakdown_main.cpp)
+target_link_libraries(sandpile-klr-breakdown PRIVATE sandpile_jobspec)
