@@ -145,6 +145,26 @@ TEST_F(LimitsServerTest, CapsAreServerOptions) {
   EXPECT_FALSE(bad.started());
 }
 
+// --max-profile-values: the kinetic-energy profile's samples x bins (the default spec with the
+// profile: 1000 samples x 20 bins), refused at submit time naming the bin width; a job without
+// the profile adds nothing to it.
+TEST_F(LimitsServerTest, ProfileValuesAreCappedByTheirOwnOption) {
+  ServerProcess server(dir.path, {"--max-profile-values", "19999"});
+  ASSERT_TRUE(server.started()) << server.log();
+  HttpResult r = postTo(server.url(), dir.path, "/jobs", R"({"observables":{"kinetic_energy_profile":true}})");
+  expectProblem(r, 422, "resource-cap", "--max-profile-values 19999");
+  const json problem = r.document();
+  const json* e = errorAt(problem, "observables.kinetic_energy_bin");
+  ASSERT_NE(e, nullptr) << r.body;
+  EXPECT_NE(e->value("value", "").find("20000 values"), std::string::npos) << r.body;
+  EXPECT_NE(e->value("allowed", "").find("--max-profile-values"), std::string::npos) << r.body;
+  EXPECT_EQ(problem.at("cost").value("profile_values", 0.0), 20000.0);
+  EXPECT_EQ(problem.at("caps").value("max_profile_values", 0.0), 19999.0);
+  expectHealthyAndEmpty(server.url());
+  ServerProcess bad(dir.path, {"--max-profile-values", "-1"});
+  EXPECT_FALSE(bad.started());
+}
+
 // --max-queued-jobs: accepted jobs not yet started, an external sweep's children included.
 TEST_F(LimitsServerTest, QueueBoundAnswers503WithRetryAfter) {
   ServerProcess server(dir.path, {"--max-queued-jobs", "2"});
