@@ -133,7 +133,9 @@ paths:
         pile's lattice sites of the 2D heap or 3D cone over the table, the table's disks or
         rim spheres, the fed particles) at most `--max-particles` (default 1e6), the
         particle-steps (settle + transient + run) at most `--max-particle-steps` (default
-        2e12), the peak memory at most `--max-job-memory` (default 4096 MiB). Then the queue:
+        2e12), the peak memory at most `--max-job-memory` (default 4096 MiB), the values of the
+        kinetic-energy profile (samples x bins, `observables.kinetic_energy_profile`) at most
+        `--max-profile-values` (default 5e7). Then the queue:
         at most `--max-queued-jobs` (default 20000) accepted jobs not yet started, or 503
         `queue-full` with Retry-After. The job is stored in its canonical form (every field
         present).
@@ -256,8 +258,8 @@ paths:
                       - path: scene.table_width
                         value: "2000: an estimated peak memory of 1414510 MiB (particles 1414478 MiB for 1180881985 particles, series 0 MiB for 10 samples x 7 channels, analysis 0 MiB)"
                         allowed: "at most 4096 MiB per job (server option --max-job-memory): the workers share this machine's memory"
-                    cost: {pile_particles: 1180874135, table_particles: 7850, walls: 1, fed_particles: 0, peak_particles: 1180881985, settle_steps: 150000, run_steps: 1000, steps: 151000, particle_steps: 178313179735000, samples: 10, channels: 7, fft_samples: 0, particle_bytes: 1483187773160, series_bytes: 1680, analysis_bytes: 0, memory_bytes: 1483221329272}
-                    caps: {max_particles: 1000000, max_particle_steps: 2.0e+12, max_memory_bytes: 4294967296}
+                    cost: {pile_particles: 1180874135, table_particles: 7850, walls: 1, fed_particles: 0, peak_particles: 1180881985, settle_steps: 150000, run_steps: 1000, steps: 151000, particle_steps: 178313179735000, samples: 10, channels: 7, fft_samples: 0, profile_bins: 0, profile_values: 0, particle_bytes: 1483187773160, series_bytes: 1680, analysis_bytes: 0, memory_bytes: 1483221329272}
+                    caps: {max_particles: 1000000, max_particle_steps: 2.0e+12, max_memory_bytes: 4294967296, max_profile_values: 5.0e+7}
                     estimate: 178313179735000
                     cap: 2.0e+12
                     particles: 1180881985
@@ -430,6 +432,8 @@ paths:
             Comma-separated channel names, in the order wanted; all channels when absent. A
             name given more than once is sent once (where first given); at most
             `--max-list-items` names (16 by default), else 400 `invalid-parameter` with `limit`.
+            The kinetic-energy profile's columns (`ke_bin_0`, ...; `observables.kinetic_energy_profile`)
+            are not channels here: `/jobs/{jobId}/kinetic-energy` serves them.
           schema:
             type: string
           example: t,x_top
@@ -589,6 +593,114 @@ paths:
           $ref: "#/components/responses/Unauthorized"
         "404":
           $ref: "#/components/responses/NotFound"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "416":
+          $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /jobs/{jobId}/kinetic-energy:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getKineticEnergyProfile
+      summary: The kinetic-energy time-space profile of a successful job as CSV
+      description: |
+        The profile of a job run with `observables.kinetic_energy_profile` true (2D; the
+        paper's Fig. ts): at every sample, the kinetic energy (translational + rotational) of
+        the mobile particles in each x bin of width `observables.kinetic_energy_bin` over the
+        table [-w/2, w/2] (the last bin ends at w/2). Particles with |x| > w/2 are in no bin, so
+        a row sums to the `kinetic_energy` channel less the particles off the table. Streamed:
+        a first line starting `# kinetic-energy profile:` saying what the numbers are and their
+        units, a header line `t` and the bin centres x [d] (shortest round-trip decimals), then
+        one row per sample: t [sqrt(d/g)] and each bin's energy [m g d], `%.17g`.
+      responses:
+        "200":
+          description: The profile.
+          content:
+            text/csv:
+              schema:
+                type: string
+              example: |
+                # kinetic-energy profile: t [sqrt(d/g)], then per x bin the kinetic energy (translational + rotational) [m g d] of the mobile particles in it; the header names each bin by its centre x [d]; bins of width 3 over the table [-4, 4], the last ending at 4; particles with |x| > 4 are in no bin
+                t,-2.5,0.5,3
+                0.050000000000000003,0.00061004532868497879,0.0091437152430260352,9.6141318361354802e-05
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or a job run without `observables.kinetic_energy_profile` (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+  /jobs/{jobId}/kinetic-energy.svg:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getKineticEnergyPlot
+      summary: The kinetic-energy time-space profile as a grey-scale heat map (SVG)
+      description: |
+        The profile of `/jobs/{jobId}/kinetic-energy` drawn as the paper's Fig. ts: time t along
+        the horizontal axis, x up the vertical one (the left slope in the lower half), white
+        for 0 and darker for more energy up to black at the largest value of the plot. At most
+        600 time columns, each the mean of its samples over time, and 400 x rows (adjacent bins
+        summed when there are more); the scale bar gives the range. A standalone SVG 1.1 document.
+      parameters:
+        - name: scale
+          in: query
+          description: The grey scale, `linear` (0 white) or `log` (white at or below `decades` decades under the largest value).
+          schema:
+            type: string
+            enum: [linear, log]
+            default: linear
+        - name: decades
+          in: query
+          description: With `scale=log`, the decades below the largest value the grey scale spans, 1 to 12.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 12
+            default: 4
+      responses:
+        "200":
+          description: The plot.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "400":
+          description: A `scale` other than linear or log, `decades` not an integer from 1 to 12, or a parameter given twice (`invalid-parameter`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or a job run without `observables.kinetic_energy_profile` (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "409":
           $ref: "#/components/responses/NotSuccessful"
         "416":
@@ -983,8 +1095,11 @@ paths:
         field path) then replicas, replicas_successful, complete (1 or 0), alpha,
         alpha_stderr, alpha_segments, alpha_K, alpha_K_stderr, T_a, T_a_stderr, T_a_runs,
         f_w, f_w_stderr, T_s, Ts_over_Ta, T_star, alpha_phi, alpha_phi_stderr, alpha_theta,
-        alpha_theta_stderr (the last four for 3D scenes; alpha, alpha_K and the avalanche
-        columns for 2D); then one row per point. An empty cell is a value not known (null in JSON).
+        alpha_theta_stderr (these four for 3D scenes; alpha, alpha_K and the avalanche
+        columns for 2D), T_star_reference, T_over_T_star (the paper's T* from the point of
+        the same other axes at the sweep's `t_star_reference_interval`, default 80, and T / T*;
+        T_s, Ts_over_Ta and T_star are the point's own); then one row per point. An empty cell
+        is a value not known (null in JSON).
       parameters:
         - $ref: "#/components/parameters/Format"
       responses:
@@ -995,9 +1110,10 @@ paths:
               schema:
                 type: string
               example: |
-                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded
-                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr
-                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07,,,,
+                # units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded; T_s, Ts_over_Ta, T_star from the point's own T_a and f_w; T_star_reference [sqrt(d/g)], the paper's T* = T_a / f_w of the point of the same other axes at scene.feed.interval = 80 (empty when the sweep has none), and T_over_T_star = T / T_star_reference [1]
+                scene.feed.interval,replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,alpha_phi,alpha_phi_stderr,alpha_theta,alpha_theta_stderr,T_star_reference,T_over_T_star
+                2,2,2,1,-1.82,0.11,4,-1.64,0.09,3.1,0.4,12,1.5,0.2,3,0.97,2.07,,,,,1.05,1.91
+                80,2,2,1,-1.51,0.12,4,-0.70,0.08,4.4,0.1,40,4.2,0.3,336,76.4,1.05,,,,,1.05,76.4
             application/json:
               schema:
                 $ref: "#/components/schemas/SweepResults"
@@ -1071,12 +1187,23 @@ paths:
     get:
       tags: [sweeps]
       operationId: getSweepRatioPlot
-      summary: Plot of alpha against T_s / T_a as SVG
+      summary: Plot of alpha against T / T* (the paper's Fig. aTaTs) as SVG
       description: |
         The pooled alpha of x_top (+- 1 standard error) of every grid point against its
-        `Ts_over_Ta` (log x axis), one line per combination of the axes other than
-        scene.feed.interval. A point without T_s / T_a (null in the results) has no mark. A standalone SVG 1.1
-        document.
+        `T_over_T_star` (log x axis): T / T* with the paper's T* = T_a / f(w) of the point with
+        the same values of the other axes at the sweep's `t_star_reference_interval` (80 by
+        default), one line per combination of the axes other than scene.feed.interval. A line
+        without T* (no such point, or it has no T_a or f(w) yet) is not drawn and the note
+        under the title names it. With `t_star=point`, against each point's own `Ts_over_Ta`
+        (its own T_a and f(w)) instead. A standalone SVG 1.1 document.
+      parameters:
+        - name: t_star
+          in: query
+          description: Which T* the x axis uses, `reference` (the paper's, from the reference point) or `point` (each point's own).
+          schema:
+            type: string
+            enum: [reference, point]
+            default: reference
       responses:
         "200":
           description: The plot.
@@ -1084,6 +1211,12 @@ paths:
             image/svg+xml:
               schema:
                 type: string
+        "400":
+          description: A `t_star` other than reference or point, or given twice (`invalid-parameter`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":
@@ -1445,7 +1578,7 @@ components:
             type: number
         caps:
           type: object
-          description: For resource-cap, the server's per-job caps (max_particles, max_particle_steps, max_memory_bytes).
+          description: For resource-cap, the server's per-job caps (max_particles, max_particle_steps, max_memory_bytes, max_profile_values).
           additionalProperties:
             type: number
         queued:
@@ -1602,7 +1735,7 @@ components:
           description: Only in the answer to DELETE, the children it dismissed.
         links:
           type: array
-          description: self, results (JSON and CSV), alpha, alpha-vs-ratio (SVG) and jobs (GET /jobs?sweep=).
+          description: self, results (JSON and CSV), alpha, alpha-vs-ratio (SVG, alpha against the paper's T / T*) and jobs (GET /jobs?sweep=).
           items:
             $ref: "#/components/schemas/Link"
 
@@ -1677,7 +1810,7 @@ components:
     SweepRow:
       type: object
       description: One grid point, its successful replicas pooled.
-      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, alpha_phi, alpha_theta, T_a, f_w, T_s, Ts_over_Ta, T_star, messages]
+      required: [point, parameters, replicas, replicas_successful, replicas_failed, replicas_dismissed, complete, jobs, alpha, alpha_K, alpha_phi, alpha_theta, T_a, f_w, T_s, Ts_over_Ta, T_star, T_star_reference, T_over_T_star, messages]
       properties:
         point:
           type: integer
@@ -1756,13 +1889,19 @@ components:
               description: Replicas with a value.
         T_s:
           type: [number, "null"]
-          description: T f(w), T the feed interval [sqrt(d/g)].
+          description: T f(w), T the feed interval, with the point's own f(w) [sqrt(d/g)].
         Ts_over_Ta:
           type: [number, "null"]
-          description: T_s / T_a [1].
+          description: T_s / T_a with the point's own T_a and f(w) (not the paper's T / T*, which is T_over_T_star) [1].
         T_star:
           type: [number, "null"]
-          description: T_a / f(w) [sqrt(d/g)].
+          description: T_a / f(w) of the point's own T_a and f(w) (the paper's T* only at the reference interval; see T_star_reference) [sqrt(d/g)].
+        T_star_reference:
+          type: [number, "null"]
+          description: The paper's T* = T_a / f(w) of the point with the same values of the other axes at the sweep's t_star_reference_interval (80 by default); null when there is no such point or it has no T_a or f(w) yet (messages says which) [sqrt(d/g)].
+        T_over_T_star:
+          type: [number, "null"]
+          description: T / T_star_reference, the x axis of the paper's Fig. aTaTs [1].
         messages:
           type: array
           description: 'Parts that could not be pooled, "part: why".'
@@ -1772,7 +1911,7 @@ components:
     SweepResults:
       type: object
       description: The sweep's results table; available while it runs (partial rows).
-      required: [sweepID, complete, axes, rows]
+      required: [sweepID, complete, axes, rows, t_star_reference_interval, t_star_references]
       properties:
         sweepID:
           type: string
@@ -1790,6 +1929,38 @@ components:
           description: One per grid point, in point order.
           items:
             $ref: "#/components/schemas/SweepRow"
+        t_star_reference_interval:
+          type: number
+          description: The feed interval whose points give T* (the request's, 80 by default) [sqrt(d/g)].
+        t_star_references:
+          type: array
+          description: One per combination of the axes other than scene.feed.interval (each table width), in the order of the rows.
+          items:
+            type: object
+            required: [parameters, point, feed_interval, T_a, f_w, T_star, message]
+            properties:
+              parameters:
+                type: object
+                description: The values of the other axes, {field path -> value}.
+                additionalProperties: true
+              point:
+                type: [integer, "null"]
+                description: The grid point at the reference interval, null when the grid has none.
+              feed_interval:
+                type: number
+                description: The reference interval [sqrt(d/g)].
+              T_a:
+                type: [number, "null"]
+                description: The reference point's pooled T_a [sqrt(d/g)].
+              f_w:
+                type: [number, "null"]
+                description: The reference point's f(w) [particles].
+              T_star:
+                type: [number, "null"]
+                description: T_a / f_w [sqrt(d/g)].
+              message:
+                type: [string, "null"]
+                description: Why there is no T*, or a note; null otherwise.
 
     Health:
       type: object
@@ -1805,7 +1976,10 @@ components:
         results.json of the job: among others `alpha` and `alpha_K` (power-law exponents of
         the spectra with their fits), `T_a`, `T_a_deflickered`, `f_w`, `T_s`, `T_star`,
         `modes`, `analysis_messages` (docs/analysis.md), and `state_hash`, the hash of the
-        final engine state (the same spec and seed give the same hash).
+        final engine state and series (the same spec and seed give the same hash). `alpha_K`,
+        `T_a`, `T_a_deflickered` and `modes` come from k_l and k_r, which count the particles
+        on the pile by default (`observables.k_lr_counts` "pile"; "all" for every mobile
+        particle, as jobs stored before issue 16 do): docs/model.md "What k_l and k_r count".
       additionalProperties: true
 
     SeriesDocument:

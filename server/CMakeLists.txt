@@ -37,7 +37,7 @@ add_library(sandpile_http STATIC http_api.cpp)
 target_link_libraries(sandpile_http PUBLIC sandpile_api PRIVATE PkgConfig::HTTPLIB)
 
 # Sweeps on the store and the runner: status, dismissal, results pooled over replicas, plots.
-add_library(sandpile_sweeps STATIC sweep_service.cpp)
+add_library(sandpile_sweeps STATIC sweep_service.cpp sweep_t_star.cpp)
 target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_plot)
 
 # sandpile-sweep: export a sweep to SLURM, import its results (docs/sweeps.md).
@@ -48,3 +48,8 @@ target_link_libraries(sandpile-sweep PRIVATE sandpile_store sandpile_results)
 # (peak particles, particle-steps, peak resident memory); docs/reliability.md "Input limits".
 add_executable(sandpile-cost-bench cost_bench_main.cpp)
 target_link_libraries(sandpile-cost-bench PRIVATE sandpile_jobspec)
+
+# sandpile-klr-breakdown: T_a of k_l, k_r over four particle sets (observables.k_lr_counts and
+# its two criteria apart) on one spec; docs/model.md "What k_l and k_r count".
+add_executable(sandpile-klr-breakdown klr_breakdown_main.cpp)
+target_link_libraries(sandpile-klr-breakdown PRIVATE sandpile_jobspec)
