@@ -42,7 +42,7 @@ int usage(const std::string& why) {
   std::cerr << "sandpile-server: " << why << "\n"
             << "usage: sandpile-server [--host H] [--port P] [--db PATH] [--workers N]\n"
                "         [--token-file FILE | --token T] [--insecure]     (else $SANDPILE_TOKEN)\n"
-               "         [--pile-cache DIR] [--checkpoint-interval S] [--max-particle-steps X]\n"
+               "         [--pile-cache DIR] [--checkpoint-interval S] [--progress-interval S] [--max-particle-steps X]\n"
                "         [--max-particles N] [--max-job-memory MIB] [--max-queued-jobs N]\n"
                "         [--max-profile-values N]\n"
                "         [--max-sweep-cpu-hours H] [--sweep-rate R] [--max-process-ends N]\n"
@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
       else if (a == "--token-file") token_file = v;
       else if (a == "--pile-cache") runner.pile_cache = v;
       else if (a == "--checkpoint-interval") runner.checkpoint_interval = std::stod(v);
+      else if (a == "--progress-interval") runner.progress_interval = std::stod(v);
       else if (a == "--max-particle-steps") server.max_particle_steps = std::stod(v);
       else if (a == "--max-particles") server.max_particles = std::stod(v);
       else if (a == "--max-job-memory") server.max_job_memory_bytes = std::stod(v) * 1024 * 1024;
@@ -157,6 +158,8 @@ int main(int argc, char** argv) {
   if (runner.workers < 1) return usage("--workers must be at least 1");
   if (runner.max_process_ends < 1) return usage("--max-process-ends must be at least 1");
   if (!(runner.checkpoint_interval > 0)) return usage("--checkpoint-interval must be > 0");
+  if (!(runner.progress_interval >= 0.01 && runner.progress_interval <= 3600))
+    return usage("--progress-interval must be in [0.01, 3600] seconds");
   if (!(server.sweeps.max_cpu_hours > 0)) return usage("--max-sweep-cpu-hours must be > 0");
   if (!(server.max_particle_steps > 0 && std::isfinite(server.max_particle_steps)))
     return usage("--max-particle-steps must be a finite number > 0");

@@ -37,8 +37,8 @@ using namespace sandpile::test::http;
 
 // A small 2D job: a table of 12 disks, a short settle (the pile builds in a fraction of a
 // second), 300 time units of feeding sampled every 0.1 (3000 rows), spectrum on.
-json smallSpec(double duration = 300) {
-  return {{"scene", {{"table_width", 12}, {"feed", {{"interval", 5}}}, {"pile", {{"settle_time", 10}}}}},
+json smallSpec(double duration = 300, double settle = 10) {
+  return {{"scene", {{"table_width", 12}, {"feed", {{"interval", 5}}}, {"pile", {{"settle_time", settle}}}}},
           {"run", {{"duration", duration}, {"transient", 5}, {"sample_interval", 0.1}, {"seed", 3}}},
           {"analysis", {{"spectrum", {{"segment_length", 10}}}, {"fit", {{"f_lo", 0.15}, {"f_hi", 2}}}}}};
 }
@@ -87,30 +87,37 @@ double secondsUntilIdle(const ServerProcess& server, std::chrono::milliseconds l
   return 1e9;
 }
 
-// Twenty SIGKILLs at moments drawn from a seeded generator: three within 0.15 s of the server
-// listening (the pile build), thirteen as the store reports the run past progress marks drawn
+// Twenty SIGKILLs at moments drawn from a seeded generator: three within 0.1 s of a worker
+// taking the job (the pile build, which a kill keeps out of the pile cache), thirteen as the store reports the run past progress marks drawn
 // in [3, 90] % (the step loop between checkpoints, loading one), one as soon as the store shows the run at 100 %, and three within 2 ms of a
 // restart's worker taking the job (its attempt appears in the store), which resumes from the
 // run's end straight into the calibration, the analysis and storing the outputs. Where each
 // kill landed is read from the store afterwards. Each time the server restarts on the same
 // database; the job's series and state hash are those of the same job run uninterrupted.
 TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
-  const std::vector<std::string> options = {"--checkpoint-interval", "0.2", "--max-process-ends", "100"};
+  // Progress is stored every 20 ms, so that the marks are seen while the run is at them: at
+  // the default 0.5 s a fast machine runs the whole job between two reports (it did: 4 of 13
+  // kills landed in the step loop, the others after the job had finished).
+  const std::vector<std::string> options = {"--checkpoint-interval", "0.2", "--max-process-ends", "100",
+                                            "--progress-interval", "0.02"};
   TempDir refDir, killDir;
   // Both servers run at nice 5: the after-run window (calibration, analysis, storing) is a few
   // milliseconds, and a test polling the store every millisecond must not lose the CPU to them.
   constexpr int kNice = 5;
   ServerProcess reference(refDir.path, options, kNice);
   ASSERT_TRUE(reference.started()) << reference.log();
-  const std::string refId = submit(reference, refDir.path, smallSpec(500));
+  // A settle of 300 time units: the pile build lasts long enough (0.3 s on a fast machine)
+  // for the first kills to land in it.
+  const json spec = smallSpec(500, 300);
+  const std::string refId = submit(reference, refDir.path, spec);
 
   auto server = std::make_unique<ServerProcess>(killDir.path, options, kNice);
   ASSERT_TRUE(server->started()) << server->log();
-  const std::string id = submit(*server, killDir.path, smallSpec(500));
+  const std::string id = submit(*server, killDir.path, spec);
   ASSERT_EQ(id.size(), 32u);
 
   std::mt19937_64 rng(20261216);
-  std::uniform_int_distribution<int> start(0, 150), late(0, 2);
+  std::uniform_int_distribution<int> start(0, 100), late(0, 2);
   // The step-loop kills land at progress marks, not at wall-clock moments, so that a fast
   // machine cannot finish the run before they are spent (CI did, with 0.6 s sleeps): thirteen
   // marks drawn in [3, 90] % and sorted; each kill waits for the store to report its mark.
@@ -130,7 +137,10 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
     }
   };
   for (int k = 0; k < 20; ++k) {
-    if (k < 3) {
+    if (k < 3) {  // a worker has taken the job (its attempt is stored), then up to 0.1 s
+      watch([&](const sandpile::JobRecord& j) {
+        return j.attempts > attemptsBeforeRestart || sandpile::isFinal(j.status);
+      });
       std::this_thread::sleep_for(std::chrono::milliseconds(start(rng)));
     } else if (k < 16) {  // once the run has passed its mark
       const double at = marks[static_cast<std::size_t>(k - 3)];
@@ -217,7 +227,9 @@ TEST(Durability, DeleteDuringTheStepLoopFreesTheWorkerWithinASecond) {
 // (the periodic ones are an hour apart here, so it can only be that one); restarted, the job
 // resumes from it and ends with the bits of an uninterrupted run.
 TEST(Durability, SigtermExitsWithinFiveSecondsAndTheJobResumesBitIdentically) {
-  const std::vector<std::string> options = {"--checkpoint-interval", "3600"};
+  // Progress every 20 ms: at the default 0.5 s a fast machine finishes the run before the
+  // poll sees it past 20 %.
+  const std::vector<std::string> options = {"--checkpoint-interval", "3600", "--progress-interval", "0.02"};
   TempDir refDir, dir;
   ServerProcess reference(refDir.path, options);
   auto server = std::make_unique<ServerProcess>(dir.path, options);
