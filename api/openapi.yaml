@@ -1978,7 +1978,8 @@ components:
         `modes`, `analysis_messages` (docs/analysis.md), and `state_hash`, the hash of the
         final engine state and series (the same spec and seed give the same hash). `alpha_K`,
         `T_a`, `T_a_deflickered` and `modes` come from k_l and k_r, which count the particles
-        on the pile by default (`observables.k_lr_counts` "pile"; "all" for every mobile
+        over the table by default (`observables.k_lr_counts` "table"; "pile" only those in
+        contact; "all" for every mobile
         particle, as jobs stored before issue 16 do): docs/model.md "What k_l and k_r count".
       additionalProperties: true
 

@@ -333,8 +333,8 @@ void migrateTo3(sqlite3* db) {
            PRIMARY KEY (job_id, attempt)))");
 }
 
-// Version 4: since issue 16 k_l and k_r count the particles on the pile by default
-// (observables.k_lr_counts "pile"); every job stored before counted every mobile particle, so
+// Version 4: since issue 16 k_l and k_r count the particles over the table by default
+// (observables.k_lr_counts "table"); every job stored before counted every mobile particle, so
 // its spec now says "all" (withStoredKlrCounts): it keeps its meaning, its results match its
 // spec, and its run fingerprint and checkpoints stay valid. The same for each sweep's base
 // spec, which its children were made from.

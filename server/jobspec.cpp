@@ -88,7 +88,7 @@ template <> struct EnumValues<FeedPosition> {
 };
 
 template <> struct EnumValues<KlrCounts> {
-  static constexpr std::array values{KlrCounts::Pile, KlrCounts::All};
+  static constexpr std::array values{KlrCounts::Table, KlrCounts::Pile, KlrCounts::All};
 };
 
 template <> struct EnumValues<Detrend> {

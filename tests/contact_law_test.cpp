@@ -111,11 +111,11 @@ TEST(ContactLawTable, OldFieldsKeepTheirMeaningAndFingerprints) {
     EXPECT_EQ(r.config.scene.contact.tangential, c.tangential);
     EXPECT_EQ(runFingerprint(r.config), c.run);
     EXPECT_EQ(pileFingerprint(r.config), c.pile);
-    // The same text submitted now counts the pile's particles: another run in 2D (its
+    // The same text submitted now counts the particles over the table: another run in 2D (its
     // checkpoints are not the stored job's), the same pile; 3D has no k_l, k_r.
     const SpecResult now = parseJobSpec(c.spec);
     ASSERT_TRUE(now.ok());
-    EXPECT_EQ(now.config.observables.k_lr_counts, KlrCounts::Pile);
+    EXPECT_EQ(now.config.observables.k_lr_counts, KlrCounts::Table);
     EXPECT_EQ(runFingerprint(now.config) == c.run, now.config.scene.dimension == 3);
     EXPECT_EQ(pileFingerprint(now.config), c.pile);
     // The canonical JSON writes the slots, not the old fields, and reads back the same.

@@ -40,10 +40,10 @@ TEST(Determinism, QuickExampleGoldenHash) {
   const JobConfig c = example("quick-2d.json");
   Simulation sim(c, buildInitialPile(c));
   sim.run(sim.totalSteps());
-  // 0x3f6f1c4fec3d9cfe until issue 16 made k_l, k_r count the pile's particles only
-  // (observables.k_lr_counts "pile"): the state is the same, the k_l, k_r columns are not.
+  // 0x3f6f1c4fec3d9cfe until issue 16 made k_l, k_r count the particles over the table only
+  // (observables.k_lr_counts "table"): the state is the same, the k_l, k_r columns are not.
   // With "all" the run is bit for bit the old one (docs/model.md "What k_l and k_r count").
-  EXPECT_EQ(sim.stateHash(), 0xc5bd651867b3409fULL) << std::hex << "actual 0x" << sim.stateHash();
+  EXPECT_EQ(sim.stateHash(), 0x513f4fb0ec0a7f63ULL) << std::hex << "actual 0x" << sim.stateHash();
 }
 
 TEST(Determinism, SameSpecSameBits) {

@@ -177,7 +177,7 @@ TEST(JobStore, MigratesAVersion2DatabaseKeepingItsJobs) {
 }
 
 // Schema 4: every job and sweep stored before it had k_l, k_r of all mobile particles, and its
-// spec now says "all" (the new default is "pile"): the text is the old canonical JSON with that
+// spec now says "all" (the new default is "table"): the text is the old canonical JSON with that
 // one member added, nothing else changes, and a spec that names k_lr_counts or is not a spec
 // object is left alone.
 TEST(JobStore, Version4WritesTheOldKlrCountsIntoStoredSpecs) {

@@ -747,7 +747,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
       {"analysis.fit.binning", {toString(FitBinning::None), toString(FitBinning::LogBins)}},
       {"analysis.avalanche.sides",
        {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}},
-      {"observables.k_lr_counts", {toString(KlrCounts::Pile), toString(KlrCounts::All)}}};
+      {"observables.k_lr_counts", {toString(KlrCounts::Table), toString(KlrCounts::Pile), toString(KlrCounts::All)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
     if (!node.contains("enum") || path == "scene.contact.tangential") continue;

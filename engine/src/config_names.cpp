@@ -90,6 +90,7 @@ const char* toString(KlrCounts counts) {
   switch (counts) {
     case KlrCounts::Pile: return "pile";
     case KlrCounts::All: return "all";
+    case KlrCounts::Table: return "table";
   }
   return "invalid";
 }

@@ -205,6 +205,7 @@ class Sampling final : public Effect {
     cols[c++].values.push_back(sim.time());
     std::vector<std::uint8_t> inPile;
     const bool slopesOnly = o.k_lr && o.k_lr_counts == KlrCounts::Pile;
+    const bool overTable = o.k_lr && o.k_lr_counts != KlrCounts::All;
     if (o.x_top || o.n_lr || slopesOnly) inPile = sim.contactFlags();
     if (o.x_top) {
       // Centre of the highest particle in contact with another or the table.
@@ -218,12 +219,12 @@ class Sampling final : public Effect {
       cols[c++].values.push_back(inPile.empty() || std::isnan(xt) ? std::nan("") : best);
     }
     if (o.k_lr) {
-      // The slopes' kinetic energy (§4.1): x < -1 and x > 1; by default only the particles on
-      // the pile over the table (observables.k_lr_counts), not one in flight or fallen off.
+      // The slopes' kinetic energy (§4.1): x < -1 and x > 1; by default only the particles over
+      // the table (observables.k_lr_counts), not one that fell off it.
       const double half = 0.5 * cfg.scene.table_width;
       double kl = 0, kr = 0;
       for (std::size_t i = p.fixed; i < p.size(); ++i) {
-        if (slopesOnly && !(inPile[i] && std::abs(p.x[i]) <= half)) continue;
+        if ((overTable && !(std::abs(p.x[i]) <= half)) || (slopesOnly && !inPile[i])) continue;
         if (p.x[i] < -1.0) kl += p.kineticEnergy(i);
         else if (p.x[i] > 1.0) kr += p.kineticEnergy(i);
       }

@@ -40,11 +40,11 @@ enum class AccuracyPreset { Paper, Fast, Accurate, Custom };
 // table, case (B) uniform over w_e < |x_f| < w/2.
 enum class FeedPosition { Centre, Uniform, Excluded };
 // Which particles k_l and k_r count (observables.k_lr_counts; docs/model.md "What k_l and k_r
-// count"). Pile: the paper's "kinetic energy of the sandpile's slopes", the particles in
-// contact with another particle or the table (the flags x_top uses) and over the table
-// (|x| <= w/2). All: every mobile particle, also one in flight or fallen off the table, the
-// definition before issue 16.
-enum class KlrCounts { Pile, All };
+// count"). Table (the default): the mobile particles over the table, |x| <= w/2, the slopes'
+// grains airborne or not, not those that left the table. Pile: only those of them in contact
+// with another particle or the table at the sample (the flags x_top uses). All: every mobile
+// particle, also one fallen off the table, the definition before issue 16.
+enum class KlrCounts { Pile, All, Table };
 
 struct ContactParams {
   double k_n = 1.0e4;    // normal spring constant [m g / d]
@@ -172,7 +172,7 @@ struct Observables {
   double kinetic_energy_bin = 1.0;  // the profile's bin width along x, at least w / 2000 [d]
   // Which particles k_l and k_r count: on the pile over the table (the default), or all
   // mobile ones (before issue 16; the stored jobs of that time say "all").
-  KlrCounts k_lr_counts = KlrCounts::Pile;
+  KlrCounts k_lr_counts = KlrCounts::Table;
 };
 
 struct RunConfig {
