@@ -21,7 +21,7 @@ namespace sandpile {
 struct ContactCandidates {
   std::vector<std::uint32_t> pairs;    // list indices of the candidates, in list order
   std::vector<double> x_ref, y_ref, z_ref;  // positions when they were selected (z: 3D)
-  std::uint64_t build = ~0ULL;         // the list build they were selected from
+  std::uint64_t build = ~0ULL;         // the list generation they were selected from
 };
 
 // Measured on the w = 80 pile, settled and fed at T = 2: 0.01 is faster than 0.02 and 0.05
@@ -33,7 +33,7 @@ inline constexpr double kCandidateMargin = D == 3 ? 0.004 : 0.01;  // [d]
 
 template <int D>
 bool candidatesStale(const ContactCandidates& cand, const Particles& p, const NeighbourList& list) {
-  if (cand.build != list.builds() || cand.x_ref.size() != p.size()) return true;
+  if (cand.build != list.generation() || cand.x_ref.size() != p.size()) return true;
   return maxSquaredDisplacement(p, cand.x_ref, cand.y_ref, cand.z_ref) >
          0.25 * kCandidateMargin<D> * kCandidateMargin<D>;
 }
@@ -69,7 +69,7 @@ void selectCandidates(ContactCandidates& cand, const Particles& p, NeighbourList
   cand.x_ref = p.x;
   cand.y_ref = p.y;
   if constexpr (D == 3) cand.z_ref = p.z;
-  cand.build = list.builds();
+  cand.build = list.generation();
 }
 
 }  // namespace sandpile

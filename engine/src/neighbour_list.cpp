@@ -137,6 +137,7 @@ void NeighbourList::rebuildIn(const Particles& p) {
   if constexpr (D == 3) z_ref_ = p.z;
   valid_ = true;
   ++builds_;
+  ++generation_;
 }
 
 void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
@@ -185,11 +186,17 @@ void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t 
   };
   for (std::size_t a = 0; a < aside_.size(); ++a) place(aside_[a], aside_history_.data() + a * width_);
   for (std::size_t a = 0; a < pairs_.size(); ++a) place(pairs_[a], history_.data() + a * width_);
-  std::vector<std::uint32_t> order(pairs.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::uint32_t>(k);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return pairs[a].i < pairs[b].i || (pairs[a].i == pairs[b].i && pairs[a].j < pairs[b].j);
-  });
+  // Back in (i, j) order: counted by i (the rows), each row sorted by j (rows are short).
+  const std::size_t n = map.size();
+  first_.assign(n + 1, 0);
+  for (const Pair& q : pairs) ++first_[q.i + 1];
+  for (std::size_t i = 0; i < n; ++i) first_[i + 1] += first_[i];
+  std::vector<std::uint32_t> order(pairs.size()), next(first_.begin(), first_.end() - 1);
+  for (std::size_t k = 0; k < pairs.size(); ++k) order[next[pairs[k].i]++] = static_cast<std::uint32_t>(k);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t a = first_[i] + 1; a < first_[i + 1]; ++a)
+      for (std::uint32_t b = a; b > first_[i] && pairs[order[b - 1]].j > pairs[order[b]].j; --b)
+        std::swap(order[b - 1], order[b]);
   pairs_.resize(pairs.size());
   history_.resize(history.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -199,7 +206,17 @@ void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t 
   }
   aside_.swap(aside);
   aside_history_.swap(asideHistory);
-  valid_ = false;
+  // The list stays valid: nothing moved, every pair within reach of the last build is listed
+  // or (two fixed ends, which no longer move) aside or of no interest, and the positions of
+  // that build follow their particles. The candidates are selected again (new indices).
+  for (std::vector<double>* ref : {&x_ref_, &y_ref_, &z_ref_}) {
+    if (ref->size() != n) continue;
+    std::vector<double> moved(n);
+    for (std::size_t k = 0; k < n; ++k) moved[map[k]] = (*ref)[k];
+    ref->swap(moved);
+  }
+  if (x_ref_.size() != n) valid_ = false;
+  ++generation_;
 }
 
 std::vector<Pair> NeighbourList::bruteForce(const Particles& p, double skin) {
@@ -239,6 +256,7 @@ void NeighbourList::deserialize(ByteReader& r) {
   r.getVector(y_ref_);
   r.getVector(z_ref_);
   builds_ = r.get<std::uint64_t>();
+  ++generation_;  // whatever a kernel selected before is stale
   // Damaged bytes must not leave lists that index out of their own arrays.
   if (width_ < 0 || history_.size() != pairs_.size() * static_cast<std::size_t>(width_) ||
       y_ref_.size() != x_ref_.size() || (!z_ref_.empty() && z_ref_.size() != x_ref_.size()))

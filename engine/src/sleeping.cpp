@@ -231,27 +231,23 @@ class Sleeping final : public Effect {
         ++sleepStats(sim).wakes_approach;
       }
     }
-    // The force test, one pass over the sleepers without branches (NaN references, pending,
-    // compare false), then the pending references taken.
+    // The force test, over the sleepers with a listed pair only: a sleeper without one feels
+    // its weight alone (and the static walls or plate), as it did at the step its last awake
+    // neighbour left the list (the list holds every pair within the skin, so that neighbour
+    // was out of contact already), and its test gives what it gave then. NaN references
+    // (pending) compare false.
     {
-      const double* __restrict fx = p.fx.data();
-      const double* __restrict fy = p.fy.data();
-      const double* __restrict fz = p.fz.data();
-      const double* __restrict rx = p.fx_ref.data();
-      const double* __restrict ry = p.fy_ref.data();
-      const double* __restrict rz = p.fz_ref.data();
-      const double* __restrict m = p.mass.data();
       const double w2 = cfg_.wake_force * cfg_.wake_force;
-      std::size_t over = 0;
-      for (std::size_t s = begin; s < end; ++s) {
-        const double dx = fx[s] - rx[s], dy = fy[s] - ry[s], dz = sphere ? fz[s] - rz[s] : 0.0;
-        over += dx * dx + dy * dy + dz * dz > w2 * m[s] * m[s];
-      }
-      for (std::size_t s = begin; over > 0 && s < end; ++s) {
-        const double dx = fx[s] - rx[s], dy = fy[s] - ry[s], dz = sphere ? fz[s] - rz[s] : 0.0;
-        if (!(dx * dx + dy * dy + dz * dz > w2 * m[s] * m[s]) || mark_[s]) continue;
+      std::uint32_t previous = std::numeric_limits<std::uint32_t>::max();
+      for (auto q = row(begin), last = row(end); q != last; ++q) {
+        const std::uint32_t s = q->i;
+        if (s == previous) continue;
+        previous = s;
+        const double dx = p.fx[s] - p.fx_ref[s], dy = p.fy[s] - p.fy_ref[s];
+        const double dz = sphere ? p.fz[s] - p.fz_ref[s] : 0.0;
+        if (!(dx * dx + dy * dy + dz * dz > w2 * p.mass[s] * p.mass[s]) || mark_[s]) continue;
         mark_[s] = 1;
-        woken_.push_back(static_cast<std::uint32_t>(s));
+        woken_.push_back(s);
         ++sleepStats(sim).wakes_force;
       }
     }

@@ -58,8 +58,8 @@ class NeighbourList {
   // After particles were removed: renumber pairs through old->new, then rebuild.
   void remap(const std::vector<std::uint32_t>& map);
   // After a permutation of the particles (freezing, sleeping): renumber pairs through
-  // old->new, drop pairs of two now-fixed particles, restore the (i < j) order, sort, then
-  // rebuild at the next step with the histories carried over. A pair whose ends swapped keeps
+  // old->new, drop pairs of two now-fixed particles, restore the (i < j) order and sort; the
+  // list stays valid (the build positions are renumbered too), as fixed particles do not move. A pair whose ends swapped keeps
   // its history in 2D (u_t integrates t.(v_i - v_j + spin) with t = (-n_y, n_x), n from i to
   // j: both t and the relative velocity change sign) and negates it in 3D (the shear vector
   // of i on j is minus that of j on i): historyFlipsOnSwap(dimension).
@@ -90,6 +90,9 @@ class NeighbourList {
   int historyWidth() const { return width_; }
   double skin() const { return skin_; }
   std::uint64_t builds() const { return builds_; }
+  // Changes with every rebuild and renumbering: the pair indices a kernel selected from an
+  // older generation are stale.
+  std::uint64_t generation() const { return generation_; }
 
   // Brute-force O(N^2) list with the same criterion, for tests.
   static std::vector<Pair> bruteForce(const Particles& p, double skin);
@@ -111,6 +114,7 @@ class NeighbourList {
   std::vector<double> aside_history_;
   std::vector<double> x_ref_, y_ref_, z_ref_;  // positions at the last build (z: 3D only)
   std::uint64_t builds_ = 0;
+  std::uint64_t generation_ = 0;  // derived, not checkpointed (a new kernel selects anew)
   CellList cells_;
   std::vector<Pair> scratch_pairs_;
   std::vector<double> scratch_history_;
