@@ -51,7 +51,7 @@ std::string slurp(const fs::path& path) {
 }
 
 std::string childName(std::size_t index) {
-  char name[16];
+  char name[24];  // 20 digits at most
   std::snprintf(name, sizeof name, "%05zu", index);
   return name;
 }

@@ -192,8 +192,12 @@ TEST(ContactLawTable, UnboundedShearWindsUpWithoutLimit) {
   const int releaseSteps = static_cast<int>(std::round(release / dt));
   for (int s = 1; s <= n; ++s) {
     fU = unbounded.force(g, fn, psiU);
-    if (s < releaseSteps - 1) ASSERT_NEAR(fU.x, -mu * 10.0, 1e-12) << "step " << s;
-    if (s == releaseSteps + 1) EXPECT_GT(fU.x, -mu * 10.0 + 0.5 * k_t * v * dt);
+    if (s < releaseSteps - 1) {
+      ASSERT_NEAR(fU.x, -mu * 10.0, 1e-12) << "step " << s;
+    }
+    if (s == releaseSteps + 1) {
+      EXPECT_GT(fU.x, -mu * 10.0 + 0.5 * k_t * v * dt);
+    }
   }
   EXPECT_NEAR(psiU.x, 0.0, 1e-15);  // N steps back: the shear has unwound completely
 }
