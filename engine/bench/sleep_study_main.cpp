@@ -199,7 +199,11 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
      << "the mean over replicas and its standard error in each arm, their difference in units of\n"
      << "the combined standard error, and the verdict (agrees: |difference| < 2). `active` is the\n"
      << "fraction of samples with max(k_l, k_r) > k_a (what T_a is made of); `K_mean` the mean of\n"
-     << "K = sign(k_r - k_l) (paper eq. K), which at rest is decided by whatever energy is left.\n\n"
+     << "K = sign(k_r - k_l) (paper eq. K), which at rest is decided by whatever energy is left:\n"
+     << "awake, residual energies of 1e-25 to 1e-23 m g d (quartiles at (20, 20, 80)) decide it at random; asleep, k_l =\n"
+     << "k_r = 0 exactly and eq. K, which has no tie, gives -1 (K = 1 only if k_l < k_r). The paper's\n"
+     << "K' (eq. newK) is 0 at a tie, \"needed in the case where T is large\": sleeping makes the rest\n"
+     << "state the exact tie the paper describes, where awake runs have noise.\n\n"
      << "Reproduce (each run appends to docs/sleeping/POINT.csv and skips what is there):\n\n"
      << "    build/bin/sandpile-sleep-study run --point w20_T80 --replicas 10 --pile-cache var/piles\n"
      << "    build/bin/sandpile-sleep-study report --out docs/sleeping.md\n\n";
@@ -207,6 +211,7 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
   md << "|---|---|---|---|---|---|\n";
   char buf[512];
   std::ostringstream speed;
+  std::vector<std::string> differs, agrees;
   for (const Point& pt : kPoints) {
     const fs::path file = dir / (pt.name + ".csv");
     if (!fs::exists(file) || pt.name == "tiny") continue;
@@ -237,11 +242,20 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
       const double se = std::sqrt(pa.se * pa.se + ps.se * ps.se);
       const double z = (ps.mean - pa.mean) / se;
       const char* verdict = !std::isfinite(z) ? "not enough data" : std::abs(z) < 2 ? "agrees" : "differs";
+      if (std::isfinite(z)) (std::abs(z) < 2 ? agrees : differs).push_back(pt.name + " " + m);
       std::snprintf(buf, sizeof buf, "| %s | %s | %.4g ± %.2g (%d) | %.4g ± %.2g (%d) | %+.2f | %s |\n",
                     pt.name.c_str(), m.c_str(), pa.mean, pa.se, pa.n, ps.mean, ps.se, ps.n, z, verdict);
       md << buf;
     }
   }
+  md << "\n**Verdict.** " << agrees.size() << " comparisons agree within two combined standard errors, "
+     << differs.size() << " differ";
+  for (std::size_t k = 0; k < differs.size(); ++k) md << (k ? ", " : ": ") << differs[k];
+  md << ". " << (differs.empty() ? "Sleeping changes none of the measured quantities beyond its error bars."
+                                 : "Sleeping is therefore not part of the `fast` preset: a user who turns it on "
+                                   "trades these quantities for speed, knowingly.")
+     << " Quantities that are the same in every replica of both arms (mode fractions when the mode\n"
+        "window of 50 T is longer than the series) have no standard error: \"not enough data\".\n";
   md << "\nWall time of the replicas run in both arms (one core each, the machine shared):\n\n"
      << "| point | replicas | awake [s] | sleeping [s] | speed-up | particle-time asleep | time jumped |\n"
      << "|---|---|---|---|---|---|---|\n"
