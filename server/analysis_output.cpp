@@ -82,7 +82,101 @@ std::string spectrumCells(const Spectrum* s, const PowerLawFit* fit, std::size_t
   return cell(s->S[k]) + "," + cell(s->S_stderr[k]) + "," + cell(fitted);
 }
 
+json proportionJson(const Proportion& p) {
+  return {{"count", p.count}, {"fraction", number(p.fraction)}, {"stderr", number(p.std_error)}};
+}
+
+json modeName(bool known, std::int8_t mode) {
+  if (!known) return nullptr;
+  return mode == 1 ? "R" : (mode == -1 ? "L" : "C");
+}
+
+// A JSON number as a CSV cell (null: empty).
+std::string jsonCell(const json& v) { return v.is_number() ? cell(v.get<double>()) : ""; }
+
 }  // namespace
+
+json modeMemoryJson(const JobAnalysis& a) {
+  if (!a.mode_memory) return nullptr;
+  const ModeMemory& m = *a.mode_memory;
+  const ModeMemoryTables& t = m.tables;
+  std::size_t status[4] = {0, 0, 0, 0};
+  json cycles = json::array();
+  for (const ModeMemoryCycle& c : m.cycles) {
+    ++status[static_cast<std::size_t>(c.status)];
+    cycles.push_back({{"stop_time", number(c.stop_time)},
+                      {"restart_time", number(c.restart_time)},
+                      {"pause", number(c.restart_time - c.stop_time)},
+                      {"mode_before", modeName(c.before_known, c.before)},
+                      {"mode_after", modeName(c.after_known, c.after)},
+                      {"status", toString(c.status)}});
+  }
+  return {
+      {"definition",
+       "scene.feed.pauses: mode before = the mode (analysis.avalanche: K' with k_eq, window, gamma) at the "
+       "centre of the window_samples samples just before the stop sample (the first paused one); mode after = "
+       "the mode at the centre of the window_samples samples from the restart sample (the first fed one after "
+       "the pause) on; a cycle is counted when both windows are whole and fed and k_l, k_r <= k_star at the "
+       "restart sample; fraction = count / total, stderr = sqrt(fraction (1 - fraction) / total)"},
+      {"k_star", number(m.k_star)},
+      {"window", number(m.mode_window)},
+      {"window_T", number(m.mode_window / a.feed_interval)},
+      {"window_samples", m.window_samples},
+      {"gamma", number(m.gamma)},
+      {"cycles_planned", a.mode_memory_cycles_planned},
+      {"cycles_seen", m.cycles.size()},
+      {"counted", status[static_cast<std::size_t>(ModeMemoryStatus::Counted)]},
+      {"censored", status[static_cast<std::size_t>(ModeMemoryStatus::Censored)]},
+      {"incomplete", status[static_cast<std::size_t>(ModeMemoryStatus::Incomplete)]},
+      {"unfinished", status[static_cast<std::size_t>(ModeMemoryStatus::Unfinished)]},
+      {"before_LR",
+       {{"total", t.lr_same.total},
+        {"same", proportionJson(t.lr_same)},
+        {"C", proportionJson(t.lr_competitive)},
+        {"contrary", proportionJson(t.lr_contrary)}}},
+      {"before_C",
+       {{"total", t.c_competitive.total},
+        {"C", proportionJson(t.c_competitive)},
+        {"L_or_R", proportionJson(t.c_lr)}}},
+      {"cycles", cycles},
+  };
+}
+
+std::string modeMemoryTablesCsv(const json& m) {
+  std::string out =
+      "# mode memory (paper section 4.3): the mode after the restart against the mode before the stop; "
+      "fraction = count / total [1], stderr = sqrt(fraction (1 - fraction) / total) [1]\n"
+      "table,before,after,count,total,fraction,stderr\n";
+  auto row = [&](const char* table, const char* before, const char* after, const json& group, const char* key) {
+    const json& p = group.at(key);
+    out += std::string(table) + "," + before + "," + after + "," + std::to_string(p.at("count").get<std::uint64_t>()) +
+           "," + std::to_string(group.at("total").get<std::uint64_t>()) + "," + jsonCell(p.at("fraction")) + "," +
+           jsonCell(p.at("stderr")) + "\n";
+  };
+  const json& lr = m.at("before_LR");
+  const json& c = m.at("before_C");
+  row("SM1", "L or R", "same", lr, "same");
+  row("SM1", "L or R", "C", lr, "C");
+  row("SM1", "L or R", "contrary", lr, "contrary");
+  row("SM2", "C", "C", c, "C");
+  row("SM2", "C", "L or R", c, "L_or_R");
+  return out;
+}
+
+std::string modeMemoryCyclesCsv(const json& m) {
+  std::string out =
+      "# units: cycle=1 stop_time=sqrt(d/g) restart_time=sqrt(d/g) pause=sqrt(d/g) mode_before=- mode_after=- "
+      "status=-\n"
+      "cycle,stop_time,restart_time,pause,mode_before,mode_after,status\n";
+  std::size_t k = 0;
+  for (const json& c : m.at("cycles")) {
+    auto mode = [](const json& v) { return v.is_string() ? v.get<std::string>() : std::string(); };
+    out += std::to_string(k++) + "," + jsonCell(c.at("stop_time")) + "," + jsonCell(c.at("restart_time")) + "," +
+           jsonCell(c.at("pause")) + "," + mode(c.at("mode_before")) + "," + mode(c.at("mode_after")) + "," +
+           c.at("status").get<std::string>() + "\n";
+  }
+  return out;
+}
 
 json analysisResults(const JobAnalysis& a) {
   json alpha = optionalJson(a.alpha, fitJson);
@@ -113,6 +207,7 @@ json analysisResults(const JobAnalysis& a) {
       {"modes", optionalJson(a.modes, [&](const ModeStats& m) {
          return modesJson(m, a.feed_interval, a.avalanche.k_eq);
        })},
+      {"mode_memory", modeMemoryJson(a)},
       {"analysis_messages", a.messages},
   };
 }
@@ -203,6 +298,13 @@ std::vector<std::string> writeAnalysisFiles(const JobAnalysis& a, const std::fil
   if (a.modes) {
     writeModesCsv(a, dir / "modes.csv");
     written.push_back("modes.csv");
+  }
+  if (a.mode_memory) {
+    const json m = modeMemoryJson(a);
+    std::ofstream(dir / "mode-memory.csv") << modeMemoryTablesCsv(m);
+    std::ofstream(dir / "mode-memory-cycles.csv") << modeMemoryCyclesCsv(m);
+    written.push_back("mode-memory.csv");
+    written.push_back("mode-memory-cycles.csv");
   }
   return written;
 }

@@ -35,6 +35,19 @@ bool hasSpectrum(const JobAnalysis& a);
 // The same spectra as JSON: {"f": [...], "x_top": {"S", "S_stderr", "S_fit"}, "K": {...}}
 // (3D: "phi", "theta"; null where a spectrum was not computed); null when none was.
 nlohmann::json spectrumJson(const JobAnalysis& analysis);
+// The mode-memory experiment (scene.feed.pauses; docs/analysis.md "Mode memory"): results.json's
+// key mode_memory, null without pauses. {"definition", "k_star", "window", "window_T",
+// "window_samples", "gamma", "cycles_planned", "cycles_seen", "counted", "censored",
+// "incomplete", "unfinished", "before_LR": {"total", "same", "C", "contrary"},
+// "before_C": {"total", "C", "L_or_R"} (each {"count", "fraction", "stderr"}), "cycles": [{"stop_time",
+// "restart_time", "pause", "mode_before", "mode_after", "status"}]} (modes "L", "R", "C" or null).
+nlohmann::json modeMemoryJson(const JobAnalysis& analysis);
+// Its two CSVs, from that key (so that the server serves them from the stored results.json):
+// the tables, "table,before,after,count,total,fraction,stderr" (SM1 L or R: same, C, contrary;
+// SM2 C: C, L or R), and the cycles, "cycle,stop_time,restart_time,pause,mode_before,mode_after,
+// status", each under a '#' line that says what the numbers are.
+std::string modeMemoryTablesCsv(const nlohmann::json& mode_memory);
+std::string modeMemoryCyclesCsv(const nlohmann::json& mode_memory);
 // t,K,K_prime,mode under a '# units:' line; mode 1 right, -1 left, 0 competitive.
 void writeModesCsv(const JobAnalysis& analysis, const std::filesystem::path& path);
 

@@ -17,6 +17,7 @@
 
 #include "job_document.h"
 #include "job_limits.h"
+#include "analysis_output.h"
 #include "job_results.h"
 #include "jobspec.h"
 #include "svg_plot.h"
@@ -439,6 +440,8 @@ ApiHandlers::Match ApiHandlers::route(const std::string& method_in, const std::s
     if (leaf == "spectrum.svg") return pick({{"GET", &ApiHandlers::spectrumPlot}}, parts[1]);
     if (leaf == "series.svg") return pick({{"GET", &ApiHandlers::seriesPlot}}, parts[1]);
     if (leaf == "kinetic-energy") return pick({{"GET", &ApiHandlers::kineticEnergy}}, parts[1]);
+    if (leaf == "mode-memory") return pick({{"GET", &ApiHandlers::modeMemory}}, parts[1]);
+    if (leaf == "mode-memory-cycles") return pick({{"GET", &ApiHandlers::modeMemoryCycles}}, parts[1]);
     if (leaf == "kinetic-energy.svg") return pick({{"GET", &ApiHandlers::kineticEnergyPlot}}, parts[1]);
   }
   if (n >= 2 && n <= 3 && !parts[1].empty() && parts[0] == "sweeps") {
@@ -928,6 +931,32 @@ ApiResponse ApiHandlers::seriesPlot(const ApiRequest& request) {
   plot.t_unit = t_unit;
   plot.title = channel + " of job " + request.id;
   return svgResponse(seriesSvg(plot));
+}
+
+// ---- The mode-memory experiment ---------------------------------------------------------
+
+// GET /jobs/{id}/mode-memory (Tables SM1, SM2) and /jobs/{id}/mode-memory-cycles (one row per
+// stop/restart cycle): CSV made from the key mode_memory of the stored results.json.
+ApiResponse ApiHandlers::modeMemory(const ApiRequest& request) { return modeMemoryCsv(request, false); }
+ApiResponse ApiHandlers::modeMemoryCycles(const ApiRequest& request) { return modeMemoryCsv(request, true); }
+
+ApiResponse ApiHandlers::modeMemoryCsv(const ApiRequest& request, bool cycles) {
+  ApiResponse notFound;
+  const auto job = findJob(request, &notFound);
+  if (!job) return notFound;
+  if (job->status != JobStatus::Successful) return notSuccessfulProblem(*job);
+  const auto text = store_.results(request.id);
+  const json results = text ? json::parse(*text, nullptr, false) : json();
+  if (!results.is_object() || !results.contains("mode_memory") || !results["mode_memory"].is_object())
+    return problem(problems::kNotFound,
+                   "job " + request.id +
+                       " has no mode-memory tables: its spec has no scene.feed.pauses.enabled, or the "
+                       "analysis did not compute them (see analysis_messages in its results)");
+  ApiResponse response;
+  response.content_type = "text/csv; charset=utf-8";
+  response.body = cycles ? sandpile::modeMemoryCyclesCsv(results["mode_memory"])
+                         : sandpile::modeMemoryTablesCsv(results["mode_memory"]);
+  return response;
 }
 
 // ---- The kinetic-energy profile ----------------------------------------------------------

@@ -173,6 +173,10 @@ class ApiHandlers {
   ApiResponse spectrum(const ApiRequest&);
   ApiResponse spectrumPlot(const ApiRequest&);
   ApiResponse seriesPlot(const ApiRequest&);
+  // The mode-memory experiment's tables and cycles (scene.feed.pauses), CSV from results.json.
+  ApiResponse modeMemory(const ApiRequest&);
+  ApiResponse modeMemoryCycles(const ApiRequest&);
+  ApiResponse modeMemoryCsv(const ApiRequest&, bool cycles);
   ApiResponse kineticEnergy(const ApiRequest&);
   ApiResponse kineticEnergyPlot(const ApiRequest&);
   // The stored kinetic-energy profile of a successful job: its bins and the series columns

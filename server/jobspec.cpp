@@ -308,12 +308,24 @@ template <> struct Section<FreezingConfig> {
   };
 };
 
+template <> struct Section<FeedPauses> {
+  static constexpr std::array fields{
+      field<&FeedPauses::enabled>("enabled"),
+      field<&FeedPauses::cycles>("cycles"),
+      field<&FeedPauses::k_star>("k_star"),
+      field<&FeedPauses::feed_time_min>("feed_time_min"),
+      field<&FeedPauses::feed_time_max>("feed_time_max"),
+      field<&FeedPauses::max_pause>("max_pause"),
+  };
+};
+
 template <> struct Section<FeedConfig> {
   static constexpr std::array fields{
       field<&FeedConfig::interval>("interval"),
       field<&FeedConfig::height>("height"),
       field<&FeedConfig::position>("position"),
       field<&FeedConfig::exclusion>("exclusion"),
+      field<&FeedConfig::pauses>("pauses"),
   };
 };
 

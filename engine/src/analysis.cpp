@@ -172,6 +172,19 @@ JobAnalysis analyseSeries(const Series& series, const JobConfig& config,
   }
 
   throwIfCancelled(cancel);
+  const std::span<const double> feeding = column(series, "feeding");
+  if (!feeding.empty()) {
+    out.mode_memory_cycles_planned = config.scene.feed.pauses.cycles;
+    if (!out.modes)
+      out.messages.push_back("mode_memory: skipped: it needs the modes (K' from k_l, k_r)");
+    else
+      attempt(out.messages, "mode_memory", [&] {
+        out.mode_memory = modeMemory(feeding, t, out.K_prime, k_l, k_r, dt_s, out.avalanche,
+                                     config.scene.feed.pauses.k_star);
+      });
+  }
+
+  throwIfCancelled(cancel);
   const std::span<const double> n_l = column(series, "N_l"), n_r = column(series, "N_r");
   if (n_l.empty() || n_r.empty()) {
     out.messages.push_back("f_w: skipped: observables.n_lr is off");

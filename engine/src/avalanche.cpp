@@ -279,6 +279,101 @@ SizeFluctuation sizeFluctuation(std::span<const double> n_left, std::span<const 
   return out;
 }
 
+const char* toString(ModeMemoryStatus s) {
+  switch (s) {
+    case ModeMemoryStatus::Counted: return "counted";
+    case ModeMemoryStatus::Censored: return "censored";
+    case ModeMemoryStatus::Incomplete: return "incomplete";
+    case ModeMemoryStatus::Unfinished: return "unfinished";
+  }
+  return "invalid";
+}
+
+Proportion proportion(std::size_t count, std::size_t total) {
+  Proportion p;
+  p.count = count;
+  p.total = total;
+  p.fraction = p.std_error = kNaN;
+  if (total == 0) return p;
+  const double n = static_cast<double>(total);
+  p.fraction = static_cast<double>(count) / n;
+  p.std_error = std::sqrt(p.fraction * (1.0 - p.fraction) / n);
+  return p;
+}
+
+ModeMemoryTables tabulateModeMemory(std::span<const ModeMemoryCycle> cycles) {
+  std::size_t lr = 0, same = 0, lrC = 0, contrary = 0, c = 0, cC = 0, cLR = 0;
+  for (const ModeMemoryCycle& k : cycles) {
+    if (k.status != ModeMemoryStatus::Counted) continue;
+    if (k.before != 0) {
+      ++lr;
+      same += k.after == k.before;
+      lrC += k.after == 0;
+      contrary += k.after == -k.before;
+    } else {
+      ++c;
+      cC += k.after == 0;
+      cLR += k.after != 0;
+    }
+  }
+  ModeMemoryTables t;
+  t.lr_same = proportion(same, lr);
+  t.lr_competitive = proportion(lrC, lr);
+  t.lr_contrary = proportion(contrary, lr);
+  t.c_competitive = proportion(cC, c);
+  t.c_lr = proportion(cLR, c);
+  return t;
+}
+
+ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t,
+                      std::span<const std::int8_t> k_prime, std::span<const double> k_l,
+                      std::span<const double> k_r, double dt_s, const AvalancheConfig& config,
+                      double k_star) {
+  const std::size_t n = feeding.size();
+  requireSameLength("feeding", n, "t", t.size());
+  requireSameLength("feeding", n, "k_prime", k_prime.size());
+  requireSameLength("feeding", n, "k_l", k_l.size());
+  requireSameLength("feeding", n, "k_r", k_r.size());
+  ModeMemory out;
+  out.mode_window = config.mode_window;
+  out.gamma = config.gamma;
+  out.k_star = k_star;
+  // The window of classifyModes; its checks (dt_s, mode_window, gamma) are its own.
+  out.window_samples = classifyModes(k_prime.first(0), dt_s, config).window_samples;
+  const std::size_t w = out.window_samples, h = w / 2;
+  auto fed = [&](std::size_t i) { return feeding[i] >= 0.5; };
+  // The mode at the centre of the window [begin, begin + w), when it is whole and fed.
+  auto windowMode = [&](std::size_t begin, bool& known, std::int8_t& mode) {
+    known = false;
+    if (begin + w > n) return;
+    for (std::size_t j = begin; j < begin + w; ++j)
+      if (!fed(j)) return;
+    mode = classifyModes(k_prime.subspan(begin, w), dt_s, config).mode[h];
+    known = true;
+  };
+  for (std::size_t i = 1; i < n; ++i) {
+    if (!(fed(i - 1) && !fed(i))) continue;
+    ModeMemoryCycle c;
+    c.stop_time = t[i];
+    if (i >= w) windowMode(i - w, c.before_known, c.before);
+    std::size_t r = i;
+    while (r < n && !fed(r)) ++r;
+    if (r == n) {
+      c.restart_time = kNaN;
+      c.status = ModeMemoryStatus::Unfinished;
+    } else {
+      c.restart_time = t[r];
+      windowMode(r, c.after_known, c.after);
+      if (!(k_l[r] <= k_star && k_r[r] <= k_star)) c.status = ModeMemoryStatus::Censored;
+      else if (!c.before_known || !c.after_known) c.status = ModeMemoryStatus::Incomplete;
+    }
+    out.cycles.push_back(c);
+    i = r;
+  }
+  out.tables = tabulateModeMemory(out.cycles);
+  return out;
+}
+
 AvalancheTimeScales avalancheTimeScales(double feed_interval, double lifetime, double size_fluctuation) {
   requirePositive("feed_interval", feed_interval);
   requirePositive("lifetime", lifetime);

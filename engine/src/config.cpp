@@ -127,6 +127,28 @@ void checkLaws(const SceneConfig& s, bool etaOk, Checker& check) {
                "> 0" + with + " (without a dashpot it is \"clipped_spring\")");
 }
 
+// The mode-memory experiment's stops (scene.feed.pauses): their own bounds always (so that a
+// spec is refused for a bad value whether or not it is switched on); what they need of the
+// scene only when on. The checks that need the run and the analysis are checkFeedPausesRun.
+constexpr double kMaxFeedPauseCycles = 1e5;  // 1e5 cycles: 300 x the paper's 350 data
+void checkFeedPauses(const SceneConfig& s, Checker& check) {
+  const FeedPauses& q = s.feed.pauses;
+  check.check("scene.feed.pauses.cycles", static_cast<double>(q.cycles), closed(1.0, kMaxFeedPauseCycles));
+  check.check("scene.feed.pauses.k_star", q.k_star, leftOpen(0.0, 1e6));
+  const bool minOk = check.check("scene.feed.pauses.feed_time_min", q.feed_time_min, leftOpen(0.0, kMaxTime));
+  if (minOk)
+    check.check("scene.feed.pauses.feed_time_max", q.feed_time_max, closed(q.feed_time_min, kMaxTime),
+                "(lower bound scene.feed.pauses.feed_time_min)");
+  else
+    check.check("scene.feed.pauses.feed_time_max", q.feed_time_max, leftOpen(0.0, kMaxTime));
+  check.check("scene.feed.pauses.max_pause", q.max_pause, leftOpen(0.0, kMaxTime));
+  if (!q.enabled) return;
+  if (!s.effects.feeding)
+    check.fail("scene.feed.pauses.enabled", "true", "false with scene.effects.feeding false (nothing to pause)");
+  if (s.dimension == 3)
+    check.fail("scene.feed.pauses.enabled", "true", "false with scene.dimension 3 (k_l, k_r are 2D only)");
+}
+
 void checkScene(const SceneConfig& s, Checker& check) {
   if (s.dimension != 2 && s.dimension != 3)
     check.fail("scene.dimension", std::to_string(s.dimension), "2 or 3");
@@ -174,6 +196,8 @@ void checkScene(const SceneConfig& s, Checker& check) {
   } else {
     check.check("scene.feed.exclusion", f.exclusion, closed(0.0, kMaxHeight));
   }
+
+  checkFeedPauses(s, check);
 
   const PileConfig& p = s.pile;
   check.check("scene.pile.slope", p.slope, leftOpen(0.0, 2.0));
@@ -374,6 +398,21 @@ void checkObservables(const JobConfig& config, Checker& check) {
     check.check("observables.kinetic_energy_bin", o.kinetic_energy_bin, closed(0.01, 2000.0));
 }
 
+// What the feed pauses need of the observables, the run and the analysis (when on): k_l and
+// k_r, which end a pause and give the modes, and a feeding time of at least the mode window
+// Δt, so that the last Δt before a stop and the first after a restart are fed.
+void checkFeedPausesRun(const JobConfig& config, Checker& check) {
+  const FeedPauses& q = config.scene.feed.pauses;
+  if (!q.enabled || !config.scene.effects.feeding || config.scene.dimension != 2) return;
+  if (!config.observables.k_lr)
+    check.fail("observables.k_lr", "false", "true with scene.feed.pauses.enabled (a pause ends on k_l, k_r)");
+  const double window = config.analysis.avalanche.mode_window_T;
+  if (leftOpen(0.0, kMaxTime).contains(window) && leftOpen(0.0, kMaxTime).contains(q.feed_time_min))
+    check.check("scene.feed.pauses.feed_time_min", q.feed_time_min, closed(window, kMaxTime),
+                "(lower bound analysis.avalanche.mode_window_T with scene.feed.pauses.enabled: a mode window "
+                "of feeding before each stop and after each restart)");
+}
+
 JobConfig paperDefaults(int dimension) {
   JobConfig c;
   if (dimension != 3) return c;
@@ -408,6 +447,7 @@ std::vector<FieldError> validate(const JobConfig& config) {
   checkInterval("scene.sleeping.check_interval", config.scene.sleeping.check_interval, config.run,
                 dtOk, check);
   checkAnalysis(config.analysis, config.run, sampleOk, check);
+  checkFeedPausesRun(config, check);
   std::vector<FieldError> errors = check.take();
   if (errors.empty()) {  // the limits need valid parameters
     Checker stability;

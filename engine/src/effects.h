@@ -63,6 +63,7 @@ class Effect {
   static Series& series(Simulation& s) { return s.series_; }
   static std::string& failure(Simulation& s) { return s.failure_; }
   static std::uint64_t& fed(Simulation& s) { return s.fed_; }
+  static bool& feedingOn(Simulation& s) { return s.feeding_on_; }
   static std::uint64_t& removed(Simulation& s) { return s.removed_; }
   static std::size_t& frozen(Simulation& s) { return s.frozen_; }
   static std::size_t bodyWidth(const Simulation& s) { return s.body_width_; }

@@ -132,6 +132,9 @@ void Simulation::setUpSeries() {
     const KineticEnergyBins bins = kineticEnergyBins(config_.scene, o);
     for (std::size_t b = 0; b < bins.count; ++b) series_.addColumn(kineticEnergyColumn(b), "m g d");
   }
+  // The mode-memory experiment's stops (scene.feed.pauses): 1 while feeding, 0 while paused,
+  // from which the analysis reads the stop and restart samples (docs/analysis.md "Mode memory").
+  if (config_.scene.effects.feeding && config_.scene.feed.pauses.enabled) series_.addColumn("feeding", "1");
 }
 
 void Simulation::computeForces() {

@@ -10,6 +10,8 @@
 //   alpha_K               k_l, k_r   spectrum of K(t) and its fit (§4.1)
 //   T_a, T_a_deflickered  k_l, k_r   avalanche lifetime, paper's and de-flickered (§5.1)
 //   modes                 k_l, k_r   K', the left/right/competitive modes (§4.2)
+//   mode_memory           k_l, k_r, feeding (scene.feed.pauses)  the mode before each stop
+//                          against the mode after the restart, Tables SM1, SM2 (§4.3)
 //   f_w                   N_l, N_r   f(w), the std of N_l and N_r (§5.1)
 //   time scales           T_a and f_w, and feeding on: T_s, T*, T_s / T_a
 // The spectra need at least one whole segment of the series; shorter series skip them.
@@ -56,6 +58,9 @@ struct JobAnalysis {
   std::vector<double> t;
   std::vector<std::int8_t> K, K_prime;
   std::optional<ModeStats> modes;
+  // scene.feed.pauses only: the cycles and the tables, and the cycles the spec asked for.
+  std::optional<ModeMemory> mode_memory;
+  std::uint64_t mode_memory_cycles_planned = 0;
 
   std::optional<SizeFluctuation> f_w;
   // T_s = T f_w.mean_std, T* = T_a / f_w.mean_std, T_s / T_a, with the paper-definition T_a.

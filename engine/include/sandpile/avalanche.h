@@ -89,6 +89,64 @@ struct ModeStats {
 // mode_window not positive and finite, gamma outside [0.5, 1), a K' value outside {-1, 0, 1}.
 ModeStats classifyModes(std::span<const std::int8_t> k_prime, double dt_s, const AvalancheConfig& config);
 
+// ---- Mode memory (paper §4.3, Tables SM1 and SM2; docs/analysis.md "Mode memory") ----
+// Feeding stops and restarts (scene.feed.pauses); the mode of the last Δt fed before each stop
+// is compared with the mode of the first Δt fed after the restart.
+
+// Why a cycle is or is not in the tables.
+enum class ModeMemoryStatus {
+  Counted,     // both windows whole and fed, the pause ended at k_l, k_r <= k*
+  Censored,    // the pause reached its longest time (scene.feed.pauses.max_pause)
+  Incomplete,  // a window is cut by the series' ends or by another pause
+  Unfinished,  // the series ends inside the pause
+};
+const char* toString(ModeMemoryStatus);
+
+// One stop/restart cycle. Modes: 1 right, -1 left, 0 competitive (classifyModes).
+struct ModeMemoryCycle {
+  double stop_time = 0.0;     // the first paused sample [sqrt(d/g)]
+  double restart_time = 0.0;  // the first fed sample after the pause, NaN when unfinished [sqrt(d/g)]
+  bool before_known = false, after_known = false;  // whether the window was whole and fed
+  std::int8_t before = 0, after = 0;               // modes (meaningful when known)
+  ModeMemoryStatus status = ModeMemoryStatus::Counted;
+};
+
+// A count out of a total, its fraction p = count / total and the binomial standard error
+// sqrt(p (1 - p) / total); both NaN when total is 0.
+struct Proportion {
+  std::size_t count = 0, total = 0;
+  double fraction = 0.0, std_error = 0.0;  // [1]
+};
+Proportion proportion(std::size_t count, std::size_t total);
+
+// The paper's two tables over the counted cycles.
+struct ModeMemoryTables {
+  // Table SM1, L or R before the stop: after it the same mode, C, or the contrary one.
+  Proportion lr_same, lr_competitive, lr_contrary;
+  // Table SM2, C before the stop: after it C, or L or R.
+  Proportion c_competitive, c_lr;
+};
+ModeMemoryTables tabulateModeMemory(std::span<const ModeMemoryCycle> cycles);
+
+struct ModeMemory {
+  std::vector<ModeMemoryCycle> cycles;  // in time order
+  ModeMemoryTables tables;
+  std::size_t window_samples = 0;       // 2h + 1, as classifyModes' window [samples]
+  double mode_window = 0.0, gamma = 0.0, k_star = 0.0;  // as used
+};
+
+// The cycles of a series with its column `feeding` (1 fed, 0 paused) and K' = modeSignKPrime
+// (k_l, k_r, k_eq). A stop is a sample with feeding 0 after one with 1, the restart the next
+// sample with 1. The mode before is classifyModes' mode at the centre of the 2h + 1 samples
+// just before the stop sample, the mode after the one at the centre of the 2h + 1 samples from
+// the restart sample on (h = round(mode_window / (2 dt_s))); each window must be whole and fed.
+// The pause ended at k* when k_l and k_r at the restart sample are both <= k_star, else it is
+// censored. Throws std::invalid_argument for mismatched lengths and classifyModes' reasons.
+ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t,
+                      std::span<const std::int8_t> k_prime, std::span<const double> k_l,
+                      std::span<const double> k_r, double dt_s, const AvalancheConfig& config,
+                      double k_star);
+
 // An avalanche lifetime and the definition it was measured with.
 struct AvalancheLifetime {
   std::string definition;         // e.g. "runs of max(k_l, k_r) > k_a = 0.05; ..."

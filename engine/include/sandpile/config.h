@@ -105,12 +105,31 @@ struct SleepingConfig {
   bool skip = true;             // jump over quiet time
 };
 
+// The mode-memory experiment's feed schedule (paper §4.3, Tables SM1, SM2; docs/analysis.md
+// "Mode memory"), scene.feed.pauses. Off by default. When on, feeding stops `cycles` times:
+// each stop comes after a feeding time drawn uniformly in [feed_time_min, feed_time_max] T
+// (from the run's seed, its own random stream), counted from the end of run.transient for the
+// first stop and from the restart before it for the others, and rounded up to a sample; while
+// paused no particle is dropped; at every sample of the pause k_l and k_r are computed as
+// observables.k_lr does, and the pause ends at the first sample where both are <= k_star (or,
+// censored, after max_pause T), with a drop at that step, then one every T. After the last
+// cycle feeding goes on to the run's end. The series gets a column "feeding" (1 fed, 0 paused).
+struct FeedPauses {
+  bool enabled = false;
+  std::uint64_t cycles = 350;   // stop/restart cycles; the paper's 139 + 211 data [1]
+  double k_star = 1.0e-6;       // k*: the pause ends when k_l, k_r <= k_star [m g d]
+  double feed_time_min = 100.0; // feeding time before a stop, lower end [T]
+  double feed_time_max = 200.0; // feeding time before a stop, upper end [T]
+  double max_pause = 500.0;     // longest pause; a pause this long is censored [T]
+};
+
 struct FeedConfig {
   double interval = 5.0;        // T, time between two drops [sqrt(d/g)]
   double height = 20.0;         // H, drop height above the pile's surface at x_f [d]
                                 // (3D: H', the drop height above the plate, at the origin)
   FeedPosition position = FeedPosition::Centre;
   double exclusion = 10.0;      // w_e for FeedPosition::Excluded [d]
+  FeedPauses pauses;            // the mode-memory experiment's stops (off by default)
 };
 
 // Initial pile: a hex lattice of polydisperse disks filling a heap of the given slope over

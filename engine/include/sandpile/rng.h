@@ -54,7 +54,13 @@ class Rng {
 
 // Independent streams derived from one job seed, one per purpose, so that e.g. the initial
 // pile does not depend on the feeding parameters.
-enum class RngStream : std::uint64_t { Pile = 0x70696c65ULL, Feed = 0x66656564ULL };
+// FeedPauses: the stop times of scene.feed.pauses (the mode-memory experiment), so that the
+// drops' radii and positions are those of the same job without pauses.
+enum class RngStream : std::uint64_t {
+  Pile = 0x70696c65ULL,
+  Feed = 0x66656564ULL,
+  FeedPauses = 0x70617573ULL,
+};
 inline Rng makeRng(std::uint64_t seed, RngStream stream) {
   std::uint64_t s = seed ^ (static_cast<std::uint64_t>(stream) * 0xd1b54a32d192ed03ULL);
   return Rng(splitmix64(s));

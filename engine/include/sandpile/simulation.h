@@ -92,6 +92,8 @@ class Simulation {
   const StageTimes& stageTimes() const { return times_; }
   void setTiming(bool on) { timing_ = on; }
   std::uint64_t fedCount() const { return fed_; }
+  // False while feeding is paused (scene.feed.pauses, the mode-memory experiment).
+  bool feedingOn() const { return feeding_on_; }
   std::uint64_t removedCount() const { return removed_; }
   // Particles of the initial pile frozen so far (effects.freezing): they are the indices
   // [particles().fixed - frozenCount(), particles().fixed), after the table's.
@@ -147,6 +149,7 @@ class Simulation {
   std::uint64_t transient_steps_ = 0;
   std::string failure_;
   std::uint64_t fed_ = 0, removed_ = 0;  // kept by Feeding and Removal
+  bool feeding_on_ = true;               // kept by Feeding (scene.feed.pauses)
   std::size_t frozen_ = 0;               // kept by Freezing
   std::size_t sleeping_ = 0;             // kept by Sleeping
   SleepStats sleep_stats_;               // kept by Sleeping
