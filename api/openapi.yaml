@@ -651,6 +651,98 @@ paths:
           $ref: "#/components/responses/Internal"
         "503":
           $ref: "#/components/responses/Overloaded"
+  /jobs/{jobId}/mode-memory:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getModeMemoryTables
+      summary: The mode-memory tables (paper Tables SM1 and SM2) of a successful job as CSV
+      description: |
+        For a job run with `scene.feed.pauses.enabled` (2D; the paper's section 4.3 and
+        docs/analysis.md "Mode memory"): the mode after each restart against the mode before
+        its stop, over the counted cycles. Rows: table SM1 (before L or R; after the same mode,
+        C, or the contrary one) and SM2 (before C; after C, or L or R), each with its count, the
+        total of its table, fraction = count / total [1] and the binomial standard error
+        sqrt(fraction (1 - fraction) / total) [1]; fraction and stderr are empty when the total
+        is 0. The same numbers are results.json's `mode_memory` (`before_LR`, `before_C`).
+      responses:
+        "200":
+          description: The two tables.
+          content:
+            text/csv:
+              schema:
+                type: string
+              example: |
+                # mode memory (paper section 4.3): the mode after the restart against the mode before the stop; fraction = count / total [1], stderr = sqrt(fraction (1 - fraction) / total) [1]
+                table,before,after,count,total,fraction,stderr
+                SM1,L or R,same,81,139,0.58273381294964033,0.041824841693621544
+                SM1,L or R,C,55,139,0.39568345323741005,0.041476183516275265
+                SM1,L or R,contrary,3,139,0.021582733812949641,0.012325594653189801
+                SM2,C,C,152,211,0.72037914691943128,0.030897555203447166
+                SM2,C,L or R,59,211,0.27962085308056872,0.030897555203447166
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or a job run without `scene.feed.pauses.enabled`, or one whose analysis did not compute the tables (its `analysis_messages` say why) (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+  /jobs/{jobId}/mode-memory-cycles:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [outputs]
+      operationId: getModeMemoryCycles
+      summary: The mode-memory experiment's stop/restart cycles of a successful job as CSV
+      description: |
+        One row per stop of a job run with `scene.feed.pauses.enabled`, in time order: the stop
+        time (the first paused sample) and the restart time (the first fed sample after the
+        pause) [sqrt(d/g)], the pause [sqrt(d/g)], the modes before and after (L, R, C, or
+        empty when the window is not whole and fed) and the status: `counted` (in the tables),
+        `censored` (the pause reached `max_pause` before k_l, k_r fell to k_star), `incomplete`
+        (a window cut by the series' ends), `unfinished` (the series ends inside the pause;
+        restart time and pause empty).
+      responses:
+        "200":
+          description: The cycles.
+          content:
+            text/csv:
+              schema:
+                type: string
+              example: |
+                # units: cycle=1 stop_time=sqrt(d/g) restart_time=sqrt(d/g) pause=sqrt(d/g) mode_before=- mode_after=- status=-
+                cycle,stop_time,restart_time,pause,mode_before,mode_after,status
+                0,3.3999999999999999,5.75,2.3500000000000001,C,C,counted
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          description: No such job, or a job run without `scene.feed.pauses.enabled`, or one whose analysis did not compute the tables (its `analysis_messages` say why) (`not-found`).
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "409":
+          $ref: "#/components/responses/NotSuccessful"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
   /jobs/{jobId}/kinetic-energy.svg:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -1981,6 +2073,10 @@ components:
         over the table by default (`observables.k_lr_counts` "table"; "pile" only those in
         contact; "all" for every mobile
         particle, as jobs stored before issue 16 do): docs/model.md "What k_l and k_r count".
+        `mode_memory` holds the mode-memory experiment of `scene.feed.pauses` (Tables SM1 and
+        SM2 with counts, fractions and binomial standard errors, and the list of cycles; null
+        without pauses): docs/analysis.md "Mode memory", and as CSV at
+        `/jobs/{jobId}/mode-memory` and `/jobs/{jobId}/mode-memory-cycles`.
       additionalProperties: true
 
     SeriesDocument:

@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "analysis_output.h"
 #include "api_handlers.h"
 #include "job_results.h"
 #include "job_runner.h"
@@ -401,6 +403,58 @@ TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
     expectProblem(api_.handle(request("GET", std::string("/jobs/0123456789abcdef0123456789abcdef") + leaf)), 404,
                   "not-found");
     expectProblem(api_.handle(request("GET", std::string("/jobs/nope") + leaf)), 404, "not-found");
+    const JobRecord queued = store_.createJob(canonicalJson(spec.config), "");
+    expectProblem(api_.handle(request("GET", "/jobs/" + queued.id + leaf)), 409, "job-not-ready");
+    expectProblem(api_.handle(request("POST", "/jobs/" + job.id + leaf)), 405, "method-not-allowed");
+  }
+}
+
+// The mode-memory tables and cycles of a real small paused job, from its results.json: the CSV
+// rows are results.json's numbers; a job without pauses is a 404 naming the field.
+TEST_F(ApiHandlersTest, ModeMemoryTablesAndCyclesAsCsv) {
+  const SpecResult spec = parseJobSpec(
+      R"({"scene": {"table_width": 8, "pile": {"settle_time": 2},
+                    "feed": {"interval": 0.5, "pauses": {"enabled": true, "cycles": 2, "k_star": 1e-3,
+                                                         "feed_time_min": 4, "feed_time_max": 8}}},
+          "run": {"duration": 20, "transient": 1, "sample_interval": 0.05, "seed": 5},
+          "analysis": {"spectrum": {"segment_length": 10}, "fit": {"f_lo": 0.2, "f_hi": 5},
+                       "avalanche": {"mode_window_T": 4}}})");
+  ASSERT_TRUE(spec.ok());
+  const JobRun run = runJob(spec.config, JobHooks{});
+  ASSERT_EQ(run.outcome, JobRun::Outcome::Finished);
+  const JobRecord job = store_.createJob(canonicalJson(spec.config), "");
+  ASSERT_TRUE(store_.setStatus(job.id, JobStatus::Running, ""));
+  JobOutputs outputs;
+  outputs.series = run.simulation->series();
+  const nlohmann::json results = jobResults(run);
+  outputs.results_json = results.dump();
+  ASSERT_TRUE(store_.finishJob(job.id, outputs, ""));
+  const nlohmann::json& m = results.at("mode_memory");
+  ASSERT_TRUE(m.is_object());
+  ASSERT_EQ(m.at("cycles").size(), 2u);
+
+  const ApiResponse tables = api_.handle(request("GET", "/jobs/" + job.id + "/mode-memory"));
+  ASSERT_EQ(tables.status, 200) << tables.body;
+  EXPECT_EQ(tables.content_type, "text/csv; charset=utf-8");
+  EXPECT_EQ(bodyOf(tables), modeMemoryTablesCsv(m));
+  const std::size_t lr = m.at("before_LR").at("total"), c = m.at("before_C").at("total");
+  EXPECT_EQ(lr + c, m.at("counted").get<std::size_t>());
+  EXPECT_NE(bodyOf(tables).find("SM2,C,C," + std::to_string(m["before_C"]["C"]["count"].get<std::size_t>()) + "," +
+                                std::to_string(c) + ","),
+            std::string::npos)
+      << bodyOf(tables);
+  const ApiResponse cycles = api_.handle(request("GET", "/jobs/" + job.id + "/mode-memory-cycles"));
+  ASSERT_EQ(cycles.status, 200) << cycles.body;
+  const std::string rows = bodyOf(cycles);
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 2 + 2);
+  EXPECT_NE(rows.find("\n0,"), std::string::npos);
+
+  const std::string none = finishedJob(10);
+  for (const char* leaf : {"/mode-memory", "/mode-memory-cycles"}) {
+    SCOPED_TRACE(leaf);
+    const ApiResponse r = api_.handle(request("GET", "/jobs/" + none + leaf));
+    expectProblem(r, 404, "not-found");
+    EXPECT_NE(r.body.find("scene.feed.pauses.enabled"), std::string::npos) << r.body;
     const JobRecord queued = store_.createJob(canonicalJson(spec.config), "");
     expectProblem(api_.handle(request("GET", "/jobs/" + queued.id + leaf)), 409, "job-not-ready");
     expectProblem(api_.handle(request("POST", "/jobs/" + job.id + leaf)), 405, "method-not-allowed");
