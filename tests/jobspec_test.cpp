@@ -668,9 +668,9 @@ TEST(JobSpecSchema, EveryObjectForbidsAdditionalProperties) {
     }
     if (node.contains("items")) stack.push_back({path + "[]", node["items"]});
   }
-  // The spec, scene, contact, effects, feed, pile, freezing, sleeping, a wall, run, observables,
-  // analysis and its spectrum, fit, avalanche; update when a section is added.
-  EXPECT_EQ(objects, 15);
+  // The spec, scene, contact, effects, feed and its pauses, pile, freezing, sleeping, a wall, run,
+  // observables, analysis and its spectrum, fit, avalanche; update when a section is added.
+  EXPECT_EQ(objects, 16);
 }
 
 TEST(JobSpecSchema, FieldsDefaultsAndUnitsMatchCode) {
