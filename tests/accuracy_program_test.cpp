@@ -57,8 +57,12 @@ TEST(AccuracyProgram, QuickModeWritesTheTableAndPlots) {
     ++rows3;
     EXPECT_EQ(std::count(line.begin(), line.end(), '|'), 10) << line;
     EXPECT_EQ(line.find("nan"), std::string::npos) << line;
-    if (line.starts_with("| velocity_verlet | 0.001 |")) EXPECT_EQ(line.find("refused"), std::string::npos) << line;
-    if (line.starts_with("| ab2 | 0.001 |")) EXPECT_NE(line.find("refused"), std::string::npos) << line;
+    if (line.starts_with("| velocity_verlet | 0.001 |")) {
+      EXPECT_EQ(line.find("refused"), std::string::npos) << line;
+    }
+    if (line.starts_with("| ab2 | 0.001 |")) {
+      EXPECT_NE(line.find("refused"), std::string::npos) << line;
+    }
   }
   EXPECT_EQ(rows3, 8);
   for (const char* name : {"ab2", "velocity_verlet", "symplectic_euler", "ab3"}) {
