@@ -89,6 +89,19 @@ TEST(JobSpec, QuickExampleParses) {
   EXPECT_EQ(canonicalJson(r.config), canonicalJson(expected));
 }
 
+// The mode-memory experiment's example (paper §4.3, Tables SM1 and SM2, docs/analysis.md
+// "Mode memory"): the paper's scene with scene.feed.pauses.
+TEST(JobSpec, ModeMemoryExampleParses) {
+  const SpecResult r = parseJobSpec(readFile("api/examples/mode-memory-w80-T2.json"));
+  ASSERT_TRUE(r.ok()) << describe(r.errors);
+  const FeedPauses& q = r.config.scene.feed.pauses;
+  EXPECT_TRUE(q.enabled);
+  EXPECT_EQ(q.cycles, 400u);
+  EXPECT_EQ(q.k_star, 1e-6);
+  EXPECT_EQ(r.config.analysis.avalanche.gamma, 0.8);
+  EXPECT_EQ(r.config.scene.table_width, 80.0);
+}
+
 TEST(JobSpec, PaperExampleParses) {
   const SpecResult r = parseJobSpec(readFile("api/examples/paper-2d-w80-T2.json"));
   ASSERT_TRUE(r.ok()) << describe(r.errors);
