@@ -8,7 +8,7 @@
 // several sessions and machines (docs/performance.md "Sleeping").
 //
 //   sandpile-sleep-study run --point NAME [--replicas N] [--dir DIR] [--pile-cache DIR]
-//                            [--duration D] [--transient D]
+//                            [--duration D] [--transient D] [--first R]
 //   sandpile-sleep-study report [--dir DIR] [--out FILE]
 //
 // Points: w20_T80, w80_T80, w80_T2, w160_T5 (H = 20), and tiny (w = 12, T = 20, a test size).
@@ -164,8 +164,8 @@ Pooled pool(const std::vector<double>& xs) {
   return p;
 }
 
-int runCommand(const Point& pt, int replicas, const fs::path& dir, const std::string& cache, double duration,
-               double transient) {
+int runCommand(const Point& pt, int first, int replicas, const fs::path& dir, const std::string& cache,
+               double duration, double transient) {
   fs::create_directories(dir);
   const fs::path file = dir / (pt.name + ".csv");
   std::set<std::pair<int, bool>> done;
@@ -176,7 +176,7 @@ int runCommand(const Point& pt, int replicas, const fs::path& dir, const std::st
     out << "# sandpile-sleep-study point " << pt.name << ": w = " << pt.width << ", H = " << pt.height
         << ", T = " << pt.interval << ", paper parameters, seed 1000 + replica\n"
         << csvHeader() << "\n";
-  for (int r = 0; r < replicas; ++r)
+  for (int r = first; r < replicas; ++r)
     for (const bool sleeping : {false, true}) {
       if (done.count({r, sleeping})) continue;
       const std::string row = runReplica(pt, r, sleeping, duration, transient, cache);
@@ -273,19 +273,20 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: sandpile-sleep-study run --point NAME [--replicas N] [--dir DIR] [--pile-cache DIR]\n"
-                         "                            [--duration D] [--transient D]\n"
+                         "                            [--duration D] [--transient D] [--first R]\n"
                          "       sandpile-sleep-study report [--dir DIR] [--out FILE]\n");
     return 2;
   }
   const std::string command = argv[1];
   std::string point, cache = "var/piles";
   fs::path dir = "docs/sleeping", out;
-  int replicas = 10;
+  int replicas = 10, first = 0;  // replicas [first, replicas): two processes can share a point
   double duration = -1, transient = -1;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--point") point = v;
     else if (a == "--replicas") replicas = std::stoi(v);
+    else if (a == "--first") first = std::max(0, std::stoi(v));
     else if (a == "--dir") dir = v;
     else if (a == "--pile-cache") cache = v;
     else if (a == "--out") out = v;
@@ -300,7 +301,7 @@ int main(int argc, char** argv) {
   if (command != "run") return 2;
   for (const Point& pt : kPoints)
     if (pt.name == point)
-      return runCommand(pt, replicas, dir, cache, duration > 0 ? duration : pt.duration,
+      return runCommand(pt, first, replicas, dir, cache, duration > 0 ? duration : pt.duration,
                         transient >= 0 ? transient : pt.transient);
   std::fprintf(stderr, "unknown point %s\n", point.c_str());
   return 2;
