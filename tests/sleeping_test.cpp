@@ -427,3 +427,55 @@ TEST(Sleeping, APairsHistoryUnderASwapOfItsEndsIsKeptIn2DAndNegatedIn3D) {
     EXPECT_EQ(forcesWith(false), forcesWith(true)) << dim << "D";
   }
 }
+
+// A regrouping (a sleep or a wake) keeps the neighbour list valid instead of rebuilding it
+// (NeighbourList::renumber): at every step of a drop onto a sleeping pile, every pair within
+// reach of contact (r_i + r_j) with a mobile end is listed, the row index first() matches the
+// pairs, and the pairs are in (i, j) order (whenever the next step uses the list as it is); the run regroups often (sleeps and wakes) and
+// rebuilds less often than it regroups.
+TEST(Sleeping, ARegroupingKeepsEveryPairInReachListed) {
+  const JobConfig c = spec(R"({"scene": {"table_width": 12, "pile": {"settle_time": 60},
+      "feed": {"interval": 3, "height": 5, "position": "uniform"}, "effects": {"sleeping": true},
+      "sleeping": {"rest_time": 0.5}},
+      "run": {"duration": 30, "sample_interval": 0.1, "seed": 4}})");
+  Simulation sim(c, buildInitialPile(c));
+  std::size_t checked = 0, regroupingsChecked = 0;
+  std::uint64_t regroupings = 0, lastSleeps = 0, lastWakes = 0;
+  while (!sim.finished()) {
+    sim.step();
+    const SleepStats& z = sim.sleepStats();
+    const std::uint64_t wakes = z.wakes_approach + z.wakes_force + z.wakes_neighbour;
+    const bool regrouped = z.sleeps != lastSleeps || wakes != lastWakes;
+    regroupings += regrouped;
+    lastSleeps = z.sleeps;
+    lastWakes = wakes;
+    if (!regrouped && sim.stepCount() % 7 != 0) continue;  // O(N^2) each
+    const Particles& p = sim.particles();
+    const NeighbourList& list = sim.neighbours();
+    if (list.needsRebuild(p)) continue;  // a drop or motion: the next step rebuilds it first
+    std::set<std::pair<std::uint32_t, std::uint32_t>> listed;
+    for (const Pair& q : list.pairs()) listed.insert({q.i, q.j});
+    ASSERT_TRUE(std::is_sorted(list.pairs().begin(), list.pairs().end(), [](const Pair& a, const Pair& b) {
+      return a.i < b.i || (a.i == b.i && a.j < b.j);
+    }));
+    ASSERT_EQ(list.first().size(), p.size() + 1);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t k = list.first()[i]; k < list.first()[i + 1]; ++k) ASSERT_EQ(list.pairs()[k].i, i);
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = i + 1; j < p.size(); ++j) {
+        if (j < p.fixed) continue;  // two fixed ends: not evaluated
+        const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], reach = p.radius[i] + p.radius[j];
+        if (dx * dx + dy * dy < reach * reach) {
+          ASSERT_TRUE(listed.count({i, j})) << "pair " << i << ", " << j << " touches and is not listed at step "
+                                            << sim.stepCount();
+        }
+      }
+    ++checked;
+    regroupingsChecked += regrouped;
+  }
+  std::printf("regroupings %llu (%zu checked right after, the list not rebuilt), list builds %llu, steps checked %zu\n",
+              static_cast<unsigned long long>(regroupings), regroupingsChecked,
+              static_cast<unsigned long long>(sim.neighbours().builds()), checked);
+  EXPECT_GT(checked, 1000u);
+  EXPECT_GE(regroupingsChecked, 10u) << "regroupings the list stayed valid through";
+}
