@@ -212,6 +212,8 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
   char buf[512];
   std::ostringstream speed;
   std::vector<std::string> differs, agrees;
+  std::map<std::string, std::vector<double>> zOf;  // per quantity, each point's z
+  std::vector<std::string> combinedDiffers;
   for (const Point& pt : kPoints) {
     const fs::path file = dir / (pt.name + ".csv");
     if (!fs::exists(file) || pt.name == "tiny") continue;
@@ -242,20 +244,54 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
       const double se = std::sqrt(pa.se * pa.se + ps.se * ps.se);
       const double z = (ps.mean - pa.mean) / se;
       const char* verdict = !std::isfinite(z) ? "not enough data" : std::abs(z) < 2 ? "agrees" : "differs";
-      if (std::isfinite(z)) (std::abs(z) < 2 ? agrees : differs).push_back(pt.name + " " + m);
+      if (std::isfinite(z)) {
+        (std::abs(z) < 2 ? agrees : differs).push_back(pt.name + " " + m);
+        zOf[m].push_back(z);
+      }
       std::snprintf(buf, sizeof buf, "| %s | %s | %.4g ± %.2g (%d) | %.4g ± %.2g (%d) | %+.2f | %s |\n",
                     pt.name.c_str(), m.c_str(), pa.mean, pa.se, pa.n, ps.mean, ps.se, ps.n, z, verdict);
       md << buf;
     }
   }
-  md << "\n**Verdict.** " << agrees.size() << " comparisons agree within two combined standard errors, "
-     << differs.size() << " differ";
-  for (std::size_t k = 0; k < differs.size(); ++k) md << (k ? ", " : ": ") << differs[k];
-  md << ". " << (differs.empty() ? "Sleeping changes none of the measured quantities beyond its error bars."
-                                 : "Sleeping is therefore not part of the `fast` preset: a user who turns it on "
-                                   "trades these quantities for speed, knowingly.")
-     << " Quantities that are the same in every replica of both arms (mode fractions when the mode\n"
-        "window of 50 T is longer than the series) have no standard error: \"not enough data\".\n";
+  // One point's |z| > 2 happens by chance once in twenty comparisons; a shift of the same sign
+  // at every point does not: Stouffer's combination, sum z / sqrt(n).
+  md << "\nAcross the points (Stouffer's combined z = sum of the points' z / sqrt(points); with "
+     << agrees.size() + differs.size() << " comparisons, about " << std::lround(0.05 * static_cast<double>(agrees.size() + differs.size()))
+     << " single ones beyond 2 are expected by chance, a shift of the same sign at every point is not):\n\n"
+     << "| quantity | z at each point | combined z | verdict |\n|---|---|---|---|\n";
+  for (const std::string& m : kMetrics) {
+    const auto it = zOf.find(m);
+    if (it == zOf.end()) continue;
+    double sum = 0;
+    std::string each;
+    for (const double z : it->second) {
+      sum += z;
+      std::snprintf(buf, sizeof buf, "%s%+.2f", each.empty() ? "" : ", ", z);
+      each += buf;
+    }
+    const double combined = sum / std::sqrt(static_cast<double>(it->second.size()));
+    std::snprintf(buf, sizeof buf, "| %s | %s | %+.2f | %s |\n", m.c_str(), each.c_str(), combined,
+                  std::abs(combined) < 2 ? "agrees" : "differs");
+    md << buf;
+    if (std::abs(combined) >= 2) combinedDiffers.push_back(m);
+  }
+  md << "\n**Verdict.** " << agrees.size() << " of " << agrees.size() + differs.size()
+     << " comparisons at single points agree within two combined standard errors";
+  for (std::size_t k = 0; k < differs.size(); ++k) md << (k ? ", " : "; beyond: ") << differs[k];
+  md << ". Combined across the points, ";
+  if (combinedDiffers.empty()) md << "no quantity differs";
+  for (std::size_t k = 0; k < combinedDiffers.size(); ++k) md << (k ? ", " : "") << combinedDiffers[k];
+  md << (combinedDiffers.empty() ? "" : combinedDiffers.size() == 1 ? " differs" : " differ") << ". "
+     << (differs.empty() && combinedDiffers.empty()
+             ? "Sleeping changes none of the measured quantities beyond its error bars."
+             : "Sleeping at its defaults is therefore not part of the `fast` preset (nor of any preset): a user "
+               "who turns it on trades these quantities for speed, knowingly.")
+     << " Quantities that are the same in every replica of both arms (mode fractions when the mode window of\n"
+        "50 T is longer than the series) have no standard error: \"not enough data\".\n";
+  if (std::find(combinedDiffers.begin(), combinedDiffers.end(), "T_a") != combinedDiffers.end())
+    md << "\nA likely cause of shorter avalanches (not yet tested): a grain slower than `sleeping.speed` for\n"
+          "`rest_time` falls asleep with its remaining energy removed, so an avalanche's slow tail ends\n"
+          "sooner than awake; a run of this study with `speed` 0.001 or `rest_time` 3 would tell.\n";
   md << "\nWall time of the replicas run in both arms (one core each, the machine shared):\n\n"
      << "| point | replicas | awake [s] | sleeping [s] | speed-up | particle-time asleep | time jumped |\n"
      << "|---|---|---|---|---|---|---|\n"
