@@ -80,6 +80,28 @@ class ApiHandlersTest : public ::testing::Test {
     o.max_list_items = 4;
     return o;
   }
+  // Runs `spec` in-process and stores it as a finished job with its series and `results`
+  // (the job's own results.json when empty); the job's id.
+  struct StoredRun {
+    std::string id;
+    JobConfig config;
+    Series series;
+    nlohmann::json results;
+  };
+  StoredRun runAndStore(const std::string& spec, bool withResults) {
+    const SpecResult parsed = parseJobSpec(spec);
+    EXPECT_TRUE(parsed.ok());
+    const JobRun run = runJob(parsed.config, JobHooks{});
+    EXPECT_EQ(run.outcome, JobRun::Outcome::Finished);
+    const JobRecord job = store_.createJob(canonicalJson(parsed.config), "");
+    EXPECT_TRUE(store_.setStatus(job.id, JobStatus::Running, ""));
+    JobOutputs outputs;
+    outputs.series = run.simulation->series();
+    const nlohmann::json results = withResults ? jobResults(run) : nlohmann::json::object();
+    outputs.results_json = results.dump();
+    EXPECT_TRUE(store_.finishJob(job.id, outputs, ""));
+    return {job.id, parsed.config, outputs.series, results};
+  }
   // A successful job with a stored two-column series: x_top[i] = i / 2, t[i] = i / 4 (exact in binary).
   std::string finishedJob(std::size_t rows) {
     const JobRecord job = store_.createJob(kQuickSpec, "");
@@ -323,21 +345,13 @@ TEST_F(ApiHandlersTest, SweepOutputsAreComputedOnceForEachStateOfTheChildren) {
 // and every refusal is a problem of its own type (unknown job, no profile, not finished, bad
 // parameter).
 TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
-  const SpecResult spec = parseJobSpec(
+  const StoredRun job = runAndStore(
       R"({"scene": {"table_width": 8, "feed": {"interval": 0.5}, "pile": {"settle_time": 2}},
           "run": {"duration": 3, "transient": 0, "sample_interval": 0.05, "seed": 5},
           "observables": {"kinetic_energy_profile": true, "kinetic_energy_bin": 3},
-          "analysis": {"enabled": false}})");
-  ASSERT_TRUE(spec.ok());
-  const JobRun run = runJob(spec.config, JobHooks{});
-  ASSERT_EQ(run.outcome, JobRun::Outcome::Finished);
-  const JobRecord job = store_.createJob(canonicalJson(spec.config), "");
-  ASSERT_TRUE(store_.setStatus(job.id, JobStatus::Running, ""));
-  JobOutputs outputs;
-  outputs.series = run.simulation->series();
-  outputs.results_json = "{}";
-  ASSERT_TRUE(store_.finishJob(job.id, outputs, ""));
-  const Series& series = outputs.series;
+          "analysis": {"enabled": false}})",
+      false);
+  const Series& series = job.series;
   ASSERT_EQ(series.rows(), 60u);
 
   const ApiResponse csv = api_.handle(request("GET", "/jobs/" + job.id + "/kinetic-energy"));
@@ -403,7 +417,7 @@ TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
     expectProblem(api_.handle(request("GET", std::string("/jobs/0123456789abcdef0123456789abcdef") + leaf)), 404,
                   "not-found");
     expectProblem(api_.handle(request("GET", std::string("/jobs/nope") + leaf)), 404, "not-found");
-    const JobRecord queued = store_.createJob(canonicalJson(spec.config), "");
+    const JobRecord queued = store_.createJob(canonicalJson(job.config), "");
     expectProblem(api_.handle(request("GET", "/jobs/" + queued.id + leaf)), 409, "job-not-ready");
     expectProblem(api_.handle(request("POST", "/jobs/" + job.id + leaf)), 405, "method-not-allowed");
   }
@@ -412,24 +426,15 @@ TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
 // The mode-memory tables and cycles of a real small paused job, from its results.json: the CSV
 // rows are results.json's numbers; a job without pauses is a 404 naming the field.
 TEST_F(ApiHandlersTest, ModeMemoryTablesAndCyclesAsCsv) {
-  const SpecResult spec = parseJobSpec(
+  const StoredRun job = runAndStore(
       R"({"scene": {"table_width": 8, "pile": {"settle_time": 2},
                     "feed": {"interval": 0.5, "pauses": {"enabled": true, "cycles": 2, "k_star": 1e-3,
                                                          "feed_time_min": 4, "feed_time_max": 8}}},
           "run": {"duration": 20, "transient": 1, "sample_interval": 0.05, "seed": 5},
           "analysis": {"spectrum": {"segment_length": 10}, "fit": {"f_lo": 0.2, "f_hi": 5},
-                       "avalanche": {"mode_window_T": 4}}})");
-  ASSERT_TRUE(spec.ok());
-  const JobRun run = runJob(spec.config, JobHooks{});
-  ASSERT_EQ(run.outcome, JobRun::Outcome::Finished);
-  const JobRecord job = store_.createJob(canonicalJson(spec.config), "");
-  ASSERT_TRUE(store_.setStatus(job.id, JobStatus::Running, ""));
-  JobOutputs outputs;
-  outputs.series = run.simulation->series();
-  const nlohmann::json results = jobResults(run);
-  outputs.results_json = results.dump();
-  ASSERT_TRUE(store_.finishJob(job.id, outputs, ""));
-  const nlohmann::json& m = results.at("mode_memory");
+                       "avalanche": {"mode_window_T": 4}}})",
+      true);
+  const nlohmann::json& m = job.results.at("mode_memory");
   ASSERT_TRUE(m.is_object());
   ASSERT_EQ(m.at("cycles").size(), 2u);
 
@@ -455,7 +460,7 @@ TEST_F(ApiHandlersTest, ModeMemoryTablesAndCyclesAsCsv) {
     const ApiResponse r = api_.handle(request("GET", "/jobs/" + none + leaf));
     expectProblem(r, 404, "not-found");
     EXPECT_NE(r.body.find("scene.feed.pauses.enabled"), std::string::npos) << r.body;
-    const JobRecord queued = store_.createJob(canonicalJson(spec.config), "");
+    const JobRecord queued = store_.createJob(canonicalJson(job.config), "");
     expectProblem(api_.handle(request("GET", "/jobs/" + queued.id + leaf)), 409, "job-not-ready");
     expectProblem(api_.handle(request("POST", "/jobs/" + job.id + leaf)), 405, "method-not-allowed");
   }
