@@ -96,6 +96,19 @@ void putEffectsFingerprint(ByteWriter& w, const JobConfig& c);
 std::unique_ptr<Effect> makeFreezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids);
 void putFreezingFingerprint(ByteWriter& w, const JobConfig& c);
 
+// Feeding (feeding.cpp): one drop every scene.feed.interval, with the mode-memory pauses
+// (scene.feed.pauses) when on, and its part of the run fingerprint.
+std::unique_ptr<Effect> makeFeeding(const JobConfig& c);
+void putFeedingFingerprint(ByteWriter& w, const JobConfig& c);
+
+// k_l, k_r (paper §4.1) of the mobile particles, as observables.k_lr_counts has them; with
+// "pile", inPile holds the contact flags (else it is not read). Sampling records them, the feed
+// pauses end on them: the same sums, so the same bits at the same step.
+struct SideEnergies {
+  double left = 0, right = 0;  // [m g d]
+};
+SideEnergies sideEnergies(const Particles& p, const JobConfig& cfg, const std::vector<std::uint8_t>& inPile);
+
 // Sleeping (sleeping.cpp): the effect of scene.effects.sleeping, run at every step, and its
 // part of the run fingerprint. It is also the simulation's quiet-time skipper (QuietTime).
 std::unique_ptr<Effect> makeSleeping(const JobConfig& c);
