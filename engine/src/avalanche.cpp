@@ -338,8 +338,11 @@ ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t
   out.mode_window = config.mode_window;
   out.gamma = config.gamma;
   out.k_star = k_star;
-  // The window of classifyModes; its checks (dt_s, mode_window, gamma) are its own.
-  out.window_samples = classifyModes(k_prime.first(0), dt_s, config).window_samples;
+  // The series' modes, classified once (its checks of dt_s, mode_window and gamma are its own):
+  // at a sample whose window lies inside the series, the mode is that of exactly those 2h + 1
+  // samples, which is all a cycle's window needs.
+  const ModeStats all = classifyModes(k_prime, dt_s, config);
+  out.window_samples = all.window_samples;
   const std::size_t w = out.window_samples, h = w / 2;
   auto fed = [&](std::size_t i) { return feeding[i] >= 0.5; };
   // The mode at the centre of the window [begin, begin + w), when it is whole and fed.
@@ -348,7 +351,7 @@ ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t
     if (begin + w > n) return;
     for (std::size_t j = begin; j < begin + w; ++j)
       if (!fed(j)) return;
-    mode = classifyModes(k_prime.subspan(begin, w), dt_s, config).mode[h];
+    mode = all.mode[begin + h];
     known = true;
   };
   for (std::size_t i = 1; i < n; ++i) {

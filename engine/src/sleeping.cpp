@@ -213,10 +213,11 @@ class Sleeping final : public Effect {
       return std::lower_bound(pairs.begin(), pairs.end(), static_cast<std::uint32_t>(i),
                               [](const Pair& q, std::uint32_t v) { return q.i < v; });
     };
+    const auto rowsBegin = row(begin), rowsEnd = row(end);  // the sleepers' rows
     // Approach: not yet touching, within the margin, and closing fast enough to touch within
     // one rest check (a drop or a front does; a neighbour jiggling in the pile does not).
     const bool sphere = p.dimension == 3;
-    for (auto q = row(begin), last = row(end); q != last; ++q) {
+    for (auto q = rowsBegin; q != rowsEnd; ++q) {
       if (mark_[q->i] || q->j < p.fixed) continue;
       const double d = distance(p, q->i, q->j);
       const double gap = d - p.radius[q->i] - p.radius[q->j];
@@ -239,7 +240,7 @@ class Sleeping final : public Effect {
     {
       const double w2 = cfg_.wake_force * cfg_.wake_force;
       std::uint32_t previous = std::numeric_limits<std::uint32_t>::max();
-      for (auto q = row(begin), last = row(end); q != last; ++q) {
+      for (auto q = rowsBegin; q != rowsEnd; ++q) {
         const std::uint32_t s = q->i;
         if (s == previous) continue;
         previous = s;
