@@ -170,7 +170,7 @@ template <class V, std::size_t Rows, class S>
 // four-lane pass is compiled for the "avx" target in a function of its own: no four-lane
 // value crosses a call compiled without AVX.
 template <class Kernel>
-[[gnu::target("avx")]] std::size_t runFourLanes(Kernel& kernel, std::size_t c, std::size_t end) {
+[[gnu::target("avx")]] static std::size_t runFourLanes(Kernel& kernel, std::size_t c, std::size_t end) {
   return kernel.template run<Lanes4>(c, end, std::make_index_sequence<4>{});
 }
 template <class Kernel>
