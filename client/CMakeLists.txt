@@ -14,3 +14,9 @@ target_link_libraries(sandpile-client PRIVATE sandpile_http_client sandpile_prot
 find_package(Threads REQUIRED)
 add_executable(sandpile-load-bench load_bench_main.cpp)
 target_link_libraries(sandpile-load-bench PRIVATE sandpile_http_client Threads::Threads)
+
+# sandpile-study: the paper's study through the API, part by part, and docs/reproduction.md
+# from the committed results (client/study.h).
+add_executable(sandpile-study study_main.cpp study_run.cpp study_files.cpp study_report.cpp
+               study_alpha.cpp study_avalanche.cpp study_modes.cpp)
+target_link_libraries(sandpile-study PRIVATE sandpile_http_client sandpile_plot nlohmann_json::nlohmann_json)

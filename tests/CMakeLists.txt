@@ -28,3 +28,4 @@ add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_t
 set_tests_properties(slurm_sweep PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 TIMEOUT 600)
 add_dependencies(sweep_server_test sandpile-server)
 add_dependencies(limits_server_test sandpile-server)
+add_dependencies(study_test sandpile-server sandpile-study)

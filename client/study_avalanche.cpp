@@ -1,0 +1,167 @@
+// The report's avalanche time scales and surface states: T_a and f(w) at T = 80 (§5.1, Fig.
+// SD), the pile's state at large T, and k_l of solid- and fluid-like surfaces (Figs. klw160,
+// klw020). Parts: a2d-* (their T = 80 points), fw-* (long series for f(w)), pile-state-* (the
+// same point from a lattice heap and from a fed pile), klw-T5.
+#include <algorithm>
+#include <fstream>
+#include <string>
+
+#include "study_parts.h"
+#include "svg_plot.h"
+
+namespace sandpile::study {
+namespace {
+
+// The largest |z| between any two of the measures.
+double largestPairZ(const std::vector<Measure>& m) {
+  double z = 0;
+  for (std::size_t a = 0; a < m.size(); ++a)
+    for (std::size_t b = a + 1; b < m.size(); ++b) z = std::max(z, std::abs(zScore(m[a], m[b])));
+  return z;
+}
+
+std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts) {
+  std::string runs;
+  double hours = 0;
+  std::vector<AlphaPoint> at80;
+  for (const AlphaPoint& q : a2dPoints(parts, runs, hours))
+    if (q.T == 80) at80.push_back(q);
+  std::vector<Finding> out;
+  {
+    std::string ours, far;
+    std::vector<Measure> values;
+    for (const AlphaPoint& q : at80) {
+      if (!q.T_a.ok()) continue;
+      ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(q.w, 4) + ": " + show(q.T_a);
+      values.push_back(q.T_a);
+      if (std::abs(q.T_a.v - 5.0) > 1.0) far += (far.empty() ? "" : ", ") + std::string("w = ") + num(q.w, 4);
+    }
+    const double z = largestPairZ(values);
+    std::string verdict = values.size() < 2 ? "not yet run (T = 80 points of two a2d-* widths)" : "";
+    if (verdict.empty()) {
+      if (!far.empty()) verdict = "differs: more than 1 from 5.0 at " + far;
+      if (z > 2) verdict += (verdict.empty() ? "differs: " : "; ") + std::string("depends on w (largest pairwise z = ") + num(z, 2) + ")";
+      if (verdict.empty()) verdict = "agrees";
+    }
+    out.push_back({"§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05)", "about 5.0, independent of w",
+                   ours.empty() ? "-" : ours, runs, verdict});
+  }
+  {
+    // f(w): the long fw-* series where run, else the a2d-* T = 80 points.
+    std::vector<std::pair<double, Measure>> f;
+    std::string source;
+    for (const auto& [name, p] : parts) {
+      if (!startsWith(name, "fw-")) continue;
+      source += (source.empty() ? "" : "; ") + p.runs();
+      for (std::size_t r = 0; r < p.results.rows.size(); ++r)
+        f.push_back({p.value(p.results, r, "scene.table_width"), {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}});
+    }
+    if (f.empty()) {
+      source = runs;
+      for (const AlphaPoint& q : at80) f.push_back({q.w, q.f_w});
+    }
+    std::sort(f.begin(), f.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::string ours, flat;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(f[k].first, 4) + ": " + show(f[k].second);
+      if (k > 0 && !(f[k].second.v > f[k - 1].second.v))
+        flat += (flat.empty() ? "" : ", ") + num(f[k - 1].first, 4) + " to " + num(f[k].first, 4);
+    }
+    const double z = f.size() >= 2 ? zScore(f.back().second, f.front().second) : std::nan("");
+    out.push_back({"Fig. SD: f(w), the standard deviation of N_l or N_r at (20, 80), increases with w",
+                   "increasing (series of 2e6)", ours.empty() ? "-" : ours + (std::isfinite(z) ? " (largest vs smallest w: z = " + num(z, 2) + ")" : ""),
+                   source, f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
+                           : flat.empty() && !(z < 2) ? "agrees"
+                                                      : "differs: not increasing" + (flat.empty() ? "" : " from w = " + flat)});
+  }
+  return out;
+}
+
+// The same point from the lattice heap and from a pile fed to its steady state.
+std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts, std::string& sections) {
+  std::vector<Finding> out;
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "pile-state-")) continue;
+    std::map<std::string, std::size_t> row;
+    for (std::size_t r = 0; r < p.results.rows.size(); ++r) row[p.textValue(p.results, r, "scene.pile.preparation")] = r;
+    if (!row.count("fed")) continue;
+    const std::size_t fed = row["fed"];
+    const std::size_t lattice = row.count("lattice") ? row["lattice"] : fed;
+    std::string ours, differ;
+    for (const char* q : {"alpha", "T_a", "f_w"}) {
+      const Measure a{p.results.number(lattice, q), p.results.number(lattice, std::string(q) + "_stderr")};
+      const Measure b{p.results.number(fed, q), p.results.number(fed, std::string(q) + "_stderr")};
+      const double z = zScore(b, a);
+      ours += (ours.empty() ? "" : "; ") + std::string(q) + ": lattice " + show(a) + ", fed " + show(b) + " (z = " + num(z, 2) + ")";
+      if (!(std::abs(z) < 2)) differ += (differ.empty() ? "" : ", ") + std::string(q);
+    }
+    const std::string where = "(" + num(p.value(p.results, fed, "scene.table_width"), 4) + ", " +
+                              num(p.value(p.results, fed, "scene.feed.height"), 4) + ", " +
+                              num(p.value(p.results, fed, "scene.feed.interval"), 4) + ")";
+    out.push_back({"Issue 16: the statistics at " + where + " do not depend on how the initial pile was built",
+                   "(not in the paper: its runs start from fed piles)", ours, p.runs(),
+                   differ.empty() ? "independent" : "depends on the pile for " + differ});
+  }
+  if (!out.empty())
+    sections += "## The pile's state at large T\n\nA lattice heap (`scene.pile.preparation: \"lattice\"`) and a pile fed "
+                "to its steady state (`\"fed\"`, docs/model.md \"Initial pile\") as the start of the same point; the "
+                "fed pile's record (windows, count, slope) is in each child's results.json.\n\n";
+  return out;
+}
+
+std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
+                                     std::string& sections) {
+  const auto it = parts.find("klw-T5");
+  if (it == parts.end())
+    return {{"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", "-",
+             "", "not yet run (part klw-T5)"}};
+  const Part& p = it->second;
+  std::map<double, Measure> mean;  // w -> mean k_l (over the series' samples)
+  std::map<double, double> active;
+  std::string figures;
+  for (std::size_t k = 0; k < p.series.size() && k < p.children.rows.size(); ++k) {
+    const double w = p.value(p.children, k, "scene.table_width");
+    const CsvTable& s = p.series[k];
+    SeriesPlot plot;
+    plot.name = "k_l";
+    plot.unit = "m g d";
+    plot.title = "k_l at (" + num(w, 4) + ", 20, 5)";
+    double sum = 0, sum2 = 0, above = 0;
+    for (std::size_t r = 0; r < s.rows.size(); ++r) {
+      const double v = s.number(r, "k_l");
+      plot.t.push_back(s.number(r, "t"));
+      plot.y.push_back(v);
+      sum += v, sum2 += v * v, above += v > 0.05;
+    }
+    const double n = static_cast<double>(s.rows.size());
+    if (n < 2) continue;
+    // The standard error of the mean as if the samples were independent: a lower bound.
+    mean[w] = {sum / n, std::sqrt(std::max(0.0, sum2 / n - sum * sum / (n * n)) / n)};
+    active[w] = above / n;
+    const std::string file = "klw-w" + num(w, 4) + ".svg";
+    std::ofstream(plotDir + "/" + file, std::ios::trunc) << seriesSvg(plot);
+    figures += "![k_l, w = " + num(w, 4) + "](reproduction/" + file + ")\n\n";
+  }
+  sections += "## Figs. klw160 and klw020\n\n" + figures;
+  const bool both = mean.count(20) && mean.count(160);
+  const std::string ours = both ? "mean k_l: w = 160 " + num(mean[160].v) + ", w = 20 " + num(mean[20].v) + " (ratio " +
+                                      num(mean[160].v / mean[20].v, 2) + "); time with k_l > k_a: " + num(active[160], 2) +
+                                      " and " + num(active[20], 2)
+                                : "-";
+  return {{"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", ours,
+           p.runs(), !both ? "not yet run (part klw-T5 lacks a width)"
+                     : mean[160].v < 0.5 * mean[20].v ? "agrees"
+                                                      : "differs: w = 160 not clearly smaller"}};
+}
+
+}  // namespace
+
+std::vector<Finding> avalancheFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
+                                       std::string& sections) {
+  std::vector<Finding> out = timeScaleFindings(parts);
+  for (Finding& f : pileStateFindings(parts, sections)) out.push_back(std::move(f));
+  for (Finding& f : surfaceFindings(parts, plotDir, sections)) out.push_back(std::move(f));
+  return out;
+}
+
+}  // namespace sandpile::study

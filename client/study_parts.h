@@ -1,0 +1,74 @@
+// The study's parts as the report reads them back (study_report.cpp, study_figures.cpp).
+#pragma once
+
+#include <cmath>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study.h"
+
+namespace sandpile::study {
+
+struct Part {
+  std::string name;
+  nlohmann::json meta, part;      // meta.json, part.json
+  CsvTable results, children;     // the sweep's table, one row per child
+  std::optional<CsvTable> memory; // mode-memory.csv
+  std::vector<CsvTable> series;   // series-K.csv, K = 0, 1, ...
+  // A grid field's value in a results or children row, else the base spec's, else NaN.
+  double value(const CsvTable& table, std::size_t row, const std::string& field) const;
+  std::string textValue(const CsvTable& table, std::size_t row, const std::string& field) const;
+  // "7 points x 10 replicas x 1e+04 [sqrt(d/g)], 0.41 core-h"
+  std::string runs() const;
+  double coreHours() const;
+};
+
+// Every part under dir with a meta.json, by name.
+std::map<std::string, Part> loadParts(const std::string& dir);
+
+// A mean with its standard error.
+struct Measure {
+  double v = std::nan(""), se = std::nan("");
+  bool ok() const { return std::isfinite(v); }
+};
+// (a - b) / sqrt(se_a^2 + se_b^2); NaN without both.
+double zScore(const Measure& a, const Measure& b);
+std::string show(const Measure& m, int digits = 3);  // "-1.23 ± 0.05", "n/a"
+std::string num(double v, int digits = 3);
+
+bool startsWith(const std::string& s, const std::string& prefix);
+
+// A point of Fig. a2D: its w, T and what its sweep pooled; T_star = T_a / f_w at T = 80 of the
+// same w (the paper's T*), from whichever a2d-* part holds that point.
+struct AlphaPoint {
+  double w, T;
+  Measure alpha, T_a, f_w;
+  double T_star = std::nan("");
+  std::string part;
+};
+// The points of every a2d-* part, by w then T; `runs` and `hours` sum up the parts.
+std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std::string& runs, double& hours);
+
+// One line of the report's summary table.
+struct Finding {
+  std::string result;   // the paper's figure or table and what it says
+  std::string paper;    // the paper's number or trend
+  std::string ours;     // ours, with error bars
+  std::string runs;     // the parts behind it and their cost
+  std::string verdict;  // agrees / differs (why) / not yet run (which part)
+};
+
+// The findings of each group of parts, and the figures and CSVs they write into plotDir.
+// `sections` collects the markdown of each group's detail section.
+std::vector<Finding> alphaFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
+                                   std::string& sections);
+std::vector<Finding> avalancheFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
+                                       std::string& sections);
+std::vector<Finding> modeFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
+                                  std::string& sections);
+
+}  // namespace sandpile::study

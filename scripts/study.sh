@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The paper's study, part by part (docs/reproduction.md; the parts are docs/reproduction/parts/*.json):
+#   bash scripts/study.sh [--commit] PART [PART ...]
+# Runs each part through a sandpile-server with sandpile-study: the server at $SANDPILE_SERVER
+# when set, else one this script starts on var/reproduction/study.db (port 8091, $STUDY_WORKERS
+# workers, default nproc, pile cache var/piles) and stops at the end. Interrupted, the same
+# command resumes: the server's store keeps the sweep and its children's checkpoints, and
+# var/reproduction/PART.sweep names the sweep. A finished part's results are in
+# docs/reproduction/PART/; --commit commits each as soon as it finishes, then regenerates the
+# report. Build first (README); nothing here installs or builds.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+commit=0
+if [ "${1:-}" = --commit ]; then commit=1; shift; fi
+[ $# -gt 0 ] || { sed -n '2,11p' "$0"; exit 2; }
+mkdir -p var/reproduction var/piles
+if [ -z "${SANDPILE_SERVER:-}" ]; then
+  build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure \
+      --workers "${STUDY_WORKERS:-$(nproc)}" --pile-cache var/piles >> var/reproduction/server.log 2>&1 &
+  server=$!
+  trap 'kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true' EXIT
+  export SANDPILE_SERVER=http://127.0.0.1:8091
+  for _ in $(seq 100); do curl -sf "$SANDPILE_SERVER/health" >/dev/null && break; sleep 0.1; done
+fi
+label="commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $(nproc) cores, $(date -u +%Y-%m-%d)"
+for part in "$@"; do
+  build/bin/sandpile-study run "$part" --label "$label" | tee var/reproduction/last-run.log
+  if [ "$commit" = 1 ] && [ -f "docs/reproduction/$part/meta.json" ]; then
+    build/bin/sandpile-study report
+    git add "docs/reproduction/$part" docs/reproduction.md docs/reproduction/*.svg docs/reproduction/*.csv 2>/dev/null || true
+    git commit -q -m "Study part $part: results of its sweep ($(grep -o '[0-9]* of [0-9]* children successful, .*' var/reproduction/last-run.log | tail -1))" || true
+  fi
+done
+build/bin/sandpile-study report

@@ -1,0 +1,191 @@
+// sandpile-study (client/study.h): the reduced study, tiny parts through a real sandpile-server
+// and the report generated from what they wrote (the same code path as docs/reproduction.md),
+// and the report's verdicts on results with known answers.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "server_harness.h"
+#include "test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using sandpile::test::runCommand;
+using sandpile::test::ServerProcess;
+using sandpile::test::slurp;
+using sandpile::test::TempDir;
+
+const std::string kStudy = std::string(SANDPILE_BIN_DIR) + "/sandpile-study";
+
+void writeJson(const fs::path& path, const json& j) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << j.dump(2);
+}
+
+// A tiny w = 20 base spec: 300 time units, spectra of 100 (fit 0.02 < f < 1).
+json tinyBase(double duration = 300) {
+  return {{"scene", {{"table_width", 20}, {"feed", {{"height", 20}}}}},
+          {"run", {{"duration", duration}, {"transient", 20}, {"sample_interval", 0.1}, {"seed", 7}}},
+          {"analysis", {{"spectrum", {{"segment_length", 100}}}, {"fit", {{"f_lo", 0.02}, {"f_hi", 1.0}}}}}};
+}
+
+json part(const std::string& title, json base, json grid, int replicas, json fetch = json::object()) {
+  return {{"title", title}, {"fetch", fetch},
+          {"sweep", {{"base", base}, {"grid", grid}, {"replicas", replicas}, {"executor", "local"}}}};
+}
+
+struct Study {
+  TempDir dir;
+  fs::path parts = dir.path / "parts", out = dir.path / "out", state = dir.path / "state";
+  int run(const std::string& name, const std::string& server, std::string* output) const {
+    return runCommand(kStudy + " run " + name + " --server " + server + " --parts " + parts.string() + " --out " +
+                          out.string() + " --state " + state.string() + " --poll 0.2 --label test",
+                      output);
+  }
+  int report(std::string* output) const {
+    return runCommand(kStudy + " report --out " + out.string() + " --markdown " + (dir.path / "report.md").string(), output);
+  }
+};
+
+TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
+  Study s;
+  writeJson(s.parts / "a2d-w20.json",
+            part("tiny a2D", tinyBase(), json::array({{{"field", "scene.feed.interval"}, {"values", {5, 80}}}}), 2));
+  json memory = tinyBase(260);
+  memory["scene"]["feed"] = {{"height", 20}, {"interval", 2},
+                             {"pauses", {{"enabled", true}, {"cycles", 2}, {"k_star", 1e-6}, {"feed_time_min", 40},
+                                         {"feed_time_max", 60}, {"max_pause", 100}}}};
+  memory["analysis"]["avalanche"] = {{"mode_window_T", 5}, {"gamma", 0.8}};
+  writeJson(s.parts / "mode-memory-w80-T2.json",
+            part("tiny memory", memory, json::array({{{"field", "scene.feed.interval"}, {"values", {2}}}}), 1,
+                 {{"mode_memory", true}}));
+  writeJson(s.parts / "klw-T5.json",
+            part("tiny klw", tinyBase(100), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1,
+                 {{"series", {{"children", 1}, {"channels", "t,k_l"}, {"every", 4}}}}));
+  fs::create_directories(s.dir.path / "server");
+  ServerProcess server(s.dir.path / "server");
+  ASSERT_TRUE(server.started()) << server.log();
+
+  std::string out;
+  ASSERT_EQ(s.run("a2d-w20", server.url(), &out), 0) << out;
+  const fs::path a2d = s.out / "a2d-w20";
+  const json meta = json::parse(slurp(a2d / "meta.json"));
+  EXPECT_EQ(meta["status"], "successful");
+  EXPECT_EQ(meta["successful"], 4);
+  EXPECT_GT(meta["cpu_seconds"].get<double>(), 0.0);
+  EXPECT_FALSE(fs::exists(s.out / "a2d-w20.partial"));
+  const std::string results = slurp(a2d / "results.csv");
+  EXPECT_NE(results.find("\n80,2,2,1,"), std::string::npos) << results;  // T = 80: 2 of 2 replicas, complete
+  const std::string children = slurp(a2d / "children.csv");
+  // 4 children, each with its T and a finite alpha: the header names them.
+  EXPECT_NE(children.find("job,status,scene.feed.interval,seed,alpha"), std::string::npos) << children;
+  EXPECT_EQ(std::count(children.begin(), children.end(), '\n'), 6) << children;  // comment, header, 4 rows
+
+  // Done parts are not run again; the state file keeps the sweep.
+  out.clear();
+  EXPECT_EQ(s.run("a2d-w20", server.url(), &out), 0);
+  EXPECT_NE(out.find("a2d-w20: done"), std::string::npos) << out;
+
+  out.clear();
+  ASSERT_EQ(s.run("mode-memory-w80-T2", server.url(), &out), 0) << out;
+  const std::string table = slurp(s.out / "mode-memory-w80-T2" / "mode-memory.csv");
+  EXPECT_EQ(table.rfind("job,table,before,after,count", 0), 0u) << table;
+
+  out.clear();
+  ASSERT_EQ(s.run("klw-T5", server.url(), &out), 0) << out;
+  const std::string series = slurp(s.out / "klw-T5" / "series-0.csv");
+  // 100 time units at 0.1, every 4th sample kept: about 250 rows plus the header lines.
+  const long rows = std::count(series.begin(), series.end(), '\n');
+  EXPECT_GT(rows, 240) << series.substr(0, 300);
+  EXPECT_LT(rows, 260);
+  EXPECT_NE(series.find("t,k_l"), std::string::npos);
+
+  out.clear();
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  EXPECT_NE(md.find("generated by `sandpile-study report`"), std::string::npos);
+  EXPECT_NE(md.find("| §5.1: T_a at (H, T) = (20, 80)"), std::string::npos) << md;
+  EXPECT_NE(md.find("w = 20: "), std::string::npos) << md;  // T_a at T = 80 of the tiny part
+  EXPECT_NE(md.find("Table SM1"), std::string::npos);
+  EXPECT_NE(md.find("data)"), std::string::npos) << md;
+  EXPECT_NE(md.find("not yet run (part feed-T2)"), std::string::npos);
+  EXPECT_NE(md.find("| `a2d-w20` | tiny a2D | successful | 4 of 4 |"), std::string::npos) << md;
+  EXPECT_TRUE(fs::exists(s.out / "a2d.svg"));
+  EXPECT_TRUE(fs::exists(s.out / "klw-w20.svg"));
+  EXPECT_NE(slurp(s.out / "a2d.csv").find("\n20,5,"), std::string::npos);
+}
+
+TEST(Study, ABadPartIsRefusedWithTheFieldAndAStaleSweepIsSubmittedAgain) {
+  Study s;
+  writeJson(s.parts / "bad.json",
+            part("bad", tinyBase(), json::array({{{"field", "scene.feed.interval"}, {"values", {-1}}}}), 1));
+  writeJson(s.parts / "tiny.json",
+            part("tiny", tinyBase(50), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  fs::create_directories(s.state);
+  std::ofstream(s.state / "tiny.sweep") << "0123456789abcdef0123456789abcdef\n";
+  fs::create_directories(s.dir.path / "server");
+  ServerProcess server(s.dir.path / "server");
+  ASSERT_TRUE(server.started()) << server.log();
+  std::string out;
+  EXPECT_EQ(s.run("bad", server.url(), &out), 2);
+  EXPECT_NE(out.find("grid[0].values[0]"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(s.out / "bad"));
+  out.clear();
+  EXPECT_EQ(s.run("no-such-part", server.url(), &out), 2);
+  out.clear();
+  EXPECT_EQ(s.run("../escape", server.url(), &out), 2);
+  EXPECT_NE(out.find("letters, digits"), std::string::npos) << out;
+  out.clear();
+  EXPECT_EQ(s.run("tiny", server.url(), &out), 0) << out;
+  EXPECT_NE(out.find("is not on this server; submitting again"), std::string::npos) << out;
+  EXPECT_NE(slurp(s.state / "tiny.sweep"), "0123456789abcdef0123456789abcdef\n");
+  out.clear();
+  EXPECT_EQ(s.run("tiny", "http://127.0.0.1:1", &out), 0) << out;  // done: no server needed
+}
+
+// The verdicts on results written by hand, whose answers are known.
+void writeA2dPart(const fs::path& out, const std::string& name, double w,
+                  const std::vector<std::array<double, 6>>& rows) {  // T, alpha, se, T_a, T_a se, f_w
+  fs::create_directories(out / name);
+  writeJson(out / name / "meta.json", {{"status", "successful"}, {"children", 20}, {"successful", 20}, {"cpu_seconds", 3600}});
+  writeJson(out / name / "part.json", part("hand", {{"scene", {{"table_width", w}}}, {"run", {{"duration", 10000}}}},
+                                           json::array({{{"field", "scene.feed.interval"}, {"values", {1}}}}), 10));
+  std::ofstream csv(out / name / "results.csv");
+  csv << "scene.feed.interval,alpha,alpha_stderr,T_a,T_a_stderr,f_w,f_w_stderr\n";
+  for (const auto& r : rows) csv << r[0] << "," << r[1] << "," << r[2] << "," << r[3] << "," << r[4] << "," << r[5] << ",0.1\n";
+  std::ofstream(out / name / "children.csv") << "job,status\n";
+}
+
+TEST(Study, ReportVerdictsFollowTheNumbers) {
+  Study s;
+  // w = 20 rises steeply below T = 10, w = 160 is flat and lower: the paper's trends.
+  writeA2dPart(s.out, "a2d-w20", 20, {{1, -0.6, 0.05, 100, 10, 5}, {10, -1.3, 0.05, 6, 0.2, 5}, {80, -1.5, 0.05, 5.0, 0.1, 5}});
+  writeA2dPart(s.out, "a2d-w160", 160, {{1, -1.5, 0.05, 100, 10, 30}, {5, -1.55, 0.05, 9, 1, 30}, {10, -1.6, 0.05, 6, 0.2, 30}, {80, -1.65, 0.05, 3.0, 0.1, 30}});
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  auto row = [&](const std::string& start) {
+    const std::size_t at = md.find("| " + start);
+    return at == std::string::npos ? std::string() : md.substr(at, md.find('\n', at) - at);
+  };
+  const std::string rise = row("Fig. a2D: alpha increases drastically");
+  EXPECT_NE(rise.find("w = 20: alpha(1) - alpha(10) = 0.7 ± 0.071"), std::string::npos) << rise;
+  EXPECT_NE(rise.find("| agrees |"), std::string::npos) << rise;
+  EXPECT_NE(row("Fig. a2D: alpha tends to decrease with w").find("agrees (3 of 3 T)"), std::string::npos) << md;
+  EXPECT_NE(row("Fig. a2D: for w = 160").find("| agrees |"), std::string::npos) << md;
+  // T_a: 5.0 at w = 20 and 3.0 at w = 160, 14 standard errors apart.
+  const std::string ta = row("§5.1: T_a");
+  EXPECT_NE(ta.find("differs: more than 1 from 5.0 at w = 160; depends on w (largest pairwise z = 14)"), std::string::npos) << ta;
+  EXPECT_NE(row("Fig. SD").find("| agrees |"), std::string::npos) << md;
+  // T* = T_a / f_w at T = 80: 1 at w = 20, 0.1 at w = 160.
+  EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,a2d-w160"), std::string::npos)
+      << slurp(s.out / "a2d.csv");
+}
+
+}  // namespace
