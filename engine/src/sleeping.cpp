@@ -29,12 +29,10 @@
 #include <vector>
 
 #include "effects.h"
+#include "free_flight.h"
 
 namespace sandpile {
 namespace {
-
-// A jump is considered only with at most this many particles awake (drops in flight).
-constexpr std::size_t kMostInFlight = 16;
 
 class Sleeping final : public Effect {
  public:
@@ -53,12 +51,10 @@ class Sleeping final : public Effect {
   explicit Sleeping(const JobConfig& c)
       : Effect(Hook::Check, 1),
         cfg_(c.scene.sleeping),
-        dt_(c.run.dt),
         g_(c.scene.effects.gravity ? 1.0 : 0.0),
         every_(std::max<std::uint64_t>(1, stepsFor(c.scene.sleeping.check_interval, c.run.dt))),
         needed_(std::max(1.0, std::ceil(c.scene.sleeping.rest_time / c.scene.sleeping.check_interval - 1e-9))),
-        walls_(c.scene.walls),
-        plate_(c.scene.dimension == 3 && c.scene.table ? 0.5 * c.scene.table_width : -1.0),
+        flight_(c),
         next_check_(every_) {}
 
   void run(Simulation& sim) override {
@@ -68,44 +64,26 @@ class Sleeping final : public Effect {
       sleepTest(sim);
       next_check_ += every_;
     }
-    free_steps_ = inFlightOnly(sim) ? free_steps_ + 1 : 0;
+    free_steps_ = flight_.inFlightOnly(state(sim).particles, state(sim).neighbours.pairs()) ? free_steps_ + 1 : 0;
     next_ = sim.stepCount() + 1;
   }
 
   std::uint64_t quietUntil(Simulation& sim, std::uint64_t limit) override {
     const std::uint64_t now = sim.stepCount();
     if (jump_to_ > now) return jump_to_;  // one under way
-    const std::uint64_t to = plan(sim, limit);
+    const std::uint64_t to = free_steps_ < 2 ? 0 : flight_.plan(state(sim).particles, now, limit);
     if (to == 0) return 0;
     // The jump is planned once, from the state at its start (the anchor): the free particles'
     // positions at any step of it come from there, however many parts it is done in.
-    const Particles& p = state(sim).particles;
     jump_to_ = next_ = to;
-    anchor_step_ = now;
-    anchor_.clear();
-    for (std::size_t i = p.fixed; i < p.size(); ++i)
-      anchor_.insert(anchor_.end(), {p.x[i], p.y[i], p.dimension == 3 ? p.z[i] : 0.0, p.vx[i], p.vy[i],
-                                     p.dimension == 3 ? p.vz[i] : 0.0});
+    flight_.anchor(state(sim).particles, now);
     return to;
   }
 
   void jumpTo(Simulation& sim, std::uint64_t to) override {
     Particles& p = state(sim).particles;
-    const double t = static_cast<double>(to - anchor_step_) * dt_;
-    const bool sphere = p.dimension == 3;
-    for (std::size_t i = p.fixed, k = 0; i < p.size(); ++i, k += kAnchorWidth) {
-      const double* a = anchor_.data() + k;  // x, y, z, vx, vy, vz at the jump's start
-      p.x[i] = a[0] + a[3] * t;
-      if (sphere) {
-        p.y[i] = a[1] + a[4] * t;
-        p.z[i] = a[2] + a[5] * t - 0.5 * g_ * t * t;
-        p.vz[i] = a[5] - g_ * t;
-      } else {
-        p.y[i] = a[1] + a[4] * t - 0.5 * g_ * t * t;
-        p.vy[i] = a[4] - g_ * t;
-      }
-      integrator(sim).seedFreeFlight(p, i, g_);
-    }
+    flight_.fly(p, to);
+    for (std::size_t i = p.fixed; i < p.size(); ++i) integrator(sim).seedFreeFlight(p, i, g_);
     SleepStats& stats = sleepStats(sim);
     stats.skipped_steps += to - sim.stepCount();
     // The rest checks jumped over found the free particles out of contact; the next check is
@@ -119,60 +97,11 @@ class Sleeping final : public Effect {
   }
 
  private:
-  static constexpr std::size_t kAnchorWidth = 6;
-
-  // The step a jump from now may go to, at most limit (0: none).
-  std::uint64_t plan(Simulation& sim, std::uint64_t limit) const {
-    const Particles& p = state(sim).particles;
-    const std::uint64_t now = sim.stepCount();
-    if (free_steps_ < 2 || limit <= now + 1) return 0;
-    if (p.fixed == p.size()) return limit;  // nothing awake
-    // The free particles' displacements are below vmax t + g t^2 / 2 each: the jump keeps
-    // every gap involving one of them above the margin, so that no approach would have woken
-    // anything in the steps it jumps over.
-    double vmax = 0, gap = std::numeric_limits<double>::infinity();
-    for (std::size_t i = p.fixed; i < p.size(); ++i) {
-      vmax = std::max(vmax, std::sqrt(speed2(p, i)));
-      gap = std::min(gap, gapOf(p, i));
-    }
-    const double budget = 0.5 * (gap - cfg_.margin);  // each end may use half
-    if (!(budget > 0)) return 0;
-    const double t = g_ > 0 ? (std::sqrt(vmax * vmax + 2 * g_ * budget) - vmax) / g_
-                   : vmax > 0 ? budget / vmax
-                              : std::numeric_limits<double>::infinity();
-    const double steps = std::floor(t / dt_);
-    if (!(steps >= 2)) return 0;
-    return steps >= static_cast<double>(limit - now) ? limit : now + static_cast<std::uint64_t>(steps);
-  }
-
-  static double speed2(const Particles& p, std::size_t i) {
-    double v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
-    if (p.dimension == 3) v2 += p.vz[i] * p.vz[i];
-    return v2;
-  }
   static double spin2(const Particles& p, std::size_t i) {
     double w2 = p.omega[i] * p.omega[i];
     if (p.dimension == 3) w2 += p.omega_x[i] * p.omega_x[i] + p.omega_y[i] * p.omega_y[i];
     return w2 * p.radius[i] * p.radius[i];
   }
-  static double distance(const Particles& p, std::size_t i, std::size_t j) {
-    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i];
-    const double dz = p.dimension == 3 ? p.z[j] - p.z[i] : 0.0;
-    return std::sqrt(dx * dx + dy * dy + dz * dz);
-  }
-  // The smallest gap of particle i to any other particle, wall or the plate (brute force: the
-  // neighbour list may not hold a drop spawned this step).
-  double gapOf(const Particles& p, std::size_t i) const {
-    double gap = std::numeric_limits<double>::infinity();
-    for (std::size_t j = 0; j < p.size(); ++j)
-      if (j != i) gap = std::min(gap, distance(p, i, j) - p.radius[i] - p.radius[j]);
-    for (const Wall& w : walls_)
-      gap = std::min(gap, (p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny - p.radius[i]);
-    if (plate_ > 0)  // contact needs z < r over the disc: both gaps must close
-      gap = std::min(gap, std::max(p.z[i] - p.radius[i], std::hypot(p.x[i], p.y[i]) - plate_));
-    return gap;
-  }
-
   // Adds the steps since the last call to the particle-step totals.
   void account(Simulation& sim) {
     const std::uint64_t steps = sim.stepCount() - accounted_;
@@ -180,23 +109,6 @@ class Sleeping final : public Effect {
     stats.asleep_particle_steps += sleeping(sim) * steps;
     stats.particle_steps += (state(sim).particles.size() - sim.pileBegin()) * steps;
     accounted_ = sim.stepCount();
-  }
-
-  // True when at most kMostInFlight particles are awake and none of them has a listed pair or
-  // a wall or the plate within the margin (the jump then checks every gap itself).
-  bool inFlightOnly(Simulation& sim) const {
-    const SimulationState& st = state(sim);
-    const Particles& p = st.particles;
-    if (p.size() - p.fixed > kMostInFlight) return false;
-    for (const Pair& q : st.neighbours.pairs())  // every listed pair has an awake end
-      if (distance(p, q.i, q.j) - p.radius[q.i] - p.radius[q.j] < cfg_.margin) return false;
-    for (std::size_t i = p.fixed; i < p.size(); ++i) {
-      for (const Wall& w : walls_)
-        if ((p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny - p.radius[i] < cfg_.margin) return false;
-      if (plate_ > 0 && p.z[i] - p.radius[i] < cfg_.margin && std::hypot(p.x[i], p.y[i]) < plate_ + cfg_.margin)
-        return false;
-    }
-    return true;
   }
 
   // The approach and force tests of every sleeper; the pending references are taken.
@@ -376,8 +288,8 @@ class Sleeping final : public Effect {
     w.put(accounted_);
     w.put(free_steps_);
     w.put(jump_to_);
-    w.put(anchor_step_);
-    w.putVector(anchor_);
+    w.put(flight_.anchorStep());
+    w.putVector(flight_.anchorValues());
     w.put(sim.sleepStats());
     w.putVector(p.rest_checks);
     w.putVector(p.fx_ref);
@@ -393,8 +305,8 @@ class Sleeping final : public Effect {
     accounted_ = r.get<std::uint64_t>();
     free_steps_ = r.get<std::uint64_t>();
     jump_to_ = r.get<std::uint64_t>();
-    anchor_step_ = r.get<std::uint64_t>();
-    r.getVector(anchor_);
+    flight_.anchorStepRef() = r.get<std::uint64_t>();
+    r.getVector(flight_.anchorValues());
     sleepStats(sim) = r.get<SleepStats>();
     r.getVector(p.rest_checks);
     r.getVector(p.fx_ref);
@@ -412,22 +324,21 @@ class Sleeping final : public Effect {
                     std::all_of(list.aside().begin(), list.aside().end(),
                                 [&](const Pair& q) { return q.i < q.j && q.j < p.fixed; }) &&
                     jump_to_ <= sim.totalSteps() &&
-                    (jump_to_ == 0 || (anchor_.size() == (n - p.fixed) * kAnchorWidth &&
-                                       anchor_step_ <= jump_to_));
+                    (jump_to_ == 0 || (flight_.anchorSize() == (n - p.fixed) * FreeFlight::kAnchorWidth &&
+                                       flight_.anchorStep() <= jump_to_));
     if (!ok) throw std::runtime_error("checkpoint: sleeping state differs from the particles");
   }
 
   SleepingConfig cfg_;
-  double dt_, g_;
+  double g_;
   std::uint64_t every_;
   double needed_;
-  std::vector<Wall> walls_;
-  double plate_;  // 3D: the plate's radius; -1 without one
+  FreeFlight flight_;
   std::uint64_t next_check_, accounted_ = 0, free_steps_ = 0;
   bool pending_ = true;  // some sleeper's reference force is to be taken (NaN)
-  // The jump under way (0: none): its end, its start and the free particles' state there.
-  std::uint64_t jump_to_ = 0, anchor_step_ = 0;
-  std::vector<double> anchor_;
+  // The jump under way (0: none): its end; flight_ holds its start and the free particles'
+  // state there.
+  std::uint64_t jump_to_ = 0;
   // Scratch: the sleepers waking this step, marks per particle.
   std::vector<std::uint32_t> woken_;
   std::vector<std::uint8_t> mark_;
