@@ -36,6 +36,7 @@ struct ReportOptions {
   std::string out_dir = "docs/reproduction";  // the parts' results, as runPart writes them
   std::string markdown = "docs/reproduction.md";
   std::string plot_dir = "docs/reproduction";  // the report's SVG figures
+  std::string parts_dir = "docs/reproduction/parts";  // the parts not yet run are listed from here
 };
 
 // Writes the report from whatever parts have results; a result whose parts are missing says

@@ -12,7 +12,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: sandpile-study run PART [PART ...] [--server URL] [--token T] [--parts DIR] [--out DIR]\n"
     "                          [--state DIR] [--poll S] [--label TEXT]\n"
-    "       sandpile-study report [--out DIR] [--markdown FILE] [--plots DIR]\n"
+    "       sandpile-study report [--out DIR] [--markdown FILE] [--plots DIR] [--parts DIR]\n"
     "\n"
     "run: submits each part (PARTS/PART.json, a sweep request with a title and what to fetch) to a\n"
     "running sandpile-server, or follows the sweep STATE/PART.sweep names when the server still has\n"
@@ -21,7 +21,7 @@ constexpr const char* kUsage =
     "http://127.0.0.1:8080, --token $SANDPILE_TOKEN, --parts docs/reproduction/parts,\n"
     "--out docs/reproduction, --state var/reproduction, --poll 10 [s].\n"
     "report: writes docs/reproduction.md (--markdown) and its figures (--plots, default the --out\n"
-    "directory) from OUT/*/ alone.\n"
+    "directory) from OUT/*/ alone, and lists the parts of --parts without results.\n"
     "exit: 0 ok, 1 a part's sweep failed, 2 usage or a bad file, 3 server unreachable\n";
 
 }  // namespace
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     }
     if (a == "--server") run.server = value();
     else if (a == "--token") run.token = value();
-    else if (a == "--parts") run.parts_dir = value();
+    else if (a == "--parts") run.parts_dir = report.parts_dir = value();
     else if (a == "--out") run.out_dir = report.out_dir = value();
     else if (a == "--state") run.state_dir = value();
     else if (a == "--label") run.label = value();

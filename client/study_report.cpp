@@ -146,6 +146,25 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
        << cellText(p.meta.value("label", "")) << " |\n";
   }
   md << "\nIn all " << num(total, 3) << " core-hours (the children's wall seconds, one core each).\n";
+  // The parts defined but without results yet: what is left to run.
+  std::vector<std::pair<std::string, std::string>> pending;
+  if (fs::is_directory(options.parts_dir))
+    for (const fs::directory_entry& e : fs::directory_iterator(options.parts_dir)) {
+      const std::string name = e.path().stem().string();
+      if (e.path().extension() != ".json" || parts.count(name)) continue;
+      std::string title;
+      try {
+        title = readJson(e.path()).value("title", "");
+      } catch (const std::exception& ex) {
+        title = std::string("(unreadable: ") + ex.what() + ")";
+      }
+      pending.emplace_back(name, title);
+    }
+  std::sort(pending.begin(), pending.end());
+  if (!pending.empty()) {
+    md << "\nNot yet run (`bash scripts/study.sh --commit PART`):\n\n";
+    for (const auto& [name, title] : pending) md << "- `" << name << "`: " << cellText(title) << "\n";
+  }
   std::ofstream out(options.markdown, std::ios::trunc);
   out << md.str();
   out.close();

@@ -49,7 +49,9 @@ struct Study {
                       output);
   }
   int report(std::string* output) const {
-    return runCommand(kStudy + " report --out " + out.string() + " --markdown " + (dir.path / "report.md").string(), output);
+    return runCommand(kStudy + " report --out " + out.string() + " --parts " + parts.string() + " --markdown " +
+                          (dir.path / "report.md").string(),
+                      output);
   }
 };
 
@@ -119,6 +121,7 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   EXPECT_TRUE(fs::exists(s.out / "a2d.svg"));
   EXPECT_TRUE(fs::exists(s.out / "klw-w20.svg"));
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n20,5,"), std::string::npos);
+  EXPECT_EQ(md.find("Not yet run"), std::string::npos);  // every part of the tiny study ran
 }
 
 TEST(Study, ABadPartIsRefusedWithTheFieldAndAStaleSweepIsSubmittedAgain) {
@@ -147,6 +150,10 @@ TEST(Study, ABadPartIsRefusedWithTheFieldAndAStaleSweepIsSubmittedAgain) {
   EXPECT_NE(slurp(s.state / "tiny.sweep"), "0123456789abcdef0123456789abcdef\n");
   out.clear();
   EXPECT_EQ(s.run("tiny", "http://127.0.0.1:1", &out), 0) << out;  // done: no server needed
+  out.clear();
+  ASSERT_EQ(s.report(&out), 0) << out;
+  EXPECT_NE(slurp(s.dir.path / "report.md").find("Not yet run (`bash scripts/study.sh --commit PART`):\n\n- `bad`: bad\n"),
+            std::string::npos);
 }
 
 // The verdicts on results written by hand, whose answers are known.
