@@ -29,3 +29,8 @@ target_link_libraries(sandpile-sleep-bench PRIVATE sandpile_engine)
 # sandpile-sleep-study: sleeping's accuracy cost, resumable, its CSVs under docs/sleeping/.
 add_executable(sandpile-sleep-study bench/sleep_study_main.cpp)
 target_link_libraries(sandpile-sleep-study PRIVATE sandpile_engine)
+
+# sandpile-pile-drift: the fed pile preparation's survey over time, to choose its tolerances
+# (docs/model.md "The initial pile").
+add_executable(sandpile-pile-drift bench/pile_drift_main.cpp)
+target_link_libraries(sandpile-pile-drift PRIVATE sandpile_engine)

@@ -125,8 +125,36 @@ std::string hexHash(std::uint64_t v) {
   return buf;
 }
 
+nlohmann::json pilePreparationJson(const JobConfig& config, const PilePreparationRecord* record) {
+  const PileConfig& p = config.scene.pile;
+  nlohmann::json out = {{"preparation", toString(p.preparation)},
+                        {"seed", pileSeed(config)},
+                        {"seed_from", p.seed ? "scene.pile.seed" : "run.seed"}};
+  if (p.preparation != PilePreparation::Fed) return out;
+  out["feed_interval"] = p.feed_interval;
+  out["drift_window"] = p.drift_window;
+  out["survey_interval"] = kPileSurveyInterval;
+  if (!record) {
+    out["record"] = nullptr;
+    out["note"] = "the job resumed from a checkpoint and the pile cache no longer holds the preparation's record";
+    return out;
+  }
+  nlohmann::json windows = nlohmann::json::array();
+  for (const PileWindow& w : record->windows)
+    windows.push_back({{"end_time", w.end_time}, {"mean_count", w.mean_count}, {"mean_slope", w.mean_slope}});
+  out["windows"] = std::move(windows);
+  out["converged"] = true;
+  out["converged_at"] = record->converged_at;
+  out["fed"] = record->fed;
+  out["removed"] = record->removed;
+  out["lattice"] = {{"count", record->lattice.count}, {"slope", record->lattice.slope}};
+  out["prepared"] = {{"count", record->prepared.count}, {"slope", record->prepared.slope}};
+  return out;
+}
+
 nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& contact,
-                          const JobAnalysis& analysis, const RunTimings& t) {
+                          const JobAnalysis& analysis, const RunTimings& t,
+                          const PilePreparationRecord* pile_preparation) {
   const StageTimes& st = sim.stageTimes();
   nlohmann::json results = {
       {"spec", toJson(sim.config())},
@@ -146,6 +174,7 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
       {"analysis_seconds", t.analysis_seconds},
       {"resumed", t.resumed},
       {"pile", {{"built", t.pile_built}, {"seconds", t.pile_seconds}, {"particles", t.pile_particles}}},
+      {"pile_preparation", pilePreparationJson(sim.config(), pile_preparation)},
       {"particle_steps_per_second",
        t.run_seconds > 0 ? static_cast<double>(t.particle_steps) / t.run_seconds : 0.0},
       {"stage_seconds",
@@ -154,6 +183,7 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
       {"state_hash", hexHash(sim.stateHash())},
       {"warnings", stabilityWarnings(sim.config())},
   };
+  if (!t.pile_cache_rejected.empty()) results["pile"]["cache_rejected"] = t.pile_cache_rejected;
   if (sim.config().scene.effects.sleeping) {
     const SleepStats& z = sim.sleepStats();
     results["sleeping"] = {
@@ -177,7 +207,8 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
 }
 
 nlohmann::json jobResults(const JobRun& run) {
-  return jobResults(*run.simulation, run.contact, run.analysis, run.timings);
+  return jobResults(*run.simulation, run.contact, run.analysis, run.timings,
+                    run.pile_preparation ? &*run.pile_preparation : nullptr);
 }
 
 SpectrumOutputs spectrumOutputs(const JobAnalysis& analysis) {

@@ -34,8 +34,15 @@ std::string kineticEnergyCsvHeader(const KineticEnergyBins& bins, const std::str
 // std::runtime_error naming the line for a malformed file.
 Series readSeriesCsv(std::istream& in);
 
+// results.json's "pile_preparation": the preparation and the pile seed, and for "fed" the
+// record (per window its end, mean count and mean slope; convergence, drops, the lattice heap
+// and the prepared pile's count and slope), null with a note when a resumed job's cache no
+// longer holds it.
+nlohmann::json pilePreparationJson(const JobConfig& config, const PilePreparationRecord* record);
+
 nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& contact,
-                          const JobAnalysis& analysis, const RunTimings& timings);
+                          const JobAnalysis& analysis, const RunTimings& timings,
+                          const PilePreparationRecord* pile_preparation = nullptr);
 // The same for a finished run of the job pipeline (run.simulation set).
 nlohmann::json jobResults(const JobRun& run);
 

@@ -87,6 +87,10 @@ template <> struct EnumValues<FeedPosition> {
                                      FeedPosition::Excluded};
 };
 
+template <> struct EnumValues<PilePreparation> {
+  static constexpr std::array values{PilePreparation::Lattice, PilePreparation::Fed};
+};
+
 template <> struct EnumValues<KlrCounts> {
   static constexpr std::array values{KlrCounts::Table, KlrCounts::Pile, KlrCounts::All};
 };
@@ -162,6 +166,20 @@ void readValue(const json& value, std::uint64_t& target, const std::string& path
                                       : static_cast<std::uint64_t>(value.get<std::int64_t>());
 }
 
+// An optional seed (scene.pile.seed): null is absent, as is leaving the key out.
+void readValue(const json& value, std::optional<std::uint64_t>& target, const std::string& path,
+               Problems& problems) {
+  if (value.is_null()) {
+    target.reset();
+    return;
+  }
+  std::uint64_t v = 0;
+  const std::size_t before = problems.errors.size();
+  readValue(value, v, path, problems);
+  if (problems.errors.size() == before) target = v;
+  else problems.errors.back().allowed += ", or null (absent)";
+}
+
 // Only a JSON integer that fits an int: not 1.0, not 1e3.
 void readValue(const json& value, int& target, const std::string& path, Problems& problems) {
   constexpr std::int64_t lo = std::numeric_limits<int>::min(), hi = std::numeric_limits<int>::max();
@@ -233,6 +251,7 @@ json writeValue(double value) { return value; }
 json writeValue(bool value) { return value; }
 json writeValue(std::uint64_t value) { return value; }
 json writeValue(int value) { return value; }
+json writeValue(const std::optional<std::uint64_t>& value) { return value ? json(*value) : json(nullptr); }
 
 template <class E>
   requires std::is_enum_v<E>
@@ -334,6 +353,14 @@ template <> struct Section<PileConfig> {
       field<&PileConfig::slope>("slope"),
       field<&PileConfig::lattice_spacing>("lattice_spacing"),
       field<&PileConfig::settle_time>("settle_time"),
+      field<&PileConfig::preparation>("preparation"),
+      field<&PileConfig::seed>("seed"),
+      field<&PileConfig::feed_interval>("feed_interval"),
+      field<&PileConfig::drift_window>("drift_window"),
+      field<&PileConfig::drift_windows>("drift_windows"),
+      field<&PileConfig::count_tolerance>("count_tolerance"),
+      field<&PileConfig::slope_tolerance>("slope_tolerance"),
+      field<&PileConfig::feed_max_time>("feed_max_time"),
   };
 };
 

@@ -118,11 +118,22 @@ int main(int argc, char** argv) {
     };
   }
   const JobRun run = runJob(config, hooks);
+  if (!run.simulation) {  // the pile preparation failed: there is no run
+    std::cerr << "sandpile-run: the run failed: " << run.failure << "\n";
+    return 1;
+  }
   const Simulation& sim = *run.simulation;
-  if (!quiet)
+  if (!quiet) {
     std::cerr << "pile: " << run.timings.pile_particles << " particles, "
               << (run.timings.pile_built ? "built" : "from cache") << " in " << run.timings.pile_seconds
               << " s\n";
+    if (!run.timings.pile_cache_rejected.empty())
+      std::cerr << "pile cache file refused (rebuilt): " << run.timings.pile_cache_rejected << "\n";
+    if (const auto& r = run.pile_preparation)
+      std::cerr << "pile preparation: lattice " << r->lattice.count << " particles, slope " << r->lattice.slope
+                << "; converged at t = " << r->converged_at << " after " << r->fed << " drops; prepared "
+                << r->prepared.count << " particles, slope " << r->prepared.slope << "\n";
+  }
   if (!quiet && config.scene.effects.freezing)
     std::cerr << "frozen: " << sim.frozenCount() << " particles of the initial pile, "
               << sim.particles().mobileCount() << " mobile, " << run.timings.run_seconds << " s\n";

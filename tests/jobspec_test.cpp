@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -448,6 +449,75 @@ TEST(JobSpec, SeedIsAnUnsigned64BitInteger) {
   EXPECT_EQ(parseJobSpec(R"({"run": {"seed": 0}})").config.run.seed, 0u);
 }
 
+// scene.pile (issue 16, "The pile's state at large T"): the preparation, its seed and the
+// fields "fed" reads, with defaults, round trip and every error naming field, value and range.
+TEST(JobSpecPile, PreparationSeedAndFedFields) {
+  const JobConfig defaults;
+  EXPECT_EQ(defaults.scene.pile.preparation, PilePreparation::Lattice);
+  EXPECT_FALSE(defaults.scene.pile.seed.has_value());
+  EXPECT_EQ(toJson(defaults)["scene"]["pile"]["seed"], nullptr);  // written as null when absent
+  const SpecResult fed = parseJobSpec(
+      R"({"scene": {"pile": {"preparation": "fed", "seed": 12, "feed_interval": 1.5, "drift_window": 200,
+          "drift_windows": 3, "count_tolerance": 0.02, "slope_tolerance": 0.03, "feed_max_time": 5000}}})");
+  ASSERT_TRUE(fed.ok()) << describe(fed.errors);
+  const PileConfig& p = fed.config.scene.pile;
+  EXPECT_EQ(p.preparation, PilePreparation::Fed);
+  EXPECT_EQ(p.seed, std::optional<std::uint64_t>(12));
+  EXPECT_EQ(pileSeed(fed.config), 12u);
+  EXPECT_EQ(p.feed_interval, 1.5);
+  EXPECT_EQ(p.drift_window, 200.0);
+  EXPECT_EQ(p.drift_windows, 3u);
+  EXPECT_EQ(p.count_tolerance, 0.02);
+  EXPECT_EQ(p.slope_tolerance, 0.03);
+  EXPECT_EQ(p.feed_max_time, 5000.0);
+  expectIdentical(parseJobSpec(canonicalJson(fed.config)).config, fed.config);
+  EXPECT_EQ(parseJobSpec(canonicalJson(fed.config)).config.scene.pile.seed, p.seed);
+  // null is absent; the pile then comes from run.seed.
+  const SpecResult null = parseJobSpec(R"({"scene": {"pile": {"seed": null}}, "run": {"seed": 4}})");
+  ASSERT_TRUE(null.ok()) << describe(null.errors);
+  EXPECT_FALSE(null.config.scene.pile.seed.has_value());
+  EXPECT_EQ(pileSeed(null.config), 4u);
+  EXPECT_TRUE(parseJobSpec(R"({"scene": {"pile": {"seed": 18446744073709551615}}})").ok());
+
+  struct Case {
+    const char* spec;
+    const char* path;
+    const char* allowed;  // a part of the allowed text
+  };
+  const Case cases[] = {
+      {R"({"scene": {"pile": {"preparation": "grown"}}})", "scene.pile.preparation", "\"lattice\", \"fed\""},
+      {R"({"scene": {"pile": {"seed": -1}}})", "scene.pile.seed", "or null"},
+      {R"({"scene": {"pile": {"seed": 1.5}}})", "scene.pile.seed", "unsigned 64-bit"},
+      {R"({"scene": {"pile": {"feed_interval": 0}}})", "scene.pile.feed_interval", "lower bound run.dt"},
+      {R"({"scene": {"pile": {"drift_window": 5}}})", "scene.pile.drift_window", "[10, 1e+06]"},
+      {R"({"scene": {"pile": {"drift_windows": 0}}})", "scene.pile.drift_windows", "[1, 100]"},
+      {R"({"scene": {"pile": {"count_tolerance": 0}}})", "scene.pile.count_tolerance", "(0, 1]"},
+      {R"({"scene": {"pile": {"slope_tolerance": 11}}})", "scene.pile.slope_tolerance", "(0, 10]"},
+      {R"({"scene": {"pile": {"feed_max_time": 2e6}}})", "scene.pile.feed_max_time", "(0, 1e+06]"},
+      // What "fed" needs of the rest of the spec.
+      {R"({"scene": {"dimension": 3, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
+       "with scene.dimension 3"},
+      {R"({"scene": {"initial_pile": false, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
+       "with scene.initial_pile false"},
+      {R"({"scene": {"table": false, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
+       "with scene.table false"},
+      {R"({"scene": {"pile": {"preparation": "fed", "feed_max_time": 1000}}})", "scene.pile.feed_max_time",
+       "[1500, 1e+06] (lower bound (scene.pile.drift_windows + 1) x scene.pile.drift_window"},
+      {R"({"scene": {"pile": {"preparation": "fed", "feed_interval": 20, "drift_window": 15}}})",
+       "scene.pile.drift_window", "lower bound scene.pile.feed_interval"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.spec);
+    const SpecResult r = parseJobSpec(c.spec);
+    const FieldError* e = findError(r, c.path);
+    ASSERT_NE(e, nullptr) << describe(r.errors);
+    EXPECT_NE(e->allowed.find(c.allowed), std::string::npos) << e->allowed;
+  }
+  // The combination bounds hold only for "fed": the same values with "lattice" are valid.
+  EXPECT_TRUE(parseJobSpec(R"({"scene": {"pile": {"feed_max_time": 1000}}})").ok());
+  EXPECT_TRUE(parseJobSpec(R"({"scene": {"dimension": 3, "pile": {"feed_max_time": 1000}}})").ok());
+}
+
 TEST(JobSpec, WallNormalMustBeUnit) {
   const SpecResult r = parseJobSpec(R"({"scene": {"walls": [{"nx": 1, "ny": 1}]}})");
   ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
@@ -625,6 +695,15 @@ TEST(JobSpecAnalysis, RunBoundsOnlyWhenEnabledShortRunsValid) {
 
 // ---- Schema against code.
 
+// A node's type; a nullable one (["integer", "null"], as scene.pile.seed) is its other type.
+std::string typeOf(const json& node) {
+  const json type = node.value("type", json(""));
+  if (!type.is_array()) return type.get<std::string>();
+  for (const json& t : type)
+    if (t != "null") return t.get<std::string>();
+  return "null";
+}
+
 // Leaves of the schema: path -> schema node; array items appear as "path[]". Deprecated
 // leaves (old fields that are read and mapped, never written) are left out: they have no code
 // field of their own (tests/contact_law_test.cpp checks them).
@@ -634,7 +713,7 @@ void schemaLeaves(const json& node, const std::string& path, std::map<std::strin
     for (const auto& [key, child] : node["properties"].items()) {
       schemaLeaves(child, path.empty() ? key : path + "." + key, out);
     }
-  } else if (node.value("type", "") == "array" && node.contains("items")) {
+  } else if (typeOf(node) == "array" && node.contains("items")) {
     out[path] = node;  // the array itself has a default too
     schemaLeaves(node["items"], path + "[]", out);
   } else {
@@ -672,7 +751,7 @@ TEST(JobSpecSchema, EveryObjectForbidsAdditionalProperties) {
   while (!stack.empty()) {
     auto [path, node] = stack.back();
     stack.pop_back();
-    if (node.value("type", "") == "object") {
+    if (typeOf(node) == "object") {
       ++objects;
       EXPECT_EQ(node.value("additionalProperties", true), false) << path;
       for (const auto& [key, child] : node["properties"].items()) {
@@ -760,7 +839,8 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
       {"analysis.fit.binning", {toString(FitBinning::None), toString(FitBinning::LogBins)}},
       {"analysis.avalanche.sides",
        {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}},
-      {"observables.k_lr_counts", {toString(KlrCounts::Table), toString(KlrCounts::Pile), toString(KlrCounts::All)}}};
+      {"observables.k_lr_counts", {toString(KlrCounts::Table), toString(KlrCounts::Pile), toString(KlrCounts::All)}},
+      {"scene.pile.preparation", {toString(PilePreparation::Lattice), toString(PilePreparation::Fed)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
     if (!node.contains("enum") || path == "scene.contact.tangential") continue;
@@ -775,7 +855,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 9);  // scene.contact.tangential is checked against the law table instead
+  EXPECT_EQ(enums, 10);  // scene.contact.tangential is checked against the law table instead
 }
 
 // A leaf of `base` (the default spec unless given) set to value and parsed; a wall field
@@ -824,7 +904,7 @@ TEST(JobSpecSchema, NumericBoundsMatchValidate) {
   dashpot["scene"]["contact"]["tangential"] = "clipped_spring_dashpot";
   int bounds = 0;
   for (const auto& [path, node] : schema) {
-    const std::string type = node.value("type", "");
+    const std::string type = typeOf(node);
     if (type != "number" && type != "integer") continue;
     SCOPED_TRACE(path);
     const bool hasLower = node.contains("minimum") || node.contains("exclusiveMinimum");
@@ -919,7 +999,7 @@ TEST(JobSpecBounds, ValidateRefusesNonFiniteEverywhere) {
   EXPECT_EQ(huge.errors[0].path, "");
   int checked = 0;
   for (const auto& [path, node] : schema) {
-    if (node.value("type", "") != "number" || path.find("[]") != std::string::npos) continue;
+    if (typeOf(node) != "number" || path.find("[]") != std::string::npos) continue;
     for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
                        -std::numeric_limits<double>::infinity()}) {
       SCOPED_TRACE(path + " = " + std::to_string(bad));

@@ -6,6 +6,7 @@
 #include "sandpile/contact_law_table.h"
 #include "sandpile/kinetic_energy_profile.h"
 #include "sandpile/number_text.h"
+#include "config_checks.h"
 
 #include <algorithm>
 #include <charconv>
@@ -18,65 +19,7 @@
 namespace sandpile {
 namespace {
 
-std::string formatNumber(double value) { return numberText(value); }
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// An interval of allowed values; an infinite end is unbounded. Always finite values only.
-struct Range {
-  double lo = -kInf, hi = kInf;
-  bool loOpen = false, hiOpen = false;
-
-  bool contains(double v) const {
-    if (!std::isfinite(v)) return false;
-    const bool aboveLo = loOpen ? v > lo : v >= lo;
-    const bool belowHi = hiOpen ? v < hi : v <= hi;
-    return aboveLo && belowHi;
-  }
-
-  // "> 0", ">= 0", "<= 2", "[0.0001, 0.1]", "(0, 2]", "finite".
-  std::string text() const {
-    const bool hasLo = std::isfinite(lo), hasHi = std::isfinite(hi);
-    if (hasLo && hasHi) {
-      return std::string(loOpen ? "(" : "[") + formatNumber(lo) + ", " + formatNumber(hi) +
-             (hiOpen ? ")" : "]");
-    }
-    if (hasLo) return std::string(loOpen ? "> " : ">= ") + formatNumber(lo);
-    if (hasHi) return std::string(hiOpen ? "< " : "<= ") + formatNumber(hi);
-    return "finite";
-  }
-};
-
-Range greaterThan(double lo) { return {lo, kInf, true, false}; }
-Range atLeast(double lo) { return {lo, kInf, false, false}; }
-Range closed(double lo, double hi) { return {lo, hi, false, false}; }
-Range leftOpen(double lo, double hi) { return {lo, hi, true, false}; }
-
-// Collects every problem; never stops at the first.
-class Checker {
- public:
-  // Checks value against range; returns whether it is inside (so dependent checks can use it).
-  bool check(const std::string& path, double value, const Range& range,
-             const std::string& boundsNote = {}) {
-    if (range.contains(value)) return true;
-    std::string allowed = range.text();
-    if (!boundsNote.empty()) allowed += " " + boundsNote;
-    if (!std::isfinite(value) && (std::isfinite(range.lo) || std::isfinite(range.hi))) {
-      allowed = "finite, " + allowed;
-    }
-    fail(path, formatNumber(value), allowed);
-    return false;
-  }
-
-  void fail(std::string path, std::string value, std::string allowed) {
-    errors_.push_back({std::move(path), std::move(value), std::move(allowed)});
-  }
-
-  std::vector<FieldError> take() { return std::move(errors_); }
-
- private:
-  std::vector<FieldError> errors_;
-};
+using namespace checks;
 
 // Table disks have diameter 1 = d, the largest diameter (physics notes §1).
 constexpr double kMaxRadius = 0.5;
@@ -437,6 +380,7 @@ JobConfig paperDefaults(int dimension) {
 std::vector<FieldError> validate(const JobConfig& config) {
   Checker check;
   checkScene(config.scene, check);
+  checkPilePreparation(config, check);
   checkObservables(config, check);
   const bool sampleOk = checkRun(config.run, check);
   // The effects' own cadences (docs/architecture.md "Effects").

@@ -95,4 +95,12 @@ const char* toString(KlrCounts counts) {
   return "invalid";
 }
 
+const char* toString(PilePreparation preparation) {
+  switch (preparation) {
+    case PilePreparation::Lattice: return "lattice";
+    case PilePreparation::Fed: return "fed";
+  }
+  return "invalid";
+}
+
 }  // namespace sandpile

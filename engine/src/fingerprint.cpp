@@ -8,6 +8,8 @@ namespace sandpile {
 namespace {
 
 void putPileScene(ByteWriter& w, const JobConfig& c) {
+  // The pile's seed in run.seed's place: a lattice pile of scene.pile.seed S is the lattice
+  // pile of run.seed S, the same bytes and the same key, as before when the seed is absent.
   const SceneConfig& s = c.scene;
   if (s.dimension != 2) w.put<std::int32_t>(s.dimension);  // absent in 2D, as before
   w.put(s.table_width);
@@ -37,7 +39,23 @@ void putPileScene(ByteWriter& w, const JobConfig& c) {
   w.put(c.run.dt);
   w.put<std::int32_t>(static_cast<std::int32_t>(c.run.integrator));
   w.put(c.run.skin);
-  w.put(c.run.seed);
+  w.put(pileSeed(c));
+  // The fed preparation (absent for "lattice": every lattice key is unchanged): its fields and
+  // the feeding it uses (scene.feed's drop height, position and exclusion; the interval is its
+  // own, removal is on).
+  const PileConfig& p = s.pile;
+  if (p.preparation == PilePreparation::Fed) {
+    w.put<std::uint32_t>(0x6465'6566);  // "fede"
+    w.put(p.feed_interval);
+    w.put(p.drift_window);
+    w.put(p.drift_windows);
+    w.put(p.count_tolerance);
+    w.put(p.slope_tolerance);
+    w.put(p.feed_max_time);
+    w.put(s.feed.height);
+    w.put<std::int32_t>(static_cast<std::int32_t>(s.feed.position));
+    w.put(s.feed.exclusion);
+  }
 }
 
 std::uint64_t hashOf(ByteWriter& w) { return fnv1a(w.bytes().data(), w.bytes().size()); }
@@ -55,6 +73,11 @@ std::uint64_t pileFingerprint(const JobConfig& c) {
 std::uint64_t runFingerprint(const JobConfig& c) {
   ByteWriter w;
   putPileScene(w, c);
+  // The run's own seed, when the pile has another (absent otherwise: the pile's is run.seed).
+  if (c.scene.pile.seed) {
+    w.put<std::uint32_t>(0x6465'6573);  // "seed"
+    w.put(c.run.seed);
+  }
   putEffectsFingerprint(w, c);  // each effect's own part (effects.h)
   return hashOf(w);
 }

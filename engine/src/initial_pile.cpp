@@ -1,20 +1,11 @@
 #include "sandpile/initial_pile.h"
 
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <numbers>
 
-#include "sandpile/fingerprint.h"
 #include "sandpile/rng.h"
 
 namespace sandpile {
-namespace {
-constexpr std::uint32_t kPileMagic = 0x454c4950;  // "PILE"
-}
-
 Particles makeTable(const SceneConfig& scene) {
   Particles p;
   p.dimension = scene.dimension;
@@ -43,7 +34,7 @@ namespace {
 // of the rim spheres: R' = R - 0.8 - radius_max - 0.05.
 void fillCone(const JobConfig& config, Particles& p, const CancelToken* cancel) {
   const SceneConfig& s = config.scene;
-  Rng rng = makeRng(config.run.seed, RngStream::Pile);
+  Rng rng = makeRng(pileSeed(config), RngStream::Pile);
   const double a = s.pile.lattice_spacing;
   const double half = 0.5 * s.table_width - 0.8 - s.radius_max - 0.05;
   const double z0 = 0.5 * a + 0.05;
@@ -68,7 +59,7 @@ void fillCone(const JobConfig& config, Particles& p, const CancelToken* cancel) 
 
 }  // namespace
 
-SimulationState buildInitialPile(const JobConfig& config, const CancelToken* cancel) {
+SimulationState buildLatticePile(const JobConfig& config, const CancelToken* cancel) {
   const SceneConfig& s = config.scene;
   SimulationState state;
   state.particles = makeTable(s);
@@ -76,7 +67,7 @@ SimulationState buildInitialPile(const JobConfig& config, const CancelToken* can
   if (s.dimension == 3) fillCone(config, state.particles, cancel);
 
   // Hex lattice inside the heap y - y0 <= slope (w/2 - 1 - |x|), bottom row clear of the table.
-  Rng rng = makeRng(config.run.seed, RngStream::Pile);
+  Rng rng = makeRng(pileSeed(config), RngStream::Pile);
   const double a = s.pile.lattice_spacing, rowHeight = a * std::sqrt(3.0) / 2;
   const double half = 0.5 * s.table_width - 1.0;
   const double y0 = 0.5 + 0.5 * a + 0.05;
@@ -116,54 +107,8 @@ SimulationState buildInitialPile(const JobConfig& config, const CancelToken* can
   return sim.state();
 }
 
-std::string PileCache::pathFor(const JobConfig& config) const {
-  char name[64];
-  std::snprintf(name, sizeof name, "pile-%016llx.bin",
-                static_cast<unsigned long long>(pileFingerprint(config)));
-  return (std::filesystem::path(dir_) / name).string();
-}
-
-SimulationState PileCache::get(const JobConfig& config, bool* built,
-                               const CancelToken* cancel) const {
-  if (built) *built = true;
-  if (dir_.empty()) return buildInitialPile(config, cancel);
-  const std::string path = pathFor(config);
-  const std::uint64_t key = pileFingerprint(config);
-  if (std::ifstream in{path, std::ios::binary}) {
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
-    try {
-      ByteReader r(bytes);
-      if (r.get<std::uint32_t>() == kPileMagic && r.get<std::uint64_t>() == key) {
-        SimulationState state;
-        state.particles.deserialize(r);
-        state.neighbours.deserialize(r);
-        if (r.atEnd()) {
-          if (built) *built = false;
-          return state;
-        }
-      }
-    } catch (const std::exception&) {
-      // A damaged snapshot is rebuilt below.
-    }
-  }
-  SimulationState state = buildInitialPile(config, cancel);
-  ByteWriter w;
-  w.put(kPileMagic);
-  w.put(key);
-  state.particles.serialize(w);
-  state.neighbours.serialize(w);
-  std::error_code ec;
-  std::filesystem::create_directories(dir_, ec);
-  const std::string tmp = path + ".tmp" + std::to_string(std::hash<std::string>{}(path) ^ reinterpret_cast<std::uintptr_t>(&w));
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(w.bytes().data()),
-              static_cast<std::streamsize>(w.bytes().size()));
-    if (!out) return state;  // an unwritable cache only costs the rebuild next time
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) std::filesystem::remove(tmp, ec);
-  return state;
+SimulationState buildInitialPile(const JobConfig& config, const CancelToken* cancel) {
+  return preparePile(config, cancel).state;
 }
 
 }  // namespace sandpile

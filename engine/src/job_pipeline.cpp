@@ -131,10 +131,21 @@ JobRun runJob(const JobConfig& config, const JobHooks& hooks) {
     throwIfCancelled(hooks.cancel);
     announce(hooks, JobStage::Pile);
     const auto tPile = Clock::now();
-    SimulationState pile = PileCache(hooks.pile_cache).get(config, &out.timings.pile_built, hooks.cancel);
+    PileLoad pile;
+    try {
+      pile = PileCache(hooks.pile_cache).load(config, hooks.cancel);
+    } catch (const PilePreparationFailed& e) {  // not converged, or blown up: nothing to run
+      out.outcome = JobRun::Outcome::Failed;
+      out.failure = e.what();
+      out.timings.pile_seconds = secondsSince(tPile);
+      return;
+    }
     out.timings.pile_seconds = secondsSince(tPile);
-    out.timings.pile_particles = pile.particles.mobileCount();
-    out.simulation.emplace(config, std::move(pile));
+    out.timings.pile_built = pile.built;
+    out.timings.pile_cache_rejected = pile.rejected;
+    out.timings.pile_particles = pile.state.particles.mobileCount();
+    out.pile_preparation = std::move(pile.record);
+    out.simulation.emplace(config, std::move(pile.state));
     finish(config, *out.simulation, hooks, out, t0);
   });
   return out;
@@ -144,6 +155,8 @@ JobRun resumeJob(const JobConfig& config, Simulation simulation, const JobHooks&
   JobRun out;
   const auto t0 = Clock::now();
   out.timings.resumed = true;
+  if (config.scene.pile.preparation == PilePreparation::Fed)
+    if (std::optional<PileLoad> pile = PileCache(hooks.pile_cache).read(config)) out.pile_preparation = pile->record;
   out.simulation.emplace(std::move(simulation));
   stoppable(hooks, out, [&] { finish(config, *out.simulation, hooks, out, t0); });
   return out;

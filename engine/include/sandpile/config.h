@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -132,12 +133,33 @@ struct FeedConfig {
   FeedPauses pauses;            // the mode-memory experiment's stops (off by default)
 };
 
+// How the initial pile is prepared (scene.pile.preparation; docs/model.md "The initial
+// pile"). Lattice: the settled lattice heap, as before issue 16. Fed: that heap, then fed with
+// the scene's drops at scene.pile.feed_interval until its particle count and slope stop
+// drifting, then settled again (sandpile/pile_preparation.h). Fed is 2D only.
+enum class PilePreparation { Lattice, Fed };
+
 // Initial pile: a hex lattice of polydisperse disks filling a heap of the given slope over
-// the table, given small random velocities and left to settle (docs/model.md).
+// the table, given small random velocities and left to settle (docs/model.md), and with
+// preparation Fed then fed until stationary.
 struct PileConfig {
   double slope = 0.5;           // heap slope of the lattice fill [1]
   double lattice_spacing = 1.02;// hex lattice spacing of the fill [d]
-  double settle_time = 150.0;   // settling time before the snapshot [sqrt(d/g)]
+  double settle_time = 150.0;   // settling time before the snapshot (Fed: also after the
+                                // feeding) [sqrt(d/g)]
+  PilePreparation preparation = PilePreparation::Lattice;
+  // The seed of the pile (its lattice radii and jitter, and with Fed its drops); absent: the
+  // pile comes from run.seed, as before. One pile seed shared by jobs of different run.seed
+  // gives them the same initial pile (a sweep's "pile_seeds": "per_replica") [1].
+  std::optional<std::uint64_t> seed;
+  // Fed only (their own bounds are checked either way):
+  double feed_interval = 2.0;   // time between two drops of the preparation [sqrt(d/g)]
+  double drift_window = 500.0;  // length of one window of the drift test [sqrt(d/g)]
+  std::uint64_t drift_windows = 2;  // consecutive quiet window pairs that make convergence [1]
+  double count_tolerance = 0.05;    // largest relative change of the window mean count [1]
+  double slope_tolerance = 0.1;     // largest change of the window mean slope [1]
+  double feed_max_time = 20000.0;   // feeding time after which an unconverged pile fails the
+                                    // job [sqrt(d/g)]
 };
 
 // A flat wall: the points p with (p - point).normal = 0; particles live on the side the unit
@@ -236,6 +258,11 @@ struct FieldError {
 // these (server/jobspec.cpp).
 JobConfig paperDefaults(int dimension);
 
+// The seed the initial pile is built from: scene.pile.seed when set, else run.seed.
+inline std::uint64_t pileSeed(const JobConfig& config) {
+  return config.scene.pile.seed.value_or(config.run.seed);
+}
+
 // Checks every range; returns all problems, empty when the configuration is valid.
 std::vector<FieldError> validate(const JobConfig& config);
 
@@ -253,5 +280,6 @@ const char* toString(AccuracyPreset);
 const char* toString(IntegratorKind);
 const char* toString(FeedPosition);
 const char* toString(KlrCounts);
+const char* toString(PilePreparation);
 
 }  // namespace sandpile

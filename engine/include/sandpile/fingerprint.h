@@ -9,7 +9,8 @@
 namespace sandpile {
 
 // Everything the initial pile depends on: the scene without feeding, dt, integrator, skin,
-// seed.
+// the pile seed (pileSeed()), and for scene.pile.preparation "fed" the preparation's fields
+// and the drops it makes (the lattice key is what it was before issue 16).
 std::uint64_t pileFingerprint(const JobConfig& config);
 // Everything a run depends on, bar its duration (a run may be resumed to go on longer).
 std::uint64_t runFingerprint(const JobConfig& config);

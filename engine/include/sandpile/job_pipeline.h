@@ -19,6 +19,7 @@
 #include "sandpile/calibration.h"
 #include "sandpile/cancel.h"
 #include "sandpile/config.h"
+#include "sandpile/pile_preparation.h"
 #include "sandpile/simulation.h"
 
 namespace sandpile {
@@ -30,6 +31,7 @@ struct RunTimings {
   double analysis_seconds = 0;     // [s]
   double pile_seconds = 0;         // loading or building the initial pile [s]
   bool pile_built = false;         // built now, not taken from the cache
+  std::string pile_cache_rejected; // why a cache file of the pile was refused ("" if none was)
   std::size_t pile_particles = 0;  // mobile particles of the initial pile (0 when resumed)
   std::uint64_t particle_steps = 0;  // particle-steps of the step loop timed by run_seconds
   bool resumed = false;            // continued from a checkpoint
@@ -65,9 +67,14 @@ struct JobRun {
   enum class Outcome { Finished, Failed, Cancelled };
   Outcome outcome = Outcome::Finished;
   StopKind stop = StopKind::None;  // why it was cancelled
-  std::string failure;             // the watchdog's diagnostic when Failed
+  std::string failure;             // the watchdog's or the pile preparation's diagnostic when Failed
   std::string checkpoint_error;    // why a Suspend's final checkpoint was not written ("" if it was)
-  std::optional<Simulation> simulation;  // the final state (Finished, Failed)
+  std::optional<Simulation> simulation;  // the final state (Finished, Failed in the run; not
+                                         // set when the pile preparation failed)
+  // The fed pile preparation's record (scene.pile.preparation "fed"), built now or read
+  // beside the cached pile; a resumed job reads it from the cache and has none when the
+  // cache no longer holds it.
+  std::optional<PilePreparationRecord> pile_preparation;
   ContactCalibration contact;            // Finished only
   JobAnalysis analysis;                  // Finished only
   RunTimings timings;
