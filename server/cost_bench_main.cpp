@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   getrusage(RUSAGE_SELF, &usage);
   // The settle runs in a Simulation of its own (buildInitialPile): the run's particle-steps
   // are compared with the estimate's run part.
-  const double runPart = e.particle_steps - e.settle_steps * (e.pile_particles + e.table_particles);
+  const double runPart = e.particle_steps - e.pile_particle_steps;
   std::printf("measured: pile + table %zu particles after settling, peak %zu, run particle-steps %llu, "
               "peak RSS %.1f MiB; estimated: peak %.0f particles, run particle-steps %.4g, %.1f MiB "
               "(estimate / measured: particles %.2f, particle-steps %.3f, memory %.2f)\n",

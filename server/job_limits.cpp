@@ -15,6 +15,8 @@ json toJson(const CostEstimate& e) {
           {"walls", e.walls},                   {"fed_particles", e.fed_particles},
           {"mean_fed_particles", e.mean_fed_particles},
           {"peak_particles", e.peak_particles}, {"settle_steps", e.settle_steps},
+          {"preparation_steps", e.preparation_steps}, {"pile_particle_steps", e.pile_particle_steps},
+          {"preparation_fed", e.preparation_fed},
           {"run_steps", e.run_steps},           {"steps", e.steps},
           {"particle_steps", e.particle_steps}, {"samples", e.samples},
           {"channels", e.channels},             {"fft_samples", e.fft_samples},

@@ -4,7 +4,8 @@
 // bit; the pile fingerprint covers every fed field and leaves the lattice key alone; a pile
 // seed makes one pile for several run seeds; an unconverged pile fails the job naming the
 // fields; a cancel stops it within a second; the pile cache keeps the record, refuses damaged
-// or forged files and still reads the old format; results.json carries the record.
+// or forged files and still reads the old format; results.json carries the record; the cost
+// model counts the preparation.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -18,6 +19,7 @@
 #include "job_results.h"
 #include "jobspec.h"
 #include "sandpile/byte_stream.h"
+#include "sandpile/cost_model.h"
 #include "sandpile/fingerprint.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/job_pipeline.h"
@@ -472,6 +474,32 @@ TEST(PilePreparationJob, ResultsCarryTheRecordAlsoFromTheCacheAndWhenResumed) {
   lattice.scene.pile.seed = 11;
   const json l = jobResults(runJob(lattice, JobHooks{}))["pile_preparation"];
   EXPECT_EQ(l, (json{{"preparation", "lattice"}, {"seed", 11}, {"seed_from", "scene.pile.seed"}}));
+}
+
+TEST(PilePreparationJob, TheCostModelCountsThePreparationAtItsLongest) {
+  // T = 80, as the large-T runs the preparation is for: the preparation is the larger part.
+  const JobConfig lattice =
+      parse(R"({"scene": {"table_width": 80, "feed": {"interval": 80}}, "run": {"duration": 10000}})");
+  JobConfig fed = lattice;
+  fed.scene.pile.preparation = PilePreparation::Fed;
+  const CostEstimate l = estimateCost(lattice), f = estimateCost(fed);
+  EXPECT_EQ(l.preparation_steps, 0);
+  EXPECT_EQ(l.preparation_fed, 0);
+  EXPECT_DOUBLE_EQ(l.pile_particle_steps, l.settle_steps * (l.pile_particles + l.table_particles));
+  // (feed_max_time + settle_time) / dt more steps at the pile's size.
+  EXPECT_DOUBLE_EQ(f.preparation_steps, (20000 + 150) / 1e-3);
+  EXPECT_DOUBLE_EQ(f.steps, l.steps + f.preparation_steps);
+  EXPECT_DOUBLE_EQ(f.particle_steps - l.particle_steps, f.preparation_steps * (f.pile_particles + f.table_particles));
+  EXPECT_EQ(f.preparation_fed, 10000);
+  EXPECT_GE(f.peak_particles, l.peak_particles);
+  // A preparation too long for the cap is refused at its field.
+  ResourceCaps caps;
+  caps.max_particle_steps = l.particle_steps * 1.01;
+  EXPECT_TRUE(checkCaps(lattice, caps).empty());
+  const std::vector<FieldError> errors = checkCaps(fed, caps);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].path, "scene.pile.feed_max_time");
+  EXPECT_NE(errors[0].value.find("fed pile preparation"), std::string::npos) << errors[0].value;
 }
 
 }  // namespace

@@ -152,12 +152,15 @@ CostEstimate estimateCost(const JobConfig& c) {
   // One drop every T from t = T on (Simulation::feed), over the transient and the run.
   e.fed_particles = s.effects.feeding ? std::floor((r.transient + r.duration) / s.feed.interval + 1e-9) : 0.0;
   e.fed_capacity = fedCapacity(s);
-  const double fedStaying = std::min(e.fed_particles, e.fed_capacity);
+  const bool fed = s.initial_pile && s.pile.preparation == PilePreparation::Fed;
+  e.preparation_fed = fed ? std::floor(s.pile.feed_max_time / s.pile.feed_interval + 1e-9) : 0.0;
+  const double fedStaying = std::min(e.fed_particles + e.preparation_fed, e.fed_capacity);
   e.peak_particles = e.pile_particles + e.table_particles + fedStaying;
 
   e.settle_steps = s.initial_pile ? stepsOf(s.pile.settle_time, r.dt) : 0.0;
+  e.preparation_steps = fed ? stepsOf(s.pile.feed_max_time, r.dt) + stepsOf(s.pile.settle_time, r.dt) : 0.0;
   e.run_steps = stepsOf(r.transient, r.dt) + stepsOf(r.duration, r.dt);
-  e.steps = e.settle_steps + e.run_steps;
+  e.steps = e.settle_steps + e.preparation_steps + e.run_steps;
   // Counted as Simulation::particleSteps() counts them (every particle present, the fixed
   // ones included), so that the runner's measured rate applies. The fed particles arrive
   // evenly over the run and stay until the capacity C is reached: on average F / 2 of F drops
@@ -166,7 +169,8 @@ CostEstimate estimateCost(const JobConfig& c) {
   const double standing = e.pile_particles + e.table_particles;
   const double F = e.fed_particles, C = e.fed_capacity;
   e.mean_fed_particles = F <= C ? 0.5 * F : C - C * C / (2 * F);
-  e.particle_steps = e.settle_steps * standing + e.run_steps * (standing + e.mean_fed_particles);
+  e.pile_particle_steps = (e.settle_steps + e.preparation_steps) * standing;
+  e.particle_steps = e.pile_particle_steps + e.run_steps * (standing + e.mean_fed_particles);
 
   e.channels = channelsOf(c);
   const double sampleEvery = std::max(1.0, stepsOf(r.sample_interval, r.dt));
@@ -211,10 +215,17 @@ std::vector<FieldError> checkCaps(const JobConfig& c, const CostEstimate& e, con
                           "a shorter run or a longer feed.interval bring it down"});
   }
   if (!(e.particle_steps <= caps.max_particle_steps)) {
-    errors.push_back({"run.duration",
-                      num(c.run.duration) + ": an estimated " + num(e.particle_steps) +
-                          " particle-steps (" + num(e.settle_steps) + " settle steps x " +
-                          num(e.pile_particles + e.table_particles) + " pile and table particles + " + num(e.run_steps) +
+    // The field that drives it: the preparation's longest feeding when that is the larger part.
+    const bool preparation = e.pile_particle_steps > e.particle_steps - e.pile_particle_steps && e.preparation_steps > 0;
+    errors.push_back({preparation ? "scene.pile.feed_max_time" : "run.duration",
+                      num(preparation ? c.scene.pile.feed_max_time : c.run.duration) + ": an estimated " +
+                          num(e.particle_steps) +
+                          " particle-steps (" + num(e.settle_steps) + " settle steps" +
+                          (e.preparation_steps > 0 ? " + " + num(e.preparation_steps) +
+                                                         " steps of the fed pile preparation (scene.pile.feed_max_time "
+                                                         "+ scene.pile.settle_time)"
+                                                   : std::string()) +
+                          " x " + num(e.pile_particles + e.table_particles) + " pile and table particles + " + num(e.run_steps) +
                           " steps of run.transient + run.duration at run.dt = " + num(c.run.dt) +
                           " x " + num(e.pile_particles + e.table_particles + e.mean_fed_particles) +
                           " particles on average)",

@@ -20,16 +20,26 @@ struct CostEstimate {
   double table_particles = 0;  // fixed table disks (2D) or rim spheres (3D)
   double walls = 0;            // flat bodies: scene.walls (2D), the plate (3D)
   double fed_particles = 0;    // drops over run.transient + run.duration
+  double preparation_fed = 0;  // drops of the fed pile preparation over scene.pile.feed_max_time
   double fed_capacity = 0;     // the most fed particles that can stay (infinite without
                                // removal, a table, or with walls; cost_model.cpp)
   double mean_fed_particles = 0;  // fed particles present on average over the run
-  double peak_particles = 0;   // pile + table + min(fed, fed_capacity) (an upper bound)
+  double peak_particles = 0;   // pile + table + min(fed + preparation_fed, fed_capacity) (an
+                               // upper bound)
   // Steps [1] and work [particle-steps]: particles present per step (the fixed ones included,
   // as Simulation::particleSteps() counts them), summed over the steps.
   double settle_steps = 0;     // scene.pile.settle_time / run.dt (0 without an initial pile)
+  // scene.pile.preparation "fed": (feed_max_time + settle_time) / run.dt, its longest feeding
+  // (an unconverged pile fails there) and its second settle; 0 for "lattice".
+  double preparation_steps = 0;
   double run_steps = 0;        // (run.transient + run.duration) / run.dt
-  double steps = 0;            // settle_steps + run_steps
-  double particle_steps = 0;   // settle_steps x (pile + table) + run_steps x (pile + table + mean fed)
+  double steps = 0;            // settle_steps + preparation_steps + run_steps
+  // The pile's part, (settle_steps + preparation_steps) x (pile + table): the lattice heap's
+  // size (a fed pile holds more, measured 1.2x at w = 80, but converges long before
+  // feed_max_time: docs/model.md "The initial pile"). Jobs of one pile fingerprint share it
+  // (a sweep counts it once per pile).
+  double pile_particle_steps = 0;
+  double particle_steps = 0;   // pile_particle_steps + run_steps x (pile + table + mean fed)
   // Series [1].
   double samples = 0;          // rows kept: run.duration / run.sample_interval
   double channels = 0;         // columns per row (t and each observable's columns)
