@@ -1710,10 +1710,13 @@ components:
     SweepEstimate:
       type: object
       description: |
-        The sweep's cost, estimated from its child specs before anything is queued. Per
-        child: particles (w^2/6 + w) x steps ((scene.pile.settle_time when
-        scene.initial_pile, + run.transient + run.duration) / run.dt); cpu_seconds =
-        particle_steps / rate; wall_seconds = max(cpu_seconds / workers, the longest child).
+        The sweep's cost, estimated from its child specs before anything is queued (the cost
+        model, sandpile/cost_model.h; docs/sweeps.md "Cost"). Per child: the pile's steps
+        (scene.pile.settle_time when scene.initial_pile, plus scene.pile.feed_max_time +
+        settle_time for preparation "fed") x the lattice pile and table, counted once per
+        distinct pile, + the run's steps ((run.transient + run.duration) / run.dt) x the pile,
+        table and fed particles present on average; cpu_seconds = particle_steps / rate;
+        wall_seconds = max(cpu_seconds / workers, the longest child).
       required: [children, points, particle_steps, cpu_seconds, cpu_hours, wall_seconds, workers, rate, rate_source, formula]
       properties:
         children:
@@ -1724,6 +1727,10 @@ components:
           type: integer
           minimum: 1
           description: Grid points.
+        piles:
+          type: integer
+          minimum: 0
+          description: Distinct initial piles (pile fingerprints) among the children; a pile shared by several children (sweep pile_seeds "per_replica") is counted once.
         particle_steps:
           type: number
           description: Estimated particles x time steps, summed over the children [particle-steps].

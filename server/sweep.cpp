@@ -7,6 +7,7 @@
 
 #include "jobspec.h"
 #include "sandpile/cost_model.h"
+#include "sandpile/fingerprint.h"
 #include "sandpile/number_text.h"
 
 namespace sandpile {
@@ -119,6 +120,10 @@ std::vector<SweepAxis> readAxes(const json& grid, std::vector<FieldError>& error
 
 }  // namespace
 
+std::uint64_t pileReplicaSeed(std::uint64_t base_seed, int replica) {
+  return splitmix64(base_seed ^ splitmix64(0x70696c65ULL + static_cast<std::uint64_t>(replica))) >> 11;
+}
+
 std::uint64_t replicaSeed(std::uint64_t base_seed, const json& point_values, int replica) {
   const std::uint64_t h = splitmix64(base_seed ^ splitmix64(fnv1a(point_values.dump())) ^
                                      splitmix64(0x5eedULL + static_cast<std::uint64_t>(replica)));
@@ -169,9 +174,9 @@ SweepPlanResult planSweep(const json& request) {
   }
   for (const auto& [key, value] : request.items())
     if (key != "base" && key != "grid" && key != "replicas" && key != "executor" &&
-        key != "t_star_reference_interval")
+        key != "t_star_reference_interval" && key != "pile_seeds")
       add(errors, key, shortDump(value),
-          "unknown field; allowed keys: base, grid, replicas, executor, t_star_reference_interval");
+          "unknown field; allowed keys: base, grid, replicas, executor, t_star_reference_interval, pile_seeds");
 
   plan.base = request.value("base", json::object());
   if (!plan.base.is_object()) add(errors, "base", shortDump(plan.base), "a job spec object");
@@ -195,6 +200,13 @@ SweepPlanResult planSweep(const json& request) {
         "table width (default 80, the paper's) [sqrt(d/g)]");
   else
     plan.t_star_reference_interval = reference.get<double>();
+  const json pileSeeds = request.value("pile_seeds", json("per_child"));
+  if (pileSeeds != "per_child" && pileSeeds != "per_replica")
+    add(errors, "pile_seeds", shortDump(pileSeeds),
+        "\"per_child\" (each child's pile from its own run.seed) or \"per_replica\" (replica r of every "
+        "point gets scene.pile.seed from the base run.seed and r: one pile per replica)");
+  else
+    plan.pile_seeds = pileSeeds.get<std::string>();
   if (!request.contains("grid")) add(errors, "grid", "(missing)", "an array of 1 to 8 axes");
   else plan.axes = readAxes(request["grid"], errors);
   if (!errors.empty() || !plan.base.is_object()) return out;
@@ -257,6 +269,9 @@ SweepPlanResult planSweep(const json& request) {
       c.seed = replicaSeed(baseSeed, values, r);
       c.config = child.config;
       c.config.run.seed = c.seed;
+      // One pile per replica, unless the base or the grid names it.
+      if (plan.pile_seeds == "per_replica" && !c.config.scene.pile.seed)
+        c.config.scene.pile.seed = pileReplicaSeed(baseSeed, r);
       c.spec_json = canonicalJson(c.config);
       plan.children.push_back(std::move(c));
     }
@@ -274,26 +289,32 @@ SweepPlanResult planSweep(const json& request) {
   // before (the same idempotency comparison).
   if (plan.t_star_reference_interval != kTStarReferenceInterval)
     plan.request["t_star_reference_interval"] = plan.t_star_reference_interval;
+  if (plan.pile_seeds != "per_child") plan.request["pile_seeds"] = plan.pile_seeds;
   return out;
 }
 
 JobCostEstimate estimateJobCost(const JobConfig& config) {
   const CostEstimate e = estimateCost(config);
-  return {e.peak_particles, e.steps, e.particle_steps};
+  return {e.peak_particles, e.steps, e.particle_steps, e.pile_particle_steps};
 }
 
 json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source, int workers) {
   // Children run whole on one worker each: the wall time is at least the longest child.
+  // A pile shared by several children is built by the first and read from the cache by the
+  // others: its part is counted once.
   double total = 0, largest = 0;
+  std::set<std::uint64_t> piles;
   for (const SweepChild& c : plan.children) {
-    const double steps = estimateJobCost(c.config).particle_steps;
-    total += steps;
-    largest = std::max(largest, steps);
+    const JobCostEstimate e = estimateJobCost(c.config);
+    const bool newPile = piles.insert(pileFingerprint(c.config)).second;
+    total += newPile ? e.particle_steps : e.particle_steps - e.pile_particle_steps;
+    largest = std::max(largest, e.particle_steps);
   }
   const double cpu = rate > 0 ? total / rate : NAN;
   const double longest = rate > 0 ? largest / rate : NAN;
   const int w = std::max(1, workers);
   return {{"children", plan.children.size()},
+          {"piles", piles.size()},
           {"points", plan.points.size()},
           {"particle_steps", total},
           {"cpu_seconds", cpu},
@@ -303,11 +324,12 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
           {"rate", rate},
           {"rate_source", rate_source},
           {"formula",
-           "per child (sandpile/cost_model.h): settle steps (scene.pile.settle_time / run.dt) x "
-           "(initial pile + table particles) + run steps ((run.transient + run.duration) / run.dt) x "
-           "(initial pile + table + half the fed particles); the initial pile is the lattice fill "
-           "of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / rate; "
-           "wall_seconds = max(cpu_seconds / workers, longest child)"}};
+           "per child (sandpile/cost_model.h): pile steps (scene.pile.settle_time / run.dt, plus "
+           "(scene.pile.feed_max_time + scene.pile.settle_time) / run.dt for preparation \"fed\") x "
+           "(initial pile + table particles), once per distinct pile, + run steps ((run.transient + "
+           "run.duration) / run.dt) x (initial pile + table + half the fed particles); the initial pile "
+           "is the lattice fill of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / "
+           "rate; wall_seconds = max(cpu_seconds / workers, longest child)"}};
 }
 
 }  // namespace sandpile

@@ -4,12 +4,17 @@
 // store, no HTTP.
 //
 //   {"base": {job spec}, "grid": [{"field": "scene.feed.interval", "values": [1, 2, 5]}, ...],
-//    "replicas": 12, "executor": "local" | "external", "t_star_reference_interval": 80}
+//    "replicas": 12, "executor": "local" | "external", "t_star_reference_interval": 80,
+//    "pile_seeds": "per_child" | "per_replica"}
 //
 // Grid points are the Cartesian product of the axes, the last axis varying fastest. Replica r
 // of a point runs with run.seed = replicaSeed(base run.seed, the point's values, r): distinct
 // for every child, and the same for the same request (a re-submitted sweep, or the same sweep
-// run locally and on SLURM, gives bit-identical children).
+// run locally and on SLURM, gives bit-identical children). With "pile_seeds": "per_replica"
+// replica r of every point also gets scene.pile.seed = pileReplicaSeed(base run.seed, r), the
+// same at every point, so that the points of one replica start from one prepared pile
+// (unless the base or the grid sets scene.pile.seed); "per_child" (the default) leaves it
+// absent: each child's pile comes from its own run.seed.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +51,8 @@ struct SweepPlan {
   // The feed interval whose grid point gives each group's T* in the results (sweep_t_star.h)
   // [sqrt(d/g)]. In the canonical request only when not the default.
   double t_star_reference_interval = kTStarReferenceInterval;
+  // "per_child" or "per_replica" (above). In the canonical request only when not the default.
+  std::string pile_seeds = "per_child";
   std::vector<nlohmann::json> points;  // per grid point: {"field": value, ...}
   std::vector<SweepChild> children;    // point-major, replica-minor
   nlohmann::json request;              // the request, canonical (what the store keeps)
@@ -83,17 +90,23 @@ SweepPlanResult planSweep(const nlohmann::json& request);
 // splitmix64 of the base seed, an FNV-1a hash of the point's canonical values and the replica
 // index, kept to 53 bits (exact in every JSON reader).
 std::uint64_t replicaSeed(std::uint64_t base_seed, const nlohmann::json& point_values, int replica);
+// The pile seed of replica r under "pile_seeds": "per_replica": splitmix64(base_seed xor
+// splitmix64(0x70696c65 ("pile") + r)), kept to 53 bits; independent of the point.
+std::uint64_t pileReplicaSeed(std::uint64_t base_seed, int replica);
 
 // What a job will cost, from its spec alone: the cost model's (sandpile/cost_model.h) peak
 // particles (the initial pile's lattice sites in 2D or 3D, the table, the fed particles),
-// steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt, the settle counted
-// once per job, as every replica seed builds its own pile) and particle-steps.
+// steps ((scene.pile.settle_time + run.transient + run.duration) / run.dt, plus the fed
+// preparation's (scene.pile.feed_max_time + settle_time) / run.dt) and particle-steps, of
+// which pile_particle_steps build the pile.
 struct JobCostEstimate {
-  double particles = 0, steps = 0, particle_steps = 0;
+  double particles = 0, steps = 0, particle_steps = 0, pile_particle_steps = 0;
 };
 JobCostEstimate estimateJobCost(const JobConfig& config);
 
-// The sweep's cost at `rate` particle-steps per second per worker: {"children",
+// The sweep's cost at `rate` particle-steps per second per worker, each pile counted once (the
+// children that share a pile fingerprint, as "per_replica" pile seeds make them, build it
+// once and load it from the pile cache): {"children", "piles",
 // "particle_steps", "cpu_seconds", "cpu_hours", "wall_seconds" (on `workers` workers, the
 // children spread evenly), "rate", "rate_source", "formula"}.
 nlohmann::json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source,

@@ -57,7 +57,8 @@ TEST(SweepSchema, IsADraft2020ObjectWithNoOtherProperties) {
 TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   std::set<std::string> keys;
   for (const auto& [key, value] : schema().at("properties").items()) keys.insert(key);
-  EXPECT_EQ(keys, (std::set<std::string>{"base", "grid", "replicas", "executor", "t_star_reference_interval"}));
+  EXPECT_EQ(keys, (std::set<std::string>{"base", "grid", "replicas", "executor", "t_star_reference_interval",
+                                         "pile_seeds"}));
 
   // planSweep takes each of them (a full request plans) and refuses any other key.
   json full = minimalRequest();
@@ -65,6 +66,7 @@ TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   full["replicas"] = 2;
   full["executor"] = "external";
   full["t_star_reference_interval"] = 40;
+  full["pile_seeds"] = "per_replica";
   const SweepPlanResult ok = planSweep(full);
   EXPECT_TRUE(ok.ok()) << describe(ok.errors);
   json extra = minimalRequest();
@@ -87,6 +89,26 @@ TEST(SweepSchema, ExecutorEnumIsWhatPlanSweepAccepts) {
   json request = minimalRequest();
   request["executor"] = "slurm";
   EXPECT_FALSE(planSweep(request).ok());
+}
+
+TEST(SweepSchema, PileSeedsEnumIsWhatPlanSweepAccepts) {
+  const json& pileSeeds = schema().at("properties").at("pile_seeds");
+  EXPECT_EQ(pileSeeds.at("enum").get<std::set<std::string>>(), (std::set<std::string>{"per_child", "per_replica"}));
+  EXPECT_EQ(pileSeeds.at("default"), "per_child");
+  EXPECT_EQ(planSweep(minimalRequest()).plan.pile_seeds, "per_child");
+  for (const std::string& e : pileSeeds.at("enum").get<std::vector<std::string>>()) {
+    json request = minimalRequest();
+    request["pile_seeds"] = e;
+    const SweepPlanResult r = planSweep(request);
+    EXPECT_TRUE(r.ok()) << e << ": " << describe(r.errors);
+    EXPECT_EQ(r.plan.pile_seeds, e);
+  }
+  json request = minimalRequest();
+  request["pile_seeds"] = "shared";
+  const SweepPlanResult bad = planSweep(request);
+  ASSERT_EQ(bad.errors.size(), 1u) << describe(bad.errors);
+  EXPECT_EQ(bad.errors[0].path, "pile_seeds");
+  EXPECT_NE(bad.errors[0].allowed.find("per_replica"), std::string::npos) << bad.errors[0].allowed;
 }
 
 TEST(SweepSchema, LimitsAreTheCodesLimits) {

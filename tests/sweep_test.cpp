@@ -5,12 +5,14 @@
 #include "sweep_service.h"
 #include "jobspec.h"
 #include "sandpile/cost_model.h"
+#include "sandpile/fingerprint.h"
 #include "sandpile/replicas.h"
 #include "test_support.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -165,6 +167,63 @@ TEST(SweepCost, EstimateIsTheSumOverChildrenOfTheCostModel) {
   EXPECT_NEAR(e["cpu_hours"].get<double>(), expected / 2e7 / 3600, 1e-12);
   EXPECT_NEAR(e["wall_seconds"].get<double>(), expected / 2e7 / 2, 1e-9);
   EXPECT_EQ(e["children"], 4);
+}
+
+// "pile_seeds": "per_replica" (issue 16): replica r of every point gets the same pile seed,
+// pileReplicaSeed(base run.seed, r), while run seeds stay distinct per child; a base that sets
+// scene.pile.seed keeps it; the default leaves it absent; the estimate counts each pile once.
+TEST(SweepPlan, PerReplicaPileSeedsGiveOnePilePerReplica) {
+  const json grid = {{{"field", "scene.feed.interval"}, {"values", {2, 5, 80}}}};
+  json req = request(tinyBase(), grid, 3);
+  req["pile_seeds"] = "per_replica";
+  const SweepPlanResult r = planSweep(req);
+  ASSERT_TRUE(r.ok()) << allErrors(r);
+  ASSERT_EQ(r.plan.children.size(), 9u);
+  std::set<std::uint64_t> runSeeds, pileSeeds;
+  for (const SweepChild& c : r.plan.children) {
+    ASSERT_TRUE(c.config.scene.pile.seed.has_value());
+    EXPECT_EQ(*c.config.scene.pile.seed, pileReplicaSeed(3, c.replica));
+    EXPECT_LT(*c.config.scene.pile.seed, std::uint64_t{1} << 53);
+    EXPECT_EQ(c.config.run.seed, replicaSeed(3, r.plan.points[static_cast<std::size_t>(c.point)], c.replica));
+    EXPECT_EQ(parseJobSpec(c.spec_json).config.scene.pile.seed, c.config.scene.pile.seed);  // in the stored spec
+    runSeeds.insert(c.config.run.seed);
+    pileSeeds.insert(*c.config.scene.pile.seed);
+  }
+  EXPECT_EQ(runSeeds.size(), 9u);
+  EXPECT_EQ(pileSeeds.size(), 3u);
+  // The points of one replica share the pile fingerprint, so one cache file.
+  EXPECT_EQ(pileFingerprint(r.plan.children[0].config), pileFingerprint(r.plan.children[3].config));
+  EXPECT_NE(pileFingerprint(r.plan.children[0].config), pileFingerprint(r.plan.children[1].config));
+  EXPECT_EQ(r.plan.request["pile_seeds"], "per_replica");
+  // Another base seed, other pile seeds; the same request, the same ones.
+  EXPECT_EQ(planSweep(req).plan.children[4].spec_json, r.plan.children[4].spec_json);
+  json other = req;
+  other["base"]["run"]["seed"] = 4;
+  EXPECT_NE(planSweep(other).plan.children[0].config.scene.pile.seed, r.plan.children[0].config.scene.pile.seed);
+
+  // The estimate: each child's run, and the pile part of each of the 3 piles once.
+  const json perReplica = estimateSweepCost(r.plan, 2e7, "test", 2);
+  double expected = 0;
+  for (const SweepChild& c : r.plan.children) {
+    const JobCostEstimate e = estimateJobCost(c.config);
+    expected += e.particle_steps - (c.point == 0 ? 0.0 : e.pile_particle_steps);
+  }
+  EXPECT_NEAR(perReplica["particle_steps"].get<double>(), expected, expected * 1e-12);
+  EXPECT_EQ(perReplica["piles"], 3);
+
+  // A pile seed in the base is kept by every child.
+  json fixed = req;
+  fixed["base"]["scene"]["pile"]["seed"] = 77;
+  for (const SweepChild& c : planSweep(fixed).plan.children) EXPECT_EQ(c.config.scene.pile.seed, std::optional<std::uint64_t>(77));
+  // The default: no pile seed, each child's pile from its run.seed; the stored request
+  // does not name the option.
+  const SweepPlanResult plain = planSweep(request(tinyBase(), grid, 3));
+  ASSERT_TRUE(plain.ok()) << allErrors(plain);
+  for (const SweepChild& c : plain.plan.children) EXPECT_FALSE(c.config.scene.pile.seed.has_value());
+  EXPECT_FALSE(plain.plan.request.contains("pile_seeds"));
+  EXPECT_EQ(estimateSweepCost(plain.plan, 2e7, "test", 2)["piles"], 9);
+  EXPECT_GT(estimateSweepCost(plain.plan, 2e7, "test", 2)["particle_steps"].get<double>(),
+            perReplica["particle_steps"].get<double>());
 }
 
 // Issue 13, findings 1 and 2, and a grid whose point count wraps in 64 bits: each is an error
