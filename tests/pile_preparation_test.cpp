@@ -24,6 +24,7 @@
 #include "sandpile/initial_pile.h"
 #include "sandpile/job_pipeline.h"
 #include "sandpile/pile_preparation.h"
+#include "sandpile/rng.h"
 #include "test_support.h"
 
 namespace sandpile {
@@ -394,6 +395,40 @@ TEST(PileCache, ADamagedOrForgedFileIsRefusedCleanlyAndRebuilt) {
   std::string why;
   EXPECT_FALSE(cache.read(c, &why));
   EXPECT_NE(why.find("larger"), std::string::npos) << why;
+}
+
+// Random damage under a valid checksum (the envelope cannot see it): every mutant is refused
+// with a reason, or loads as a state that the simulation steps without leaving its arrays.
+TEST(PileCache, MutantsUnderAValidChecksumAreRefusedOrSafe) {
+  const JobConfig c = tinyFed();
+  test::TempDir dir;
+  const PileCache cache(dir.path.string());
+  cache.load(c);
+  const std::string path = cache.pathFor(c);
+  const std::vector<std::uint8_t> original = readBytes(path);
+  const std::vector<std::uint8_t> payload(original.begin() + 28, original.end());
+  Rng rng(2024);
+  int refused = 0, loaded = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<std::uint8_t> mutant = payload;
+    const int flips = 1 + static_cast<int>(rng.uniform() * 4);
+    for (int k = 0; k < flips; ++k)
+      mutant[static_cast<std::size_t>(rng.uniform() * static_cast<double>(mutant.size()))] ^=
+          static_cast<std::uint8_t>(1u << static_cast<int>(rng.uniform() * 8));
+    writeBytes(path, sealed(pileFingerprint(c), mutant));
+    std::string why;
+    const std::optional<PileLoad> pile = cache.read(c, &why);
+    if (!pile) {
+      EXPECT_FALSE(why.empty());
+      ++refused;
+      continue;
+    }
+    ++loaded;  // e.g. a flipped low bit of a position: a pile all the same
+    Simulation sim(c, pile->state);
+    sim.run(20);
+  }
+  EXPECT_EQ(refused + loaded, 300);
+  EXPECT_GT(refused, 0);
 }
 
 // Cache files written before issue 16 (magic "PILE", the key, particles, neighbours; no
