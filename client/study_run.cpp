@@ -131,7 +131,9 @@ std::vector<json> listChildren(HttpClient& http, const std::string& sweep) {
   return children;
 }
 
-// Keeps the header lines and every `every`-th data row, at most kMaxSeriesRows.
+// Keeps the header lines and every `every`-th data row, at most kMaxSeriesRows, each number
+// with 6 significant digits: these series are for the report's figures (the analysis used
+// the whole series on the server).
 std::string thin(const std::string& csv, long every) {
   std::istringstream in(csv);
   std::string line, out;
@@ -141,9 +143,23 @@ std::string thin(const std::string& csv, long every) {
       out += line + "\n";
       continue;
     }
-    if (data < 0 || data % every == 0) {
+    if (data < 0) {
       out += line + "\n";
-      if (data >= 0) ++kept;
+    } else if (data % every == 0) {
+      std::istringstream fields(line);
+      std::string field;
+      bool first = true;
+      while (std::getline(fields, field, ',')) {
+        char* end = nullptr;
+        const double v = std::strtod(field.c_str(), &end);
+        char b[32];
+        if (!field.empty() && end == field.c_str() + field.size()) std::snprintf(b, sizeof b, "%.6g", v);
+        if (!first) out.push_back(',');
+        out.append(!field.empty() && end == field.c_str() + field.size() ? b : field.c_str());
+        first = false;
+      }
+      out += "\n";
+      ++kept;
     }
     ++data;
   }

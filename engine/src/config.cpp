@@ -172,6 +172,7 @@ std::vector<FieldError> validate(const JobConfig& config) {
   using namespace config_checks;
   Checker check;
   checkScene(config.scene, check);
+  checkPilePreparation(config, check);
   checkObservables(config, check);
   const bool sampleOk = checkRun(config.run, check);
   // The effects' own cadences (docs/architecture.md "Effects").

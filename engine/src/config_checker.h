@@ -107,5 +107,7 @@ void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, C
 void checkObservables(const JobConfig& config, Checker& check);
 void checkFeedPausesRun(const JobConfig& config, Checker& check);
 void checkStability(const JobConfig& config, Checker& check);
+// scene.pile's preparation fields (pile_preparation.cpp, beside the preparation).
+void checkPilePreparation(const JobConfig& config, Checker& check);
 
 }  // namespace sandpile::config_checks
