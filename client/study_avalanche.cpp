@@ -109,49 +109,65 @@ std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts,
   return out;
 }
 
-std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
-                                     std::string& sections) {
-  const auto it = parts.find("klw-T5");
-  if (it == parts.end())
-    return {{"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", "-",
-             "", "not yet run (part klw-T5)"}};
-  const Part& p = it->second;
-  std::map<double, Measure> mean;  // w -> mean k_l (over the series' samples)
-  std::map<double, double> active;
-  std::string figures;
+// Mean and standard error over the series of one width (NaN error with one series).
+Measure overSeries(const std::vector<double>& v) {
+  double sum = 0, sum2 = 0;
+  for (const double x : v) sum += x, sum2 += x * x;
+  const double n = static_cast<double>(v.size());
+  if (v.empty()) return {};
+  return {sum / n, v.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) / n) : std::nan("")};
+}
+
+// One finding per klw-T5* part (the pile it starts from in the title): k_l's mean over each
+// series and the fraction of samples above k_a, averaged over the series of each width.
+Finding surfaceFinding(const Part& p, const std::string& plotDir, std::string& figures) {
+  std::map<double, std::vector<double>> means, active;
   for (std::size_t k = 0; k < p.series.size() && k < p.children.rows.size(); ++k) {
     const double w = p.value(p.children, k, "scene.table_width");
     const CsvTable& s = p.series[k];
     SeriesPlot plot;
     plot.name = "k_l";
     plot.unit = "m g d";
-    plot.title = "k_l at (" + num(w, 4) + ", 20, 5)";
-    double sum = 0, sum2 = 0, above = 0;
+    plot.title = "k_l at (" + num(w, 4) + ", 20, 5), " + p.name + " series " + std::to_string(k);
+    double sum = 0, above = 0;
     for (std::size_t r = 0; r < s.rows.size(); ++r) {
       const double v = s.number(r, "k_l");
       plot.t.push_back(s.number(r, "t"));
       plot.y.push_back(v);
-      sum += v, sum2 += v * v, above += v > 0.05;
+      sum += v, above += v > 0.05;
     }
-    const double n = static_cast<double>(s.rows.size());
-    if (n < 2) continue;
-    // The standard error of the mean as if the samples were independent: a lower bound.
-    mean[w] = {sum / n, std::sqrt(std::max(0.0, sum2 / n - sum * sum / (n * n)) / n)};
-    active[w] = above / n;
-    const std::string file = "klw-w" + num(w, 4) + ".svg";
+    if (s.rows.empty()) continue;
+    means[w].push_back(sum / static_cast<double>(s.rows.size()));
+    active[w].push_back(above / static_cast<double>(s.rows.size()));
+    const std::string file = p.name + "-" + std::to_string(k) + ".svg";
     std::ofstream(plotDir + "/" + file, std::ios::trunc) << seriesSvg(plot);
-    figures += "![k_l, w = " + num(w, 4) + "](reproduction/" + file + ")\n\n";
+    figures += "![k_l, w = " + num(w, 4) + "](reproduction/" + file + ")\n";
   }
-  sections += "## Figs. klw160 and klw020\n\n" + figures;
-  const bool both = mean.count(20) && mean.count(160);
-  const std::string ours = both ? "mean k_l: w = 160 " + num(mean[160].v) + ", w = 20 " + num(mean[20].v) + " (ratio " +
-                                      num(mean[160].v / mean[20].v, 2) + "); time with k_l > k_a: " + num(active[160], 2) +
-                                      " and " + num(active[20], 2)
-                                : "-";
-  return {{"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", ours,
-           p.runs(), !both ? "not yet run (part klw-T5 lacks a width)"
-                     : mean[160].v < 0.5 * mean[20].v ? "agrees"
-                                                      : "differs: w = 160 not clearly smaller"}};
+  const bool both = means.count(20) && means.count(160);
+  const Measure m160 = both ? overSeries(means[160]) : Measure{}, m20 = both ? overSeries(means[20]) : Measure{};
+  const std::string pile = p.textValue(p.children, 0, "scene.pile.preparation");
+  const std::string ours =
+      both ? "mean k_l over a series: w = 160 " + show(m160) + ", w = 20 " + show(m20) + " (ratio " + num(m160.v / m20.v, 2) +
+                 "); fraction of samples with k_l > k_a: " + show(overSeries(active[160]), 2) + " and " +
+                 show(overSeries(active[20]), 2) + " [" + (pile.empty() ? "lattice" : pile) + " piles]"
+           : "-";
+  return {"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", ours,
+          p.runs(), !both ? "not yet run (part " + p.name + " lacks a width)"
+                    : m160.v < 0.5 * m20.v ? "agrees"
+                                           : "differs: w = 160 not clearly smaller (less than half)"};
+}
+
+std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
+                                     std::string& sections) {
+  std::vector<Finding> out;
+  std::string figures;
+  for (const auto& [name, p] : parts)
+    if (startsWith(name, "klw-T5")) out.push_back(surfaceFinding(p, plotDir, figures));
+  if (out.empty())
+    return {{"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", "-",
+             "", "not yet run (part klw-T5)"}};
+  sections += "## Figs. klw160 and klw020\n\n" + figures + "\n";
+  return out;
 }
 
 }  // namespace

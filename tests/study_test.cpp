@@ -119,7 +119,7 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   EXPECT_NE(md.find("not yet run (part feed-T2)"), std::string::npos);
   EXPECT_NE(md.find("| `a2d-w20` | tiny a2D | successful | 4 of 4 |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(s.out / "a2d.svg"));
-  EXPECT_TRUE(fs::exists(s.out / "klw-w20.svg"));
+  EXPECT_TRUE(fs::exists(s.out / "klw-T5-0.svg"));
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n20,5,"), std::string::npos);
   EXPECT_EQ(md.find("Not yet run"), std::string::npos);  // every part of the tiny study ran
 }
