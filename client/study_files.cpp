@@ -1,11 +1,12 @@
 // The CSV files of the study (study.h): read back as the service writes them.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 #include <string>
 
-#include "study.h"
+#include "study_parts.h"
 
 namespace sandpile::study {
 namespace {
@@ -75,6 +76,19 @@ CsvTable readCsv(const std::string& path) {
   }
   if (header) throw std::runtime_error(path + ": no header line");
   return t;
+}
+
+nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted) {
+  const nlohmann::json* node = &j;
+  std::size_t from = 0;
+  while (from <= dotted.size()) {
+    const std::size_t dot = std::min(dotted.find('.', from), dotted.size());
+    const std::string key = dotted.substr(from, dot - from);
+    if (!node->is_object() || !node->contains(key)) return nullptr;
+    node = &(*node)[key];
+    from = dot + 1;
+  }
+  return *node;
 }
 
 std::string csvField(const std::string& value) {

@@ -41,6 +41,8 @@ std::string show(const Measure& m, int digits = 3);  // "-1.23 ± 0.05", "n/a"
 std::string num(double v, int digits = 3);
 
 bool startsWith(const std::string& s, const std::string& prefix);
+// The value at a dotted path of a JSON object (e.g. "scene.feed.interval"), null when absent.
+nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted);
 
 // A point of Fig. a2D: its w, T and what its sweep pooled; T_star = T_a / f_w at T = 80 of the
 // same w (the paper's T*), from whichever a2d-* part holds that point.

@@ -21,19 +21,6 @@ json readJson(const fs::path& path) {
   return json::parse(in);
 }
 
-json atPath(const json& j, const std::string& dotted) {
-  const json* node = &j;
-  std::size_t from = 0;
-  while (from <= dotted.size()) {
-    const std::size_t dot = std::min(dotted.find('.', from), dotted.size());
-    const std::string key = dotted.substr(from, dot - from);
-    if (!node->is_object() || !node->contains(key)) return nullptr;
-    node = &(*node)[key];
-    from = dot + 1;
-  }
-  return *node;
-}
-
 std::string cellText(const std::string& s) {
   std::string out;
   for (const char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);

@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "http_client.h"
-#include "study.h"
+#include "study_parts.h"
 
 namespace sandpile::study {
 namespace {
@@ -73,20 +73,6 @@ std::string getBody(HttpClient& http, const std::string& path) {
   return r.body;
 }
 json getJson(HttpClient& http, const std::string& path) { return json::parse(getBody(http, path)); }
-
-// The value at a dotted path of a JSON object (e.g. "scene.feed.interval"), null when absent.
-json at(const json& j, const std::string& dotted) {
-  const json* node = &j;
-  std::size_t from = 0;
-  while (from <= dotted.size()) {
-    const std::size_t dot = std::min(dotted.find('.', from), dotted.size());
-    const std::string key = dotted.substr(from, dot - from);
-    if (!node->is_object() || !node->contains(key)) return nullptr;
-    node = &(*node)[key];
-    from = dot + 1;
-  }
-  return *node;
-}
 
 std::string cell(const json& v) {
   if (v.is_null()) return "";
@@ -200,8 +186,8 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
     }
     ++successful;
     const json results = getJson(http, "/jobs/" + id + "/results");
-    for (const std::string& f : gridFields) children.append(",").append(cell(at(results.at("spec"), f)));
-    for (const auto& [name, path] : kChildColumns) children.append(",").append(cell(at(results, path)));
+    for (const std::string& f : gridFields) children.append(",").append(cell(atPath(results.at("spec"), f)));
+    for (const auto& [name, path] : kChildColumns) children.append(",").append(cell(atPath(results, path)));
     children += "\n";
     cpuSeconds += results.value("wall_seconds", 0.0);
     if (modeMemory && !results.value("mode_memory", json()).is_null()) {
