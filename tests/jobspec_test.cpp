@@ -45,6 +45,22 @@ const FieldError* findError(const SpecResult& result, const std::string& path) {
   return nullptr;
 }
 
+// A spec refused with an error at `path` whose allowed text contains `allowed`.
+struct Case {
+  const char* spec;
+  const char* path;
+  const char* allowed;  // a part of the allowed text
+};
+void expectRefusals(const std::vector<Case>& cases) {
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.spec);
+    const SpecResult r = parseJobSpec(c.spec);
+    const FieldError* e = findError(r, c.path);
+    ASSERT_NE(e, nullptr) << describe(r.errors);
+    EXPECT_NE(e->allowed.find(c.allowed), std::string::npos) << e->allowed;
+  }
+}
+
 // Field-by-field equality with bit-exact doubles (so -0.0 != 0.0 and NaN == NaN would show).
 bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
@@ -479,12 +495,7 @@ TEST(JobSpecPile, PreparationSeedAndFedFields) {
   EXPECT_EQ(pileSeed(null.config), 4u);
   EXPECT_TRUE(parseJobSpec(R"({"scene": {"pile": {"seed": 18446744073709551615}}})").ok());
 
-  struct Case {
-    const char* spec;
-    const char* path;
-    const char* allowed;  // a part of the allowed text
-  };
-  const Case cases[] = {
+  const std::vector<Case> cases = {
       {R"({"scene": {"pile": {"preparation": "grown"}}})", "scene.pile.preparation", "\"lattice\", \"fed\""},
       {R"({"scene": {"pile": {"seed": -1}}})", "scene.pile.seed", "or null"},
       {R"({"scene": {"pile": {"seed": 1.5}}})", "scene.pile.seed", "unsigned 64-bit"},
@@ -506,13 +517,7 @@ TEST(JobSpecPile, PreparationSeedAndFedFields) {
       {R"({"scene": {"pile": {"preparation": "fed", "feed_interval": 20, "drift_window": 15}}})",
        "scene.pile.drift_window", "lower bound scene.pile.feed_interval"},
   };
-  for (const Case& c : cases) {
-    SCOPED_TRACE(c.spec);
-    const SpecResult r = parseJobSpec(c.spec);
-    const FieldError* e = findError(r, c.path);
-    ASSERT_NE(e, nullptr) << describe(r.errors);
-    EXPECT_NE(e->allowed.find(c.allowed), std::string::npos) << e->allowed;
-  }
+  expectRefusals(cases);
   // The combination bounds hold only for "fed": the same values with "lattice" are valid.
   EXPECT_TRUE(parseJobSpec(R"({"scene": {"pile": {"feed_max_time": 1000}}})").ok());
   EXPECT_TRUE(parseJobSpec(R"({"scene": {"dimension": 3, "pile": {"feed_max_time": 1000}}})").ok());
@@ -945,12 +950,7 @@ TEST(JobSpecSchema, NumericBoundsMatchValidate) {
 // A few bounds by their values as a physicist reads them, with the error naming the field,
 // the value and the range (issue 13, findings 2 and 4).
 TEST(JobSpecBounds, RefusalsNameFieldValueAndBound) {
-  struct Case {
-    const char* spec;
-    const char* path;
-    const char* allowed;  // a part of the allowed text
-  };
-  const Case cases[] = {
+  const std::vector<Case> cases = {
       {R"({"scene": {"feed": {"height": 1e308}}})", "scene.feed.height", "[0, 1000]"},
       {R"({"scene": {"feed": {"height": 9.2e18}}})", "scene.feed.height", "[0, 1000]"},
       {R"({"run": {"duration": 1e300}})", "run.duration", "[0, 1e+07]"},
@@ -961,13 +961,7 @@ TEST(JobSpecBounds, RefusalsNameFieldValueAndBound) {
       {R"({"run": {"seed": 18446744073709551616}})", "run.seed", "unsigned 64-bit"},
       {R"({"run": {"seed": 1.5}})", "run.seed", "unsigned 64-bit"},
   };
-  for (const Case& c : cases) {
-    SCOPED_TRACE(c.spec);
-    const SpecResult r = parseJobSpec(c.spec);
-    const FieldError* e = findError(r, c.path);
-    ASSERT_NE(e, nullptr) << describe(r.errors);
-    EXPECT_NE(e->allowed.find(c.allowed), std::string::npos) << e->allowed;
-  }
+  expectRefusals(cases);
   // The largest seed is accepted.
   EXPECT_TRUE(parseJobSpec(R"({"run": {"seed": 18446744073709551615}})").ok());
   // 17 walls are refused at scene.walls, once (not once per wall).

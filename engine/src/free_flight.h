@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "sandpile/byte_stream.h"
 #include "sandpile/config.h"
 #include "sandpile/neighbour_list.h"
 #include "sandpile/particles.h"
@@ -43,11 +44,19 @@ class FreeFlight {
   // Moves the free particles to their closed-form state at step `to` of the anchored jump.
   void fly(Particles& p, std::uint64_t to) const;
 
-  std::uint64_t anchorStep() const { return anchor_step_; }
-  std::size_t anchorSize() const { return anchor_.size(); }
-  std::uint64_t& anchorStepRef() { return anchor_step_; }
-  std::vector<double>& anchorValues() { return anchor_; }
-  const std::vector<double>& anchorValues() const { return anchor_; }
+  // The anchor in a checkpoint (sleeping's section), and whether a loaded one fits a jump to
+  // jumpTo (0: none under way) with `free` particles awake.
+  void save(ByteWriter& w) const {
+    w.put(anchor_step_);
+    w.putVector(anchor_);
+  }
+  void load(ByteReader& r) {
+    anchor_step_ = r.get<std::uint64_t>();
+    r.getVector(anchor_);
+  }
+  bool fits(std::uint64_t jumpTo, std::size_t free) const {
+    return jumpTo == 0 || (anchor_.size() == free * kAnchorWidth && anchor_step_ <= jumpTo);
+  }
 
  private:
   // The smallest gap of particle i to any other particle, wall or the plate (brute force: the

@@ -288,8 +288,7 @@ class Sleeping final : public Effect {
     w.put(accounted_);
     w.put(free_steps_);
     w.put(jump_to_);
-    w.put(flight_.anchorStep());
-    w.putVector(flight_.anchorValues());
+    flight_.save(w);
     w.put(sim.sleepStats());
     w.putVector(p.rest_checks);
     w.putVector(p.fx_ref);
@@ -305,8 +304,7 @@ class Sleeping final : public Effect {
     accounted_ = r.get<std::uint64_t>();
     free_steps_ = r.get<std::uint64_t>();
     jump_to_ = r.get<std::uint64_t>();
-    flight_.anchorStepRef() = r.get<std::uint64_t>();
-    r.getVector(flight_.anchorValues());
+    flight_.load(r);
     sleepStats(sim) = r.get<SleepStats>();
     r.getVector(p.rest_checks);
     r.getVector(p.fx_ref);
@@ -324,8 +322,7 @@ class Sleeping final : public Effect {
                     std::all_of(list.aside().begin(), list.aside().end(),
                                 [&](const Pair& q) { return q.i < q.j && q.j < p.fixed; }) &&
                     jump_to_ <= sim.totalSteps() &&
-                    (jump_to_ == 0 || (flight_.anchorSize() == (n - p.fixed) * FreeFlight::kAnchorWidth &&
-                                       flight_.anchorStep() <= jump_to_));
+                    flight_.fits(jump_to_, n - p.fixed);
     if (!ok) throw std::runtime_error("checkpoint: sleeping state differs from the particles");
   }
 
