@@ -1,6 +1,7 @@
 // Pooling replicas (replicas.h): the pooled spectrum of several series equals the
 // periodogram of their concatenation (bit for bit when each series is a whole number of
-// segments), and so does alpha with its error; T_a pools the runs; f(w) is the replica mean.
+// segments), and so does alpha with its error; T_a pools the runs, its error
+// taken between replicas; f(w) is the replica mean.
 #include "sandpile/replicas.h"
 #include "sandpile/rng.h"
 #include "test_support.h"
@@ -118,6 +119,8 @@ TEST(Replicas, AggregatePoolsSpectraRunsAndSizes) {
   EXPECT_EQ(r.T_a->count, n0 + n1);
   EXPECT_NEAR(r.T_a->value, (n0 * 0.2 + n1 * 0.4) / (n0 + n1), 1e-12);
   EXPECT_GT(r.T_a->std_error, 0.0);
+  const std::vector<const AvalancheLifetime*> both = {&*analyses[0].T_a, &*analyses[1].T_a};
+  EXPECT_EQ(r.T_a->std_error, pooledLifetimeStdError(both, r.T_a->value));
 
   // f(w): replica means of (std_l + std_r) / 2 = 2 and 3.
   ASSERT_TRUE(r.f_w);
@@ -127,6 +130,52 @@ TEST(Replicas, AggregatePoolsSpectraRunsAndSizes) {
   ASSERT_TRUE(r.time_scales);
   EXPECT_NEAR(r.time_scales->T_s, 2.0 * 2.5, 1e-9);
   EXPECT_NEAR(r.time_scales->ratio, 5.0 / r.T_a->value, 1e-9);
+}
+
+// The pooled T_a's error treats the replicas, not the runs, as independent: closed form on two
+// small replicas, zero for identical replicas (every run-by-run error is not), and on replicas
+// whose mean duration varies from seed to seed (as at (20, 20, 80): seed sd 1.0 against a
+// run-by-run error of 0.08) it matches the spread of the pooled mean over 400 repetitions
+// within 15 %, where the run-by-run error is less than half of it.
+TEST(Replicas, PooledLifetimeErrorIsBetweenReplicas) {
+  AvalancheLifetime a, b;
+  a.durations = {1.0, 1.0, 1.0};
+  b.durations = {3.0};
+  const std::vector<const AvalancheLifetime*> two = {&a, &b};
+  // R = 6 / 4 = 1.5; sqrt(2 ((3 - 4.5)^2 + (3 - 1.5)^2)) / 4 = 0.75
+  EXPECT_NEAR(pooledLifetimeStdError(two, 1.5), 0.75, 1e-15);
+  EXPECT_TRUE(std::isnan(pooledLifetimeStdError(std::span(two).first(1), 1.0)));
+
+  AvalancheLifetime c;
+  c.durations = {0.5, 2.0, 7.5};
+  const std::vector<const AvalancheLifetime*> same = {&c, &c, &c};
+  EXPECT_NEAR(pooledLifetimeStdError(same, 10.0 / 3.0), 0.0, 1e-12);
+
+  Rng rng(2026);
+  const int repetitions = 400, k = 10, runs = 50;
+  std::vector<double> means;
+  double clustered = 0.0, byRun = 0.0;
+  for (int rep = 0; rep < repetitions; ++rep) {
+    std::vector<AvalancheLifetime> replicas(k);
+    std::vector<const AvalancheLifetime*> ptrs;
+    AvalancheLifetime all;
+    for (AvalancheLifetime& r : replicas) {
+      const double mu = 1.0 + 6.0 * rng.uniform();  // the seed's own mean duration
+      for (int i = 0; i < runs; ++i) r.durations.push_back(-mu * std::log(1.0 - rng.uniform()));
+      all.durations.insert(all.durations.end(), r.durations.begin(), r.durations.end());
+      ptrs.push_back(&r);
+    }
+    summariseDurations(all);
+    means.push_back(all.value);
+    clustered += std::pow(pooledLifetimeStdError(ptrs, all.value), 2);
+    byRun += all.std_error * all.std_error;
+  }
+  double m = 0.0, ss = 0.0;
+  for (double v : means) m += v / repetitions;
+  for (double v : means) ss += (v - m) * (v - m);
+  const double spread = std::sqrt(ss / (repetitions - 1));
+  EXPECT_NEAR(std::sqrt(clustered / repetitions) / spread, 1.0, 0.15);
+  EXPECT_LT(std::sqrt(byRun / repetitions) / spread, 0.5);
 }
 
 TEST(Replicas, NoReplicasGiveNothingButAMessage) {

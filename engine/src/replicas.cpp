@@ -59,6 +59,20 @@ Spectrum poolSpectra(std::span<const Spectrum> spectra) {
   return out;
 }
 
+double pooledLifetimeStdError(std::span<const AvalancheLifetime* const> replicas, double pooled_mean) {
+  const double k = static_cast<double>(replicas.size());
+  double runs = 0.0, ss = 0.0;
+  for (const AvalancheLifetime* r : replicas) {
+    double total = 0.0;
+    for (double d : r->durations) total += d;
+    const double n = static_cast<double>(r->durations.size());
+    runs += n;
+    ss += (total - pooled_mean * n) * (total - pooled_mean * n);
+  }
+  if (k < 2 || !(runs > 0) || !std::isfinite(pooled_mean)) return kNaN;
+  return std::sqrt(k / (k - 1) * ss) / runs;
+}
+
 ReplicaMean replicaMean(std::span<const double> values) {
   ReplicaMean r;
   double sum = 0.0;
@@ -102,23 +116,25 @@ ReplicaAggregate aggregateReplicas(std::span<const JobAnalysis> analyses,
   }
 
   AvalancheLifetime pooled;
-  int withT_a = 0;
+  std::vector<const AvalancheLifetime*> lifetimes;
   std::vector<double> sizes;
   for (const JobAnalysis& a : analyses) {
     if (a.T_a) {
-      if (withT_a++ == 0) {
+      if (lifetimes.empty()) {
         pooled.definition = a.T_a->definition;
         pooled.k_a = a.T_a->k_a;
         pooled.k_a_low = a.T_a->k_a_low;
         pooled.merge_gap = a.T_a->merge_gap;
       }
+      lifetimes.push_back(&*a.T_a);
       pooled.durations.insert(pooled.durations.end(), a.T_a->durations.begin(), a.T_a->durations.end());
       pooled.censored += a.T_a->censored;
     }
     if (a.f_w) sizes.push_back(a.f_w->mean_std);
   }
-  if (withT_a) {
+  if (!lifetimes.empty()) {
     summariseDurations(pooled);
+    if (lifetimes.size() >= 2) pooled.std_error = pooledLifetimeStdError(lifetimes, pooled.value);
     out.T_a = pooled;
   } else {
     out.messages.push_back("T_a: skipped: no replica has T_a");

@@ -29,6 +29,14 @@ struct ReplicaMean {
 // Non-finite values are left out; an empty or all-non-finite input gives count 0, mean NaN.
 ReplicaMean replicaMean(std::span<const double> values);
 
+// The standard error of the pooled mean run duration R = (sum of all durations) / (all runs)
+// with the replicas as the independent units: sqrt(k / (k - 1) * sum_i (D_i - R n_i)^2) / sum_i n_i
+// over k replicas with n_i runs of total duration D_i (the ratio estimator's cluster-robust
+// error). The runs of one series are not independent: a long-lived state gives a series many
+// long runs, and the run-by-run error understates the spread between seeds 2 to 4 times at
+// (20, 20, T) (docs/analysis.md). NaN for fewer than 2 replicas, no runs or a non-finite mean.
+double pooledLifetimeStdError(std::span<const AvalancheLifetime* const> replicas, double pooled_mean);
+
 struct ReplicaAggregate {
   int replicas = 0;                        // analyses pooled
   std::optional<Spectrum> x_top_spectrum;  // pooled S of x_top
@@ -37,7 +45,8 @@ struct ReplicaAggregate {
   std::optional<PowerLawFit> alpha_K;
   std::optional<Spectrum> phi_spectrum, theta_spectrum;  // 3D: the top's azimuth, avalanche direction
   std::optional<PowerLawFit> alpha_phi, alpha_theta;
-  std::optional<AvalancheLifetime> T_a;    // every replica's runs pooled (paper definition)
+  std::optional<AvalancheLifetime> T_a;    // every replica's runs pooled (paper definition);
+                                           // std_error between replicas (pooledLifetimeStdError)
   std::optional<ReplicaMean> f_w;          // f(w) = mean_std, averaged over replicas [particles]
   std::optional<AvalancheTimeScales> time_scales;  // from the pooled T_a and mean f(w)
   std::vector<std::string> messages;       // parts that could not be pooled, "part: why"
