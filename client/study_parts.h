@@ -44,6 +44,12 @@ bool startsWith(const std::string& s, const std::string& prefix);
 // The value at a dotted path of a JSON object (e.g. "scene.feed.interval"), null when absent.
 nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted);
 
+// What one child cost [s] from its results: its wall seconds, and for a child resumed from a
+// checkpoint its step loop scaled from its last attempt's steps to all its steps (the store
+// keeps no earlier attempt's time). `estimated` counts the children scaled, `unknown` those
+// resumed by a server that does not say from which step (their last attempt only).
+double childSeconds(const nlohmann::json& results, int& estimated, int& unknown);
+
 // A point of Fig. a2D: its w, T and what its sweep pooled; T_star = T_a / f_w at T = 80 of the
 // same w (the paper's T*), from whichever a2d-* part holds that point.
 struct AlphaPoint {

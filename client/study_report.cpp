@@ -132,7 +132,14 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
        << (atPath(p.part, "sweep.base.scene.effects.sleeping") == json(true) ? "on" : "off") << " | "
        << cellText(p.meta.value("label", "")) << " |\n";
   }
-  md << "\nIn all " << num(total, 3) << " core-hours (the children's wall seconds, one core each).\n";
+  md << "\nIn all " << num(total, 3)
+     << " core-hours (the children's wall seconds, one core each; a child resumed from a checkpoint has "
+        "its step loop scaled from its last attempt's steps to all its steps, as the store keeps no earlier "
+        "attempt's time).\n";
+  for (const auto& [name, p] : parts)
+    if (p.meta.value("resumed_estimated", 0) > 0 || p.meta.value("resumed_last_attempt_only", 0) > 0)
+      md << "- `" << name << "`: " << p.meta.value("resumed_estimated", 0) << " resumed children scaled, "
+         << p.meta.value("resumed_last_attempt_only", 0) << " counted by their last attempt only (an older server)\n";
   // The parts defined but without results yet: what is left to run.
   std::vector<std::pair<std::string, std::string>> pending;
   if (fs::is_directory(options.parts_dir))

@@ -101,7 +101,9 @@ const std::vector<std::pair<std::string, std::string>> kChildColumns = {
     {"initial_particles", "initial_particles"}, {"particles", "particles"}, {"fed", "fed"}, {"removed", "removed"},
     {"sim_time", "sim_time"}, {"wall_seconds", "wall_seconds"}, {"run_seconds", "run_seconds"},
     {"particle_steps_per_second", "particle_steps_per_second"}, {"pile_built", "pile.built"},
-    {"pile_seconds", "pile.seconds"}, {"state_hash", "state_hash"}};
+    {"pile_seconds", "pile.seconds"}, {"steps", "steps"}, {"resumed_from_step", "resumed_from_step"},
+    {"state_hash", "state_hash"}};
+
 
 // Every child of the sweep, following the list's `next` links.
 std::vector<json> listChildren(HttpClient& http, const std::string& sweep) {
@@ -174,7 +176,7 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
   children += "\n";
   std::string memory;
   double cpuSeconds = 0;
-  int successful = 0, index = 0;
+  int successful = 0, index = 0, estimated = 0, unknown = 0;
   for (const json& child : listChildren(http, sweep)) {
     const std::string id = child.at("jobID").get<std::string>(), childStatus = child.value("status", "");
     children += id + "," + childStatus;
@@ -189,7 +191,7 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
     for (const std::string& f : gridFields) children.append(",").append(cell(atPath(results.at("spec"), f)));
     for (const auto& [name, path] : kChildColumns) children.append(",").append(cell(atPath(results, path)));
     children += "\n";
-    cpuSeconds += results.value("wall_seconds", 0.0);
+    cpuSeconds += childSeconds(results, estimated, unknown);
     if (modeMemory && !results.value("mode_memory", json()).is_null()) {
       std::istringstream table(getBody(http, "/jobs/" + id + "/mode-memory?format=csv"));
       std::string line;
@@ -214,7 +216,8 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
   writeFile(dir / "children.csv", children);
   if (!memory.empty()) writeFile(dir / "mode-memory.csv", memory);
   log << "  " << successful << " of " << index << " children successful, " << cpuSeconds / 3600 << " core-hours\n";
-  return {{"children", index}, {"successful", successful}, {"cpu_seconds", cpuSeconds}};
+  return {{"children", index}, {"successful", successful}, {"cpu_seconds", cpuSeconds},
+          {"resumed_estimated", estimated}, {"resumed_last_attempt_only", unknown}};
 }
 
 }  // namespace

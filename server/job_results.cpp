@@ -173,6 +173,7 @@ nlohmann::json jobResults(const Simulation& sim, const ContactCalibration& conta
       {"calibration_seconds", t.calibration_seconds},
       {"analysis_seconds", t.analysis_seconds},
       {"resumed", t.resumed},
+      {"resumed_from_step", t.resumed_from_step},
       {"pile", {{"built", t.pile_built}, {"seconds", t.pile_seconds}, {"particles", t.pile_particles}}},
       {"pile_preparation", pilePreparationJson(sim.config(), pile_preparation)},
       {"particle_steps_per_second",

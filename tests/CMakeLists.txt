@@ -29,3 +29,6 @@ set_tests_properties(slurm_sweep PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 T
 add_dependencies(sweep_server_test sandpile-server)
 add_dependencies(limits_server_test sandpile-server)
 add_dependencies(study_test sandpile-server sandpile-study)
+# and its pure helpers in process (the cost of a resumed child)
+target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp)
+target_include_directories(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client)

@@ -86,6 +86,8 @@ TEST(JobPipeline, ASuspendCheckpointsAndTheResumedJobIsBitIdentical) {
   const JobRun resumed = resumeJob(config, std::move(*load.simulation), JobHooks{});
   ASSERT_EQ(resumed.outcome, JobRun::Outcome::Finished);
   EXPECT_TRUE(resumed.timings.resumed);
+  EXPECT_EQ(resumed.timings.resumed_from_step, 1234u);
+  EXPECT_EQ(whole.timings.resumed_from_step, 0u);
   EXPECT_EQ(resumed.simulation->stateHash(), whole.simulation->stateHash());
   EXPECT_EQ(resumed.analysis.samples, whole.analysis.samples);
 }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server_harness.h"
+#include "study_parts.h"
 #include "test_support.h"
 
 namespace {
@@ -193,6 +194,20 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
   // T* = T_a / f_w at T = 80: 1 at w = 20, 0.1 at w = 160.
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,a2d-w160"), std::string::npos)
       << slurp(s.out / "a2d.csv");
+}
+
+// A child's cost: its wall seconds; resumed at step 750 of 1000, its step loop (run_seconds
+// for the last 250 steps) is scaled to all 1000: 10 + 8 (4 - 1) = 34 s.
+TEST(Study, ResumedChildCostIsScaledToAllItsSteps) {
+  int estimated = 0, unknown = 0;
+  EXPECT_EQ(sandpile::study::childSeconds({{"wall_seconds", 10.0}, {"run_seconds", 8.0}}, estimated, unknown), 10.0);
+  const json resumed = {{"wall_seconds", 10.0}, {"run_seconds", 8.0}, {"resumed", true}, {"steps", 1000}, {"resumed_from_step", 750}};
+  EXPECT_DOUBLE_EQ(sandpile::study::childSeconds(resumed, estimated, unknown), 34.0);
+  json older = resumed;
+  older.erase("resumed_from_step");
+  EXPECT_EQ(sandpile::study::childSeconds(older, estimated, unknown), 10.0);
+  EXPECT_EQ(estimated, 1);
+  EXPECT_EQ(unknown, 1);
 }
 
 }  // namespace

@@ -155,6 +155,7 @@ JobRun resumeJob(const JobConfig& config, Simulation simulation, const JobHooks&
   JobRun out;
   const auto t0 = Clock::now();
   out.timings.resumed = true;
+  out.timings.resumed_from_step = simulation.stepCount();
   if (config.scene.pile.preparation == PilePreparation::Fed)
     if (std::optional<PileLoad> pile = PileCache(hooks.pile_cache).read(config)) out.pile_preparation = pile->record;
   out.simulation.emplace(std::move(simulation));

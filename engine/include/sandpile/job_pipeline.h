@@ -35,6 +35,8 @@ struct RunTimings {
   std::size_t pile_particles = 0;  // mobile particles of the initial pile (0 when resumed)
   std::uint64_t particle_steps = 0;  // particle-steps of the step loop timed by run_seconds
   bool resumed = false;            // continued from a checkpoint
+  std::uint64_t resumed_from_step = 0;  // the checkpoint's step when resumed, else 0: the step
+                                       // loop of run_seconds ran the steps after it
 };
 
 // Where the step loop is, for progress reports.
