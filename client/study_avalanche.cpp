@@ -4,6 +4,7 @@
 // same point from a lattice heap and from a fed pile), klw-T5.
 #include <algorithm>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "study_parts.h"
@@ -18,6 +19,15 @@ double largestPairZ(const std::vector<Measure>& m) {
   for (std::size_t a = 0; a < m.size(); ++a)
     for (std::size_t b = a + 1; b < m.size(); ++b) z = std::max(z, std::abs(zScore(m[a], m[b])));
   return z;
+}
+
+// Mean and standard error over the series of one width (NaN error with one series).
+Measure overSeries(const std::vector<double>& v) {
+  double sum = 0, sum2 = 0;
+  for (const double x : v) sum += x, sum2 += x * x;
+  const double n = static_cast<double>(v.size());
+  if (v.empty()) return {};
+  return {sum / n, v.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) / n) : std::nan("")};
 }
 
 std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts) {
@@ -77,6 +87,55 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
   return out;
 }
 
+// What T_a at (H, T) = (20, 80) is made of, per w, from every child at that point that starts
+// from a fed pile (the a2d-* T = 80 points, the pile-state-* fed rows): T_a is the active time
+// (max(k_l, k_r) > k_a) per fed grain over the runs per fed grain, so a change of T_a with w is
+// a change of one of the two; the share of runs shorter than one time unit is not in the
+// files, but the de-flickered T_a (docs/analysis.md) joins runs split by flicker. Means and
+// errors over the children (replicas).
+Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
+  struct Acc { std::vector<double> T_a, deflickered, runsPerGrain, activePerGrain; };
+  std::set<std::string> names;
+  std::map<double, Acc> byW;
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-")) continue;
+    const double duration = atPath(p.part, "sweep.base.run.duration").is_number()
+                                ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
+    for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
+      const double T = p.value(p.children, r, "scene.feed.interval"), H = p.value(p.children, r, "scene.feed.height");
+      const std::string pile = p.textValue(p.children, r, "scene.pile.preparation");
+      const double T_a = p.children.number(r, "T_a"), runs = p.children.number(r, "T_a_runs");
+      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(duration > 0)) continue;
+      Acc& a = byW[p.value(p.children, r, "scene.table_width")];
+      const double grains = duration / T;
+      a.T_a.push_back(T_a);
+      a.deflickered.push_back(p.children.number(r, "T_a_deflickered"));
+      a.runsPerGrain.push_back(runs / grains);
+      a.activePerGrain.push_back(T_a * runs / grains);
+      names.insert(name);
+    }
+  }
+  std::string ours, from;
+  std::vector<Measure> active, runs;
+  for (const auto& [w, a] : byW) {
+    if (a.T_a.size() < 2) continue;
+    ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + " (" + std::to_string(a.T_a.size()) +
+            " series): T_a " + show(overSeries(a.T_a)) + " = active time per grain " + show(overSeries(a.activePerGrain)) +
+            " / runs per grain " + show(overSeries(a.runsPerGrain)) + ", de-flickered T_a " + show(overSeries(a.deflickered));
+    active.push_back(overSeries(a.activePerGrain));
+    runs.push_back(overSeries(a.runsPerGrain));
+  }
+  for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
+  std::string verdict = "not yet run (fed T = 80 points of two widths)";
+  if (active.size() >= 2) {
+    const double za = largestPairZ(active), zr = largestPairZ(runs);
+    verdict = std::string("active time per grain ") + (za > 2 ? "depends on w" : "does not depend on w") + " (largest pairwise z = " +
+              num(za, 2) + "), runs per grain " + (zr > 2 ? "depend on w" : "do not") + " (z = " + num(zr, 2) + ")";
+  }
+  return {"§5.1: what T_a at (20, 80) is made of (not in the paper)", "T_a = active time per fed grain / runs per fed grain",
+          ours.empty() ? "-" : ours, from, verdict};
+}
+
 // The same point from the lattice heap and from a pile fed to its steady state.
 std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts, std::string& sections) {
   std::vector<Finding> out;
@@ -109,14 +168,6 @@ std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts,
   return out;
 }
 
-// Mean and standard error over the series of one width (NaN error with one series).
-Measure overSeries(const std::vector<double>& v) {
-  double sum = 0, sum2 = 0;
-  for (const double x : v) sum += x, sum2 += x * x;
-  const double n = static_cast<double>(v.size());
-  if (v.empty()) return {};
-  return {sum / n, v.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) / n) : std::nan("")};
-}
 
 // One finding per klw-T5* part (the pile it starts from in the title): k_l's mean over each
 // series and the fraction of samples above k_a, averaged over the series of each width.
@@ -175,6 +226,7 @@ std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, c
 std::vector<Finding> avalancheFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
                                        std::string& sections) {
   std::vector<Finding> out = timeScaleFindings(parts);
+  out.push_back(lifetimeMakeup(parts));
   for (Finding& f : pileStateFindings(parts, sections)) out.push_back(std::move(f));
   for (Finding& f : surfaceFindings(parts, plotDir, sections)) out.push_back(std::move(f));
   return out;

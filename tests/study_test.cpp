@@ -196,6 +196,38 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
       << slurp(s.out / "a2d.csv");
 }
 
+// What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
+// and T_a 4, 4.2, 3.8; at w = 80 runs per grain 2.9, 3, 3.1 and T_a 2.8, 2.6, 3.0 (8000 time
+// units at T = 80: 100 grains). Active time per grain 7.99 +- 0.23 and 8.41 +- 0.46: z = 0.81;
+// runs per grain 2 and 3 +- 0.058 each: z = 12.
+TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
+  Study s;
+  auto write = [&](const std::string& name, double w, const std::vector<std::array<double, 2>>& children) {
+    fs::create_directories(s.out / name);
+    writeJson(s.out / name / "meta.json", {{"status", "successful"}, {"children", 3}, {"successful", 3}, {"cpu_seconds", 60}});
+    writeJson(s.out / name / "part.json",
+              part("hand", {{"scene", {{"table_width", w}, {"feed", {{"height", 20}, {"interval", 80}}}}}, {"run", {{"duration", 8000}}}},
+                   json::array({{{"field", "scene.pile.preparation"}, {"values", {"fed"}}}}), 3));
+    std::ofstream(s.out / name / "results.csv") << "scene.pile.preparation,alpha,alpha_stderr\nfed,-1.3,0.1\n";
+    std::ofstream csv(s.out / name / "children.csv");
+    csv << "# hand\njob,status,scene.pile.preparation,T_a,T_a_runs,T_a_deflickered\n";
+    for (const auto& c : children) csv << "j,successful,fed," << c[0] << "," << c[1] << ",6\n";
+  };
+  write("pile-state-w20-T80", 20, {{4.0, 190}, {4.2, 200}, {3.8, 210}});
+  write("pile-state-w80-T80", 80, {{2.8, 290}, {2.6, 300}, {3.0, 310}});
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  const std::size_t at = md.find("| §5.1: what T_a at (20, 80) is made of");
+  ASSERT_NE(at, std::string::npos) << md;
+  const std::string row = md.substr(at, md.find('\n', at) - at);
+  EXPECT_NE(row.find("w = 20 (3 series): T_a 4 ± 0.12 = active time per grain 7.99 ± 0.23 / runs per grain 2 ± 0.058"),
+            std::string::npos) << row;
+  EXPECT_NE(row.find("w = 80 (3 series): T_a 2.8 ± 0.12 = active time per grain 8.41 ± 0.46"), std::string::npos) << row;
+  EXPECT_NE(row.find("active time per grain does not depend on w (largest pairwise z = 0.81), runs per grain depend on w (z = 12)"),
+            std::string::npos) << row;
+}
+
 // A child's cost: its wall seconds; resumed at step 750 of 1000, its step loop (run_seconds
 // for the last 250 steps) is scaled to all 1000: 10 + 8 (4 - 1) = 34 s.
 TEST(Study, ResumedChildCostIsScaledToAllItsSteps) {
