@@ -136,35 +136,47 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
           ours.empty() ? "-" : ours, from, verdict};
 }
 
-// The same point from the lattice heap and from a pile fed to its steady state.
+// The same point from two initial piles: the lattice heap and a pile fed to its steady state
+// (grid scene.pile.preparation), or two fed piles (any other grid field, e.g. the
+// preparation's feed interval: the drift criterion's test).
 std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts, std::string& sections) {
   std::vector<Finding> out;
   for (const auto& [name, p] : parts) {
-    if (!startsWith(name, "pile-state-")) continue;
-    std::map<std::string, std::size_t> row;
-    for (std::size_t r = 0; r < p.results.rows.size(); ++r) row[p.textValue(p.results, r, "scene.pile.preparation")] = r;
-    if (!row.count("fed")) continue;
-    const std::size_t fed = row["fed"];
-    const std::size_t lattice = row.count("lattice") ? row["lattice"] : fed;
+    if (!startsWith(name, "pile-state-") || p.results.rows.size() < 2) continue;
+    const nlohmann::json grid = atPath(p.part, "sweep.grid");
+    if (!grid.is_array() || grid.empty() || !grid[0].contains("field")) continue;
+    const std::string field = grid[0]["field"].get<std::string>();
+    std::size_t a = 0, b = 1;
+    std::string la, lb;
+    if (field == "scene.pile.preparation") {
+      std::map<std::string, std::size_t> row;
+      for (std::size_t r = 0; r < p.results.rows.size(); ++r) row[p.textValue(p.results, r, field)] = r;
+      if (!row.count("fed") || !row.count("lattice")) continue;
+      a = row["lattice"], b = row["fed"], la = "lattice", lb = "fed";
+    } else {
+      const std::string leaf = field.substr(field.rfind('.') + 1);
+      la = leaf + " " + p.textValue(p.results, a, field), lb = leaf + " " + p.textValue(p.results, b, field);
+    }
     std::string ours, differ;
     for (const char* q : {"alpha", "T_a", "f_w"}) {
-      const Measure a{p.results.number(lattice, q), p.results.number(lattice, std::string(q) + "_stderr")};
-      const Measure b{p.results.number(fed, q), p.results.number(fed, std::string(q) + "_stderr")};
-      const double z = zScore(b, a);
-      ours += (ours.empty() ? "" : "; ") + std::string(q) + ": lattice " + show(a) + ", fed " + show(b) + " (z = " + num(z, 2) + ")";
+      const Measure ma{p.results.number(a, q), p.results.number(a, std::string(q) + "_stderr")};
+      const Measure mb{p.results.number(b, q), p.results.number(b, std::string(q) + "_stderr")};
+      const double z = zScore(mb, ma);
+      ours += (ours.empty() ? "" : "; ") + std::string(q) + ": " + la + " " + show(ma) + ", " + lb + " " + show(mb) + " (z = " + num(z, 2) + ")";
       if (!(std::abs(z) < 2)) differ += (differ.empty() ? "" : ", ") + std::string(q);
     }
-    const std::string where = "(" + num(p.value(p.results, fed, "scene.table_width"), 4) + ", " +
-                              num(p.value(p.results, fed, "scene.feed.height"), 4) + ", " +
-                              num(p.value(p.results, fed, "scene.feed.interval"), 4) + ")";
-    out.push_back({"Issue 16: the statistics at " + where + " do not depend on how the initial pile was built",
+    const std::string where = "(" + num(p.value(p.results, b, "scene.table_width"), 4) + ", " +
+                              num(p.value(p.results, b, "scene.feed.height"), 4) + ", " +
+                              num(p.value(p.results, b, "scene.feed.interval"), 4) + ")";
+    out.push_back({"Issue 16: the statistics at " + where + " do not depend on how the initial pile was built (" + la + " vs " + lb + ")",
                    "(not in the paper: its runs start from fed piles)", ours, p.runs(),
                    differ.empty() ? "independent" : "depends on the pile for " + differ});
   }
   if (!out.empty())
     sections += "## The pile's state at large T\n\nA lattice heap (`scene.pile.preparation: \"lattice\"`) and a pile fed "
-                "to its steady state (`\"fed\"`, docs/model.md \"Initial pile\") as the start of the same point; the "
-                "fed pile's record (windows, count, slope) is in each child's results.json.\n\n";
+                "to its steady state (`\"fed\"`, docs/model.md \"Initial pile\") as the start of the same point, or two "
+                "fed piles (fed at different intervals until their count and slope stopped drifting); the fed pile's "
+                "record (windows, count, slope) is in each child's results.json.\n\n";
   return out;
 }
 

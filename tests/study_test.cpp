@@ -228,6 +228,32 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
             std::string::npos) << row;
 }
 
+// Two fed piles (fed at T = 2 and at T = 20): rows named by the grid's leaf field; alpha and
+// T_a agree, f_w is 5 standard errors off.
+TEST(Study, PileStateComparesTwoFedPiles) {
+  Study s;
+  const std::string name = "pile-state-w20-T80-feed";
+  fs::create_directories(s.out / name);
+  writeJson(s.out / name / "meta.json", {{"status", "successful"}, {"children", 20}, {"successful", 20}, {"cpu_seconds", 600}});
+  writeJson(s.out / name / "part.json",
+            part("hand", {{"scene", {{"table_width", 20}, {"feed", {{"height", 20}, {"interval", 80}}}, {"pile", {{"preparation", "fed"}}}}},
+                          {"run", {{"duration", 10000}}}},
+                 json::array({{{"field", "scene.pile.feed_interval"}, {"values", {2, 20}}}}), 10));
+  std::ofstream(s.out / name / "results.csv")
+      << "scene.pile.feed_interval,alpha,alpha_stderr,T_a,T_a_stderr,f_w,f_w_stderr\n"
+         "2,-1.3,0.1,3.8,0.2,2.0,0.1\n20,-1.4,0.1,3.9,0.2,2.5,0.0\n";
+  std::ofstream(s.out / name / "children.csv") << "job,status\n";
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  EXPECT_NE(md.find("| Issue 16: the statistics at (20, 20, 80) do not depend on how the initial pile was built "
+                    "(feed_interval 2 vs feed_interval 20) | (not in the paper: its runs start from fed piles) | "
+                    "alpha: feed_interval 2 -1.3 ± 0.1, feed_interval 20 -1.4 ± 0.1 (z = -0.71); T_a: feed_interval 2 3.8 ± 0.2, "
+                    "feed_interval 20 3.9 ± 0.2 (z = 0.35); f_w: feed_interval 2 2 ± 0.1, feed_interval 20 2.5 ± 0 (z = 5) |"),
+            std::string::npos) << md;
+  EXPECT_NE(md.find("| depends on the pile for f_w |"), std::string::npos) << md;
+}
+
 // A child's cost: its wall seconds; resumed at step 750 of 1000, its step loop (run_seconds
 // for the last 250 steps) is scaled to all 1000: 10 + 8 (4 - 1) = 34 s.
 TEST(Study, ResumedChildCostIsScaledToAllItsSteps) {
