@@ -87,26 +87,27 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
   return out;
 }
 
-// What T_a at (H, T) = (20, 80) is made of, per w, from every child at that point that starts
-// from a fed pile (the a2d-* T = 80 points, the pile-state-* fed rows): T_a is the active time
-// (max(k_l, k_r) > k_a) per fed grain over the runs per fed grain, so a change of T_a with w is
-// a change of one of the two; the share of runs shorter than one time unit is not in the
-// files, but the de-flickered T_a (docs/analysis.md) joins runs split by flicker. Means and
-// errors over the children (replicas).
+// What T_a at (H, T) = (20, 80) is made of, per w and sample interval dt_s, from every child at
+// that point that starts from a fed pile (the a2d-* T = 80 points, the pile-state-* fed rows,
+// the ta-* parts): T_a is the active time (max(k_l, k_r) > k_a) per fed grain over the runs per
+// fed grain, so a change of T_a with w is a change of one of the two; the de-flickered T_a
+// (docs/analysis.md) joins runs split by flicker. Means and errors over the children
+// (replicas). The paper does not give its sample interval.
 Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
   struct Acc { std::vector<double> T_a, deflickered, runsPerGrain, activePerGrain; };
+  std::map<std::pair<double, double>, Acc> byPoint;  // (dt_s, w)
   std::set<std::string> names;
-  std::map<double, Acc> byW;
   for (const auto& [name, p] : parts) {
-    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-")) continue;
+    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "ta-")) continue;
     const double duration = atPath(p.part, "sweep.base.run.duration").is_number()
                                 ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
     for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
       const double T = p.value(p.children, r, "scene.feed.interval"), H = p.value(p.children, r, "scene.feed.height");
+      const double dt_s = p.value(p.children, r, "run.sample_interval");
       const std::string pile = p.textValue(p.children, r, "scene.pile.preparation");
       const double T_a = p.children.number(r, "T_a"), runs = p.children.number(r, "T_a_runs");
-      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(duration > 0)) continue;
-      Acc& a = byW[p.value(p.children, r, "scene.table_width")];
+      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(duration > 0) || !(dt_s > 0)) continue;
+      Acc& a = byPoint[{dt_s, p.value(p.children, r, "scene.table_width")}];
       const double grains = duration / T;
       a.T_a.push_back(T_a);
       a.deflickered.push_back(p.children.number(r, "T_a_deflickered"));
@@ -115,25 +116,38 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
       names.insert(name);
     }
   }
-  std::string ours, from;
-  std::vector<Measure> active, runs;
-  for (const auto& [w, a] : byW) {
+  std::string ours, from, verdict;
+  std::map<double, std::vector<Measure>> activeAt, runsAt;  // by dt_s, over w
+  std::map<double, std::vector<std::pair<double, Measure>>> T_aOf;  // by w, over dt_s
+  for (const auto& [key, a] : byPoint) {
+    const auto [dt_s, w] = key;
     if (a.T_a.size() < 2) continue;
-    ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + " (" + std::to_string(a.T_a.size()) +
-            " series): T_a " + show(overSeries(a.T_a)) + " = active time per grain " + show(overSeries(a.activePerGrain)) +
-            " / runs per grain " + show(overSeries(a.runsPerGrain)) + ", de-flickered T_a " + show(overSeries(a.deflickered));
-    active.push_back(overSeries(a.activePerGrain));
-    runs.push_back(overSeries(a.runsPerGrain));
+    ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ", dt_s " + num(dt_s, 3) + " (" +
+            std::to_string(a.T_a.size()) + " series): T_a " + show(overSeries(a.T_a)) + " = active time per grain " +
+            show(overSeries(a.activePerGrain)) + " / runs per grain " + show(overSeries(a.runsPerGrain)) +
+            ", de-flickered T_a " + show(overSeries(a.deflickered));
+    activeAt[dt_s].push_back(overSeries(a.activePerGrain));
+    runsAt[dt_s].push_back(overSeries(a.runsPerGrain));
+    T_aOf[w].push_back({dt_s, overSeries(a.T_a)});
   }
   for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
-  std::string verdict = "not yet run (fed T = 80 points of two widths)";
-  if (active.size() >= 2) {
-    const double za = largestPairZ(active), zr = largestPairZ(runs);
-    verdict = std::string("active time per grain ") + (za > 2 ? "depends on w" : "does not depend on w") + " (largest pairwise z = " +
-              num(za, 2) + "), runs per grain " + (zr > 2 ? "depend on w" : "do not") + " (z = " + num(zr, 2) + ")";
+  for (const auto& [dt_s, active] : activeAt) {
+    if (active.size() < 2) continue;
+    const double za = largestPairZ(active), zr = largestPairZ(runsAt[dt_s]);
+    verdict += (verdict.empty() ? "" : "; ") + std::string("at dt_s ") + num(dt_s, 3) + ": active time per grain " +
+               (za > 2 ? "depends on w" : "does not depend on w") + " (largest pairwise z = " + num(za, 2) +
+               "), runs per grain " + (zr > 2 ? "depend on w" : "do not") + " (z = " + num(zr, 2) + ")";
   }
-  return {"§5.1: what T_a at (20, 80) is made of (not in the paper)", "T_a = active time per fed grain / runs per fed grain",
-          ours.empty() ? "-" : ours, from, verdict};
+  for (const auto& [w, byDt] : T_aOf) {
+    if (byDt.size() < 2) continue;
+    verdict += (verdict.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": T_a from dt_s " + num(byDt.front().first, 3) +
+               " to " + num(byDt.back().first, 3) + " goes " + show(byDt.front().second) + " to " + show(byDt.back().second) +
+               " (z = " + num(zScore(byDt.back().second, byDt.front().second), 2) + ")";
+  }
+  if (verdict.empty()) verdict = "not yet run (fed T = 80 points of two widths or two sample intervals)";
+  return {"§5.1: what T_a at (20, 80) is made of, by w and sample interval dt_s (not in the paper)",
+          "T_a = active time per fed grain / runs per fed grain; the paper's dt_s is not given", ours.empty() ? "-" : ours, from,
+          verdict};
 }
 
 // The same point from two initial piles: the lattice heap and a pile fed to its steady state

@@ -199,14 +199,14 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
 // What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
 // and T_a 4, 4.2, 3.8; at w = 80 runs per grain 2.9, 3, 3.1 and T_a 2.8, 2.6, 3.0 (8000 time
 // units at T = 80: 100 grains). Active time per grain 7.99 +- 0.23 and 8.41 +- 0.46: z = 0.81;
-// runs per grain 2 and 3 +- 0.058 each: z = 12.
+// runs per grain 2 and 3 +- 0.058 each: z = 12. The same w = 20 sampled every 1: T_a 6 +- 0.12.
 TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
   Study s;
-  auto write = [&](const std::string& name, double w, const std::vector<std::array<double, 2>>& children) {
+  auto write = [&](const std::string& name, double w, const std::vector<std::array<double, 2>>& children, double dt_s = 0.1) {
     fs::create_directories(s.out / name);
     writeJson(s.out / name / "meta.json", {{"status", "successful"}, {"children", 3}, {"successful", 3}, {"cpu_seconds", 60}});
     writeJson(s.out / name / "part.json",
-              part("hand", {{"scene", {{"table_width", w}, {"feed", {{"height", 20}, {"interval", 80}}}}}, {"run", {{"duration", 8000}}}},
+              part("hand", {{"scene", {{"table_width", w}, {"feed", {{"height", 20}, {"interval", 80}}}}}, {"run", {{"duration", 8000}, {"sample_interval", dt_s}}}},
                    json::array({{{"field", "scene.pile.preparation"}, {"values", {"fed"}}}}), 3));
     std::ofstream(s.out / name / "results.csv") << "scene.pile.preparation,alpha,alpha_stderr\nfed,-1.3,0.1\n";
     std::ofstream csv(s.out / name / "children.csv");
@@ -215,17 +215,19 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
   };
   write("pile-state-w20-T80", 20, {{4.0, 190}, {4.2, 200}, {3.8, 210}});
   write("pile-state-w80-T80", 80, {{2.8, 290}, {2.6, 300}, {3.0, 310}});
+  write("ta-hand", 20, {{6.0, 130}, {6.2, 130}, {5.8, 130}}, 1.0);  // the same w, sampled every 1
   std::string out;
   ASSERT_EQ(s.report(&out), 0) << out;
   const std::string md = slurp(s.dir.path / "report.md");
-  const std::size_t at = md.find("| §5.1: what T_a at (20, 80) is made of");
+  const std::size_t at = md.find("| §5.1: what T_a at (20, 80) is made of, by w and sample interval dt_s");
   ASSERT_NE(at, std::string::npos) << md;
   const std::string row = md.substr(at, md.find('\n', at) - at);
-  EXPECT_NE(row.find("w = 20 (3 series): T_a 4 ± 0.12 = active time per grain 7.99 ± 0.23 / runs per grain 2 ± 0.058"),
+  EXPECT_NE(row.find("w = 20, dt_s 0.1 (3 series): T_a 4 ± 0.12 = active time per grain 7.99 ± 0.23 / runs per grain 2 ± 0.058"),
             std::string::npos) << row;
-  EXPECT_NE(row.find("w = 80 (3 series): T_a 2.8 ± 0.12 = active time per grain 8.41 ± 0.46"), std::string::npos) << row;
-  EXPECT_NE(row.find("active time per grain does not depend on w (largest pairwise z = 0.81), runs per grain depend on w (z = 12)"),
+  EXPECT_NE(row.find("w = 80, dt_s 0.1 (3 series): T_a 2.8 ± 0.12 = active time per grain 8.41 ± 0.46"), std::string::npos) << row;
+  EXPECT_NE(row.find("at dt_s 0.1: active time per grain does not depend on w (largest pairwise z = 0.81), runs per grain depend on w (z = 12)"),
             std::string::npos) << row;
+  EXPECT_NE(row.find("w = 20: T_a from dt_s 0.1 to 1 goes 4 ± 0.12 to 6 ± 0.12 (z = 12)"), std::string::npos) << row;
 }
 
 // Two fed piles (fed at T = 2 and at T = 20): rows named by the grid's leaf field; alpha and
