@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Fuzzes the three parsers of untrusted input (tests/fuzz_test.cpp: the job spec, the sweep
-# request, the checkpoint loader) under AddressSanitizer + UndefinedBehaviorSanitizer: builds
-# fuzz_test in the sanitizer build and runs INPUTS mutated inputs per target (default 1e5).
+# Fuzzes the four parsers of untrusted input (tests/fuzz_test.cpp: the job spec, the sweep
+# request, the checkpoint loader, the pile cache's loader) under AddressSanitizer +
+# UndefinedBehaviorSanitizer: builds fuzz_test in the sanitizer build and runs INPUTS mutated inputs per target (default 1e5).
 # Prints each target's count; exits non-zero on the first crash, sanitizer report or
 # unexpected exception (the input is kept in $SANDPILE_FUZZ_OUT, default build-asan/fuzz).
 # Usage: bash scripts/fuzz.sh [INPUTS] [SEED]; BUILD=dir (default build-asan), JOBS=N.

@@ -7,6 +7,8 @@
 #pragma once
 
 #include <cstdint>
+#include <fstream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@
 
 #include "jobspec.h"
 #include "sandpile/cost_model.h"
+#include "sandpile/initial_pile.h"
 #include "sandpile/simulation.h"
 #include "sweep.h"
 
@@ -58,6 +61,22 @@ inline bool checkpointTarget(const JobConfig& config, const std::vector<std::uin
   } catch (const std::runtime_error&) {
     return false;
   }
+}
+
+// The pile cache's loader (PileCache::read, sandpile/initial_pile.h): `file` written as the
+// cache file of `config` in `dir`, then read as the runner reads it. Refusal is nullopt with a
+// reason; accepted means a pile came back.
+inline bool pileCacheTarget(const JobConfig& config, const std::string& dir, const std::vector<std::uint8_t>& file) {
+  const PileCache cache(dir);
+  {
+    std::ofstream out(cache.pathFor(config), std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+    if (!out) throw std::runtime_error("cannot write " + cache.pathFor(config));
+  }
+  std::string why;
+  const std::optional<PileLoad> pile = cache.read(config, &why);
+  if (!pile && why.empty()) throw std::logic_error("a refused pile file without a reason");
+  return pile.has_value();
 }
 
 }  // namespace sandpile::fuzz

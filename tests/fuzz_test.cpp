@@ -1,7 +1,7 @@
-// A seeded mutation fuzzer for the three parsers of untrusted input (tests/fuzz_targets.h):
-// the job spec, the sweep request and the checkpoint loader. Seeds are the valid examples
-// (api/examples/*.json, and the full default specs) and real checkpoints of tiny 2D and 3D
-// scenes; each input is a seed with 1 to 4 mutations: bit flips, interesting bytes,
+// A seeded mutation fuzzer for the four parsers of untrusted input (tests/fuzz_targets.h):
+// the job spec, the sweep request, the checkpoint loader and the pile cache's loader. Seeds are
+// the valid examples (api/examples/*.json, and the full default specs), real checkpoints of tiny
+// 2D and 3D scenes and real cache files of a tiny lattice and a tiny fed pile; each input is a seed with 1 to 4 mutations: bit flips, interesting bytes,
 // truncations, deletions, duplications, splices from another seed, deep nesting, and huge,
 // tiny and non-finite numbers (in the text, or at a random leaf of the parsed seed). The run is
 // deterministic in SANDPILE_FUZZ_SEED (default 1); SANDPILE_FUZZ_INPUTS inputs per target
@@ -23,6 +23,9 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
+#include "sandpile/byte_stream.h"
 #include "sandpile/initial_pile.h"
 
 namespace sandpile::fuzz {
@@ -342,6 +345,65 @@ TEST(Fuzz, CheckpointLoaderSeedsLoadAndMutantsNeverCrash) {
     ++t.inputs;
   }
   report("checkpoint", t);
+}
+
+// Real cache files of a tiny lattice pile and a tiny fed pile (with its preparation record).
+// Half the inputs mutate the whole file (the envelope: magic, key, length, checksum), half
+// mutate the payload and seal it again with a correct length and checksum, so that the
+// mutants reach the particles', neighbour list's and record's parsers behind the envelope.
+TEST(Fuzz, PileCacheLoaderSeedsLoadAndMutantsNeverCrash) {
+  const auto config = [](const std::string& text) {
+    const SpecResult r = parseJobSpec(text);
+    EXPECT_TRUE(r.ok()) << text;
+    return r.config;
+  };
+  const std::vector<JobConfig> configs = {
+      config(R"({"scene": {"table_width": 6, "pile": {"settle_time": 0.5}}, "run": {"duration": 1}})"),
+      config(R"({"scene": {"table_width": 8, "feed": {"height": 5, "interval": 0.5},
+                 "pile": {"preparation": "fed", "settle_time": 5, "feed_interval": 1, "drift_window": 20,
+                          "drift_windows": 1, "count_tolerance": 0.5, "slope_tolerance": 1, "feed_max_time": 400}},
+                 "run": {"duration": 3, "seed": 5}})")};
+  const fs::path dir = fs::temp_directory_path() / ("sandpile-fuzz-pile-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::vector<Bytes> files, payloads;
+  for (const JobConfig& c : configs) {
+    const PileCache cache(dir.string());
+    (void)cache.load(c);  // builds and writes it
+    std::ifstream in(cache.pathFor(c), std::ios::binary);
+    files.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    ASSERT_GT(files.back().size(), 28u);
+    payloads.emplace_back(files.back().begin() + 28, files.back().end());
+    ASSERT_TRUE(pileCacheTarget(c, dir.string(), files.back()));
+  }
+  Random rng(envNumber("SANDPILE_FUZZ_SEED", 1) ^ 0x9113cac4eULL);
+  const std::uint64_t inputs = envNumber("SANDPILE_FUZZ_INPUTS", 400);
+  Tally t;
+  for (std::uint64_t i = 0; i < inputs; ++i) {
+    const std::size_t k = rng.below(configs.size());
+    Bytes input;
+    if (rng.below(2)) {
+      input = files[k];
+      for (std::size_t m = rng.below(4) + 1; m > 0; --m) mutateBytes(input, files, rng);
+    } else {
+      Bytes payload = payloads[k];
+      for (std::size_t m = rng.below(4) + 1; m > 0; --m) mutateBytes(payload, payloads, rng);
+      input.assign(files[k].begin(), files[k].begin() + 12);  // magic and key
+      const std::uint64_t length = payload.size(), checksum = fnv1a(payload.data(), payload.size());
+      input.insert(input.end(), reinterpret_cast<const std::uint8_t*>(&length), reinterpret_cast<const std::uint8_t*>(&length) + 8);
+      input.insert(input.end(), reinterpret_cast<const std::uint8_t*>(&checksum), reinterpret_cast<const std::uint8_t*>(&checksum) + 8);
+      input.insert(input.end(), payload.begin(), payload.end());
+    }
+    try {
+      t.accepted += pileCacheTarget(configs[k], dir.string(), input);
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "pile cache input " << i << " threw " << e.what() << "; kept in "
+                    << keep("pile-cache", i, std::string(input.begin(), input.end()));
+      break;
+    }
+    ++t.inputs;
+  }
+  fs::remove_all(dir);
+  report("pile cache", t);
 }
 
 }  // namespace
