@@ -13,6 +13,13 @@
 namespace sandpile::study {
 namespace {
 
+// A row's run.sample_interval: its grid value, else the base spec's, else the job spec's
+// default, 0.1 (engine/include/sandpile/config.h, RunConfig).
+double sampleInterval(const Part& p, const CsvTable& table, std::size_t row) {
+  const double v = p.value(table, row, "run.sample_interval");
+  return std::isfinite(v) ? v : 0.1;
+}
+
 // The largest |z| between any two of the measures.
 double largestPairZ(const std::vector<Measure>& m) {
   double z = 0;
@@ -53,6 +60,14 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
       if (z > 2) verdict += (verdict.empty() ? "differs: " : "; ") + std::string("depends on w (largest pairwise z = ") + num(z, 2) + ")";
       if (verdict.empty()) verdict = "agrees";
     }
+    // The sample interval of the a2d-* parts: T_a depends on it (the make-up row below).
+    std::set<std::string> intervals;
+    for (const auto& [name, p] : parts)
+      if (startsWith(name, "a2d-"))
+        for (std::size_t r = 0; r < p.results.rows.size(); ++r) intervals.insert(num(sampleInterval(p, p.results, r), 3));
+    std::string sampled;
+    for (const std::string& i : intervals) sampled += (sampled.empty() ? "" : ", ") + i;
+    if (!ours.empty()) ours += " (sampled every " + sampled + ")";
     out.push_back({"§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05)", "about 5.0, independent of w",
                    ours.empty() ? "-" : ours, runs, verdict});
   }
@@ -103,7 +118,7 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
                                 ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
     for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
       const double T = p.value(p.children, r, "scene.feed.interval"), H = p.value(p.children, r, "scene.feed.height");
-      const double dt_s = p.value(p.children, r, "run.sample_interval");
+      const double dt_s = sampleInterval(p, p.children, r);
       const std::string pile = p.textValue(p.children, r, "scene.pile.preparation");
       const double T_a = p.children.number(r, "T_a"), runs = p.children.number(r, "T_a_runs");
       if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(duration > 0) || !(dt_s > 0)) continue;
