@@ -20,12 +20,35 @@ double sampleInterval(const Part& p, const CsvTable& table, std::size_t row) {
   return std::isfinite(v) ? v : 0.1;
 }
 
-// The largest |z| between any two of the measures.
+// The largest |z| between any two of the measures; NaN when any pair has no z (an error missing).
 double largestPairZ(const std::vector<Measure>& m) {
   double z = 0;
   for (std::size_t a = 0; a < m.size(); ++a)
-    for (std::size_t b = a + 1; b < m.size(); ++b) z = std::max(z, std::abs(zScore(m[a], m[b])));
+    for (std::size_t b = a + 1; b < m.size(); ++b) {
+      const double ab = std::abs(zScore(m[a], m[b]));
+      if (!std::isfinite(ab)) return std::nan("");
+      z = std::max(z, ab);
+    }
   return z;
+}
+
+// The pooled mean duration sum(D) / sum(n) of series with n_i runs of total duration D_i, with
+// its error between series (the server's pooledLifetimeStdError, engine/include/sandpile/
+// replicas.h, from the children's T_a and run counts): NaN error when fewer than 2 have a run.
+Measure pooledRuns(const std::vector<double>& totals, const std::vector<double>& runs) {
+  double D = 0, n = 0, k = 0, ss = 0;
+  for (std::size_t i = 0; i < totals.size(); ++i) D += totals[i], n += runs[i], k += runs[i] > 0;
+  if (!(n > 0)) return {};
+  const double R = D / n;
+  for (std::size_t i = 0; i < totals.size(); ++i) ss += (totals[i] - R * runs[i]) * (totals[i] - R * runs[i]);
+  return {R, k >= 2 ? std::sqrt(k / (k - 1) * ss) / n : std::nan("")};
+}
+
+// "depends on w (largest pairwise z = 3.1)", "no significant dependence on w (z = 0.8)", or
+// "n/a (an error is missing)".
+std::string dependence(double z, const std::string& on) {
+  if (!std::isfinite(z)) return "n/a (an error is missing)";
+  return (z > 2 ? "depends on " : "no significant dependence on ") + on + " (largest pairwise z = " + num(z, 2) + ")";
 }
 
 // Mean and standard error over the series of one width (NaN error with one series).
@@ -106,10 +129,11 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
 // that point that starts from a fed pile (the a2d-* T = 80 points, the pile-state-* fed rows,
 // the ta-* parts): T_a is the active time (max(k_l, k_r) > k_a) per fed grain over the runs per
 // fed grain, so a change of T_a with w is a change of one of the two; the de-flickered T_a
-// (docs/analysis.md) joins runs split by flicker. Means and errors over the children
-// (replicas). The paper does not give its sample interval.
+// (docs/analysis.md) joins runs split by flicker. T_a pooled over the children's runs, as the
+// server pools a sweep point (with equal series, exactly active / runs); the rest means and
+// errors over the children (replicas). The paper does not give its sample interval.
 Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
-  struct Acc { std::vector<double> T_a, deflickered, runsPerGrain, activePerGrain; };
+  struct Acc { std::vector<double> totals, runs, deflickered, runsPerGrain, activePerGrain; };
   std::map<std::pair<double, double>, Acc> byPoint;  // (dt_s, w)
   std::set<std::string> names;
   for (const auto& [name, p] : parts) {
@@ -121,10 +145,14 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
       const double dt_s = sampleInterval(p, p.children, r);
       const std::string pile = p.textValue(p.children, r, "scene.pile.preparation");
       const double T_a = p.children.number(r, "T_a"), runs = p.children.number(r, "T_a_runs");
-      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(duration > 0) || !(dt_s > 0)) continue;
-      Acc& a = byPoint[{dt_s, p.value(p.children, r, "scene.table_width")}];
+      const double w = p.value(p.children, r, "scene.table_width");
+      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(runs > 0) || !(duration > 0) || !(dt_s > 0) ||
+          !std::isfinite(w))
+        continue;
+      Acc& a = byPoint[{dt_s, w}];
       const double grains = duration / T;
-      a.T_a.push_back(T_a);
+      a.totals.push_back(T_a * runs);
+      a.runs.push_back(runs);
       a.deflickered.push_back(p.children.number(r, "T_a_deflickered"));
       a.runsPerGrain.push_back(runs / grains);
       a.activePerGrain.push_back(T_a * runs / grains);
@@ -136,22 +164,22 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
   std::map<double, std::vector<std::pair<double, Measure>>> T_aOf;  // by w, over dt_s
   for (const auto& [key, a] : byPoint) {
     const auto [dt_s, w] = key;
-    if (a.T_a.size() < 2) continue;
+    if (a.runs.size() < 2) continue;
+    const Measure T_a = pooledRuns(a.totals, a.runs);
     ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ", dt_s " + num(dt_s, 3) + " (" +
-            std::to_string(a.T_a.size()) + " series): T_a " + show(overSeries(a.T_a)) + " = active time per grain " +
+            std::to_string(a.runs.size()) + " series): T_a " + show(T_a) + " = active time per grain " +
             show(overSeries(a.activePerGrain)) + " / runs per grain " + show(overSeries(a.runsPerGrain)) +
             ", de-flickered T_a " + show(overSeries(a.deflickered));
     activeAt[dt_s].push_back(overSeries(a.activePerGrain));
     runsAt[dt_s].push_back(overSeries(a.runsPerGrain));
-    T_aOf[w].push_back({dt_s, overSeries(a.T_a)});
+    T_aOf[w].push_back({dt_s, T_a});
   }
   for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
   for (const auto& [dt_s, active] : activeAt) {
     if (active.size() < 2) continue;
     const double za = largestPairZ(active), zr = largestPairZ(runsAt[dt_s]);
-    verdict += (verdict.empty() ? "" : "; ") + std::string("at dt_s ") + num(dt_s, 3) + ": active time per grain " +
-               (za > 2 ? "depends on w" : "does not depend on w") + " (largest pairwise z = " + num(za, 2) +
-               "), runs per grain " + (zr > 2 ? "depend on w" : "do not") + " (z = " + num(zr, 2) + ")";
+    verdict += (verdict.empty() ? "" : "; ") + std::string("at dt_s ") + num(dt_s, 3) + ": active time per grain: " +
+               dependence(za, "w") + ", runs per grain: " + dependence(zr, "w");
   }
   for (const auto& [w, byDt] : T_aOf) {
     if (byDt.size() < 2) continue;
@@ -183,7 +211,7 @@ std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts,
       if (!row.count("fed") || !row.count("lattice")) continue;
       a = row["lattice"], b = row["fed"], la = "lattice", lb = "fed";
     } else {
-      const std::string leaf = field.substr(field.rfind('.') + 1);
+      const std::string leaf = field.substr(field.rfind('.', field.rfind('.') - 1) + 1);  // "pile.feed_interval"
       la = leaf + " " + p.textValue(p.results, a, field), lb = leaf + " " + p.textValue(p.results, b, field);
     }
     std::string ours, differ;

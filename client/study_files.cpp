@@ -98,7 +98,9 @@ std::string csvField(const std::string& value) {
   return out + "\"";
 }
 
-// study_parts.h; an earlier attempt's pile preparation is counted where the pile was built.
+// study_parts.h. A child resumed after its step loop (stopped in calibration or analysis) has
+// from == steps: its step loop's time is lost, and it counts as unknown. An earlier attempt's
+// pile preparation is lost too, unless another child built the pile.
 double childSeconds(const nlohmann::json& results, int& estimated, int& unknown) {
   const double wall = results.value("wall_seconds", 0.0);
   if (!results.value("resumed", false)) return wall;

@@ -47,7 +47,8 @@ nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted);
 // What one child cost [s] from its results: its wall seconds, and for a child resumed from a
 // checkpoint its step loop scaled from its last attempt's steps to all its steps (the store
 // keeps no earlier attempt's time). `estimated` counts the children scaled, `unknown` those
-// resumed by a server that does not say from which step (their last attempt only).
+// resumed by a server that does not say from which step, or after their step loop (their last
+// attempt only).
 double childSeconds(const nlohmann::json& results, int& estimated, int& unknown);
 
 // A point of Fig. a2D: its w, T and what its sweep pooled; T_star = T_a / f_w at T = 80 of the

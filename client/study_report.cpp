@@ -139,7 +139,7 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
   for (const auto& [name, p] : parts)
     if (p.meta.value("resumed_estimated", 0) > 0 || p.meta.value("resumed_last_attempt_only", 0) > 0)
       md << "- `" << name << "`: " << p.meta.value("resumed_estimated", 0) << " resumed children scaled, "
-         << p.meta.value("resumed_last_attempt_only", 0) << " counted by their last attempt only (an older server)\n";
+         << p.meta.value("resumed_last_attempt_only", 0) << " counted by their last attempt only (an older server, or resumed after its step loop)\n";
   // The parts defined but without results yet: what is left to run.
   std::vector<std::pair<std::string, std::string>> pending;
   if (fs::is_directory(options.parts_dir))

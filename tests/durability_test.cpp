@@ -251,7 +251,7 @@ TEST(Durability, SigtermExitsWithinFiveSecondsAndTheJobResumesBitIdentically) {
   const json results = get(server->url() + "/jobs/" + id + "/results").document();
   EXPECT_EQ(results.value("resumed", false), true) << "it must resume from the final checkpoint";
   EXPECT_GT(results.value("resumed_from_step", 0), 0) << "the step its last attempt started from";
-  EXPECT_LT(results.value("resumed_from_step", 0), results.value("steps", 0));
+  EXPECT_LE(results.value("resumed_from_step", 0), results.value("steps", 0));  // = when stopped after the loop
   ASSERT_TRUE(hasStatus(waitFinal(reference, refId), "successful"));
   const Bits a = bitsOf(reference, refId), b = bitsOf(*server, id);
   EXPECT_TRUE(a.series == b.series);

@@ -23,10 +23,9 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "sandpile/byte_stream.h"
 #include "sandpile/initial_pile.h"
+#include "test_support.h"
 
 namespace sandpile::fuzz {
 namespace {
@@ -363,8 +362,8 @@ TEST(Fuzz, PileCacheLoaderSeedsLoadAndMutantsNeverCrash) {
                  "pile": {"preparation": "fed", "settle_time": 5, "feed_interval": 1, "drift_window": 20,
                           "drift_windows": 1, "count_tolerance": 0.5, "slope_tolerance": 1, "feed_max_time": 400}},
                  "run": {"duration": 3, "seed": 5}})")};
-  const fs::path dir = fs::temp_directory_path() / ("sandpile-fuzz-pile-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const test::TempDir temp;  // cleared first, removed at the end
+  const fs::path dir = temp.path;
   std::vector<Bytes> files, payloads;
   for (const JobConfig& c : configs) {
     const PileCache cache(dir.string());
@@ -402,7 +401,6 @@ TEST(Fuzz, PileCacheLoaderSeedsLoadAndMutantsNeverCrash) {
     }
     ++t.inputs;
   }
-  fs::remove_all(dir);
   report("pile cache", t);
 }
 

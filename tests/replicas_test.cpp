@@ -145,6 +145,11 @@ TEST(Replicas, PooledLifetimeErrorIsBetweenReplicas) {
   // R = 6 / 4 = 1.5; sqrt(2 ((3 - 4.5)^2 + (3 - 1.5)^2)) / 4 = 0.75
   EXPECT_NEAR(pooledLifetimeStdError(two, 1.5), 0.75, 1e-15);
   EXPECT_TRUE(std::isnan(pooledLifetimeStdError(std::span(two).first(1), 1.0)));
+  AvalancheLifetime none;  // a replica without a run: with only one other, no spread to measure
+  const std::vector<const AvalancheLifetime*> oneWithRuns = {&a, &none};
+  EXPECT_TRUE(std::isnan(pooledLifetimeStdError(oneWithRuns, 1.0)));
+  const std::vector<const AvalancheLifetime*> three = {&a, &b, &none};  // k = 2 replicas with runs
+  EXPECT_NEAR(pooledLifetimeStdError(three, 1.5), 0.75, 1e-15);
 
   AvalancheLifetime c;
   c.durations = {0.5, 2.0, 7.5};

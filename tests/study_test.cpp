@@ -198,7 +198,8 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
 
 // What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
 // and T_a 4, 4.2, 3.8; at w = 80 runs per grain 2.9, 3, 3.1 and T_a 2.8, 2.6, 3.0 (8000 time
-// units at T = 80: 100 grains). Active time per grain 7.99 +- 0.23 and 8.41 +- 0.46: z = 0.81;
+// units at T = 80: 100 grains). T_a pooled over the runs: 3.997 +- 0.118 and 2.802 +- 0.117.
+// Active time per grain 7.99 +- 0.23 and 8.41 +- 0.46: z = 0.81;
 // runs per grain 2 and 3 +- 0.058 each: z = 12. The same w = 20 sampled every 1: T_a 6 +- 0.12.
 TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
   Study s;
@@ -225,7 +226,8 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
   EXPECT_NE(row.find("w = 20, dt_s 0.1 (3 series): T_a 4 ± 0.12 = active time per grain 7.99 ± 0.23 / runs per grain 2 ± 0.058"),
             std::string::npos) << row;
   EXPECT_NE(row.find("w = 80, dt_s 0.1 (3 series): T_a 2.8 ± 0.12 = active time per grain 8.41 ± 0.46"), std::string::npos) << row;
-  EXPECT_NE(row.find("at dt_s 0.1: active time per grain does not depend on w (largest pairwise z = 0.81), runs per grain depend on w (z = 12)"),
+  EXPECT_NE(row.find("at dt_s 0.1: active time per grain: no significant dependence on w (largest pairwise z = 0.81), runs per grain: "
+                     "depends on w (largest pairwise z = 12)"),
             std::string::npos) << row;
   EXPECT_NE(row.find("w = 20: T_a from dt_s 0.1 to 1 goes 4 ± 0.12 to 6 ± 0.12 (z = 12)"), std::string::npos) << row;
 }
@@ -249,9 +251,10 @@ TEST(Study, PileStateComparesTwoFedPiles) {
   ASSERT_EQ(s.report(&out), 0) << out;
   const std::string md = slurp(s.dir.path / "report.md");
   EXPECT_NE(md.find("| Issue 16: the statistics at (20, 20, 80) do not depend on how the initial pile was built "
-                    "(feed_interval 2 vs feed_interval 20) | (not in the paper: its runs start from fed piles) | "
-                    "alpha: feed_interval 2 -1.3 ± 0.1, feed_interval 20 -1.4 ± 0.1 (z = -0.71); T_a: feed_interval 2 3.8 ± 0.2, "
-                    "feed_interval 20 3.9 ± 0.2 (z = 0.35); f_w: feed_interval 2 2 ± 0.1, feed_interval 20 2.5 ± 0 (z = 5) |"),
+                    "(pile.feed_interval 2 vs pile.feed_interval 20) | (not in the paper: its runs start from fed piles) | "
+                    "alpha: pile.feed_interval 2 -1.3 ± 0.1, pile.feed_interval 20 -1.4 ± 0.1 (z = -0.71); T_a: pile.feed_interval 2 "
+                    "3.8 ± 0.2, pile.feed_interval 20 3.9 ± 0.2 (z = 0.35); f_w: pile.feed_interval 2 2 ± 0.1, "
+                    "pile.feed_interval 20 2.5 ± 0 (z = 5) |"),
             std::string::npos) << md;
   EXPECT_NE(md.find("| depends on the pile for f_w |"), std::string::npos) << md;
 }

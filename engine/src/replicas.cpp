@@ -60,16 +60,16 @@ Spectrum poolSpectra(std::span<const Spectrum> spectra) {
 }
 
 double pooledLifetimeStdError(std::span<const AvalancheLifetime* const> replicas, double pooled_mean) {
-  const double k = static_cast<double>(replicas.size());
-  double runs = 0.0, ss = 0.0;
+  double k = 0.0, runs = 0.0, ss = 0.0;  // k: the replicas with a run (the others add 0 to ss)
   for (const AvalancheLifetime* r : replicas) {
     double total = 0.0;
     for (double d : r->durations) total += d;
     const double n = static_cast<double>(r->durations.size());
+    k += n > 0;
     runs += n;
     ss += (total - pooled_mean * n) * (total - pooled_mean * n);
   }
-  if (k < 2 || !(runs > 0) || !std::isfinite(pooled_mean)) return kNaN;
+  if (k < 2 || !std::isfinite(pooled_mean)) return kNaN;
   return std::sqrt(k / (k - 1) * ss) / runs;
 }
 
@@ -134,7 +134,11 @@ ReplicaAggregate aggregateReplicas(std::span<const JobAnalysis> analyses,
   }
   if (!lifetimes.empty()) {
     summariseDurations(pooled);
-    if (lifetimes.size() >= 2) pooled.std_error = pooledLifetimeStdError(lifetimes, pooled.value);
+    const double between = pooledLifetimeStdError(lifetimes, pooled.value);
+    if (std::isfinite(between)) pooled.std_error = between;
+    else if (pooled.count > 0)
+      out.messages.push_back("T_a: error from the runs of one replica only (fewer than 2 replicas have a run): it "
+                             "understates the spread between seeds");
     out.T_a = pooled;
   } else {
     out.messages.push_back("T_a: skipped: no replica has T_a");

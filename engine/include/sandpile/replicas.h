@@ -33,8 +33,9 @@ ReplicaMean replicaMean(std::span<const double> values);
 // with the replicas as the independent units: sqrt(k / (k - 1) * sum_i (D_i - R n_i)^2) / sum_i n_i
 // over k replicas with n_i runs of total duration D_i (the ratio estimator's cluster-robust
 // error). The runs of one series are not independent: a long-lived state gives a series many
-// long runs, and the run-by-run error understates the spread between seeds 2 to 4 times at
-// (20, 20, T) (docs/analysis.md). NaN for fewer than 2 replicas, no runs or a non-finite mean.
+// long runs, and the run-by-run error understates the spread between seeds 1.5 to 6 times at
+// (20, 20, T) (docs/sweeps.md). NaN when fewer than 2 replicas have a run, or for a non-finite
+// mean (aggregateReplicas then keeps the run-by-run error and says so in its messages).
 double pooledLifetimeStdError(std::span<const AvalancheLifetime* const> replicas, double pooled_mean);
 
 struct ReplicaAggregate {
