@@ -160,7 +160,7 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
     }
   }
   std::string ours, from, verdict;
-  std::map<double, std::vector<Measure>> activeAt, runsAt;  // by dt_s, over w
+  std::map<double, std::vector<Measure>> activeAt, runsAt, T_aAt;  // by dt_s, over w
   std::map<double, std::vector<std::pair<double, Measure>>> T_aOf;  // by w, over dt_s
   for (const auto& [key, a] : byPoint) {
     const auto [dt_s, w] = key;
@@ -172,14 +172,16 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
             ", de-flickered T_a " + show(overSeries(a.deflickered));
     activeAt[dt_s].push_back(overSeries(a.activePerGrain));
     runsAt[dt_s].push_back(overSeries(a.runsPerGrain));
+    T_aAt[dt_s].push_back(T_a);
     T_aOf[w].push_back({dt_s, T_a});
   }
   for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
   for (const auto& [dt_s, active] : activeAt) {
     if (active.size() < 2) continue;
     const double za = largestPairZ(active), zr = largestPairZ(runsAt[dt_s]);
-    verdict += (verdict.empty() ? "" : "; ") + std::string("at dt_s ") + num(dt_s, 3) + ": active time per grain: " +
-               dependence(za, "w") + ", runs per grain: " + dependence(zr, "w");
+    verdict += (verdict.empty() ? "" : "; ") + std::string("at dt_s ") + num(dt_s, 3) + ": T_a: " +
+               dependence(largestPairZ(T_aAt[dt_s]), "w") + "; active time per grain: " + dependence(za, "w") +
+               ", runs per grain: " + dependence(zr, "w");
   }
   for (const auto& [w, byDt] : T_aOf) {
     if (byDt.size() < 2) continue;

@@ -226,7 +226,8 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
   EXPECT_NE(row.find("w = 20, dt_s 0.1 (3 series): T_a 4 ± 0.12 = active time per grain 7.99 ± 0.23 / runs per grain 2 ± 0.058"),
             std::string::npos) << row;
   EXPECT_NE(row.find("w = 80, dt_s 0.1 (3 series): T_a 2.8 ± 0.12 = active time per grain 8.41 ± 0.46"), std::string::npos) << row;
-  EXPECT_NE(row.find("at dt_s 0.1: active time per grain: no significant dependence on w (largest pairwise z = 0.81), runs per grain: "
+  EXPECT_NE(row.find("at dt_s 0.1: T_a: depends on w (largest pairwise z = 7.2); active time per grain: no significant dependence on w "
+                     "(largest pairwise z = 0.81), runs per grain: "
                      "depends on w (largest pairwise z = 12)"),
             std::string::npos) << row;
   EXPECT_NE(row.find("w = 20: T_a from dt_s 0.1 to 1 goes 4 ± 0.12 to 6 ± 0.12 (z = 12)"), std::string::npos) << row;
