@@ -96,22 +96,33 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
   }
   {
     // f(w): the long fw-* series where run, else the a2d-* T = 80 points.
+    // f(w) grows with the series' length (N_l, N_r drift slowly): each value says its length.
     std::vector<std::pair<double, Measure>> f;
+    std::map<double, std::string> length;
     std::string source;
     for (const auto& [name, p] : parts) {
       if (!startsWith(name, "fw-")) continue;
       source += (source.empty() ? "" : "; ") + p.runs();
-      for (std::size_t r = 0; r < p.results.rows.size(); ++r)
-        f.push_back({p.value(p.results, r, "scene.table_width"), {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}});
+      const nlohmann::json duration = atPath(p.part, "sweep.base.run.duration");
+      for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
+        const double w = p.value(p.results, r, "scene.table_width");
+        f.push_back({w, {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}});
+        length[w] = " [series of " + (duration.is_number() ? num(duration.get<double>(), 3) : std::string("?")) + "]";
+      }
     }
-    if (f.empty()) {
-      source = runs;
-      for (const AlphaPoint& q : at80) f.push_back({q.w, q.f_w});
-    }
+    // Widths without an fw-* part: the a2d-* T = 80 point (series of 1e4, not 1e6).
+    bool fromA2d = false;
+    for (const AlphaPoint& q : at80)
+      if (std::none_of(f.begin(), f.end(), [&](const auto& x) { return x.first == q.w; })) {
+        f.push_back({q.w, q.f_w});
+        length[q.w] = " [series of 1e+04]";
+        fromA2d = true;
+      }
+    if (fromA2d) source += (source.empty() ? "" : "; ") + runs;
     std::sort(f.begin(), f.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     std::string ours, flat;
     for (std::size_t k = 0; k < f.size(); ++k) {
-      ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(f[k].first, 4) + ": " + show(f[k].second);
+      ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(f[k].first, 4) + ": " + show(f[k].second) + length[f[k].first];
       if (k > 0 && !(f[k].second.v > f[k - 1].second.v))
         flat += (flat.empty() ? "" : ", ") + num(f[k - 1].first, 4) + " to " + num(f[k].first, 4);
     }
@@ -119,8 +130,9 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     out.push_back({"Fig. SD: f(w), the standard deviation of N_l or N_r at (20, 80), increases with w",
                    "increasing (series of 2e6)", ours.empty() ? "-" : ours + (std::isfinite(z) ? " (largest vs smallest w: z = " + num(z, 2) + ")" : ""),
                    source, f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
-                           : flat.empty() && !(z < 2) ? "agrees"
-                                                      : "differs: not increasing" + (flat.empty() ? "" : " from w = " + flat)});
+                           : !flat.empty() ? "differs: not increasing from w = " + flat
+                           : !(z < 2)      ? "agrees"
+                                           : "not significant: increasing, but largest vs smallest w z < 2"});
   }
   return out;
 }
