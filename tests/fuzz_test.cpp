@@ -248,6 +248,21 @@ Tally fuzzText(const std::string& name, const std::vector<std::string>& seeds, s
   return tally;
 }
 
+// Runs one byte input through `target` and counts it; false (a test failure, the input kept)
+// when the target threw.
+template <class Target>
+bool countInput(const std::string& name, std::uint64_t index, const Bytes& input, Tally& t, Target&& target) {
+  try {
+    t.accepted += target();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << name << " input " << index << " threw " << e.what() << "; kept in "
+                  << keep(name, index, std::string(input.begin(), input.end()));
+    return false;
+  }
+  ++t.inputs;
+  return true;
+}
+
 void report(const std::string& name, const Tally& t) {
   std::cout << "fuzz " << name << ": " << t.inputs << " inputs, " << t.accepted << " accepted, 0 crashes\n";
 }
@@ -334,14 +349,7 @@ TEST(Fuzz, CheckpointLoaderSeedsLoadAndMutantsNeverCrash) {
     const CheckpointSeed& s = seeds[rng.below(seeds.size())];
     Bytes input = s.bytes;
     for (std::size_t m = rng.below(4) + 1; m > 0; --m) mutateBytes(input, all, rng);
-    try {
-      t.accepted += checkpointTarget(s.config, input, s.series);
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << "checkpoint input " << i << " threw " << e.what() << "; kept in "
-                    << keep("checkpoint", i, std::string(input.begin(), input.end()));
-      break;
-    }
-    ++t.inputs;
+    if (!countInput("checkpoint", i, input, t, [&] { return checkpointTarget(s.config, input, s.series); })) break;
   }
   report("checkpoint", t);
 }
@@ -392,14 +400,7 @@ TEST(Fuzz, PileCacheLoaderSeedsLoadAndMutantsNeverCrash) {
       input.insert(input.end(), reinterpret_cast<const std::uint8_t*>(&checksum), reinterpret_cast<const std::uint8_t*>(&checksum) + 8);
       input.insert(input.end(), payload.begin(), payload.end());
     }
-    try {
-      t.accepted += pileCacheTarget(configs[k], dir.string(), input);
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << "pile cache input " << i << " threw " << e.what() << "; kept in "
-                    << keep("pile-cache", i, std::string(input.begin(), input.end()));
-      break;
-    }
-    ++t.inputs;
+    if (!countInput("pile-cache", i, input, t, [&] { return pileCacheTarget(configs[k], dir.string(), input); })) break;
   }
   report("pile cache", t);
 }
