@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 
+#include "sandpile/replicas.h"
 #include "study_parts.h"
 #include "svg_plot.h"
 
@@ -33,15 +34,12 @@ double largestPairZ(const std::vector<Measure>& m) {
 }
 
 // The pooled mean duration sum(D) / sum(n) of series with n_i runs of total duration D_i, with
-// its error between series (the server's pooledLifetimeStdError, engine/include/sandpile/
-// replicas.h, from the children's T_a and run counts): NaN error when fewer than 2 have a run.
+// its error between series, as the server pools a sweep point (pooledRatioStdError).
 Measure pooledRuns(const std::vector<double>& totals, const std::vector<double>& runs) {
-  double D = 0, n = 0, k = 0, ss = 0;
-  for (std::size_t i = 0; i < totals.size(); ++i) D += totals[i], n += runs[i], k += runs[i] > 0;
+  double D = 0, n = 0;
+  for (std::size_t i = 0; i < totals.size(); ++i) D += totals[i], n += runs[i];
   if (!(n > 0)) return {};
-  const double R = D / n;
-  for (std::size_t i = 0; i < totals.size(); ++i) ss += (totals[i] - R * runs[i]) * (totals[i] - R * runs[i]);
-  return {R, k >= 2 ? std::sqrt(k / (k - 1) * ss) / n : std::nan("")};
+  return {D / n, pooledRatioStdError(totals, runs, D / n)};
 }
 
 // "depends on w (largest pairwise z = 3.1)", "no significant dependence on w (z = 0.8)", or

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "sandpile/byte_stream.h"
+#include "sandpile/fingerprint.h"
 #include "sandpile/initial_pile.h"
 #include "test_support.h"
 
@@ -394,11 +394,7 @@ TEST(Fuzz, PileCacheLoaderSeedsLoadAndMutantsNeverCrash) {
     } else {
       Bytes payload = payloads[k];
       for (std::size_t m = rng.below(4) + 1; m > 0; --m) mutateBytes(payload, payloads, rng);
-      input.assign(files[k].begin(), files[k].begin() + 12);  // magic and key
-      const std::uint64_t length = payload.size(), checksum = fnv1a(payload.data(), payload.size());
-      input.insert(input.end(), reinterpret_cast<const std::uint8_t*>(&length), reinterpret_cast<const std::uint8_t*>(&length) + 8);
-      input.insert(input.end(), reinterpret_cast<const std::uint8_t*>(&checksum), reinterpret_cast<const std::uint8_t*>(&checksum) + 8);
-      input.insert(input.end(), payload.begin(), payload.end());
+      input = test::sealedPileFile(pileFingerprint(configs[k]), payload);
     }
     if (!countInput("pile-cache", i, input, t, [&] { return pileCacheTarget(configs[k], dir.string(), input); })) break;
   }

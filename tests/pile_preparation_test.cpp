@@ -285,18 +285,6 @@ void writeBytes(const std::string& path, const std::vector<std::uint8_t>& bytes)
                                               static_cast<std::streamsize>(bytes.size()));
 }
 
-// A file in format 2 around `payload`, with a correct length and checksum: a forgery the
-// envelope cannot tell from a good file.
-std::vector<std::uint8_t> sealed(std::uint64_t key, const std::vector<std::uint8_t>& payload) {
-  ByteWriter w;
-  w.put<std::uint32_t>(0x324c4950);
-  w.put(key);
-  w.put<std::uint64_t>(payload.size());
-  w.put<std::uint64_t>(fnv1a(payload.data(), payload.size()));
-  std::vector<std::uint8_t> out = std::move(w.bytes());
-  out.insert(out.end(), payload.begin(), payload.end());
-  return out;
-}
 
 // Damaged and forged files are refused with a reason, and the pile is rebuilt and rewritten.
 TEST(PileCache, ADamagedOrForgedFileIsRefusedCleanlyAndRebuilt) {
@@ -321,7 +309,7 @@ TEST(PileCache, ADamagedOrForgedFileIsRefusedCleanlyAndRebuilt) {
     skip.neighbours.deserialize(r);
     const std::size_t at = bytesOf(skip).size();
     bytes.insert(bytes.end(), payload.begin() + static_cast<std::ptrdiff_t>(at), payload.end());
-    return sealed(key, bytes);
+    return test::sealedPileFile(key, bytes);
   };
   SimulationState nan = good.state;
   nan.particles.x.back() = std::nan("");
@@ -348,7 +336,7 @@ TEST(PileCache, ADamagedOrForgedFileIsRefusedCleanlyAndRebuilt) {
       {forge(nan), "not finite"},
       {forge(moved), "table"},
       {forge(big), "radius"},
-      {sealed(key, noRecord), "record"},
+      {test::sealedPileFile(key, noRecord), "record"},
   };
   for (const auto& [bytes, reason] : cases) {
     SCOPED_TRACE(reason);
@@ -385,7 +373,7 @@ TEST(PileCache, ADamagedOrForgedFileIsRefusedCleanlyAndRebuilt) {
     bytes.insert(bytes.end(), list.bytes().begin(), list.bytes().end());
     const std::size_t recordAt = bytesOf(good.state).size();
     bytes.insert(bytes.end(), payload.begin() + static_cast<std::ptrdiff_t>(recordAt), payload.end());
-    writeBytes(path, sealed(key, bytes));
+    writeBytes(path, test::sealedPileFile(key, bytes));
     std::string why;
     EXPECT_FALSE(cache.read(c, &why));
     EXPECT_NE(why.find("neighbour pair"), std::string::npos) << why;
@@ -415,7 +403,7 @@ TEST(PileCache, MutantsUnderAValidChecksumAreRefusedOrSafe) {
     for (int k = 0; k < flips; ++k)
       mutant[static_cast<std::size_t>(rng.uniform() * static_cast<double>(mutant.size()))] ^=
           static_cast<std::uint8_t>(1u << static_cast<int>(rng.uniform() * 8));
-    writeBytes(path, sealed(pileFingerprint(c), mutant));
+    writeBytes(path, test::sealedPileFile(pileFingerprint(c), mutant));
     std::string why;
     const std::optional<PileLoad> pile = cache.read(c, &why);
     if (!pile) {

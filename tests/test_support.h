@@ -8,6 +8,7 @@
 
 #include <array>
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "sandpile/byte_stream.h"
 #include "sandpile/rng.h"
 
 namespace sandpile::test {
@@ -76,5 +78,18 @@ struct TempDir {
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
 };
+
+// A file in format 2 around `payload`, with a correct length and checksum: a forgery the
+// envelope cannot tell from a good file.
+inline std::vector<std::uint8_t> sealedPileFile(std::uint64_t key, const std::vector<std::uint8_t>& payload) {
+  ByteWriter w;
+  w.put<std::uint32_t>(0x324c4950);  // "PIL2", engine/src/pile_cache.cpp
+  w.put(key);
+  w.put<std::uint64_t>(payload.size());
+  w.put<std::uint64_t>(fnv1a(payload.data(), payload.size()));
+  std::vector<std::uint8_t> out = std::move(w.bytes());
+  out.insert(out.end(), payload.begin(), payload.end());
+  return out;
+}
 
 }  // namespace sandpile::test

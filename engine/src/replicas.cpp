@@ -59,18 +59,26 @@ Spectrum poolSpectra(std::span<const Spectrum> spectra) {
   return out;
 }
 
+double pooledRatioStdError(std::span<const double> totals, std::span<const double> counts, double pooled_mean) {
+  double k = 0.0, n = 0.0, ss = 0.0;  // k: the replicas with a run (the others add 0 to ss)
+  for (std::size_t i = 0; i < totals.size() && i < counts.size(); ++i) {
+    k += counts[i] > 0;
+    n += counts[i];
+    ss += (totals[i] - pooled_mean * counts[i]) * (totals[i] - pooled_mean * counts[i]);
+  }
+  if (k < 2 || !std::isfinite(pooled_mean)) return kNaN;
+  return std::sqrt(k / (k - 1) * ss) / n;
+}
+
 double pooledLifetimeStdError(std::span<const AvalancheLifetime* const> replicas, double pooled_mean) {
-  double k = 0.0, runs = 0.0, ss = 0.0;  // k: the replicas with a run (the others add 0 to ss)
+  std::vector<double> totals, counts;
   for (const AvalancheLifetime* r : replicas) {
     double total = 0.0;
     for (double d : r->durations) total += d;
-    const double n = static_cast<double>(r->durations.size());
-    k += n > 0;
-    runs += n;
-    ss += (total - pooled_mean * n) * (total - pooled_mean * n);
+    totals.push_back(total);
+    counts.push_back(static_cast<double>(r->durations.size()));
   }
-  if (k < 2 || !std::isfinite(pooled_mean)) return kNaN;
-  return std::sqrt(k / (k - 1) * ss) / runs;
+  return pooledRatioStdError(totals, counts, pooled_mean);
 }
 
 ReplicaMean replicaMean(std::span<const double> values) {

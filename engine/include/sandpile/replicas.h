@@ -37,6 +37,9 @@ ReplicaMean replicaMean(std::span<const double> values);
 // (20, 20, T) (docs/sweeps.md). NaN when fewer than 2 replicas have a run, or for a non-finite
 // mean (aggregateReplicas then keeps the run-by-run error and says so in its messages).
 double pooledLifetimeStdError(std::span<const AvalancheLifetime* const> replicas, double pooled_mean);
+// The same from each replica's total duration D_i and run count n_i (as a sweep's children.csv
+// gives them: T_a x runs, runs).
+double pooledRatioStdError(std::span<const double> totals, std::span<const double> counts, double pooled_mean);
 
 struct ReplicaAggregate {
   int replicas = 0;                        // analyses pooled
