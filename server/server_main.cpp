@@ -183,6 +183,7 @@ int main(int argc, char** argv) {
   sigemptyset(&stopSignals);
   sigaddset(&stopSignals, SIGINT);
   sigaddset(&stopSignals, SIGTERM);
+  sigaddset(&stopSignals, SIGUSR2);  // main's own wake-up of the stopper, never a user's stop
   pthread_sigmask(SIG_BLOCK, &stopSignals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
 
@@ -198,13 +199,15 @@ int main(int argc, char** argv) {
     std::thread stopper([&] {
       int sig = 0;
       sigwait(&stopSignals, &sig);
-      if (done) return;  // main's own wake-up: run() ended by itself
+      if (sig == SIGUSR2) return;  // main's own wake-up: run() ended by itself
       std::fprintf(stderr, "sandpile-server: signal %d: stopping (a second signal exits at once)\n", sig);
       jobs.requestStop();  // running jobs checkpoint and stop; main joins them below
       api.stop();
       const timespec limit{4, 500'000'000};
-      sigtimedwait(&stopSignals, nullptr, &limit);  // a second signal, or the time is up
-      if (done) return;
+      // A second signal exits at once even when the orderly stop has finished meanwhile (it
+      // was sent first); main's wake-up means the stop finished in time.
+      const int second = sigtimedwait(&stopSignals, nullptr, &limit);
+      if (second == SIGUSR2 || (second < 0 && done)) return;
       std::fputs("sandpile-server: exiting now, without waiting for the jobs\n", stderr);
       std::_Exit(1);
     });
@@ -218,7 +221,7 @@ int main(int argc, char** argv) {
     jobs.stop();  // final checkpoints written, workers joined
     // Wake the stopper (waiting for a first or a second signal) before api goes away.
     done = true;
-    pthread_kill(stopper.native_handle(), SIGTERM);
+    pthread_kill(stopper.native_handle(), SIGUSR2);
     stopper.join();
     if (!ok) {
       std::cerr << "sandpile-server: cannot listen on " << server.host << ":" << server.port << "\n";
