@@ -3,9 +3,10 @@
 #   bash scripts/study.sh [--commit] PART [PART ...]
 # Runs each part through a sandpile-server with sandpile-study: the server at $SANDPILE_SERVER
 # when set, else one this script starts on var/reproduction/study.db (port 8091, $STUDY_WORKERS
-# workers, default nproc, pile cache var/piles, and a sweep cap of 100 CPU hours: the cost model
-# counts every particle awake, so it puts the sleeping fw-* parts at 10 to 40 times their cost)
-# and stops at the end. Interrupted, the same
+# workers, default nproc, pile cache var/piles, a sweep cap of 100 CPU hours and a job cap of
+# 1e13 particle-steps: the cost model counts every particle awake, so it puts the sleeping fw-*
+# parts at 10 to 40 times their cost, and a series of 1e6 at w = 160 at 3.6e12, over the
+# default job cap of 2e12) and stops at the end. Interrupted, the same
 # command resumes: the server's store keeps the sweep and its children's checkpoints, and
 # var/reproduction/PART.sweep names the sweep. A finished part's results are in
 # docs/reproduction/PART/; --commit commits each as soon as it finishes, then regenerates the
@@ -17,7 +18,7 @@ if [ "${1:-}" = --commit ]; then commit=1; shift; fi
 [ $# -gt 0 ] || { sed -n '2,13p' "$0"; exit 2; }
 mkdir -p var/reproduction var/piles
 if [ -z "${SANDPILE_SERVER:-}" ]; then
-  build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure --max-sweep-cpu-hours 100 \
+  build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure --max-sweep-cpu-hours 100 --max-particle-steps 1e13 \
       --workers "${STUDY_WORKERS:-$(nproc)}" --pile-cache var/piles >> var/reproduction/server.log 2>&1 &
   server=$!
   trap 'kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true' EXIT
