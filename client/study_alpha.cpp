@@ -158,7 +158,8 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
     const double r160 = range(160);
     out.push_back({"Fig. a2D: for w = 160 the range in which alpha changes with T is small",
                    "range of alpha over T smaller at w = 160", ours.empty() ? "-" : "max - min over T: " + ours, cost,
-                   !std::isfinite(r160) || smallest > 1e299 ? none
+                   smallest > 1e299          ? none
+                   : !std::isfinite(r160) ? "not yet run (parts a2d-w160-*)"
                    : r160 < smallest ? "agrees"
                                      : "differs: the w = 160 range is not the smallest"});
     const AlphaPoint* big = find(points, 160, 5);

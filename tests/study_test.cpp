@@ -196,6 +196,22 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
       << slurp(s.out / "a2d.csv");
 }
 
+// Without w = 160 the rows about w = 160 name its parts as the ones still to run, not the
+// widths that have run.
+TEST(Study, ReportNamesOnlyThePartsStillToRun) {
+  Study s;
+  writeA2dPart(s.out, "a2d-w20", 20, {{1, -0.6, 0.05, 100, 10, 5}, {10, -1.3, 0.05, 6, 0.2, 5}, {80, -1.5, 0.05, 5.0, 0.1, 5}});
+  writeA2dPart(s.out, "a2d-w40", 40, {{1, -0.7, 0.05, 100, 10, 8}, {10, -1.3, 0.05, 6, 0.2, 8}, {80, -1.5, 0.05, 5.0, 0.1, 8}});
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  const std::size_t at = md.find("| Fig. a2D: for w = 160");
+  ASSERT_NE(at, std::string::npos) << md;
+  const std::string range = md.substr(at, md.find('\n', at) - at);
+  EXPECT_NE(range.find("max - min over T: w = 20: 0.9; w = 40: 0.8"), std::string::npos) << range;
+  EXPECT_NE(range.find("| not yet run (parts a2d-w160-*) |"), std::string::npos) << range;
+}
+
 // What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
 // and T_a 4, 4.2, 3.8; at w = 80 runs per grain 2.9, 3, 3.1 and T_a 2.8, 2.6, 3.0 (8000 time
 // units at T = 80: 100 grains). T_a pooled over the runs: 3.997 +- 0.118 and 2.802 +- 0.117.
