@@ -141,27 +141,56 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
                                                  std::to_string(compared) + " T"});
   }
   // (c) w = 160 changes little with T; (d) alpha(160, 20, 5) below the smaller widths'.
+  // The range of alpha over T is compared width by width over the T that both widths have,
+  // so that a w = 160 measured at a subset of T (its cost, docs/reproduction/parts) is not
+  // compared with ranges that run down to T = 1.
   {
-    auto range = [&](double w) {
-      double lo = 1e300, hi = -1e300;
-      int n = 0;
+    auto Ts = [&](double w) {
+      std::set<double> s;
       for (const AlphaPoint& q : points)
-        if (q.w == w && q.alpha.ok()) lo = std::min(lo, q.alpha.v), hi = std::max(hi, q.alpha.v), ++n;
-      return n >= 3 ? hi - lo : std::nan("");
+        if (q.w == w && q.alpha.ok()) s.insert(q.T);
+      return s;
     };
-    std::string ours;
-    double smallest = 1e300;
+    auto range = [&](double w, const std::set<double>& over) {
+      double lo = 1e300, hi = -1e300;
+      for (const AlphaPoint& q : points)
+        if (q.w == w && q.alpha.ok() && over.count(q.T)) lo = std::min(lo, q.alpha.v), hi = std::max(hi, q.alpha.v);
+      return over.size() >= 3 ? hi - lo : std::nan("");
+    };
+    auto list = [](const std::set<double>& over) {
+      std::string t;
+      for (const double T : over) t += (t.empty() ? "" : ", ") + num(T);
+      return t;
+    };
+    const std::set<double> big = Ts(160);
+    std::string ours, notSmaller;
+    int compared = 0;
     for (const double w : widths(points)) {
-      ours += (ours.empty() ? "" : "; ") + wText(w) + ": " + num(range(w), 2);
-      if (w < 160 && std::isfinite(range(w))) smallest = std::min(smallest, range(w));
+      if (w == 160) continue;
+      if (big.size() < 3) {
+        ours += (ours.empty() ? "" : "; ") + wText(w) + ": " + num(range(w, Ts(w)), 2);
+        continue;
+      }
+      std::set<double> common;
+      for (const double T : Ts(w))
+        if (big.count(T)) common.insert(T);
+      if (common.size() < 3) continue;
+      ++compared;
+      const double r = range(w, common), r160 = range(160, common);
+      ours += (ours.empty() ? "" : "; ") + wText(w) + " against w = 160 over T = " + list(common) + ": " + num(r, 2) +
+              " against " + num(r160, 2);
+      if (!(r160 < r)) notSmaller += (notSmaller.empty() ? "" : ", ") + wText(w);
     }
-    const double r160 = range(160);
     out.push_back({"Fig. a2D: for w = 160 the range in which alpha changes with T is small",
-                   "range of alpha over T smaller at w = 160", ours.empty() ? "-" : "max - min over T: " + ours, cost,
-                   smallest > 1e299          ? none
-                   : !std::isfinite(r160) ? "not yet run (parts a2d-w160-*)"
-                   : r160 < smallest ? "agrees"
-                                     : "differs: the w = 160 range is not the smallest"});
+                   "range of alpha over T smaller at w = 160", ours.empty() ? "-" : "max - min of alpha over T: " + ours,
+                   cost,
+                   widths(points).empty() ? none
+                   : big.size() < 3       ? "not yet run (parts a2d-w160-*)"
+                   : !compared            ? "not yet run (a smaller width at 3 of the T of w = 160)"
+                   : notSmaller.empty()   ? "agrees"
+                                          : "differs: the w = 160 range is not smaller than at " + notSmaller});
+  }
+  {
     const AlphaPoint* big = find(points, 160, 5);
     std::string cmp, bad;
     for (const double w : {20.0, 40.0, 80.0})

@@ -208,8 +208,26 @@ TEST(Study, ReportNamesOnlyThePartsStillToRun) {
   const std::size_t at = md.find("| Fig. a2D: for w = 160");
   ASSERT_NE(at, std::string::npos) << md;
   const std::string range = md.substr(at, md.find('\n', at) - at);
-  EXPECT_NE(range.find("max - min over T: w = 20: 0.9; w = 40: 0.8"), std::string::npos) << range;
+  EXPECT_NE(range.find("max - min of alpha over T: w = 20: 0.9; w = 40: 0.8"), std::string::npos) << range;
   EXPECT_NE(range.find("| not yet run (parts a2d-w160-*) |"), std::string::npos) << range;
+}
+
+// A w = 160 run at a subset of T is compared with each smaller width over the T both have:
+// w = 20 rises by 0.7 from T = 5 to T = 1, which w = 160 does not have, and is flat from 5 to
+// 80 (range 0.1), so w = 160's range of 0.3 over T = 5, 10, 80 is not the smaller one.
+TEST(Study, W160RangeIsComparedOverTheTItHas) {
+  Study s;
+  writeA2dPart(s.out, "a2d-w20", 20,
+               {{1, -0.6, 0.05, 100, 10, 5}, {5, -1.3, 0.05, 9, 1, 5}, {10, -1.35, 0.05, 6, 0.2, 5}, {80, -1.4, 0.05, 5.0, 0.1, 5}});
+  writeA2dPart(s.out, "a2d-w160", 160, {{5, -1.2, 0.05, 9, 1, 30}, {10, -1.35, 0.05, 6, 0.2, 30}, {80, -1.5, 0.05, 3.0, 0.1, 30}});
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  const std::size_t at = md.find("| Fig. a2D: for w = 160");
+  ASSERT_NE(at, std::string::npos) << md;
+  const std::string range = md.substr(at, md.find('\n', at) - at);
+  EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 against 0.3"), std::string::npos) << range;
+  EXPECT_NE(range.find("| differs: the w = 160 range is not smaller than at w = 20 |"), std::string::npos) << range;
 }
 
 // What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
