@@ -1759,6 +1759,16 @@ components:
         formula:
           type: string
           description: The estimate's formula, spelled out.
+        sleeping_children:
+          type: integer
+          minimum: 0
+          description: Children with scene.effects.sleeping, which the model costs as if awake.
+        upper_bound:
+          type: string
+          description: >-
+            Present when some children sleep: the estimate counts their grains at rest as awake,
+            so it is an upper bound (measured 11 to 39 times the cost at T = 80, 2.2 times at
+            (160, 20, 5); docs/performance.md "Sleeping").
 
     SweepStatus:
       type: object

@@ -304,7 +304,9 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
   // others: its part is counted once.
   double total = 0, largest = 0;
   std::set<std::uint64_t> piles;
+  std::size_t sleeping = 0;
   for (const SweepChild& c : plan.children) {
+    sleeping += c.config.scene.effects.sleeping ? 1 : 0;
     const JobCostEstimate e = estimateJobCost(c.config);
     const bool newPile = piles.insert(pileFingerprint(c.config)).second;
     total += newPile ? e.particle_steps : e.particle_steps - e.pile_particle_steps;
@@ -313,7 +315,7 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
   const double cpu = rate > 0 ? total / rate : NAN;
   const double longest = rate > 0 ? largest / rate : NAN;
   const int w = std::max(1, workers);
-  return {{"children", plan.children.size()},
+  json out = {{"children", plan.children.size()},
           {"piles", piles.size()},
           {"points", plan.points.size()},
           {"particle_steps", total},
@@ -329,7 +331,18 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
            "(initial pile + table particles), once per distinct pile, + run steps ((run.transient + "
            "run.duration) / run.dt) x (initial pile + table + half the fed particles); the initial pile "
            "is the lattice fill of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / "
-           "rate; wall_seconds = max(cpu_seconds / workers, longest child)"}};
+           "rate; wall_seconds = max(cpu_seconds / workers, longest child)"},
+              {"sleeping_children", sleeping}};
+  // The model counts every particle awake every step. With scene.effects.sleeping the grains
+  // at rest cost almost nothing and quiet time is jumped over, so the figures are an upper
+  // bound, by how much depends on how much of the pile rests.
+  if (sleeping > 0)
+    out["upper_bound"] =
+        std::to_string(sleeping) + " of " + std::to_string(plan.children.size()) +
+        " children sleep (scene.effects.sleeping), whose grains at rest the model counts as awake: an upper "
+        "bound, measured 11 to 39 times the cost at T = 80 and 2.2 times at (w, H, T) = (160, 20, 5) "
+        "(docs/performance.md \"Sleeping\")";
+  return out;
 }
 
 }  // namespace sandpile

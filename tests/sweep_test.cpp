@@ -167,6 +167,17 @@ TEST(SweepCost, EstimateIsTheSumOverChildrenOfTheCostModel) {
   EXPECT_NEAR(e["cpu_hours"].get<double>(), expected / 2e7 / 3600, 1e-12);
   EXPECT_NEAR(e["wall_seconds"].get<double>(), expected / 2e7 / 2, 1e-9);
   EXPECT_EQ(e["children"], 4);
+  EXPECT_EQ(e["sleeping_children"], 0);
+  EXPECT_FALSE(e.contains("upper_bound"));
+  // Sleeping children are costed awake, and the estimate says it is an upper bound for them.
+  json sleepy = tinyBase();
+  sleepy["scene"]["effects"]["sleeping"] = true;
+  const SweepPlanResult s = planSweep(request(sleepy, {{{"field", "scene.feed.interval"}, {"values", {2, 5}}}}, 1));
+  ASSERT_TRUE(s.ok()) << allErrors(s);
+  const json se = estimateSweepCost(s.plan, 2e7, "test", 2);
+  EXPECT_EQ(se["sleeping_children"], 2);
+  ASSERT_TRUE(se.contains("upper_bound"));
+  EXPECT_EQ(se["upper_bound"].get<std::string>().rfind("2 of 2 children sleep", 0), 0u) << se["upper_bound"];
 }
 
 // "pile_seeds": "per_replica" (issue 16): replica r of every point gets the same pile seed,
