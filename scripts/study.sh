@@ -11,12 +11,19 @@
 # var/reproduction/PART.sweep names the sweep. A finished part's results are in
 # docs/reproduction/PART/; --commit commits each as soon as it finishes, then regenerates the
 # report. Build first (README); nothing here installs or builds.
+# The fed initial piles (scene.pile.preparation "fed") that parts prepared are kept in
+# docs/reproduction/piles/ and committed with the part (--commit), and copied into var/piles
+# at the start, so that a part on another machine or day starts from the same piles without
+# paying their preparation again (at w = 80 one to two minutes a pile, docs/model.md "The fed
+# preparation"; ten piles per width). Remove a file there to have its pile prepared again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 commit=0
 if [ "${1:-}" = --commit ]; then commit=1; shift; fi
-[ $# -gt 0 ] || { sed -n '2,13p' "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n '2,18p' "$0"; exit 2; }
 mkdir -p var/reproduction var/piles
+piles=docs/reproduction/piles
+cp -n "$piles"/pile-*.bin var/piles/ 2>/dev/null || true
 if [ -z "${SANDPILE_SERVER:-}" ]; then
   build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure --max-sweep-cpu-hours 100 --max-particle-steps 1e13 \
       --workers "${STUDY_WORKERS:-$(nproc)}" --pile-cache var/piles >> var/reproduction/server.log 2>&1 &
@@ -27,11 +34,14 @@ if [ -z "${SANDPILE_SERVER:-}" ]; then
 fi
 label="commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $(nproc) cores, $(date -u +%Y-%m-%d)"
 for part in "$@"; do
-  build/bin/sandpile-study run "$part" --label "$label" | tee var/reproduction/last-run.log
+  build/bin/sandpile-study run "$part" --label "$label" | tee "var/reproduction/$part.log"
   if [ "$commit" = 1 ] && [ -f "docs/reproduction/$part/meta.json" ]; then
     build/bin/sandpile-study report
-    git add "docs/reproduction/$part" docs/reproduction.md docs/reproduction/*.svg docs/reproduction/*.csv 2>/dev/null || true
-    git commit -q -m "Study part $part: results of its sweep ($(grep -o '[0-9]* of [0-9]* children successful, .*' var/reproduction/last-run.log | tail -1))" || true
+    for f in var/piles/pile-*.bin; do  # fed piles carry a preparation record, tagged "PREC"
+      [ -e "$f" ] && [ ! -e "$piles/${f##*/}" ] && grep -q PREC "$f" && mkdir -p "$piles" && cp "$f" "$piles/"
+    done
+    git add "docs/reproduction/$part" docs/reproduction.md docs/reproduction/*.svg docs/reproduction/*.csv "$piles" 2>/dev/null || true
+    git commit -q -m "Study part $part: results of its sweep ($(grep -o '[0-9]* of [0-9]* children successful, .*' "var/reproduction/$part.log" | tail -1))" || true
   fi
 done
 build/bin/sandpile-study report
