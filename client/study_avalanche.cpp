@@ -98,15 +98,11 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     std::vector<std::pair<double, Measure>> f;
     std::map<double, std::string> length;
     std::string source;
-    for (const auto& [name, p] : parts) {
-      if (!startsWith(name, "fw-")) continue;
-      source += (source.empty() ? "" : "; ") + p.runs();
-      const nlohmann::json duration = atPath(p.part, "sweep.base.run.duration");
-      for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
-        const double w = p.value(p.results, r, "scene.table_width");
-        f.push_back({w, {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}});
-        length[w] = " [series of " + (duration.is_number() ? num(duration.get<double>(), 3) : std::string("?")) + "]";
-      }
+    std::set<std::string> fwParts;
+    for (const auto& [w, x] : longFw(parts)) {
+      if (fwParts.insert(x.part).second) source += (source.empty() ? "" : "; ") + parts.at(x.part).runs();
+      f.push_back({w, x.f_w});
+      length[w] = " [series of " + (std::isfinite(x.length) ? num(x.length, 3) : std::string("?")) + "]";
     }
     // Widths without an fw-* part: the a2d-* T = 80 point (series of 1e4, not 1e6).
     bool fromA2d = false;

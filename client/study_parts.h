@@ -51,13 +51,26 @@ nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted);
 // attempt only).
 double childSeconds(const nlohmann::json& results, int& estimated, int& unknown);
 
-// A point of Fig. a2D: its w, T and what its sweep pooled; T_star = T_a / f_w at T = 80 of the
-// same w (the paper's T*), from whichever a2d-* part holds that point.
+// f(w) of the fw-* parts (Fig. SD: long series at (20, 80)) by w, with the series' length
+// [sqrt(d/g)] and the part.
+struct LongFw {
+  Measure f_w;
+  double length = std::nan("");
+  std::string part;
+};
+std::map<double, LongFw> longFw(const std::map<std::string, Part>& parts);
+
+// A point of Fig. a2D: its w, T and what its sweep pooled. T_star = T_a / f(w) at T = 80 of the
+// same w (the paper's T*): T_a from whichever a2d-* part holds that point, f(w) as the paper's,
+// from the long series of the fw-* parts when every width has one (T_star_f_w_length says
+// how long), else from the same T = 80 point's series of 1e4 for every width, so that the
+// widths' T* are never of mixed lengths.
 struct AlphaPoint {
   double w, T;
   Measure alpha, T_a, f_w;
   double T_star = std::nan("");
   std::string part;
+  double T_star_f_w = std::nan(""), T_star_f_w_length = std::nan("");
 };
 // The points of every a2d-* part, by w then T; `runs` and `hours` sum up the parts.
 std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std::string& runs, double& hours);

@@ -74,6 +74,19 @@ std::map<std::string, Part> loadParts(const std::string& dir) {
   return parts;
 }
 
+std::map<double, LongFw> longFw(const std::map<std::string, Part>& parts) {
+  std::map<double, LongFw> out;
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "fw-")) continue;
+    const json duration = atPath(p.part, "sweep.base.run.duration");
+    for (std::size_t r = 0; r < p.results.rows.size(); ++r)
+      out[p.value(p.results, r, "scene.table_width")] = {
+          {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")},
+          duration.is_number() ? duration.get<double>() : std::nan(""), name};
+  }
+  return out;
+}
+
 double zScore(const Measure& a, const Measure& b) {
   const double se = std::sqrt(a.se * a.se + b.se * b.se);
   return a.ok() && b.ok() && se > 0 ? (a.v - b.v) / se : std::nan("");

@@ -192,8 +192,46 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
   EXPECT_NE(ta.find("differs: more than 1 from 5.0 at w = 160; depends on w (largest pairwise z = 14)"), std::string::npos) << ta;
   EXPECT_NE(row("Fig. SD").find("| agrees |"), std::string::npos) << md;
   // T* = T_a / f_w at T = 80: 1 at w = 20, 0.1 at w = 160.
-  EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,a2d-w160"), std::string::npos)
+  EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,30,10000,a2d-w160"), std::string::npos)
       << slurp(s.out / "a2d.csv");
+}
+
+void writeFwPart(const fs::path& out, const std::string& name, double w, double f, double se, double duration) {
+  fs::create_directories(out / name);
+  writeJson(out / name / "meta.json", {{"status", "successful"}, {"children", 2}, {"successful", 2}, {"cpu_seconds", 3600}});
+  writeJson(out / name / "part.json", part("hand", {{"scene", {{"table_width", w}, {"feed", {{"interval", 80}}}}},
+                                                    {"run", {{"duration", duration}}}},
+                                           json::array({{{"field", "scene.table_width"}, {"values", {w}}}}), 2));
+  std::ofstream(out / name / "results.csv") << "scene.table_width,f_w,f_w_stderr\n" << w << "," << f << "," << se << "\n";
+  std::ofstream(out / name / "children.csv") << "job,status\n";
+}
+
+// T* = T_a / f(w) at T = 80 takes f(w) from the long fw-* series, as the paper's Fig. SD, when
+// every width has one, and from the T = 80 points' own series otherwise: never of mixed lengths.
+TEST(Study, TStarTakesTheLongSeriesFwWhenEveryWidthHasOne) {
+  Study s;
+  writeA2dPart(s.out, "a2d-w20", 20, {{1, -0.6, 0.05, 100, 10, 5}, {10, -1.3, 0.05, 6, 0.2, 5}, {80, -1.5, 0.05, 5.0, 0.1, 5}});
+  writeA2dPart(s.out, "a2d-w160", 160, {{1, -1.5, 0.05, 100, 10, 30}, {80, -1.65, 0.05, 3.0, 0.1, 30}});
+  writeFwPart(s.out, "fw-w20", 20, 8, 0.5, 1e6);
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  // Only w = 20 has a long series: both widths keep their T = 80 points' f(w) (5 and 30).
+  EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,30,10000,a2d-w160"), std::string::npos)
+      << slurp(s.out / "a2d.csv");
+  EXPECT_NE(slurp(s.out / "a2d.csv").find("\n20,1,-0.6,0.05,100,10,5,0.1,1,1,5,10000,a2d-w20"), std::string::npos)
+      << slurp(s.out / "a2d.csv");
+  writeFwPart(s.out, "fw-w160", 160, 60, 2, 1e6);
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string csv = slurp(s.out / "a2d.csv");
+  EXPECT_NE(csv.find("\n160,1,-1.5,0.05,100,10,30,0.1,0.05,20,60,1e+06,a2d-w160"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\n20,1,-0.6,0.05,100,10,5,0.1,0.625,1.6,8,1e+06,a2d-w20"), std::string::npos) << csv;
+  const std::string md = slurp(s.dir.path / "report.md");
+  const std::size_t at = md.find("| Fig. SD");
+  ASSERT_NE(at, std::string::npos) << md;
+  const std::string fw = md.substr(at, md.find('\n', at) - at);
+  EXPECT_NE(fw.find("w = 20: 8 ± 0.5 [series of 1e+06]; w = 160: 60 ± 2 [series of 1e+06]"), std::string::npos) << fw;
+  EXPECT_NE(fw.find("| agrees |"), std::string::npos) << fw;
+  EXPECT_NE(md.find("(T* with f(w) of series of 1e+06)"), std::string::npos) << md;
 }
 
 // Without w = 160 the rows about w = 160 name its parts as the ones still to run, not the
