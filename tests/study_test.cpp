@@ -54,6 +54,15 @@ struct Study {
                           (dir.path / "report.md").string(),
                       output);
   }
+  // The report's summary row that starts with `start` (empty when there is none), after
+  // writing the report.
+  std::string reportRow(const std::string& start) const {
+    std::string output;
+    EXPECT_EQ(report(&output), 0) << output;
+    const std::string md = slurp(dir.path / "report.md");
+    const std::size_t at = md.find("| " + start);
+    return at == std::string::npos ? std::string() : md.substr(at, md.find('\n', at) - at);
+  }
 };
 
 TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
@@ -225,10 +234,8 @@ TEST(Study, TStarTakesTheLongSeriesFwWhenEveryWidthHasOne) {
   const std::string csv = slurp(s.out / "a2d.csv");
   EXPECT_NE(csv.find("\n160,1,-1.5,0.05,100,10,30,0.1,0.05,20,60,1e+06,a2d-w160"), std::string::npos) << csv;
   EXPECT_NE(csv.find("\n20,1,-0.6,0.05,100,10,5,0.1,0.625,1.6,8,1e+06,a2d-w20"), std::string::npos) << csv;
+  const std::string fw = s.reportRow("Fig. SD");
   const std::string md = slurp(s.dir.path / "report.md");
-  const std::size_t at = md.find("| Fig. SD");
-  ASSERT_NE(at, std::string::npos) << md;
-  const std::string fw = md.substr(at, md.find('\n', at) - at);
   EXPECT_NE(fw.find("w = 20: 8 ± 0.5 [series of 1e+06]; w = 160: 60 ± 2 [series of 1e+06]"), std::string::npos) << fw;
   EXPECT_NE(fw.find("| agrees |"), std::string::npos) << fw;
   EXPECT_NE(md.find("(T* with f(w) of series of 1e+06)"), std::string::npos) << md;
@@ -240,12 +247,7 @@ TEST(Study, ReportNamesOnlyThePartsStillToRun) {
   Study s;
   writeA2dPart(s.out, "a2d-w20", 20, {{1, -0.6, 0.05, 100, 10, 5}, {10, -1.3, 0.05, 6, 0.2, 5}, {80, -1.5, 0.05, 5.0, 0.1, 5}});
   writeA2dPart(s.out, "a2d-w40", 40, {{1, -0.7, 0.05, 100, 10, 8}, {10, -1.3, 0.05, 6, 0.2, 8}, {80, -1.5, 0.05, 5.0, 0.1, 8}});
-  std::string out;
-  ASSERT_EQ(s.report(&out), 0) << out;
-  const std::string md = slurp(s.dir.path / "report.md");
-  const std::size_t at = md.find("| Fig. a2D: for w = 160");
-  ASSERT_NE(at, std::string::npos) << md;
-  const std::string range = md.substr(at, md.find('\n', at) - at);
+  const std::string range = s.reportRow("Fig. a2D: for w = 160");
   EXPECT_NE(range.find("max - min of alpha over T: w = 20: 0.9; w = 40: 0.8"), std::string::npos) << range;
   EXPECT_NE(range.find("| not yet run (parts a2d-w160-*) |"), std::string::npos) << range;
 }
@@ -258,12 +260,7 @@ TEST(Study, W160RangeIsComparedOverTheTItHas) {
   writeA2dPart(s.out, "a2d-w20", 20,
                {{1, -0.6, 0.05, 100, 10, 5}, {5, -1.3, 0.05, 9, 1, 5}, {10, -1.35, 0.05, 6, 0.2, 5}, {80, -1.4, 0.05, 5.0, 0.1, 5}});
   writeA2dPart(s.out, "a2d-w160", 160, {{5, -1.2, 0.05, 9, 1, 30}, {10, -1.35, 0.05, 6, 0.2, 30}, {80, -1.5, 0.05, 3.0, 0.1, 30}});
-  std::string out;
-  ASSERT_EQ(s.report(&out), 0) << out;
-  const std::string md = slurp(s.dir.path / "report.md");
-  const std::size_t at = md.find("| Fig. a2D: for w = 160");
-  ASSERT_NE(at, std::string::npos) << md;
-  const std::string range = md.substr(at, md.find('\n', at) - at);
+  const std::string range = s.reportRow("Fig. a2D: for w = 160");
   EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 against 0.3"), std::string::npos) << range;
   EXPECT_NE(range.find("| differs: the w = 160 range is not smaller than at w = 20 |"), std::string::npos) << range;
 }
