@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "http_client.h"
+#include "sandpile/byte_stream.h"
 #include "study_parts.h"
 
 namespace sandpile::study {
@@ -220,6 +221,15 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
           {"resumed_estimated", estimated}, {"resumed_last_attempt_only", unknown}};
 }
 
+// FNV-1a of the request's JSON text, in hex.
+std::string requestHash(const json& request) {
+  const std::string text = request.dump();
+  char b[20];
+  std::snprintf(b, sizeof b, "%016llx",
+                static_cast<unsigned long long>(fnv1a(reinterpret_cast<const std::uint8_t*>(text.data()), text.size())));
+  return b;
+}
+
 }  // namespace
 
 int runPart(const std::string& name, const RunOptions& options, std::ostream& log) {
@@ -246,14 +256,31 @@ int runPart(const std::string& name, const RunOptions& options, std::ostream& lo
   }
   try {
     HttpClient http(options.server, options.token);
+    // The state file: the sweep's ID, then the hash of the part's sweep request it was
+    // submitted with (a file without the second line, from before, is followed as it is).
     const fs::path stateFile = fs::path(options.state_dir) / (name + ".sweep");
+    const std::string request = requestHash(part["sweep"]);
     std::string sweep;
     if (fs::exists(stateFile)) {
-      sweep = readFile(stateFile, 64);
-      while (!sweep.empty() && std::isspace(static_cast<unsigned char>(sweep.back()))) sweep.pop_back();
+      std::istringstream state(readFile(stateFile, 128));
+      std::string submitted;
+      std::getline(state, sweep);
+      std::getline(state, submitted);
       if (sweep.size() != 32 || sweep.find_first_not_of("0123456789abcdef") != std::string::npos) sweep.clear();
-      if (!sweep.empty() && getRetrying(http, "/sweeps/" + sweep).status != 200) {
+      const HttpResponse r = sweep.empty() ? HttpResponse{} : getRetrying(http, "/sweeps/" + sweep);
+      if (sweep.empty()) {
+      } else if (r.status != 200) {
         log << name << ": sweep " << sweep << " is not on this server; submitting again\n";
+        sweep.clear();
+      } else if (!submitted.empty() && submitted != request) {
+        // The part was edited since: its old sweep is another request, whose results would
+        // go out under the new part's title. Dismiss it so that it stops taking workers.
+        log << name << ": " << name << ".json changed since sweep " << sweep
+            << " was submitted; dismissing that sweep and submitting the part again\n";
+        http.del("/sweeps/" + sweep);
+        sweep.clear();
+      } else if (json::parse(r.body).value("status", "") == "dismissed") {
+        log << name << ": sweep " << sweep << " was dismissed; submitting again\n";
         sweep.clear();
       }
     }
@@ -266,7 +293,7 @@ int runPart(const std::string& name, const RunOptions& options, std::ostream& lo
       }
       sweep = json::parse(r.body).at("sweepID").get<std::string>();
       fs::create_directories(options.state_dir);
-      writeFile(stateFile, sweep + "\n");
+      writeFile(stateFile, sweep + "\n" + request + "\n");
       log << name << ": submitted sweep " << sweep << "\n";
     } else {
       log << name << ": following sweep " << sweep << "\n";

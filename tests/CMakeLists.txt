@@ -32,3 +32,4 @@ add_dependencies(study_test sandpile-server sandpile-study)
 # and its pure helpers in process (the cost of a resumed child)
 target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp)
 target_include_directories(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client)
+target_link_libraries(study_test PRIVATE sandpile_http_client)  # to dismiss a sweep by hand

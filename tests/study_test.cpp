@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "http_client.h"
 #include "server_harness.h"
 #include "study_parts.h"
 #include "test_support.h"
@@ -20,6 +21,8 @@ using json = nlohmann::json;
 using sandpile::test::runCommand;
 using sandpile::test::ServerProcess;
 using sandpile::test::slurp;
+using sandpile::client::HttpClient;
+using sandpile::client::HttpResponse;
 using sandpile::test::TempDir;
 
 const std::string kStudy = std::string(SANDPILE_BIN_DIR) + "/sandpile-study";
@@ -164,6 +167,51 @@ TEST(Study, ABadPartIsRefusedWithTheFieldAndAStaleSweepIsSubmittedAgain) {
   ASSERT_EQ(s.report(&out), 0) << out;
   EXPECT_NE(slurp(s.dir.path / "report.md").find("Not yet run (`bash scripts/study.sh --commit PART`):\n\n- `bad`: bad\n"),
             std::string::npos);
+}
+
+// A part edited after its sweep was submitted is submitted again (its old sweep dismissed),
+// not followed: the old sweep's results would go out under the new part's title. A state file
+// naming a dismissed sweep is submitted again too.
+TEST(Study, AnEditedPartOrADismissedSweepIsSubmittedAgain) {
+  Study s;
+  writeJson(s.parts / "tiny.json",
+            part("tiny", tinyBase(50), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  fs::create_directories(s.dir.path / "server");
+  ServerProcess server(s.dir.path / "server");
+  ASSERT_TRUE(server.started()) << server.log();
+  std::string out;
+  ASSERT_EQ(s.run("tiny", server.url(), &out), 0) << out;
+  const std::string first = slurp(s.state / "tiny.sweep");
+  ASSERT_EQ(first.size(), 32u + 1 + 16 + 1) << first;  // ID and request hash, a line each
+  const std::string firstID = first.substr(0, 32);
+
+  // Edited (another duration), and not done: a new sweep, the old one dismissed.
+  fs::remove(s.out / "tiny" / "meta.json");
+  writeJson(s.parts / "tiny.json",
+            part("tiny, longer", tinyBase(60), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  out.clear();
+  ASSERT_EQ(s.run("tiny", server.url(), &out), 0) << out;
+  EXPECT_NE(out.find("tiny.json changed since sweep " + firstID + " was submitted"), std::string::npos) << out;
+  const std::string second = slurp(s.state / "tiny.sweep");
+  EXPECT_NE(second.substr(0, 32), firstID);
+  EXPECT_NE(second.substr(33), first.substr(33));
+  EXPECT_EQ(json::parse(slurp(s.out / "tiny" / "meta.json"))["sweep"], second.substr(0, 32));
+
+  // A state file (of the older kind, without the request's hash) naming a sweep dismissed
+  // before it finished: submitted again, not collected as dismissed.
+  fs::remove(s.out / "tiny" / "meta.json");
+  HttpClient http(server.url(), "");
+  json slow = json::parse(slurp(s.parts / "tiny.json"))["sweep"];
+  slow["base"]["run"]["duration"] = 1e5;
+  const HttpResponse posted = http.post("/sweeps", slow.dump(), "application/json");
+  ASSERT_EQ(posted.status, 201) << posted.body;
+  const std::string dismissed = json::parse(posted.body)["sweepID"];
+  ASSERT_EQ(http.del("/sweeps/" + dismissed).status, 200);
+  std::ofstream(s.state / "tiny.sweep") << dismissed << "\n";
+  out.clear();
+  ASSERT_EQ(s.run("tiny", server.url(), &out), 0) << out;
+  EXPECT_NE(out.find("was dismissed; submitting again"), std::string::npos) << out;
+  EXPECT_EQ(json::parse(slurp(s.out / "tiny" / "meta.json"))["status"], "successful");
 }
 
 // The verdicts on results written by hand, whose answers are known.
