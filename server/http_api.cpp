@@ -582,6 +582,13 @@ struct HttpApi::Impl {
   void setUp() {
     server.new_task_queue = [] { return new InlineQueue; };
     server.set_payload_max_length(options.max_body_bytes);
+    // httplib's default also sets SO_REUSEPORT, which lets a second server bind the same
+    // port and take half of its connections: only SO_REUSEADDR (a restart may bind over
+    // connections in TIME_WAIT), so that a port in use is refused.
+    server.set_socket_options([](socket_t sock) {
+      int yes = 1;
+      setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    });
     // Socket timeouts httplib sets on accepted sockets (our stream applies its own too).
     server.set_read_timeout(std::max(1, options.read_timeout_ms / 1000), 0);
     server.set_write_timeout(std::max(1, options.write_timeout_ms / 1000), 0);

@@ -19,16 +19,22 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
+#include <fcntl.h>
 #include <pthread.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include "http_api.h"
 #include "job_runner.h"
@@ -86,6 +92,26 @@ bool readTokenFile(const std::string& path, std::string* token, std::string* why
     return false;
   }
   return true;
+}
+
+// One server per store: a second one would resume the same jobs, and both would run them and
+// write their rows (seen: "job store: job ... has 24630 series rows stored, more than the 24330
+// given"). An exclusive flock on DB.lock, held until the process ends (the kernel drops it also
+// on a crash or kill -9), refuses the second before it touches the store. Tools that open the
+// store while the server runs (sandpile-sweep export and import) do not take it.
+int lockStore(const std::string& db) {
+  const std::string path = db + ".lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open the store's lock file " + path + ": " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd);
+    if (err == EWOULDBLOCK)
+      throw std::runtime_error("another sandpile-server is using the store " + db + " (it holds " + path +
+                               "): stop it first, or give this one another --db");
+    throw std::runtime_error("cannot lock " + path + ": " + std::strerror(err));
+  }
+  return fd;
 }
 
 }  // namespace
@@ -191,6 +217,7 @@ int main(int argc, char** argv) {
   const auto folder = std::filesystem::path(db).parent_path();
   if (!folder.empty()) std::filesystem::create_directories(folder, ec);
   try {
+    [[maybe_unused]] const int lock = lockStore(db);  // held until the process ends
     JobStore store(db);
     JobRunner jobs(store, runner);
     jobs.resumeFromStore();

@@ -272,6 +272,34 @@ TEST(Durability, ASecondSignalExitsAtOnce) {
   std::printf("SIGTERM + SIGINT: exited after %.3f s\n", exit.took.count());
 }
 
+// A second server on the same store is refused before it resumes anything (it would run the
+// first one's jobs too, and both would write their rows); one on the same port with another
+// store is refused at the bind (httplib's default SO_REUSEPORT let it share the port). The
+// first server's job runs on to its end.
+TEST(Durability, ASecondServerOnTheSameStoreOrPortIsRefused) {
+  TempDir dir, other;
+  ServerProcess server(dir.path, {"--workers", "1"});
+  ASSERT_TRUE(server.started()) << server.log();
+  const std::string id = submit(server, dir.path, smallSpec(3000));
+  pollJob(server.url(), id, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+  std::string out;
+  EXPECT_EQ(runCommand("timeout 20 " + kServer + " --port 0 --db " + (dir.path / "sandpile.db").string() +
+                           " --pile-cache " + (other.path / "piles").string(),
+                       &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("another sandpile-server is using the store"), std::string::npos) << out;
+  out.clear();
+  const std::string port = server.url().substr(server.url().rfind(':') + 1);
+  EXPECT_EQ(runCommand("timeout 20 " + kServer + " --port " + port + " --db " + (other.path / "other.db").string() +
+                           " --pile-cache " + (other.path / "piles").string(),
+                       &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("cannot listen on"), std::string::npos) << out;
+  EXPECT_TRUE(hasStatus(waitFinal(server, id), "successful")) << server.log();
+}
+
 // One worker, a long job running and a second one queued; the queued one is dismissed, the
 // server killed and restarted: the dismissed job stays dismissed and never runs (no attempt).
 TEST(Durability, ADismissedQueuedJobNeverRunsAfterARestart) {
