@@ -125,8 +125,8 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
                    "increasing (series of 2e6)", ours.empty() ? "-" : ours + (std::isfinite(z) ? " (largest vs smallest w: z = " + num(z, 2) + ")" : ""),
                    source, f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
                            : !flat.empty() ? "differs: not increasing from w = " + flat
-                           : !(z < 2)      ? "agrees"
-                                           : "not significant: increasing, but largest vs smallest w z < 2"});
+                           : z >= 2        ? "agrees"
+                                           : "not significant: increasing, but largest vs smallest w z < 2 (or without an error)"});
   }
   return out;
 }
