@@ -840,7 +840,8 @@ paths:
         `resource-cap`, its `errors` paths prefixed with the grid point), and the children
         together within `--max-queued-jobs` (503 `queue-full`; not for a dry run). The sweep's `cpu_seconds` = the
         children's particle-steps / `rate`, where `rate` is the median particle-steps per
-        second of one worker over the last (up to 20) jobs this server ran, or `--sweep-rate`
+        second of one worker over the last (up to 20) jobs this server ran that neither sleep nor
+        freeze, or `--sweep-rate`
         (default 1e7) until the server has timed a job of its own (`rate_source` says which);
         `wall_seconds` = max(`cpu_seconds` / workers, the longest child). A sweep over
         `--max-sweep-cpu-hours` (default 48) CPU hours is refused (422 `resource-cap` with the
@@ -1717,7 +1718,7 @@ components:
         distinct pile, + the run's steps ((run.transient + run.duration) / run.dt) x the pile,
         table and fed particles present on average; cpu_seconds = particle_steps / rate;
         wall_seconds = max(cpu_seconds / workers, the longest child).
-      required: [children, points, particle_steps, cpu_seconds, cpu_hours, wall_seconds, workers, rate, rate_source, formula]
+      required: [children, points, particle_steps, cpu_seconds, cpu_hours, wall_seconds, workers, rate, rate_source, formula, sleeping_children, freezing_children]
       properties:
         children:
           type: integer
@@ -1763,12 +1764,17 @@ components:
           type: integer
           minimum: 0
           description: Children with scene.effects.sleeping, which the model costs as if awake.
+        freezing_children:
+          type: integer
+          minimum: 0
+          description: Children with scene.effects.freezing (3D), which the model costs as if nothing froze.
         upper_bound:
           type: string
           description: >-
-            Present when some children sleep: the estimate counts their grains at rest as awake,
-            so it is an upper bound (measured 11 to 39 times the cost at T = 80, 2.2 times at
-            (160, 20, 5); docs/performance.md "Sleeping").
+            Present when some children sleep or freeze: the estimate counts their resting grains
+            as awake, so it is an upper bound (sleeping measured 11 to 39 times the cost at T = 80,
+            2.2 times at (160, 20, 5), docs/performance.md "Sleeping"; freezing 2.4 times at
+            (30, 30, 2), docs/model.md).
 
     SweepStatus:
       type: object

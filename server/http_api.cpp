@@ -582,9 +582,10 @@ struct HttpApi::Impl {
   void setUp() {
     server.new_task_queue = [] { return new InlineQueue; };
     server.set_payload_max_length(options.max_body_bytes);
-    // httplib's default also sets SO_REUSEPORT, which lets a second server bind the same
-    // port and take half of its connections: only SO_REUSEADDR (a restart may bind over
-    // connections in TIME_WAIT), so that a port in use is refused.
+    // httplib's default sets SO_REUSEPORT (instead of SO_REUSEADDR, where the system has it),
+    // which lets a second server bind the same port and take half of its connections:
+    // SO_REUSEADDR only (a restart may bind over connections in TIME_WAIT), so that a port in
+    // use is refused.
     server.set_socket_options([](socket_t sock) {
       int yes = 1;
       setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);

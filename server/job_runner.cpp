@@ -284,7 +284,11 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
       return;
     case JobRun::Outcome::Finished: break;
   }
-  if (run.timings.run_seconds > 0.5) {  // short runs time mostly overhead
+  // The cost model counts every particle awake at every step; a sleeping or freezing job's
+  // rate counted so is 2 to 40 times the awake rate (docs/performance.md), and in the median it
+  // would put the estimates of awake jobs as many times too low.
+  if (run.timings.run_seconds > options_.min_rate_seconds && !config.scene.effects.sleeping &&
+      !config.scene.effects.freezing) {
     std::lock_guard lock(mutex_);
     rates_.push_back(static_cast<double>(run.timings.particle_steps) / run.timings.run_seconds);
     if (rates_.size() > 20) rates_.pop_front();

@@ -48,6 +48,10 @@ struct RunnerOptions {
   // How long a store error that is transient (database busy or locked) is retried, with
   // backoff from 20 ms doubling to 1 s, before it counts as a failure [s].
   double store_retry_seconds = 10.0;
+  // A finished job's particle-steps per second enter the measured rate (measuredRate, the
+  // sweep estimates' rate) when its step loop ran at least this long (shorter runs time
+  // mostly overhead) and it neither sleeps nor freezes [s].
+  double min_rate_seconds = 0.5;
   // The per-job resource caps of the cost model (sandpile/cost_model.h), checked once more
   // before the job runs (capProblem): a job stored by a server with looser caps, or queued
   // before a restart with tighter ones, is refused, not run. Infinite: no check here. The

@@ -220,7 +220,6 @@ int main(int argc, char** argv) {
     [[maybe_unused]] const int lock = lockStore(db);  // held until the process ends
     JobStore store(db);
     JobRunner jobs(store, runner);
-    jobs.resumeFromStore();
     HttpApi api(store, jobs, server);
     std::atomic<bool> done{false};
     std::thread stopper([&] {
@@ -241,7 +240,10 @@ int main(int argc, char** argv) {
     if (server.token.empty() && !isLoopbackHost(server.host))
       std::fprintf(stderr, "sandpile-server: warning: --insecure: %s serves without a token\n",
                    server.host.c_str());
+    // The store's jobs are resumed once the port is bound: a server that cannot listen (its
+    // port taken) exits without having run, and checkpointed, any of them.
     const bool ok = api.run([&](int port) {
+      jobs.resumeFromStore();
       std::printf("listening on http://%s:%d\n", server.host.c_str(), port);
       std::fflush(stdout);
     });

@@ -304,9 +304,10 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
   // others: its part is counted once.
   double total = 0, largest = 0;
   std::set<std::uint64_t> piles;
-  std::size_t sleeping = 0;
+  std::size_t sleeping = 0, freezing = 0;
   for (const SweepChild& c : plan.children) {
     sleeping += c.config.scene.effects.sleeping ? 1 : 0;
+    freezing += c.config.scene.effects.freezing ? 1 : 0;
     const JobCostEstimate e = estimateJobCost(c.config);
     const bool newPile = piles.insert(pileFingerprint(c.config)).second;
     total += newPile ? e.particle_steps : e.particle_steps - e.pile_particle_steps;
@@ -332,16 +333,23 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
            "run.duration) / run.dt) x (initial pile + table + half the fed particles); the initial pile "
            "is the lattice fill of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / "
            "rate; wall_seconds = max(cpu_seconds / workers, longest child)"},
-              {"sleeping_children", sleeping}};
+              {"sleeping_children", sleeping},
+              {"freezing_children", freezing}};
   // The model counts every particle awake every step. With scene.effects.sleeping the grains
-  // at rest cost almost nothing and quiet time is jumped over, so the figures are an upper
-  // bound, by how much depends on how much of the pile rests.
-  if (sleeping > 0)
-    out["upper_bound"] =
-        std::to_string(sleeping) + " of " + std::to_string(plan.children.size()) +
-        " children sleep (scene.effects.sleeping), whose grains at rest the model counts as awake: an upper "
-        "bound, measured 11 to 39 times the cost at T = 80 and 2.2 times at (w, H, T) = (160, 20, 5) "
-        "(docs/performance.md \"Sleeping\")";
+  // at rest cost almost nothing and quiet time is jumped over, and frozen spheres are not
+  // integrated, so the figures are an upper bound, by how much depends on how much of the
+  // pile rests.
+  if (sleeping + freezing > 0) {
+    const std::string of = " of " + std::to_string(plan.children.size()) + " children";
+    std::string what;
+    if (sleeping > 0)
+      what = std::to_string(sleeping) + of + " sleep (scene.effects.sleeping; measured 11 to 39 times the cost "
+             "at T = 80 and 2.2 times at (w, H, T) = (160, 20, 5), docs/performance.md \"Sleeping\")";
+    if (freezing > 0)
+      what += (what.empty() ? "" : " and ") + std::to_string(freezing) + of +
+              " freeze (scene.effects.freezing; measured 2.4 times at (30, 30, 2) in 3D, docs/model.md)";
+    out["upper_bound"] = what + ": their resting grains are counted as awake, so this is an upper bound";
+  }
   return out;
 }
 

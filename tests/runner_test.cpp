@@ -121,6 +121,29 @@ TEST(JobRunner, ADamagedCheckpointRestartsTheJobWithAWarning) {
   EXPECT_EQ(store.series(job.id).rows(), reference.simulation->series().rows());
 }
 
+// The measured rate (the sweep estimates' particle-steps per second) leaves out sleeping jobs:
+// the cost model counts their resting grains awake, so their rate is many times the awake one.
+TEST(JobRunner, TheMeasuredRateLeavesOutSleepingJobs) {
+  TempDatabase db;
+  JobStore store(db.path());
+  RunnerOptions options = quietOptions();
+  options.min_rate_seconds = 0;  // the small jobs count
+  JobRunner runner(store, options);
+  nlohmann::json sleepy = nlohmann::json::parse(kSmallSpec);
+  sleepy["scene"]["effects"]["sleeping"] = true;
+  const JobRecord asleep = store.createJob(sleepy.dump(), "");
+  runner.enqueue(asleep.id);
+  ASSERT_EQ(waitFor(store, asleep.id, JobStatus::Successful)->status, JobStatus::Successful);
+  int jobs = -1;
+  EXPECT_EQ(runner.measuredRate(&jobs), 0.0);
+  EXPECT_EQ(jobs, 0);
+  const JobRecord awake = store.createJob(kSmallSpec, "");
+  runner.enqueue(awake.id);
+  ASSERT_EQ(waitFor(store, awake.id, JobStatus::Successful)->status, JobStatus::Successful);
+  EXPECT_GT(runner.measuredRate(&jobs), 0.0);
+  EXPECT_EQ(jobs, 1);
+}
+
 // A version-2 database's running job has a checkpoint of the old format: after the migration
 // it restarts with a warning instead of failing or crashing.
 TEST(JobRunner, AnOldFormatCheckpointFromAMigratedStoreRestartsTheJob) {

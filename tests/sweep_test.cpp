@@ -168,6 +168,7 @@ TEST(SweepCost, EstimateIsTheSumOverChildrenOfTheCostModel) {
   EXPECT_NEAR(e["wall_seconds"].get<double>(), expected / 2e7 / 2, 1e-9);
   EXPECT_EQ(e["children"], 4);
   EXPECT_EQ(e["sleeping_children"], 0);
+  EXPECT_EQ(e["freezing_children"], 0);
   EXPECT_FALSE(e.contains("upper_bound"));
   // Sleeping children are costed awake, and the estimate says it is an upper bound for them.
   json sleepy = tinyBase();
@@ -178,6 +179,7 @@ TEST(SweepCost, EstimateIsTheSumOverChildrenOfTheCostModel) {
   EXPECT_EQ(se["sleeping_children"], 2);
   ASSERT_TRUE(se.contains("upper_bound"));
   EXPECT_EQ(se["upper_bound"].get<std::string>().rfind("2 of 2 children sleep", 0), 0u) << se["upper_bound"];
+  EXPECT_EQ(se["freezing_children"], 0);
 }
 
 // "pile_seeds": "per_replica" (issue 16): replica r of every point gets the same pile seed,
