@@ -216,6 +216,7 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
       if (std::isfinite(q.T_star_f_w_length)) lengths.insert(q.T_star_f_w_length);
     std::string fwFrom;
     for (const double l : lengths) fwFrom += (fwFrom.empty() ? "" : ", ") + num(l, 3);
+    if (fwFrom.empty()) fwFrom = "unknown length";
     out.push_back({"Fig. aTaTs: alpha is a function of T_s / T_a (T / T*, T* = T_a / f(w) at T = 80)",
                    "curves of all w collapse (the paper: more elaborate simulation needed to judge)",
                    std::isfinite(byRatio) ? "rms residual of one quadratic in log x over all w: against T " +
@@ -324,8 +325,7 @@ std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std:
         if (!(std::isfinite(f) && f > 0)) continue;
         q.T_star = ref.T_a.v / f;
         q.T_star_f_w = f;
-        const nlohmann::json length = atPath(parts.at(ref.part).part, "sweep.base.run.duration");
-        q.T_star_f_w_length = useLong ? fw.at(q.w).length : length.is_number() ? length.get<double>() : std::nan("");
+        q.T_star_f_w_length = useLong ? fw.at(q.w).length : seriesLength(parts.at(ref.part));
       }
   return points;
 }

@@ -93,40 +93,47 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
                    ours.empty() ? "-" : ours, runs, verdict});
   }
   {
-    // f(w): the long fw-* series where run, else the a2d-* T = 80 points.
-    // f(w) grows with the series' length (N_l, N_r drift slowly): each value says its length.
-    std::vector<std::pair<double, Measure>> f;
-    std::map<double, std::string> length;
-    std::string source;
+    // f(w) grows with the series' length (N_l, N_r drift slowly), so widths are compared
+    // within one source only: the long fw-* series when two widths have one, else the a2d-*
+    // T = 80 points (series of 1e4). Both are listed, each value with its length.
+    struct Source {
+      std::vector<std::pair<double, Measure>> f;  // by w
+      std::string text, runs;
+      double length = std::nan("");
+    };
+    Source fw, a2d;
     std::set<std::string> fwParts;
     for (const auto& [w, x] : longFw(parts)) {
-      if (fwParts.insert(x.part).second) source += (source.empty() ? "" : "; ") + parts.at(x.part).runs();
-      f.push_back({w, x.f_w});
-      length[w] = " [series of " + (std::isfinite(x.length) ? num(x.length, 3) : std::string("?")) + "]";
+      if (fwParts.insert(x.part).second) fw.runs += (fw.runs.empty() ? "" : "; ") + parts.at(x.part).runs();
+      fw.f.push_back({w, x.f_w});
+      fw.text += (fw.text.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + show(x.f_w) + " [series of " +
+                 num(x.length, 3) + "]";
     }
-    // Widths without an fw-* part: the a2d-* T = 80 point (series of 1e4, not 1e6).
-    bool fromA2d = false;
-    for (const AlphaPoint& q : at80)
-      if (std::none_of(f.begin(), f.end(), [&](const auto& x) { return x.first == q.w; })) {
-        f.push_back({q.w, q.f_w});
-        length[q.w] = " [series of 1e+04]";
-        fromA2d = true;
-      }
-    if (fromA2d) source += (source.empty() ? "" : "; ") + runs;
-    std::sort(f.begin(), f.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    std::string ours, flat;
-    for (std::size_t k = 0; k < f.size(); ++k) {
-      ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(f[k].first, 4) + ": " + show(f[k].second) + length[f[k].first];
-      if (k > 0 && !(f[k].second.v > f[k - 1].second.v))
-        flat += (flat.empty() ? "" : ", ") + num(f[k - 1].first, 4) + " to " + num(f[k].first, 4);
+    for (const AlphaPoint& q : at80) {
+      a2d.f.push_back({q.w, q.f_w});
+      a2d.text += (a2d.text.empty() ? "" : "; ") + std::string("w = ") + num(q.w, 4) + ": " + show(q.f_w) +
+                  " [series of " + num(seriesLength(parts.at(q.part)), 3) + "]";
     }
-    const double z = f.size() >= 2 ? zScore(f.back().second, f.front().second) : std::nan("");
+    a2d.runs = runs;
+    const Source& used = fw.f.size() >= 2 ? fw : a2d;
+    std::string flat;
+    for (std::size_t k = 1; k < used.f.size(); ++k)
+      if (!(used.f[k].second.v > used.f[k - 1].second.v))
+        flat += (flat.empty() ? "" : ", ") + num(used.f[k - 1].first, 4) + " to " + num(used.f[k].first, 4);
+    const double z = used.f.size() >= 2 ? zScore(used.f.back().second, used.f.front().second) : std::nan("");
+    std::string ours = fw.text.empty() ? "" : "long series (fw-*): " + fw.text;
+    if (!a2d.text.empty()) ours += (ours.empty() ? "" : "; ") + std::string("T = 80 points (a2d-*): ") + a2d.text;
+    if (std::isfinite(z))
+      ours += " (largest vs smallest w of the " + std::string(&used == &fw ? "long series" : "T = 80 points") +
+              ": z = " + num(z, 2) + ")";
+    std::string source = fw.runs;
+    if (!a2d.f.empty()) source += (source.empty() ? "" : "; ") + a2d.runs;
     out.push_back({"Fig. SD: f(w), the standard deviation of N_l or N_r at (20, 80), increases with w",
-                   "increasing (series of 2e6)", ours.empty() ? "-" : ours + (std::isfinite(z) ? " (largest vs smallest w: z = " + num(z, 2) + ")" : ""),
-                   source, f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
-                           : !flat.empty() ? "differs: not increasing from w = " + flat
-                           : z >= 2        ? "agrees"
-                                           : "not significant: increasing, but largest vs smallest w z < 2 (or without an error)"});
+                   "increasing (series of 2e6)", ours.empty() ? "-" : ours, source,
+                   used.f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
+                   : !flat.empty()   ? "differs: not increasing from w = " + flat
+                   : z >= 2          ? "agrees"
+                                     : "not significant: increasing, but largest vs smallest w z < 2 (or without an error)"});
   }
   return out;
 }

@@ -59,6 +59,8 @@ struct LongFw {
   std::string part;
 };
 std::map<double, LongFw> longFw(const std::map<std::string, Part>& parts);
+// The part's run.duration, each series' length [sqrt(d/g)]; NaN when its part.json lacks it.
+double seriesLength(const Part& p);
 
 // A point of Fig. a2D: its w, T and what its sweep pooled. T_star = T_a / f(w) at T = 80 of the
 // same w (the paper's T*): T_a from whichever a2d-* part holds that point, f(w) as the paper's,

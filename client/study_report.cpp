@@ -74,15 +74,20 @@ std::map<std::string, Part> loadParts(const std::string& dir) {
   return parts;
 }
 
+double seriesLength(const Part& p) {
+  const json duration = atPath(p.part, "sweep.base.run.duration");
+  return duration.is_number() ? duration.get<double>() : std::nan("");
+}
+
 std::map<double, LongFw> longFw(const std::map<std::string, Part>& parts) {
   std::map<double, LongFw> out;
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "fw-")) continue;
-    const json duration = atPath(p.part, "sweep.base.run.duration");
-    for (std::size_t r = 0; r < p.results.rows.size(); ++r)
-      out[p.value(p.results, r, "scene.table_width")] = {
-          {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")},
-          duration.is_number() ? duration.get<double>() : std::nan(""), name};
+    for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
+      const double w = p.value(p.results, r, "scene.table_width");
+      if (std::isfinite(w))  // a NaN key would break the map's order
+        out[w] = {{p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}, seriesLength(p), name};
+    }
   }
   return out;
 }

@@ -266,6 +266,8 @@ int runPart(const std::string& name, const RunOptions& options, std::ostream& lo
       std::string submitted;
       std::getline(state, sweep);
       std::getline(state, submitted);
+      for (std::string* line : {&sweep, &submitted})
+        while (!line->empty() && std::isspace(static_cast<unsigned char>(line->back()))) line->pop_back();
       if (sweep.size() != 32 || sweep.find_first_not_of("0123456789abcdef") != std::string::npos) sweep.clear();
       const HttpResponse r = sweep.empty() ? HttpResponse{} : getRetrying(http, "/sweeps/" + sweep);
       if (sweep.empty()) {
@@ -277,7 +279,13 @@ int runPart(const std::string& name, const RunOptions& options, std::ostream& lo
         // go out under the new part's title. Dismiss it so that it stops taking workers.
         log << name << ": " << name << ".json changed since sweep " << sweep
             << " was submitted; dismissing that sweep and submitting the part again\n";
-        http.del("/sweeps/" + sweep);
+        const HttpResponse d = http.del("/sweeps/" + sweep);
+        if (!d.reached) throw Unreachable("DELETE /sweeps/" + sweep + ": " + d.error);
+        if (d.status != 200 && d.status != 409) {  // 409: it had finished
+          log << "sandpile-study: " << name << ": DELETE /sweeps/" << sweep << ": HTTP " << d.status << ": " << d.body
+              << "\n";
+          return 3;
+        }
         sweep.clear();
       } else if (json::parse(r.body).value("status", "") == "dismissed") {
         log << name << ": sweep " << sweep << " was dismissed; submitting again\n";

@@ -169,29 +169,35 @@ TEST(Study, ABadPartIsRefusedWithTheFieldAndAStaleSweepIsSubmittedAgain) {
             std::string::npos);
 }
 
-// A part edited after its sweep was submitted is submitted again (its old sweep dismissed),
-// not followed: the old sweep's results would go out under the new part's title. A state file
-// naming a dismissed sweep is submitted again too.
+// A part edited after its sweep was submitted is submitted again and its old sweep, still
+// running, dismissed, instead of followed: the old sweep's results would go out under the new
+// part's title. A state file naming a dismissed sweep is submitted again too.
 TEST(Study, AnEditedPartOrADismissedSweepIsSubmittedAgain) {
   Study s;
-  writeJson(s.parts / "tiny.json",
-            part("tiny", tinyBase(50), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  const json grid = json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}});
+  writeJson(s.parts / "tiny.json", part("tiny, long", tinyBase(1e5), grid, 1));
   fs::create_directories(s.dir.path / "server");
   ServerProcess server(s.dir.path / "server");
   ASSERT_TRUE(server.started()) << server.log();
   std::string out;
-  ASSERT_EQ(s.run("tiny", server.url(), &out), 0) << out;
+  // Submitted, then the tool is stopped while the sweep runs.
+  EXPECT_EQ(runCommand("timeout 3 " + kStudy + " run tiny --server " + server.url() + " --parts " + s.parts.string() +
+                           " --out " + s.out.string() + " --state " + s.state.string() + " --poll 0.2",
+                       &out),
+            124)
+      << out;
   const std::string first = slurp(s.state / "tiny.sweep");
   ASSERT_EQ(first.size(), 32u + 1 + 16 + 1) << first;  // ID and request hash, a line each
   const std::string firstID = first.substr(0, 32);
+  HttpClient http(server.url(), "");
+  ASSERT_EQ(json::parse(http.get("/sweeps/" + firstID).body)["status"], "running");
 
-  // Edited (another duration), and not done: a new sweep, the old one dismissed.
-  fs::remove(s.out / "tiny" / "meta.json");
-  writeJson(s.parts / "tiny.json",
-            part("tiny, longer", tinyBase(60), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  // Edited (a shorter run): a new sweep, the old one dismissed.
+  writeJson(s.parts / "tiny.json", part("tiny", tinyBase(60), grid, 1));
   out.clear();
   ASSERT_EQ(s.run("tiny", server.url(), &out), 0) << out;
   EXPECT_NE(out.find("tiny.json changed since sweep " + firstID + " was submitted"), std::string::npos) << out;
+  EXPECT_EQ(json::parse(http.get("/sweeps/" + firstID).body)["status"], "dismissed");
   const std::string second = slurp(s.state / "tiny.sweep");
   EXPECT_NE(second.substr(0, 32), firstID);
   EXPECT_NE(second.substr(33), first.substr(33));
@@ -200,17 +206,16 @@ TEST(Study, AnEditedPartOrADismissedSweepIsSubmittedAgain) {
   // A state file (of the older kind, without the request's hash) naming a sweep dismissed
   // before it finished: submitted again, not collected as dismissed.
   fs::remove(s.out / "tiny" / "meta.json");
-  HttpClient http(server.url(), "");
   json slow = json::parse(slurp(s.parts / "tiny.json"))["sweep"];
   slow["base"]["run"]["duration"] = 1e5;
   const HttpResponse posted = http.post("/sweeps", slow.dump(), "application/json");
   ASSERT_EQ(posted.status, 201) << posted.body;
   const std::string dismissed = json::parse(posted.body)["sweepID"];
   ASSERT_EQ(http.del("/sweeps/" + dismissed).status, 200);
-  std::ofstream(s.state / "tiny.sweep") << dismissed << "\n";
+  std::ofstream(s.state / "tiny.sweep") << dismissed << " \r\n";  // trailing blanks are no part of the ID
   out.clear();
   ASSERT_EQ(s.run("tiny", server.url(), &out), 0) << out;
-  EXPECT_NE(out.find("was dismissed; submitting again"), std::string::npos) << out;
+  EXPECT_NE(out.find("sweep " + dismissed + " was dismissed; submitting again"), std::string::npos) << out;
   EXPECT_EQ(json::parse(slurp(s.out / "tiny" / "meta.json"))["status"], "successful");
 }
 
@@ -272,7 +277,13 @@ TEST(Study, TStarTakesTheLongSeriesFwWhenEveryWidthHasOne) {
   writeFwPart(s.out, "fw-w20", 20, 8, 0.5, 1e6);
   std::string out;
   ASSERT_EQ(s.report(&out), 0) << out;
-  // Only w = 20 has a long series: both widths keep their T = 80 points' f(w) (5 and 30).
+  // Only w = 20 has a long series: both widths keep their T = 80 points' f(w) (5 and 30), and
+  // so does the Fig. SD row's verdict, which compares widths of one series length only.
+  const std::string sd = s.reportRow("Fig. SD");
+  EXPECT_NE(sd.find("long series (fw-*): w = 20: 8 ± 0.5 [series of 1e+06]; T = 80 points (a2d-*): w = 20: 5 ± 0.1 "
+                    "[series of 1e+04]; w = 160: 30 ± 0.1 [series of 1e+04] (largest vs smallest w of the T = 80 points"),
+            std::string::npos)
+      << sd;
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,30,10000,a2d-w160"), std::string::npos)
       << slurp(s.out / "a2d.csv");
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n20,1,-0.6,0.05,100,10,5,0.1,1,1,5,10000,a2d-w20"), std::string::npos)
