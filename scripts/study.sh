@@ -10,17 +10,20 @@
 # command resumes: the server's store keeps the sweep and its children's checkpoints, and
 # var/reproduction/PART.sweep names the sweep. A finished part's results are in
 # docs/reproduction/PART/; --commit commits each as soon as it finishes, then regenerates the
-# report. Build first (README); nothing here installs or builds.
+# report. Build first (README); nothing here installs or builds. A server this script starts
+# stops when it ends: to run several study.sh at once (parts of few children leave a worker
+# idle), start the server yourself with the options below and set SANDPILE_SERVER for each.
 # The fed initial piles (scene.pile.preparation "fed") that parts prepared are kept in
 # docs/reproduction/piles/ and committed with the part (--commit), and copied into var/piles
 # at the start, so that a part on another machine or day starts from the same piles without
 # paying their preparation again (at w = 80 one to two minutes a pile, docs/model.md "The fed
-# preparation"; ten piles per width). Remove a file there to have its pile prepared again.
+# preparation"; ten piles per width). Remove a file there to have its pile prepared again. With
+# $SANDPILE_SERVER, that server's pile cache should be this checkout's var/piles for this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 commit=0
 if [ "${1:-}" = --commit ]; then commit=1; shift; fi
-[ $# -gt 0 ] || { sed -n '2,18p' "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n '2,21p' "$0"; exit 2; }
 mkdir -p var/reproduction var/piles
 piles=docs/reproduction/piles
 cp -n "$piles"/pile-*.bin var/piles/ 2>/dev/null || true
@@ -36,12 +39,19 @@ label="commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $(nproc
 for part in "$@"; do
   build/bin/sandpile-study run "$part" --label "$label" | tee "var/reproduction/$part.log"
   if [ "$commit" = 1 ] && [ -f "docs/reproduction/$part/meta.json" ]; then
-    build/bin/sandpile-study report
-    for f in var/piles/pile-*.bin; do  # fed piles carry a preparation record, tagged "PREC"
-      [ -e "$f" ] && [ ! -e "$piles/${f##*/}" ] && grep -q PREC "$f" && mkdir -p "$piles" && cp "$f" "$piles/"
-    done
-    git add "docs/reproduction/$part" docs/reproduction.md docs/reproduction/*.svg docs/reproduction/*.csv "$piles" 2>/dev/null || true
-    git commit -q -m "Study part $part: results of its sweep ($(grep -o '[0-9]* of [0-9]* children successful, .*' "var/reproduction/$part.log" | tail -1))" || true
+    (  # one study.sh at a time stages and commits (several may follow one server)
+      flock 9
+      build/bin/sandpile-study report
+      for f in var/piles/pile-*.bin; do  # fed piles carry a preparation record, tagged "PREC"
+        [ -e "$f" ] && [ ! -e "$piles/${f##*/}" ] && grep -q PREC "$f" && mkdir -p "$piles" && cp "$f" "$piles/"
+      done
+      git add "docs/reproduction/$part" docs/reproduction.md
+      for extra in docs/reproduction/*.svg docs/reproduction/*.csv "$piles"; do
+        if [ -e "$extra" ]; then git add "$extra"; fi
+      done
+      git commit -q -m "Study part $part: results of its sweep ($(grep -o '[0-9]* of [0-9]* children successful, .*' "var/reproduction/$part.log" | tail -1))" ||
+        echo "study.sh: nothing committed for $part" >&2
+    ) 9> var/reproduction/commit.lock
   fi
 done
 build/bin/sandpile-study report
