@@ -666,6 +666,11 @@ paths:
         total of its table, fraction = count / total [1] and the binomial standard error
         sqrt(fraction (1 - fraction) / total) [1]; fraction and stderr are empty when the total
         is 0. The same numbers are results.json's `mode_memory` (`before_LR`, `before_C`).
+        Then the same two tables in the other reading, `SM1 centred` and `SM2 centred`: the
+        modes at the stop and restart samples themselves, each window centred there (half of
+        it in the pause), over the cycles whose pause ended at k_star and whose windows lie in
+        the series (results.json `mode_memory.centred`); a job stored before this reading was
+        added has only the first two tables.
       responses:
         "200":
           description: The two tables.
@@ -681,6 +686,11 @@ paths:
                 SM1,L or R,contrary,3,139,0.021582733812949641,0.012325594653189801
                 SM2,C,C,152,211,0.72037914691943128,0.030897555203447166
                 SM2,C,L or R,59,211,0.27962085308056872,0.030897555203447166
+                SM1 centred,L or R,same,6,11,0.5454545454545454,0.150131422517231
+                SM1 centred,L or R,C,5,11,0.45454545454545453,0.150131422517231
+                SM1 centred,L or R,contrary,0,11,0.0,0.0
+                SM2 centred,C,C,7,10,0.7,0.14491376746189438
+                SM2 centred,C,L or R,3,10,0.3,0.14491376746189438
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":
@@ -710,7 +720,9 @@ paths:
         One row per stop of a job run with `scene.feed.pauses.enabled`, in time order: the stop
         time (the first paused sample) and the restart time (the first fed sample after the
         pause) [sqrt(d/g)], the pause [sqrt(d/g)], the modes before and after (L, R, C, or
-        empty when the window is not whole and fed) and the status: `counted` (in the tables),
+        empty when the window is not whole and fed), the status, and the modes of the centred
+        reading at the stop and restart samples (empty when the window is not inside the
+        series, or for a job stored before that reading was added). Status: `counted` (in the tables),
         `censored` (the pause reached `max_pause` before k_l, k_r fell to k_star), `incomplete`
         (a window cut by the series' ends), `unfinished` (the series ends inside the pause;
         restart time and pause empty).
@@ -722,9 +734,9 @@ paths:
               schema:
                 type: string
               example: |
-                # units: cycle=1 stop_time=sqrt(d/g) restart_time=sqrt(d/g) pause=sqrt(d/g) mode_before=- mode_after=- status=-
-                cycle,stop_time,restart_time,pause,mode_before,mode_after,status
-                0,3.3999999999999999,5.75,2.3500000000000001,C,C,counted
+                # units: cycle=1 stop_time=sqrt(d/g) restart_time=sqrt(d/g) pause=sqrt(d/g) mode_before=- mode_after=- status=- mode_before_centred=- mode_after_centred=-
+                cycle,stop_time,restart_time,pause,mode_before,mode_after,status,mode_before_centred,mode_after_centred
+                0,3.3999999999999999,5.75,2.3500000000000001,C,C,counted,R,C
         "401":
           $ref: "#/components/responses/Unauthorized"
         "404":

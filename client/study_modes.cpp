@@ -75,25 +75,36 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
   }
   std::vector<Finding> out;
   sections += "## Tables SM1 and SM2\n\nPooled over the children of `mode-memory-w80-T2` (counts added); z is the difference "
-              "from the paper over the combined binomial errors of both.\n\n| table | after | ours | paper | z |\n|---|---|---|---|---|\n";
-  for (int t = 0; t < 2; ++t) {
-    const std::string table = t == 0 ? "SM1" : "SM2";
-    const double n = total[table];
-    std::string ours, bad;
-    for (const PaperFraction& f : kPaper) {
-      if (table != f.table) continue;
-      const double c = count[table + "/" + f.after], q = n > 0 ? c / n : std::nan("");
-      const double se = std::sqrt(q * (1 - q) / n + f.fraction * (1 - f.fraction) / kPaperTotal[t]);
-      const double z = (q - f.fraction) / se;
-      ours += (ours.empty() ? "" : ", ") + std::string(f.after) + " " + show({q, std::sqrt(q * (1 - q) / n)}, 2);
-      sections += "| " + table + " | " + f.after + " | " + num(c, 4) + " / " + num(n, 4) + " = " + num(q, 2) + " | " +
-                  num(f.fraction, 2) + " | " + num(z, 2) + " |\n";
-      if (!(std::abs(z) < 2)) bad += (bad.empty() ? "" : ", ") + std::string(f.after);
+              "from the paper over the combined binomial errors of both. Two readings of \"the mode before the stop and "
+              "after the restart\": the last Δt fed before the stop and the first Δt fed after the restart (SM1, SM2), "
+              "and the mode at the stop and restart samples themselves, each window centred there, half of it in the "
+              "pause (SM1 centred, SM2 centred: the paper's mode at time t, §4.2).\n\n"
+              "| table | after | ours | paper | z |\n|---|---|---|---|---|\n";
+  for (const std::string reading : {"", " centred"}) {
+    for (int t = 0; t < 2; ++t) {
+      const std::string table = (t == 0 ? "SM1" : "SM2") + reading;
+      const std::string title = std::string(titles[t]) + (reading.empty() ? "" : "; windows centred at the stop and restart");
+      if (!total.count(table)) {  // collected before the centred reading was added
+        out.push_back({title, paperText[t], "-", p.runs(), "not yet run (part mode-memory-w80-T2 run again)"});
+        continue;
+      }
+      const double n = total[table];
+      std::string ours, bad;
+      for (const PaperFraction& f : kPaper) {
+        if (table.rfind(f.table, 0) != 0) continue;
+        const double c = count[table + "/" + f.after], q = n > 0 ? c / n : std::nan("");
+        const double se = std::sqrt(q * (1 - q) / n + f.fraction * (1 - f.fraction) / kPaperTotal[t]);
+        const double z = (q - f.fraction) / se;
+        ours += (ours.empty() ? "" : ", ") + std::string(f.after) + " " + show({q, std::sqrt(q * (1 - q) / n)}, 2);
+        sections += "| " + table + " | " + f.after + " | " + num(c, 4) + " / " + num(n, 4) + " = " + num(q, 2) + " | " +
+                    num(f.fraction, 2) + " | " + num(z, 2) + " |\n";
+        if (!(std::abs(z) < 2)) bad += (bad.empty() ? "" : ", ") + std::string(f.after);
+      }
+      ours += " (" + num(n, 4) + " data)";
+      std::string verdict = bad.empty() ? "agrees" : "differs: " + bad + " more than 2 combined errors off";
+      if (n < kPaperTotal[t]) verdict += "; fewer data than the paper's";
+      out.push_back({title, paperText[t], ours, p.runs(), verdict});
     }
-    ours += " (" + num(n, 4) + " data)";
-    std::string verdict = bad.empty() ? "agrees" : "differs: " + bad + " more than 2 combined errors off";
-    if (n < kPaperTotal[t]) verdict += "; fewer data than the paper's";
-    out.push_back({titles[t], paperText[t], ours, p.runs(), verdict});
   }
   sections += "\n";
   return out;

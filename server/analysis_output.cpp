@@ -109,8 +109,19 @@ json modeMemoryJson(const JobAnalysis& a) {
                       {"pause", number(c.restart_time - c.stop_time)},
                       {"mode_before", modeName(c.before_known, c.before)},
                       {"mode_after", modeName(c.after_known, c.after)},
+                      {"mode_before_centred", modeName(c.before_centred_known, c.before_centred)},
+                      {"mode_after_centred", modeName(c.after_centred_known, c.after_centred)},
                       {"status", toString(c.status)}});
   }
+  auto beforeLR = [](const ModeMemoryTables& t) -> json {
+    return {{"total", t.lr_same.total},
+            {"same", proportionJson(t.lr_same)},
+            {"C", proportionJson(t.lr_competitive)},
+            {"contrary", proportionJson(t.lr_contrary)}};
+  };
+  auto beforeC = [](const ModeMemoryTables& t) -> json {
+    return {{"total", t.c_competitive.total}, {"C", proportionJson(t.c_competitive)}, {"L_or_R", proportionJson(t.c_lr)}};
+  };
   return {
       {"definition",
        "scene.feed.pauses: mode before = the mode (analysis.avalanche: K' with k_eq, window, gamma) at the "
@@ -129,15 +140,16 @@ json modeMemoryJson(const JobAnalysis& a) {
       {"censored", status[static_cast<std::size_t>(ModeMemoryStatus::Censored)]},
       {"incomplete", status[static_cast<std::size_t>(ModeMemoryStatus::Incomplete)]},
       {"unfinished", status[static_cast<std::size_t>(ModeMemoryStatus::Unfinished)]},
-      {"before_LR",
-       {{"total", t.lr_same.total},
-        {"same", proportionJson(t.lr_same)},
-        {"C", proportionJson(t.lr_competitive)},
-        {"contrary", proportionJson(t.lr_contrary)}}},
-      {"before_C",
-       {{"total", t.c_competitive.total},
-        {"C", proportionJson(t.c_competitive)},
-        {"L_or_R", proportionJson(t.c_lr)}}},
+      {"before_LR", beforeLR(t)},
+      {"before_C", beforeC(t)},
+      {"centred",
+       {{"definition",
+         "the other reading of 'the mode before the stop and after the restart': the mode (the same classification) "
+         "at the stop sample and at the restart sample themselves, each window of window_samples centred there (the "
+         "paper's mode at time t, its window [t - window/2, t + window/2]), so that half of it lies in the pause; a "
+         "cycle counts when its pause ended at k_star and both windows lie inside the series"},
+        {"before_LR", beforeLR(m.tables_centred)},
+        {"before_C", beforeC(m.tables_centred)}}},
       {"cycles", cycles},
   };
 }
@@ -153,27 +165,36 @@ std::string modeMemoryTablesCsv(const json& m) {
            "," + std::to_string(group.at("total").get<std::uint64_t>()) + "," + jsonCell(p.at("fraction")) + "," +
            jsonCell(p.at("stderr")) + "\n";
   };
-  const json& lr = m.at("before_LR");
-  const json& c = m.at("before_C");
-  row("SM1", "L or R", "same", lr, "same");
-  row("SM1", "L or R", "C", lr, "C");
-  row("SM1", "L or R", "contrary", lr, "contrary");
-  row("SM2", "C", "C", c, "C");
-  row("SM2", "C", "L or R", c, "L_or_R");
+  auto tables = [&](const json& group, const char* sm1, const char* sm2) {
+    const json& lr = group.at("before_LR");
+    const json& c = group.at("before_C");
+    row(sm1, "L or R", "same", lr, "same");
+    row(sm1, "L or R", "C", lr, "C");
+    row(sm1, "L or R", "contrary", lr, "contrary");
+    row(sm2, "C", "C", c, "C");
+    row(sm2, "C", "L or R", c, "L_or_R");
+  };
+  tables(m, "SM1", "SM2");
+  // Stored before the centred reading was added: its results have none.
+  if (m.contains("centred")) tables(m.at("centred"), "SM1 centred", "SM2 centred");
   return out;
 }
 
 std::string modeMemoryCyclesCsv(const json& m) {
   std::string out =
       "# units: cycle=1 stop_time=sqrt(d/g) restart_time=sqrt(d/g) pause=sqrt(d/g) mode_before=- mode_after=- "
-      "status=-\n"
-      "cycle,stop_time,restart_time,pause,mode_before,mode_after,status\n";
+      "status=- mode_before_centred=- mode_after_centred=-\n"
+      "cycle,stop_time,restart_time,pause,mode_before,mode_after,status,mode_before_centred,mode_after_centred\n";
   std::size_t k = 0;
   for (const json& c : m.at("cycles")) {
-    auto mode = [](const json& v) { return v.is_string() ? v.get<std::string>() : std::string(); };
+    auto mode = [&](const char* key) {
+      const json v = c.value(key, json());
+      return v.is_string() ? v.get<std::string>() : std::string();
+    };
     out += std::to_string(k++) + "," + jsonCell(c.at("stop_time")) + "," + jsonCell(c.at("restart_time")) + "," +
-           jsonCell(c.at("pause")) + "," + mode(c.at("mode_before")) + "," + mode(c.at("mode_after")) + "," +
-           c.at("status").get<std::string>() + "\n";
+           jsonCell(c.at("pause")) + "," + mode("mode_before") + "," + mode("mode_after") + "," +
+           c.at("status").get<std::string>() + "," + mode("mode_before_centred") + "," + mode("mode_after_centred") +
+           "\n";
   }
   return out;
 }

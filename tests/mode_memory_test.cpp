@@ -160,6 +160,24 @@ TEST(ModeMemory, CyclesFromASeriesWithTheWindowsInPlace) {
   EXPECT_EQ(m.tables.lr_contrary.count, 1u);
   EXPECT_EQ(m.tables.lr_contrary.total, 1u);
   EXPECT_EQ(m.tables.c_competitive.total, 0u);
+  // The centred reading: the mode at the stop sample 30 (window 25..35: R at 25..29 and 35, 6
+  // of 11: C) and at the restart sample 40 (35..45: R 5, L 5: C). The censored cycle is left
+  // out, the incomplete one (fed window cut by the end) is in, its windows centred at 100 and
+  // 110 both quiet (K' = 0: C). So SM2 centred: 2 of 2 C, and no L or R before.
+  EXPECT_TRUE(m.cycles[0].before_centred_known);
+  EXPECT_EQ(m.cycles[0].before_centred, 0);
+  EXPECT_EQ(m.cycles[0].after_centred, 0);
+  EXPECT_EQ(m.tables_centred.c_competitive.total, 2u);
+  EXPECT_EQ(m.tables_centred.c_competitive.count, 2u);
+  EXPECT_EQ(m.tables_centred.lr_same.total, 0u);
+  // The avalanche going on after the stop (R in 30..34) is in the centred window only.
+  std::vector<double> k_r3 = k_r;
+  for (std::size_t i = 30; i <= 34; ++i) k_r3[i] = 1.0;
+  const ModeMemory going = modeMemory(feeding, t, modeSignKPrime(k_l, k_r3, config.k_eq), k_l, k_r3, 1.0, config, 1e-6);
+  EXPECT_EQ(going.cycles[0].before, 1);
+  EXPECT_EQ(going.cycles[0].before_centred, 1);  // 11 of 11
+  EXPECT_EQ(going.tables_centred.lr_contrary.total, 1u);  // R before, C after
+  EXPECT_EQ(going.tables_centred.lr_competitive.count, 1u);
   // The windows' placement: one K' = 1 less at the last fed sample before the stop leaves 8
   // of 11 (C), and so does one K' = -1 less at the last sample of the after window.
   std::vector<double> k_r2 = k_r;

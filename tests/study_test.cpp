@@ -111,6 +111,7 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   ASSERT_EQ(s.run("mode-memory-w80-T2", server.url(), &out), 0) << out;
   const std::string table = slurp(s.out / "mode-memory-w80-T2" / "mode-memory.csv");
   EXPECT_EQ(table.rfind("job,table,before,after,count", 0), 0u) << table;
+  EXPECT_NE(table.find(",SM2 centred,C,C,"), std::string::npos) << table;  // both readings
 
   out.clear();
   ASSERT_EQ(s.run("klw-T5", server.url(), &out), 0) << out;
@@ -128,6 +129,10 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   EXPECT_NE(md.find("| §5.1: T_a at (H, T) = (20, 80)"), std::string::npos) << md;
   EXPECT_NE(md.find("w = 20: "), std::string::npos) << md;  // T_a at T = 80 of the tiny part
   EXPECT_NE(md.find("Table SM1"), std::string::npos);
+  EXPECT_NE(md.find("Table SM2: the mode after the restart, C before the stop, at (80, 20, 2); windows centred at the "
+                    "stop and restart | C 72 %, L or R 28 % (211 data) | C "),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("data)"), std::string::npos) << md;
   EXPECT_NE(md.find("not yet run (part feed-T2)"), std::string::npos);
   EXPECT_NE(md.find("| `a2d-w20` | tiny a2D | successful | 4 of 4 |"), std::string::npos) << md;

@@ -301,19 +301,23 @@ Proportion proportion(std::size_t count, std::size_t total) {
   return p;
 }
 
-ModeMemoryTables tabulateModeMemory(std::span<const ModeMemoryCycle> cycles) {
+ModeMemoryTables tabulateModeMemory(std::span<const ModeMemoryCycle> cycles, bool centred) {
   std::size_t lr = 0, same = 0, lrC = 0, contrary = 0, c = 0, cC = 0, cLR = 0;
   for (const ModeMemoryCycle& k : cycles) {
-    if (k.status != ModeMemoryStatus::Counted) continue;
-    if (k.before != 0) {
+    if (centred ? !(k.before_centred_known && k.after_centred_known &&
+                    (k.status == ModeMemoryStatus::Counted || k.status == ModeMemoryStatus::Incomplete))
+                : k.status != ModeMemoryStatus::Counted)
+      continue;
+    const std::int8_t before = centred ? k.before_centred : k.before, after = centred ? k.after_centred : k.after;
+    if (before != 0) {
       ++lr;
-      same += k.after == k.before;
-      lrC += k.after == 0;
-      contrary += k.after == -k.before;
+      same += after == before;
+      lrC += after == 0;
+      contrary += after == -before;
     } else {
       ++c;
-      cC += k.after == 0;
-      cLR += k.after != 0;
+      cC += after == 0;
+      cLR += after != 0;
     }
   }
   ModeMemoryTables t;
@@ -359,6 +363,12 @@ ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t
     ModeMemoryCycle c;
     c.stop_time = t[i];
     if (i >= w) windowMode(i - w, c.before_known, c.before);
+    // The centred window of sample j is inside the series when h <= j < n - h.
+    auto centredMode = [&](std::size_t j, bool& known, std::int8_t& mode) {
+      known = j >= h && j + h < n;
+      if (known) mode = all.mode[j];
+    };
+    centredMode(i, c.before_centred_known, c.before_centred);
     std::size_t r = i;
     while (r < n && !fed(r)) ++r;
     if (r == n) {
@@ -367,6 +377,7 @@ ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t
     } else {
       c.restart_time = t[r];
       windowMode(r, c.after_known, c.after);
+      centredMode(r, c.after_centred_known, c.after_centred);
       if (!(k_l[r] <= k_star && k_r[r] <= k_star)) c.status = ModeMemoryStatus::Censored;
       else if (!c.before_known || !c.after_known) c.status = ModeMemoryStatus::Incomplete;
     }
@@ -374,6 +385,7 @@ ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t
     i = r;
   }
   out.tables = tabulateModeMemory(out.cycles);
+  out.tables_centred = tabulateModeMemory(out.cycles, true);
   return out;
 }
 

@@ -109,6 +109,11 @@ struct ModeMemoryCycle {
   bool before_known = false, after_known = false;  // whether the window was whole and fed
   std::int8_t before = 0, after = 0;               // modes (meaningful when known)
   ModeMemoryStatus status = ModeMemoryStatus::Counted;
+  // The other reading: the mode at the stop sample and at the restart sample themselves, each
+  // window centred there (the paper's mode at time t, §4.2), so half of each lies in the pause.
+  // Known when the window lies inside the series.
+  bool before_centred_known = false, after_centred_known = false;
+  std::int8_t before_centred = 0, after_centred = 0;
 };
 
 // A count out of a total, its fraction p = count / total and the binomial standard error
@@ -126,11 +131,14 @@ struct ModeMemoryTables {
   // Table SM2, C before the stop: after it C, or L or R.
   Proportion c_competitive, c_lr;
 };
-ModeMemoryTables tabulateModeMemory(std::span<const ModeMemoryCycle> cycles);
+// Over the cycles counted (status Counted); `centred`: their centred modes, over the cycles
+// whose pause ended at k* (not censored, not unfinished) and whose centred windows are known.
+ModeMemoryTables tabulateModeMemory(std::span<const ModeMemoryCycle> cycles, bool centred = false);
 
 struct ModeMemory {
   std::vector<ModeMemoryCycle> cycles;  // in time order
   ModeMemoryTables tables;
+  ModeMemoryTables tables_centred;      // the same with the modes at the stop and restart samples
   std::size_t window_samples = 0;       // 2h + 1, as classifyModes' window [samples]
   double mode_window = 0.0, gamma = 0.0, k_star = 0.0;  // as used
 };
@@ -140,6 +148,7 @@ struct ModeMemory {
 // sample with 1. The mode before is classifyModes' mode at the centre of the 2h + 1 samples
 // just before the stop sample, the mode after the one at the centre of the 2h + 1 samples from
 // the restart sample on (h = round(mode_window / (2 dt_s))); each window must be whole and fed.
+// The centred modes are classifyModes' modes at the stop sample and at the restart sample.
 // The pause ended at k* when k_l and k_r at the restart sample are both <= k_star, else it is
 // censored. Throws std::invalid_argument for mismatched lengths and classifyModes' reasons.
 ModeMemory modeMemory(std::span<const double> feeding, std::span<const double> t,
