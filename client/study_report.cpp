@@ -139,15 +139,19 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
        << cellText(f.runs) << " | " << cellText(f.verdict) << " |\n";
   md << "\n" << sections;
   md << "## Parts\n\nSleeping (`scene.effects.sleeping`) is used only where its measured accuracy cost "
-        "(docs/sleeping.md) allows it for what the part measures; the column says where.\n\n"
-        "| part | title | status | children | core-h | sleeping | label |\n|---|---|---|---|---|---|---|\n";
+        "(docs/sleeping.md) allows it for what the part measures; the 3D parts freeze the initial pile's resting "
+        "spheres (`scene.effects.freezing`) as the paper's 3D runs did (§2); the column says where.\n\n"
+        "| part | title | status | children | core-h | sleeping, freezing | label |\n|---|---|---|---|---|---|---|\n";
   double total = 0;
   for (const auto& [name, p] : parts) {
     total += p.coreHours();
     md << "| `" << name << "` | " << cellText(p.meta.value("title", "")) << " | " << p.meta.value("status", "")
        << " | " << p.meta.value("successful", 0) << " of " << p.meta.value("children", 0) << " | "
        << num(p.coreHours(), 3) << " | "
-       << (atPath(p.part, "sweep.base.scene.effects.sleeping") == json(true) ? "on" : "off") << " | "
+       << (atPath(p.part, "sweep.base.scene.effects.sleeping") == json(true)   ? "sleeping"
+           : atPath(p.part, "sweep.base.scene.effects.freezing") == json(true) ? "freezing"
+                                                                                : "off")
+       << " | "
        << cellText(p.meta.value("label", "")) << " |\n";
   }
   md << "\nIn all " << num(total, 3)

@@ -136,6 +136,7 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   EXPECT_NE(md.find("data)"), std::string::npos) << md;
   EXPECT_NE(md.find("not yet run (part feed-T2)"), std::string::npos);
   EXPECT_NE(md.find("| `a2d-w20` | tiny a2D | successful | 4 of 4 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| sleeping, freezing | label |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(s.out / "a2d.svg"));
   EXPECT_TRUE(fs::exists(s.out / "klw-T5-0.svg"));
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n20,5,"), std::string::npos);
