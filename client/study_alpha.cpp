@@ -239,26 +239,29 @@ Measure alphaOf(const Part& p, std::size_t row, const std::string& channel) {
 std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
   std::vector<Finding> out;
   for (const double T : {2.0, 80.0}) {
+    // The cases may be one part (feed-T2) or one part each (feed-T2-centre, -uniform, -excluded).
     const std::string name = "feed-T" + num(T);
-    const auto it = parts.find(name);
     Measure centre, uniform, excluded;
-    if (it != parts.end())
-      for (std::size_t r = 0; r < it->second.results.rows.size(); ++r) {
-        const std::string pos = it->second.textValue(it->second.results, r, "scene.feed.position");
-        (pos == "uniform" ? uniform : pos == "excluded" ? excluded : centre) = alphaOf(it->second, r, "alpha");
+    std::string runs;
+    for (const auto& [partName, p] : parts) {
+      if (partName != name && !startsWith(partName, name + "-")) continue;
+      runs += (runs.empty() ? "" : "; ") + p.runs();
+      for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
+        const std::string pos = p.textValue(p.results, r, "scene.feed.position");
+        (pos == "uniform" ? uniform : pos == "excluded" ? excluded : centre) = alphaOf(p, r, "alpha");
       }
-    const std::string runs = it == parts.end() ? "" : it->second.runs();
+    }
     const std::string where = "(80, 100, " + num(T) + ")";
     const double zA = zScore(uniform, centre), zB = zScore(excluded, centre);
     out.push_back({"Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at " + where, "equal",
                    centre.ok() ? "x_f = 0: " + show(centre) + "; A: " + show(uniform) + " (z = " + num(zA, 2) + ")" : "-",
-                   runs, !std::isfinite(zA) ? "not yet run (part " + name + ")" : std::abs(zA) < 2 ? "agrees" : "differs"});
+                   runs, !std::isfinite(zA) ? "not yet run (parts " + name + "-*)" : std::abs(zA) < 2 ? "agrees" : "differs"});
     const bool smaller = T == 2;
     out.push_back({std::string("Figs. dwdl1/dwdl2: case B (w_e = 10) ") + (smaller ? "has a smaller exponent than" : "has the same exponent as") +
                        " x_f = 0 at " + where,
                    smaller ? "smaller" : "equal",
                    centre.ok() ? "B: " + show(excluded) + " (z = " + num(zB, 2) + ")" : "-", runs,
-                   !std::isfinite(zB)              ? "not yet run (part " + name + ")"
+                   !std::isfinite(zB)              ? "not yet run (parts " + name + "-*)"
                    : smaller ? (zB < -2 ? "agrees" : "differs: not significantly smaller")
                              : (std::abs(zB) < 2 ? "agrees" : "differs: significantly different")});
   }

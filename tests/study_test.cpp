@@ -134,7 +134,7 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
             std::string::npos)
       << md;
   EXPECT_NE(md.find("data)"), std::string::npos) << md;
-  EXPECT_NE(md.find("not yet run (part feed-T2)"), std::string::npos);
+  EXPECT_NE(md.find("not yet run (parts feed-T2-*)"), std::string::npos);
   EXPECT_NE(md.find("| `a2d-w20` | tiny a2D | successful | 4 of 4 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| sleeping, freezing | label |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(s.out / "a2d.svg"));
@@ -315,6 +315,28 @@ TEST(Study, ReportNamesOnlyThePartsStillToRun) {
   const std::string range = s.reportRow("Fig. a2D: for w = 160");
   EXPECT_NE(range.find("max - min of alpha over T: w = 20: 0.9; w = 40: 0.8"), std::string::npos) << range;
   EXPECT_NE(range.find("| not yet run (parts a2d-w160-*) |"), std::string::npos) << range;
+}
+
+// The feed cases from one part each (feed-T80-centre, -uniform, -excluded) are read together.
+TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
+  Study s;
+  for (const auto& [position, alpha] : std::vector<std::pair<std::string, double>>{
+           {"centre", -1.5}, {"uniform", -1.52}, {"excluded", -1.2}}) {
+    const fs::path dir = s.out / ("feed-T80-" + position);
+    fs::create_directories(dir);
+    writeJson(dir / "meta.json", {{"status", "successful"}, {"children", 10}, {"successful", 10}, {"cpu_seconds", 3600}});
+    writeJson(dir / "part.json", part("hand", {{"scene", {{"table_width", 80}, {"feed", {{"interval", 80}}}}}},
+                                      json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10));
+    std::ofstream(dir / "results.csv") << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
+    std::ofstream(dir / "children.csv") << "job,status\n";
+  }
+  const std::string a = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 80)");
+  EXPECT_NE(a.find("x_f = 0: -1.5 ± 0.05; A: -1.52 ± 0.05 (z = -0.28)"), std::string::npos) << a;
+  EXPECT_NE(a.find("`feed-T80-centre`"), std::string::npos) << a;
+  EXPECT_NE(a.find("| agrees |"), std::string::npos) << a;
+  const std::string b = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has the same exponent as x_f = 0 at (80, 100, 80)");
+  EXPECT_NE(b.find("B: -1.2 ± 0.05 (z = 4.2)"), std::string::npos) << b;
+  EXPECT_NE(b.find("| differs: significantly different |"), std::string::npos) << b;
 }
 
 // A w = 160 run at a subset of T is compared with each smaller width over the T both have:
