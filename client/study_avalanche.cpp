@@ -99,7 +99,6 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     struct Source {
       std::vector<std::pair<double, Measure>> f;  // by w
       std::string text, runs;
-      double length = std::nan("");
     };
     Source fw, a2d;
     std::set<std::string> fwParts;

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -226,16 +227,25 @@ TEST(Study, AnEditedPartOrADismissedSweepIsSubmittedAgain) {
 }
 
 // The verdicts on results written by hand, whose answers are known.
+// A finished part written by hand: meta.json (successful, `children` of them, an hour), its
+// part.json, its results.csv and an empty children.csv.
+void writeHandPart(const fs::path& dir, int children, const json& base, const json& grid, int replicas,
+                   const std::string& results) {
+  fs::create_directories(dir);
+  writeJson(dir / "meta.json",
+            {{"status", "successful"}, {"children", children}, {"successful", children}, {"cpu_seconds", 3600}});
+  writeJson(dir / "part.json", part("hand", base, grid, replicas));
+  std::ofstream(dir / "results.csv") << results;
+  std::ofstream(dir / "children.csv") << "job,status\n";
+}
+
 void writeA2dPart(const fs::path& out, const std::string& name, double w,
                   const std::vector<std::array<double, 6>>& rows) {  // T, alpha, se, T_a, T_a se, f_w
-  fs::create_directories(out / name);
-  writeJson(out / name / "meta.json", {{"status", "successful"}, {"children", 20}, {"successful", 20}, {"cpu_seconds", 3600}});
-  writeJson(out / name / "part.json", part("hand", {{"scene", {{"table_width", w}}}, {"run", {{"duration", 10000}}}},
-                                           json::array({{{"field", "scene.feed.interval"}, {"values", {1}}}}), 10));
-  std::ofstream csv(out / name / "results.csv");
+  std::ostringstream csv;
   csv << "scene.feed.interval,alpha,alpha_stderr,T_a,T_a_stderr,f_w,f_w_stderr\n";
   for (const auto& r : rows) csv << r[0] << "," << r[1] << "," << r[2] << "," << r[3] << "," << r[4] << "," << r[5] << ",0.1\n";
-  std::ofstream(out / name / "children.csv") << "job,status\n";
+  writeHandPart(out / name, 20, {{"scene", {{"table_width", w}}}, {"run", {{"duration", 10000}}}},
+                json::array({{{"field", "scene.feed.interval"}, {"values", {1}}}}), 10, csv.str());
 }
 
 TEST(Study, ReportVerdictsFollowTheNumbers) {
@@ -265,13 +275,10 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
 }
 
 void writeFwPart(const fs::path& out, const std::string& name, double w, double f, double se, double duration) {
-  fs::create_directories(out / name);
-  writeJson(out / name / "meta.json", {{"status", "successful"}, {"children", 2}, {"successful", 2}, {"cpu_seconds", 3600}});
-  writeJson(out / name / "part.json", part("hand", {{"scene", {{"table_width", w}, {"feed", {{"interval", 80}}}}},
-                                                    {"run", {{"duration", duration}}}},
-                                           json::array({{{"field", "scene.table_width"}, {"values", {w}}}}), 2));
-  std::ofstream(out / name / "results.csv") << "scene.table_width,f_w,f_w_stderr\n" << w << "," << f << "," << se << "\n";
-  std::ofstream(out / name / "children.csv") << "job,status\n";
+  std::ostringstream csv;
+  csv << "scene.table_width,f_w,f_w_stderr\n" << w << "," << f << "," << se << "\n";
+  writeHandPart(out / name, 2, {{"scene", {{"table_width", w}, {"feed", {{"interval", 80}}}}}, {"run", {{"duration", duration}}}},
+                json::array({{{"field", "scene.table_width"}, {"values", {w}}}}), 2, csv.str());
 }
 
 // T* = T_a / f(w) at T = 80 takes f(w) from the long fw-* series, as the paper's Fig. SD, when
@@ -322,13 +329,10 @@ TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   Study s;
   for (const auto& [position, alpha] : std::vector<std::pair<std::string, double>>{
            {"centre", -1.5}, {"uniform", -1.52}, {"excluded", -1.2}}) {
-    const fs::path dir = s.out / ("feed-T80-" + position);
-    fs::create_directories(dir);
-    writeJson(dir / "meta.json", {{"status", "successful"}, {"children", 10}, {"successful", 10}, {"cpu_seconds", 3600}});
-    writeJson(dir / "part.json", part("hand", {{"scene", {{"table_width", 80}, {"feed", {{"interval", 80}}}}}},
-                                      json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10));
-    std::ofstream(dir / "results.csv") << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
-    std::ofstream(dir / "children.csv") << "job,status\n";
+    std::ostringstream csv;
+    csv << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
+    writeHandPart(s.out / ("feed-T80-" + position), 10, {{"scene", {{"table_width", 80}, {"feed", {{"interval", 80}}}}}},
+                  json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10, csv.str());
   }
   const std::string a = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 80)");
   EXPECT_NE(a.find("x_f = 0: -1.5 ± 0.05; A: -1.52 ± 0.05 (z = -0.28)"), std::string::npos) << a;
