@@ -26,11 +26,11 @@ add_library(sandpile_store STATIC job_store.cpp)
 target_include_directories(sandpile_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_store PUBLIC sandpile_engine sandpile_protocol PRIVATE SQLite::SQLite3)
 
-# The HTTP API (api/openapi.yaml): the handlers (api_handlers.cpp, no HTTP library) and the
+# The HTTP API (api/openapi.yaml): the handlers (api_*.cpp, no HTTP library) and the
 # cpp-httplib adapter (http_api.cpp, the only file with httplib.h; Debian's compiled library,
 # found with pkg-config).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(sandpile_api STATIC api_handlers.cpp)
+add_library(sandpile_api STATIC api_handlers.cpp api_outputs.cpp api_sweeps.cpp api_support.cpp)
 target_include_directories(sandpile_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_api PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_plot sandpile_sweeps)
 add_library(sandpile_http STATIC http_api.cpp)

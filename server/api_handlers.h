@@ -200,6 +200,8 @@ class ApiHandlers {
   // 503 + Retry-After when `adding` more jobs would pass max_queued_jobs accepted jobs.
   std::optional<ApiResponse> queueFull(std::int64_t adding) const;
   std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound);
+  // The job of {id} when it is successful, else the problem to answer (unknown, or not done).
+  std::optional<JobRecord> successfulJob(const ApiRequest& request, ApiResponse* refusal);
   std::optional<SweepRecord> findSweep(const ApiRequest& request, ApiResponse* notFound);
 
   JobStore& store_;

@@ -184,7 +184,8 @@ double tangentialAmplification(IntegratorKind kind, double h, double k, double c
     for (int col = 0; col < n; ++col) {
       Eigen::VectorXd z = Eigen::VectorXd::Zero(n);
       z(col) = 1;
-      M.col(col) = step(z);
+      const auto image = step(z);  // a fixed-size vector: copied by element (GCC 12 misreads
+      for (int row = 0; row < n; ++row) M(row, col) = image(row);  // a packet copy's bounds)
     }
   };
   switch (kind) {
