@@ -22,7 +22,7 @@ add_executable(sandpile-server server_main.cpp)
 target_link_libraries(sandpile-server PRIVATE sandpile_http sandpile_runner)
 
 # The job store: jobs, history, checkpoints and outputs in one SQLite file (sqlite3 only here).
-add_library(sandpile_store STATIC job_store.cpp)
+add_library(sandpile_store STATIC job_store.cpp job_store_schema.cpp)
 target_include_directories(sandpile_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_store PUBLIC sandpile_engine sandpile_protocol PRIVATE SQLite::SQLite3)
 

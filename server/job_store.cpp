@@ -1,4 +1,5 @@
-// The job store on SQLite. This is the one file that includes sqlite3.h.
+// The job store on SQLite. Only its files include sqlite3.h: this one, job_store_schema.cpp (the
+// schema and its migrations) and sqlite_statement.h (Statement and Transaction).
 //
 // Concurrency: one connection, opened with SQLITE_OPEN_NOMUTEX (SQLite's own per-connection
 // mutex off) and serialised by Impl::mutex instead: every use of the connection, including
@@ -12,6 +13,9 @@
 #include "job_store.h"
 
 #include <sqlite3.h>
+
+#include "job_store_schema.h"
+#include "sqlite_statement.h"
 
 #include <nlohmann/json.hpp>
 
@@ -31,6 +35,8 @@
 #include <string_view>
 
 namespace sandpile {
+
+using namespace store_sql;
 
 std::string withStoredKlrCounts(const std::string& spec_json) {
   nlohmann::json spec = nlohmann::json::parse(spec_json, nullptr, false);
@@ -110,278 +116,8 @@ void readLittleEndian(const std::uint8_t* bytes, std::size_t n, std::vector<doub
   }
 }
 
-[[noreturn]] void fail(sqlite3* db, const std::string& what) {
-  const int code = sqlite3_errcode(db) & 0xff;  // the primary result code
-  throw StoreError("job store: " + what + ": " + sqlite3_errmsg(db),
-                   code == SQLITE_BUSY || code == SQLITE_LOCKED);
-}
 
-// One prepared statement. Parameters are 1-based, columns 0-based, as in SQLite.
-class Statement {
- public:
-  Statement(sqlite3* db, std::string_view sql) : db_(db) {
-    const char* tail = nullptr;
-    if (sqlite3_prepare_v2(db, sql.data(), static_cast<int>(sql.size()), &stmt_, &tail) != SQLITE_OK)
-      fail(db, "cannot prepare \"" + std::string(sql) + "\"");
-    if (stmt_ == nullptr) throw StoreError("job store: empty SQL statement");
-    // One statement per Statement: a second one would silently never run.
-    for (; tail != nullptr && tail < sql.data() + sql.size(); ++tail)
-      if (!std::isspace(static_cast<unsigned char>(*tail)) && *tail != ';') {
-        sqlite3_finalize(stmt_);
-        throw StoreError("job store: more than one statement in \"" + std::string(sql) + "\"");
-      }
-  }
-  ~Statement() { sqlite3_finalize(stmt_); }
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
 
-  Statement& bindInt64(int index, std::int64_t value) {
-    return check(sqlite3_bind_int64(stmt_, index, value), index);
-  }
-  Statement& bindDouble(int index, double value) {
-    return check(sqlite3_bind_double(stmt_, index, value), index);
-  }
-  Statement& bindText(int index, std::string_view text) {
-    return check(sqlite3_bind_text64(stmt_, index, text.data(), text.size(), SQLITE_TRANSIENT,
-                                     SQLITE_UTF8), index);
-  }
-  // Empty text is stored as NULL (idempotency keys, absent spectra).
-  Statement& bindTextOrNull(int index, std::string_view text) {
-    return text.empty() ? bindNull(index) : bindText(index, text);
-  }
-  Statement& bindBlob(int index, const void* data, std::size_t size) {
-    // A zero-length blob (not NULL): zeroblob, since a null pointer would bind NULL.
-    if (size == 0) return check(sqlite3_bind_zeroblob(stmt_, index, 0), index);
-    return check(sqlite3_bind_blob64(stmt_, index, data, size, SQLITE_TRANSIENT), index);
-  }
-  Statement& bindNull(int index) { return check(sqlite3_bind_null(stmt_, index), index); }
-
-  // True while there is a row; false when done; throws on any error.
-  bool step() {
-    const int rc = sqlite3_step(stmt_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    fail(db_, "\"" + std::string(sqlite3_sql(stmt_)) + "\" failed");
-  }
-  // Runs a statement that returns no rows.
-  void run() {
-    if (step()) throw StoreError("job store: unexpected row from \"" + std::string(sqlite3_sql(stmt_)) + "\"");
-  }
-  // Ready to run again with new bindings.
-  void reset() {
-    if (sqlite3_reset(stmt_) != SQLITE_OK) fail(db_, "cannot reset a statement");
-    if (sqlite3_clear_bindings(stmt_) != SQLITE_OK) fail(db_, "cannot clear bindings");
-  }
-
-  bool isNull(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
-  std::int64_t int64(int column) const { return sqlite3_column_int64(stmt_, column); }
-  double real(int column) const { return sqlite3_column_double(stmt_, column); }
-  std::string text(int column) const {  // NULL reads as ""
-    const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, column));
-    if (p == nullptr) {
-      checkNoMemory();
-      return {};
-    }
-    return std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column)));
-  }
-  // The BLOB's bytes, valid until the next step/reset; (nullptr, 0) for an empty one.
-  std::pair<const std::uint8_t*, std::size_t> blob(int column) const {
-    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(stmt_, column));
-    const auto n = static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column));
-    if (p == nullptr) checkNoMemory();
-    return {p, p == nullptr ? 0 : n};
-  }
-
- private:
-  Statement& check(int rc, int index) {
-    if (rc != SQLITE_OK) fail(db_, "cannot bind parameter " + std::to_string(index));
-    return *this;
-  }
-  // The column accessors return a null pointer both for NULL and when out of memory.
-  void checkNoMemory() const {
-    if (sqlite3_errcode(db_) == SQLITE_NOMEM) fail(db_, "reading a column");
-  }
-
-  sqlite3* db_;
-  sqlite3_stmt* stmt_ = nullptr;
-};
-
-void execute(sqlite3* db, std::string_view sql) {
-  Statement s(db, sql);
-  while (s.step()) {
-  }
-}
-
-// BEGIN IMMEDIATE (writes: the write lock at once, so no deadlock-prone lock upgrade) or a
-// deferred BEGIN (reads: one snapshot over several statements). Rolls back unless committed.
-class Transaction {
- public:
-  enum class Kind { Read, Write };
-  Transaction(sqlite3* db, Kind kind) : db_(db) {
-    execute(db, kind == Kind::Write ? "BEGIN IMMEDIATE" : "BEGIN");
-  }
-  ~Transaction() {
-    // SQLite may already have rolled back by itself after some errors (SQLITE_FULL, ...).
-    if (!committed_ && sqlite3_get_autocommit(db_) == 0) {
-      sqlite3_stmt* rollback = nullptr;
-      if (sqlite3_prepare_v2(db_, "ROLLBACK", -1, &rollback, nullptr) == SQLITE_OK) sqlite3_step(rollback);
-      sqlite3_finalize(rollback);  // a destructor cannot throw; nothing else to do
-    }
-  }
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-  void commit() {
-    execute(db_, "COMMIT");
-    committed_ = true;
-  }
-
- private:
-  sqlite3* db_;
-  bool committed_ = false;
-};
-
-// Migration i takes the schema from version i to version i + 1, inside the migration's
-// transaction. A new schema version is one more function here and kSchemaVersion + 1.
-void migrateTo1(sqlite3* db) {
-  const char* statements[] = {
-      R"(CREATE TABLE jobs (
-           id TEXT PRIMARY KEY NOT NULL,
-           seq INTEGER NOT NULL UNIQUE,
-           status TEXT NOT NULL
-             CHECK (status IN ('accepted', 'running', 'successful', 'failed', 'dismissed')),
-           spec_json TEXT NOT NULL,
-           idempotency_key TEXT UNIQUE,
-           created TEXT NOT NULL,
-           started TEXT NOT NULL DEFAULT '',
-           finished TEXT NOT NULL DEFAULT '',
-           updated TEXT NOT NULL,
-           message TEXT NOT NULL DEFAULT '',
-           progress REAL NOT NULL DEFAULT 0,
-           sim_time REAL NOT NULL DEFAULT 0,
-           steps_per_second REAL NOT NULL DEFAULT 0,
-           eta_seconds REAL NOT NULL DEFAULT -1))",
-      "CREATE INDEX jobs_status_seq ON jobs (status, seq)",
-      R"(CREATE TABLE status_history (
-           job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           seq INTEGER NOT NULL,
-           status TEXT NOT NULL,
-           message TEXT NOT NULL,
-           at TEXT NOT NULL,
-           PRIMARY KEY (job_id, seq)))",
-      R"(CREATE TABLE checkpoints (
-           job_id TEXT PRIMARY KEY NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           step INTEGER NOT NULL,
-           bytes BLOB NOT NULL,
-           at TEXT NOT NULL))",
-      R"(CREATE TABLE series_columns (
-           job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           column_index INTEGER NOT NULL,
-           name TEXT NOT NULL,
-           unit TEXT NOT NULL,
-           PRIMARY KEY (job_id, column_index)))",
-      R"(CREATE TABLE series_chunks (
-           job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           column_index INTEGER NOT NULL,
-           chunk_index INTEGER NOT NULL,
-           rows INTEGER NOT NULL,
-           data BLOB NOT NULL,
-           PRIMARY KEY (job_id, column_index, chunk_index)))",
-      R"(CREATE TABLE results (
-           job_id TEXT PRIMARY KEY NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           json TEXT NOT NULL))",
-      R"(CREATE TABLE spectra (
-           job_id TEXT PRIMARY KEY NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           csv TEXT,
-           json TEXT))",
-  };
-  for (const char* sql : statements) execute(db, sql);
-}
-
-// Version 2: sweeps, and each job's sweep, grid point, replica and executor.
-void migrateTo2(sqlite3* db) {
-  const char* statements[] = {
-      R"(CREATE TABLE sweeps (
-           id TEXT PRIMARY KEY NOT NULL,
-           seq INTEGER NOT NULL UNIQUE,
-           request_json TEXT NOT NULL,
-           estimate_json TEXT NOT NULL,
-           executor TEXT NOT NULL CHECK (executor IN ('local', 'external')),
-           idempotency_key TEXT UNIQUE,
-           created TEXT NOT NULL,
-           dismissed TEXT NOT NULL DEFAULT ''))",
-      "ALTER TABLE jobs ADD COLUMN sweep_id TEXT REFERENCES sweeps (id)",
-      "ALTER TABLE jobs ADD COLUMN sweep_point INTEGER NOT NULL DEFAULT -1",
-      "ALTER TABLE jobs ADD COLUMN sweep_replica INTEGER NOT NULL DEFAULT -1",
-      "ALTER TABLE jobs ADD COLUMN executor TEXT NOT NULL DEFAULT 'local'"
-      " CHECK (executor IN ('local', 'external'))",
-      "CREATE INDEX jobs_sweep ON jobs (sweep_id, sweep_point, sweep_replica)",
-  };
-  for (const char* sql : statements) execute(db, sql);
-}
-
-// Version 3: each job's attempts (runs started by a worker, and how each ended), so that a
-// job whose runs keep ending the process is failed instead of resumed for ever.
-void migrateTo3(sqlite3* db) {
-  execute(db, R"(CREATE TABLE job_attempts (
-           job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
-           attempt INTEGER NOT NULL,
-           started TEXT NOT NULL,
-           ended TEXT NOT NULL DEFAULT '',
-           outcome TEXT NOT NULL DEFAULT 'running'
-             CHECK (outcome IN ('running', 'finished', 'failed', 'dismissed', 'suspended',
-                                'process_ended')),
-           PRIMARY KEY (job_id, attempt)))");
-}
-
-// Version 4: since issue 16 k_l and k_r count the particles over the table by default
-// (observables.k_lr_counts "table"); every job stored before counted every mobile particle, so
-// its spec now says "all" (withStoredKlrCounts): it keeps its meaning, its results match its
-// spec, and its run fingerprint and checkpoints stay valid. The same for each sweep's base
-// spec, which its children were made from.
-void migrateTo4(sqlite3* db) {
-  std::vector<std::pair<std::string, std::string>> rows;
-  {
-    Statement s(db, "SELECT id, spec_json FROM jobs");
-    while (s.step()) rows.emplace_back(s.text(0), s.text(1));
-  }
-  {
-    Statement update(db, "UPDATE jobs SET spec_json = ? WHERE id = ?");
-    for (const auto& [id, spec] : rows) {
-      const std::string rewritten = withStoredKlrCounts(spec);
-      if (rewritten == spec) continue;
-      update.bindText(1, rewritten).bindText(2, id);
-      update.run();
-      update.reset();
-    }
-  }
-  rows.clear();
-  {
-    Statement s(db, "SELECT id, request_json FROM sweeps");
-    while (s.step()) rows.emplace_back(s.text(0), s.text(1));
-  }
-  Statement update(db, "UPDATE sweeps SET request_json = ? WHERE id = ?");
-  for (const auto& [id, text] : rows) {
-    nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
-    if (!request.is_object() || !request.contains("base") || !request["base"].is_object()) continue;
-    const std::string base = request["base"].dump();
-    const std::string rewritten = withStoredKlrCounts(base);
-    if (rewritten == base) continue;
-    request["base"] = nlohmann::json::parse(rewritten);
-    update.bindText(1, request.dump()).bindText(2, id);
-    update.run();
-    update.reset();
-  }
-}
-
-using Migration = void (*)(sqlite3*);
-constexpr std::array<Migration, 4> kMigrations = {&migrateTo1, &migrateTo2, &migrateTo3, &migrateTo4};
-static_assert(kMigrations.size() == JobStore::kSchemaVersion, "one migration per schema version");
-
-int userVersion(sqlite3* db) {
-  Statement s(db, "PRAGMA user_version");
-  if (!s.step()) throw StoreError("job store: PRAGMA user_version returned nothing");
-  return static_cast<int>(s.int64(0));
-}
 
 constexpr const char* kJobColumns =
     "id, seq, status, spec_json, idempotency_key, created, started, finished, updated, message, "
@@ -575,10 +311,8 @@ JobStore::JobStore(const std::string& path, StoreOptions options) : impl_(std::m
                        ", newer than this build's " + std::to_string(kSchemaVersion));
     if (found < kSchemaVersion) {
       Transaction transaction(db, Transaction::Kind::Write);
-      // Read again under the write lock: another process may have migrated meanwhile.
-      for (int version = userVersion(db); version < kSchemaVersion; ++version) kMigrations[version](db);
-      // PRAGMA takes no bound parameters; the value is our own constant.
-      execute(db, "PRAGMA user_version = " + std::to_string(kSchemaVersion));
+      migrateSchema(db);  // from the version read again under the write lock: another process
+                          // may have migrated meanwhile
       transaction.commit();
     }
   } catch (...) {
