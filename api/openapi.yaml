@@ -1744,6 +1744,10 @@ components:
           type: integer
           minimum: 0
           description: Distinct initial piles (pile fingerprints) among the children; a pile shared by several children (sweep pile_seeds "per_replica") is counted once.
+        cached_piles:
+          type: integer
+          minimum: 0
+          description: Of those piles, the ones whose file the server's pile cache (--pile-cache) holds already; their preparation is not counted (a file the cache then refuses is rebuilt, which the estimate leaves out).
         particle_steps:
           type: number
           description: Estimated particles x time steps, summed over the children [particle-steps].

@@ -79,6 +79,8 @@ class JobRunner {
   int busyWorkers() const { return busy_.load(); }
   std::uint64_t simulatedSteps() const { return steps_.load(); }
   int workers() const { return static_cast<int>(threads_.size()); }
+  // The folder of the initial piles' cache ("" for none).
+  const std::string& pileCache() const { return options_.pile_cache; }
   // The engine's speed on this machine: median particle-steps per second of one worker over
   // the last (up to 20) jobs this runner finished; 0 when none has finished yet.
   double measuredRate(int* jobs = nullptr) const;

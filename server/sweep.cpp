@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "jobspec.h"
@@ -298,26 +299,30 @@ JobCostEstimate estimateJobCost(const JobConfig& config) {
   return {e.peak_particles, e.steps, e.particle_steps, e.pile_particle_steps};
 }
 
-json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source, int workers) {
+json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source, int workers,
+                       const std::function<bool(const JobConfig&)>& pile_cached) {
   // Children run whole on one worker each: the wall time is at least the longest child.
   // A pile shared by several children is built by the first and read from the cache by the
-  // others: its part is counted once.
+  // others: its part is counted once, and not at all when the cache holds it already.
   double total = 0, largest = 0;
-  std::set<std::uint64_t> piles;
-  std::size_t sleeping = 0, freezing = 0;
+  std::map<std::uint64_t, bool> piles;  // fingerprint -> in the cache before the sweep
+  std::size_t sleeping = 0, freezing = 0, cached = 0;
   for (const SweepChild& c : plan.children) {
     sleeping += c.config.scene.effects.sleeping ? 1 : 0;
     freezing += c.config.scene.effects.freezing ? 1 : 0;
     const JobCostEstimate e = estimateJobCost(c.config);
-    const bool newPile = piles.insert(pileFingerprint(c.config)).second;
-    total += newPile ? e.particle_steps : e.particle_steps - e.pile_particle_steps;
-    largest = std::max(largest, e.particle_steps);
+    const auto [pile, newPile] = piles.emplace(pileFingerprint(c.config), false);
+    if (newPile && pile_cached && pile_cached(c.config)) pile->second = true, ++cached;
+    const bool builds = newPile && !pile->second;
+    total += builds ? e.particle_steps : e.particle_steps - e.pile_particle_steps;
+    largest = std::max(largest, pile->second ? e.particle_steps - e.pile_particle_steps : e.particle_steps);
   }
   const double cpu = rate > 0 ? total / rate : NAN;
   const double longest = rate > 0 ? largest / rate : NAN;
   const int w = std::max(1, workers);
   json out = {{"children", plan.children.size()},
           {"piles", piles.size()},
+          {"cached_piles", cached},
           {"points", plan.points.size()},
           {"particle_steps", total},
           {"cpu_seconds", cpu},
@@ -329,7 +334,8 @@ json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& ra
           {"formula",
            "per child (sandpile/cost_model.h): pile steps (scene.pile.settle_time / run.dt, plus "
            "(scene.pile.feed_max_time + scene.pile.settle_time) / run.dt for preparation \"fed\") x "
-           "(initial pile + table particles), once per distinct pile, + run steps ((run.transient + "
+           "(initial pile + table particles), once per distinct pile that the server's pile cache does not "
+           "hold yet (cached_piles do not count), + run steps ((run.transient + "
            "run.duration) / run.dt) x (initial pile + table + half the fed particles); the initial pile "
            "is the lattice fill of the 2D heap or 3D cone over the table; cpu_seconds = particle_steps / "
            "rate; wall_seconds = max(cpu_seconds / workers, longest child)"},

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -109,7 +110,9 @@ JobCostEstimate estimateJobCost(const JobConfig& config);
 // once and load it from the pile cache): {"children", "piles",
 // "particle_steps", "cpu_seconds", "cpu_hours", "wall_seconds" (on `workers` workers, the
 // children spread evenly), "rate", "rate_source", "formula"}.
+// pile_cached: whether the server's pile cache holds a child's initial pile already, so that
+// no child builds it (counted in "cached_piles"); empty: every distinct pile is built once.
 nlohmann::json estimateSweepCost(const SweepPlan& plan, double rate, const std::string& rate_source,
-                                 int workers);
+                                 int workers, const std::function<bool(const JobConfig&)>& pile_cached = {});
 
 }  // namespace sandpile

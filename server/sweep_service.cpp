@@ -4,10 +4,13 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <filesystem>
+#include <functional>
 #include <set>
 #include <stdexcept>
 
 #include "jobspec.h"
+#include "sandpile/initial_pile.h"
 #include "sandpile/number_text.h"
 #include "sandpile/replicas.h"
 #include "svg_plot.h"
@@ -203,16 +206,24 @@ void SweepService::publish() {
 }
 
 json SweepService::estimate(const SweepPlan& plan) const {
+  // A pile whose cache file is there is read, not built (a file the cache refuses is rebuilt:
+  // the estimate is then low by that pile's preparation).
+  std::function<bool(const JobConfig&)> cached;
+  if (!runner_.pileCache().empty())
+    cached = [cache = PileCache(runner_.pileCache())](const JobConfig& config) {
+      std::error_code ec;
+      return std::filesystem::is_regular_file(cache.pathFor(config), ec);
+    };
   int jobs = 0;
   const double measured = runner_.measuredRate(&jobs);
   if (measured > 0)
     return estimateSweepCost(plan, measured,
                              "measured: median over the last " + std::to_string(jobs) +
                                  " jobs this server ran",
-                             runner_.workers());
+                             runner_.workers(), cached);
   return estimateSweepCost(plan, options_.default_rate,
                            "default: no job timed on this server yet (--sweep-rate sets it)",
-                           runner_.workers());
+                           runner_.workers(), cached);
 }
 
 SweepRecord SweepService::submit(const SweepPlan& plan, const json& estimate,

@@ -67,6 +67,8 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   EXPECT_EQ(r.document()["children"], 4);
   EXPECT_EQ(r.document()["points"].size(), 2u);
   EXPECT_EQ(get(url + "/sweeps").document()["sweeps"].size(), 0u);  // a dry run stores nothing
+  const json dryEstimate = r.document()["estimate"];
+  EXPECT_EQ(dryEstimate["cached_piles"], 0) << dryEstimate.dump();
 
   r = postSweep(url, dir, tinySweep());
   ASSERT_EQ(r.status, 201) << r.raw;
@@ -84,6 +86,11 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   ASSERT_EQ(status["status"], "successful") << status.dump();
   EXPECT_EQ(status["counts"]["successful"], 4);
   EXPECT_EQ(status["progress"], 100);
+  // Its children left their piles in the server's cache: the same sweep again builds none.
+  const json again = postSweep(url, dir, tinySweep(), "?dry_run=true").document()["estimate"];
+  EXPECT_GT(again["piles"].get<int>(), 0);
+  EXPECT_EQ(again["cached_piles"], again["piles"]) << again.dump();
+  EXPECT_LT(again["particle_steps"].get<double>(), dryEstimate["particle_steps"].get<double>());
 
   const json children = get(url + "/jobs?sweep=" + id + "&limit=100").document();
   ASSERT_EQ(children["jobs"].size(), 4u);

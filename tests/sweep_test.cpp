@@ -223,6 +223,24 @@ TEST(SweepPlan, PerReplicaPileSeedsGiveOnePilePerReplica) {
   }
   EXPECT_NEAR(perReplica["particle_steps"].get<double>(), expected, expected * 1e-12);
   EXPECT_EQ(perReplica["piles"], 3);
+  EXPECT_EQ(perReplica["cached_piles"], 0);
+  // Piles the server's cache holds already are not built: replica 0's pile cached, its
+  // preparation drops out of the sum, and its children's run alone bounds the longest.
+  const std::uint64_t held = pileFingerprint(r.plan.children[0].config);
+  const json oneCached = estimateSweepCost(r.plan, 2e7, "test", 2,
+                                           [&](const JobConfig& c) { return pileFingerprint(c) == held; });
+  EXPECT_EQ(oneCached["cached_piles"], 1);
+  const double pile0 = estimateJobCost(r.plan.children[0].config).pile_particle_steps;
+  ASSERT_GT(pile0, 0.0);
+  EXPECT_NEAR(oneCached["particle_steps"].get<double>(), expected - pile0, expected * 1e-12);
+  const json allCached = estimateSweepCost(r.plan, 2e7, "test", 2, [](const JobConfig&) { return true; });
+  EXPECT_EQ(allCached["cached_piles"], 3);
+  double runsOnly = 0;
+  for (const SweepChild& c : r.plan.children) {
+    const JobCostEstimate e = estimateJobCost(c.config);
+    runsOnly += e.particle_steps - e.pile_particle_steps;
+  }
+  EXPECT_NEAR(allCached["particle_steps"].get<double>(), runsOnly, runsOnly * 1e-12);
 
   // A pile seed in the base is kept by every child.
   json fixed = req;
