@@ -32,6 +32,12 @@ struct RunOptions {
 // the server cannot be reached.
 int runPart(const std::string& name, const RunOptions& options, std::ostream& log);
 
+// For each part (every one under parts_dir when `names` is empty): the server's estimate of its
+// sweep (POST /sweeps?dry_run=true: nothing is stored) beside what it cost when it ran (its
+// meta.json), and what the parts still to run come to. 0, 2 on a bad part file, 3 when the
+// server cannot be reached.
+int planParts(std::vector<std::string> names, const RunOptions& options, std::ostream& out);
+
 struct ReportOptions {
   std::string out_dir = "docs/reproduction";  // the parts' results, as runPart writes them
   std::string markdown = "docs/reproduction.md";

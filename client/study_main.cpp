@@ -13,6 +13,7 @@ constexpr const char* kUsage =
     "usage: sandpile-study run PART [PART ...] [--server URL] [--token T] [--parts DIR] [--out DIR]\n"
     "                          [--state DIR] [--poll S] [--label TEXT]\n"
     "       sandpile-study report [--out DIR] [--markdown FILE] [--plots DIR] [--parts DIR]\n"
+    "       sandpile-study plan [PART ...] [--server URL] [--token T] [--parts DIR] [--out DIR]\n"
     "\n"
     "run: submits each part (PARTS/PART.json, a sweep request with a title and what to fetch) to a\n"
     "running sandpile-server, or follows the sweep STATE/PART.sweep names when the server still has\n"
@@ -24,6 +25,9 @@ constexpr const char* kUsage =
     "--out docs/reproduction, --state var/reproduction, --poll 10 [s].\n"
     "report: writes docs/reproduction.md (--markdown) and its figures (--plots, default the --out\n"
     "directory) from OUT/*/ alone, and lists the parts of --parts without results.\n"
+    "plan: for each part (every one of --parts by default) the server's estimate of its sweep (a dry\n"
+    "run: nothing is stored) beside the core-hours it took when it ran, and what the parts still to\n"
+    "run come to, scaled by how the parts done compared with their estimates.\n"
     "exit: 0 ok, 1 a part's sweep failed, 2 usage or a bad file, 3 server unreachable\n";
 
 }  // namespace
@@ -79,6 +83,7 @@ int main(int argc, char** argv) {
     }
     return sandpile::study::writeReport(report, std::cout);
   }
+  if (args[0] == "plan") return sandpile::study::planParts(names, run, std::cout);
   if (args[0] != "run" || names.empty()) {
     std::cerr << kUsage;
     return 2;

@@ -132,7 +132,8 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
         "docs/reproduction/PART/). Errors are one standard error; a difference is called one when it "
         "exceeds two combined standard errors. Reproduce:\n\n"
      << "    bash scripts/study.sh PART [PART ...]    # starts a server if none, runs, commits nothing\n"
-     << "    build/bin/sandpile-study report          # this file and its figures\n\n"
+     << "    build/bin/sandpile-study report          # this file and its figures\n"
+     << "    build/bin/sandpile-study plan --server URL   # each part's estimate beside its cost\n\n"
      << "| result (paper) | paper | ours | runs | verdict |\n|---|---|---|---|---|\n";
   for (const Finding& f : findings)
     md << "| " << cellText(f.result) << " | " << cellText(f.paper) << " | " << cellText(f.ours) << " | "

@@ -1,4 +1,5 @@
 // sandpile-study run: one part of the study through the service's API (study.h).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -342,6 +343,123 @@ int runPart(const std::string& name, const RunOptions& options, std::ostream& lo
     log << "sandpile-study: " << name << ": " << e.what() << "\n";
     return 3;
   }
+}
+
+namespace {
+
+// A part's planning row: what the server estimates for its sweep, what it cost when it ran.
+struct PlanRow {
+  std::string name, status = "not run", note;
+  int children = 0;
+  double estimate = std::nan(""), ran = std::nan("");  // [core-h]
+  bool bounded = false;  // sleeping or freezing children: the estimate counts every particle awake
+};
+
+std::string hours(double h) {
+  if (!std::isfinite(h)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", h);
+  return b;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+int planParts(std::vector<std::string> names, const RunOptions& options, std::ostream& out) {
+  if (names.empty()) {
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(options.parts_dir, ec))
+      if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+    if (ec) {
+      out << "sandpile-study: " << options.parts_dir << ": " << ec.message() << "\n";
+      return 2;
+    }
+    std::sort(names.begin(), names.end());
+  }
+  HttpClient http(options.server, options.token);
+  std::vector<PlanRow> rows;
+  std::string rate;
+  for (const std::string& name : names) {
+    PlanRow row;
+    row.name = name;
+    json part;
+    try {
+      part = json::parse(readFile(fs::path(options.parts_dir) / (name + ".json"), kMaxPartBytes));
+      if (!part.is_object() || !part.contains("sweep")) throw std::runtime_error("no \"sweep\" object");
+    } catch (const std::exception& e) {
+      out << "sandpile-study: " << name << ".json: " << e.what() << "\n";
+      return 2;
+    }
+    try {
+      const fs::path meta = fs::path(options.out_dir) / name / "meta.json";
+      if (fs::exists(meta)) {
+        const json m = json::parse(readFile(meta, kMaxPartBytes));
+        row.status = m.value("status", "?");
+        row.ran = m.value("cpu_seconds", std::nan("")) / 3600.0;
+      }
+    } catch (const std::exception&) {
+      row.status = "unreadable meta.json";
+    }
+    const HttpResponse r = http.post("/sweeps?dry_run=true", part["sweep"].dump(), "application/json");
+    if (!r.reached) {
+      out << "sandpile-study: server unreachable: " << r.error << "\n";
+      return 3;
+    }
+    const json answer = json::parse(r.body, nullptr, false);
+    if (r.status != 200 || !answer.is_object() || !answer.contains("estimate")) {
+      row.note = "refused: HTTP " + std::to_string(r.status) + " " + r.body.substr(0, 200);
+    } else {
+      const json& e = answer["estimate"];
+      row.children = e.value("children", 0);
+      row.estimate = e.value("cpu_hours", std::nan(""));
+      const int sleeping = e.value("sleeping_children", 0), freezing = e.value("freezing_children", 0);
+      row.bounded = sleeping + freezing > 0;
+      if (row.bounded) row.note = "upper bound: " + std::to_string(sleeping + freezing) + " children sleep or freeze";
+      if (rate.empty())
+        rate = hours(e.value("rate", std::nan(""))) + " particle-steps/s per worker (" + e.value("rate_source", "") + ")";
+    }
+    rows.push_back(row);
+  }
+  out << "estimates of " << options.server << ", at " << (rate.empty() ? "no rate" : rate) << "\n";
+  char line[400];
+  std::snprintf(line, sizeof line, "%-22s %8s %12s %10s %10s  %s\n", "part", "children", "estimate", "ran", "ran/est",
+                "status");
+  out << line;
+  std::snprintf(line, sizeof line, "%-22s %8s %12s %10s %10s\n", "", "", "[core-h]", "[core-h]", "");
+  out << line;
+  std::vector<double> ratios;
+  for (const PlanRow& row : rows) {
+    const double ratio = row.ran / row.estimate;
+    if (row.status == "successful" && !row.bounded && std::isfinite(ratio) && ratio > 0) ratios.push_back(ratio);
+    std::snprintf(line, sizeof line, "%-22s %8d %12s %10s %10s  %s%s%s\n", row.name.c_str(), row.children,
+                  hours(row.estimate).c_str(), hours(row.ran).c_str(), hours(ratio).c_str(), row.status.c_str(),
+                  row.note.empty() ? "" : "; ", row.note.c_str());
+    out << line;
+  }
+  // What is still to run: the awake parts' estimates, and the same scaled by how the done
+  // awake parts' cost compared with theirs; the sleeping or freezing ones only bounded above.
+  const double scale = median(ratios);
+  int awake = 0, bounded = 0;
+  double awakeHours = 0, boundedHours = 0;
+  for (const PlanRow& row : rows) {
+    if (row.status == "successful" || !std::isfinite(row.estimate)) continue;
+    (row.bounded ? bounded : awake) += 1;
+    (row.bounded ? boundedHours : awakeHours) += row.estimate;
+  }
+  out << "still to run: " << awake << " awake part" << (awake == 1 ? "" : "s") << ", " << hours(awakeHours)
+      << " core-h estimated";
+  if (std::isfinite(scale))
+    out << ", " << hours(awakeHours * scale) << " scaled by the median ran/estimate of the " << ratios.size()
+        << " awake parts done (" << hours(scale) << ")";
+  out << "; " << bounded << " part" << (bounded == 1 ? "" : "s") << " with sleeping or freezing children, at most "
+      << hours(boundedHours) << " core-h\n";
+  return 0;
 }
 
 }  // namespace sandpile::study

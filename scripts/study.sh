@@ -3,10 +3,11 @@
 #   bash scripts/study.sh [--commit] PART [PART ...]
 # Runs each part through a sandpile-server with sandpile-study: the server at $SANDPILE_SERVER
 # when set, else one this script starts on var/reproduction/study.db (port 8091, $STUDY_WORKERS
-# workers, default nproc, pile cache var/piles, a sweep cap of 100 CPU hours and a job cap of
-# 1e13 particle-steps: the cost model counts every particle awake, so it puts the sleeping fw-*
-# parts at 10 to 40 times their cost, and a series of 1e6 at w = 160 at 3.6e12, over the
-# default job cap of 2e12) and stops at the end. Interrupted, the same
+# workers, default nproc, pile cache var/piles, a sweep cap of 300 CPU hours and a job cap of
+# 2e13 particle-steps: the cost model counts every particle awake, so it puts the sleeping fw-*
+# parts at 10 to 40 times their cost, a series of 1e6 at w = 160 at 1.0e13 particle-steps (over
+# the default job cap of 2e12) and fw-w160's two at about 130 CPU hours) and stops at the end.
+# `build/bin/sandpile-study plan` shows each part's estimate. Interrupted, the same
 # command resumes: the server's store keeps the sweep and its children's checkpoints, and
 # var/reproduction/PART.sweep names the sweep. A finished part's results are in
 # docs/reproduction/PART/; --commit commits each as soon as it finishes, then regenerates the
@@ -23,12 +24,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 commit=0
 if [ "${1:-}" = --commit ]; then commit=1; shift; fi
-[ $# -gt 0 ] || { sed -n '2,21p' "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n '2,22p' "$0"; exit 2; }
 mkdir -p var/reproduction var/piles
 piles=docs/reproduction/piles
 cp -n "$piles"/pile-*.bin var/piles/ 2>/dev/null || true
 if [ -z "${SANDPILE_SERVER:-}" ]; then
-  build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure --max-sweep-cpu-hours 100 --max-particle-steps 1e13 \
+  build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure --max-sweep-cpu-hours 300 --max-particle-steps 2e13 \
       --workers "${STUDY_WORKERS:-$(nproc)}" --pile-cache var/piles >> var/reproduction/server.log 2>&1 &
   server=$!
   trap 'kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true' EXIT

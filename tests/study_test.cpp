@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -51,6 +52,10 @@ struct Study {
   int run(const std::string& name, const std::string& server, std::string* output) const {
     return runCommand(kStudy + " run " + name + " --server " + server + " --parts " + parts.string() + " --out " +
                           out.string() + " --state " + state.string() + " --poll 0.2 --label test",
+                      output);
+  }
+  int plan(const std::string& server, std::string* output) const {
+    return runCommand(kStudy + " plan --server " + server + " --parts " + parts.string() + " --out " + out.string(),
                       output);
   }
   int report(std::string* output) const {
@@ -102,6 +107,31 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   // 4 children, each with its T and a finite alpha: the header names them.
   EXPECT_NE(children.find("job,status,scene.feed.interval,seed,alpha"), std::string::npos) << children;
   EXPECT_EQ(std::count(children.begin(), children.end(), '\n'), 6) << children;  // comment, header, 4 rows
+
+  // The plan: the server's estimate of every part beside what the one done cost.
+  out.clear();
+  ASSERT_EQ(s.plan(server.url(), &out), 0) << out;
+  std::istringstream lines(out);
+  std::map<std::string, std::vector<std::string>> planRows;
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string word; words >> word;) w.push_back(word);
+    if (!w.empty()) planRows[w[0]] = w;
+  }
+  ASSERT_EQ(planRows["a2d-w20"].size(), 6u) << out;  // part, children, estimate, ran, ran/est, status
+  EXPECT_EQ(planRows["a2d-w20"][1], "4");
+  const double estimated = std::stod(planRows["a2d-w20"][2]), ran = std::stod(planRows["a2d-w20"][3]);
+  EXPECT_GT(estimated, 0.0);
+  // Printed to 3 significant digits: within 0.5 % each, the ratio of two such within 1 %.
+  EXPECT_NEAR(ran, meta["cpu_seconds"].get<double>() / 3600, 0.005 * ran) << out;
+  EXPECT_NEAR(std::stod(planRows["a2d-w20"][4]), ran / estimated, 0.011 * ran / estimated) << out;
+  EXPECT_EQ(planRows["a2d-w20"][5], "successful");
+  ASSERT_GE(planRows["klw-T5"].size(), 7u) << out;
+  EXPECT_EQ(planRows["klw-T5"][3], "-");  // not run: nothing ran
+  EXPECT_EQ(planRows["klw-T5"][5] + " " + planRows["klw-T5"][6], "not run");
+  EXPECT_NE(out.find("still to run: 2 awake parts, "), std::string::npos) << out;
+  EXPECT_NE(out.find("scaled by the median ran/estimate of the 1 awake parts done"), std::string::npos) << out;
 
   // Done parts are not run again; the state file keeps the sweep.
   out.clear();
