@@ -58,6 +58,74 @@ Measure overSeries(const std::vector<double>& v) {
   return {sum / n, v.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) / n) : std::nan("")};
 }
 
+// The fed children at (w, 20, 80) of the a2d-*, pile-state-* and ta-* parts, by (dt_s, w);
+// `names` gets the parts they came from.
+struct MakeupAcc { std::vector<double> totals, runs, deflickered, runsPerGrain, activePerGrain; };
+std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<std::string, Part>& parts,
+                                                               std::set<std::string>& names) {
+  std::map<std::pair<double, double>, MakeupAcc> byPoint;  // (dt_s, w)
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "ta-")) continue;
+    const double duration = atPath(p.part, "sweep.base.run.duration").is_number()
+                                ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
+    for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
+      const double T = p.value(p.children, r, "scene.feed.interval"), H = p.value(p.children, r, "scene.feed.height");
+      const double dt_s = sampleInterval(p, p.children, r);
+      const std::string pile = p.textValue(p.children, r, "scene.pile.preparation");
+      const double T_a = p.children.number(r, "T_a"), runs = p.children.number(r, "T_a_runs");
+      const double w = p.value(p.children, r, "scene.table_width");
+      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(runs > 0) || !(duration > 0) || !(dt_s > 0) ||
+          !std::isfinite(w))
+        continue;
+      MakeupAcc& a = byPoint[{dt_s, w}];
+      const double grains = duration / T;
+      a.totals.push_back(T_a * runs);
+      a.runs.push_back(runs);
+      a.deflickered.push_back(p.children.number(r, "T_a_deflickered"));
+      a.runsPerGrain.push_back(runs / grains);
+      a.activePerGrain.push_back(T_a * runs / grains);
+      names.insert(name);
+    }
+  }
+  return byPoint;
+}
+
+// Why T_a at (20, 80) is not 5.0, from the fed children of the make-up row: T_a grows with the
+// sample interval, which the paper does not give (said when some width's T_a rises from its
+// smallest to its largest interval by more than 2 errors), and at the intervals other than the
+// a2d-* parts' (`a2dIntervals`) where every width (two at least) is within 1 of 5.0, what T_a
+// is there. "" without such data.
+std::string whyNotFive(const std::map<std::string, Part>& parts, const std::set<std::string>& a2dIntervals) {
+  std::set<std::string> names;
+  std::map<double, std::vector<std::pair<double, Measure>>> byWidth;    // w -> (dt_s, T_a), dt_s rising
+  std::map<double, std::vector<std::pair<double, Measure>>> byInterval;  // dt_s -> (w, T_a)
+  for (const auto& [key, a] : fedChildrenAt80(parts, names)) {
+    if (a.runs.size() < 2) continue;
+    const Measure T_a = pooledRuns(a.totals, a.runs);
+    byWidth[key.second].push_back({key.first, T_a});
+    byInterval[key.first].push_back({key.second, T_a});
+  }
+  std::string rises;
+  for (const auto& [w, v] : byWidth)
+    if (v.size() >= 2 && zScore(v.back().second, v.front().second) > 2)
+      rises += (rises.empty() ? "" : ", ") + std::string("w = ") + num(w, 4) + ": " + num(v.front().second.v, 3) + " at " +
+               num(v.front().first, 3) + " to " + num(v.back().second.v, 3) + " at " + num(v.back().first, 3);
+  if (rises.empty()) return "";
+  std::string why = "; T_a grows with the sample interval (" + rises + "), which the paper does not give (row \"what T_a "
+                    "at (20, 80) is made of\")";
+  for (const auto& [dt_s, v] : byInterval) {
+    if (v.size() < 2 || a2dIntervals.count(num(dt_s, 3))) continue;
+    std::string text;
+    bool allNear = true;
+    for (const auto& [w, T_a] : v) {
+      allNear = allNear && std::abs(T_a.v - 5.0) <= 1.0;
+      text += (text.empty() ? "" : ", ") + std::string("w = ") + num(w, 4) + " " + show(T_a);
+    }
+    if (allNear) why += "; sampled every " + num(dt_s, 3) + " it is within 1 of 5.0 at every width: " + text;
+  }
+  return why;
+}
+
 std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts) {
   std::string runs;
   double hours = 0;
@@ -74,18 +142,18 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
       values.push_back(q.T_a);
       if (std::abs(q.T_a.v - 5.0) > 1.0) far += (far.empty() ? "" : ", ") + std::string("w = ") + num(q.w, 4);
     }
-    const double z = largestPairZ(values);
-    std::string verdict = values.size() < 2 ? "not yet run (T = 80 points of two a2d-* widths)" : "";
-    if (verdict.empty()) {
-      if (!far.empty()) verdict = "differs: more than 1 from 5.0 at " + far;
-      if (z > 2) verdict += (verdict.empty() ? "differs: " : "; ") + std::string("depends on w (largest pairwise z = ") + num(z, 2) + ")";
-      if (verdict.empty()) verdict = "agrees";
-    }
     // The sample interval of the a2d-* parts: T_a depends on it (the make-up row below).
     std::set<std::string> intervals;
     for (const auto& [name, p] : parts)
       if (startsWith(name, "a2d-"))
         for (std::size_t r = 0; r < p.results.rows.size(); ++r) intervals.insert(num(sampleInterval(p, p.results, r), 3));
+    const double z = largestPairZ(values);
+    std::string verdict = values.size() < 2 ? "not yet run (T = 80 points of two a2d-* widths)" : "";
+    if (verdict.empty()) {
+      if (!far.empty()) verdict = "differs: more than 1 from 5.0 at " + far + whyNotFive(parts, intervals);
+      if (z > 2) verdict += (verdict.empty() ? "differs: " : "; ") + std::string("depends on w (largest pairwise z = ") + num(z, 2) + ")";
+      if (verdict.empty()) verdict = "agrees";
+    }
     std::string sampled;
     for (const std::string& i : intervals) sampled += (sampled.empty() ? "" : ", ") + i;
     if (!ours.empty()) ours += " (sampled every " + sampled + ")";
@@ -145,32 +213,8 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
 // server pools a sweep point (with equal series, exactly active / runs); the rest means and
 // errors over the children (replicas). The paper does not give its sample interval.
 Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
-  struct Acc { std::vector<double> totals, runs, deflickered, runsPerGrain, activePerGrain; };
-  std::map<std::pair<double, double>, Acc> byPoint;  // (dt_s, w)
   std::set<std::string> names;
-  for (const auto& [name, p] : parts) {
-    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "ta-")) continue;
-    const double duration = atPath(p.part, "sweep.base.run.duration").is_number()
-                                ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
-    for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
-      const double T = p.value(p.children, r, "scene.feed.interval"), H = p.value(p.children, r, "scene.feed.height");
-      const double dt_s = sampleInterval(p, p.children, r);
-      const std::string pile = p.textValue(p.children, r, "scene.pile.preparation");
-      const double T_a = p.children.number(r, "T_a"), runs = p.children.number(r, "T_a_runs");
-      const double w = p.value(p.children, r, "scene.table_width");
-      if (T != 80 || H != 20 || pile != "fed" || !std::isfinite(T_a) || !(runs > 0) || !(duration > 0) || !(dt_s > 0) ||
-          !std::isfinite(w))
-        continue;
-      Acc& a = byPoint[{dt_s, w}];
-      const double grains = duration / T;
-      a.totals.push_back(T_a * runs);
-      a.runs.push_back(runs);
-      a.deflickered.push_back(p.children.number(r, "T_a_deflickered"));
-      a.runsPerGrain.push_back(runs / grains);
-      a.activePerGrain.push_back(T_a * runs / grains);
-      names.insert(name);
-    }
-  }
+  const std::map<std::pair<double, double>, MakeupAcc> byPoint = fedChildrenAt80(parts, names);
   std::string ours, from, verdict;
   std::map<double, std::vector<Measure>> activeAt, runsAt, T_aAt;  // by dt_s, over w
   std::map<double, std::vector<std::pair<double, Measure>>> T_aOf;  // by w, over dt_s

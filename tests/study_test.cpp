@@ -421,6 +421,24 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
                      "depends on w (largest pairwise z = 12)"),
             std::string::npos) << row;
   EXPECT_NE(row.find("w = 20: T_a from dt_s 0.1 to 1 goes 4 ± 0.12 to 6 ± 0.12 (z = 12)"), std::string::npos) << row;
+  // Without a2d-* T = 80 points the T_a row has nothing to judge.
+  EXPECT_NE(s.reportRow("§5.1: T_a at (H, T) = (20, 80)").find("not yet run"), std::string::npos);
+
+  // The a2d-* points at T = 80 (sampled every 0.1) are far from 5.0: the verdict says why, from
+  // the fed children above: T_a rises with the interval at w = 20, and sampled every 1 both
+  // widths are within 1 of 5.0 once w = 80 has series at 1 too.
+  writeA2dPart(s.out, "a2d-w20", 20, {{80, -1.4, 0.1, 3.8, 0.1, 5}});
+  writeA2dPart(s.out, "a2d-w80", 80, {{80, -1.5, 0.1, 3.7, 0.1, 9}});
+  std::string ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80)");
+  EXPECT_NE(ta.find("| differs: more than 1 from 5.0 at w = 20, w = 80; T_a grows with the sample interval (w = 20: 4 at "
+                    "0.1 to 6 at 1), which the paper does not give (row \"what T_a at (20, 80) is made of\") |"),
+            std::string::npos)
+      << ta;
+  write("ta-hand80", 80, {{5.4, 130}, {5.6, 130}, {5.5, 130}}, 1.0);
+  ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80)");
+  EXPECT_NE(ta.find("; sampled every 1 it is within 1 of 5.0 at every width: w = 20 6 ± 0.12, w = 80 5.5 ± 0.058 |"),
+            std::string::npos)
+      << ta;
 }
 
 // Two fed piles (fed at T = 2 and at T = 20): rows named by the grid's leaf field; alpha and
