@@ -414,15 +414,21 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
     const json answer = json::parse(r.body, nullptr, false);
     if (r.status != 200 || !answer.is_object() || !answer.contains("estimate")) {
       row.note = "refused: HTTP " + std::to_string(r.status) + " " + r.body.substr(0, 200);
+      std::replace_if(row.note.begin(), row.note.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
     } else {
-      const json& e = answer["estimate"];
-      row.children = e.value("children", 0);
-      row.estimate = e.value("cpu_hours", std::nan(""));
-      const int sleeping = e.value("sleeping_children", 0), freezing = e.value("freezing_children", 0);
-      row.bounded = sleeping + freezing > 0;
-      if (row.bounded) row.note = "upper bound: " + std::to_string(sleeping + freezing) + " children sleep or freeze";
-      if (rate.empty())
-        rate = hours(e.value("rate", std::nan(""))) + " particle-steps/s per worker (" + e.value("rate_source", "") + ")";
+      try {  // the server's answer is read as any input: a field of another type is reported
+        const json& e = answer["estimate"];
+        row.children = e.value("children", 0);
+        row.estimate = e.value("cpu_hours", std::nan(""));
+        const int sleeping = e.value("sleeping_children", 0), freezing = e.value("freezing_children", 0);
+        row.bounded = sleeping + freezing > 0;
+        if (row.bounded) row.note = "upper bound: " + std::to_string(sleeping + freezing) + " children sleep or freeze";
+        if (rate.empty())
+          rate = hours(e.value("rate", std::nan(""))) + " particle-steps/s per worker (" + e.value("rate_source", "") + ")";
+      } catch (const json::exception& x) {
+        row.estimate = std::nan(""), row.bounded = false;
+        row.note = std::string("unreadable estimate: ") + x.what();
+      }
     }
     rows.push_back(row);
   }
