@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -433,38 +434,56 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
     rows.push_back(row);
   }
   out << "estimates of " << options.server << ", at " << (rate.empty() ? "no rate" : rate) << "\n";
-  char line[400];
-  std::snprintf(line, sizeof line, "%-22s %8s %12s %10s %10s  %s\n", "part", "children", "estimate", "ran", "ran/est",
-                "status");
-  out << line;
-  std::snprintf(line, sizeof line, "%-22s %8s %12s %10s %10s\n", "", "", "[core-h]", "[core-h]", "");
-  out << line;
-  std::vector<double> ratios;
+  // How the parts done compared with their estimates, by family (the name up to its first '-':
+  // a2d, fw, feed, ...: parts of one family share their physics, and so their estimate's error)
+  // and over all the awake parts; a part's expected cost is its estimate times its family's
+  // median ran/estimate, else (awake parts) the awake parts' median. A sleeping or freezing part
+  // of a family not yet done has none: its estimate is only an upper bound.
+  const auto family = [](const std::string& name) { return name.substr(0, name.find('-')); };
+  std::map<std::string, std::vector<double>> byFamily;
+  std::vector<double> awakeRatios;
   for (const PlanRow& row : rows) {
     const double ratio = row.ran / row.estimate;
-    if (row.status == "successful" && !row.bounded && std::isfinite(ratio) && ratio > 0) ratios.push_back(ratio);
-    std::snprintf(line, sizeof line, "%-22s %8d %12s %10s %10s  %s%s%s\n", row.name.c_str(), row.children,
-                  hours(row.estimate).c_str(), hours(row.ran).c_str(), hours(ratio).c_str(), row.status.c_str(),
-                  row.note.empty() ? "" : "; ", row.note.c_str());
-    out << line;
+    if (row.status != "successful" || !std::isfinite(ratio) || !(ratio > 0)) continue;
+    byFamily[family(row.name)].push_back(ratio);
+    if (!row.bounded) awakeRatios.push_back(ratio);
   }
-  // What is still to run: the awake parts' estimates, and the same scaled by how the done
-  // awake parts' cost compared with theirs; the sleeping or freezing ones only bounded above.
-  const double scale = median(ratios);
-  int awake = 0, bounded = 0;
-  double awakeHours = 0, boundedHours = 0;
+  const double awakeScale = median(awakeRatios);
+  const auto expected = [&](const PlanRow& row) {
+    const auto it = byFamily.find(family(row.name));
+    if (it != byFamily.end()) return row.estimate * median(it->second);
+    return row.bounded ? std::nan("") : row.estimate * awakeScale;
+  };
+  char line[400];
+  std::snprintf(line, sizeof line, "%-22s %8s %10s %10s %10s %10s  %s\n", "part", "children", "estimate", "expected", "ran",
+                "ran/est", "status");
+  out << line;
+  std::snprintf(line, sizeof line, "%-22s %8s %10s %10s %10s %10s\n", "", "", "[core-h]", "[core-h]", "[core-h]", "");
+  out << line;
+  int left = 0, unknown = 0;
+  double estimatedLeft = 0, expectedLeft = 0, unknownHours = 0;
   for (const PlanRow& row : rows) {
+    const double e = expected(row);
+    std::snprintf(line, sizeof line, "%-22s %8d %10s %10s %10s %10s  %s%s%s\n", row.name.c_str(), row.children,
+                  hours(row.estimate).c_str(), hours(e).c_str(), hours(row.ran).c_str(),
+                  hours(row.ran / row.estimate).c_str(), row.status.c_str(), row.note.empty() ? "" : "; ",
+                  row.note.c_str());
+    out << line;
     if (row.status == "successful" || !std::isfinite(row.estimate)) continue;
-    (row.bounded ? bounded : awake) += 1;
-    (row.bounded ? boundedHours : awakeHours) += row.estimate;
+    if (std::isfinite(e)) {
+      ++left, estimatedLeft += row.estimate, expectedLeft += e;
+    } else {
+      ++unknown, unknownHours += row.estimate;
+    }
   }
-  out << "still to run: " << awake << " awake part" << (awake == 1 ? "" : "s") << ", " << hours(awakeHours)
-      << " core-h estimated";
-  if (std::isfinite(scale))
-    out << ", " << hours(awakeHours * scale) << " scaled by the median ran/estimate of the " << ratios.size()
-        << " awake parts done (" << hours(scale) << ")";
-  out << "; " << bounded << " part" << (bounded == 1 ? "" : "s") << " with sleeping or freezing children, at most "
-      << hours(boundedHours) << " core-h\n";
+  out << "still to run: " << left << " part" << (left == 1 ? "" : "s") << ", " << hours(estimatedLeft)
+      << " core-h as estimated, " << hours(expectedLeft)
+      << " as expected (each by its family's median ran/estimate, else the " << awakeRatios.size()
+      << " awake parts done's, " << hours(awakeScale) << "; a pile not yet cached is counted in every part that uses it)";
+  if (unknown > 0)
+    out << "; " << unknown << " part" << (unknown == 1 ? "" : "s")
+        << " sleeping or freezing with none of its family done, at most " << hours(unknownHours) << " core-h";
+  out << "\n";
   return 0;
 }
 

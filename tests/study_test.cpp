@@ -119,19 +119,25 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
     for (std::string word; words >> word;) w.push_back(word);
     if (!w.empty()) planRows[w[0]] = w;
   }
-  ASSERT_EQ(planRows["a2d-w20"].size(), 6u) << out;  // part, children, estimate, ran, ran/est, status
+  // part, children, estimate, expected, ran, ran/est, status
+  ASSERT_EQ(planRows["a2d-w20"].size(), 7u) << out;
   EXPECT_EQ(planRows["a2d-w20"][1], "4");
-  const double estimated = std::stod(planRows["a2d-w20"][2]), ran = std::stod(planRows["a2d-w20"][3]);
+  const double estimated = std::stod(planRows["a2d-w20"][2]), ran = std::stod(planRows["a2d-w20"][4]);
   EXPECT_GT(estimated, 0.0);
   // Printed to 3 significant digits: within 0.5 % each, the ratio of two such within 1 %.
   EXPECT_NEAR(ran, meta["cpu_seconds"].get<double>() / 3600, 0.005 * ran) << out;
-  EXPECT_NEAR(std::stod(planRows["a2d-w20"][4]), ran / estimated, 0.011 * ran / estimated) << out;
-  EXPECT_EQ(planRows["a2d-w20"][5], "successful");
-  ASSERT_GE(planRows["klw-T5"].size(), 7u) << out;
-  EXPECT_EQ(planRows["klw-T5"][3], "-");  // not run: nothing ran
-  EXPECT_EQ(planRows["klw-T5"][5] + " " + planRows["klw-T5"][6], "not run");
-  EXPECT_NE(out.find("still to run: 2 awake parts, "), std::string::npos) << out;
-  EXPECT_NE(out.find("scaled by the median ran/estimate of the 1 awake parts done"), std::string::npos) << out;
+  const double ratio = std::stod(planRows["a2d-w20"][5]);
+  EXPECT_NEAR(ratio, ran / estimated, 0.011 * ran / estimated) << out;
+  EXPECT_NEAR(std::stod(planRows["a2d-w20"][3]), ran, 0.011 * ran) << out;  // its own family: what it took
+  EXPECT_EQ(planRows["a2d-w20"][6], "successful");
+  // klw-T5 not run, of a family not done: its expected cost is its estimate at a2d-w20's ratio.
+  ASSERT_GE(planRows["klw-T5"].size(), 8u) << out;
+  EXPECT_NEAR(std::stod(planRows["klw-T5"][3]), std::stod(planRows["klw-T5"][2]) * ratio,
+              0.02 * std::stod(planRows["klw-T5"][3])) << out;
+  EXPECT_EQ(planRows["klw-T5"][4], "-");  // nothing ran
+  EXPECT_EQ(planRows["klw-T5"][6] + " " + planRows["klw-T5"][7], "not run");
+  EXPECT_NE(out.find("still to run: 2 parts, "), std::string::npos) << out;
+  EXPECT_NE(out.find("else the 1 awake parts done's, "), std::string::npos) << out;
 
   // Done parts are not run again; the state file keeps the sweep.
   out.clear();
