@@ -309,6 +309,9 @@ JobStore::JobStore(const std::string& path, StoreOptions options) : impl_(std::m
     if (found > kSchemaVersion)
       throw StoreError("job store: \"" + path + "\" has schema version " + std::to_string(found) +
                        ", newer than this build's " + std::to_string(kSchemaVersion));
+    if (found < 0)
+      throw StoreError("job store: \"" + path + "\" has schema version " + std::to_string(found) +
+                       ", not a version of this store (0 to " + std::to_string(kSchemaVersion) + ")");
     if (found < kSchemaVersion) {
       Transaction transaction(db, Transaction::Kind::Write);
       migrateSchema(db);  // from the version read again under the write lock: another process

@@ -164,7 +164,13 @@ int userVersion(sqlite3* db) {
 }
 
 void migrateSchema(sqlite3* db) {
-  for (int version = userVersion(db); version < JobStore::kSchemaVersion; ++version) kMigrations[version](db);
+  // Read under the caller's write lock: another process may have migrated meanwhile, and a
+  // hostile file may say anything (a negative version would index before the first migration).
+  const int found = userVersion(db);
+  if (found < 0 || found > JobStore::kSchemaVersion)
+    throw StoreError("job store: schema version " + std::to_string(found) + " is not one this build knows (0 to " +
+                     std::to_string(JobStore::kSchemaVersion) + ")");
+  for (int version = found; version < JobStore::kSchemaVersion; ++version) kMigrations[version](db);
   // PRAGMA takes no bound parameters; the value is our own constant.
   execute(db, "PRAGMA user_version = " + std::to_string(JobStore::kSchemaVersion));
 }

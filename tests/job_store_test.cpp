@@ -122,6 +122,24 @@ TEST(JobStore, RefusesANewerSchema) {
   }
 }
 
+// A hostile file's negative user_version is refused, not taken for a version before the first.
+TEST(JobStore, RefusesANegativeSchemaVersion) {
+  TempDatabase db;
+  { JobStore store(db.path()); }
+  {
+    std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(60);
+    const char minusOne[4] = {'\xff', '\xff', '\xff', '\xff'};
+    file.write(minusOne, 4);
+  }
+  try {
+    JobStore store(db.path());
+    FAIL() << "opened a database of schema version -1";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("schema version -1, not a version of this store"), std::string::npos) << e.what();
+  }
+}
+
 // tests/data/store-v1.db was written by the server of schema version 1 (before sweeps): one
 // successful job with its series. Opening it migrates to the current version and loses nothing.
 TEST(JobStore, MigratesAVersion1DatabaseKeepingItsJobs) {
