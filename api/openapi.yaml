@@ -1727,9 +1727,11 @@ components:
         model, sandpile/cost_model.h; docs/sweeps.md "Cost"). Per child: the pile's steps
         (scene.pile.settle_time when scene.initial_pile, plus scene.pile.feed_max_time +
         settle_time for preparation "fed") x the lattice pile and table, counted once per
-        distinct pile, + the run's steps ((run.transient + run.duration) / run.dt) x the pile,
-        table and fed particles present on average; cpu_seconds = particle_steps / rate;
-        wall_seconds = max(cpu_seconds / workers, the longest child).
+        distinct pile and not at all for a pile the server's pile cache holds already (local
+        sweeps only: cached_piles), + the run's steps ((run.transient + run.duration) / run.dt)
+        x the pile, table and fed particles present on average; cpu_seconds = particle_steps /
+        rate; wall_seconds = max(cpu_seconds / workers, the longest child, whose pile counts
+        unless cached). The per-job caps count every child's pile preparation, cached or not.
       required: [children, points, particle_steps, cpu_seconds, cpu_hours, wall_seconds, workers, rate, rate_source, formula, sleeping_children, freezing_children]
       properties:
         children:
@@ -1747,7 +1749,7 @@ components:
         cached_piles:
           type: integer
           minimum: 0
-          description: Of those piles, the ones whose file the server's pile cache (--pile-cache) holds already; their preparation is not counted (a file the cache then refuses is rebuilt, which the estimate leaves out).
+          description: Of those piles, the ones whose file the server's pile cache (--pile-cache) holds already; their preparation is not counted (a file the cache then refuses is rebuilt, which the estimate leaves out). Always 0 for an external (SLURM) sweep, whose jobs have a pile cache of their own.
         particle_steps:
           type: number
           description: Estimated particles x time steps, summed over the children [particle-steps].

@@ -209,7 +209,7 @@ json SweepService::estimate(const SweepPlan& plan) const {
   // A pile whose cache file is there is read, not built (a file the cache refuses is rebuilt:
   // the estimate is then low by that pile's preparation).
   std::function<bool(const JobConfig&)> cached;
-  if (!runner_.pileCache().empty())
+  if (plan.executor == "local" && !runner_.pileCache().empty())  // SLURM jobs have a cache of their own
     cached = [cache = PileCache(runner_.pileCache())](const JobConfig& config) {
       std::error_code ec;
       return std::filesystem::is_regular_file(cache.pathFor(config), ec);

@@ -91,6 +91,12 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   EXPECT_GT(again["piles"].get<int>(), 0);
   EXPECT_EQ(again["cached_piles"], again["piles"]) << again.dump();
   EXPECT_LT(again["particle_steps"].get<double>(), dryEstimate["particle_steps"].get<double>());
+  // Sent to SLURM, its jobs have a pile cache of their own: every pile is counted.
+  json external = tinySweep();
+  external["executor"] = "external";
+  const json elsewhere = postSweep(url, dir, external, "?dry_run=true").document()["estimate"];
+  EXPECT_EQ(elsewhere["cached_piles"], 0) << elsewhere.dump();
+  EXPECT_EQ(elsewhere["particle_steps"], dryEstimate["particle_steps"]);
 
   const json children = get(url + "/jobs?sweep=" + id + "&limit=100").document();
   ASSERT_EQ(children["jobs"].size(), 4u);
