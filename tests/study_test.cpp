@@ -108,9 +108,20 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   EXPECT_NE(children.find("job,status,scene.feed.interval,seed,alpha"), std::string::npos) << children;
   EXPECT_EQ(std::count(children.begin(), children.end(), '\n'), 6) << children;  // comment, header, 4 rows
 
-  // The plan: the server's estimate of every part beside what the one done cost.
+  // The plan: the server's estimate of every part beside what the one done cost. Three more
+  // parts for it alone: one of a2d-w20's family, one that sleeps (no fw part done), one the
+  // server refuses.
+  writeJson(s.parts / "a2d-extra.json",
+            part("extra", tinyBase(), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  json sleeping = tinyBase();
+  sleeping["scene"]["effects"] = {{"sleeping", true}};
+  writeJson(s.parts / "fw-x.json",
+            part("sleeping", sleeping, json::array({{{"field", "scene.feed.interval"}, {"values", {80}}}}), 1));
+  writeJson(s.parts / "refused-x.json",
+            part("refused", tinyBase(), json::array({{{"field", "scene.no_such_field"}, {"values", {1}}}}), 1));
   out.clear();
   ASSERT_EQ(s.plan(server.url(), &out), 0) << out;
+  for (const char* extra : {"a2d-extra", "fw-x", "refused-x"}) fs::remove(s.parts / (std::string(extra) + ".json"));
   std::istringstream lines(out);
   std::map<std::string, std::vector<std::string>> planRows;
   for (std::string line; std::getline(lines, line);) {
@@ -136,8 +147,20 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
               0.02 * std::stod(planRows["klw-T5"][3])) << out;
   EXPECT_EQ(planRows["klw-T5"][4], "-");  // nothing ran
   EXPECT_EQ(planRows["klw-T5"][6] + " " + planRows["klw-T5"][7], "not run");
-  EXPECT_NE(out.find("still to run: 2 parts, "), std::string::npos) << out;
+  // a2d-extra: a2d-w20's ratio; fw-x: no fw part done and it sleeps, so no expected cost.
+  ASSERT_GE(planRows["a2d-extra"].size(), 8u) << out;
+  EXPECT_NEAR(std::stod(planRows["a2d-extra"][3]), std::stod(planRows["a2d-extra"][2]) * ratio,
+              0.02 * std::stod(planRows["a2d-extra"][3])) << out;
+  ASSERT_GE(planRows["fw-x"].size(), 8u) << out;
+  EXPECT_EQ(planRows["fw-x"][3], "-") << out;
+  EXPECT_NE(out.find("not run; upper bound: 1 children sleep or freeze"), std::string::npos) << out;
+  ASSERT_GE(planRows["refused-x"].size(), 3u) << out;
+  EXPECT_EQ(planRows["refused-x"][1] + planRows["refused-x"][2], "--") << out;  // no children, no estimate
+  EXPECT_NE(out.find("not run; refused: HTTP 4"), std::string::npos) << out;
+  EXPECT_NE(out.find("still to run: 3 parts, "), std::string::npos) << out;
   EXPECT_NE(out.find("else the 1 awake parts done's, "), std::string::npos) << out;
+  EXPECT_NE(out.find("; 1 part sleeping or freezing with none of its family done, at most "), std::string::npos) << out;
+  EXPECT_NE(out.find("; 1 part without an estimate (refused or unreadable)\n"), std::string::npos) << out;
 
   // Done parts are not run again; the state file keeps the sweep.
   out.clear();
