@@ -19,12 +19,7 @@
 
 #include "job_document.h"
 #include "job_limits.h"
-#include "analysis_output.h"
-#include "job_results.h"
 #include "jobspec.h"
-#include "svg_plot.h"
-#include "sweep.h"
-#include "sandpile/number_text.h"
 #include "api_support.h"
 
 namespace sandpile {
@@ -425,7 +420,5 @@ ApiResponse ApiHandlers::dismissJob(const ApiRequest& request) {
   if (!now) return problem(problems::kNotFound, "no job " + request.id);
   return jsonResponse(200, statusDocument(*now));
 }
-
-// GET /jobs/{id}/results
 
 }  // namespace sandpile

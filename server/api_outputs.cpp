@@ -17,12 +17,10 @@
 #include <vector>
 
 #include "job_document.h"
-#include "job_limits.h"
 #include "analysis_output.h"
 #include "job_results.h"
 #include "jobspec.h"
 #include "svg_plot.h"
-#include "sweep.h"
 #include "sandpile/number_text.h"
 #include "api_support.h"
 
@@ -110,6 +108,7 @@ std::optional<JobRecord> ApiHandlers::successfulJob(const ApiRequest& request, A
   return job;
 }
 
+// GET /jobs/{id}/results
 ApiResponse ApiHandlers::results(const ApiRequest& request) {
   ApiResponse refusal;
   const auto job = successfulJob(request, &refusal);
@@ -434,7 +433,5 @@ ApiResponse ApiHandlers::kineticEnergyPlot(const ApiRequest& request) {
   }
   return svgResponse(heatMapSvg(plot));
 }
-
-// ---- Sweeps ----------------------------------------------------------------------------
 
 }  // namespace sandpile

@@ -16,12 +16,8 @@
 #include <utility>
 #include <vector>
 
-#include "job_document.h"
 #include "job_limits.h"
-#include "analysis_output.h"
-#include "job_results.h"
 #include "jobspec.h"
-#include "svg_plot.h"
 #include "sweep.h"
 #include "sandpile/number_text.h"
 #include "api_support.h"
