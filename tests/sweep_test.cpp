@@ -241,6 +241,18 @@ TEST(SweepPlan, PerReplicaPileSeedsGiveOnePilePerReplica) {
     runsOnly += e.particle_steps - e.pile_particle_steps;
   }
   EXPECT_NEAR(allCached["particle_steps"].get<double>(), runsOnly, runsOnly * 1e-12);
+  // With more workers than children the longest child sets the wall time: with its pile when
+  // that is built, without when cached.
+  double longest = 0, longestRun = 0;
+  for (const SweepChild& c : r.plan.children) {
+    const JobCostEstimate e = estimateJobCost(c.config);
+    longest = std::max(longest, e.particle_steps);
+    longestRun = std::max(longestRun, e.particle_steps - e.pile_particle_steps);
+  }
+  ASSERT_LT(longestRun, longest);
+  EXPECT_NEAR(estimateSweepCost(r.plan, 2e7, "test", 1000)["wall_seconds"].get<double>(), longest / 2e7, longest * 1e-19);
+  EXPECT_NEAR(estimateSweepCost(r.plan, 2e7, "test", 1000, [](const JobConfig&) { return true; })["wall_seconds"].get<double>(),
+              longestRun / 2e7, longestRun * 1e-19);
 
   // A pile seed in the base is kept by every child.
   json fixed = req;
