@@ -90,6 +90,23 @@ std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<st
   return byPoint;
 }
 
+// T_a pooled over the runs of each (dt_s, w) with two series at least: by width, its intervals
+// rising, and by interval, its widths rising.
+struct PooledT_a {
+  std::map<double, std::vector<std::pair<double, Measure>>> byWidth;     // w -> (dt_s, T_a)
+  std::map<double, std::vector<std::pair<double, Measure>>> byInterval;  // dt_s -> (w, T_a)
+};
+PooledT_a pooledT_a(const std::map<std::pair<double, double>, MakeupAcc>& byPoint) {
+  PooledT_a out;
+  for (const auto& [key, a] : byPoint) {
+    if (a.runs.size() < 2) continue;
+    const Measure T_a = pooledRuns(a.totals, a.runs);
+    out.byWidth[key.second].push_back({key.first, T_a});
+    out.byInterval[key.first].push_back({key.second, T_a});
+  }
+  return out;
+}
+
 // Why T_a at (20, 80) is not 5.0, from the fed children of the make-up row: T_a grows with the
 // sample interval, which the paper does not give (said when some width's T_a rises from its
 // smallest to its largest interval by more than 2 errors), and at the intervals other than the
@@ -97,23 +114,16 @@ std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<st
 // is there. "" without such data.
 std::string whyNotFive(const std::map<std::string, Part>& parts, const std::set<std::string>& a2dIntervals) {
   std::set<std::string> names;
-  std::map<double, std::vector<std::pair<double, Measure>>> byWidth;    // w -> (dt_s, T_a), dt_s rising
-  std::map<double, std::vector<std::pair<double, Measure>>> byInterval;  // dt_s -> (w, T_a)
-  for (const auto& [key, a] : fedChildrenAt80(parts, names)) {
-    if (a.runs.size() < 2) continue;
-    const Measure T_a = pooledRuns(a.totals, a.runs);
-    byWidth[key.second].push_back({key.first, T_a});
-    byInterval[key.first].push_back({key.second, T_a});
-  }
+  const PooledT_a table = pooledT_a(fedChildrenAt80(parts, names));
   std::string rises;
-  for (const auto& [w, v] : byWidth)
+  for (const auto& [w, v] : table.byWidth)
     if (v.size() >= 2 && zScore(v.back().second, v.front().second) > 2)
       rises += (rises.empty() ? "" : ", ") + std::string("w = ") + num(w, 4) + ": " + num(v.front().second.v, 3) + " at " +
                num(v.front().first, 3) + " to " + num(v.back().second.v, 3) + " at " + num(v.back().first, 3);
   if (rises.empty()) return "";
   std::string why = "; T_a grows with the sample interval (" + rises + "), which the paper does not give (row \"what T_a "
                     "at (20, 80) is made of\")";
-  for (const auto& [dt_s, v] : byInterval) {
+  for (const auto& [dt_s, v] : table.byInterval) {
     if (v.size() < 2 || a2dIntervals.count(num(dt_s, 3))) continue;
     std::string text;
     bool allNear = true;
@@ -216,8 +226,8 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
   std::set<std::string> names;
   const std::map<std::pair<double, double>, MakeupAcc> byPoint = fedChildrenAt80(parts, names);
   std::string ours, from, verdict;
-  std::map<double, std::vector<Measure>> activeAt, runsAt, T_aAt;  // by dt_s, over w
-  std::map<double, std::vector<std::pair<double, Measure>>> T_aOf;  // by w, over dt_s
+  std::map<double, std::vector<Measure>> activeAt, runsAt;  // by dt_s, over w
+  const PooledT_a table = pooledT_a(byPoint);
   for (const auto& [key, a] : byPoint) {
     const auto [dt_s, w] = key;
     if (a.runs.size() < 2) continue;
@@ -228,18 +238,18 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
             ", de-flickered T_a " + show(overSeries(a.deflickered));
     activeAt[dt_s].push_back(overSeries(a.activePerGrain));
     runsAt[dt_s].push_back(overSeries(a.runsPerGrain));
-    T_aAt[dt_s].push_back(T_a);
-    T_aOf[w].push_back({dt_s, T_a});
   }
   for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
   for (const auto& [dt_s, active] : activeAt) {
     if (active.size() < 2) continue;
     const double za = largestPairZ(active), zr = largestPairZ(runsAt[dt_s]);
+    std::vector<Measure> T_a;
+    for (const auto& [w, m] : table.byInterval.at(dt_s)) T_a.push_back(m);
     verdict += (verdict.empty() ? "" : "; ") + std::string("at dt_s ") + num(dt_s, 3) + ": T_a: " +
-               dependence(largestPairZ(T_aAt[dt_s]), "w") + "; active time per grain: " + dependence(za, "w") +
+               dependence(largestPairZ(T_a), "w") + "; active time per grain: " + dependence(za, "w") +
                ", runs per grain: " + dependence(zr, "w");
   }
-  for (const auto& [w, byDt] : T_aOf) {
+  for (const auto& [w, byDt] : table.byWidth) {
     if (byDt.size() < 2) continue;
     verdict += (verdict.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": T_a from dt_s " + num(byDt.front().first, 3) +
                " to " + num(byDt.back().first, 3) + " goes " + show(byDt.front().second) + " to " + show(byDt.back().second) +
