@@ -104,16 +104,21 @@ TEST(JobStore, MigratesAnEmptyFile) {
   EXPECT_EQ(store.createJob("{}", "").seq, 1);
 }
 
+// A store's file with its user_version (the big-endian 32-bit integer at offset 60 of the
+// database header) set to `version`.
+void writeUserVersion(const std::string& path, std::int32_t version) {
+  { JobStore store(path); }  // closed: the WAL is checkpointed into the file
+  std::fstream file(path, std::ios::in | std::ios::out | std::ios::binary);
+  file.seekp(60);
+  const auto bits = static_cast<std::uint32_t>(version);
+  const char bytes[4] = {static_cast<char>(bits >> 24), static_cast<char>(bits >> 16), static_cast<char>(bits >> 8),
+                         static_cast<char>(bits)};
+  file.write(bytes, 4);
+}
+
 TEST(JobStore, RefusesANewerSchema) {
   TempDatabase db;
-  { JobStore store(db.path()); }  // closed: the WAL is checkpointed into the file
-  {
-    // user_version is the big-endian 32-bit integer at offset 60 of the database header.
-    std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
-    file.seekp(60);
-    const char five[4] = {0, 0, 0, 5};
-    file.write(five, 4);
-  }
+  writeUserVersion(db.path(), 5);
   try {
     JobStore store(db.path());
     FAIL() << "opened a database of a newer schema";
@@ -125,13 +130,7 @@ TEST(JobStore, RefusesANewerSchema) {
 // A hostile file's negative user_version is refused, not taken for a version before the first.
 TEST(JobStore, RefusesANegativeSchemaVersion) {
   TempDatabase db;
-  { JobStore store(db.path()); }
-  {
-    std::fstream file(db.path(), std::ios::in | std::ios::out | std::ios::binary);
-    file.seekp(60);
-    const char minusOne[4] = {'\xff', '\xff', '\xff', '\xff'};
-    file.write(minusOne, 4);
-  }
+  writeUserVersion(db.path(), -1);
   try {
     JobStore store(db.path());
     FAIL() << "opened a database of schema version -1";
