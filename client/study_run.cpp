@@ -455,20 +455,25 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
                                                                                     : "?") +
                ")";
       // A part done is judged by the estimate it was submitted with (its particle-steps, at
-      // this rate): today's counts the piles it built as cached already.
+      // this rate) when that one knew the pile cache (it has cached_piles): today's counts the
+      // piles it built as cached already. An older one counted every pile, cached or not.
       if (submitted.size() == 32 && submitted.find_first_not_of("0123456789abcdef") == std::string::npos) {
         const HttpResponse sweep = http.get("/sweeps/" + submitted);
         const json doc = sweep.reached && sweep.status == 200 ? json::parse(sweep.body, nullptr, false) : json();
-        const double then = doc.is_object() && doc.contains("estimate") ? numberIn(doc["estimate"], "particle_steps", 0, 1e30)
-                                                                         : std::nan("");
-        if (std::isfinite(then)) row.estimate = then / perWorker / 3600.0;
-        else row.note += (row.note.empty() ? "" : "; ") + std::string("estimate of today (its sweep is not on this server)");
+        const json& then = doc.is_object() && doc.contains("estimate") ? doc["estimate"] : none;
+        const double steps = numberIn(then, "particle_steps", 0, 1e30);
+        const bool knewCache = then.is_object() && then.contains("cached_piles");
+        if (std::isfinite(steps) && knewCache) row.estimate = steps / perWorker / 3600.0;
+        else
+          row.note += (row.note.empty() ? "" : "; ") +
+                      std::string(std::isfinite(steps) ? "estimate of today (submitted before the estimate knew the pile cache)"
+                                                       : "estimate of today (its sweep is not on this server)");
       }
     }
     rows.push_back(row);
   }
   out << "estimates of " << printable(options.server) << ", at " << (rate.empty() ? "no rate" : rate)
-      << "; a part done: the estimate it was submitted with, at this rate\n";
+      << "; a part done: the estimate it was submitted with, at this rate, if that knew the pile cache\n";
   // How the parts done compared with their estimates, by family (the name up to its first '-':
   // a2d, fw, feed, ...: parts of one family share their physics, and so their estimate's error)
   // and over all the awake parts; a part's expected cost is its estimate times its family's
