@@ -2,7 +2,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -57,6 +59,18 @@ double CsvTable::number(std::size_t row, const std::string& name) const {
   char* end = nullptr;
   const double v = std::strtod(t.c_str(), &end);
   return end == t.c_str() + t.size() ? v : std::nan("");
+}
+
+std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t limit) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw std::runtime_error(path.string() + ": " + ec.message());
+  if (size > limit) throw std::runtime_error(path.string() + ": larger than " + std::to_string(limit) + " bytes");
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (!in) throw std::runtime_error(path.string() + ": cannot read");
+  return s.str();
 }
 
 CsvTable readCsv(const std::string& path) {

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
@@ -39,6 +41,12 @@ struct Measure {
 double zScore(const Measure& a, const Measure& b);
 std::string show(const Measure& m, int digits = 3);  // "-1.23 ± 0.05", "n/a"
 std::string num(double v, int digits = 3);
+
+// A file of the study's own read as any input: its text, or std::runtime_error naming the file
+// when it cannot be read or is over `limit` bytes.
+std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t limit);
+// The bound of a part file and of a part's meta.json.
+inline constexpr std::uintmax_t kMaxPartBytes = 1 << 20;
 
 bool startsWith(const std::string& s, const std::string& prefix);
 // The value at a dotted path of a JSON object (e.g. "scene.feed.interval"), null when absent.
