@@ -20,11 +20,15 @@
 # paying their preparation again (at w = 80 one to two minutes a pile, docs/model.md "The fed
 # preparation"; ten piles per width). Remove a file there to have its pile prepared again. With
 # $SANDPILE_SERVER, that server's pile cache should be this checkout's var/piles for this.
+# With --commit the piles are also committed while the parts still run, every
+# $STUDY_PILE_COMMIT_SECONDS (default 300): a part cut off by the end of a session or of a
+# machine then resumes elsewhere with the piles it had prepared (at w = 160 about two thirds
+# of a part's cost), losing only its runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 commit=0
 if [ "${1:-}" = --commit ]; then commit=1; shift; fi
-[ $# -gt 0 ] || { sed -n '2,22p' "$0"; exit 2; }
+[ $# -gt 0 ] || { sed -n '2,26p' "$0"; exit 2; }
 mkdir -p var/reproduction var/piles
 piles=docs/reproduction/piles
 cp -n "$piles"/pile-*.bin var/piles/ 2>/dev/null || true
@@ -32,22 +36,46 @@ if [ -z "${SANDPILE_SERVER:-}" ]; then
   build/bin/sandpile-server --port 8091 --db var/reproduction/study.db --insecure --max-sweep-cpu-hours 300 --max-particle-steps 2e13 \
       --workers "${STUDY_WORKERS:-$(nproc)}" --pile-cache var/piles >> var/reproduction/server.log 2>&1 &
   server=$!
-  trap 'kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true' EXIT
   export SANDPILE_SERVER=http://127.0.0.1:8091
   for _ in $(seq 100); do curl -sf "$SANDPILE_SERVER/health" >/dev/null && break; sleep 0.1; done
 fi
 label="commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $(nproc) cores, $(date -u +%Y-%m-%d)"
+# Copies the fed piles (they carry a preparation record, tagged "PREC") that var/piles has and
+# $piles lacks into $piles and stages them; the caller holds the commit lock.
+stage_new_piles() {
+  for f in var/piles/pile-*.bin; do
+    [ -e "$f" ] && [ ! -e "$piles/${f##*/}" ] && grep -q PREC "$f" && mkdir -p "$piles" && cp "$f" "$piles/"
+  done
+  if [ -d "$piles" ]; then git add "$piles"; fi
+}
+pile_loop=
+if [ "$commit" = 1 ]; then
+  (
+    while sleep "${STUDY_PILE_COMMIT_SECONDS:-300}"; do
+      (
+        flock 9
+        stage_new_piles
+        # Only the piles: another study.sh may have staged a part of its own under this lock.
+        if ! git diff --cached --quiet -- "$piles"; then
+          git commit -q -m "Study: fed piles prepared by the parts now running ($*), committed before those parts finish so that a part resumed on another machine loads them instead of preparing them again" -- "$piles" ||
+            echo "study.sh: could not commit the new piles" >&2
+        fi
+      ) 9> var/reproduction/commit.lock
+    done
+  ) &
+  pile_loop=$!
+fi
+trap 'if [ -n "$pile_loop" ]; then kill "$pile_loop" 2>/dev/null; fi
+      if [ -n "${server:-}" ]; then kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true; fi' EXIT
 for part in "$@"; do
   build/bin/sandpile-study run "$part" --label "$label" | tee "var/reproduction/$part.log"
   if [ "$commit" = 1 ] && [ -f "docs/reproduction/$part/meta.json" ]; then
     (  # one study.sh at a time stages and commits (several may follow one server)
       flock 9
       build/bin/sandpile-study report
-      for f in var/piles/pile-*.bin; do  # fed piles carry a preparation record, tagged "PREC"
-        [ -e "$f" ] && [ ! -e "$piles/${f##*/}" ] && grep -q PREC "$f" && mkdir -p "$piles" && cp "$f" "$piles/"
-      done
+      stage_new_piles
       git add "docs/reproduction/$part" docs/reproduction.md
-      for extra in docs/reproduction/*.svg docs/reproduction/*.csv "$piles"; do
+      for extra in docs/reproduction/*.svg docs/reproduction/*.csv; do
         if [ -e "$extra" ]; then git add "$extra"; fi
       done
       git commit -q -m "Study part $part: results of its sweep ($(grep -o '[0-9]* of [0-9]* children successful, .*' "var/reproduction/$part.log" | tail -1))" ||
