@@ -44,9 +44,13 @@ std::string shellQuote(const std::string& text) {
 ClientRun client(const fs::path& dir, const std::vector<std::string>& args) {
   static int counter = 0;
   const fs::path err = dir / ("client_err" + std::to_string(counter++) + ".txt");
-  std::string command = "env -u SANDPILE_SERVER -u SANDPILE_TOKEN " + shellQuote(kClient);
-  for (const std::string& a : args) command += " " + shellQuote(a);
-  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on the one-expression form.
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on `"literal" + std::string`.
+  std::string command = "env -u SANDPILE_SERVER -u SANDPILE_TOKEN ";
+  command += shellQuote(kClient);
+  for (const std::string& a : args) {
+    command += ' ';
+    command += shellQuote(a);
+  }
   command += " 2>";
   command += shellQuote(err.string());
   command += " </dev/null";
