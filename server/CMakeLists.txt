@@ -37,7 +37,7 @@ add_library(sandpile_http STATIC http_api.cpp)
 target_link_libraries(sandpile_http PUBLIC sandpile_api PRIVATE PkgConfig::HTTPLIB)
 
 # Sweeps on the store and the runner: status, dismissal, results pooled over replicas, plots.
-add_library(sandpile_sweeps STATIC sweep_service.cpp sweep_t_star.cpp)
+add_library(sandpile_sweeps STATIC sweep_service.cpp sweep_results.cpp sweep_t_star.cpp)
 target_link_libraries(sandpile_sweeps PUBLIC sandpile_runner sandpile_plot)
 
 # sandpile-sweep: export a sweep to SLURM, import its results (docs/sweeps.md).
