@@ -242,15 +242,16 @@ std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
     // The cases may be one part (feed-T2) or one part each (feed-T2-centre, -uniform, -excluded).
     const std::string name = "feed-T" + num(T);
     Measure centre, uniform, excluded;
-    std::string runs;
+    std::vector<const Part*> behind;
     for (const auto& [partName, p] : parts) {
       if (partName != name && !startsWith(partName, name + "-")) continue;
-      runs += (runs.empty() ? "" : "; ") + p.runs();
+      behind.push_back(&p);
       for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
         const std::string pos = p.textValue(p.results, r, "scene.feed.position");
         (pos == "uniform" ? uniform : pos == "excluded" ? excluded : centre) = alphaOf(p, r, "alpha");
       }
     }
+    const std::string runs = runsOf(behind);
     const std::string where = "(80, 100, " + num(T) + ")";
     const double zA = zScore(uniform, centre), zB = zScore(excluded, centre);
     out.push_back({"Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at " + where, "equal",
@@ -271,13 +272,14 @@ std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
 // 3D (§6, Fig. a3D): alpha_phi against T, and S_theta against S_phi at low f.
 std::vector<Finding> threeDFindings(const std::map<std::string, Part>& parts) {
   std::vector<std::pair<double, std::pair<Measure, Measure>>> rows;  // T -> (alpha_phi, alpha_theta)
-  std::string runs;
+  std::vector<const Part*> behind;
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "a3d-")) continue;
-    runs += (runs.empty() ? "" : "; ") + p.runs();
+    behind.push_back(&p);
     for (std::size_t r = 0; r < p.results.rows.size(); ++r)
       rows.push_back({p.value(p.results, r, "scene.feed.interval"), {alphaOf(p, r, "alpha_phi"), alphaOf(p, r, "alpha_theta")}});
   }
+  const std::string runs = runsOf(behind);
   std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::string phi, theta, bad;
   for (const auto& [T, m] : rows) {
@@ -301,9 +303,10 @@ std::vector<Finding> threeDFindings(const std::map<std::string, Part>& parts) {
 
 std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std::string& runs, double& hours) {
   std::vector<AlphaPoint> points;
+  std::vector<const Part*> behind;
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "a2d-")) continue;
-    runs += (runs.empty() ? "" : "; ") + p.runs();
+    behind.push_back(&p);
     hours += p.coreHours();
     for (std::size_t r = 0; r < p.results.rows.size(); ++r)
       points.push_back({p.value(p.results, r, "scene.table_width"), p.value(p.results, r, "scene.feed.interval"),
@@ -311,6 +314,7 @@ std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std:
                         {p.results.number(r, "T_a"), p.results.number(r, "T_a_stderr")},
                         {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}, std::nan(""), name});
   }
+  if (!behind.empty()) runs += (runs.empty() ? "" : "; ") + runsOf(behind);
   std::sort(points.begin(), points.end(), [](const AlphaPoint& a, const AlphaPoint& b) {
     return a.w != b.w ? a.w < b.w : a.T < b.T;
   });

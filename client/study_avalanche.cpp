@@ -180,12 +180,14 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     };
     Source fw, a2d;
     std::set<std::string> fwParts;
+    std::vector<const Part*> fwBehind;
     for (const auto& [w, x] : longFw(parts)) {
-      if (fwParts.insert(x.part).second) fw.runs += (fw.runs.empty() ? "" : "; ") + parts.at(x.part).runs();
+      if (fwParts.insert(x.part).second) fwBehind.push_back(&parts.at(x.part));
       fw.f.push_back({w, x.f_w});
       fw.text += (fw.text.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + show(x.f_w) + " [series of " +
                  num(x.length, 3) + "]";
     }
+    fw.runs = runsOf(fwBehind);
     for (const AlphaPoint& q : at80) {
       a2d.f.push_back({q.w, q.f_w});
       a2d.text += (a2d.text.empty() ? "" : "; ") + std::string("w = ") + num(q.w, 4) + ": " + show(q.f_w) +

@@ -24,10 +24,18 @@ struct Part {
   // A grid field's value in a results or children row, else the base spec's, else NaN.
   double value(const CsvTable& table, std::size_t row, const std::string& field) const;
   std::string textValue(const CsvTable& table, std::size_t row, const std::string& field) const;
-  // "7 points x 10 replicas x 1e+04 [sqrt(d/g)], 0.41 core-h"
+  // "`a2d-w20`: 7 points x 10 replicas x 1e+04 [sqrt(d/g)], 0.41 core-h"
   std::string runs() const;
+  // "7 points x 10 replicas x 1e+04 [sqrt(d/g)]"
+  std::string shape() const;
   double coreHours() const;
 };
+
+// The runs behind a result, as Part::runs() joined by "; ", except that parts of one shape
+// whose names differ only after their last '-' are one entry, the name's common part written
+// once: "`a2d-w80-{T10,T20}`: 1 point x 10 replicas x 1e+04 [sqrt(d/g)] each, 1.55 core-h".
+// Names in natural order (T5 before T10).
+std::string runsOf(std::vector<const Part*> parts);
 
 // Every part under dir with a meta.json, by name.
 std::map<std::string, Part> loadParts(const std::string& dir);

@@ -43,18 +43,6 @@ std::string Part::textValue(const CsvTable& table, std::size_t row, const std::s
   return v.is_string() ? v.get<std::string>() : v.is_null() ? "" : v.dump();
 }
 
-double Part::coreHours() const { return meta.value("cpu_seconds", 0.0) / 3600.0; }
-
-std::string Part::runs() const {
-  const json sweep = part.value("sweep", json::object());
-  const json run = sweep.value("base", json::object()).value("run", json::object());
-  char b[200];
-  std::snprintf(b, sizeof b, "`%s`: %zu point%s x %d replica%s x %g [sqrt(d/g)], %.2f core-h", name.c_str(),
-                results.rows.size(), results.rows.size() == 1 ? "" : "s", sweep.value("replicas", 1),
-                sweep.value("replicas", 1) == 1 ? "" : "s", run.value("duration", 100.0), coreHours());
-  return b;
-}
-
 std::map<std::string, Part> loadParts(const std::string& dir) {
   std::map<std::string, Part> parts;
   if (!fs::is_directory(dir)) return parts;

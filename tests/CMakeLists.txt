@@ -30,6 +30,6 @@ add_dependencies(sweep_server_test sandpile-server)
 add_dependencies(limits_server_test sandpile-server)
 add_dependencies(study_test sandpile-server sandpile-study)
 # and its pure helpers in process (the cost of a resumed child)
-target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp)
+target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp ${PROJECT_SOURCE_DIR}/client/study_runs.cpp)
 target_include_directories(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client)
 target_link_libraries(study_test PRIVATE sandpile_http_client)  # to dismiss a sweep by hand

@@ -395,11 +395,38 @@ TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   }
   const std::string a = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 80)");
   EXPECT_NE(a.find("x_f = 0: -1.5 ± 0.05; A: -1.52 ± 0.05 (z = -0.28)"), std::string::npos) << a;
-  EXPECT_NE(a.find("`feed-T80-centre`"), std::string::npos) << a;
+  EXPECT_NE(a.find("`feed-T80-{centre,excluded,uniform}`: 1 point x 10 replicas x 100 [sqrt(d/g)] each, 3.00 core-h"),
+            std::string::npos)
+      << a;
   EXPECT_NE(a.find("| agrees |"), std::string::npos) << a;
   const std::string b = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has the same exponent as x_f = 0 at (80, 100, 80)");
   EXPECT_NE(b.find("B: -1.2 ± 0.05 (z = 4.2)"), std::string::npos) << b;
   EXPECT_NE(b.find("| differs: significantly different |"), std::string::npos) << b;
+}
+
+// The runs behind a result: parts of one shape whose names differ after their last '-' are one
+// entry, in natural order (T5 before T10); a part of another shape, or of another stem, is its own.
+TEST(Study, RunsOfGroupsPartsOfOneShape) {
+  const auto part = [](const std::string& name, int points, int replicas, double duration, double seconds) {
+    sandpile::study::Part p;
+    p.name = name;
+    p.part = {{"sweep", {{"replicas", replicas}, {"base", {{"run", {{"duration", duration}}}}}}}};
+    p.results.rows.resize(points);
+    p.meta = {{"cpu_seconds", seconds}};
+    return p;
+  };
+  const std::vector<sandpile::study::Part> parts = {
+      part("a2d-w80-T10", 1, 10, 1e4, 1800), part("a2d-w80-T5", 1, 10, 1e4, 3600), part("a2d-w80-T2", 1, 16, 1e4, 36),
+      part("a2d-w20", 7, 10, 1e4, 720), part("a2d-w160-T80", 1, 10, 1e4, 7200), part("solo", 1, 1, 100, 0)};
+  std::vector<const sandpile::study::Part*> all;
+  for (const auto& p : parts) all.push_back(&p);
+  EXPECT_EQ(sandpile::study::runsOf(all),
+            "`a2d-w20`: 7 points x 10 replicas x 10000 [sqrt(d/g)], 0.20 core-h; "
+            "`a2d-w80-T2`: 1 point x 16 replicas x 10000 [sqrt(d/g)], 0.01 core-h; "
+            "`a2d-w80-{T5,T10}`: 1 point x 10 replicas x 10000 [sqrt(d/g)] each, 1.50 core-h; "
+            "`a2d-w160-T80`: 1 point x 10 replicas x 10000 [sqrt(d/g)], 2.00 core-h; "
+            "`solo`: 1 point x 1 replica x 100 [sqrt(d/g)], 0.00 core-h");
+  EXPECT_EQ(sandpile::study::runsOf({}), "");
 }
 
 // A w = 160 run at a subset of T is compared with each smaller width over the T both have:
