@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <optional>
 #include <set>
 #include <thread>
@@ -429,6 +430,36 @@ TEST(SweepService, ASingleJobIsNotStarvedByALargeSweep) {
     if (!j.started.empty() && j.started < started) ++sweepChildrenStartedBefore;
   EXPECT_LE(sweepChildrenStartedBefore, 2);  // the one running, and at most the next in turn
   svc.sweeps.dismiss(*svc.store.sweep(s.id));
+}
+
+// The study's parts that share piles (docs/reproduction/parts): replica r of each part of a
+// group starts from one pile, so the first part run prepares it and the others load it from
+// the pile cache. piles-w160 prepares the a2d-w160 parts' piles with a run nobody reads; the
+// T = 2 and T = 80 parts of each feed case share theirs. A part edited out of step (another
+// seed, a scene field) would make its children prepare their piles again, silently.
+TEST(Sweep, StudyPartsThatShareTheirPilesHaveTheSamePileFingerprints) {
+  const auto fingerprints = [](const std::string& part) {
+    std::ifstream in(std::string(SANDPILE_SOURCE_DIR) + "/docs/reproduction/parts/" + part + ".json");
+    EXPECT_TRUE(in) << part;
+    const SweepPlanResult r = planSweep(json::parse(in).at("sweep"));
+    EXPECT_TRUE(r.ok()) << part << ": " << (r.errors.empty() ? "" : r.errors[0].path + " " + r.errors[0].allowed);
+    std::vector<std::uint64_t> out;
+    for (const SweepChild& c : r.plan.children) out.push_back(pileFingerprint(c.config));
+    return out;
+  };
+  const std::vector<std::vector<std::string>> groups = {
+      {"piles-w160", "a2d-w160-T2", "a2d-w160-T5", "a2d-w160-T10", "a2d-w160-T20", "a2d-w160-T40", "a2d-w160-T80"},
+      {"feed-T2-centre", "feed-T80-centre"},
+      {"feed-T2-uniform", "feed-T80-uniform"},
+      {"feed-T2-excluded", "feed-T80-excluded"}};
+  std::set<std::uint64_t> seen;
+  for (const std::vector<std::string>& group : groups) {
+    const std::vector<std::uint64_t> first = fingerprints(group[0]);
+    ASSERT_EQ(first.size(), 10u) << group[0];
+    EXPECT_EQ(std::set<std::uint64_t>(first.begin(), first.end()).size(), first.size()) << group[0] << ": a pile per replica";
+    for (std::uint64_t f : first) EXPECT_TRUE(seen.insert(f).second) << group[0] << ": a pile of another group";
+    for (std::size_t k = 1; k < group.size(); ++k) EXPECT_EQ(fingerprints(group[k]), first) << group[k] << " vs " << group[0];
+  }
 }
 
 }  // namespace
