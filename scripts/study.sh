@@ -48,25 +48,32 @@ stage_new_piles() {
   done
   if [ -d "$piles" ]; then git add "$piles"; fi
 }
+# Commits the new fed piles alone (another study.sh may have staged a part of its own).
+commit_new_piles() {
+  (
+    flock 9
+    stage_new_piles
+    if ! git diff --cached --quiet -- "$piles"; then
+      git commit -q -m "Study: fed piles prepared by the parts now running ($*), committed before those parts finish so that a part resumed on another machine loads them instead of preparing them again" -- "$piles" ||
+        echo "study.sh: could not commit the new piles" >&2
+    fi
+  ) 9> var/reproduction/commit.lock
+}
 pile_loop=
 if [ "$commit" = 1 ]; then
-  (
-    while sleep "${STUDY_PILE_COMMIT_SECONDS:-300}"; do
-      (
-        flock 9
-        stage_new_piles
-        # Only the piles: another study.sh may have staged a part of its own under this lock.
-        if ! git diff --cached --quiet -- "$piles"; then
-          git commit -q -m "Study: fed piles prepared by the parts now running ($*), committed before those parts finish so that a part resumed on another machine loads them instead of preparing them again" -- "$piles" ||
-            echo "study.sh: could not commit the new piles" >&2
-        fi
-      ) 9> var/reproduction/commit.lock
-    done
-  ) &
+  ( while sleep "${STUDY_PILE_COMMIT_SECONDS:-300}"; do commit_new_piles "$@"; done ) &
   pile_loop=$!
 fi
-trap 'if [ -n "$pile_loop" ]; then kill "$pile_loop" 2>/dev/null; fi
-      if [ -n "${server:-}" ]; then kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true; fi' EXIT
+# On the way out (the parts done, or stopped by a signal: SIGTERM ends the script here too) the
+# piles prepared since the last round are committed as well.
+on_exit() {
+  if [ -n "$pile_loop" ]; then
+    kill "$pile_loop" 2>/dev/null || true
+    commit_new_piles "$@" || true
+  fi
+  if [ -n "${server:-}" ]; then kill "$server" 2>/dev/null; wait "$server" 2>/dev/null || true; fi
+}
+trap 'on_exit "$@"' EXIT
 for part in "$@"; do
   build/bin/sandpile-study run "$part" --label "$label" | tee "var/reproduction/$part.log"
   if [ "$commit" = 1 ] && [ -f "docs/reproduction/$part/meta.json" ]; then
