@@ -1797,7 +1797,7 @@ components:
     SweepStatus:
       type: object
       description: A sweep's status document.
-      required: [sweepID, type, status, created, dismissed, executor, children, points, replicas, counts, progress, eta_seconds, estimate, links]
+      required: [sweepID, type, status, created, dismissed, finished, executor, children, points, replicas, counts, progress, eta_seconds, estimate, links]
       properties:
         sweepID:
           type: string
@@ -1815,6 +1815,10 @@ components:
           type: [string, "null"]
           format: date-time
           description: RFC 3339, UTC, when the sweep was dismissed; null if it was not.
+        finished:
+          type: [string, "null"]
+          format: date-time
+          description: RFC 3339, UTC, when its last child became successful, failed or dismissed; null while a child is queued or running.
         executor:
           type: string
           enum: [local, external]

@@ -149,8 +149,10 @@ json SweepService::status(const SweepRecord& sweep) const {
   const json request = json::parse(sweep.request_json);
   // Progress weighted by each child's estimated cost; the time left from the cost not yet done.
   double total = 0, done = 0, left = 0;
+  std::string lastFinished;  // RFC 3339 UTC strings of one format: they sort as times
   for (const JobRecord& job : children) {
     ++counts[job.status];
+    lastFinished = std::max(lastFinished, job.finished);
     const double cost = childCost(job);
     const double fraction = isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0);
     total += cost;
@@ -185,6 +187,7 @@ json SweepService::status(const SweepRecord& sweep) const {
           {"status", status},
           {"created", sweep.created},
           {"dismissed", sweep.dismissed.empty() ? json(nullptr) : json(sweep.dismissed)},
+          {"finished", allFinal && !lastFinished.empty() ? json(lastFinished) : json(nullptr)},
           {"executor", sweep.executor},
           {"children", children.size()},
           {"points", estimate.value("points", 0)},

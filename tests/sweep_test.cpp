@@ -340,6 +340,11 @@ TEST(SweepService, PooledResultsEqualTheAnalysisOfAllReplicaSegmentsTogether) {
   const SweepRecord s = svc.submit(
       request(tinyBase(), {{{"field", "scene.feed.interval"}, {"values", {2, 5}}}}, 2));
   ASSERT_TRUE(svc.waitFor([&] { return svc.status(s) == "successful"; })) << svc.sweeps.status(s).dump();
+  // The sweep finished when its last child did.
+  std::string last;
+  for (const JobRecord& job : svc.store.sweepJobs(s.id)) last = std::max(last, job.finished);
+  EXPECT_FALSE(last.empty());
+  EXPECT_EQ(svc.sweeps.status(*svc.store.sweep(s.id))["finished"], last);
   const json results = svc.sweeps.results(s);
   ASSERT_EQ(results["rows"].size(), 2u);
   EXPECT_TRUE(results["complete"]);
@@ -400,6 +405,7 @@ TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
   const SweepRecord s = svc.submit(
       request(tinyBase(4000), {{{"field", "scene.feed.interval"}, {"values", {2, 5, 10}}}}, 2));
   ASSERT_TRUE(svc.waitFor([&] { return svc.sweeps.status(s)["counts"]["running"] == 1; }));
+  EXPECT_TRUE(svc.sweeps.status(*svc.store.sweep(s.id))["finished"].is_null());  // not while children run
   const json partial = svc.sweeps.results(s);
   EXPECT_FALSE(partial["complete"]);
   EXPECT_EQ(partial["rows"].size(), 3u);
