@@ -314,6 +314,16 @@ std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std:
                         {p.results.number(r, "T_a"), p.results.number(r, "T_a_stderr")},
                         {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}, std::nan(""), name});
   }
+  // The parts that prepared the piles of a width measured here (piles-w160) are runs behind
+  // these points too.
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "piles-w")) continue;
+    const double w = p.value(p.results, 0, "scene.table_width");
+    if (std::any_of(points.begin(), points.end(), [&](const AlphaPoint& q) { return q.w == w; })) {
+      behind.push_back(&p);
+      hours += p.coreHours();
+    }
+  }
   if (!behind.empty()) runs += (runs.empty() ? "" : "; ") + runsOf(behind);
   std::sort(points.begin(), points.end(), [](const AlphaPoint& a, const AlphaPoint& b) {
     return a.w != b.w ? a.w < b.w : a.T < b.T;

@@ -383,6 +383,23 @@ TEST(Study, ReportNamesOnlyThePartsStillToRun) {
   EXPECT_NE(range.find("| not yet run (parts a2d-w160-*) |"), std::string::npos) << range;
 }
 
+// A part that prepared the piles of a width (piles-w160) is among the runs behind the a2D
+// rows, and in their core-hours, once a part of that width is: not before.
+TEST(Study, APilePartCountsBehindTheA2dRowsOfItsWidth) {
+  Study s;
+  writeA2dPart(s.out, "a2d-w20", 20, {{1, -0.6, 0.05, 100, 10, 5}, {10, -1.3, 0.05, 6, 0.2, 5}, {80, -1.5, 0.05, 5.0, 0.1, 5}});
+  writeHandPart(s.out / "piles-w160", 10, {{"scene", {{"table_width", 160}}}, {"run", {{"duration", 100}}}},
+                json::array({{{"field", "scene.feed.interval"}, {"values", {80}}}}), 10,
+                "scene.feed.interval,alpha,alpha_stderr\n80,-1,0.5\n");
+  const std::string before = s.reportRow("Fig. a2D: alpha increases drastically");
+  EXPECT_EQ(before.find("piles-w160"), std::string::npos) << before;
+  EXPECT_NE(before.find("(1 core-h in all)"), std::string::npos) << before;
+  writeA2dPart(s.out, "a2d-w160-T80", 160, {{80, -1.65, 0.05, 3.0, 0.1, 30}});
+  const std::string after = s.reportRow("Fig. a2D: alpha increases drastically");
+  EXPECT_NE(after.find("`piles-w160`: 1 point x 10 replicas x 100 [sqrt(d/g)], 1.00 core-h"), std::string::npos) << after;
+  EXPECT_NE(after.find("(3 core-h in all)"), std::string::npos) << after;
+}
+
 // The feed cases from one part each (feed-T80-centre, -uniform, -excluded) are read together.
 TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   Study s;
