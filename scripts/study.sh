@@ -22,8 +22,8 @@
 # $SANDPILE_SERVER, that server's pile cache should be this checkout's var/piles for this.
 # With --commit the piles are also committed while the parts still run, every
 # $STUDY_PILE_COMMIT_SECONDS (default 300): a part cut off by the end of a session or of a
-# machine then resumes elsewhere with the piles it had prepared (at w = 160 about two thirds
-# of a part's cost), losing only its runs.
+# machine then resumes elsewhere with the piles it had prepared, losing only its runs (the
+# w = 160 piles, 3 to 6 minutes each, are the part piles-w160's alone).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 commit=0
