@@ -454,7 +454,7 @@ TEST(Sweep, StudyPartsThatShareTheirPilesHaveTheSamePileFingerprints) {
     return out;
   };
   const std::vector<std::vector<std::string>> groups = {
-      {"piles-w160", "a2d-w160-T2", "a2d-w160-T5", "a2d-w160-T10", "a2d-w160-T20", "a2d-w160-T40", "a2d-w160-T80"},
+      {"piles-w160", "a2d-w160-T1", "a2d-w160-T2", "a2d-w160-T5", "a2d-w160-T10", "a2d-w160-T20", "a2d-w160-T40", "a2d-w160-T80"},
       {"feed-T2-centre", "feed-T80-centre"},
       {"feed-T2-uniform", "feed-T80-uniform"},
       {"feed-T2-excluded", "feed-T80-excluded"}};
