@@ -235,6 +235,11 @@ Measure alphaOf(const Part& p, std::size_t row, const std::string& channel) {
   return {p.results.number(row, channel), p.results.number(row, channel + "_stderr")};
 }
 
+// Why a feed case's exponent differs from x_f = 0's: which side, at |z| >= 2.
+std::string sideOf(double z, const std::string& feedCase) {
+  return feedCase + "'s exponent is significantly " + (z < 0 ? "lower" : "higher") + " (z beyond ±2)";
+}
+
 // The feed cases: x_f = 0 (centre), A (uniform), B (excluded) at T = 2 and 80.
 std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
   std::vector<Finding> out;
@@ -256,7 +261,7 @@ std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
     const double zA = zScore(uniform, centre), zB = zScore(excluded, centre);
     out.push_back({"Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at " + where, "equal",
                    centre.ok() ? "x_f = 0: " + show(centre) + "; A: " + show(uniform) + " (z = " + num(zA, 2) + ")" : "-",
-                   runs, !std::isfinite(zA) ? "not yet run (parts " + name + "-*)" : std::abs(zA) < 2 ? "agrees" : "differs"});
+                   runs, !std::isfinite(zA) ? "not yet run (parts " + name + "-*)" : std::abs(zA) < 2 ? "agrees" : "differs: " + sideOf(zA, "A")});
     const bool smaller = T == 2;
     out.push_back({std::string("Figs. dwdl1/dwdl2: case B (w_e = 10) ") + (smaller ? "has a smaller exponent than" : "has the same exponent as") +
                        " x_f = 0 at " + where,
@@ -264,7 +269,7 @@ std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
                    centre.ok() ? "B: " + show(excluded) + " (z = " + num(zB, 2) + ")" : "-", runs,
                    !std::isfinite(zB)              ? "not yet run (parts " + name + "-*)"
                    : smaller ? (zB < -2 ? "agrees" : "differs: not significantly smaller")
-                             : (std::abs(zB) < 2 ? "agrees" : "differs: significantly different")});
+                             : (std::abs(zB) < 2 ? "agrees" : "differs: " + sideOf(zB, "B"))});
   }
   return out;
 }

@@ -418,7 +418,7 @@ TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   EXPECT_NE(a.find("| agrees |"), std::string::npos) << a;
   const std::string b = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has the same exponent as x_f = 0 at (80, 100, 80)");
   EXPECT_NE(b.find("B: -1.2 ± 0.05 (z = 4.2)"), std::string::npos) << b;
-  EXPECT_NE(b.find("| differs: significantly different |"), std::string::npos) << b;
+  EXPECT_NE(b.find("| differs: B's exponent is significantly higher (z beyond ±2) |"), std::string::npos) << b;
 }
 
 // The runs behind a result: parts of one shape whose names differ after their last '-' are one
