@@ -419,6 +419,22 @@ TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   const std::string b = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has the same exponent as x_f = 0 at (80, 100, 80)");
   EXPECT_NE(b.find("B: -1.2 ± 0.05 (z = 4.2)"), std::string::npos) << b;
   EXPECT_NE(b.find("| differs: B's exponent is significantly higher (z beyond ±2) |"), std::string::npos) << b;
+
+  // At T = 2 the other sides: A 0.2 below x_f = 0 (z = -2.8, "lower"), B 0.5 below (smaller, as
+  // the paper has it).
+  for (const auto& [position, alpha] : std::vector<std::pair<std::string, double>>{
+           {"centre", -1.0}, {"uniform", -1.2}, {"excluded", -1.5}}) {
+    std::ostringstream csv;
+    csv << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
+    writeHandPart(s.out / ("feed-T2-" + position), 10, {{"scene", {{"table_width", 80}, {"feed", {{"interval", 2}}}}}},
+                  json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10, csv.str());
+  }
+  const std::string a2 = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 2)");
+  EXPECT_NE(a2.find("x_f = 0: -1 ± 0.05; A: -1.2 ± 0.05 (z = -2.8)"), std::string::npos) << a2;
+  EXPECT_NE(a2.find("| differs: A's exponent is significantly lower (z beyond ±2) |"), std::string::npos) << a2;
+  const std::string b2 = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has a smaller exponent than x_f = 0 at (80, 100, 2)");
+  EXPECT_NE(b2.find("B: -1.5 ± 0.05 (z = -7.1)"), std::string::npos) << b2;
+  EXPECT_NE(b2.find("| agrees |"), std::string::npos) << b2;
 }
 
 // The runs behind a result: parts of one shape whose names differ after their last '-' are one
