@@ -148,24 +148,32 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
   }
   out << "estimates of " << printable(options.server) << ", at " << (rate.empty() ? "no rate" : rate)
       << "; a part done: the estimate it was submitted with, at this rate, if that knew the pile cache\n";
-  // How the parts done compared with their estimates, by family (the name up to its first '-':
-  // a2d, fw, feed, ...: parts of one family share their physics, and so their estimate's error)
-  // and over all the awake parts; a part's expected cost is its estimate times its family's
-  // median ran/estimate, else (awake parts) the awake parts' median. A sleeping or freezing part
-  // of a family not yet done has none: its estimate is only an upper bound.
+  // How the parts done compared with their estimates, by group and by family, and over all the
+  // awake parts. A family is the name up to its first '-' (a2d, fw, feed, ...: parts of one
+  // family share their physics, and so their estimate's error); a group, within it, the name up
+  // to its last '-' when that is longer (a2d-w160 of a2d-w160-T80: one width, whose cost per
+  // particle-step the estimate does not know; at w = 160 it is well above w <= 80's). A part's
+  // expected cost is its estimate times the median ran/estimate of its group's parts done, else
+  // of its family's, else (awake parts) of the awake parts'. A sleeping or freezing part of a
+  // family not yet done has none: its estimate is only an upper bound.
   const auto family = [](const std::string& name) { return name.substr(0, name.find('-')); };
-  std::map<std::string, std::vector<double>> byFamily;
+  const auto group = [&](const std::string& name) {
+    const std::size_t last = name.rfind('-');
+    return last == std::string::npos || last == name.find('-') ? std::string() : name.substr(0, last);
+  };
+  std::map<std::string, std::vector<double>> byFamily, byGroup;
   std::vector<double> awakeRatios;
   for (const PlanRow& row : rows) {
     const double ratio = row.ran / row.estimate;
     if (row.status != "successful" || !std::isfinite(ratio) || !(ratio > 0)) continue;
     byFamily[family(row.name)].push_back(ratio);
+    if (const std::string g = group(row.name); !g.empty()) byGroup[g].push_back(ratio);
     if (!row.bounded) awakeRatios.push_back(ratio);
   }
   const double awakeScale = median(awakeRatios);
   const auto expected = [&](const PlanRow& row) {
-    const auto it = byFamily.find(family(row.name));
-    if (it != byFamily.end()) return row.estimate * median(it->second);
+    if (const auto it = byGroup.find(group(row.name)); it != byGroup.end()) return row.estimate * median(it->second);
+    if (const auto it = byFamily.find(family(row.name)); it != byFamily.end()) return row.estimate * median(it->second);
     return row.bounded ? std::nan("") : row.estimate * awakeScale;
   };
   const auto line = [&](const std::vector<std::string>& cells, const std::string& rest) {
@@ -189,7 +197,7 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
   }
   out << "still to run: " << left << " part" << (left == 1 ? "" : "s") << ", " << hours(estimatedLeft)
       << " core-h as estimated, " << hours(expectedLeft)
-      << " as expected (each by its family's median ran/estimate, else the " << awakeRatios.size()
+      << " as expected (each by the median ran/estimate of its group's parts done, else its family's, else the " << awakeRatios.size()
       << " awake parts done's, " << hours(awakeScale) << "; a pile not yet cached is counted in every part that uses it)";
   if (unknown > 0)
     out << "; " << unknown << " part" << (unknown == 1 ? "" : "s")

@@ -119,9 +119,19 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
             part("sleeping", sleeping, json::array({{{"field", "scene.feed.interval"}, {"values", {80}}}}), 1));
   writeJson(s.parts / "refused-x.json",
             part("refused", tinyBase(), json::array({{{"field", "scene.no_such_field"}, {"values", {1}}}}), 1));
+  // A family of two groups, each with a part done by hand (their meta.json alone) at a ratio
+  // far below and far above a2d-w20's, so that the awake median stays a2d-w20's: zz-a-T2,
+  // not run, is expected at zz-a's ratio, not at the family's median of the two.
+  const std::vector<std::string> zz = {"zz-a-T1", "zz-b-T1", "zz-a-T2"};
+  for (const std::string& name : zz)
+    writeJson(s.parts / (name + ".json"),
+              part(name, tinyBase(), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
+  writeJson(s.out / "zz-a-T1" / "meta.json", {{"status", "successful"}, {"cpu_seconds", 1e-3}});
+  writeJson(s.out / "zz-b-T1" / "meta.json", {{"status", "successful"}, {"cpu_seconds", 1e7}});
   out.clear();
   ASSERT_EQ(s.plan(server.url(), &out), 0) << out;
   for (const char* extra : {"a2d-extra", "fw-x", "refused-x"}) fs::remove(s.parts / (std::string(extra) + ".json"));
+  for (const std::string& name : zz) fs::remove(s.parts / (name + ".json")), fs::remove_all(s.out / name);
   std::istringstream lines(out);
   std::map<std::string, std::vector<std::string>> planRows;
   for (std::string line; std::getline(lines, line);) {
@@ -157,8 +167,15 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   ASSERT_GE(planRows["refused-x"].size(), 3u) << out;
   EXPECT_EQ(planRows["refused-x"][1] + planRows["refused-x"][2], "--") << out;  // no children, no estimate
   EXPECT_NE(out.find("not run; refused: HTTP 4"), std::string::npos) << out;
-  EXPECT_NE(out.find("still to run: 3 parts, "), std::string::npos) << out;
-  EXPECT_NE(out.find("else the 1 awake parts done's, "), std::string::npos) << out;
+  ASSERT_GE(planRows["zz-a-T1"].size(), 7u) << out;
+  ASSERT_GE(planRows["zz-a-T2"].size(), 8u) << out;
+  const double zzA = std::stod(planRows["zz-a-T1"][5]), zzB = std::stod(planRows["zz-b-T1"][5]);
+  ASSERT_LT(zzA, ratio) << out;
+  ASSERT_GT(zzB, ratio) << out;
+  EXPECT_NEAR(std::stod(planRows["zz-a-T2"][3]), std::stod(planRows["zz-a-T2"][2]) * zzA,
+              0.02 * std::stod(planRows["zz-a-T2"][3])) << out;
+  EXPECT_NE(out.find("still to run: 4 parts, "), std::string::npos) << out;
+  EXPECT_NE(out.find("else the 3 awake parts done's, "), std::string::npos) << out;
   EXPECT_NE(out.find("; 1 part sleeping or freezing with none of its family done, at most "), std::string::npos) << out;
   EXPECT_NE(out.find("; 1 part without an estimate (refused or unreadable)\n"), std::string::npos) << out;
 
