@@ -420,13 +420,18 @@ TEST(Study, APilePartCountsBehindTheA2dRowsOfItsWidth) {
 // The feed cases from one part each (feed-T80-centre, -uniform, -excluded) are read together.
 TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   Study s;
-  for (const auto& [position, alpha] : std::vector<std::pair<std::string, double>>{
-           {"centre", -1.5}, {"uniform", -1.52}, {"excluded", -1.2}}) {
-    std::ostringstream csv;
-    csv << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
-    writeHandPart(s.out / ("feed-T80-" + position), 10, {{"scene", {{"table_width", 80}, {"feed", {{"interval", 80}}}}}},
-                  json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10, csv.str());
-  }
+  // One hand-written part per case at feed interval T: x_f = 0, A and B with these alphas (+- 0.05).
+  const auto writeCases = [&](int T, double centre, double uniform, double excluded) {
+    for (const auto& [position, alpha] : std::vector<std::pair<std::string, double>>{
+             {"centre", centre}, {"uniform", uniform}, {"excluded", excluded}}) {
+      std::ostringstream csv;
+      csv << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
+      writeHandPart(s.out / ("feed-T" + std::to_string(T) + "-" + position), 10,
+                    {{"scene", {{"table_width", 80}, {"feed", {{"interval", T}}}}}},
+                    json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10, csv.str());
+    }
+  };
+  writeCases(80, -1.5, -1.52, -1.2);
   const std::string a = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 80)");
   EXPECT_NE(a.find("x_f = 0: -1.5 ± 0.05; A: -1.52 ± 0.05 (z = -0.28)"), std::string::npos) << a;
   EXPECT_NE(a.find("`feed-T80-{centre,excluded,uniform}`: 1 point x 10 replicas x 100 [sqrt(d/g)] each, 3.00 core-h"),
@@ -439,13 +444,7 @@ TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
 
   // At T = 2 the other sides: A 0.2 below x_f = 0 (z = -2.8, "lower"), B 0.5 below (smaller, as
   // the paper has it).
-  for (const auto& [position, alpha] : std::vector<std::pair<std::string, double>>{
-           {"centre", -1.0}, {"uniform", -1.2}, {"excluded", -1.5}}) {
-    std::ostringstream csv;
-    csv << "scene.feed.position,alpha,alpha_stderr\n" << position << "," << alpha << ",0.05\n";
-    writeHandPart(s.out / ("feed-T2-" + position), 10, {{"scene", {{"table_width", 80}, {"feed", {{"interval", 2}}}}}},
-                  json::array({{{"field", "scene.feed.position"}, {"values", {position}}}}), 10, csv.str());
-  }
+  writeCases(2, -1.0, -1.2, -1.5);
   const std::string a2 = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 2)");
   EXPECT_NE(a2.find("x_f = 0: -1 ± 0.05; A: -1.2 ± 0.05 (z = -2.8)"), std::string::npos) << a2;
   EXPECT_NE(a2.find("| differs: A's exponent is significantly lower (z beyond ±2) |"), std::string::npos) << a2;
