@@ -151,13 +151,13 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
   // How the parts done compared with their estimates, by group and by family, and over all the
   // awake parts. A family is the name up to its first '-' (a2d, fw, feed, ...: parts of one
   // family share their physics, and so their estimate's error); a group, within it, the name up
-  // to its last '-' when that is longer (a2d-w160 of a2d-w160-T80: one width, whose cost per
-  // particle-step the estimate does not know; at w = 160 it is well above w <= 80's). A part's
-  // expected cost is its estimate times the median ran/estimate of its group's parts done, else
-  // of its family's, else (awake parts) of the awake parts'. A sleeping or freezing part of a
-  // family not yet done has none: its estimate is only an upper bound.
+  // to its last '-' when that is longer (a2d-w160 of a2d-w160-T80: one width). A part's expected
+  // cost is its estimate times the median ran/estimate of its group's parts done, else of its
+  // family's, else (awake parts) of the awake parts'. A sleeping or freezing part of a family not
+  // yet done has none: its estimate is only an upper bound. The ratio also varies with T within
+  // a group, which neither sees: a2d-w80 ran 0.445 of its estimate at T = 1, 1.26 at T = 80.
   const auto family = [](const std::string& name) { return name.substr(0, name.find('-')); };
-  const auto group = [&](const std::string& name) {
+  const auto group = [](const std::string& name) {
     const std::size_t last = name.rfind('-');
     return last == std::string::npos || last == name.find('-') ? std::string() : name.substr(0, last);
   };
@@ -197,8 +197,8 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
   }
   out << "still to run: " << left << " part" << (left == 1 ? "" : "s") << ", " << hours(estimatedLeft)
       << " core-h as estimated, " << hours(expectedLeft)
-      << " as expected (each by the median ran/estimate of its group's parts done, else its family's, else the " << awakeRatios.size()
-      << " awake parts done's, " << hours(awakeScale) << "; a pile not yet cached is counted in every part that uses it)";
+      << " as expected (each by the median ran/estimate of its group's parts done, else its family's, else the "
+      << awakeRatios.size() << " awake parts done's, " << hours(awakeScale) << "; a pile not yet cached is counted in every part that uses it)";
   if (unknown > 0)
     out << "; " << unknown << " part" << (unknown == 1 ? "" : "s")
         << " sleeping or freezing with none of its family done, at most " << hours(unknownHours) << " core-h";

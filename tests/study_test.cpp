@@ -131,7 +131,10 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   out.clear();
   ASSERT_EQ(s.plan(server.url(), &out), 0) << out;
   for (const char* extra : {"a2d-extra", "fw-x", "refused-x"}) fs::remove(s.parts / (std::string(extra) + ".json"));
-  for (const std::string& name : zz) fs::remove(s.parts / (name + ".json")), fs::remove_all(s.out / name);
+  for (const std::string& name : zz) {
+    fs::remove(s.parts / (name + ".json"));
+    fs::remove_all(s.out / name);
+  }
   std::istringstream lines(out);
   std::map<std::string, std::vector<std::string>> planRows;
   for (std::string line; std::getline(lines, line);) {
