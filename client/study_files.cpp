@@ -112,19 +112,4 @@ std::string csvField(const std::string& value) {
   return out + "\"";
 }
 
-// study_parts.h. A child resumed after its step loop (stopped in calibration or analysis) has
-// from == steps: its step loop's time is lost, and it counts as unknown. An earlier attempt's
-// pile preparation is lost too, unless another child built the pile.
-double childSeconds(const nlohmann::json& results, int& estimated, int& unknown) {
-  const double wall = results.value("wall_seconds", 0.0);
-  if (!results.value("resumed", false)) return wall;
-  const double steps = results.value("steps", 0.0), from = results.value("resumed_from_step", 0.0);
-  if (!(from > 0) || !(steps > from)) {
-    ++unknown;
-    return wall;
-  }
-  ++estimated;
-  return wall + results.value("run_seconds", 0.0) * (steps / (steps - from) - 1.0);
-}
-
 }  // namespace sandpile::study

@@ -60,13 +60,6 @@ bool startsWith(const std::string& s, const std::string& prefix);
 // The value at a dotted path of a JSON object (e.g. "scene.feed.interval"), null when absent.
 nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted);
 
-// What one child cost [s] from its results: its wall seconds, and for a child resumed from a
-// checkpoint its step loop scaled from its last attempt's steps to all its steps (the store
-// keeps no earlier attempt's time). `estimated` counts the children scaled, `unknown` those
-// resumed by a server that does not say from which step, or after their step loop (their last
-// attempt only).
-double childSeconds(const nlohmann::json& results, int& estimated, int& unknown);
-
 // f(w) of the fw-* parts (Fig. SD: long series at (20, 80)) by w, with the series' length
 // [sqrt(d/g)] and the part.
 struct LongFw {

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "http_client.h"
+#include "job_cost.h"
 #include "sandpile/byte_stream.h"
 #include "study_parts.h"
 
@@ -179,7 +180,7 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
     for (const std::string& f : gridFields) children.append(",").append(cell(atPath(results.at("spec"), f)));
     for (const auto& [name, path] : kChildColumns) children.append(",").append(cell(atPath(results, path)));
     children += "\n";
-    cpuSeconds += childSeconds(results, estimated, unknown);
+    cpuSeconds += resultSeconds(results, estimated, unknown);  // protocol/job_cost.h
     if (modeMemory && !results.value("mode_memory", json()).is_null()) {
       std::istringstream table(getBody(http, "/jobs/" + id + "/mode-memory?format=csv"));
       std::string line;

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "http_client.h"
+#include "job_cost.h"
 #include "server_harness.h"
 #include "study_parts.h"
 #include "test_support.h"
@@ -580,12 +581,12 @@ TEST(Study, PileStateComparesTwoFedPiles) {
 // for the last 250 steps) is scaled to all 1000: 10 + 8 (4 - 1) = 34 s.
 TEST(Study, ResumedChildCostIsScaledToAllItsSteps) {
   int estimated = 0, unknown = 0;
-  EXPECT_EQ(sandpile::study::childSeconds({{"wall_seconds", 10.0}, {"run_seconds", 8.0}}, estimated, unknown), 10.0);
+  EXPECT_EQ(sandpile::resultSeconds({{"wall_seconds", 10.0}, {"run_seconds", 8.0}}, estimated, unknown), 10.0);
   const json resumed = {{"wall_seconds", 10.0}, {"run_seconds", 8.0}, {"resumed", true}, {"steps", 1000}, {"resumed_from_step", 750}};
-  EXPECT_DOUBLE_EQ(sandpile::study::childSeconds(resumed, estimated, unknown), 34.0);
+  EXPECT_DOUBLE_EQ(sandpile::resultSeconds(resumed, estimated, unknown), 34.0);
   json older = resumed;
   older.erase("resumed_from_step");
-  EXPECT_EQ(sandpile::study::childSeconds(older, estimated, unknown), 10.0);
+  EXPECT_EQ(sandpile::resultSeconds(older, estimated, unknown), 10.0);
   EXPECT_EQ(estimated, 1);
   EXPECT_EQ(unknown, 1);
 }
