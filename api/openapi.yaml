@@ -1797,7 +1797,7 @@ components:
     SweepStatus:
       type: object
       description: A sweep's status document.
-      required: [sweepID, type, status, created, dismissed, finished, executor, children, points, replicas, counts, progress, eta_seconds, estimate, links]
+      required: [sweepID, type, status, created, dismissed, finished, executor, children, points, replicas, counts, progress, eta_seconds, eta_basis, estimate, links]
       properties:
         sweepID:
           type: string
@@ -1863,7 +1863,11 @@ components:
           description: Percent of the sweep done, each child weighted by its estimated cost (a final child counts whole), rounded down; 100 when every child is final.
         eta_seconds:
           type: [number, "null"]
-          description: Estimated seconds to finish, the estimated cost not yet done / (rate x the workers it can use); 0 when every child is final; null for an external sweep still running [s].
+          description: Estimated seconds to finish (server/sweep_service.h sweepEta). A running child takes its own ETA; any other child left its estimated cost not yet done times the seconds per particle-step that this sweep's successful children took (eta_basis "children finished"), or, before any has finished, 1 / the server's rate (eta_basis "rate"); the running children hold a worker each and the queued ones go to the worker free first. Workers busy with other jobs are not counted. 0 when every child is final; null for an external sweep still running [s].
+        eta_basis:
+          type: [string, "null"]
+          enum: ["children finished", "rate", null]
+          description: What eta_seconds rests on; null when every child is final or the sweep is external.
         estimate:
           $ref: "#/components/schemas/SweepEstimate"
         children_dismissed:

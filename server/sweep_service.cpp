@@ -7,8 +7,10 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 
+#include "job_cost.h"
 #include "jobspec.h"
 #include "sandpile/initial_pile.h"
 
@@ -147,17 +149,20 @@ json SweepService::status(const SweepRecord& sweep) const {
     counts[s] = 0;
   const json estimate = json::parse(sweep.estimate_json);
   const json request = json::parse(sweep.request_json);
-  // Progress weighted by each child's estimated cost; the time left from the cost not yet done.
-  double total = 0, done = 0, left = 0;
+  // Progress weighted by each child's estimated cost; the time left by sweepEta.
+  double total = 0, done = 0;
   std::string lastFinished;  // RFC 3339 UTC strings of one format: they sort as times
+  std::vector<ChildTime> times;
+  times.reserve(children.size());
   for (const JobRecord& job : children) {
     ++counts[job.status];
     lastFinished = std::max(lastFinished, job.finished);
-    const double cost = childCost(job);
-    const double fraction = isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0);
-    total += cost;
-    done += cost * fraction;
-    if (job.status == JobStatus::Accepted || job.status == JobStatus::Running) left += cost * (1 - fraction);
+    ChildTime t{job.status, childCost(job), isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0),
+                job.status == JobStatus::Running ? job.eta_seconds : -1.0,
+                job.status == JobStatus::Successful ? childSeconds(job) : -1.0};
+    total += t.cost;
+    done += t.cost * t.fraction;
+    times.push_back(t);
   }
   const bool allFinal = counts[JobStatus::Accepted] == 0 && counts[JobStatus::Running] == 0;
   std::string status;
@@ -171,10 +176,13 @@ json SweepService::status(const SweepRecord& sweep) const {
   int rateJobs = 0;
   double rate = runner_.measuredRate(&rateJobs);
   if (!(rate > 0)) rate = estimate.contains("rate") && estimate["rate"].is_number() ? estimate["rate"].get<double>() : options_.default_rate;
-  json eta = nullptr;
+  json eta = nullptr, etaBasis = nullptr;
   if (allFinal) eta = 0.0;
-  else if (sweep.executor == "local" && rate > 0)
-    eta = left / (rate * std::min<double>(runner_.workers(), std::max(1, counts[JobStatus::Accepted] + counts[JobStatus::Running])));
+  else if (sweep.executor == "local" && rate > 0) {
+    const SweepEta e = sweepEta(times, runner_.workers(), rate);
+    eta = e.seconds;
+    etaBasis = e.basis;
+  }
   json countsJson = json::object();
   for (const auto& [s, n] : counts) countsJson[toString(s)] = n;
   const std::string self = "/sweeps/" + sweep.id;
@@ -195,6 +203,7 @@ json SweepService::status(const SweepRecord& sweep) const {
           {"counts", countsJson},
           {"progress", total > 0 ? static_cast<int>(std::floor(100.0 * done / total)) : 100},
           {"eta_seconds", eta},
+          {"eta_basis", etaBasis},
           {"estimate", estimate},
           {"links",
            json::array({link("self", self, "application/json", "this sweep's status"),
@@ -214,6 +223,45 @@ double SweepService::childCost(const JobRecord& job) const {
   std::lock_guard lock(cost_mutex_);
   costs_[job.id] = cost;
   return cost;
+}
+
+double SweepService::childSeconds(const JobRecord& job) const {
+  {
+    std::lock_guard lock(cost_mutex_);
+    if (const auto it = seconds_.find(job.id); it != seconds_.end()) return it->second;
+  }
+  double seconds = -1;
+  if (const std::optional<std::string> text = store_.results(job.id)) {
+    int estimated = 0, unknown = 0;
+    const json results = json::parse(*text, nullptr, false);
+    if (results.is_object()) seconds = resultSeconds(results, estimated, unknown);
+    if (!(std::isfinite(seconds) && seconds > 0)) seconds = -1;
+  }
+  std::lock_guard lock(cost_mutex_);
+  seconds_[job.id] = seconds;
+  return seconds;
+}
+
+SweepEta sweepEta(const std::vector<ChildTime>& children, int workers, double rate) {
+  double cost = 0, seconds = 0;  // of the successful children that have their seconds
+  bool left = false;
+  for (const ChildTime& c : children) {
+    left = left || c.status == JobStatus::Accepted || c.status == JobStatus::Running;
+    if (c.status == JobStatus::Successful && c.seconds > 0 && c.cost > 0) cost += c.cost, seconds += c.seconds;
+  }
+  if (!left) return {};
+  const bool siblings = cost > 0;
+  const double perCost = siblings ? seconds / cost : 1.0 / rate;  // [s per particle-step]
+  // Each worker's time until it is free: the running children first, then the queued ones.
+  std::vector<double> free;
+  for (const ChildTime& c : children)
+    if (c.status == JobStatus::Running)
+      free.push_back(c.eta_seconds >= 0 && std::isfinite(c.eta_seconds) ? c.eta_seconds
+                                                                          : c.cost * (1 - c.fraction) * perCost);
+  free.resize(std::max<std::size_t>(free.size(), std::max(1, workers)), 0.0);
+  for (const ChildTime& c : children)
+    if (c.status == JobStatus::Accepted) *std::min_element(free.begin(), free.end()) += c.cost * perCost;
+  return {*std::max_element(free.begin(), free.end()), siblings ? "children finished" : "rate"};
 }
 
 int SweepService::dismiss(const SweepRecord& sweep) {

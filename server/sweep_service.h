@@ -44,6 +44,28 @@ struct SweepOutputs {
   std::string ratio_svg;                   // alphaVsRatioSvg(results): against the paper's T / T*
 };
 
+// One child of a sweep as the sweep's time to finish sees it.
+struct ChildTime {
+  JobStatus status = JobStatus::Accepted;
+  double cost = 0;          // estimated particle-steps (sandpile/cost_model.h)
+  double fraction = 0;      // of it done, 0..1
+  double eta_seconds = -1;  // a running child's own estimate (from its engine's speed), -1 unknown
+  double seconds = -1;      // a successful child's worker seconds (protocol/job_cost.h), -1 unknown
+};
+
+struct SweepEta {
+  double seconds = 0;  // until every child is final
+  std::string basis;   // "children finished" or "rate"; "" when every child is final
+};
+
+// A local sweep's time to finish on `workers` workers. A child left takes its own ETA while
+// it runs and has one; otherwise its cost not yet done times the seconds per particle-step
+// of this sweep's successful children when any has its seconds (basis "children finished":
+// the estimate's error is the same for siblings), else 1 / rate (basis "rate", the server's
+// particle-steps per second). Running children hold a worker each; the queued ones go, in
+// order, to the worker free first. Workers busy with other jobs are not counted.
+SweepEta sweepEta(const std::vector<ChildTime>& children, int workers, double rate);
+
 class SweepService {
  public:
   SweepService(JobStore& store, JobRunner& runner, SweepOptions options);
@@ -102,8 +124,10 @@ class SweepService {
   // A child's estimated cost, by job id (its spec never changes): status() needs every
   // child's, and parsing thousands of specs per poll would be wasted work.
   double childCost(const JobRecord& job) const;
+  // A successful child's worker seconds from its results (-1 unknown), by job id: final.
+  double childSeconds(const JobRecord& job) const;
   mutable std::mutex cost_mutex_;
-  mutable std::map<std::string, double> costs_;
+  mutable std::map<std::string, double> costs_, seconds_;
   std::mutex cache_mutex_;
   std::map<std::string, std::map<int, CachedRow>> cache_;  // sweep id -> point -> row
 

@@ -86,6 +86,8 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   ASSERT_EQ(status["status"], "successful") << status.dump();
   EXPECT_EQ(status["counts"]["successful"], 4);
   EXPECT_EQ(status["progress"], 100);
+  EXPECT_EQ(status["eta_seconds"], 0);
+  EXPECT_TRUE(status["eta_basis"].is_null());
   // Its children left their piles in the server's cache: the same sweep again builds none.
   const json again = postSweep(url, dir, tinySweep(), "?dry_run=true").document()["estimate"];
   EXPECT_GT(again["piles"].get<int>(), 0);

@@ -405,7 +405,10 @@ TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
   const SweepRecord s = svc.submit(
       request(tinyBase(4000), {{{"field", "scene.feed.interval"}, {"values", {2, 5, 10}}}}, 2));
   ASSERT_TRUE(svc.waitFor([&] { return svc.sweeps.status(s)["counts"]["running"] == 1; }));
-  EXPECT_TRUE(svc.sweeps.status(*svc.store.sweep(s.id))["finished"].is_null());  // not while children run
+  const json running = svc.sweeps.status(*svc.store.sweep(s.id));
+  EXPECT_TRUE(running["finished"].is_null());  // not while children run
+  EXPECT_GT(running["eta_seconds"].get<double>(), 0);
+  EXPECT_EQ(running["eta_basis"], "rate");  // no child successful yet
   const json partial = svc.sweeps.results(s);
   EXPECT_FALSE(partial["complete"]);
   EXPECT_EQ(partial["rows"].size(), 3u);
@@ -419,6 +422,37 @@ TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
   EXPECT_FALSE(after["dismissed"].is_null());
   // The worker running a child sees the dismissal within one chunk of steps.
   EXPECT_TRUE(svc.waitFor([&] { return svc.runner.busyWorkers() == 0; }, 10s));
+}
+
+// A sweep's time to finish (sweep_service.h): from its finished siblings' seconds per
+// particle-step when it has any (here 80 s / 200 = 0.4), else from the rate. Two workers:
+// the running children free theirs after 25 s (its own ETA) and 100 x 0.75 x 0.4 = 30 s;
+// the three queued ones (40 s each) go to the worker free first: 25 + 40, 30 + 40, 65 + 40.
+TEST(SweepService, TimeToFinishComesFromTheSiblingsDoneThenTheRate) {
+  using S = JobStatus;
+  std::vector<ChildTime> children = {{S::Successful, 100, 1, -1, 50}, {S::Successful, 100, 1, -1, 30},
+                                     {S::Running, 100, 0.5, 25, -1},  {S::Running, 100, 0.25, -1, -1},
+                                     {S::Accepted, 100, 0, -1, -1},   {S::Accepted, 100, 0, -1, -1},
+                                     {S::Accepted, 100, 0, -1, -1},   {S::Failed, 100, 1, -1, -1}};
+  SweepEta eta = sweepEta(children, 2, 1e9);
+  EXPECT_DOUBLE_EQ(eta.seconds, 105);
+  EXPECT_EQ(eta.basis, "children finished");
+  // No sibling with its seconds (unknown: -1): 1 / rate, 0.1 s per particle-step.
+  for (ChildTime& c : children)
+    if (c.status == S::Successful) c.seconds = -1;
+  eta = sweepEta(children, 2, 10);
+  // The workers free at 25 and 100 x 0.75 x 0.1 = 7.5; the queued ones (10 s each) end at
+  // 17.5, 27.5 (the second worker) and 35 (the first).
+  EXPECT_DOUBLE_EQ(eta.seconds, 35);
+  EXPECT_EQ(eta.basis, "rate");
+  // Only queued children, no worker counted (0 is taken as 1): one after another.
+  const std::vector<ChildTime> queued(3, ChildTime{S::Accepted, 100, 0, -1, -1});
+  EXPECT_DOUBLE_EQ(sweepEta(queued, 0, 10).seconds, 30);
+  EXPECT_DOUBLE_EQ(sweepEta(queued, 2, 10).seconds, 20);  // 10 + 10 on one worker, 10 on the other
+  // Every child final: nothing left, no basis.
+  eta = sweepEta({{S::Successful, 100, 1, -1, 50}, {S::Dismissed, 100, 1, -1, -1}}, 2, 10);
+  EXPECT_EQ(eta.seconds, 0);
+  EXPECT_EQ(eta.basis, "");
 }
 
 // One worker, a sweep of six children queued first, then a single job: the single job starts
