@@ -2,6 +2,7 @@
 // (Fig. a3D). Parts: a2d-* (alpha against T per w), feed-T2 / feed-T80 (the feed position
 // cases), a3d-* (3D).
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <string>
@@ -192,6 +193,42 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
                    : !compared            ? "not yet run (a smaller width at 3 of the T of w = 160)"
                    : notSmaller.empty()   ? "agrees"
                                           : "differs: the w = 160 range is not smaller than at " + notSmaller});
+    // The same sentence read with the range one of T: the largest T below 80 at which alpha
+    // still differs from alpha(80) by more than 2 combined errors (0: at none), over the T
+    // that w = 160 has; the paper's reading holds if w = 160's is the smallest.
+    const auto changesUpTo = [&](double w, const std::set<double>& over) {
+      const AlphaPoint* top = find(points, w, 80);
+      double upTo = 0;
+      for (const double T : over)
+        if (const AlphaPoint* q = find(points, w, T); top && q && T < 80 && std::abs(zScore(q->alpha, top->alpha)) > 2)
+          upTo = std::max(upTo, T);
+      return upTo;
+    };
+    const bool ready = big.size() >= 3 && big.count(80);
+    const double up160 = ready ? changesUpTo(160, big) : 0;
+    std::string byT, notFewer;
+    int comparedT = 0;
+    for (const double w : widths(points)) {
+      std::set<double> common;
+      for (const double T : Ts(w))
+        if (big.count(T)) common.insert(T);
+      if (!ready || w == 160 || common.size() < 3 || !common.count(80)) continue;
+      ++comparedT;
+      const double up = changesUpTo(w, common);
+      byT += "; " + wText(w) + " over T = " + list(common) + ": " + num(up);
+      if (!(up160 < up)) notFewer += (notFewer.empty() ? "" : ", ") + wText(w);
+    }
+    out.push_back({"Fig. a2D: for w = 160 the range in which alpha changes with T is small (read as a range of T)",
+                   "alpha changes with T over fewer T at w = 160",
+                   comparedT ? "largest T < 80 at which alpha differs from alpha(80) by more than 2 combined errors "
+                               "(0: none): w = 160: " + num(up160) + byT
+                             : "-",
+                   cost,
+                   widths(points).empty() ? none
+                   : !ready               ? "not yet run (parts a2d-w160-*, 3 T with T = 80)"
+                   : !comparedT           ? "not yet run (a smaller width at 3 of the T of w = 160, T = 80 among them)"
+                   : notFewer.empty()     ? "agrees"
+                                          : "differs: alpha changes up to as large a T at " + notFewer});
   }
   {
     const AlphaPoint* big = find(points, 160, 5);

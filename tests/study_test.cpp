@@ -345,6 +345,11 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
   EXPECT_NE(rise.find("| agrees |"), std::string::npos) << rise;
   EXPECT_NE(row("Fig. a2D: alpha tends to decrease with w").find("agrees (3 of 3 T)"), std::string::npos) << md;
   EXPECT_NE(row("Fig. a2D: for w = 160").find("| agrees |"), std::string::npos) << md;
+  // Read as a range of T: w = 20's alpha(10) is 2.8 errors off alpha(80), w = 160's alpha(5)
+  // 1.4 and alpha(1) 2.1, so w = 160 changes only up to T = 1.
+  const std::string byT = row("Fig. a2D: for w = 160 the range in which alpha changes with T is small (read");
+  EXPECT_NE(byT.find("(0: none): w = 160: 1; w = 20 over T = 1, 10, 80: 10 |"), std::string::npos) << byT;
+  EXPECT_NE(byT.find("| agrees |"), std::string::npos) << byT;
   // T_a: 5.0 at w = 20 and 3.0 at w = 160, 14 standard errors apart.
   const std::string ta = row("§5.1: T_a");
   EXPECT_NE(ta.find("differs: more than 1 from 5.0 at w = 160; depends on w (largest pairwise z = 14)"), std::string::npos) << ta;
@@ -493,6 +498,10 @@ TEST(Study, W160RangeIsComparedOverTheTItHas) {
   const std::string range = s.reportRow("Fig. a2D: for w = 160");
   EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 against 0.3"), std::string::npos) << range;
   EXPECT_NE(range.find("| differs: the w = 160 range is not smaller than at w = 20 |"), std::string::npos) << range;
+  // Read as a range of T: w = 160's alpha(10) is 2.1 errors off alpha(80), w = 20's at no T of 5, 10.
+  const std::string byT = s.reportRow("Fig. a2D: for w = 160 the range in which alpha changes with T is small (read");
+  EXPECT_NE(byT.find("w = 160: 10; w = 20 over T = 5, 10, 80: 0 |"), std::string::npos) << byT;
+  EXPECT_NE(byT.find("| differs: alpha changes up to as large a T at w = 20 |"), std::string::npos) << byT;
 }
 
 // What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
