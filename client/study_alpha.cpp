@@ -208,11 +208,11 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
     const double up160 = ready ? changesUpTo(160, big) : 0;
     std::string byT, notFewer;
     int comparedT = 0;
-    for (const double w : widths(points)) {
+    for (const double w : ready ? widths(points) : std::set<double>()) {
       std::set<double> common;
       for (const double T : Ts(w))
         if (big.count(T)) common.insert(T);
-      if (!ready || w == 160 || common.size() < 3 || !common.count(80)) continue;
+      if (w == 160 || common.size() < 3 || !common.count(80)) continue;
       ++comparedT;
       const double up = changesUpTo(w, common);
       byT += "; " + wText(w) + " over T = " + list(common) + ": " + num(up);
