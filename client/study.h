@@ -6,7 +6,9 @@
 // state file names a sweep the server still holds, follows that one: a restarted server
 // resumes its children), waits, and writes the part's results under OUT/NAME: results.csv and
 // results.json (the sweep's table), children.csv (one row per child job), and what the part
-// asks to fetch (mode-memory.csv, series-K.csv), then meta.json last. A part whose meta.json
+// asks to fetch ("fetch": {"mode_memory": true} mode-memory.csv; {"series": {"children", "channels",
+// "every"}} series-K.csv, thinned; {"f_w_lengths": [L, ...]} f-w-length.csv, f(w) of windows of
+// each length [sqrt(d/g)] of every child's N_l and N_r), then meta.json last. A part whose meta.json
 // says "successful" is not run again. `report` reads only those files.
 #pragma once
 

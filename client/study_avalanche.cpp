@@ -3,6 +3,8 @@
 // klw020). Parts: a2d-* (their T = 80 points), fw-* (long series for f(w)), pile-state-* (the
 // same point from a lattice heap and from a fed pile), klw-T5.
 #include <algorithm>
+#include <cmath>
+#include <iterator>
 #include <fstream>
 #include <set>
 #include <string>
@@ -360,11 +362,91 @@ std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, c
   return out;
 }
 
+// f(w) against the length of the series (Fig. SD's f(w) is of one length, 2e6): the fw-* parts'
+// f-w-length.csv, each length's windows of every child pooled (mean over the windows, error
+// from their spread, the windows taken as independent). Per w, f at the longest length L is
+// compared with f at the longest length up to L / 4: still growing when above it by more than
+// 2 combined errors (the two taken as independent, which overstates the error of the
+// difference: a window of L holds the shorter ones). b = ln(f(L) / f(L')) / ln(L / L').
+Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::string& plotDir, std::string& sections) {
+  const std::string result = "Fig. SD: f(w) against the length of the series at (20, 80) (not in the paper)";
+  const std::string paper = "one length, 2e6";
+  struct Pool {
+    double n = 0, sum = 0, ss = 0;  // windows, sum of n m, sum of (n - 1) s^2 + n m^2
+    int children = 0;
+  };
+  std::map<double, std::map<double, Pool>> byW;  // w, length
+  std::map<double, std::string> partOf;
+  std::vector<const Part*> behind;
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "fw-") || !p.f_w_length) continue;
+    const CsvTable& t = *p.f_w_length;
+    bool used = false;
+    for (std::size_t r = 0; r < t.rows.size(); ++r) {
+      const double w = p.value(t, r, "scene.table_width"), L = t.number(r, "length"), n = t.number(r, "windows"),
+                   m = t.number(r, "f_w"), sd = t.number(r, "f_w_sd");
+      if (!(std::isfinite(w) && L > 0 && n >= 1 && std::isfinite(m) && std::isfinite(sd))) continue;
+      Pool& q = byW[w][L];
+      q.n += n, q.sum += n * m, q.ss += (n - 1) * sd * sd + n * m * m;
+      ++q.children;
+      partOf[w] = name;
+      used = true;
+    }
+    if (used) behind.push_back(&p);
+  }
+  if (byW.empty()) return {result, paper, "-", "", "not yet run (parts fw-* with fetch.f_w_lengths)"};
+  std::ofstream csv(plotDir + "/fw-length.csv", std::ios::trunc);
+  csv << "# f(w) at (20, 80) against the series length: windows of that length of the fw-* parts' series, pooled "
+         "over their children\n# units: w=d length=sqrt(d/g) f_w=particles f_w_stderr=particles\n"
+         "w,length,windows,children,f_w,f_w_stderr,part\n";
+  PointsPlot plot;
+  plot.title = "Fig. SD: f(w) against the length of the series, (H, T) = (20, 80)";
+  plot.x_label = "length [sqrt(d/g)]";
+  plot.y_label = "f(w) [particles]";
+  plot.log_x = true;
+  std::string ours, growing, level;
+  for (const auto& [w, byL] : byW) {
+    PointsLine line{"w = " + num(w, 4), {}, {}, {}};
+    std::map<double, Measure> f;
+    std::string text;
+    for (const auto& [L, q] : byL) {
+      const double mean = q.sum / q.n;
+      const double se = q.n > 1 ? std::sqrt(std::max(0.0, q.ss - q.n * mean * mean) / (q.n - 1) / q.n) : std::nan("");
+      f[L] = {mean, se};
+      csv << num(w, 6) << "," << num(L, 6) << "," << num(q.n, 8) << "," << q.children << "," << num(mean, 6) << ","
+          << num(se, 4) << "," << partOf[w] << "\n";
+      line.x.push_back(L), line.y.push_back(mean), line.y_err.push_back(se);
+      text += (text.empty() ? "" : ", ") + show(f[L]) + " [" + num(L, 3) + "]";
+    }
+    plot.lines.push_back(line);
+    const auto longest = std::prev(f.end());
+    const auto shorter = std::find_if(f.rbegin(), f.rend(), [&](const auto& e) { return e.first <= longest->first / 4; });
+    if (shorter != f.rend()) {
+      const double z = zScore(longest->second, shorter->second);
+      const double b = std::log(longest->second.v / shorter->second.v) / std::log(longest->first / shorter->first);
+      text += "; from " + num(shorter->first, 3) + " to " + num(longest->first, 3) + ": z = " + num(z, 2) +
+              ", as length^" + num(b, 2);
+      (z > 2 ? growing : level) += ((z > 2 ? growing : level).empty() ? "" : ", ") + std::string("w = ") + num(w, 4);
+    }
+    ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + text;
+  }
+  std::ofstream(plotDir + "/fw-length.svg", std::ios::trunc) << pointsSvg(plot);
+  sections += "## Fig. SD: f(w) against the length of the series\n\n![f(w) against the series length](reproduction/fw-length.svg)\n\n"
+              "f(w) of windows of each length cut from the fw-* parts' series of N_l and N_r (as many whole windows as a "
+              "series holds, pooled over its children; errors from the windows' spread): "
+              "[reproduction/fw-length.csv](reproduction/fw-length.csv).\n\n";
+  std::string verdict = "not in the paper";
+  if (!growing.empty()) verdict += "; still growing at our longest length at " + growing + ": the paper's f(w) of 2e6 would be larger";
+  if (!level.empty()) verdict += "; no significant growth over the last factor 4 of length at " + level;
+  return {result, paper, ours, runsOf(behind), verdict};
+}
+
 }  // namespace
 
 std::vector<Finding> avalancheFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
                                        std::string& sections) {
   std::vector<Finding> out = timeScaleFindings(parts);
+  out.push_back(fwLengthFinding(parts, plotDir, sections));
   out.push_back(lifetimeMakeup(parts));
   for (Finding& f : pileStateFindings(parts, sections)) out.push_back(std::move(f));
   for (Finding& f : surfaceFindings(parts, plotDir, sections)) out.push_back(std::move(f));

@@ -20,6 +20,7 @@ struct Part {
   nlohmann::json meta, part;      // meta.json, part.json
   CsvTable results, children;     // the sweep's table, one row per child
   std::optional<CsvTable> memory; // mode-memory.csv
+  std::optional<CsvTable> f_w_length;  // f-w-length.csv (fetch.f_w_lengths)
   std::vector<CsvTable> series;   // series-K.csv, K = 0, 1, ...
   // A grid field's value in a results or children row, else the base spec's, else NaN.
   double value(const CsvTable& table, std::size_t row, const std::string& field) const;

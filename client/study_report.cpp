@@ -55,6 +55,7 @@ std::map<std::string, Part> loadParts(const std::string& dir) {
     p.results = readCsv((e.path() / "results.csv").string());
     p.children = readCsv((e.path() / "children.csv").string());
     if (fs::exists(e.path() / "mode-memory.csv")) p.memory = readCsv((e.path() / "mode-memory.csv").string());
+    if (fs::exists(e.path() / "f-w-length.csv")) p.f_w_length = readCsv((e.path() / "f-w-length.csv").string());
     for (int k = 0; fs::exists(e.path() / ("series-" + std::to_string(k) + ".csv")); ++k)
       p.series.push_back(readCsv((e.path() / ("series-" + std::to_string(k) + ".csv")).string()));
     parts.emplace(p.name, std::move(p));

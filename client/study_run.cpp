@@ -15,6 +15,7 @@
 
 #include "http_client.h"
 #include "job_cost.h"
+#include "sandpile/avalanche.h"
 #include "sandpile/byte_stream.h"
 #include "study_parts.h"
 
@@ -143,6 +144,90 @@ std::string thin(const std::string& csv, long every) {
   return out;
 }
 
+// fetch.f_w_lengths: the series lengths [sqrt(d/g)] at which f(w) is taken again from each
+// child's N_l and N_r (f-w-length.csv); empty when the part does not ask. Throws
+// std::runtime_error naming the field for anything but up to kMaxFwLengths positive numbers.
+constexpr std::size_t kMaxFwLengths = 32;
+std::vector<double> fwLengths(const json& part) {
+  const json fetch = part.value("fetch", json::object());
+  if (!fetch.is_object() || !fetch.contains("f_w_lengths")) return {};
+  const json& v = fetch["f_w_lengths"];
+  if (!v.is_array() || v.empty() || v.size() > kMaxFwLengths)
+    throw std::runtime_error("fetch.f_w_lengths: an array of 1 to " + std::to_string(kMaxFwLengths) +
+                             " series lengths [sqrt(d/g)], got " + v.dump().substr(0, 200));
+  std::vector<double> out;
+  for (const json& x : v) {
+    if (!x.is_number() || !(x.get<double>() > 0) || !std::isfinite(x.get<double>()))
+      throw std::runtime_error("fetch.f_w_lengths: " + x.dump().substr(0, 40) + " is not a length > 0 [sqrt(d/g)]");
+    out.push_back(x.get<double>());
+  }
+  return out;
+}
+
+// A child's samples of N_l and N_r and their interval, from its series CSV (GET
+// /jobs/ID/series?channels=t,N_l,N_r: '#' lines, a header, then rows).
+struct NlrSeries {
+  std::vector<double> n_l, n_r;
+  double dt = std::nan("");  // [sqrt(d/g)]
+};
+constexpr std::size_t kMaxNlrSamples = 20000000;  // 2e7: a series of 2e7 at 1, the paper's 2e6 at 0.1
+NlrSeries parseNlr(const std::string& csv) {
+  NlrSeries out;
+  std::istringstream in(csv);
+  std::string line;
+  int ti = -1, li = -1, ri = -1;
+  double t0 = std::nan(""), t1 = std::nan("");
+  bool header = true;
+  std::vector<double> fields;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream cells(line);
+    std::string c;
+    if (header) {
+      for (int k = 0; std::getline(cells, c, ','); ++k) {
+        if (!c.empty() && c.back() == '\r') c.pop_back();
+        if (c == "t") ti = k;
+        if (c == "N_l") li = k;
+        if (c == "N_r") ri = k;
+      }
+      if (ti < 0 || li < 0 || ri < 0) throw std::runtime_error("series without columns t, N_l and N_r: " + line.substr(0, 200));
+      header = false;
+      continue;
+    }
+    if (out.n_l.size() >= kMaxNlrSamples) throw std::runtime_error("series over " + std::to_string(kMaxNlrSamples) + " samples");
+    fields.clear();
+    while (std::getline(cells, c, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(c.c_str(), &end);
+      fields.push_back(end != c.c_str() ? v : std::nan(""));
+    }
+    const int need = std::max({ti, li, ri});
+    if (static_cast<int>(fields.size()) <= need) throw std::runtime_error("series row with too few fields: " + line.substr(0, 200));
+    if (out.n_l.size() == 0) t0 = fields[ti];
+    if (out.n_l.size() == 1) t1 = fields[ti];
+    out.n_l.push_back(fields[li]);
+    out.n_r.push_back(fields[ri]);
+  }
+  out.dt = t1 - t0;
+  return out;
+}
+
+// The rows of f-w-length.csv of one child: f(w) of windows of each length (as many whole
+// windows as the series holds; lengths under 2 samples or over the series are left out).
+std::string fwLengthRows(const std::string& prefix, const NlrSeries& s, const std::vector<double>& lengths) {
+  std::string rows;
+  if (!(s.dt > 0) || !std::isfinite(s.dt)) throw std::runtime_error("series without a sample interval");
+  for (const double length : lengths) {
+    const double samples = std::round(length / s.dt);
+    if (!(samples >= 2) || samples > static_cast<double>(s.n_l.size())) continue;
+    const WindowedSizeFluctuation w = windowedSizeFluctuation(s.n_l, s.n_r, static_cast<std::size_t>(samples));
+    char b[160];
+    std::snprintf(b, sizeof b, ",%.17g,%zu,%zu,%.17g,%.17g\n", length, w.window, w.windows, w.mean, w.sd);
+    rows += prefix + b;
+  }
+  return rows;
+}
+
 // Writes the part's results into dir (absent before).
 json collect(HttpClient& http, const json& part, const std::string& sweep,
              const fs::path& dir, std::ostream& log) {
@@ -158,6 +243,8 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
   const json series = fetch.value("series", json::object());
   const int seriesChildren = std::min(kMaxSeriesChildren, series.value("children", 0));
   const long every = std::max(1L, series.value("every", 1L));
+  const std::vector<double> lengths = fwLengths(part);
+  std::string fwLength;
 
   std::string children = "# one row per child job of the sweep; units as in results.json (docs/analysis.md)\njob,status";
   for (const std::string& f : gridFields) children += "," + f;
@@ -195,6 +282,12 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
         }
       }
     }
+    if (!lengths.empty()) {
+      std::string prefix = id;
+      for (const std::string& f : gridFields) prefix.append(",").append(cell(atPath(results.at("spec"), f)));
+      const std::string body = getBody(http, "/jobs/" + id + "/series?channels=" + client::encodeQueryValue("t,N_l,N_r"));
+      fwLength += fwLengthRows(prefix, parseNlr(body), lengths);
+    }
     if (index < seriesChildren) {
       const std::string channels = series.value("channels", "");
       const std::string query = channels.empty() ? "" : "?channels=" + client::encodeQueryValue(channels);
@@ -204,6 +297,14 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
   }
   writeFile(dir / "children.csv", children);
   if (!memory.empty()) writeFile(dir / "mode-memory.csv", memory);
+  if (!lengths.empty()) {
+    std::string header = "# f(w) again from windows of each length of every successful child's N_l and N_r series, as many "
+                         "whole windows as it holds (windowedSizeFluctuation, sandpile/avalanche.h): f_w their mean, "
+                         "f_w_sd their spread\n# units: length=sqrt(d/g) window=samples windows=1 f_w=particles "
+                         "f_w_sd=particles\njob";
+    for (const std::string& f : gridFields) header += "," + f;
+    writeFile(dir / "f-w-length.csv", header + ",length,window,windows,f_w,f_w_sd\n" + fwLength);
+  }
   log << "  " << successful << " of " << index << " children successful, " << cpuSeconds / 3600 << " core-hours\n";
   return {{"children", index}, {"successful", successful}, {"cpu_seconds", cpuSeconds},
           {"resumed_estimated", estimated}, {"resumed_last_attempt_only", unknown}};
@@ -228,6 +329,11 @@ int runPart(const std::string& name, const RunOptions& options, std::ostream& lo
     part = json::parse(readBoundedFile(fs::path(options.parts_dir) / (name + ".json"), kMaxPartBytes));
     if (!part.is_object() || !part.contains("sweep") || !part["sweep"].is_object() || !part["sweep"].contains("grid"))
       throw std::runtime_error(name + ".json: no \"sweep\" object with a \"grid\"");
+    try {
+      fwLengths(part);  // a bad fetch.f_w_lengths is refused before the sweep runs
+    } catch (const std::exception& e) {
+      throw std::runtime_error(name + ".json: " + e.what());
+    }
   } catch (const std::exception& e) {
     log << "sandpile-study: " << e.what() << "\n";
     return 2;

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -248,6 +249,42 @@ TEST(SizeFluctuation, KnownStandardDeviations) {
   EXPECT_DOUBLE_EQ(s.mean_left, 5.0);
   EXPECT_DOUBLE_EQ(s.mean_right, 13.0);
   EXPECT_EQ(s.samples, 8u);
+}
+
+// f(w) of shorter series, against closed forms: L consecutive integers have the population
+// standard deviation sqrt((L^2 - 1) / 12) wherever they start, and a step between two levels
+// is seen only by the windows that hold it.
+TEST(SizeFluctuation, WindowsOfARampAndOfAStep) {
+  std::vector<double> n_l(1003), n_r(1003);
+  for (std::size_t i = 0; i < n_l.size(); ++i) n_l[i] = static_cast<double>(i), n_r[i] = 2.0 * static_cast<double>(i);
+  const auto ramp = [](double L) { return 1.5 * std::sqrt((L * L - 1.0) / 12.0); };  // (1 + 2) / 2 of the std
+  WindowedSizeFluctuation w = windowedSizeFluctuation(n_l, n_r, 100);
+  EXPECT_EQ(w.window, 100u);
+  EXPECT_EQ(w.windows, 10u);  // the last 3 samples left out
+  EXPECT_NEAR(w.mean, ramp(100), 1e-9);
+  EXPECT_NEAR(w.sd, 0.0, 1e-9);
+  w = windowedSizeFluctuation(n_l, n_r, n_l.size());
+  EXPECT_EQ(w.windows, 1u);
+  EXPECT_NEAR(w.mean, ramp(1003), 1e-9);
+  EXPECT_DOUBLE_EQ(w.mean, sizeFluctuation(n_l, n_r).mean_std);
+  EXPECT_EQ(w.sd, 0.0);
+
+  // 50 samples at 0, then 50 at 10, on both sides.
+  std::vector<double> step(100, 0.0);
+  std::fill(step.begin() + 50, step.end(), 10.0);
+  EXPECT_EQ(windowedSizeFluctuation(step, step, 50).mean, 0.0);  // each window on one level
+  EXPECT_EQ(windowedSizeFluctuation(step, step, 25).windows, 4u);
+  EXPECT_DOUBLE_EQ(windowedSizeFluctuation(step, step, 100).mean, 5.0);
+  // Windows of 30: only the second (20 at 0, 10 at 10) holds the step, std 10 sqrt(2) / 3.
+  const double a = 10.0 * std::sqrt(2.0) / 3.0;
+  w = windowedSizeFluctuation(step, step, 30);
+  EXPECT_EQ(w.windows, 3u);
+  EXPECT_NEAR(w.mean, a / 3.0, 1e-12);
+  EXPECT_NEAR(w.sd, a / std::sqrt(3.0), 1e-12);  // of {0, a, 0}
+
+  expectInvalid([&] { windowedSizeFluctuation(step, step, 1); }, {"window of 1 samples", "2 to the series' 100"});
+  expectInvalid([&] { windowedSizeFluctuation(step, step, 101); }, {"window of 101"});
+  expectInvalid([&] { windowedSizeFluctuation(step, n_l, 10); }, {"N_l", "N_r"});
 }
 
 TEST(AvalancheTimeScales, PaperRelations) {

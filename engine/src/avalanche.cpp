@@ -279,6 +279,24 @@ SizeFluctuation sizeFluctuation(std::span<const double> n_left, std::span<const 
   return out;
 }
 
+WindowedSizeFluctuation windowedSizeFluctuation(std::span<const double> n_left, std::span<const double> n_right,
+                                                std::size_t window) {
+  requireSameLength("N_l", n_left.size(), "N_r", n_right.size());
+  if (window < 2 || window > n_left.size())
+    invalid("window of " + std::to_string(window) + " samples; need 2 to the series' " +
+            std::to_string(n_left.size()));
+  WindowedSizeFluctuation out;
+  out.window = window;
+  out.windows = n_left.size() / window;
+  std::vector<double> f(out.windows);
+  for (std::size_t k = 0; k < out.windows; ++k)
+    f[k] = sizeFluctuation(n_left.subspan(k * window, window), n_right.subspan(k * window, window)).mean_std;
+  const double population = stdPopulation(f, out.mean);
+  const double n = static_cast<double>(out.windows);
+  out.sd = out.windows > 1 ? population * std::sqrt(n / (n - 1.0)) : 0.0;
+  return out;
+}
+
 const char* toString(ModeMemoryStatus s) {
   switch (s) {
     case ModeMemoryStatus::Counted: return "counted";

@@ -196,6 +196,21 @@ struct SizeFluctuation {
 // Throws std::invalid_argument for mismatched lengths, fewer than 2 samples, a non-finite one.
 SizeFluctuation sizeFluctuation(std::span<const double> n_left, std::span<const double> n_right);
 
+// f(w) of shorter series: N_l and N_r cut into consecutive windows of `window` samples (a
+// remainder shorter than a window left out) and sizeFluctuation's mean_std taken of each. Its
+// mean over the windows is f(w) of a series of that length; it grows with the length while
+// N_l and N_r still drift on longer times (the slow left/right modes), so the length of the
+// paper's series (2e6) is part of its f(w).
+struct WindowedSizeFluctuation {
+  std::size_t window = 0, windows = 0;  // samples per window; windows in the series
+  double mean = 0.0;  // mean over the windows of mean_std [particles]
+  double sd = 0.0;    // standard deviation of mean_std over the windows (1/(n-1); 0 for one) [particles]
+};
+// Throws std::invalid_argument as sizeFluctuation does, and for a window of fewer than 2
+// samples or longer than the series.
+WindowedSizeFluctuation windowedSizeFluctuation(std::span<const double> n_left, std::span<const double> n_right,
+                                                std::size_t window);
+
 // The paper's time scales (§5.1, eq. Tseq).
 struct AvalancheTimeScales {
   double T_s = 0.0;               // T f(w), time to load an avalanche [sqrt(d/g)]
