@@ -405,6 +405,8 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
   plot.y_label = "f(w) [particles]";
   plot.log_x = true;
   std::string ours, growing, level;
+  double levelB = -HUGE_VAL, levelMore = -HUGE_VAL;  // of the widths that levelled off: the largest b, and
+                                                     // of (2e6 / longest)^b - 1
   for (const auto& [w, byL] : byW) {
     PointsLine line{"w = " + num(w, 4), {}, {}, {}};
     std::map<double, Measure> f;
@@ -427,6 +429,7 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
       text += "; from " + num(shorter->first, 3) + " to " + num(longest->first, 3) + ": z = " + num(z, 2) +
               ", as length^" + num(b, 2);
       (z > 2 ? growing : level) += ((z > 2 ? growing : level).empty() ? "" : ", ") + std::string("w = ") + num(w, 4);
+      if (!(z > 2)) levelB = std::max(levelB, b), levelMore = std::max(levelMore, std::pow(2e6 / longest->first, b) - 1);
     }
     ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + text;
   }
@@ -437,7 +440,10 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
               "[reproduction/fw-length.csv](reproduction/fw-length.csv).\n\n";
   std::string verdict = "not in the paper";
   if (!growing.empty()) verdict += "; still growing at our longest length at " + growing + ": the paper's f(w) of 2e6 would be larger";
-  if (!level.empty()) verdict += "; no significant growth over the last factor 4 of length at " + level;
+  if (!level.empty())
+    verdict += "; no significant growth over the last factor 4 of length at " + level + " (b <= " + num(levelB, 2) +
+               ": at the paper's 2e6, if it went on, at most " + num(100 * levelMore, 2) +
+               " % more than at our longest), so our f(w) stands for the paper's there";
   return {result, paper, ours, runsOf(behind), verdict};
 }
 
