@@ -77,7 +77,10 @@ class ClientTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = std::make_unique<TempDir>();
-    server_ = std::make_unique<ServerProcess>(dir_->path);
+    // The sweep cap is the server's measured rate times particle-steps: under a sanitizer on a
+    // loaded machine the long sweep below (4 x 1e5 time units, to be cancelled) measured 139 CPU
+    // hours against the default cap of 48, so the cap is lifted here (the cap: sweep_server_test).
+    server_ = std::make_unique<ServerProcess>(dir_->path, std::vector<std::string>{"--max-sweep-cpu-hours", "1e6"});
   }
   static void TearDownTestSuite() {
     server_.reset();
