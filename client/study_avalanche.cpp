@@ -442,7 +442,7 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
   if (!growing.empty()) verdict += "; still growing at our longest length at " + growing + ": the paper's f(w) of 2e6 would be larger";
   if (!level.empty())
     verdict += "; no significant growth over the last factor 4 of length at " + level + " (b <= " + num(levelB, 2) +
-               ": at the paper's 2e6, if it went on, at most " + num(100 * levelMore, 2) +
+               ": at the paper's 2e6, if it went on so, up to " + num(100 * levelMore, 2) +
                " % more than at our longest), so our f(w) stands for the paper's there";
   return {result, paper, ours, runsOf(behind), verdict};
 }

@@ -461,7 +461,7 @@ TEST(Study, FwLengthRowSaysWhereFwStillGrows) {
       << row;
   EXPECT_NE(row.find("| not in the paper; still growing at our longest length at w = 20: the paper's f(w) of 2e6 would be "
                      "larger; no significant growth over the last factor 4 of length at w = 160 (b <= 0.0062: at the paper's 2e6, if it "
-                     "went on, at most 0.43 % more than at our longest), so our f(w) stands for the paper's there |"),
+                     "went on so, up to 0.43 % more than at our longest), so our f(w) stands for the paper's there |"),
             std::string::npos)
       << row;
   EXPECT_NE(slurp(s.out / "fw-length.csv").find("\n20,1e+06,2,2,36,1,fw-w20\n"), std::string::npos) << slurp(s.out / "fw-length.csv");
