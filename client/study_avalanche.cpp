@@ -404,9 +404,10 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
   plot.x_label = "length [sqrt(d/g)]";
   plot.y_label = "f(w) [particles]";
   plot.log_x = true;
-  std::string ours, growing, level;
-  double levelB = -HUGE_VAL, levelMore = -HUGE_VAL;  // of the widths that levelled off: the largest b, and
-                                                     // of (2e6 / longest)^b - 1
+  // growing: z > 2; level: not; within / beyond: f at the paper's 2e6 by b from our longest
+  // length, f(L) (2e6 / L)^b, within one error of f(L) or beyond it (by how much).
+  std::string ours, growing, level, within, beyond;
+  const auto add = [](std::string& list, const std::string& item) { list += (list.empty() ? "" : ", ") + item; };
   for (const auto& [w, byL] : byW) {
     PointsLine line{"w = " + num(w, 4), {}, {}, {}};
     std::map<double, Measure> f;
@@ -424,12 +425,16 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
     const auto longest = std::prev(f.end());
     const auto shorter = std::find_if(f.rbegin(), f.rend(), [&](const auto& e) { return e.first <= longest->first / 4; });
     if (shorter != f.rend()) {
-      const double z = zScore(longest->second, shorter->second);
-      const double b = std::log(longest->second.v / shorter->second.v) / std::log(longest->first / shorter->first);
+      const Measure& fL = longest->second;
+      const double z = zScore(fL, shorter->second);
+      const double b = std::log(fL.v / shorter->second.v) / std::log(longest->first / shorter->first);
+      const double at2e6 = fL.v * std::pow(2e6 / longest->first, b);
       text += "; from " + num(shorter->first, 3) + " to " + num(longest->first, 3) + ": z = " + num(z, 2) +
-              ", as length^" + num(b, 2);
-      (z > 2 ? growing : level) += ((z > 2 ? growing : level).empty() ? "" : ", ") + std::string("w = ") + num(w, 4);
-      if (!(z > 2)) levelB = std::max(levelB, b), levelMore = std::max(levelMore, std::pow(2e6 / longest->first, b) - 1);
+              ", as length^" + num(b, 2) + ", so about " + num(at2e6, 3) + " at 2e6";
+      const std::string wText = "w = " + num(w, 4);
+      add(z > 2 ? growing : level, wText);
+      if (std::abs(at2e6 - fL.v) <= fL.se) add(within, wText);
+      else add(beyond, wText + " (" + (at2e6 > fL.v ? "+" : "") + num(100 * (at2e6 / fL.v - 1), 2) + " %)");
     }
     ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + text;
   }
@@ -439,11 +444,10 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
               "series holds, pooled over its children; errors from the windows' spread): "
               "[reproduction/fw-length.csv](reproduction/fw-length.csv).\n\n";
   std::string verdict = "not in the paper";
-  if (!growing.empty()) verdict += "; still growing at our longest length at " + growing + ": the paper's f(w) of 2e6 would be larger";
-  if (!level.empty())
-    verdict += "; no significant growth over the last factor 4 of length at " + level + " (b <= " + num(levelB, 2) +
-               ": at the paper's 2e6, if it went on so, up to " + num(100 * levelMore, 2) +
-               " % more than at our longest), so our f(w) stands for the paper's there";
+  if (!growing.empty()) verdict += "; still growing over the last factor 4 of our length (z > 2) at " + growing;
+  if (!level.empty()) verdict += "; no significant growth over the last factor 4 of our length at " + level;
+  if (!within.empty()) verdict += "; f(w) at the paper's 2e6, by that growth, within our error at " + within;
+  if (!beyond.empty()) verdict += "; beyond our error at " + beyond;
   return {result, paper, ours, runsOf(behind), verdict};
 }
 

@@ -455,13 +455,15 @@ TEST(Study, FwLengthRowSaysWhereFwStillGrows) {
   fwPart("fw-w160", 160, "a,160,100000,100000,10,70,5\na,160,1000000,1000000,1,69,0\n"
                          "b,160,100000,100000,10,70,5\nb,160,1000000,1000000,1,73,0\n");
   const std::string row = s.reportRow("Fig. SD: f(w) against the length");
+  // w = 20 at 2e6: 36 x 2^0.234 = 42.3, beyond its error of 1; w = 160: 71 x 2^0.0062 = 71.3, within 2.
   EXPECT_NE(row.find("w = 20: 9.5 ± 0.079 [1e+04], 21 ± 0.49 [1e+05], 36 ± 1 [1e+06]; from 1e+05 to 1e+06: z = 13, as "
-                     "length^0.23; w = 160: 70 ± 1.1 [1e+05], 71 ± 2 [1e+06]; from 1e+05 to 1e+06: z = 0.44, as length^0.0062"),
+                     "length^0.23, so about 42.3 at 2e6; w = 160: 70 ± 1.1 [1e+05], 71 ± 2 [1e+06]; from 1e+05 to 1e+06: "
+                     "z = 0.44, as length^0.0062, so about 71.3 at 2e6"),
             std::string::npos)
       << row;
-  EXPECT_NE(row.find("| not in the paper; still growing at our longest length at w = 20: the paper's f(w) of 2e6 would be "
-                     "larger; no significant growth over the last factor 4 of length at w = 160 (b <= 0.0062: at the paper's 2e6, if it "
-                     "went on so, up to 0.43 % more than at our longest), so our f(w) stands for the paper's there |"),
+  EXPECT_NE(row.find("| not in the paper; still growing over the last factor 4 of our length (z > 2) at w = 20; no "
+                     "significant growth over the last factor 4 of our length at w = 160; f(w) at the paper's 2e6, by that "
+                     "growth, within our error at w = 160; beyond our error at w = 20 (+18 %) |"),
             std::string::npos)
       << row;
   EXPECT_NE(slurp(s.out / "fw-length.csv").find("\n20,1e+06,2,2,36,1,fw-w20\n"), std::string::npos) << slurp(s.out / "fw-length.csv");
