@@ -27,25 +27,35 @@ std::set<double> widths(const std::vector<AlphaPoint>& points) {
 
 std::string wText(double w) { return "w = " + num(w, 4); }
 
-// RMS residual of a weighted quadratic fit of alpha on log10 x over every point with both.
-double collapseResidual(const std::vector<AlphaPoint>& points, bool rescaled) {
-  std::vector<double> xs, ys;
+// One quadratic a + b x + c x^2 in x = log10 T (or log10 T / T*), fitted to alpha over every
+// point with both and a standard error > 0, weighted by 1 / se^2. rms: the residuals' root mean
+// square (over n - 3); chi2: the weighted sum of squared residuals, with dof = n - 3. The widths
+// fall on one curve within their errors when chi2 is within what the errors alone give,
+// dof + 2 sqrt(2 dof) (chi2's mean plus two of its standard deviations).
+struct CollapseFit {
+  double rms = std::nan(""), chi2 = std::nan("");
+  std::size_t dof = 0;
+  double bound() const { return static_cast<double>(dof) + 2 * std::sqrt(2.0 * static_cast<double>(dof)); }
+};
+CollapseFit collapseFit(const std::vector<AlphaPoint>& points, bool rescaled) {
+  std::vector<double> xs, ys, ws;
   for (const AlphaPoint& q : points) {
     const double x = rescaled ? q.T / q.T_star : q.T;
-    if (q.alpha.ok() && x > 0 && std::isfinite(x)) {
+    if (q.alpha.ok() && q.alpha.se > 0 && std::isfinite(q.alpha.se) && x > 0 && std::isfinite(x)) {
       xs.push_back(std::log10(x));
       ys.push_back(q.alpha.v);
+      ws.push_back(1 / (q.alpha.se * q.alpha.se));
     }
   }
   const std::size_t n = xs.size();
-  if (n < 4) return std::nan("");
-  // Normal equations of y = a + b x + c x^2.
+  if (n < 4) return {};
+  // Weighted normal equations, solved by Gauss-Jordan elimination with partial pivoting.
   double S[3][4] = {};
   for (std::size_t i = 0; i < n; ++i) {
     const double b[3] = {1, xs[i], xs[i] * xs[i]};
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) S[r][c] += b[r] * b[c];
-      S[r][3] += b[r] * ys[i];
+      for (int c = 0; c < 3; ++c) S[r][c] += ws[i] * b[r] * b[c];
+      S[r][3] += ws[i] * b[r] * ys[i];
     }
   }
   for (int c = 0; c < 3; ++c) {
@@ -53,19 +63,24 @@ double collapseResidual(const std::vector<AlphaPoint>& points, bool rescaled) {
     for (int r = c + 1; r < 3; ++r)
       if (std::abs(S[r][c]) > std::abs(S[pivot][c])) pivot = r;
     std::swap(S[c], S[pivot]);
-    if (std::abs(S[c][c]) < 1e-300) return std::nan("");
+    if (std::abs(S[c][c]) < 1e-300) return {};
     for (int r = 0; r < 3; ++r)
       if (r != c) {
         const double f = S[r][c] / S[c][c];
         for (int k = c; k < 4; ++k) S[r][k] -= f * S[c][k];
       }
   }
-  double sum = 0;
+  CollapseFit out;
+  out.dof = n - 3;
+  double sum = 0, chi2 = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double fit = S[0][3] / S[0][0] + S[1][3] / S[1][1] * xs[i] + S[2][3] / S[2][2] * xs[i] * xs[i];
     sum += (ys[i] - fit) * (ys[i] - fit);
+    chi2 += ws[i] * (ys[i] - fit) * (ys[i] - fit);
   }
-  return std::sqrt(sum / static_cast<double>(n - 3));
+  out.rms = std::sqrt(sum / static_cast<double>(out.dof));
+  out.chi2 = chi2;
+  return out;
 }
 
 void writeA2d(const std::vector<AlphaPoint>& points, const std::string& dir) {
@@ -247,23 +262,34 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
   }
   // (e) The collapse of Fig. aTaTs.
   {
-    const double byT = collapseResidual(points, false), byRatio = collapseResidual(points, true);
+    // Both fits over the same points: those with a T*.
+    std::vector<AlphaPoint> rescalable;
+    for (const AlphaPoint& q : points)
+      if (std::isfinite(q.T_star)) rescalable.push_back(q);
+    const CollapseFit byT = collapseFit(rescalable, false), byRatio = collapseFit(rescalable, true);
     std::set<double> lengths;
     for (const AlphaPoint& q : points)
       if (std::isfinite(q.T_star_f_w_length)) lengths.insert(q.T_star_f_w_length);
     std::string fwFrom;
     for (const double l : lengths) fwFrom += (fwFrom.empty() ? "" : ", ") + num(l, 3);
     if (fwFrom.empty()) fwFrom = "unknown length";
-    out.push_back({"Fig. aTaTs: alpha is a function of T_s / T_a (T / T*, T* = T_a / f(w) at T = 80)",
-                   "curves of all w collapse (the paper: more elaborate simulation needed to judge)",
-                   std::isfinite(byRatio) ? "rms residual of one quadratic in log x over all w: against T " +
-                                                num(byT, 2) + ", against T / T* " + num(byRatio, 2) +
-                                                " (T* with f(w) of series of " + fwFrom + ")"
-                                          : "-",
-                   cost,
-                   !std::isfinite(byRatio) || widths(points).size() < 2 ? "not yet run (two widths with T = 80)"
-                   : byRatio < byT ? "agrees: T / T* brings the widths closer than T"
-                                   : "differs: T / T* does not bring the widths closer than T"});
+    const auto perDof = [](const CollapseFit& f) { return num(f.chi2 / static_cast<double>(f.dof), 2); };
+    const bool fitted = std::isfinite(byRatio.chi2) && std::isfinite(byT.chi2) && widths(rescalable).size() >= 2;
+    // chi2 of the two fits told apart when they differ by more than two of chi2's standard deviations.
+    const bool closer = fitted && byRatio.chi2 < byT.chi2 - 2 * std::sqrt(2.0 * static_cast<double>(byRatio.dof));
+    out.push_back(
+        {"Fig. aTaTs: alpha is a function of T_s / T_a (T / T*, T* = T_a / f(w) at T = 80)",
+         "curves of all w collapse (the paper: more elaborate simulation needed to judge)",
+         fitted ? "one quadratic in log x over all w, weighted by the errors: against T rms residual " + num(byT.rms, 2) +
+                      ", chi2/dof " + perDof(byT) + "; against T / T* rms residual " + num(byRatio.rms, 2) + ", chi2/dof " +
+                      perDof(byRatio) + " (" + std::to_string(byRatio.dof) + " dof; within the errors: chi2/dof up to " +
+                      num(byRatio.bound() / static_cast<double>(byRatio.dof), 2) + "; T* with f(w) of series of " + fwFrom + ")"
+                : "-",
+         cost,
+         !fitted                          ? "not yet run (two widths with T = 80)"
+         : byRatio.chi2 <= byRatio.bound() ? "agrees: on T / T* the widths fall on one curve within their errors"
+         : closer ? "differs: T / T* brings the widths closer than T, but not onto one curve within their errors"
+                  : "differs: T / T* does not bring the widths closer than T, nor onto one curve within their errors"});
   }
   return out;
 }

@@ -3,6 +3,8 @@
 // and the report's verdicts on results with known answers.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -438,7 +440,7 @@ TEST(Study, TStarTakesTheLongSeriesFwWhenEveryWidthHasOne) {
   const std::string md = slurp(s.dir.path / "report.md");
   EXPECT_NE(fw.find("w = 20: 8 ± 0.5 [series of 1e+06]; w = 160: 60 ± 2 [series of 1e+06]"), std::string::npos) << fw;
   EXPECT_NE(fw.find("| agrees |"), std::string::npos) << fw;
-  EXPECT_NE(md.find("(T* with f(w) of series of 1e+06)"), std::string::npos) << md;
+  EXPECT_NE(md.find("; T* with f(w) of series of 1e+06)"), std::string::npos) << md;
 }
 
 // f(w) against the series length: w = 20 grows from 1e5 (21 ± 0.49 over 20 windows) to 1e6 (36 ±
@@ -472,6 +474,35 @@ TEST(Study, FwLengthRowSaysWhereFwStillGrows) {
   fs::remove(s.out / "fw-w160" / "f-w-length.csv");
   EXPECT_NE(s.reportRow("Fig. SD: f(w) against the length").find("| not yet run (parts fw-* with fetch.f_w_lengths) |"),
             std::string::npos);
+}
+
+// Fig. aTaTs: T* = T_a / f(w) at T = 80 is 1 at w = 20 and 0.1 at w = 160. alpha = -0.5 - 0.3
+// log10(T / T*) at both widths falls on one line against T / T* (chi2 0) but not against T
+// (an offset of 0.3, chi2/dof 14); the same alpha at the same T is the reverse (chi2/dof 9.3
+// against T / T*). 8 points, 5 dof: within the errors up to chi2/dof 2.26.
+TEST(Study, ATaTsVerdictWeighsTheResidualsByTheErrors) {
+  const auto rows = [](double Tstar, double T_a, double f_w) {
+    std::vector<std::array<double, 6>> out;
+    for (const double T : {1.0, 5.0, 10.0, 80.0})
+      out.push_back({T, -0.5 - 0.3 * std::log10(T / Tstar), 0.05, T_a, 0.1, f_w});
+    return out;
+  };
+  Study s;
+  writeA2dPart(s.out, "a2d-w20", 20, rows(1, 5, 5));
+  writeA2dPart(s.out, "a2d-w160", 160, rows(0.1, 3, 30));
+  std::string row = s.reportRow("Fig. aTaTs");
+  EXPECT_NE(row.find("against T rms residual 0.19, chi2/dof 14; against T / T* rms residual "), std::string::npos) << row;
+  EXPECT_NE(row.find("(5 dof; within the errors: chi2/dof up to 2.3; T* with f(w) of series of 1e+04)"), std::string::npos)
+      << row;
+  EXPECT_NE(row.find("| agrees: on T / T* the widths fall on one curve within their errors |"), std::string::npos) << row;
+  writeA2dPart(s.out, "a2d-w160", 160, rows(1, 3, 30));  // alpha of w = 20's T
+  row = s.reportRow("Fig. aTaTs");
+  EXPECT_NE(row.find("chi2/dof 9.3 (5 dof"), std::string::npos) << row;
+  EXPECT_NE(row.find("| differs: T / T* does not bring the widths closer than T, nor onto one curve within their errors |"),
+            std::string::npos)
+      << row;
+  fs::remove_all(s.out / "a2d-w160");
+  EXPECT_NE(s.reportRow("Fig. aTaTs").find("| not yet run (two widths with T = 80) |"), std::string::npos);
 }
 
 // Without w = 160 the rows about w = 160 name its parts as the ones still to run, not the
