@@ -160,7 +160,8 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
                                                  std::to_string(compared) + " T"});
   }
   // (c) w = 160 changes little with T; (d) alpha(160, 20, 5) below the smaller widths'.
-  // The range of alpha over T is compared width by width over the T that both widths have,
+  // The range of alpha over T is compared width by width over the T that both widths have
+  // (smaller when z < -2 with the ranges' errors),
   // so that a w = 160 measured at a subset of T (its cost, docs/reproduction/parts) is not
   // compared with ranges that run down to T = 1.
   {
@@ -170,11 +171,16 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
         if (q.w == w && q.alpha.ok()) s.insert(q.T);
       return s;
     };
+    // max - min of alpha over the T, its error from the two points' (sqrt(se_max^2 + se_min^2)).
     auto range = [&](double w, const std::set<double>& over) {
-      double lo = 1e300, hi = -1e300;
+      const AlphaPoint *lo = nullptr, *hi = nullptr;
       for (const AlphaPoint& q : points)
-        if (q.w == w && q.alpha.ok() && over.count(q.T)) lo = std::min(lo, q.alpha.v), hi = std::max(hi, q.alpha.v);
-      return over.size() >= 3 ? hi - lo : std::nan("");
+        if (q.w == w && q.alpha.ok() && over.count(q.T)) {
+          if (!lo || q.alpha.v < lo->alpha.v) lo = &q;
+          if (!hi || q.alpha.v > hi->alpha.v) hi = &q;
+        }
+      if (over.size() < 3 || !lo) return Measure{};
+      return Measure{hi->alpha.v - lo->alpha.v, std::hypot(hi->alpha.se, lo->alpha.se)};
     };
     auto list = [](const std::set<double>& over) {
       std::string t;
@@ -187,7 +193,7 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
     for (const double w : widths(points)) {
       if (w == 160) continue;
       if (big.size() < 3) {
-        ours += (ours.empty() ? "" : "; ") + wText(w) + ": " + num(range(w, Ts(w)), 2);
+        ours += (ours.empty() ? "" : "; ") + wText(w) + ": " + num(range(w, Ts(w)).v, 2);
         continue;
       }
       std::set<double> common;
@@ -195,10 +201,11 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
         if (big.count(T)) common.insert(T);
       if (common.size() < 3) continue;
       ++compared;
-      const double r = range(w, common), r160 = range(160, common);
-      ours += (ours.empty() ? "" : "; ") + wText(w) + " against w = 160 over T = " + list(common) + ": " + num(r, 2) +
-              " against " + num(r160, 2);
-      if (!(r160 < r)) notSmaller += (notSmaller.empty() ? "" : ", ") + wText(w);
+      const Measure r = range(w, common), r160 = range(160, common);
+      const double z = zScore(r160, r);
+      ours += (ours.empty() ? "" : "; ") + wText(w) + " against w = 160 over T = " + list(common) + ": " + show(r, 2) +
+              " against " + show(r160, 2) + " (z = " + num(z, 2) + ")";
+      if (!(z < -2)) notSmaller += (notSmaller.empty() ? "" : ", ") + wText(w);
     }
     out.push_back({"Fig. a2D: for w = 160 the range in which alpha changes with T is small",
                    "range of alpha over T smaller at w = 160", ours.empty() ? "-" : "max - min of alpha over T: " + ours,
@@ -207,7 +214,7 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
                    : big.size() < 3       ? "not yet run (parts a2d-w160-*)"
                    : !compared            ? "not yet run (a smaller width at 3 of the T of w = 160)"
                    : notSmaller.empty()   ? "agrees"
-                                          : "differs: the w = 160 range is not smaller than at " + notSmaller});
+                                          : "differs: the w = 160 range is not significantly smaller (z < -2) than at " + notSmaller});
     // The same sentence read with the range one of T: the largest T below 80 at which alpha
     // still differs from alpha(80) by more than 2 combined errors (0: at none), over the T
     // that w = 160 has; the paper's reading holds if w = 160's is the smallest.

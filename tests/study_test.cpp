@@ -389,6 +389,9 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
   EXPECT_NE(rise.find("w = 20: alpha(1) - alpha(10) = 0.7 ± 0.071"), std::string::npos) << rise;
   EXPECT_NE(rise.find("| agrees |"), std::string::npos) << rise;
   EXPECT_NE(row("Fig. a2D: alpha tends to decrease with w").find("agrees (3 of 3 T)"), std::string::npos) << md;
+  EXPECT_NE(row("Fig. a2D: for w = 160").find("over T = 1, 10, 80: 0.9 ± 0.071 against 0.15 ± 0.071 (z = -7.5) |"),
+            std::string::npos)
+      << md;
   EXPECT_NE(row("Fig. a2D: for w = 160").find("| agrees |"), std::string::npos) << md;
   // Read as a range of T: w = 20's alpha(10) is 2.8 errors off alpha(80), w = 160's alpha(5)
   // 1.4 and alpha(1) 2.1, so w = 160 changes only up to T = 1.
@@ -603,8 +606,12 @@ TEST(Study, W160RangeIsComparedOverTheTItHas) {
                {{1, -0.6, 0.05, 100, 10, 5}, {5, -1.3, 0.05, 9, 1, 5}, {10, -1.35, 0.05, 6, 0.2, 5}, {80, -1.4, 0.05, 5.0, 0.1, 5}});
   writeA2dPart(s.out, "a2d-w160", 160, {{5, -1.2, 0.05, 9, 1, 30}, {10, -1.35, 0.05, 6, 0.2, 30}, {80, -1.5, 0.05, 3.0, 0.1, 30}});
   const std::string range = s.reportRow("Fig. a2D: for w = 160");
-  EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 against 0.3"), std::string::npos) << range;
-  EXPECT_NE(range.find("| differs: the w = 160 range is not smaller than at w = 20 |"), std::string::npos) << range;
+  // Each range's error from its two points: sqrt(0.05^2 + 0.05^2) = 0.071; z = -0.2 / 0.1.
+  EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 ± 0.071 against 0.3 ± 0.071 (z = 2)"), std::string::npos)
+      << range;
+  EXPECT_NE(range.find("| differs: the w = 160 range is not significantly smaller (z < -2) than at w = 20 |"),
+            std::string::npos)
+      << range;
   // Read as a range of T: w = 160's alpha(10) is 2.1 errors off alpha(80), w = 20's at no T of 5, 10.
   const std::string byT = s.reportRow("Fig. a2D: for w = 160 the range in which alpha changes with T is small (read");
   EXPECT_NE(byT.find("w = 160: 10; w = 20 over T = 5, 10, 80: 0 |"), std::string::npos) << byT;
