@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 #include "job_cost.h"
@@ -154,12 +155,27 @@ json SweepService::status(const SweepRecord& sweep) const {
   std::string lastFinished;  // RFC 3339 UTC strings of one format: they sort as times
   std::vector<ChildTime> times;
   times.reserve(children.size());
+  // A child's cost holds its pile's preparation where it built the pile, or will build it: the
+  // first child left of a pile that the cache does not hold yet, as the sweep's estimate counts
+  // it (its siblings on that pile then read it from the cache).
+  std::set<std::string> toBuild;
+  const auto costOf = [&](const JobRecord& job) {
+    const ChildCost c = childCost(job);
+    bool prepares = true;
+    if (job.status == JobStatus::Successful) {
+      prepares = childSeconds(job).built_pile;
+    } else if (!isFinal(job.status) && !c.pile_file.empty()) {
+      std::error_code ec;
+      prepares = !std::filesystem::is_regular_file(c.pile_file, ec) && toBuild.insert(c.pile_file).second;
+    }
+    return prepares ? c.total : c.total - c.pile;
+  };
   for (const JobRecord& job : children) {
     ++counts[job.status];
     lastFinished = std::max(lastFinished, job.finished);
-    ChildTime t{job.status, childCost(job), isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0),
+    ChildTime t{job.status, costOf(job), isFinal(job.status) ? 1.0 : std::clamp(job.progress / 100.0, 0.0, 1.0),
                 job.status == JobStatus::Running ? job.eta_seconds : -1.0,
-                job.status == JobStatus::Successful ? childSeconds(job) : -1.0};
+                job.status == JobStatus::Successful ? childSeconds(job).seconds : -1.0};
     total += t.cost;
     done += t.cost * t.fraction;
     times.push_back(t);
@@ -214,32 +230,39 @@ json SweepService::status(const SweepRecord& sweep) const {
                         link("jobs", "/jobs?sweep=" + sweep.id, "application/json", "the child jobs")})}};
 }
 
-double SweepService::childCost(const JobRecord& job) const {
+SweepService::ChildCost SweepService::childCost(const JobRecord& job) const {
   {
     std::lock_guard lock(cost_mutex_);
     if (const auto it = costs_.find(job.id); it != costs_.end()) return it->second;
   }
-  const double cost = estimateJobCost(parseJobSpec(job.spec_json).config).particle_steps;
+  const JobConfig config = parseJobSpec(job.spec_json).config;
+  const JobCostEstimate e = estimateJobCost(config);
+  ChildCost cost{e.particle_steps, e.pile_particle_steps,
+                 runner_.pileCache().empty() ? std::string() : PileCache(runner_.pileCache()).pathFor(config)};
   std::lock_guard lock(cost_mutex_);
   costs_[job.id] = cost;
   return cost;
 }
 
-double SweepService::childSeconds(const JobRecord& job) const {
+SweepService::ChildSeconds SweepService::childSeconds(const JobRecord& job) const {
   {
     std::lock_guard lock(cost_mutex_);
     if (const auto it = seconds_.find(job.id); it != seconds_.end()) return it->second;
   }
-  double seconds = -1;
+  ChildSeconds out;
   if (const std::optional<std::string> text = store_.results(job.id)) {
     int estimated = 0, unknown = 0;
     const json results = json::parse(*text, nullptr, false);
-    if (results.is_object()) seconds = resultSeconds(results, estimated, unknown);
-    if (!(std::isfinite(seconds) && seconds > 0)) seconds = -1;
+    if (results.is_object()) {
+      out.seconds = resultSeconds(results, estimated, unknown);
+      const json pile = results.value("pile", json::object());
+      if (pile.is_object() && pile.contains("built") && pile["built"].is_boolean()) out.built_pile = pile["built"].get<bool>();
+    }
+    if (!(std::isfinite(out.seconds) && out.seconds > 0)) out.seconds = -1;
   }
   std::lock_guard lock(cost_mutex_);
-  seconds_[job.id] = seconds;
-  return seconds;
+  seconds_[job.id] = out;
+  return out;
 }
 
 SweepEta sweepEta(const std::vector<ChildTime>& children, int workers, double rate) {

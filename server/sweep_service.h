@@ -121,13 +121,24 @@ class SweepService {
     int finished = -1;
     nlohmann::json row;
   };
-  // A child's estimated cost, by job id (its spec never changes): status() needs every
-  // child's, and parsing thousands of specs per poll would be wasted work.
-  double childCost(const JobRecord& job) const;
-  // A successful child's worker seconds from its results (-1 unknown), by job id: final.
-  double childSeconds(const JobRecord& job) const;
+  // A child's estimated particle-steps, all and those of preparing its initial pile, and its
+  // pile's cache file ("" without a cache), by job id (its spec never changes): status()
+  // needs every child's, and parsing thousands of specs per poll would be wasted work.
+  struct ChildCost {
+    double total = 0, pile = 0;
+    std::string pile_file;
+  };
+  ChildCost childCost(const JobRecord& job) const;
+  // A successful child's worker seconds from its results (-1 unknown) and whether it built its
+  // pile (its seconds hold the preparation), by job id: final.
+  struct ChildSeconds {
+    double seconds = -1;
+    bool built_pile = true;
+  };
+  ChildSeconds childSeconds(const JobRecord& job) const;
   mutable std::mutex cost_mutex_;
-  mutable std::map<std::string, double> costs_, seconds_;
+  mutable std::map<std::string, ChildCost> costs_;
+  mutable std::map<std::string, ChildSeconds> seconds_;
   std::mutex cache_mutex_;
   std::map<std::string, std::map<int, CachedRow>> cache_;  // sweep id -> point -> row
 

@@ -6,12 +6,14 @@
 #include "jobspec.h"
 #include "sandpile/cost_model.h"
 #include "sandpile/fingerprint.h"
+#include "sandpile/initial_pile.h"
 #include "sandpile/replicas.h"
 #include "test_support.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <set>
@@ -422,6 +424,45 @@ TEST(SweepService, PartialResultsWhileRunningThenDismissalStopsTheRest) {
   EXPECT_FALSE(after["dismissed"].is_null());
   // The worker running a child sees the dismissal within one chunk of steps.
   EXPECT_TRUE(svc.waitFor([&] { return svc.runner.busyWorkers() == 0; }, 10s));
+}
+
+// Before any child has run, a sweep's time to finish is its children's cost over the rate, and
+// a child's cost holds its pile's preparation (settling, sandpile/cost_model.h) only where it
+// will build the pile: once per pile the cache lacks, not at all once the cache holds it, as
+// the sweep's estimate counts it. Two replicas of two points with "pile_seeds": "per_replica":
+// two piles, each shared by two children. The runner is stopped, so every child stays queued.
+TEST(SweepService, TimeToFinishCountsAPilesPreparationOnceAndNoneWhenCached) {
+  Service svc(1);
+  svc.runner.requestStop();
+  json req = request(tinyBase(), {{{"field", "scene.feed.interval"}, {"values", {2, 5}}}}, 2);
+  req["pile_seeds"] = "per_replica";
+  const SweepRecord s = svc.submit(req);
+  const json before = svc.sweeps.status(*svc.store.sweep(s.id));
+  ASSERT_EQ(before["counts"]["accepted"], 4);
+  ASSERT_EQ(before["eta_basis"], "rate");
+  const double rate = before["estimate"]["rate"].get<double>();
+  double all = 0, pile = 0, firstOfPile = 0;
+  std::set<std::string> piles;
+  const PileCache cache((svc.dir.path / "piles").string());
+  for (const JobRecord& job : svc.store.sweepJobs(s.id)) {
+    const JobConfig c = parseJobSpec(job.spec_json).config;
+    const JobCostEstimate e = estimateJobCost(c);
+    ASSERT_GT(e.pile_particle_steps, 0);
+    all += e.particle_steps - e.pile_particle_steps;
+    pile += e.pile_particle_steps;
+    if (piles.insert(cache.pathFor(c)).second) firstOfPile += e.pile_particle_steps;
+  }
+  ASSERT_EQ(piles.size(), 2u);
+  ASSERT_LT(firstOfPile, pile);
+  // One worker: the children one after another.
+  EXPECT_NEAR(before["eta_seconds"].get<double>(), (all + firstOfPile) / rate, 1e-9 * (all + firstOfPile) / rate);
+  EXPECT_NEAR(before["estimate"]["particle_steps"].get<double>(), all + firstOfPile, 1e-9 * (all + firstOfPile));
+  for (const std::string& file : piles) {
+    std::filesystem::create_directories(std::filesystem::path(file).parent_path());
+    std::ofstream(file) << "a pile";
+  }
+  const json cached = svc.sweeps.status(*svc.store.sweep(s.id));
+  EXPECT_NEAR(cached["eta_seconds"].get<double>(), all / rate, 1e-9 * all / rate);
 }
 
 // A sweep's time to finish (sweep_service.h): from its finished siblings' seconds per
