@@ -197,10 +197,14 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     }
     a2d.runs = runs;
     const Source& used = fw.f.size() >= 2 ? fw : a2d;
+    // Not increasing: a step to the next width lower by more than 2 combined errors (a step
+    // without errors: any that is not higher); a dip within the errors is not counted.
     std::string flat;
-    for (std::size_t k = 1; k < used.f.size(); ++k)
-      if (!(used.f[k].second.v > used.f[k - 1].second.v))
+    for (std::size_t k = 1; k < used.f.size(); ++k) {
+      const double step = zScore(used.f[k].second, used.f[k - 1].second);
+      if (std::isfinite(step) ? step < -2 : !(used.f[k].second.v > used.f[k - 1].second.v))
         flat += (flat.empty() ? "" : ", ") + num(used.f[k - 1].first, 4) + " to " + num(used.f[k].first, 4);
+    }
     const double z = used.f.size() >= 2 ? zScore(used.f.back().second, used.f.front().second) : std::nan("");
     std::string ours = fw.text.empty() ? "" : "long series (fw-*): " + fw.text;
     if (!a2d.text.empty()) ours += (ours.empty() ? "" : "; ") + std::string("T = 80 points (a2d-*): ") + a2d.text;
@@ -212,7 +216,7 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     out.push_back({"Fig. SD: f(w), the standard deviation of N_l or N_r at (20, 80), increases with w",
                    "increasing (series of 2e6)", ours.empty() ? "-" : ours, source,
                    used.f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
-                   : !flat.empty()   ? "differs: not increasing from w = " + flat
+                   : !flat.empty()   ? "differs: decreasing from w = " + flat
                    : z >= 2          ? "agrees"
                                      : "not significant: increasing, but largest vs smallest w z < 2 (or without an error)"});
   }

@@ -508,6 +508,20 @@ TEST(Study, ATaTsVerdictWeighsTheResidualsByTheErrors) {
   EXPECT_NE(s.reportRow("Fig. aTaTs").find("| not yet run (two widths with T = 80) |"), std::string::npos);
 }
 
+// Fig. SD: f(w) rising with w. A dip to the next width within its errors (8 ± 0.5 to 7.5 ±
+// 0.5) still agrees when the largest width is significantly above the smallest; one of more
+// than 2 combined errors (8 ± 0.5 to 5 ± 0.5, z = -4.2) is a decrease.
+TEST(Study, FigSdCountsOnlySignificantDecreases) {
+  Study s;
+  writeFwPart(s.out, "fw-w20", 20, 8, 0.5, 1e6);
+  writeFwPart(s.out, "fw-w40", 40, 7.5, 0.5, 1e6);
+  writeFwPart(s.out, "fw-w160", 160, 60, 2, 1e6);
+  EXPECT_NE(s.reportRow("Fig. SD: f(w), the standard").find("| agrees |"), std::string::npos) << s.reportRow("Fig. SD");
+  writeFwPart(s.out, "fw-w40", 40, 5, 0.5, 1e6);
+  EXPECT_NE(s.reportRow("Fig. SD: f(w), the standard").find("| differs: decreasing from w = 20 to 40 |"), std::string::npos)
+      << s.reportRow("Fig. SD");
+}
+
 // Without w = 160 the rows about w = 160 name its parts as the ones still to run, not the
 // widths that have run.
 TEST(Study, ReportNamesOnlyThePartsStillToRun) {
