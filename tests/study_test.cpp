@@ -312,11 +312,16 @@ TEST(Study, AnEditedPartOrADismissedSweepIsSubmittedAgain) {
   ServerProcess server(s.dir.path / "server");
   ASSERT_TRUE(server.started()) << server.log();
   std::string out;
-  // Submitted, then the tool is stopped while the sweep runs.
-  EXPECT_EQ(runCommand("timeout 3 " + kStudy + " run tiny --server " + server.url() + " --parts " + s.parts.string() +
-                           " --out " + s.out.string() + " --state " + s.state.string() + " --poll 0.2",
+  // Submitted, then the tool is stopped (SIGTERM: 143) while the sweep runs: as soon as the
+  // state file names the sweep, not after a fixed time (a sanitizer build on a loaded machine
+  // had not submitted within 3 s).
+  const std::string state = (s.state / "tiny.sweep").string();
+  EXPECT_EQ(runCommand("bash -c '" + kStudy + " run tiny --server " + server.url() + " --parts " + s.parts.string() +
+                           " --out " + s.out.string() + " --state " + s.state.string() + " --poll 0.2 & p=$!; " +
+                           "for i in $(seq 2400); do [ -s " + state + " ] && break; sleep 0.05; done; sleep 0.3; " +
+                           "kill $p; wait $p'",
                        &out),
-            124)
+            143)
       << out;
   const std::string first = slurp(s.state / "tiny.sweep");
   ASSERT_EQ(first.size(), 32u + 1 + 16 + 1) << first;  // ID and request hash, a line each
