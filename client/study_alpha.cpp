@@ -35,7 +35,8 @@ std::string wText(double w) { return "w = " + num(w, 4); }
 struct CollapseFit {
   double rms = std::nan(""), chi2 = std::nan("");
   std::size_t dof = 0;
-  double bound() const { return static_cast<double>(dof) + 2 * std::sqrt(2.0 * static_cast<double>(dof)); }
+  double spread() const { return 2 * std::sqrt(2.0 * static_cast<double>(dof)); }  // two of chi2's std devs
+  double bound() const { return static_cast<double>(dof) + spread(); }
 };
 CollapseFit collapseFit(const std::vector<AlphaPoint>& points, bool rescaled) {
   std::vector<double> xs, ys, ws;
@@ -283,7 +284,7 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
     const auto perDof = [](const CollapseFit& f) { return num(f.chi2 / static_cast<double>(f.dof), 2); };
     const bool fitted = std::isfinite(byRatio.chi2) && std::isfinite(byT.chi2) && widths(rescalable).size() >= 2;
     // chi2 of the two fits told apart when they differ by more than two of chi2's standard deviations.
-    const bool closer = fitted && byRatio.chi2 < byT.chi2 - 2 * std::sqrt(2.0 * static_cast<double>(byRatio.dof));
+    const bool closer = fitted && byRatio.chi2 < byT.chi2 - byRatio.spread();
     out.push_back(
         {"Fig. aTaTs: alpha is a function of T_s / T_a (T / T*, T* = T_a / f(w) at T = 80)",
          "curves of all w collapse (the paper: more elaborate simulation needed to judge)",

@@ -102,6 +102,8 @@ std::vector<Finding> alphaFindings(const std::map<std::string, Part>& parts, con
                                    std::string& sections);
 std::vector<Finding> avalancheFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
                                        std::string& sections);
+// f(w) against the series length (study_fw_length.cpp); writes fw-length.csv and .svg.
+Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::string& plotDir, std::string& sections);
 std::vector<Finding> modeFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
                                   std::string& sections);
 

@@ -286,7 +286,11 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
       std::string prefix = id;
       for (const std::string& f : gridFields) prefix.append(",").append(cell(atPath(results.at("spec"), f)));
       const std::string body = getBody(http, "/jobs/" + id + "/series?channels=" + client::encodeQueryValue("t,N_l,N_r"));
-      fwLength += fwLengthRows(prefix, parseNlr(body), lengths);
+      try {
+        fwLength += fwLengthRows(prefix, parseNlr(body), lengths);
+      } catch (const std::exception& e) {
+        throw std::runtime_error("fetch.f_w_lengths: GET /jobs/" + id + "/series: " + e.what());
+      }
     }
     if (index < seriesChildren) {
       const std::string channels = series.value("channels", "");

@@ -110,15 +110,20 @@ void SweepService::publish() {
   }
 }
 
+namespace {
+// Whether the pile cache holds a pile's file (a file the cache refuses is rebuilt all the same).
+bool inPileCache(const std::string& file) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(file, ec);
+}
+}  // namespace
+
 json SweepService::estimate(const SweepPlan& plan) const {
   // A pile whose cache file is there is read, not built (a file the cache refuses is rebuilt:
   // the estimate is then low by that pile's preparation).
   std::function<bool(const JobConfig&)> cached;
   if (plan.executor == "local" && !runner_.pileCache().empty())  // SLURM jobs have a cache of their own
-    cached = [cache = PileCache(runner_.pileCache())](const JobConfig& config) {
-      std::error_code ec;
-      return std::filesystem::is_regular_file(cache.pathFor(config), ec);
-    };
+    cached = [cache = PileCache(runner_.pileCache())](const JobConfig& config) { return inPileCache(cache.pathFor(config)); };
   int jobs = 0;
   const double measured = runner_.measuredRate(&jobs);
   if (measured > 0)
@@ -165,8 +170,7 @@ json SweepService::status(const SweepRecord& sweep) const {
     if (job.status == JobStatus::Successful) {
       prepares = childSeconds(job).built_pile;
     } else if (!isFinal(job.status) && !c.pile_file.empty()) {
-      std::error_code ec;
-      prepares = !std::filesystem::is_regular_file(c.pile_file, ec) && toBuild.insert(c.pile_file).second;
+      prepares = !inPileCache(c.pile_file) && toBuild.insert(c.pile_file).second;
     }
     return prepares ? c.total : c.total - c.pile;
   };
