@@ -54,7 +54,7 @@ commit_new_piles() {
     flock 9
     stage_new_piles
     if ! git diff --cached --quiet -- "$piles"; then
-      git commit -q -m "Study: fed piles prepared by the parts now running ($*), committed before those parts finish so that a part resumed on another machine loads them instead of preparing them again" -- "$piles" ||
+      git commit -q -m "Study: fed piles new in var/piles ($(git diff --cached --name-only -- "$piles" | sed 's,.*/,,' | paste -sd' ')), committed while parts still run so that a part resumed on another machine loads them instead of preparing them again. They were prepared on this server while this study.sh ran $*; another study.sh following the same server may have prepared some of them" -- "$piles" ||
         echo "study.sh: could not commit the new piles" >&2
     fi
   ) 9> var/reproduction/commit.lock
