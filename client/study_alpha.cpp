@@ -161,10 +161,9 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
                                                  std::to_string(compared) + " T"});
   }
   // (c) w = 160 changes little with T; (d) alpha(160, 20, 5) below the smaller widths'.
-  // The range of alpha over T is compared width by width over the T that both widths have
-  // (smaller when z < -2 with the ranges' errors),
-  // so that a w = 160 measured at a subset of T (its cost, docs/reproduction/parts) is not
-  // compared with ranges that run down to T = 1.
+  // The range of alpha over T is compared width by width over the T that both widths have, so
+  // that a w = 160 measured at a subset of T (its cost, docs/reproduction/parts) is not compared
+  // with ranges that run down to T = 1; w = 160's is smaller when z < -2 with the ranges' errors.
   {
     auto Ts = [&](double w) {
       std::set<double> s;
