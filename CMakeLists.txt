@@ -36,6 +36,7 @@ add_subdirectory(plot)
 add_subdirectory(protocol)
 add_subdirectory(engine)
 add_subdirectory(server)
+add_subdirectory(tools)
 add_subdirectory(client)
 
 if(SANDPILE_BUILD_TESTS)

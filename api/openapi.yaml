@@ -1863,7 +1863,7 @@ components:
           description: Percent of the sweep done, each child weighted by its estimated cost (a final child counts whole), rounded down; 100 when every child is final.
         eta_seconds:
           type: [number, "null"]
-          description: Estimated seconds to finish (server/sweep_service.h sweepEta). A running child takes its own ETA; any other child left its estimated cost not yet done times the seconds per particle-step that this sweep's successful children took (eta_basis "children finished"), or, before any has finished, 1 / the server's rate (eta_basis "rate"), a child's cost holding its initial pile's preparation only where it built the pile or will build it (once per pile the pile cache lacks); the running children hold a worker each and the queued ones go to the worker free first. Workers busy with other jobs are not counted. 0 when every child is final; null for an external sweep still running [s].
+          description: Estimated seconds to finish (server/sweeps/sweep_service.h sweepEta). A running child takes its own ETA; any other child left its estimated cost not yet done times the seconds per particle-step that this sweep's successful children took (eta_basis "children finished"), or, before any has finished, 1 / the server's rate (eta_basis "rate"), a child's cost holding its initial pile's preparation only where it built the pile or will build it (once per pile the pile cache lacks); the running children hold a worker each and the queued ones go to the worker free first. Workers busy with other jobs are not counted. 0 when every child is final; null for an external sweep still running [s].
         eta_basis:
           type: [string, "null"]
           enum: ["children finished", "rate", null]

@@ -56,7 +56,7 @@ struct JobRecord {
   double sim_time = 0;          // simulated time reached [sqrt(d/g)]
   double steps_per_second = 0;  // recent speed
   double eta_seconds = -1;      // estimated seconds to finish, -1 when unknown
-  // Sweeps (server/sweep.h): the sweep a child job belongs to ("" for a single job), its grid
+  // Sweeps (server/spec/sweep.h): the sweep a child job belongs to ("" for a single job), its grid
   // point and replica (-1 for a single job), and who runs it: "local" (this server's worker
   // pool) or "external" (exported to a batch system, e.g. SLURM, and imported back).
   std::string sweep_id;

@@ -1,6 +1,6 @@
 // What the API handlers share (api_handlers.cpp: routing, admission, jobs; api_outputs.cpp:
 // a job's outputs; api_sweeps.cpp: sweeps): responses, quoting, ids, query parameters. Internal
-// to the handlers: nothing outside server/api_*.cpp includes it.
+// to the handlers: nothing outside server/api/api_*.cpp includes it.
 #pragma once
 
 #include <cstddef>
