@@ -1,5 +1,8 @@
-// The job store on SQLite. Only its files include sqlite3.h: this one, job_store_schema.cpp (the
-// schema and its migrations) and sqlite_statement.h (Statement and Transaction).
+// The job store on SQLite: opening (WAL, busy timeout, migrations), jobs, their status and
+// history, progress and attempts. Sweeps are in job_store_sweeps.cpp, checkpoints, series and
+// outputs in job_store_outputs.cpp. Only the store's files include sqlite3.h: these,
+// job_store_schema.cpp (the schema and its migrations) and sqlite_statement.h (Statement and
+// Transaction).
 //
 // Concurrency: one connection, opened with SQLITE_OPEN_NOMUTEX (SQLite's own per-connection
 // mutex off) and serialised by Impl::mutex instead: every use of the connection, including
@@ -14,39 +17,22 @@
 
 #include <sqlite3.h>
 
+#include "job_store_impl.h"
 #include "job_store_schema.h"
 #include "sqlite_statement.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
-#include <array>
-#include <cctype>
-#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <ctime>
 #include <initializer_list>
-#include <limits>
 #include <mutex>
 #include <random>
-#include <string_view>
 
 namespace sandpile {
 
 using namespace store_sql;
-
-std::string withStoredKlrCounts(const std::string& spec_json) {
-  nlohmann::json spec = nlohmann::json::parse(spec_json, nullptr, false);
-  if (!spec.is_object()) return spec_json;  // not a spec: left as it is
-  if (spec.contains("observables") && !spec["observables"].is_object()) return spec_json;
-  nlohmann::json& observables = spec["observables"];
-  if (observables.contains("k_lr_counts")) return spec_json;
-  observables["k_lr_counts"] = "all";
-  return spec.dump();
-}
 
 std::string utcNow() {
   const auto now = std::chrono::system_clock::now();
@@ -61,22 +47,8 @@ std::string utcNow() {
   return text;
 }
 
-namespace {
+namespace store_sql {
 
-// Rows of one column in one series_chunks BLOB: 64 KiB of float64 per chunk.
-constexpr std::size_t kChunkRows = 8192;
-
-
-bool allowedTransition(JobStatus from, JobStatus to) {
-  switch (from) {
-    case JobStatus::Accepted: return to == JobStatus::Running || to == JobStatus::Dismissed;
-    // running -> running: a job resumed after a restart (keeps started, adds history).
-    case JobStatus::Running: return to != JobStatus::Accepted;
-    default: return false;  // a final state never changes
-  }
-}
-
-// 128 bits from the operating system's random source, as 32 lowercase hex characters.
 std::string newJobId() {
   std::random_device device;
   static constexpr char kHex[] = "0123456789abcdef";
@@ -88,41 +60,6 @@ std::string newJobId() {
   }
   return id;
 }
-
-// float64 <-> little-endian bytes (the stored format, whatever the machine).
-void appendLittleEndian(std::vector<std::uint8_t>& out, const double* values, std::size_t n) {
-  const std::size_t at = out.size();
-  out.resize(at + 8 * n);
-  if constexpr (std::endian::native == std::endian::little) {
-    if (n != 0) std::memcpy(out.data() + at, values, 8 * n);
-  } else {
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto bits = std::bit_cast<std::uint64_t>(values[i]);
-      for (int b = 0; b < 8; ++b) out[at + 8 * i + b] = static_cast<std::uint8_t>(bits >> (8 * b));
-    }
-  }
-}
-
-void readLittleEndian(const std::uint8_t* bytes, std::size_t n, std::vector<double>& out) {
-  out.resize(n);
-  if constexpr (std::endian::native == std::endian::little) {
-    if (n != 0) std::memcpy(out.data(), bytes, 8 * n);
-  } else {
-    for (std::size_t i = 0; i < n; ++i) {
-      std::uint64_t bits = 0;
-      for (int b = 0; b < 8; ++b) bits |= std::uint64_t{bytes[8 * i + b]} << (8 * b);
-      out[i] = std::bit_cast<double>(bits);
-    }
-  }
-}
-
-
-
-
-constexpr const char* kJobColumns =
-    "id, seq, status, spec_json, idempotency_key, created, started, finished, updated, message, "
-    "progress, sim_time, steps_per_second, eta_seconds, sweep_id, sweep_point, sweep_replica, executor, "
-    "(SELECT COUNT(*) FROM job_attempts WHERE job_attempts.job_id = jobs.id)";
 
 JobRecord readJob(const Statement& s) {
   JobRecord r;
@@ -151,36 +88,6 @@ JobRecord readJob(const Statement& s) {
   return r;
 }
 
-constexpr const char* kSweepColumns =
-    "id, seq, request_json, estimate_json, executor, idempotency_key, created, dismissed";
-
-SweepRecord readSweep(const Statement& s) {
-  SweepRecord r;
-  r.id = s.text(0);
-  r.seq = s.int64(1);
-  r.request_json = s.text(2);
-  r.estimate_json = s.text(3);
-  r.executor = s.text(4);
-  r.idempotency_key = s.text(5);
-  r.created = s.text(6);
-  r.dismissed = s.text(7);
-  return r;
-}
-
-std::optional<SweepRecord> selectSweep(sqlite3* db, const char* where, const std::string& key) {
-  Statement s(db, std::string("SELECT ") + kSweepColumns + " FROM sweeps WHERE " + where + " = ?");
-  s.bindText(1, key);
-  if (!s.step()) return std::nullopt;
-  return readSweep(s);
-}
-
-std::optional<JobRecord> selectJob(sqlite3* db, const std::string& id) {
-  Statement s(db, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?");
-  s.bindText(1, id);
-  if (!s.step()) return std::nullopt;
-  return readJob(s);
-}
-
 std::optional<JobStatus> selectStatus(sqlite3* db, const std::string& id) {
   Statement s(db, "SELECT status FROM jobs WHERE id = ?");
   s.bindText(1, id);
@@ -197,74 +104,6 @@ void insertHistory(sqlite3* db, const std::string& id, JobStatus status, const s
   s.run();
 }
 
-// The one text column of a (job_id -> text) row; nothing when there is no row or it is NULL.
-std::optional<std::string> selectText(sqlite3* db, const char* sql, const std::string& id) {
-  Statement s(db, sql);
-  s.bindText(1, id);
-  if (!s.step() || s.isNull(0)) return std::nullopt;
-  return s.text(0);
-}
-
-// Rows of the job's stored series (those of its first column; all columns are stored
-// together) and the next chunk index.
-std::pair<std::size_t, std::int64_t> storedRows(sqlite3* db, const std::string& id) {
-  Statement s(db,
-              "SELECT COALESCE(SUM(rows), 0), COUNT(*) FROM series_chunks"
-              " WHERE job_id = ? AND column_index = 0");
-  s.bindText(1, id);
-  if (!s.step()) throw StoreError("job store: counting series chunks returned nothing");
-  return {static_cast<std::size_t>(s.int64(0)), s.int64(1)};
-}
-
-// Appends the rows of `series` beyond those stored (series is the whole series so far), and
-// the columns when none are stored yet; inside the caller's write transaction.
-void appendSeries(sqlite3* db, const std::string& id, const Series& series) {
-  const auto& columns = series.columns();
-  std::vector<std::pair<std::string, std::string>> stored;
-  {
-    Statement s(db, "SELECT name, unit FROM series_columns WHERE job_id = ? ORDER BY column_index");
-    s.bindText(1, id);
-    while (s.step()) stored.emplace_back(s.text(0), s.text(1));
-  }
-  if (stored.empty()) {
-    Statement s(db, "INSERT INTO series_columns (job_id, column_index, name, unit) VALUES (?, ?, ?, ?)");
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(c));
-      s.bindText(3, columns[c].name).bindText(4, columns[c].unit);
-      s.run();
-      s.reset();
-    }
-  } else {
-    bool same = stored.size() == columns.size();
-    for (std::size_t c = 0; same && c < columns.size(); ++c)
-      same = stored[c].first == columns[c].name && stored[c].second == columns[c].unit;
-    if (!same) throw StoreError("job store: job " + id + ": the series' columns differ from the stored ones");
-  }
-  const auto [have, nextChunk] = storedRows(db, id);
-  const std::size_t rows = series.rows();
-  if (rows < have)
-    throw StoreError("job store: job " + id + " has " + std::to_string(have) +
-                     " series rows stored, more than the " + std::to_string(rows) + " given");
-  Statement s(db,
-              "INSERT INTO series_chunks (job_id, column_index, chunk_index, rows, data)"
-              " VALUES (?, ?, ?, ?, ?)");
-  std::vector<std::uint8_t> bytes;
-  for (std::size_t c = 0; c < columns.size(); ++c) {
-    const std::vector<double>& values = columns[c].values;
-    std::int64_t chunk = nextChunk;
-    for (std::size_t first = have; first < rows; first += kChunkRows, ++chunk) {
-      const std::size_t n = std::min(kChunkRows, rows - first);
-      bytes.clear();
-      appendLittleEndian(bytes, values.data() + first, n);
-      s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(c));
-      s.bindInt64(3, chunk).bindInt64(4, static_cast<std::int64_t>(n));
-      s.bindBlob(5, bytes.data(), bytes.size());
-      s.run();
-      s.reset();
-    }
-  }
-}
-
 void deleteRows(sqlite3* db, const std::string& id, std::initializer_list<const char*> tables) {
   for (const char* table : tables) {
     Statement s(db, std::string("DELETE FROM ") + table + " WHERE job_id = ?");
@@ -273,12 +112,27 @@ void deleteRows(sqlite3* db, const std::string& id, std::initializer_list<const 
   }
 }
 
-}  // namespace
+}  // namespace store_sql
 
-struct JobStore::Impl {
-  std::mutex mutex;  // serialises every use of db (opened with SQLITE_OPEN_NOMUTEX)
-  sqlite3* db = nullptr;
-};
+namespace {
+
+bool allowedTransition(JobStatus from, JobStatus to) {
+  switch (from) {
+    case JobStatus::Accepted: return to == JobStatus::Running || to == JobStatus::Dismissed;
+    // running -> running: a job resumed after a restart (keeps started, adds history).
+    case JobStatus::Running: return to != JobStatus::Accepted;
+    default: return false;  // a final state never changes
+  }
+}
+
+std::optional<JobRecord> selectJob(sqlite3* db, const std::string& id) {
+  Statement s(db, std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?");
+  s.bindText(1, id);
+  if (!s.step()) return std::nullopt;
+  return readJob(s);
+}
+
+}  // namespace
 
 JobStore::JobStore(const std::string& path, StoreOptions options) : impl_(std::make_unique<Impl>()) {
   sqlite3*& db = impl_->db;
@@ -419,84 +273,6 @@ std::map<JobStatus, std::int64_t> JobStore::countsByStatus() {
   return counts;
 }
 
-SweepRecord JobStore::createSweep(const std::string& request_json, const std::string& estimate_json,
-                                  const std::string& executor,
-                                  const std::vector<SweepChildSpec>& children,
-                                  const std::string& idempotency_key, bool* created) {
-  std::lock_guard lock(impl_->mutex);
-  sqlite3* db = impl_->db;
-  Transaction transaction(db, Transaction::Kind::Write);
-  if (!idempotency_key.empty()) {
-    if (auto existing = selectSweep(db, "idempotency_key", idempotency_key)) {
-      if (created != nullptr) *created = false;
-      return *existing;  // rolls back: nothing written
-    }
-  }
-  const std::string id = newJobId();
-  const std::string now = utcNow();
-  {
-    Statement s(db,
-                "INSERT INTO sweeps (id, seq, request_json, estimate_json, executor, idempotency_key,"
-                " created) VALUES (?1, (SELECT COALESCE(MAX(seq), 0) + 1 FROM sweeps), ?2, ?3, ?4, ?5, ?6)");
-    s.bindText(1, id).bindText(2, request_json).bindText(3, estimate_json).bindText(4, executor);
-    s.bindTextOrNull(5, idempotency_key).bindText(6, now);
-    s.run();
-  }
-  {
-    Statement s(db,
-                "INSERT INTO jobs (id, seq, status, spec_json, created, updated, sweep_id, sweep_point,"
-                " sweep_replica, executor) VALUES (?1, (SELECT COALESCE(MAX(seq), 0) + 1 FROM jobs),"
-                " 'accepted', ?2, ?3, ?3, ?4, ?5, ?6, ?7)");
-    for (const SweepChildSpec& child : children) {
-      const std::string childId = newJobId();
-      s.bindText(1, childId).bindText(2, child.spec_json).bindText(3, now).bindText(4, id);
-      s.bindInt64(5, child.point).bindInt64(6, child.replica).bindText(7, executor);
-      s.run();
-      s.reset();
-      insertHistory(db, childId, JobStatus::Accepted, "child of sweep " + id, now);
-    }
-  }
-  auto record = selectSweep(db, "id", id);
-  if (!record) throw StoreError("job store: sweep " + id + " vanished after its insert");
-  transaction.commit();
-  if (created != nullptr) *created = true;
-  return *record;
-}
-
-std::optional<SweepRecord> JobStore::sweep(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  return selectSweep(impl_->db, "id", id);
-}
-
-std::vector<SweepRecord> JobStore::sweeps(int limit, std::int64_t after_seq) {
-  std::vector<SweepRecord> out;
-  if (limit <= 0) return out;
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, std::string("SELECT ") + kSweepColumns +
-                             " FROM sweeps WHERE seq > ?1 ORDER BY seq LIMIT ?2");
-  s.bindInt64(1, after_seq).bindInt64(2, limit);
-  while (s.step()) out.push_back(readSweep(s));
-  return out;
-}
-
-std::vector<JobRecord> JobStore::sweepJobs(const std::string& sweep_id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, std::string("SELECT ") + kJobColumns +
-                             " FROM jobs WHERE sweep_id = ? ORDER BY sweep_point, sweep_replica");
-  s.bindText(1, sweep_id);
-  std::vector<JobRecord> out;
-  while (s.step()) out.push_back(readJob(s));
-  return out;
-}
-
-bool JobStore::markSweepDismissed(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, "UPDATE sweeps SET dismissed = ?2 WHERE id = ?1 AND dismissed = ''");
-  s.bindText(1, id).bindText(2, utcNow());
-  s.run();
-  return sqlite3_changes(impl_->db) > 0;
-}
-
 bool JobStore::setStatus(const std::string& id, JobStatus status, const std::string& message) {
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
@@ -556,82 +332,6 @@ void JobStore::setProgress(const std::string& id, double progress, double sim_ti
   s.run();
 }
 
-void JobStore::saveCheckpoint(const std::string& id, std::uint64_t step,
-                              const std::vector<std::uint8_t>& bytes) {
-  if (step > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
-    throw StoreError("job store: checkpoint step " + std::to_string(step) + " out of range");
-  std::lock_guard lock(impl_->mutex);
-  // Replaces the previous checkpoint; nothing happens for an unknown job.
-  Statement s(impl_->db,
-              "INSERT INTO checkpoints (job_id, step, bytes, at)"
-              " SELECT ?1, ?2, ?3, ?4 WHERE EXISTS (SELECT 1 FROM jobs WHERE id = ?1)"
-              " ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, bytes = excluded.bytes,"
-              " at = excluded.at");
-  s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(step));
-  s.bindBlob(3, bytes.data(), bytes.size()).bindText(4, utcNow());
-  s.run();
-}
-
-bool JobStore::saveCheckpoint(const std::string& id, std::uint64_t step,
-                              const std::vector<std::uint8_t>& bytes, const Series& series) {
-  if (step > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
-    throw StoreError("job store: checkpoint step " + std::to_string(step) + " out of range");
-  std::lock_guard lock(impl_->mutex);
-  sqlite3* db = impl_->db;
-  Transaction transaction(db, Transaction::Kind::Write);
-  if (selectStatus(db, id) != JobStatus::Running) return false;  // rolls back: nothing stored
-  appendSeries(db, id, series);
-  Statement s(db,
-              "INSERT INTO checkpoints (job_id, step, bytes, at) VALUES (?1, ?2, ?3, ?4)"
-              " ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, bytes = excluded.bytes,"
-              " at = excluded.at");
-  s.bindText(1, id).bindInt64(2, static_cast<std::int64_t>(step));
-  s.bindBlob(3, bytes.data(), bytes.size()).bindText(4, utcNow());
-  s.run();
-  transaction.commit();
-  return true;
-}
-
-void JobStore::discardProgress(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  sqlite3* db = impl_->db;
-  Transaction transaction(db, Transaction::Kind::Write);
-  deleteRows(db, id, {"checkpoints", "series_chunks", "series_columns"});
-  transaction.commit();
-}
-
-Series JobStore::series(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  sqlite3* db = impl_->db;
-  Transaction transaction(db, Transaction::Kind::Read);  // one snapshot: columns and chunks
-  Series out;
-  {
-    Statement s(db, "SELECT name, unit FROM series_columns WHERE job_id = ? ORDER BY column_index");
-    s.bindText(1, id);
-    while (s.step()) out.addColumn(s.text(0), s.text(1));
-  }
-  Statement s(db,
-              "SELECT column_index, rows, data FROM series_chunks WHERE job_id = ?"
-              " ORDER BY column_index, chunk_index");
-  s.bindText(1, id);
-  std::vector<double> block;
-  while (s.step()) {
-    const auto c = static_cast<std::size_t>(s.int64(0));
-    const auto n = static_cast<std::size_t>(s.int64(1));
-    const auto [data, size] = s.blob(2);
-    if (c >= out.columns().size() || size != 8 * n)
-      throw StoreError("job store: a series chunk of job " + id + " is damaged");
-    readLittleEndian(data, n, block);
-    auto& values = out.columns()[c].values;
-    values.insert(values.end(), block.begin(), block.end());
-  }
-  for (const auto& column : out.columns())
-    if (column.values.size() != out.rows())
-      throw StoreError("job store: the series columns of job " + id + " differ in length");
-  transaction.commit();
-  return out;
-}
-
 int JobStore::beginAttempt(const std::string& id) {
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
@@ -685,141 +385,6 @@ std::vector<JobAttempt> JobStore::attempts(const std::string& id) {
   while (s.step())
     out.push_back({static_cast<int>(s.int64(0)), s.text(1), s.text(2), s.text(3)});
   return out;
-}
-
-std::optional<std::vector<std::uint8_t>> JobStore::checkpoint(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, "SELECT bytes FROM checkpoints WHERE job_id = ?");
-  s.bindText(1, id);
-  if (!s.step()) return std::nullopt;
-  const auto [data, size] = s.blob(0);
-  return std::vector<std::uint8_t>(data, data + size);
-}
-
-bool JobStore::finishJob(const std::string& id, const JobOutputs& outputs, const std::string& message) {
-  std::lock_guard lock(impl_->mutex);
-  sqlite3* db = impl_->db;
-  Transaction transaction(db, Transaction::Kind::Write);
-  if (selectStatus(db, id) != JobStatus::Running) return false;  // rolls back: nothing stored
-
-  appendSeries(db, id, outputs.series);
-  deleteRows(db, id, {"checkpoints"});
-  if (!outputs.results_json.empty()) {
-    Statement s(db, "INSERT INTO results (job_id, json) VALUES (?, ?)");
-    s.bindText(1, id).bindText(2, outputs.results_json);
-    s.run();
-  }
-  if (!outputs.spectrum_csv.empty() || !outputs.spectrum_json.empty()) {
-    Statement s(db, "INSERT INTO spectra (job_id, csv, json) VALUES (?, ?, ?)");
-    s.bindText(1, id).bindTextOrNull(2, outputs.spectrum_csv).bindTextOrNull(3, outputs.spectrum_json);
-    s.run();
-  }
-  const std::string now = utcNow();
-  {
-    Statement s(db,
-                "UPDATE jobs SET status = 'successful', message = ?2, updated = ?3, finished = ?3,"
-                " progress = 100, eta_seconds = 0 WHERE id = ?1");
-    s.bindText(1, id).bindText(2, message).bindText(3, now);
-    s.run();
-  }
-  insertHistory(db, id, JobStatus::Successful, message, now);
-  transaction.commit();
-  return true;
-}
-
-std::optional<std::string> JobStore::results(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  return selectText(impl_->db, "SELECT json FROM results WHERE job_id = ?", id);
-}
-
-std::optional<std::string> JobStore::spectrumCsv(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  return selectText(impl_->db, "SELECT csv FROM spectra WHERE job_id = ?", id);
-}
-
-std::optional<std::string> JobStore::spectrumJson(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  return selectText(impl_->db, "SELECT json FROM spectra WHERE job_id = ?", id);
-}
-
-std::vector<std::pair<std::string, std::string>> JobStore::seriesColumns(const std::string& id) {
-  std::lock_guard lock(impl_->mutex);
-  Statement s(impl_->db, "SELECT name, unit FROM series_columns WHERE job_id = ? ORDER BY column_index");
-  s.bindText(1, id);
-  std::vector<std::pair<std::string, std::string>> columns;
-  while (s.step()) columns.emplace_back(s.text(0), s.text(1));
-  return columns;
-}
-
-std::size_t JobStore::readSeries(
-    const std::string& id, const std::vector<std::string>& columns,
-    const std::function<void(std::size_t, const std::vector<std::vector<double>>&)>& f) {
-  // First the column indices and sizes, in one snapshot.
-  std::vector<std::int64_t> indices;
-  std::int64_t chunks = 0;
-  std::size_t rows = 0;
-  {
-    std::lock_guard lock(impl_->mutex);
-    sqlite3* db = impl_->db;
-    Transaction transaction(db, Transaction::Kind::Read);
-    if (!selectStatus(db, id)) return 0;  // unknown job: no rows
-    std::vector<std::string> stored;
-    {
-      Statement s(db, "SELECT name FROM series_columns WHERE job_id = ? ORDER BY column_index");
-      s.bindText(1, id);
-      while (s.step()) stored.push_back(s.text(0));
-    }
-    for (const std::string& name : columns) {
-      const auto it = std::find(stored.begin(), stored.end(), name);
-      if (it == stored.end())
-        throw StoreError("job store: job " + id + " has no series column \"" + name + "\"");
-      indices.push_back(it - stored.begin());
-    }
-    Statement s(db,
-                "SELECT COUNT(*), COALESCE(SUM(rows), 0) FROM series_chunks"
-                " WHERE job_id = ? AND column_index = ?");
-    for (std::int64_t index : indices) {
-      s.bindText(1, id).bindInt64(2, index);
-      if (!s.step()) throw StoreError("job store: counting series chunks returned nothing");
-      chunks = std::max(chunks, s.int64(0));
-      rows = std::max(rows, static_cast<std::size_t>(s.int64(1)));
-      s.reset();
-    }
-    transaction.commit();
-  }
-
-  // Then one chunk index at a time across the requested columns. The store's lock is not
-  // held while f runs (f may be slow, e.g. writing to a network client, or use the store);
-  // the outputs of a successful job are written once, in finishJob, and never change, so
-  // the chunks read under separate locks belong together.
-  std::size_t first_row = 0;
-  std::vector<std::vector<double>> block(indices.size());
-  for (std::int64_t chunk = 0; chunk < chunks; ++chunk) {
-    {
-      std::lock_guard lock(impl_->mutex);
-      Statement s(impl_->db,
-                  "SELECT rows, data FROM series_chunks"
-                  " WHERE job_id = ? AND column_index = ? AND chunk_index = ?");
-      for (std::size_t c = 0; c < indices.size(); ++c) {
-        s.bindText(1, id).bindInt64(2, indices[c]).bindInt64(3, chunk);
-        block[c].clear();
-        if (s.step()) {
-          const auto n = static_cast<std::size_t>(s.int64(0));
-          const auto [data, size] = s.blob(1);
-          if (size != 8 * n)
-            throw StoreError("job store: series chunk " + std::to_string(chunk) + " of column \"" +
-                             columns[c] + "\" of job " + id + " is damaged");
-          readLittleEndian(data, n, block[c]);
-        }
-        s.reset();
-      }
-    }
-    std::size_t block_rows = 0;
-    for (const auto& values : block) block_rows = std::max(block_rows, values.size());
-    f(first_row, block);
-    first_row += block_rows;
-  }
-  return rows;
 }
 
 }  // namespace sandpile

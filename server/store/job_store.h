@@ -1,9 +1,12 @@
 // The job store: one SQLite file holding jobs, their specs (canonical JSON), status history,
 // progress, attempts, the latest engine checkpoint of each running job (state only: the
 // series rows sampled so far are stored beside it, as chunked float64 BLOBs, in the same
-// transaction), and the outputs (the whole series, spectrum, results). Job state lives only here. sqlite3 appears in job_store.cpp
-// alone. Every method is safe to call from several threads (one connection per call site is
-// not needed: the store serialises on an internal mutex and SQLite's busy timeout).
+// transaction), and the outputs (the whole series, spectrum, results). Job state lives only
+// here. sqlite3 appears in the store's own files alone (server/store: job_store.cpp for jobs,
+// status and attempts, job_store_sweeps.cpp, job_store_outputs.cpp for checkpoints, series and
+// outputs, job_store_schema.cpp, and the internal job_store_impl.h and sqlite_statement.h).
+// Every method is safe to call from several threads (one connection per call site is not
+// needed: the store serialises on an internal mutex and SQLite's busy timeout).
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,6 @@
 // The job store's schema (job_store_schema.h): one migration per version, each taking the schema
-// from version i to version i + 1.
+// from version i to version i + 1, and the rewrite of stored specs that version 4 makes
+// (withStoredKlrCounts, job_store.h).
 #include "job_store_schema.h"
 
 #include <array>
@@ -15,6 +16,16 @@
 namespace sandpile {
 
 using namespace store_sql;
+
+std::string withStoredKlrCounts(const std::string& spec_json) {
+  nlohmann::json spec = nlohmann::json::parse(spec_json, nullptr, false);
+  if (!spec.is_object()) return spec_json;  // not a spec: left as it is
+  if (spec.contains("observables") && !spec["observables"].is_object()) return spec_json;
+  nlohmann::json& observables = spec["observables"];
+  if (observables.contains("k_lr_counts")) return spec_json;
+  observables["k_lr_counts"] = "all";
+  return spec.dump();
+}
 
 namespace {
 

@@ -1,4 +1,4 @@
-// SQLite, the job store's way (job_store.cpp, job_store_schema.cpp): every statement a Statement
+// SQLite, the job store's way (server/store/*.cpp): every statement a Statement
 // (prepared, finalised in its destructor, every return code checked, values only through bound
 // parameters) and every group of statements a Transaction (BEGIN IMMEDIATE for writes, rolled
 // back in its destructor unless committed). Only the store's files include it.
