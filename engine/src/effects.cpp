@@ -36,21 +36,18 @@ SideEnergies sideEnergies(const Particles& p, const JobConfig& cfg, const std::v
   return k;
 }
 
-std::vector<std::uint32_t> Effect::regroup(Simulation& sim, const std::vector<std::uint32_t>& order,
-                                           std::size_t new_fixed) {
-  SimulationState& st = state(sim);
-  const std::size_t n = st.particles.size();
-  const std::vector<std::uint32_t> map = st.particles.permute(order, new_fixed);
-  st.neighbours.renumber(map, new_fixed, NeighbourList::historyFlipsOnSwap(st.particles.dimension));
-  const std::size_t w = bodyWidth(sim);
-  std::vector<double> permuted;
-  for (auto& h : st.wall_history) {
-    permuted.resize(h.size());
-    for (std::size_t k = 0; k < n; ++k)
-      for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
-    h.swap(permuted);
-  }
-  return map;
+std::size_t PopulationView::spawn(double x, double y, double z, double r) {
+  const std::size_t i = state_.addAwake(x, y, z, r);
+  Particles& p = state_.particles;
+  const bool sphere = p.dimension == 3;
+  // It overlaps nothing, so its first-step force is its weight alone.
+  const double weight = config().scene.effects.gravity ? -p.mass[i] : 0.0;
+  p.fx[i] = 0.0;
+  p.fy[i] = sphere ? 0.0 : weight;
+  if (sphere) p.fz[i] = weight;
+  p.torque[i] = 0.0;
+  integrator_.prime(p, i, i + 1);
+  return i;
 }
 
 namespace {
@@ -58,39 +55,28 @@ namespace {
 
 // Removal (scene.effects.removal): particles whose centre fell below -removal_depth (y in
 // 2D, z in 3D: off the plate) are removed, every scene.removal_interval.
-class Removal final : public Effect {
+class Removal final : public PopulationEffect {
  public:
-  explicit Removal(std::uint64_t every) : Effect(Hook::Population, every), every_(every) {}
-  void run(Simulation& sim) override {
-    removeFallen(sim);
+  explicit Removal(std::uint64_t every) : PopulationEffect(every), every_(every) {}
+  void run(PopulationView& v) override {
+    removeFallen(v);
     next_ += every_;
   }
 
  private:
-  void saveState(const Simulation& sim, ByteWriter& w) const override { w.put(sim.removedCount()); }
-  void loadState(Simulation& sim, ByteReader& r) override { removed(sim) = r.get<std::uint64_t>(); }
-  void removeFallen(Simulation& sim) {
-    SimulationState& st = state(sim);
-    const JobConfig& cfg = config(sim);
-    Particles& p = st.particles;
-    const double floorY = -cfg.scene.removal_depth;
+  void saveState(const StateView& v, ByteWriter& w) const override { w.put(v.records().removed); }
+  void loadState(RestoreView& v, ByteReader& r) override { v.records().removed = r.get<std::uint64_t>(); }
+  static void removeFallen(PopulationView& v) {
+    const Particles& p = v.particles();
+    const double floorY = -v.config().scene.removal_depth;
     const std::vector<double>& height = p.dimension == 3 ? p.z : p.y;  // 3D: off the plate
     std::size_t gone = 0;
     for (std::size_t i = p.fixed; i < p.size(); ++i) gone += height[i] < floorY;
     if (gone == 0) return;
     std::vector<std::uint8_t> keep(p.size(), 1);
     for (std::size_t i = p.fixed; i < p.size(); ++i) keep[i] = height[i] >= floorY;
-    const auto map = p.compact(keep);
-    st.neighbours.remap(map);
-    const std::size_t w = bodyWidth(sim);
-    for (auto& h : st.wall_history) {
-      std::size_t o = 0;
-      for (std::size_t i = 0; i < keep.size(); ++i)
-        if (keep[i])
-          for (std::size_t c = 0; c < w; ++c) h[o++] = h[i * w + c];
-      h.resize(o);
-    }
-    removed(sim) += gone;
+    v.removeAwake(keep);
+    v.records().removed += gone;
   }
   std::uint64_t every_;
 };
@@ -98,7 +84,7 @@ class Removal final : public Effect {
 
 // Observables (paper §3-§5), each only when requested.
 // Sampling: one row of the series every run.sample_interval after the transient.
-class Sampling final : public Effect {
+class Sampling final : public ObservationEffect {
  public:
   // Its part of the run fingerprint: when it starts, its cadence and what it records.
   // The six flags are the bytes the whole Observables struct had when it held only them; each
@@ -120,32 +106,34 @@ class Sampling final : public Effect {
     }
   }
   Sampling(const JobConfig& c, std::uint64_t first, std::uint64_t every)
-      : Effect(Hook::Observation, first), every_(every) {
+      : ObservationEffect(first), every_(every) {
     if (c.observables.kinetic_energy_profile && c.scene.dimension == 2) {
       bins_ = kineticEnergyBins(c.scene, c.observables);
       energy_.assign(bins_.count, 0.0);
     }
   }
-  void run(Simulation& sim) override {
-    observe(sim, state(sim), config(sim));
+  void run(ObservationView& v) override {
+    observe(v);
     next_ += every_;
   }
 
  private:
-  void observe(Simulation& sim, SimulationState& st, const JobConfig& cfg) {
-    if (cfg.scene.dimension == 3) return observe3D(sim, st, cfg);
-    const Particles& p = st.particles;
+  void observe(ObservationView& v) {
+    const JobConfig& cfg = v.config();
+    if (cfg.scene.dimension == 3) return observe3D(v);
+    const Particles& p = v.particles();
     const Observables& o = cfg.observables;
-    auto& cols = series(sim).columns();
+    const std::size_t pileBegin = v.set(ParticleSet::Table).end;
+    auto& cols = v.series().columns();
     std::size_t c = 0;
-    cols[c++].values.push_back(sim.time());
+    cols[c++].values.push_back(v.time());
     std::vector<std::uint8_t> inPile;
     const bool slopesOnly = o.k_lr && o.k_lr_counts == KlrCounts::Pile;
-    if (o.x_top || o.n_lr || slopesOnly) inPile = sim.contactFlags();
+    if (o.x_top || o.n_lr || slopesOnly) inPile = v.contactFlags();
     if (o.x_top) {
       // Centre of the highest particle in contact with another or the table.
       double best = std::numeric_limits<double>::lowest(), xt = std::nan("");
-      for (std::size_t i = sim.pileBegin(); i < p.size(); ++i)  // sleepers are the pile too
+      for (std::size_t i = pileBegin; i < p.size(); ++i)  // sleepers are the pile too
         if (inPile[i] && p.y[i] > best) {
           best = p.y[i];
           xt = p.x[i];
@@ -161,7 +149,7 @@ class Sampling final : public Effect {
     if (o.n_lr) {
       const double half = 0.5 * cfg.scene.table_width;
       double nl = 0, nr = 0;
-      for (std::size_t i = sim.pileBegin(); i < p.size(); ++i) {
+      for (std::size_t i = pileBegin; i < p.size(); ++i) {
         if (!inPile[i]) continue;
         if (p.x[i] > -half && p.x[i] < -1.5) ++nl;
         else if (p.x[i] > 1.5 && p.x[i] < half) ++nr;
@@ -169,7 +157,7 @@ class Sampling final : public Effect {
       cols[c++].values.push_back(nl);
       cols[c++].values.push_back(nr);
     }
-    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - sim.pileBegin()));
+    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - pileBegin));
     if (o.kinetic_energy) {
       double k = 0;
       for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
@@ -185,23 +173,25 @@ class Sampling final : public Effect {
       for (double e : energy_) cols[c++].values.push_back(e);
     }
     if (cfg.scene.effects.feeding && cfg.scene.feed.pauses.enabled)
-      cols[c++].values.push_back(sim.feedingOn() ? 1.0 : 0.0);
+      cols[c++].values.push_back(v.records().feeding_on ? 1.0 : 0.0);
   }
 
   // 3D observables (paper §6): the top in cylindrical coordinates, its azimuth φ ∈ [-π, π];
   // θ, the azimuth of the mean horizontal momentum of the mobile particles above the plate.
-  static void observe3D(Simulation& sim, SimulationState& st, const JobConfig& cfg) {
-    const Particles& p = st.particles;
+  static void observe3D(ObservationView& v) {
+    const JobConfig& cfg = v.config();
+    const Particles& p = v.particles();
     const Observables& o = cfg.observables;
-    auto& cols = series(sim).columns();
+    const std::size_t pileBegin = v.set(ParticleSet::Table).end;
+    auto& cols = v.series().columns();
     std::size_t c = 0;
-    cols[c++].values.push_back(sim.time());
+    cols[c++].values.push_back(v.time());
     if (o.x_top) {
-      const std::vector<std::uint8_t> inPile = sim.contactFlags();
+      const std::vector<std::uint8_t> inPile = v.contactFlags();
       double best = std::numeric_limits<double>::lowest();
       std::size_t top = p.size();
       // Frozen particles are part of the pile's surface; the rim spheres are not.
-      for (std::size_t i = sim.pileBegin(); i < p.size(); ++i)
+      for (std::size_t i = pileBegin; i < p.size(); ++i)
         if (inPile[i] && p.z[i] > best) {
           best = p.z[i];
           top = i;
@@ -221,7 +211,7 @@ class Sampling final : public Effect {
         }
       cols[c++].values.push_back(std::atan2(py, px));
     }
-    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - sim.pileBegin()));
+    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - pileBegin));
     if (o.kinetic_energy) {
       double k = 0;
       for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy<3>(i);
@@ -235,29 +225,29 @@ class Sampling final : public Effect {
 
 // The watchdog: what a blow-up looks like before it poisons the series. Every run.watchdog_interval; sets the failure,
 // which stops the run (Simulation::failure()).
-class Watchdog final : public Effect {
+class Watchdog final : public CheckEffect {
  public:
   // Its part of the run fingerprint: its cadence, absent at the old 0.1 (stored jobs keep theirs).
   static void fingerprint(ByteWriter& w, const JobConfig& c) {
     if (c.run.watchdog_interval != 0.1) w.put(c.run.watchdog_interval);
   }
-  explicit Watchdog(std::uint64_t every) : Effect(Hook::Check, every), every_(every) {}
-  void run(Simulation& sim) override {
-    checkHealth(sim);
+  explicit Watchdog(std::uint64_t every) : CheckEffect(every), every_(every) {}
+  void run(CheckView& v) override {
+    checkHealth(v);
     next_ += every_;
   }
 
  private:
-  static void checkHealth(Simulation& sim) {
-    SimulationState& st = state(sim);
-    const JobConfig& cfg = config(sim);
+  static void checkHealth(CheckView& v) {
+    const SimulationState& st = v.state();
+    const JobConfig& cfg = v.config();
     const Particles& p = st.particles;
     const RunConfig& run = cfg.run;
     char buf[256];
     auto fail = [&](std::uint64_t id, const char* quantity, double value, const char* limit) {
-      std::snprintf(buf, sizeof buf, "watchdog at t = %.17g: particle %llu: %s = %.17g (%s)", sim.time(),
+      std::snprintf(buf, sizeof buf, "watchdog at t = %.17g: particle %llu: %s = %.17g (%s)", v.time(),
                     static_cast<unsigned long long>(id), quantity, value, limit);
-      failure(sim) = buf;
+      v.fail(buf);
     };
     const bool sphere = p.dimension == 3;
     double kinetic = 0;
@@ -278,8 +268,8 @@ class Watchdog final : public Effect {
     if (perParticle > run.max_kinetic_energy) {
       std::snprintf(buf, sizeof buf,
                     "watchdog at t = %.17g: kinetic energy per particle = %.6g (run.max_kinetic_energy = %.6g)",
-                    sim.time(), perParticle, run.max_kinetic_energy);
-      failure(sim) = buf;
+                    v.time(), perParticle, run.max_kinetic_energy);
+      v.fail(buf);
       return;
     }
     for (const Pair& q : st.neighbours.pairs()) {
@@ -291,9 +281,9 @@ class Watchdog final : public Effect {
         std::snprintf(buf, sizeof buf,
                       "watchdog at t = %.17g: particles %llu and %llu: overlap = %.6g of the smaller "
                       "diameter (run.max_overlap = %.6g)",
-                      sim.time(), static_cast<unsigned long long>(p.id[q.i]),
+                      v.time(), static_cast<unsigned long long>(p.id[q.i]),
                       static_cast<unsigned long long>(p.id[q.j]), overlap / smaller, run.max_overlap);
-        failure(sim) = buf;
+        v.fail(buf);
         return;
       }
     }

@@ -4,8 +4,12 @@
 // the run order; Simulation::step() runs the fixed physics stages and then, hook by hook, the
 // effects whose step has come. An effect that sets the failure ends the step's effects.
 //
-// Adding an effect (docs/architecture.md "Add an effect"): a class below deriving from Effect,
-// one line in makeEffects, its config fields with a cadence of its own, its part of the
+// Each hook hands its effects a view (PopulationView, ObservationView, CheckView): what the
+// effects of that hook may read and change, and nothing else of the simulation; the particle
+// sets change only through the state's operations (particle_sets.h).
+//
+// Adding an effect (docs/architecture.md "Add an effect"): a class deriving from the effect
+// base of its hook (PopulationEffect, ObservationEffect, CheckEffect), one line in makeEffects, its config fields with a cadence of its own, its part of the
 // fingerprint (a static fingerprint() called from putEffectsFingerprint) when it changes
 // results, and a test; no other effect changes.
 #pragma once
@@ -16,6 +20,7 @@
 #include <vector>
 
 #include "sandpile/byte_stream.h"
+#include "sandpile/integrator.h"
 #include "sandpile/simulation.h"
 
 namespace sandpile {
@@ -24,9 +29,116 @@ namespace sandpile {
 enum class Hook : std::size_t {
   Population,   // removal, feeding: change the particle set (timed as feed_remove)
   Observation,  // sampling (timed as observe)
-  Check,        // watchdog, freezing (timed as observe)
+  Check,        // watchdog, freezing, sleeping (timed as observe)
 };
 inline constexpr std::size_t kHookCount = 3;
+
+// ---- What each hook is handed: a narrow view of the state, built by Simulation for the
+// step. Every hook reads the job, the step and the state with its sets; what it may change
+// is its view's own.
+
+class StateView {
+ public:
+  StateView(const JobConfig& config, const SimulationState& state, std::uint64_t step,
+            const EffectRecords& records)
+      : config_(config), state_(state), records_(records), step_(step) {}
+  const JobConfig& config() const { return config_; }
+  std::uint64_t step() const { return step_; }
+  double time() const { return static_cast<double>(step_) * config_.run.dt; }
+  const SimulationState& state() const { return state_; }
+  const Particles& particles() const { return state_.particles; }
+  IndexRange set(ParticleSet s) const { return state_.set(s); }
+  const EffectRecords& records() const { return records_; }
+  std::vector<std::uint8_t> contactFlags() const { return sandpile::contactFlags(state_, config_.scene); }
+
+ private:
+  const JobConfig& config_;
+  const SimulationState& state_;
+  const EffectRecords& records_;
+  std::uint64_t step_;
+};
+
+// Population (removal, feeding): adds and removes awake particles, and keeps their counts.
+class PopulationView : public StateView {
+ public:
+  PopulationView(const JobConfig& config, SimulationState& state, std::uint64_t step,
+                 EffectRecords& records, const Integrator& integrator)
+      : StateView(config, state, step, records), state_(state), records_(records), integrator_(integrator) {}
+  // A new awake particle at rest (z only in 3D), overlapping nothing: its first-step force
+  // is its weight alone, and its integrator history is primed from it.
+  std::size_t spawn(double x, double y, double z, double r);
+  // Removes the awake particles with keep[i] == 0 (SimulationState::removeAwake).
+  void removeAwake(const std::vector<std::uint8_t>& keep) { state_.removeAwake(keep); }
+  double landingHeight(double x, double r) const {
+    return sandpile::landingHeight(state_, config().scene, x, r);
+  }
+  using StateView::records;
+  EffectRecords& records() { return records_; }
+
+ private:
+  SimulationState& state_;
+  EffectRecords& records_;
+  const Integrator& integrator_;
+};
+
+// Observation (sampling): appends to the series.
+class ObservationView : public StateView {
+ public:
+  ObservationView(const JobConfig& config, const SimulationState& state, std::uint64_t step,
+                  const EffectRecords& records, Series& series)
+      : StateView(config, state, step, records), series_(series) {}
+  Series& series() { return series_; }
+
+ private:
+  Series& series_;
+};
+
+// Check (watchdog, freezing, sleeping): may stop the run, change the motion of the particles
+// (not their number), move them between sets, and prime their integrator history.
+class CheckView : public StateView {
+ public:
+  CheckView(const JobConfig& config, SimulationState& state, std::uint64_t step,
+            EffectRecords& records, const Integrator& integrator, std::string& failure)
+      : StateView(config, state, step, records), state_(state), records_(records),
+        integrator_(integrator), failure_(failure) {}
+  // Ends the run with a diagnostic (Simulation::failure()): no effect runs after it.
+  void fail(std::string diagnostic) { failure_ = std::move(diagnostic); }
+  using StateView::particles;
+  Particles& particles() { return state_.particles; }
+  SimulationState::Moved move(const std::vector<std::uint32_t>& members, ParticleSet from, ParticleSet to) {
+    return state_.move(members, from, to);
+  }
+  const Integrator& integrator() const { return integrator_; }
+  SleepStats& sleepStats() { return records_.sleep; }
+
+ private:
+  SimulationState& state_;
+  EffectRecords& records_;
+  const Integrator& integrator_;
+  std::string& failure_;
+};
+
+// A checkpoint's effect sections read back (Simulation::fromCheckpoint): what each effect
+// saved of the state and the records goes back where it was.
+class RestoreView : public StateView {
+ public:
+  RestoreView(const JobConfig& config, SimulationState& state, std::uint64_t total_steps,
+              EffectRecords& records)
+      : StateView(config, state, 0, records), state_(state), records_(records), total_steps_(total_steps) {}
+  using StateView::particles;
+  Particles& particles() { return state_.particles; }
+  NeighbourList& neighbours() { return state_.neighbours; }
+  using StateView::records;
+  EffectRecords& records() { return records_; }
+  // The checkpoint's count of a set (ParticleSets::restore); false when it cannot be.
+  bool restoreSet(ParticleSet s, std::size_t n) { return state_.sets.restore(s, n); }
+  std::uint64_t totalSteps() const { return total_steps_; }
+
+ private:
+  SimulationState& state_;
+  EffectRecords& records_;
+  std::uint64_t total_steps_;
+};
 
 class Effect {
  public:
@@ -35,55 +147,48 @@ class Effect {
   Hook hook() const { return hook_; }
   // The step after which it runs next; run() advances it.
   std::uint64_t next() const { return next_; }
-  virtual void run(Simulation& sim) = 0;
-  // The quiet-time jump (the sleeping effect's, sleeping.cpp): the step the simulation may
-  // jump to from its current step, at most `limit` (0: none; a jump under way answers its
-  // own end), and the jump itself, to that step or, cut short by Simulation::run(), to an
-  // earlier one (the particles moved there; the simulation then sets its step and runs the
-  // hooks whose step has come).
-  virtual std::uint64_t quietUntil(Simulation&, std::uint64_t /*limit*/) { return 0; }
-  virtual void jumpTo(Simulation&, std::uint64_t /*step*/) {}
   // Its part of the checkpoint: the next step, then its own state.
-  void save(const Simulation& sim, ByteWriter& w) const {
+  void save(const StateView& v, ByteWriter& w) const {
     w.put(next_);
-    saveState(sim, w);
+    saveState(v, w);
   }
-  void load(Simulation& sim, ByteReader& r) {
+  void load(RestoreView& v, ByteReader& r) {
     next_ = r.get<std::uint64_t>();
-    loadState(sim, r);
+    loadState(v, r);
   }
 
  protected:
-  virtual void saveState(const Simulation&, ByteWriter&) const {}
-  virtual void loadState(Simulation&, ByteReader&) {}
-
-  // What an effect may reach of the simulation (Simulation befriends this class only).
-  static const JobConfig& config(const Simulation& s) { return s.config_; }
-  static SimulationState& state(Simulation& s) { return s.state_; }
-  static Series& series(Simulation& s) { return s.series_; }
-  static std::string& failure(Simulation& s) { return s.failure_; }
-  static std::uint64_t& fed(Simulation& s) { return s.fed_; }
-  static bool& feedingOn(Simulation& s) { return s.feeding_on_; }
-  static std::uint64_t& removed(Simulation& s) { return s.removed_; }
-  static std::size_t& frozen(Simulation& s) { return s.frozen_; }
-  static std::size_t bodyWidth(const Simulation& s) { return s.body_width_; }
-  static std::size_t spawn(Simulation& s, double x, double y, double z, double r) {
-    return s.spawn(x, y, z, r);
-  }
-  static std::size_t& sleeping(Simulation& s) { return s.sleeping_; }
-  static const Integrator& integrator(const Simulation& s) { return *s.integrator_; }
-  static SleepStats& sleepStats(Simulation& s) { return s.sleep_stats_; }
-  // Reorders the particles so that new index k holds old particle order[k], the first
-  // new_fixed of them immovable (Particles::permute), with the neighbour list (renumber:
-  // pairs of two fixed particles leave it, kept aside with sleeping) and the wall histories in
-  // step; returns old index -> new index. Freezing and sleeping use it.
-  static std::vector<std::uint32_t> regroup(Simulation& s, const std::vector<std::uint32_t>& order,
-                                            std::size_t new_fixed);
+  virtual void saveState(const StateView&, ByteWriter&) const {}
+  virtual void loadState(RestoreView&, ByteReader&) {}
 
   std::uint64_t next_;
 
  private:
   Hook hook_;
+};
+
+// The effects of each hook, run with its view.
+class PopulationEffect : public Effect {
+ public:
+  explicit PopulationEffect(std::uint64_t first_step) : Effect(Hook::Population, first_step) {}
+  virtual void run(PopulationView& v) = 0;
+};
+class ObservationEffect : public Effect {
+ public:
+  explicit ObservationEffect(std::uint64_t first_step) : Effect(Hook::Observation, first_step) {}
+  virtual void run(ObservationView& v) = 0;
+};
+class CheckEffect : public Effect {
+ public:
+  explicit CheckEffect(std::uint64_t first_step) : Effect(Hook::Check, first_step) {}
+  virtual void run(CheckView& v) = 0;
+  // The quiet-time jump (the sleeping effect's, sleeping.cpp): the step the simulation may
+  // jump to from its current step, at most `limit` (0: none; a jump under way answers its
+  // own end), and the jump itself, to that step or, cut short by Simulation::run(), to an
+  // earlier one (the particles moved there; the simulation then sets its step and runs the
+  // hooks whose step has come).
+  virtual std::uint64_t quietUntil(CheckView&, std::uint64_t /*limit*/) { return 0; }
+  virtual void jumpTo(CheckView&, std::uint64_t /*step*/) {}
 };
 
 // The effects' parts of the run fingerprint (runFingerprint, sandpile/fingerprint.h): each

@@ -20,7 +20,7 @@ namespace {
 // (RngStream::FeedPauses), so the drops' radii and positions stay those of the run without
 // pauses; while paused it runs at every sample, computes k_l and k_r as Sampling does, and
 // restarts at the first sample where both are <= k_star or the pause has lasted max_pause.
-class Feeding final : public Effect {
+class Feeding final : public PopulationEffect {
  public:
   // Its part of the run fingerprint (whether on or off, as the stored jobs have it); the
   // pauses only when on, so that every job without them keeps its fingerprint.
@@ -41,7 +41,7 @@ class Feeding final : public Effect {
     }
   }
   Feeding(const JobConfig& c)
-      : Effect(Hook::Population, std::max<std::uint64_t>(1, stepsFor(c.scene.feed.interval, c.run.dt))),
+      : PopulationEffect(std::max<std::uint64_t>(1, stepsFor(c.scene.feed.interval, c.run.dt))),
         rng_(makeRng(c.run.seed, RngStream::Feed)),
         pauses_(c.scene.feed.pauses.enabled),
         pause_rng_(makeRng(c.run.seed, RngStream::FeedPauses)) {
@@ -53,32 +53,32 @@ class Feeding final : public Effect {
     stop_ = c.scene.feed.pauses.cycles > 0 ? stepsFor(r.transient, r.dt) + feedingSteps(c) : kNever;
     next_ = std::min(next_, stop_);
   }
-  void run(Simulation& sim) override {
-    const JobConfig& cfg = config(sim);
+  void run(PopulationView& v) override {
+    const JobConfig& cfg = v.config();
     const double T = cfg.scene.feed.interval, dt = cfg.run.dt;
     if (!pauses_) {
-      drop(sim);
-      next_ = stepsFor(static_cast<double>(fed(sim) + 1) * T, dt);
+      drop(v);
+      next_ = stepsFor(static_cast<double>(v.records().fed + 1) * T, dt);
       return;
     }
-    const std::uint64_t now = sim.stepCount();
+    const std::uint64_t now = v.step();
     if (!paused_) {
       if (now == stop_) {  // a drop due at the stop step is not made
         paused_ = true;
-        feedingOn(sim) = false;
+        v.records().feeding_on = false;
         ++cycle_;
         pause_start_ = now;
         next_ = now + sample_;
         return;
       }
-      drop(sim);
+      drop(v);
       ++slots_;
       next_ = std::min(origin_ + stepsFor(static_cast<double>(slots_) * T, dt), stop_);
       return;
     }
-    const Particles& p = state(sim).particles;
+    const Particles& p = v.particles();
     const std::vector<std::uint8_t> inPile =
-        cfg.observables.k_lr_counts == KlrCounts::Pile ? sim.contactFlags() : std::vector<std::uint8_t>{};
+        cfg.observables.k_lr_counts == KlrCounts::Pile ? v.contactFlags() : std::vector<std::uint8_t>{};
     const SideEnergies k = sideEnergies(p, cfg, inPile);
     const double k_star = cfg.scene.feed.pauses.k_star;
     if (!(k.left <= k_star && k.right <= k_star) && now - pause_start_ < max_pause_) {
@@ -87,9 +87,9 @@ class Feeding final : public Effect {
     }
     // Restart: a drop now, then one every T from here.
     paused_ = false;
-    feedingOn(sim) = true;
+    v.records().feeding_on = true;
     origin_ = now;
-    drop(sim);
+    drop(v);
     slots_ = 1;
     stop_ = cycle_ < cfg.scene.feed.pauses.cycles ? now + feedingSteps(cfg) : kNever;
     next_ = std::min(origin_ + stepsFor(T, dt), stop_);
@@ -105,16 +105,14 @@ class Feeding final : public Effect {
     const std::uint64_t steps = stepsFor(u * c.scene.feed.interval, c.run.dt);
     return std::max<std::uint64_t>(1, (steps + sample_ - 1) / sample_) * sample_;
   }
-  void drop(Simulation& sim) {
-    SimulationState& st = state(sim);
-    const JobConfig& cfg = config(sim);
-    const SceneConfig& s = cfg.scene;
+  void drop(PopulationView& v) {
+    const SceneConfig& s = v.config().scene;
     const double half = 0.5 * s.table_width;
     const double r = rng_.uniform(s.radius_min, s.radius_max);
     if (s.dimension == 3) {
       // 3D (paper §6): above the origin, the sphere's lowest point H' above the plate, lifted
       // above any sphere it would overlap (the previous drop still in flight).
-      const Particles& p = st.particles;
+      const Particles& p = v.particles();
       double z = s.feed.height + r;
       for (bool moved = true; moved;) {
         moved = false;
@@ -127,8 +125,8 @@ class Feeding final : public Effect {
           }
         }
       }
-      spawn(sim, 0.0, 0.0, z, r);
-      ++fed(sim);
+      v.spawn(0.0, 0.0, z, r);
+      ++v.records().fed;
       return;
     }
     double xf = 0.0;
@@ -141,10 +139,10 @@ class Feeding final : public Effect {
         break;
       }
     }
-    double y = sim.landingHeight(xf, r) + s.feed.height;
+    double y = v.landingHeight(xf, r) + s.feed.height;
     // Never spawn overlapping another particle (e.g. the previous drop still in flight):
     // lift the new disk just above any disk it would overlap, until it overlaps none.
-    const Particles& p = st.particles;
+    const Particles& p = v.particles();
     for (bool moved = true; moved;) {
       moved = false;
       for (std::size_t i = 0; i < p.size(); ++i) {
@@ -155,12 +153,12 @@ class Feeding final : public Effect {
         }
       }
     }
-    spawn(sim, xf, y, 0.0, r);
-    ++fed(sim);
+    v.spawn(xf, y, 0.0, r);
+    ++v.records().fed;
   }
   // The pauses' state follows the old section only when they are on (their fingerprint).
-  void saveState(const Simulation& sim, ByteWriter& w) const override {
-    w.put(sim.fedCount());
+  void saveState(const StateView& v, ByteWriter& w) const override {
+    w.put(v.records().fed);
     w.put(rng_.state());
     if (!pauses_) return;
     w.put<std::uint8_t>(paused_);
@@ -171,8 +169,8 @@ class Feeding final : public Effect {
     w.put(pause_start_);
     w.put(pause_rng_.state());
   }
-  void loadState(Simulation& sim, ByteReader& r) override {
-    fed(sim) = r.get<std::uint64_t>();
+  void loadState(RestoreView& v, ByteReader& r) override {
+    v.records().fed = r.get<std::uint64_t>();
     rng_.setState(r.get<std::array<std::uint64_t, 4>>());
     if (!pauses_) return;
     paused_ = r.get<std::uint8_t>() != 0;
@@ -182,7 +180,7 @@ class Feeding final : public Effect {
     stop_ = r.get<std::uint64_t>();
     pause_start_ = r.get<std::uint64_t>();
     pause_rng_.setState(r.get<std::array<std::uint64_t, 4>>());
-    feedingOn(sim) = !paused_;
+    v.records().feeding_on = !paused_;
   }
   Rng rng_;
   // scene.feed.pauses only.

@@ -18,7 +18,7 @@ namespace {
 // Only the initial pile qualifies (paper §6): particles with id < ids_ (fed particles have ids
 // from there on); rest_checks_[id] counts the consecutive checks (every
 // scene.freezing.check_interval) at which the particle was at rest, needed_ of them freeze it.
-class Freezing final : public Effect {
+class Freezing final : public CheckEffect {
  public:
   // Its part of the run fingerprint, absent when off (older checkpoints stay valid).
   static void fingerprint(ByteWriter& w, const JobConfig& c) {
@@ -29,35 +29,34 @@ class Freezing final : public Effect {
     if (c.scene.freezing.check_interval != 0.1) w.put(c.scene.freezing.check_interval);
   }
   Freezing(const JobConfig& c, std::uint64_t every, std::uint64_t ids)
-      : Effect(Hook::Check, every),
+      : CheckEffect(every),
         every_(every),
         needed_(std::max<std::uint64_t>(
             1, static_cast<std::uint64_t>(std::ceil(
                    c.scene.freezing.rest_time / c.scene.freezing.check_interval - 1e-9)))),
         ids_(ids),
         rest_checks_(ids, 0) {}
-  void run(Simulation& sim) override {
-    freeze(sim);
+  void run(CheckView& v) override {
+    freeze(v);
     next_ += every_;
   }
 
  private:
-  void saveState(const Simulation& sim, ByteWriter& w) const override {
+  void saveState(const StateView& v, ByteWriter& w) const override {
     w.put(ids_);
-    w.put<std::uint64_t>(sim.frozenCount());
+    w.put<std::uint64_t>(v.set(ParticleSet::Frozen).size());
     w.putVector(rest_checks_);
   }
-  void loadState(Simulation& sim, ByteReader& r) override {
+  void loadState(RestoreView& v, ByteReader& r) override {
     ids_ = r.get<std::uint64_t>();
-    frozen(sim) = r.get<std::uint64_t>();
+    const auto frozen = r.get<std::uint64_t>();
     r.getVector(rest_checks_);
-    if (rest_checks_.size() != ids_ || sim.frozenCount() > state(sim).particles.fixed)
+    if (rest_checks_.size() != ids_ || !v.restoreSet(ParticleSet::Frozen, frozen))
       throw std::runtime_error("checkpoint: freezing counts differ from the particles");
   }
-  void freeze(Simulation& sim) {
-    SimulationState& st = state(sim);
-    const JobConfig& cfg = config(sim);
-    Particles& p = st.particles;
+  void freeze(CheckView& v) {
+    const JobConfig& cfg = v.config();
+    Particles& p = v.particles();
     const double limit2 = cfg.scene.freezing.speed * cfg.scene.freezing.speed;
     std::vector<std::uint32_t> chosen;
     for (std::size_t i = p.fixed; i < p.size(); ++i) {
@@ -73,25 +72,13 @@ class Freezing final : public Effect {
       }
     }
     if (chosen.empty()) return;
-    // [table | frozen | newly frozen | sleeping (effects.sleeping) | the other mobile ones]
-    const std::size_t n = p.size(), oldFixed = p.fixed, newFixed = oldFixed + chosen.size();
-    const std::size_t frozenEnd = oldFixed - sleeping(sim);
-    std::vector<std::uint32_t> order;
-    order.reserve(n);
-    for (std::size_t i = 0; i < frozenEnd; ++i) order.push_back(static_cast<std::uint32_t>(i));
-    order.insert(order.end(), chosen.begin(), chosen.end());
-    for (std::size_t i = frozenEnd; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
-    std::vector<std::uint8_t> isChosen(n, 0);
-    for (auto i : chosen) isChosen[i] = 1;
-    for (std::size_t i = oldFixed; i < n; ++i)
-      if (!isChosen[i]) order.push_back(static_cast<std::uint32_t>(i));
-    regroup(sim, order, newFixed);
-    for (std::size_t i = frozenEnd; i < frozenEnd + chosen.size(); ++i) {
+    // [table | frozen | newly frozen | sleeping (effects.sleeping) | the other awake ones]
+    const IndexRange frozen = v.move(chosen, ParticleSet::Awake, ParticleSet::Frozen).range;
+    for (std::size_t i = frozen.begin; i < frozen.end; ++i) {
       p.vx[i] = p.vy[i] = p.vz[i] = 0.0;
       p.omega[i] = p.omega_x[i] = p.omega_y[i] = 0.0;
       p.inv_mass[i] = p.inv_inertia[i] = 0.0;
     }
-    frozen(sim) += chosen.size();
   }
   std::uint64_t every_, needed_, ids_;
   std::vector<std::uint32_t> rest_checks_;

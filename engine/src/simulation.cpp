@@ -60,7 +60,9 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   const bool rotation = scene.effects.rotation && lawInfo(scene.contact.tangential).spring;
   integrator_ = makeIntegrator(run.integrator, run.dt, rotation, scene.dimension);
   state_.particles.setHistory(integrator_->history());  // only what the integrator reads
-  body_width_ = scene.dimension == 3 ? 3 : 1;
+  // Every fixed particle of the initial state is the table's; a checkpoint's effects restore
+  // the frozen and sleeping counts (their sections).
+  state_.sets = ParticleSets::tableOf(state_.particles.fixed);
   if (prime) {
     // A fresh neighbour list sized for this model's history; histories carried over when
     // the initial state brings a list of the same width.
@@ -70,19 +72,24 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
       state_.neighbours.setSkin(run.skin);
     const std::size_t bodies = scene.dimension == 3 ? (scene.table ? 1 : 0) : scene.walls.size();
     state_.wall_history.assign(bodies,
-                               std::vector<double>(state_.particles.size() * body_width_, 0.0));
+                               std::vector<double>(state_.particles.size() * state_.wallWidth(), 0.0));
   }
   transient_steps_ = stepsFor(run.transient, run.dt);
   total_steps_ = transient_steps_ + stepsFor(run.duration, run.dt);
   setUpSeries();
   // The scene's effects, once: those that are off are not in the lists.
   effects_ = makeEffects(config_, state_, transient_steps_, !series_.columns().empty(), !prime);
-  hooks_.assign(kHookCount, {});
-  for (const auto& e : effects_) hooks_[static_cast<std::size_t>(e->hook())].push_back(e.get());
+  for (const auto& e : effects_) {
+    switch (e->hook()) {
+      case Hook::Population: population_.push_back(static_cast<PopulationEffect*>(e.get())); break;
+      case Hook::Observation: observation_.push_back(static_cast<ObservationEffect*>(e.get())); break;
+      case Hook::Check: check_.push_back(static_cast<CheckEffect*>(e.get())); break;
+    }
+  }
   if (scene.effects.sleeping) {
     if (!state_.particles.sleep_state) state_.particles.setSleepState();
     state_.neighbours.keepAside(true);
-    if (scene.sleeping.skip) quiet_time_ = effects_.back().get();  // makeEffects puts it last
+    if (scene.sleeping.skip) quiet_time_ = check_.back();  // makeEffects puts it last
   }
   if (prime) {
     // Seed the integrator history from the forces of the initial state, without letting this
@@ -152,7 +159,8 @@ void Simulation::step() {
       const std::uint64_t to = std::min(planned, stop_at_);  // run() may end inside a jump
       {
         StageTimer t(times_.integrate, timing_);
-        quiet_time_->jumpTo(*this, to);
+        CheckView view(config_, state_, step_, records_, *integrator_, failure_);
+        quiet_time_->jumpTo(view, to);
       }
       particle_steps_ += p.size() * (to - step_);
       step_ = to;
@@ -188,74 +196,72 @@ std::uint64_t Simulation::quietTarget() {
   std::uint64_t limit = total_steps_;
   for (const auto& e : effects_)
     if (e.get() != quiet_time_) limit = std::min(limit, e->next());
-  return quiet_time_->quietUntil(*this, limit);
+  CheckView view(config_, state_, step_, records_, *integrator_, failure_);
+  return quiet_time_->quietUntil(view, limit);
 }
 
-// The hooks' lists, in hook order; an effect that fails the run ends the step's effects.
-void Simulation::runHooks() {
-  for (std::size_t h = 0; h < kHookCount; ++h) {
-    double& stage = static_cast<Hook>(h) == Hook::Population ? times_.feed_remove : times_.observe;
-    for (Effect* e : hooks_[h]) {
-      if (e->next() != step_) continue;
-      if (!failure_.empty()) return;
-      StageTimer t(stage, timing_);
-      e->run(*this);
-    }
+namespace {
+// One hook's list with its view; false when an effect failed the run (the step's effects end).
+template <class List, class View>
+bool runList(const List& list, View& view, std::uint64_t step, const std::string& failure,
+             double& stage, bool timing) {
+  for (auto* e : list) {
+    if (e->next() != step) continue;
+    if (!failure.empty()) return false;
+    StageTimer t(stage, timing);
+    e->run(view);
   }
+  return true;
+}
+}  // namespace
+
+// The hooks' lists, in hook order, each with its view.
+void Simulation::runHooks() {
+  PopulationView population(config_, state_, step_, records_, *integrator_);
+  if (!runList(population_, population, step_, failure_, times_.feed_remove, timing_)) return;
+  ObservationView observation(config_, state_, step_, records_, series_);
+  if (!runList(observation_, observation, step_, failure_, times_.observe, timing_)) return;
+  CheckView check(config_, state_, step_, records_, *integrator_, failure_);
+  runList(check_, check, step_, failure_, times_.observe, timing_);
 }
 
-std::vector<std::uint8_t> Simulation::contactFlags() const {
-  const Particles& p = state_.particles;
+std::vector<std::uint8_t> contactFlags(const SimulationState& state, const SceneConfig& scene) {
+  const Particles& p = state.particles;
   std::vector<std::uint8_t> flag(p.size(), 0);
   const bool sphere = p.dimension == 3;
-  for (const Pair& q : state_.neighbours.pairs()) {
+  for (const Pair& q : state.neighbours.pairs()) {
     const double dx = p.x[q.j] - p.x[q.i], dy = p.y[q.j] - p.y[q.i];
     const double dz = sphere ? p.z[q.j] - p.z[q.i] : 0.0;
     const double reach = p.radius[q.i] + p.radius[q.j];
     if (dx * dx + dy * dy + dz * dz < reach * reach) flag[q.i] = flag[q.j] = 1;
   }
   // A sleeper rests on something: it fell asleep in contact and nothing has moved it since.
-  std::fill(flag.begin() + static_cast<std::ptrdiff_t>(p.fixed - sleeping_),
-            flag.begin() + static_cast<std::ptrdiff_t>(p.fixed), std::uint8_t{1});
-  if (sphere && config_.scene.table) {  // the plate
-    const double plate = 0.5 * config_.scene.table_width;
-    for (std::size_t i = pileBegin(); i < p.size(); ++i)  // frozen particles count
+  const IndexRange sleeping = state.set(ParticleSet::Sleeping);
+  std::fill(flag.begin() + static_cast<std::ptrdiff_t>(sleeping.begin),
+            flag.begin() + static_cast<std::ptrdiff_t>(sleeping.end), std::uint8_t{1});
+  if (sphere && scene.table) {  // the plate
+    const double plate = 0.5 * scene.table_width;
+    for (std::size_t i = state.set(ParticleSet::Table).end; i < p.size(); ++i)  // frozen particles count
       if (p.z[i] < p.radius[i] && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) flag[i] = 1;
   }
-  for (const Wall& w : config_.scene.walls)
+  for (const Wall& w : scene.walls)
     for (std::size_t i = p.fixed; i < p.size(); ++i)
       if ((p.x[i] - w.px) * w.nx + (p.y[i] - w.py) * w.ny < p.radius[i]) flag[i] = 1;
   return flag;
 }
 
-double Simulation::landingHeight(double x, double r) const {
-  const Particles& p = state_.particles;
-  const std::vector<std::uint8_t> inPile = contactFlags();
+double landingHeight(const SimulationState& state, const SceneConfig& scene, double x, double r) {
+  const Particles& p = state.particles;
+  const std::vector<std::uint8_t> inPile = contactFlags(state, scene);
   double h = std::numeric_limits<double>::lowest();
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (i >= p.fixed && !inPile[i]) continue;  // falling particles are not the surface
     const double reach = p.radius[i] + r, dx = x - p.x[i];
     if (std::abs(dx) < reach) h = std::max(h, p.y[i] + std::sqrt(reach * reach - dx * dx));
   }
-  for (const Wall& w : config_.scene.walls)
+  for (const Wall& w : scene.walls)
     if (w.ny > 0) h = std::max(h, w.py + (r - (x - w.px) * w.nx) / w.ny);
   return h == std::numeric_limits<double>::lowest() ? r : h;
-}
-
-std::size_t Simulation::spawn(double x, double y, double z, double r) {
-  Particles& p = state_.particles;
-  const bool sphere = p.dimension == 3;
-  const std::size_t i = sphere ? p.addSphere(x, y, z, r, false) : p.addDisk(x, y, r, false);
-  for (auto& h : state_.wall_history) h.resize(h.size() + body_width_, 0.0);
-  // It overlaps nothing, so its first-step force is its weight alone.
-  const double weight = config_.scene.effects.gravity ? -p.mass[i] : 0.0;
-  p.fx[i] = 0.0;
-  p.fy[i] = sphere ? 0.0 : weight;
-  if (sphere) p.fz[i] = weight;
-  p.torque[i] = 0.0;
-  integrator_->prime(p, i, i + 1);
-  state_.neighbours.invalidate();
-  return i;
 }
 
 std::vector<std::uint8_t> Simulation::checkpoint() const {
@@ -271,7 +277,8 @@ std::vector<std::uint8_t> Simulation::checkpoint() const {
   w.put<std::uint64_t>(series_.rows());
   // The effects' sections; the fingerprint fixes which effects the scene has.
   w.put<std::uint64_t>(effects_.size());
-  for (const auto& e : effects_) e->save(*this, w);
+  const StateView view(config_, state_, step_, records_);
+  for (const auto& e : effects_) e->save(view, w);
   return std::move(w.bytes());
 }
 
@@ -318,7 +325,8 @@ Simulation Simulation::fromCheckpoint(const JobConfig& config, const std::vector
   sim.series_ = std::move(recorded);
   if (r.get<std::uint64_t>() != sim.effects_.size())
     throw std::runtime_error("checkpoint has another list of effects");
-  for (const auto& e : sim.effects_) e->load(sim, r);
+  RestoreView view(config, sim.state_, sim.total_steps_, sim.records_);
+  for (const auto& e : sim.effects_) e->load(view, r);
   if (!r.atEnd()) throw std::runtime_error("checkpoint has trailing bytes");
   sim.step_ = step;
   return sim;

@@ -34,7 +34,7 @@
 namespace sandpile {
 namespace {
 
-class Sleeping final : public Effect {
+class Sleeping final : public CheckEffect {
  public:
   // Its part of the run fingerprint, absent when off (older checkpoints stay valid).
   static void fingerprint(ByteWriter& w, const JobConfig& c) {
@@ -49,7 +49,7 @@ class Sleeping final : public Effect {
     w.put<std::uint8_t>(s.skip);
   }
   explicit Sleeping(const JobConfig& c)
-      : Effect(Hook::Check, 1),
+      : CheckEffect(1),
         cfg_(c.scene.sleeping),
         g_(c.scene.effects.gravity ? 1.0 : 0.0),
         every_(std::max<std::uint64_t>(1, stepsFor(c.scene.sleeping.check_interval, c.run.dt))),
@@ -57,35 +57,35 @@ class Sleeping final : public Effect {
         flight_(c),
         next_check_(every_) {}
 
-  void run(Simulation& sim) override {
-    account(sim);
-    wakeTest(sim);
-    if (sim.stepCount() >= next_check_) {
-      sleepTest(sim);
+  void run(CheckView& v) override {
+    account(v);
+    wakeTest(v);
+    if (v.step() >= next_check_) {
+      sleepTest(v);
       next_check_ += every_;
     }
-    free_steps_ = flight_.inFlightOnly(state(sim).particles, state(sim).neighbours.pairs()) ? free_steps_ + 1 : 0;
-    next_ = sim.stepCount() + 1;
+    free_steps_ = flight_.inFlightOnly(v.particles(), v.state().neighbours.pairs()) ? free_steps_ + 1 : 0;
+    next_ = v.step() + 1;
   }
 
-  std::uint64_t quietUntil(Simulation& sim, std::uint64_t limit) override {
-    const std::uint64_t now = sim.stepCount();
+  std::uint64_t quietUntil(CheckView& v, std::uint64_t limit) override {
+    const std::uint64_t now = v.step();
     if (jump_to_ > now) return jump_to_;  // one under way
-    const std::uint64_t to = free_steps_ < 2 ? 0 : flight_.plan(state(sim).particles, now, limit);
+    const std::uint64_t to = free_steps_ < 2 ? 0 : flight_.plan(v.particles(), now, limit);
     if (to == 0) return 0;
     // The jump is planned once, from the state at its start (the anchor): the free particles'
     // positions at any step of it come from there, however many parts it is done in.
     jump_to_ = next_ = to;
-    flight_.anchor(state(sim).particles, now);
+    flight_.anchor(v.particles(), now);
     return to;
   }
 
-  void jumpTo(Simulation& sim, std::uint64_t to) override {
-    Particles& p = state(sim).particles;
+  void jumpTo(CheckView& v, std::uint64_t to) override {
+    Particles& p = v.particles();
     flight_.fly(p, to);
-    for (std::size_t i = p.fixed; i < p.size(); ++i) integrator(sim).seedFreeFlight(p, i, g_);
-    SleepStats& stats = sleepStats(sim);
-    stats.skipped_steps += to - sim.stepCount();
+    for (std::size_t i = p.fixed; i < p.size(); ++i) v.integrator().seedFreeFlight(p, i, g_);
+    SleepStats& stats = v.sleepStats();
+    stats.skipped_steps += to - v.step();
     // The rest checks jumped over found the free particles out of contact; the next check is
     // the first at or after the jump's end.
     for (std::size_t i = p.fixed; i < p.size(); ++i) p.rest_checks[i] = 0;
@@ -103,19 +103,19 @@ class Sleeping final : public Effect {
     return w2 * p.radius[i] * p.radius[i];
   }
   // Adds the steps since the last call to the particle-step totals.
-  void account(Simulation& sim) {
-    const std::uint64_t steps = sim.stepCount() - accounted_;
-    SleepStats& stats = sleepStats(sim);
-    stats.asleep_particle_steps += sleeping(sim) * steps;
-    stats.particle_steps += (state(sim).particles.size() - sim.pileBegin()) * steps;
-    accounted_ = sim.stepCount();
+  void account(CheckView& v) {
+    const std::uint64_t steps = v.step() - accounted_;
+    SleepStats& stats = v.sleepStats();
+    stats.asleep_particle_steps += v.set(ParticleSet::Sleeping).size() * steps;
+    stats.particle_steps += (v.particles().size() - v.set(ParticleSet::Table).end) * steps;
+    accounted_ = v.step();
   }
 
   // The approach and force tests of every sleeper; the pending references are taken.
-  void wakeTest(Simulation& sim) {
-    SimulationState& st = state(sim);
-    Particles& p = st.particles;
-    const std::size_t begin = p.fixed - sleeping(sim), end = p.fixed;
+  void wakeTest(CheckView& v) {
+    const SimulationState& st = v.state();
+    Particles& p = v.particles();
+    const auto [begin, end] = v.set(ParticleSet::Sleeping);
     if (begin == end) return;
     woken_.clear();
     mark_.assign(p.size(), 0);
@@ -141,7 +141,7 @@ class Sleeping final : public Effect {
       if (closing > cfg_.speed && closing * cfg_.check_interval > gap) {
         mark_[q->i] = 1;
         woken_.push_back(q->i);
-        ++sleepStats(sim).wakes_approach;
+        ++v.sleepStats().wakes_approach;
       }
     }
     // The force test, over the sleepers with a listed pair only: a sleeper without one feels
@@ -161,7 +161,7 @@ class Sleeping final : public Effect {
         if (!(dx * dx + dy * dy + dz * dz > w2 * p.mass[s] * p.mass[s]) || mark_[s]) continue;
         mark_[s] = 1;
         woken_.push_back(s);
-        ++sleepStats(sim).wakes_force;
+        ++v.sleepStats().wakes_force;
       }
     }
     if (pending_) {
@@ -173,17 +173,16 @@ class Sleeping final : public Effect {
         }
       pending_ = false;
     }
-    if (!woken_.empty()) wake(sim);
+    if (!woken_.empty()) wake(v);
   }
 
   // Wakes woken_ (marked in mark_) and the sleepers touching them; the renumbering puts their
   // set-aside contacts back in the list.
-  void wake(Simulation& sim) {
-    SimulationState& st = state(sim);
-    Particles& p = st.particles;
-    const std::size_t begin = p.fixed - sleeping(sim), end = p.fixed, n = p.size();
-    const auto asleep = [&](std::uint32_t i) { return i >= begin && i < end; };
-    const std::vector<Pair>& aside = st.neighbours.aside();
+  void wake(CheckView& v) {
+    Particles& p = v.particles();
+    const IndexRange sleepers = v.set(ParticleSet::Sleeping);
+    const auto asleep = [&](std::uint32_t i) { return sleepers.contains(i); };
+    const std::vector<Pair>& aside = v.state().neighbours.aside();
     // The neighbourhood: sleepers touching a woken one (one hop).
     const std::size_t first = woken_.size();
     for (const Pair& q : aside)
@@ -194,7 +193,7 @@ class Sleeping final : public Effect {
           woken_.push_back(to);
         }
       }
-    sleepStats(sim).wakes_neighbour += woken_.size() - first;
+    v.sleepStats().wakes_neighbour += woken_.size() - first;
     // A sleeper with a set-aside contact to a woken one gains an awake contact: it takes its
     // reference force again.
     std::vector<std::uint32_t> pending;
@@ -202,23 +201,15 @@ class Sleeping final : public Effect {
       for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}})
         if (mark_[from] && !mark_[to] && asleep(to)) pending.push_back(to);
     // [table | frozen | still asleep | woken | awake]
-    std::vector<std::uint32_t> order;
-    order.reserve(n);
-    for (std::size_t i = 0; i < n; ++i)
-      if (i < begin || (asleep(static_cast<std::uint32_t>(i)) && !mark_[i])) order.push_back(static_cast<std::uint32_t>(i));
     std::sort(woken_.begin(), woken_.end());
-    order.insert(order.end(), woken_.begin(), woken_.end());
-    for (std::size_t i = end; i < n; ++i) order.push_back(static_cast<std::uint32_t>(i));
-    const std::size_t newFixed = end - woken_.size();
-    const std::vector<std::uint32_t> map = regroup(sim, order, newFixed);
-    sleeping(sim) -= woken_.size();
-    for (const std::uint32_t i : pending) markPending(p, map[i]);
+    const SimulationState::Moved moved = v.move(woken_, ParticleSet::Sleeping, ParticleSet::Awake);
+    for (const std::uint32_t i : pending) markPending(p, moved.map[i]);
     // A woken particle starts at rest; its integrator history is primed (as for a new
     // particle) with its acceleration estimated from what its sleeping contacts held: at rest
     // in equilibrium its force was the reference one, so now the net force is the change
     // since (the static contacts do not change). Unknown (reference pending): no force.
     const bool sphere = p.dimension == 3;
-    for (std::size_t i = newFixed; i < end; ++i) {
+    for (std::size_t i = moved.range.begin; i < moved.range.end; ++i) {
       p.rest_checks[i] = 0;
       const bool known = !std::isnan(p.fx_ref[i]);
       p.fx[i] = known ? p.fx[i] - p.fx_ref[i] : 0.0;
@@ -226,7 +217,7 @@ class Sleeping final : public Effect {
       if (sphere) p.fz[i] = known ? p.fz[i] - p.fz_ref[i] : 0.0;
       p.torque[i] = 0.0;
       if (sphere) p.torque_x[i] = p.torque_y[i] = 0.0;
-      integrator(sim).prime(p, i, i + 1);
+      v.integrator().prime(p, i, i + 1);
     }
     free_steps_ = 0;
   }
@@ -238,12 +229,11 @@ class Sleeping final : public Effect {
   }
 
   // The rest check of every awake particle; those at rest for rest_time fall asleep.
-  void sleepTest(Simulation& sim) {
-    SimulationState& st = state(sim);
-    Particles& p = st.particles;
+  void sleepTest(CheckView& v) {
+    Particles& p = v.particles();
     const std::size_t n = p.size(), oldFixed = p.fixed;
     if (oldFixed == n) return;
-    const std::vector<std::uint8_t> touching = sim.contactFlags();
+    const std::vector<std::uint8_t> touching = v.contactFlags();
     const double v2 = cfg_.speed * cfg_.speed;
     std::vector<std::uint32_t> chosen;
     for (std::size_t i = oldFixed; i < n; ++i) {
@@ -252,76 +242,69 @@ class Sleeping final : public Effect {
       if (p.rest_checks[i] >= needed_) chosen.push_back(static_cast<std::uint32_t>(i));
     }
     if (chosen.empty()) return;
-    SleepStats& stats = sleepStats(sim);
+    SleepStats& stats = v.sleepStats();
     for (const std::uint32_t i : chosen) {
       stats.energy_removed += p.dimension == 3 ? p.kineticEnergy<3>(i) : p.kineticEnergy(i);
       p.stop(i);
       p.rest_checks[i] = 0;
       markPending(p, i);
     }
-    const std::size_t begin = oldFixed - sleeping(sim);
-    // [table | frozen | asleep | newly asleep | awake]
-    std::vector<std::uint32_t> order;
-    order.reserve(n);
-    for (std::size_t i = 0; i < oldFixed; ++i) order.push_back(static_cast<std::uint32_t>(i));
-    order.insert(order.end(), chosen.begin(), chosen.end());
+    const IndexRange sleepers = v.set(ParticleSet::Sleeping);
     mark_.assign(n, 0);
     for (const std::uint32_t i : chosen) mark_[i] = 1;
-    for (std::size_t i = oldFixed; i < n; ++i)
-      if (!mark_[i]) order.push_back(static_cast<std::uint32_t>(i));
     // An older sleeper with a listed pair to a new one loses an awake contact (the pair goes
     // aside): it takes its reference force again.
     std::vector<std::uint32_t> pending;
-    for (const Pair& q : st.neighbours.pairs())
+    for (const Pair& q : v.state().neighbours.pairs())
       for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}})
-        if (from < n && to < oldFixed && to >= begin && mark_[from]) pending.push_back(to);
-    const std::vector<std::uint32_t> map = regroup(sim, order, oldFixed + chosen.size());
-    sleeping(sim) += chosen.size();
+        if (from < n && sleepers.contains(to) && mark_[from]) pending.push_back(to);
+    // [table | frozen | asleep | newly asleep | awake]
+    const std::vector<std::uint32_t> map = v.move(chosen, ParticleSet::Awake, ParticleSet::Sleeping).map;
     stats.sleeps += chosen.size();
     for (const std::uint32_t i : pending) markPending(p, map[i]);
   }
 
-  void saveState(const Simulation& sim, ByteWriter& w) const override {
-    const Particles& p = sim.particles();
-    w.put<std::uint64_t>(sim.sleepingCount());
+  void saveState(const StateView& v, ByteWriter& w) const override {
+    const Particles& p = v.particles();
+    w.put<std::uint64_t>(v.set(ParticleSet::Sleeping).size());
     w.put(next_check_);
     w.put(accounted_);
     w.put(free_steps_);
     w.put(jump_to_);
     flight_.save(w);
-    w.put(sim.sleepStats());
+    w.put(v.records().sleep);
     w.putVector(p.rest_checks);
     w.putVector(p.fx_ref);
     w.putVector(p.fy_ref);
     w.putVector(p.fz_ref);
-    w.putVector(sim.neighbours().aside());
-    w.putVector(sim.neighbours().asideHistory());
+    w.putVector(v.state().neighbours.aside());
+    w.putVector(v.state().neighbours.asideHistory());
   }
-  void loadState(Simulation& sim, ByteReader& r) override {
-    Particles& p = state(sim).particles;
-    sleeping(sim) = r.get<std::uint64_t>();
+  void loadState(RestoreView& v, ByteReader& r) override {
+    Particles& p = v.particles();
+    const bool counted = v.restoreSet(ParticleSet::Sleeping, r.get<std::uint64_t>());
     next_check_ = r.get<std::uint64_t>();
     accounted_ = r.get<std::uint64_t>();
     free_steps_ = r.get<std::uint64_t>();
     jump_to_ = r.get<std::uint64_t>();
     flight_.load(r);
-    sleepStats(sim) = r.get<SleepStats>();
+    v.records().sleep = r.get<SleepStats>();
     r.getVector(p.rest_checks);
     r.getVector(p.fx_ref);
     r.getVector(p.fy_ref);
     r.getVector(p.fz_ref);
-    NeighbourList& list = state(sim).neighbours;
+    NeighbourList& list = v.neighbours();
     r.getVector(list.aside());
     r.getVector(list.asideHistory());
     const std::size_t n = p.size();
-    const std::size_t width = static_cast<std::size_t>(std::max(0, state(sim).neighbours.historyWidth()));
-    const bool ok = sim.sleepingCount() + sim.frozenCount() <= p.fixed && p.rest_checks.size() == n &&
+    const std::size_t width = static_cast<std::size_t>(std::max(0, list.historyWidth()));
+    const bool ok = counted && p.rest_checks.size() == n &&
                     p.fx_ref.size() == n && p.fy_ref.size() == n &&
                     p.fz_ref.size() == (p.dimension == 3 ? n : 0) &&
                     list.asideHistory().size() == list.aside().size() * width &&
                     std::all_of(list.aside().begin(), list.aside().end(),
                                 [&](const Pair& q) { return q.i < q.j && q.j < p.fixed; }) &&
-                    jump_to_ <= sim.totalSteps() &&
+                    jump_to_ <= v.totalSteps() &&
                     flight_.fits(jump_to_, n - p.fixed);
     if (!ok) throw std::runtime_error("checkpoint: sleeping state differs from the particles");
   }

@@ -15,17 +15,49 @@
 #include "sandpile/contact_forces.h"
 #include "sandpile/integrator.h"
 #include "sandpile/neighbour_list.h"
+#include "sandpile/particle_sets.h"
 #include "sandpile/particles.h"
 #include "sandpile/series.h"
 
 namespace sandpile {
 
 // Everything that evolves: enough to continue a simulation bit-identically.
+// Its particle sets (particle_sets.h) change only through move, removeAwake and addAwake,
+// which keep the particle arrays, the neighbour list and the wall histories in step.
 struct SimulationState {
   Particles particles;
   NeighbourList neighbours;
   WallHistory wall_history;  // 2D: one per scene wall, 1 per particle; 3D: the plate, 3 per particle
+  ParticleSets sets;         // a simulation starts with every fixed particle the table's
+
+  IndexRange set(ParticleSet s) const { return sets.range(s, particles.size()); }
+  // Values of wall_history per particle (the plate's shear has 3 components in 3D).
+  std::size_t wallWidth() const { return particles.dimension == 3 ? 3 : 1; }
+
+  struct Moved {
+    std::vector<std::uint32_t> map;  // old index -> new index, every particle
+    IndexRange range;                // where the moved particles are now
+  };
+  // Moves `members` (ascending indices, all of set `from`) into set `to`. They keep their
+  // order and join `to` at its end next to `from` (its end when `to` comes first in the
+  // layout, its beginning otherwise); every other particle keeps its set and its order. The
+  // neighbour list is renumbered (pairs of two fixed particles leave it, or come back from
+  // aside: NeighbourList::renumber) and the wall histories follow their particles.
+  Moved move(const std::vector<std::uint32_t>& members, ParticleSet from, ParticleSet to);
+  // Removes the awake particles with keep[i] == 0 (keep has one entry per particle, 1 for
+  // every immovable one); returns old index -> new index (UINT32_MAX for the removed).
+  std::vector<std::uint32_t> removeAwake(const std::vector<std::uint8_t>& keep);
+  // A new awake particle at rest at the end (z only in 3D), its wall histories zero; the
+  // neighbour list is rebuilt at the next step. Its forces and integrator history are the
+  // caller's (PopulationView::spawn).
+  std::size_t addAwake(double x, double y, double z, double r);
 };
+
+// Contact flags (1 where a particle overlaps another particle or a wall, and every sleeper),
+// from the neighbour list.
+std::vector<std::uint8_t> contactFlags(const SimulationState& state, const SceneConfig& scene);
+// Height at which a falling disk of radius r at x first touches the pile or the table (2D).
+double landingHeight(const SimulationState& state, const SceneConfig& scene, double x, double r);
 
 // Wall-clock seconds spent in each stage of step().
 struct StageTimes {
@@ -47,7 +79,17 @@ struct SleepStats {
   double energy_removed = 0;        // kinetic energy zeroed when falling asleep [m g d]
 };
 
+// What the effects record for the simulation's readers (fedCount() and the others).
+struct EffectRecords {
+  std::uint64_t fed = 0, removed = 0;  // kept by Feeding and Removal
+  bool feeding_on = true;              // kept by Feeding (scene.feed.pauses)
+  SleepStats sleep;                    // kept by Sleeping
+};
+
 class Effect;
+class PopulationEffect;
+class ObservationEffect;
+class CheckEffect;
 
 class Simulation {
  public:
@@ -91,20 +133,20 @@ class Simulation {
   const Series& series() const { return series_; }
   const StageTimes& stageTimes() const { return times_; }
   void setTiming(bool on) { timing_ = on; }
-  std::uint64_t fedCount() const { return fed_; }
+  std::uint64_t fedCount() const { return records_.fed; }
   // False while feeding is paused (scene.feed.pauses, the mode-memory experiment).
-  bool feedingOn() const { return feeding_on_; }
-  std::uint64_t removedCount() const { return removed_; }
-  // Particles of the initial pile frozen so far (effects.freezing): they are the indices
-  // [particles().fixed - frozenCount(), particles().fixed), after the table's.
-  std::size_t frozenCount() const { return frozen_; }
-  // Particles asleep (effects.sleeping): the indices [particles().fixed - sleepingCount(),
-  // particles().fixed), after the frozen ones.
-  std::size_t sleepingCount() const { return sleeping_; }
-  const SleepStats& sleepStats() const { return sleep_stats_; }
+  bool feedingOn() const { return records_.feeding_on; }
+  std::uint64_t removedCount() const { return records_.removed; }
+  // The particle sets [table | frozen | sleeping | awake] (particle_sets.h).
+  IndexRange set(ParticleSet s) const { return state_.set(s); }
+  // Particles of the initial pile frozen so far (effects.freezing): set(ParticleSet::Frozen).
+  std::size_t frozenCount() const { return state_.set(ParticleSet::Frozen).size(); }
+  // Particles asleep (effects.sleeping): set(ParticleSet::Sleeping).
+  std::size_t sleepingCount() const { return state_.set(ParticleSet::Sleeping).size(); }
+  const SleepStats& sleepStats() const { return records_.sleep; }
   // The first particle that is not the table's: the pile is [pileBegin(), size()), frozen and
   // sleeping particles included.
-  std::size_t pileBegin() const { return state_.particles.fixed - frozen_ - sleeping_; }
+  std::size_t pileBegin() const { return state_.set(ParticleSet::Table).end; }
   // Immovable + mobile particles, as LAMMPS counts them.
   std::size_t particleCount() const { return state_.particles.size(); }
   // Sum over the steps taken of the particles present (immovable included).
@@ -117,14 +159,14 @@ class Simulation {
   std::uint64_t stateHash() const;
 
   // Contact flags (1 where a particle overlaps another particle or a wall), from the list.
-  std::vector<std::uint8_t> contactFlags() const;
+  std::vector<std::uint8_t> contactFlags() const { return sandpile::contactFlags(state_, config_.scene); }
   // Height at which a falling disk of radius r at x first touches the pile or the table (2D).
-  double landingHeight(double x, double r) const;
+  double landingHeight(double x, double r) const {
+    return sandpile::landingHeight(state_, config_.scene, x, r);
+  }
 
  private:
-  // The effects (effects.h) reach the state through their base class's accessors only.
-  friend class Effect;
-
+  // The effects reach the state only through the view their hook hands them (effects.h).
   Simulation(const JobConfig& config, SimulationState initial, bool prime);
   void setUpSeries();
   void computeForces();
@@ -132,14 +174,11 @@ class Simulation {
   void runHooks();
   // The quiet-time jump (effects.sleeping): the step it may jump to, or 0 when it may not.
   std::uint64_t quietTarget();
-  // A new particle at rest (z only in 3D), overlapping nothing.
-  std::size_t spawn(double x, double y, double z, double r);
 
   JobConfig config_;
   SimulationState state_;
   std::unique_ptr<ContactForces> forces_;
   std::unique_ptr<Integrator> integrator_;
-  std::size_t body_width_ = 1;  // values of wall_history per particle (3 in 3D)
   Series series_;
   StageTimes times_;
   bool timing_ = true;
@@ -148,18 +187,16 @@ class Simulation {
   std::uint64_t total_steps_ = 0;
   std::uint64_t transient_steps_ = 0;
   std::string failure_;
-  std::uint64_t fed_ = 0, removed_ = 0;  // kept by Feeding and Removal
-  bool feeding_on_ = true;               // kept by Feeding (scene.feed.pauses)
-  std::size_t frozen_ = 0;               // kept by Freezing
-  std::size_t sleeping_ = 0;             // kept by Sleeping
-  SleepStats sleep_stats_;               // kept by Sleeping
+  EffectRecords records_;
   std::uint64_t stop_at_ = ~0ULL;        // run()'s end: no jump beyond it
   std::uint64_t particle_steps_ = 0;
-  // The scene's effects, built once (makeEffects), in their run order; hooks_[h] lists those
-  // that run at hook h.
+  // The scene's effects, built once (makeEffects), in their run order, and the hooks' lists
+  // of them in that order.
   std::vector<std::unique_ptr<Effect>> effects_;
-  std::vector<std::vector<Effect*>> hooks_;
-  Effect* quiet_time_ = nullptr;  // the sleeping effect when it may jump (sleeping.skip)
+  std::vector<PopulationEffect*> population_;
+  std::vector<ObservationEffect*> observation_;
+  std::vector<CheckEffect*> check_;
+  CheckEffect* quiet_time_ = nullptr;  // the sleeping effect when it may jump (sleeping.skip)
 };
 
 }  // namespace sandpile
