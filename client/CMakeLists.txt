@@ -7,7 +7,7 @@ add_library(sandpile_http_client STATIC http_client.cpp)
 target_include_directories(sandpile_http_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_http_client PRIVATE PkgConfig::CLIENT_HTTPLIB)
 
-add_executable(sandpile-client client_main.cpp)
+add_executable(sandpile-client client_main.cpp client_commands.cpp client_wait.cpp client_output.cpp)
 target_link_libraries(sandpile-client PRIVATE sandpile_http_client sandpile_protocol)
 
 # sandpile-load-bench: keep-alive clients polling a running server (scripts/load-bench.sh).
