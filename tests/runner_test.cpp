@@ -20,6 +20,7 @@
 #include "sandpile/initial_pile.h"
 #include "sandpile/job_pipeline.h"
 #include "store_lock.h"
+#include "test_support.h"
 
 namespace sandpile {
 namespace {
@@ -34,8 +35,9 @@ const char* kSmallSpec =
     R"({"scene": {"table_width": 8, "feed": {"interval": 0.5}, "pile": {"settle_time": 2}},
         "run": {"duration": 3, "transient": 0, "sample_interval": 0.05, "seed": 5}})";
 
+// The deadline only bounds a hang (a job of kSmallSpec runs in well under a second).
 std::optional<JobRecord> waitFor(JobStore& store, const std::string& id, JobStatus status,
-                                 std::chrono::milliseconds timeout = 30s) {
+                                 std::chrono::milliseconds timeout = 120s) {
   const auto deadline = Clock::now() + timeout;
   while (Clock::now() < deadline) {
     auto job = store.job(id);
@@ -64,10 +66,15 @@ TEST(JobRunner, FailWithAStoreThatThrowsNeverEndsTheProcess) {
   options.store_retry_seconds = 0.3;
   JobRunner runner(store, options);
   {
+    test::CapturedStderr log;
     test::WriteLock lock(db.path());
     runner.enqueue(bad.id);
-    std::this_thread::sleep_for(1s);  // past the runner's 0.3 s of retries
-    EXPECT_EQ(runner.busyWorkers(), 0);
+    // Past the runner's 0.3 s of retries it logs the failure it could not record; then its
+    // worker is free.
+    const std::string line = "job " + bad.id + " could not be marked failed";
+    ASSERT_TRUE(test::waitUntil([&] { return log.text().find(line) != std::string::npos; }, 60s,
+                                "the log line \"" + line + "\""));
+    EXPECT_TRUE(test::waitUntil([&] { return runner.busyWorkers() == 0; }, 60s, "the worker to be free"));
   }
   EXPECT_EQ(store.job(bad.id)->status, JobStatus::Accepted) << "the store could not record it";
   runner.enqueue(good.id);
@@ -85,9 +92,13 @@ TEST(JobRunner, FailRetriesABusyStoreWithBackoff) {
   {
     test::WriteLock lock(db.path());
     runner.enqueue(bad.id);
-    std::this_thread::sleep_for(500ms);
+    // The worker takes the job (its first write, setting it failed, follows at once and finds
+    // the store busy); the store stays busy a further 0.5 s, well within the 10 s of retries.
+    ASSERT_TRUE(test::waitUntil([&] { return runner.queued() == 0 && runner.busyWorkers() == 1; }, 60s,
+                                "the worker to take the job"));
+    std::this_thread::sleep_for(500ms);  // the fault's duration, not a wait for an event
   }
-  const auto failed = waitFor(store, bad.id, JobStatus::Failed, 10s);
+  const auto failed = waitFor(store, bad.id, JobStatus::Failed);
   ASSERT_EQ(failed->status, JobStatus::Failed);
   EXPECT_NE(failed->message.find("stored spec no longer valid"), std::string::npos) << failed->message;
 }
@@ -203,13 +214,19 @@ TEST(JobRunner, DismissDuringThePileBuildFreesTheWorkerWithinASecond) {
   JobRunner runner(store, quietOptions());
   runner.enqueue(job.id);
   ASSERT_EQ(waitFor(store, job.id, JobStatus::Running)->status, JobStatus::Running);
-  std::this_thread::sleep_for(1s);
+  // In the middle of the build: the worker has computed a CPU-second in it (work done, not
+  // wall time, which a loaded machine stretches), and the store still has no progress.
+  const double cpu = test::processCpuSeconds(getpid());
+  ASSERT_TRUE(test::waitUntil([&] { return test::processCpuSeconds(getpid()) > cpu + 1; }, 120s,
+                              "a CPU-second of the pile build"));
   ASSERT_EQ(runner.busyWorkers(), 1);
   ASSERT_EQ(store.job(job.id)->progress, 0) << "still in the pile build";
   const auto t0 = Clock::now();
   ASSERT_TRUE(runner.dismiss(job.id));
-  while (runner.busyWorkers() != 0 && Clock::now() - t0 < 10s) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(test::waitUntil([&] { return runner.busyWorkers() == 0; }, 60s, "the worker to be free", 1ms));
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  // The bound is the promise (a dismissed job's worker is free within a second,
+  // docs/reliability.md); it takes milliseconds, so a loaded machine keeps it.
   EXPECT_LT(seconds, 1.0);
   std::printf("dismissed in the pile build: worker free after %.3f s\n", seconds);
   const auto attempts = store.attempts(job.id);
