@@ -8,8 +8,13 @@
 // model counts the preparation.
 #include <gtest/gtest.h>
 
+#include <pthread.h>
+#include <time.h>
+
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -231,15 +236,34 @@ TEST(PilePreparation, AnUnconvergedPileFailsTheJobNamingTheFields) {
   EXPECT_TRUE(std::filesystem::is_empty(dir.path));  // nothing cached
 }
 
+// CPU seconds the thread has used (its CPU clock).
+double threadCpuSeconds(pthread_t thread) {
+  clockid_t clock;
+  timespec t{};
+  if (pthread_getcpuclockid(thread, &clock) != 0 || clock_gettime(clock, &t) != 0) return -1;
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 // A stop requested while the pile is fed is seen within a second (the token every step).
 TEST(PilePreparation, ACancelStopsTheFeedingWithinASecond) {
   JobConfig c = fedW20();
   c.scene.pile.count_tolerance = 1e-9;  // it would feed for feed_max_time
   c.scene.pile.feed_max_time = 1e5;
+  // The stop must land in the feeding, past the lattice settle: the preparation is stopped once
+  // its thread has used twice the CPU time of the lattice build alone, timed here (the
+  // deterministic work before the feeding), however slow or loaded the machine.
+  const pthread_t preparing = pthread_self();
+  const double before = threadCpuSeconds(preparing);
+  buildLatticePile(c);
+  const double lattice = threadCpuSeconds(preparing) - before;
+  ASSERT_GT(lattice, 0);
   CancelToken token;
+  std::atomic<bool> returned{false};
   Clock::time_point requested;
   std::thread stopper([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(700));  // past the lattice settle
+    const double start = threadCpuSeconds(preparing);
+    EXPECT_TRUE(test::waitUntil([&] { return returned || threadCpuSeconds(preparing) - start > 2 * lattice; },
+                                std::chrono::seconds(120), "the preparation to be past its lattice settle"));
     requested = Clock::now();
     token.request(StopKind::Dismiss);
   });
@@ -250,8 +274,14 @@ TEST(PilePreparation, ACancelStopsTheFeedingWithinASecond) {
     cancelled = stop.kind() == StopKind::Dismiss;
   }
   const Clock::time_point stopped = Clock::now();
+  returned = true;
   stopper.join();
   EXPECT_TRUE(cancelled);
+  std::printf("lattice build %.3f CPU-s; stopped %.3f CPU-s into the preparation, %.4f s after the request\n",
+              lattice, threadCpuSeconds(preparing) - before - lattice,
+              std::chrono::duration<double>(stopped - requested).count());
+  // The bound is the promise (docs/reliability.md: a cancel is seen within a second); a step
+  // of this pile takes microseconds, so a loaded machine keeps it by far.
   EXPECT_LT(std::chrono::duration<double>(stopped - requested).count(), 1.0);
 }
 
