@@ -16,8 +16,11 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -52,6 +55,13 @@ class Socket {
   Socket& operator=(const Socket&) = delete;
 
   bool connected() const { return connected_; }
+  // This end's port (the remote port of the server's end).
+  int localPort() const {
+    sockaddr_in address{};
+    socklen_t length = sizeof address;
+    if (::getsockname(fd_, reinterpret_cast<sockaddr*>(&address), &length) != 0) return -1;
+    return ntohs(address.sin_port);
+  }
   // Sends all of text unless the peer closes or it stalls for timeout; the bytes sent.
   std::size_t send(const std::string& text, std::chrono::milliseconds timeout = 5s) {
     std::size_t sent = 0;
@@ -112,6 +122,80 @@ class Socket {
 
 int portOf(const ServerProcess& server) {
   return std::stoi(server.url().substr(server.url().rfind(':') + 1));
+}
+
+// ---- Where the server has a connection, as /proc shows it ------------------------------------
+// The server's connection pool (server/http: a watcher epoll for the connections whose request
+// is still arriving or that are idle, a queue, the workers): a test waits for a connection to
+// be where it needs it instead of sleeping.
+
+// The server's end of a connection, from /proc/net/tcp: the bytes it has not read and its
+// socket's inode (0 until the server accepts it).
+struct ServerEnd {
+  bool found = false;
+  unsigned long unread = 0;
+  unsigned long inode = 0;
+};
+ServerEnd serverEnd(int server_port, int client_port) {
+  ServerEnd end;
+  std::ifstream in("/proc/net/tcp");
+  std::string line;
+  std::getline(in, line);  // the header
+  while (std::getline(in, line)) {
+    std::istringstream f(line);
+    std::string sl, local, remote, state, queues, timer, retransmits, uid, timeout, inode;
+    if (!(f >> sl >> local >> remote >> state >> queues >> timer >> retransmits >> uid >> timeout >> inode)) continue;
+    const auto port = [](const std::string& address) {
+      return std::stoi(address.substr(address.find(':') + 1), nullptr, 16);
+    };
+    if (state != "01" || port(local) != server_port || port(remote) != client_port) continue;  // 01: established
+    end.found = true;
+    end.unread = std::stoul(queues.substr(queues.find(':') + 1), nullptr, 16);  // tx_queue:rx_queue
+    end.inode = std::stoul(inode);
+  }
+  return end;
+}
+
+// The server's file descriptors: the one of the socket with this inode (-1 if none), and
+// those its epoll instances watch (the pool's watcher is the server's only epoll).
+struct ServerFds {
+  int socket = -1;
+  std::set<int> watched;
+};
+ServerFds serverFds(pid_t pid, unsigned long inode) {
+  namespace fs = std::filesystem;
+  ServerFds fds;
+  const fs::path proc = "/proc/" + std::to_string(pid);
+  std::error_code ec;
+  for (const fs::directory_entry& entry : fs::directory_iterator(proc / "fd", ec)) {
+    const std::string target = fs::read_symlink(entry.path(), ec).string();
+    const int fd = std::atoi(entry.path().filename().c_str());
+    if (target == "socket:[" + std::to_string(inode) + "]") fds.socket = fd;
+    if (target != "anon_inode:[eventpoll]") continue;
+    std::ifstream info(proc / "fdinfo" / entry.path().filename());
+    std::string line;
+    while (std::getline(info, line))
+      if (line.rfind("tfd:", 0) == 0) fds.watched.insert(std::atoi(line.c_str() + 4));
+  }
+  return fds;
+}
+
+enum class Where { Elsewhere, Watched, Queued, OnAWorker };
+// Where the server has the connection: not accepted or closed (Elsewhere); watched for its
+// request; its request complete and waiting for a worker (out of the watcher, unread: it was
+// only peeked); on a worker (out of the watcher, read).
+Where whereIs(const ServerProcess& server, int server_port, const Socket& connection) {
+  const ServerEnd end = serverEnd(server_port, connection.localPort());
+  if (!end.found || end.inode == 0) return Where::Elsewhere;
+  const ServerFds fds = serverFds(server.pid(), end.inode);
+  if (fds.socket < 0) return Where::Elsewhere;
+  if (fds.watched.count(fds.socket)) return Where::Watched;
+  return end.unread > 0 ? Where::Queued : Where::OnAWorker;
+}
+
+::testing::AssertionResult waitUntilWhere(const ServerProcess& server, int server_port, const Socket& connection,
+                                          Where where, const std::string& what) {
+  return sandpile::test::waitUntil([&] { return whereIs(server, server_port, connection) == where; }, 60s, what);
 }
 
 std::string getRequest(const std::string& target, const std::string& extra = "") {
@@ -205,6 +289,8 @@ TEST(HttpLimits, IdleKeepAliveConnectionsDoNotHoldTheWorkers) {
   Socket slow1(portOf(server)), slow2(portOf(server));
   slow1.send("GET /health HTTP/1.1\r\nHost: 127.0.0.1\r\n");
   slow2.send("GET /jobs HTTP/1.1\r\n");
+  for (const Socket* slow : {&slow1, &slow2})  // watched, on no worker
+    ASSERT_TRUE(waitUntilWhere(server, portOf(server), *slow, Where::Watched, "a slow client in the watcher"));
   for (int i = 0; i < 5; ++i) {
     const HttpResult poll = get(server.url() + "/jobs?limit=1", {"--max-time", "20"});
     EXPECT_EQ(poll.status, 200) << "poll " << i << ": " << poll.raw.substr(0, 300);
@@ -242,10 +328,10 @@ TEST(HttpLimits, OverLongHeadersAre431AndAFullQueueIs503WithRetryAfter) {
   Socket holder(port);
   holder.send("POST /jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
               "Content-Length: 100\r\n\r\n{\"scene\"");
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(waitUntilWhere(server, port, holder, Where::OnAWorker, "the POST on the worker"));
   Socket queued(port);  // the queue's one place
   queued.send(getRequest("/health"));
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(waitUntilWhere(server, port, queued, Where::Queued, "the GET in the queue"));
   Socket refused(port);
   refused.send(getRequest("/health"));
   const HttpResult busy = refused.response();
@@ -273,7 +359,9 @@ TEST(HttpLimits, StoppingDoesNotWaitForIdleConnectionsOrRequestsStillArriving) {
   Socket holder(portOf(server));  // a worker reading a body that does not come
   holder.send("POST /jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
               "Content-Length: 100\r\n\r\n{");
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(waitUntilWhere(server, portOf(server), holder, Where::OnAWorker, "the POST on a worker"));
+  // The bound is the promise (docs/reliability.md: stopping does not wait for them; they are
+  // allowed a minute here): the exit takes milliseconds, so a loaded machine keeps 10 s.
   EXPECT_TRUE(server.stopWithin(10s)) << server.log();
 }
 

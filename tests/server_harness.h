@@ -57,6 +57,8 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   bool started() const { return port_ > 0; }
+  // The server's process id (-1 once it has exited): for what /proc shows of its state.
+  pid_t pid() const { return pid_; }
   std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
   std::string log() const { return slurp(out_) + slurp(err_); }
 
