@@ -68,23 +68,20 @@ Bits bitsOf(const ServerProcess& server, const std::string& id) {
   return {series.body, results.value("state_hash", "")};
 }
 
-// sandpile_busy_workers from /metrics (-1 when unreadable).
-int busyWorkers(const ServerProcess& server) {
-  const HttpResult r = get(server.url() + "/metrics");
-  const std::string key = "sandpile_busy_workers ";
-  const std::size_t at = r.body.find("\n" + key);
-  if (r.status != 200 || at == std::string::npos) return -1;
-  return std::stoi(r.body.substr(at + 1 + key.size()));
+// Seconds from now until sandpile_busy_workers reads 0 (polled), or +inf after a minute (a
+// hang).
+double secondsUntilIdle(const ServerProcess& server) {
+  const auto t0 = Clock::now();
+  if (!waitUntil([&] { return busyWorkers(server.url()) == 0; }, 60s, "sandpile_busy_workers 0", 10ms)) return 1e9;
+  return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// Seconds from now until sandpile_busy_workers reads 0 (polled), or +inf after `limit`.
-double secondsUntilIdle(const ServerProcess& server, std::chrono::milliseconds limit = 10s) {
-  const auto t0 = Clock::now();
-  while (Clock::now() - t0 < limit) {
-    if (busyWorkers(server) == 0) return std::chrono::duration<double>(Clock::now() - t0).count();
-    std::this_thread::sleep_for(10ms);
-  }
-  return 1e9;
+// Waits until the server has used `seconds` more CPU time than now: work done in the stage it
+// is in (wall time, which a loaded machine stretches, says little about how far it got).
+::testing::AssertionResult cpuSecondsMore(const ServerProcess& server, double seconds) {
+  const double start = processCpuSeconds(server.pid());
+  return waitUntil([&] { return processCpuSeconds(server.pid()) >= start + seconds; }, 120s,
+                   std::to_string(seconds) + " CPU-seconds more of the server");
 }
 
 // Twenty SIGKILLs at moments drawn from a seeded generator: three within 0.1 s of a worker
@@ -130,29 +127,30 @@ TEST(Durability, TwentySigkillsAtRandomMomentsThenTheResultIsBitIdentical) {
   // Polls the store itself (a millisecond apart, no HTTP in between) until pred(job).
   auto watch = [&](const std::function<bool(const sandpile::JobRecord&)>& pred) {
     sandpile::JobStore store(db);
-    for (const auto deadline = Clock::now() + 60s; Clock::now() < deadline;) {
+    return waitUntil([&] {
       const auto job = store.job(id);
-      if (job && pred(*job)) return;
-      std::this_thread::sleep_for(1ms);
-    }
+      return job && pred(*job);
+    }, 120s, "the store to show the job at kill " + std::to_string(kills + 1) + "'s moment", 1ms);
   };
   for (int k = 0; k < 20; ++k) {
+    // (The random delays below are the kills' moments, drawn on purpose; every wait is on the
+    // store.)
     if (k < 3) {  // a worker has taken the job (its attempt is stored), then up to 0.1 s
-      watch([&](const sandpile::JobRecord& j) {
+      ASSERT_TRUE(watch([&](const sandpile::JobRecord& j) {
         return j.attempts > attemptsBeforeRestart || sandpile::isFinal(j.status);
-      });
+      }));
       std::this_thread::sleep_for(std::chrono::milliseconds(start(rng)));
     } else if (k < 16) {  // once the run has passed its mark
       const double at = marks[static_cast<std::size_t>(k - 3)];
-      watch([at](const sandpile::JobRecord& j) { return j.progress >= at || sandpile::isFinal(j.status); });
+      ASSERT_TRUE(watch([at](const sandpile::JobRecord& j) { return j.progress >= at || sandpile::isFinal(j.status); }));
     } else if (k == 16) {  // the run's end: the calibration, the analysis and storing follow
-      watch([](const sandpile::JobRecord& j) { return j.progress >= 100 || sandpile::isFinal(j.status); });
+      ASSERT_TRUE(watch([](const sandpile::JobRecord& j) { return j.progress >= 100 || sandpile::isFinal(j.status); }));
     } else {  // a restart resumes from the run's end straight into them: kill as it does
       // (the count was read before the restart: read here, the restart's worker may have
       // claimed the job already and the watch would wait for an attempt that never comes)
-      watch([&](const sandpile::JobRecord& j) {
+      ASSERT_TRUE(watch([&](const sandpile::JobRecord& j) {
         return j.attempts > attemptsBeforeRestart || sandpile::isFinal(j.status);
-      });
+      }));
       std::this_thread::sleep_for(std::chrono::milliseconds(late(rng)));
     }
     server->kill9();
@@ -196,14 +194,19 @@ TEST(Durability, DeleteDuringThePileBuildFreesTheWorkerWithinASecond) {
   ASSERT_TRUE(server.started()) << server.log();
   const json spec = {{"scene", {{"dimension", 3}, {"table_width", 40}}}, {"run", {{"duration", 1}}}};
   const std::string id = submit(server, dir.path, spec);
-  const json running = pollJob(server.url(), id, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+  const json running = pollJob(server.url(), id, [](const json& d) { return hasStatus(d, "running"); }, 60s, 20ms);
   ASSERT_TRUE(hasStatus(running, "running")) << running.dump();
-  std::this_thread::sleep_for(1500ms);  // well inside the build
+  // Well inside the build: the server has computed 1.5 CPU-seconds in it, and the job has no
+  // progress yet.
+  ASSERT_TRUE(cpuSecondsMore(server, 1.5));
   ASSERT_EQ(get(server.url() + "/jobs/" + id).document().value("progress", -1.0), 0.0) << "still building";
-  ASSERT_EQ(busyWorkers(server), 1);
+  ASSERT_EQ(busyWorkers(server.url()), 1);
   const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + id});
   ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
   const double idle = secondsUntilIdle(server);
+  // The bound is the promise (docs/reliability.md: the worker is free within 1 s of the
+  // DELETE's answer); it takes tens of milliseconds, polling included, so a loaded machine
+  // keeps it.
   EXPECT_LT(idle, 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
   std::printf("sandpile_busy_workers 0 %.3f s after the DELETE's answer\n", idle);
   EXPECT_TRUE(hasStatus(get(server.url() + "/jobs/" + id).document(), "dismissed"));
@@ -214,11 +217,12 @@ TEST(Durability, DeleteDuringTheStepLoopFreesTheWorkerWithinASecond) {
   ServerProcess server(dir.path, {"--workers", "1"});
   ASSERT_TRUE(server.started()) << server.log();
   const std::string id = submit(server, dir.path, smallSpec(5000));
-  const json midway = pollJob(server.url(), id, [](const json& d) { return d.value("progress", 0.0) > 1; }, 30s, 20ms);
+  const json midway = pollJob(server.url(), id, [](const json& d) { return d.value("progress", 0.0) > 1; }, 120s, 20ms);
   ASSERT_GT(midway.value("progress", 0.0), 1) << midway.dump();
   const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + id});
   ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
   const double idle = secondsUntilIdle(server);
+  // The bound is the promise, as above.
   EXPECT_LT(idle, 1.0) << "seconds from the DELETE's answer to sandpile_busy_workers 0";
   std::printf("sandpile_busy_workers 0 %.3f s after the DELETE's answer\n", idle);
 }
@@ -236,11 +240,12 @@ TEST(Durability, SigtermExitsWithinFiveSecondsAndTheJobResumesBitIdentically) {
   ASSERT_TRUE(reference.started() && server->started()) << server->log();
   const std::string refId = submit(reference, refDir.path, smallSpec(150));
   const std::string id = submit(*server, dir.path, smallSpec(150));
-  const json midway = pollJob(server->url(), id, [](const json& d) { return d.value("progress", 0.0) > 20; }, 60s, 20ms);
+  const json midway = pollJob(server->url(), id, [](const json& d) { return d.value("progress", 0.0) > 20; }, 120s, 20ms);
   ASSERT_TRUE(hasStatus(midway, "running")) << midway.dump();
   const ServerProcess::Exit exit = server->signalAndWait(SIGTERM, 10s);
   ASSERT_TRUE(WIFEXITED(exit.status)) << exit.status;
-  EXPECT_EQ(WEXITSTATUS(exit.status), 0);
+  EXPECT_EQ(WEXITSTATUS(exit.status), 0);  // 1 if its own 4.5 s limit had ended it
+  // The bound is the promise (exit within 5 s); it takes tens of milliseconds.
   EXPECT_LT(exit.took.count(), 5.0);
   std::printf("SIGTERM: exited after %.3f s\n", exit.took.count());
 
@@ -264,10 +269,12 @@ TEST(Durability, ASecondSignalExitsAtOnce) {
   ServerProcess server(dir.path);
   ASSERT_TRUE(server.started()) << server.log();
   const std::string id = submit(server, dir.path, smallSpec(5000));
-  pollJob(server.url(), id, [](const json& d) { return d.value("progress", 0.0) > 1; }, 30s, 20ms);
+  const json midway = pollJob(server.url(), id, [](const json& d) { return d.value("progress", 0.0) > 1; }, 120s, 20ms);
+  ASSERT_GT(midway.value("progress", 0.0), 1) << midway.dump();
   const ServerProcess::Exit exit = server.signalAndWait(SIGTERM, 10s, SIGINT);
   ASSERT_TRUE(WIFEXITED(exit.status)) << exit.status;
-  EXPECT_EQ(WEXITSTATUS(exit.status), 1);
+  EXPECT_EQ(WEXITSTATUS(exit.status), 1);  // not the orderly exit (0)
+  // The bound is the promise ("at once": milliseconds), with a margin a loaded machine keeps.
   EXPECT_LT(exit.took.count(), 1.0);
   std::printf("SIGTERM + SIGINT: exited after %.3f s\n", exit.took.count());
 }
@@ -281,7 +288,8 @@ TEST(Durability, ASecondServerOnTheSameStoreOrPortIsRefused) {
   ServerProcess server(dir.path, {"--workers", "1"});
   ASSERT_TRUE(server.started()) << server.log();
   const std::string id = submit(server, dir.path, smallSpec(3000));
-  pollJob(server.url(), id, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+  ASSERT_TRUE(hasStatus(pollJob(server.url(), id, [](const json& d) { return hasStatus(d, "running"); }, 60s, 20ms),
+                        "running"));
   std::string out;
   EXPECT_EQ(runCommand("timeout 20 " + kServer + " --port 0 --db " + (dir.path / "sandpile.db").string() +
                            " --pile-cache " + (other.path / "piles").string(),
@@ -309,13 +317,21 @@ TEST(Durability, ADismissedQueuedJobNeverRunsAfterARestart) {
   ASSERT_TRUE(server->started()) << server->log();
   const std::string first = submit(*server, dir.path, smallSpec(5000));
   const std::string second = submit(*server, dir.path, smallSpec(5000));
-  pollJob(server->url(), first, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
+  ASSERT_TRUE(hasStatus(pollJob(server->url(), first, [](const json& d) { return hasStatus(d, "running"); }, 60s, 20ms),
+                        "running"));
   ASSERT_EQ(curl({"-X", "DELETE", server->url() + "/jobs/" + second}).status, 200);
   server->kill9();
   server = std::make_unique<ServerProcess>(dir.path, options);
   ASSERT_TRUE(server->started()) << server->log();
+  {  // the restart resumed the first job: its worker has begun a second attempt
+    sandpile::JobStore store((dir.path / "sandpile.db").string());
+    ASSERT_TRUE(waitUntil([&] { return store.job(first)->attempts >= 2; }, 60s, "the first job's second attempt"));
+  }
   ASSERT_EQ(curl({"-X", "DELETE", server->url() + "/jobs/" + first}).status, 200);  // frees the worker
-  std::this_thread::sleep_for(500ms);  // a worker that took the dismissed job would run it now
+  // A job submitted now runs after anything the restart queued (one worker, jobs taken in
+  // the order they were queued): once it has finished, the dismissed job would have run.
+  const std::string third = submit(*server, dir.path, smallSpec(30));
+  ASSERT_TRUE(hasStatus(waitFinal(*server, third), "successful")) << server->log();
   EXPECT_TRUE(hasStatus(get(server->url() + "/jobs/" + second).document(), "dismissed"));
   server->terminate();
   sandpile::JobStore store((dir.path / "sandpile.db").string());
@@ -331,17 +347,23 @@ TEST(Durability, AJobThatKeepsEndingTheProcessIsFailedNotResumedForEver) {
   auto server = std::make_unique<ServerProcess>(dir.path, options);
   ASSERT_TRUE(server->started()) << server->log();
   const std::string id = submit(*server, dir.path, smallSpec(5000));
+  const std::string db = (dir.path / "sandpile.db").string();
   for (int k = 0; k < 2; ++k) {
-    pollJob(server->url(), id, [](const json& d) { return hasStatus(d, "running"); }, 10s, 20ms);
-    std::this_thread::sleep_for(200ms);
+    // This process's worker has begun its attempt (the status alone may still be the
+    // "running" the previous process left).
+    {
+      sandpile::JobStore store(db);
+      ASSERT_TRUE(waitUntil([&] { return store.job(id)->attempts > k; }, 60s,
+                            "attempt " + std::to_string(k + 1) + " in the store"));
+    }
     server->kill9();
     server = std::make_unique<ServerProcess>(dir.path, options);
     ASSERT_TRUE(server->started()) << server->log();
   }
-  const json failed = waitFinal(*server, id, 10s);
+  const json failed = waitFinal(*server, id, 60s);
   ASSERT_TRUE(hasStatus(failed, "failed")) << failed.dump();
   EXPECT_NE(failed.value("message", "").find("ended the process 2 times"), std::string::npos) << failed.dump();
-  EXPECT_EQ(busyWorkers(*server), 0);
+  EXPECT_EQ(busyWorkers(server->url()), 0);
 }
 
 }  // namespace

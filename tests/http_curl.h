@@ -78,6 +78,15 @@ inline HttpResult parseResponse(const std::string& raw) {
   }
 }
 
+// The longest curl() call since resetSlowestRequest() [s]: for a check that none of a series
+// of requests waited for a server timeout (one that did takes at least that timeout).
+inline std::atomic<double>& slowestRequest() {
+  static std::atomic<double> seconds{0};
+  return seconds;
+}
+inline void resetSlowestRequest() { slowestRequest() = 0; }
+inline double slowestRequestSeconds() { return slowestRequest(); }
+
 // curl -sS -i with the given arguments (each shell-quoted).
 inline HttpResult curl(const std::vector<std::string>& args) {
   std::string command = "curl -sS -i --max-time 60";
@@ -86,7 +95,11 @@ inline HttpResult curl(const std::vector<std::string>& args) {
     command += shellQuote(a);
   }
   std::string raw;
+  const auto t0 = Clock::now();
   runCommand(command, &raw);
+  const double took = std::chrono::duration<double>(Clock::now() - t0).count();
+  for (double was = slowestRequest(); took > was && !slowestRequest().compare_exchange_weak(was, took);) {
+  }
   return parseResponse(raw);
 }
 
@@ -139,6 +152,15 @@ inline json pollJob(const std::string& url, const std::string& id, const std::fu
 
 inline bool hasStatus(const json& d, const char* status) {
   return d.is_object() && d.value("status", "") == status;
+}
+
+// sandpile_busy_workers from GET url/metrics (-1 when unreadable).
+inline int busyWorkers(const std::string& url) {
+  const HttpResult r = get(url + "/metrics");
+  const std::string key = "\nsandpile_busy_workers ";
+  const std::size_t at = r.body.find(key);
+  if (r.status != 200 || at == std::string::npos) return -1;
+  return std::stoi(r.body.substr(at + key.size()));
 }
 
 // A problem document of the given status and type slug.

@@ -269,7 +269,7 @@ TEST_F(ServerTest, BadInputsAreProblemsAndStoreNothing) {
     return n;
   };
   const std::size_t before = jobCount();
-  const auto t0 = Clock::now();
+  resetSlowestRequest();
 
   // Malformed JSON: 400 (not JSON at all), with the parser's error.
   const HttpResult malformed = postText(url(), dir(), "{\"scene\": {\"table_width\": 20");
@@ -345,8 +345,10 @@ TEST_F(ServerTest, BadInputsAreProblemsAndStoreNothing) {
                             "?limit=1&limit=2"})
     expectProblem(get(url() + "/jobs" + query), 400, "invalid-parameter", query);
 
-  // None waited for a read timeout; nothing was stored; the server still serves.
-  EXPECT_LT(Clock::now() - t0, 8s);
+  // None waited for a read timeout: the bound is the server's read timeout (5 s), which a
+  // request that waited for it takes at least, and one that did not takes milliseconds of.
+  EXPECT_LT(slowestRequestSeconds(), 5.0);
+  // Nothing was stored; the server still serves.
   EXPECT_EQ(jobCount(), before);
   EXPECT_EQ(get(url() + "/health").status, 200);
 }
@@ -358,25 +360,22 @@ TEST_F(ServerTest, DismissStopsARunningJob) {
   ASSERT_TRUE(hasStatus(running, "running")) << running.dump();
 
   const HttpResult dismissed = curl({"-X", "DELETE", url() + "/jobs/" + id});
+  const auto t0 = Clock::now();
   ASSERT_EQ(dismissed.status, 200) << dismissed.raw;
   EXPECT_TRUE(hasStatus(dismissed.document(), "dismissed")) << dismissed.body;
 
-  const auto t0 = Clock::now();
-  const json after = pollJob(url(), id, [](const json& d) { return hasStatus(d, "dismissed"); }, 1s, 50ms);
+  // The store says so at once: the first read after the DELETE's answer.
+  const json after = get(url() + "/jobs/" + id).document();
   EXPECT_TRUE(hasStatus(after, "dismissed")) << after.dump();
-  EXPECT_LT(Clock::now() - t0, 1s);
   EXPECT_TRUE(after["finished"].is_string());
 
-  // Its worker is free again within a second, and the job never becomes successful.
-  const auto busyWorkers = [&] {
-    const std::string body = get(url() + "/metrics").body;
-    const std::size_t at = body.find("\nsandpile_busy_workers ");
-    return at == std::string::npos ? -1 : std::stoi(body.substr(at + 23));
-  };
-  const auto deadline = Clock::now() + 1500ms;
-  while (busyWorkers() != 0 && Clock::now() < deadline) std::this_thread::sleep_for(50ms);
-  EXPECT_EQ(busyWorkers(), 0);
-  std::this_thread::sleep_for(1s);
+  // Its worker is free again within a second, and the job never becomes successful: a worker
+  // is counted busy until it has stored what its run gave, so once none is busy, anything the
+  // run could still have done to the job is done.
+  ASSERT_TRUE(sandpile::test::waitUntil([&] { return busyWorkers(url()) == 0; }, 60s, "sandpile_busy_workers 0", 20ms));
+  // The bound is the promise (docs/reliability.md: free within 1 s of the DELETE's answer,
+  // polling included); it takes tens of milliseconds, so a loaded machine keeps it.
+  EXPECT_LT(Clock::now() - t0, 1s);
   EXPECT_TRUE(hasStatus(get(url() + "/jobs/" + id).document(), "dismissed"));
   expectProblem(get(url() + "/jobs/" + id + "/results"), 409, "job-dismissed", "results of dismissed");
   expectProblem(get(url() + "/jobs/" + id + "/series"), 409, "job-dismissed", "series of dismissed");
