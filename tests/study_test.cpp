@@ -313,12 +313,12 @@ TEST(Study, AnEditedPartOrADismissedSweepIsSubmittedAgain) {
   ASSERT_TRUE(server.started()) << server.log();
   std::string out;
   // Submitted, then the tool is stopped (SIGTERM: 143) while the sweep runs: as soon as the
-  // state file names the sweep, not after a fixed time (a sanitizer build on a loaded machine
-  // had not submitted within 3 s).
+  // state file has both its lines (the sweep and its request's hash), not after a fixed time
+  // (a sanitizer build on a loaded machine had not submitted within 3 s).
   const std::string state = (s.state / "tiny.sweep").string();
   EXPECT_EQ(runCommand("bash -c '" + kStudy + " run tiny --server " + server.url() + " --parts " + s.parts.string() +
                            " --out " + s.out.string() + " --state " + s.state.string() + " --poll 0.2 & p=$!; " +
-                           "for i in $(seq 2400); do [ -s " + state + " ] && break; sleep 0.05; done; sleep 0.3; " +
+                           "for i in $(seq 2400); do [ \"$(wc -l 2>/dev/null < " + state + ")\" = 2 ] && break; sleep 0.05; done; " +
                            "kill $p; wait $p'",
                        &out),
             143)
