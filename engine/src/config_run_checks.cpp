@@ -3,6 +3,7 @@
 #include "config_checker.h"
 #include "sandpile/calibration.h"
 #include "sandpile/kinetic_energy_profile.h"
+#include "sandpile/observable_table.h"
 
 #include <algorithm>
 #include <cmath>
@@ -154,14 +155,13 @@ void checkStability(const JobConfig& config, Checker& check) {
 // The observables of the other dimension are refused rather than silently not computed.
 void checkObservables(const JobConfig& config, Checker& check) {
   const Observables& o = config.observables;
-  if (config.scene.dimension == 3) {
-    if (o.k_lr) check.fail("observables.k_lr", "true", "false with scene.dimension 3");
-    if (o.n_lr) check.fail("observables.n_lr", "true", "false with scene.dimension 3");
-  } else if (o.theta) {
-    check.fail("observables.theta", "true", "false with scene.dimension 2");
+  const int dim = config.scene.dimension;
+  for (const ObservableInfo& row : observableTable()) {
+    if (!row.flag || !(o.*row.flag) || (dim == 3 ? row.in_3d : row.in_2d)) continue;
+    check.fail(std::string("observables.") + row.name, "true",
+               "false with scene.dimension " + std::to_string(dim) + " (it exists in " +
+                   (row.in_2d ? "2D" : "3D") + " only)");
   }
-  if (config.scene.dimension == 3 && o.kinetic_energy_profile)
-    check.fail("observables.kinetic_energy_profile", "true", "false with scene.dimension 3 (the profile is 2D only)");
   // The profile's bins: at most kMaxKineticEnergyBins over the table (an upper bound on the
   // series' width; the cost model bounds samples x bins, checkCaps).
   const double w = config.scene.table_width;

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "sandpile/kinetic_energy_profile.h"
+#include "sandpile/observable_table.h"
 #include "sandpile/number_text.h"
 
 namespace sandpile {
@@ -91,19 +92,8 @@ double profileBinsOf(const JobConfig& c) {
   return static_cast<double>(kineticEnergyBins(c.scene, c.observables).count);
 }
 
-double channelsOf(const JobConfig& c) {
-  const Observables& o = c.observables;
-  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta ||
-        o.kinetic_energy_profile))
-    return 0;
-  double n = 1;  // t
-  if (c.scene.dimension == 3) {
-    n += (o.x_top ? 3 : 0) + (o.theta ? 1 : 0);
-  } else {
-    n += (o.x_top ? 2 : 0) + (o.k_lr ? 2 : 0) + (o.n_lr ? 2 : 0);
-  }
-  return n + (o.count ? 1 : 0) + (o.kinetic_energy ? 1 : 0) + profileBinsOf(c);
-}
+// The series' columns (the observable table's, as the simulation sets them up).
+double channelsOf(const JobConfig& c) { return static_cast<double>(seriesWidth(c)); }
 
 std::string num(double v) { return numberText(v); }
 

@@ -9,7 +9,9 @@
 #include <limits>
 #include <string>
 
+#include "observable_sample.h"
 #include "sandpile/kinetic_energy_profile.h"
+#include "sandpile/observable_table.h"
 #include "sandpile/rng.h"
 
 namespace sandpile {
@@ -82,143 +84,29 @@ class Removal final : public PopulationEffect {
 };
 
 
-// Observables (paper §3-§5), each only when requested.
-// Sampling: one row of the series every run.sample_interval after the transient.
+// Sampling: one row of the series every run.sample_interval after the transient, each
+// observable that is on computed by its row of the observable table
+// (sandpile/observable_table.h), in the series' column order.
 class Sampling final : public ObservationEffect {
  public:
-  // Its part of the run fingerprint: when it starts, its cadence and what it records.
-  // The six flags are the bytes the whole Observables struct had when it held only them; each
-  // later field is absent at its old behaviour, so that every stored job keeps its fingerprint.
-  static void fingerprint(ByteWriter& w, const JobConfig& c) {
-    const Observables& o = c.observables;
-    w.put(c.run.transient);
-    w.put(c.run.sample_interval);
-    for (bool flag : {o.x_top, o.k_lr, o.n_lr, o.count, o.kinetic_energy, o.theta}) w.put<std::uint8_t>(flag);
-    if (o.kinetic_energy_profile) {  // its columns are part of the series a checkpoint matches
-      w.put<std::uint32_t>(0x6b65'7072);  // "kepr"
-      w.put(o.kinetic_energy_bin);
-    }
-    // k_l, k_r of the pile only (the default since issue 16) change the series; "all" is the
-    // old definition and writes nothing, so that the stored jobs, which say "all", keep theirs.
-    if (o.k_lr && o.k_lr_counts != KlrCounts::All) {
-      w.put<std::uint32_t>(0x6b6c'7263);  // "klrc"
-      w.put<std::int32_t>(static_cast<std::int32_t>(o.k_lr_counts));
-    }
-  }
   Sampling(const JobConfig& c, std::uint64_t first, std::uint64_t every)
       : ObservationEffect(first), every_(every) {
+    for (const ObservableInfo& row : observableTable())
+      if (recorded(row, c)) samples_.push_back(row.sample);
     if (c.observables.kinetic_energy_profile && c.scene.dimension == 2) {
       bins_ = kineticEnergyBins(c.scene, c.observables);
       energy_.assign(bins_.count, 0.0);
     }
   }
   void run(ObservationView& v) override {
-    observe(v);
+    ObservableSample sample(v, bins_, energy_);
+    for (const auto sample_of : samples_) sample_of(sample);
     next_ += every_;
   }
 
  private:
-  void observe(ObservationView& v) {
-    const JobConfig& cfg = v.config();
-    if (cfg.scene.dimension == 3) return observe3D(v);
-    const Particles& p = v.particles();
-    const Observables& o = cfg.observables;
-    const std::size_t pileBegin = v.set(ParticleSet::Table).end;
-    auto& cols = v.series().columns();
-    std::size_t c = 0;
-    cols[c++].values.push_back(v.time());
-    std::vector<std::uint8_t> inPile;
-    const bool slopesOnly = o.k_lr && o.k_lr_counts == KlrCounts::Pile;
-    if (o.x_top || o.n_lr || slopesOnly) inPile = v.contactFlags();
-    if (o.x_top) {
-      // Centre of the highest particle in contact with another or the table.
-      double best = std::numeric_limits<double>::lowest(), xt = std::nan("");
-      for (std::size_t i = pileBegin; i < p.size(); ++i)  // sleepers are the pile too
-        if (inPile[i] && p.y[i] > best) {
-          best = p.y[i];
-          xt = p.x[i];
-        }
-      cols[c++].values.push_back(xt);
-      cols[c++].values.push_back(inPile.empty() || std::isnan(xt) ? std::nan("") : best);
-    }
-    if (o.k_lr) {
-      const SideEnergies k = sideEnergies(p, cfg, inPile);
-      cols[c++].values.push_back(k.left);
-      cols[c++].values.push_back(k.right);
-    }
-    if (o.n_lr) {
-      const double half = 0.5 * cfg.scene.table_width;
-      double nl = 0, nr = 0;
-      for (std::size_t i = pileBegin; i < p.size(); ++i) {
-        if (!inPile[i]) continue;
-        if (p.x[i] > -half && p.x[i] < -1.5) ++nl;
-        else if (p.x[i] > 1.5 && p.x[i] < half) ++nr;
-      }
-      cols[c++].values.push_back(nl);
-      cols[c++].values.push_back(nr);
-    }
-    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - pileBegin));
-    if (o.kinetic_energy) {
-      double k = 0;
-      for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy(i);
-      cols[c++].values.push_back(k);
-    }
-    if (o.kinetic_energy_profile) {
-      // Each mobile particle's energy into the bin of its x; off the table, into none.
-      std::fill(energy_.begin(), energy_.end(), 0.0);
-      for (std::size_t i = p.fixed; i < p.size(); ++i) {
-        const std::size_t b = bins_.binOf(p.x[i]);
-        if (b < bins_.count) energy_[b] += p.kineticEnergy(i);
-      }
-      for (double e : energy_) cols[c++].values.push_back(e);
-    }
-    if (cfg.scene.effects.feeding && cfg.scene.feed.pauses.enabled)
-      cols[c++].values.push_back(v.records().feeding_on ? 1.0 : 0.0);
-  }
-
-  // 3D observables (paper §6): the top in cylindrical coordinates, its azimuth φ ∈ [-π, π];
-  // θ, the azimuth of the mean horizontal momentum of the mobile particles above the plate.
-  static void observe3D(ObservationView& v) {
-    const JobConfig& cfg = v.config();
-    const Particles& p = v.particles();
-    const Observables& o = cfg.observables;
-    const std::size_t pileBegin = v.set(ParticleSet::Table).end;
-    auto& cols = v.series().columns();
-    std::size_t c = 0;
-    cols[c++].values.push_back(v.time());
-    if (o.x_top) {
-      const std::vector<std::uint8_t> inPile = v.contactFlags();
-      double best = std::numeric_limits<double>::lowest();
-      std::size_t top = p.size();
-      // Frozen particles are part of the pile's surface; the rim spheres are not.
-      for (std::size_t i = pileBegin; i < p.size(); ++i)
-        if (inPile[i] && p.z[i] > best) {
-          best = p.z[i];
-          top = i;
-        }
-      const bool found = top < p.size();
-      cols[c++].values.push_back(found ? std::hypot(p.x[top], p.y[top]) : std::nan(""));
-      cols[c++].values.push_back(found ? std::atan2(p.y[top], p.x[top]) : std::nan(""));
-      cols[c++].values.push_back(found ? best : std::nan(""));
-    }
-    if (o.theta) {
-      const double plate = 0.5 * cfg.scene.table_width;
-      double px = 0, py = 0;
-      for (std::size_t i = p.fixed; i < p.size(); ++i)
-        if (p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) {
-          px += p.mass[i] * p.vx[i];
-          py += p.mass[i] * p.vy[i];
-        }
-      cols[c++].values.push_back(std::atan2(py, px));
-    }
-    if (o.count) cols[c++].values.push_back(static_cast<double>(p.size() - pileBegin));
-    if (o.kinetic_energy) {
-      double k = 0;
-      for (std::size_t i = p.fixed; i < p.size(); ++i) k += p.kineticEnergy<3>(i);
-      cols[c++].values.push_back(k);
-    }
-  }
   std::uint64_t every_;
+  std::vector<void (*)(ObservableSample&)> samples_;  // the table's rows that are on
   KineticEnergyBins bins_;        // observables.kinetic_energy_profile only
   std::vector<double> energy_;    // one sample's bins (scratch, not state)
 };
@@ -297,7 +185,7 @@ class Watchdog final : public CheckEffect {
 // so that every stored job keeps its fingerprint (tests/contact_law_test.cpp pins them).
 void putEffectsFingerprint(ByteWriter& w, const JobConfig& c) {
   putFeedingFingerprint(w, c);
-  Sampling::fingerprint(w, c);
+  putObservablesFingerprint(w, c);
   putFreezingFingerprint(w, c);
   Watchdog::fingerprint(w, c);
   putSleepingFingerprint(w, c);

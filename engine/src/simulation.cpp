@@ -10,7 +10,7 @@
 #include "effects.h"
 #include "sandpile/contact_law_table.h"
 #include "sandpile/fingerprint.h"
-#include "sandpile/kinetic_energy_profile.h"
+#include "sandpile/observable_table.h"
 
 namespace sandpile {
 namespace {
@@ -104,44 +104,9 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
   }
 }
 
+// The observable table's columns (sandpile/observable_table.h), in the order Sampling pushes them.
 void Simulation::setUpSeries() {
-  const Observables& o = config_.observables;
-  if (!(o.x_top || o.k_lr || o.n_lr || o.count || o.kinetic_energy || o.theta ||
-        o.kinetic_energy_profile))
-    return;
-  series_.addColumn("t", "sqrt(d/g)");
-  if (config_.scene.dimension == 3) {
-    if (o.x_top) {
-      series_.addColumn("rho_top", "d");
-      series_.addColumn("phi_top", "rad");
-      series_.addColumn("z_top", "d");
-    }
-    if (o.theta) series_.addColumn("theta", "rad");
-    if (o.count) series_.addColumn("count", "1");
-    if (o.kinetic_energy) series_.addColumn("kinetic_energy", "m g d");
-    return;
-  }
-  if (o.x_top) {
-    series_.addColumn("x_top", "d");
-    series_.addColumn("y_top", "d");
-  }
-  if (o.k_lr) {
-    series_.addColumn("k_l", "m g d");
-    series_.addColumn("k_r", "m g d");
-  }
-  if (o.n_lr) {
-    series_.addColumn("N_l", "1");
-    series_.addColumn("N_r", "1");
-  }
-  if (o.count) series_.addColumn("count", "1");
-  if (o.kinetic_energy) series_.addColumn("kinetic_energy", "m g d");
-  if (o.kinetic_energy_profile) {  // 2D only (validate)
-    const KineticEnergyBins bins = kineticEnergyBins(config_.scene, o);
-    for (std::size_t b = 0; b < bins.count; ++b) series_.addColumn(kineticEnergyColumn(b), "m g d");
-  }
-  // The mode-memory experiment's stops (scene.feed.pauses): 1 while feeding, 0 while paused,
-  // from which the analysis reads the stop and restart samples (docs/analysis.md "Mode memory").
-  if (config_.scene.effects.feeding && config_.scene.feed.pauses.enabled) series_.addColumn("feeding", "1");
+  for (const ObservableColumn& c : seriesColumns(config_)) series_.addColumn(c.name, c.unit);
 }
 
 void Simulation::computeForces() {
