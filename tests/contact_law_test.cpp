@@ -41,8 +41,8 @@ const FieldError* errorAt(const SpecResult& r, const std::string& path) {
 
 }  // namespace
 
-// The schema's enums are exactly the table's names, in the table's order, and its defaults
-// are JobConfig's.
+// The schema's enums are exactly the table's names, in the table's order, its descriptions
+// the table's, and its defaults are JobConfig's.
 TEST(ContactLawTable, SchemaListsExactlyTheTablesNames) {
   const json s = schema();
   std::vector<std::string> normal, tangential;
@@ -50,6 +50,13 @@ TEST(ContactLawTable, SchemaListsExactlyTheTablesNames) {
   for (const TangentialLawInfo& row : tangentialLaws()) tangential.push_back(row.name);
   EXPECT_EQ(contactNode(s, "normal")["enum"].get<std::vector<std::string>>(), normal);
   EXPECT_EQ(contactNode(s, "tangential")["enum"].get<std::vector<std::string>>(), tangential);
+  // Each slot's description lists the table's rows, each with its description, in order.
+  EXPECT_NE(contactNode(s, "normal")["description"].get<std::string>().find(lawListText(normalLaws())),
+            std::string::npos)
+      << "expected the text: " << lawListText(normalLaws());
+  EXPECT_NE(contactNode(s, "tangential")["description"].get<std::string>().find(lawListText(tangentialLaws())),
+            std::string::npos)
+      << "expected the text: " << lawListText(tangentialLaws());
   EXPECT_EQ(contactNode(s, "normal")["default"], toString(JobConfig{}.scene.contact.normal));
   EXPECT_EQ(contactNode(s, "tangential")["default"], toString(JobConfig{}.scene.contact.tangential));
   // Every name parses in a dimension its row supports, and is refused in the other one with
@@ -238,4 +245,25 @@ TEST(ContactLawTable, SlidingSphereOnThePlateStoresItsWholeSlip) {
   EXPECT_NEAR(vxEnd[0], v0 - mu * g * 1.0, 0.02 * v0);
   EXPECT_LE(largest[1], (mu * m * g + eta_t * v0) / k_t);  // 0.0145
   EXPECT_NEAR(vxEnd[1], 5.0 / 7.0 * v0, 0.01 * v0);
+}
+
+// Every pair of a normal and a tangential law composes: the kernels of each pair of rows are
+// built (in a dimension the tangential law supports), and each normal law's code in the run
+// fingerprint is its own, so that no two normal laws share a fingerprint.
+TEST(ContactLawTable, EveryNormalLawComposesWithEveryTangentialLaw) {
+  std::set<std::uint8_t> codes;
+  std::set<std::uint64_t> prints;
+  for (const NormalLawInfo& n : normalLaws()) {
+    EXPECT_TRUE(codes.insert(n.fingerprint_code).second) << n.name << " shares its code";
+    for (const TangentialLawInfo& t : tangentialLaws()) {
+      SCOPED_TRACE(std::string(n.name) + " + " + t.name);
+      JobConfig c;
+      c.scene.dimension = t.in_2d ? 2 : 3;
+      c.scene.contact.normal = n.law;
+      c.scene.contact.tangential = t.law;
+      EXPECT_NE(makeContactForces(c.scene, c.run.dt), nullptr);
+      if (t.law == TangentialLaw::ClippedSpring) prints.insert(runFingerprint(c));
+    }
+  }
+  EXPECT_EQ(prints.size(), normalLaws().size());
 }

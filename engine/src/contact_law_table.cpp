@@ -5,6 +5,9 @@
 #include <array>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <tuple>
+#include <type_traits>
 
 #include "contact_forces_of.h"
 #include "sandpile/contact_law.h"
@@ -12,84 +15,137 @@
 namespace sandpile {
 namespace {
 
-// The kernels for tangential law Tangential and the scene's normal law, in the dimensions
-// the law supports (only those are instantiated).
-template <class Normal, class Tangential, bool In2D, bool In3D>
-std::unique_ptr<ContactForces> withNormal(const SceneConfig& s, double dt, bool avx) {
-  const ContactModel<Normal, Tangential> model{Normal::from(s.contact),
-                                               Tangential::from(s.contact, dt)};
+// A row of the table: a law's description and its type. Tangential rows also fix the
+// dimensions whose kernels are instantiated.
+template <class Law>
+struct NormalRow {
+  using Type = Law;
+  NormalLawInfo info;
+};
+template <class Law, bool In2D, bool In3D>
+struct TangentialRow {
+  using Type = Law;
+  static constexpr bool in_2d = In2D, in_3d = In3D;
+  TangentialLawInfo info;
+};
+template <class Law, bool In2D, bool In3D>
+constexpr TangentialRow<Law, In2D, In3D> tangentialRow(TangentialLawInfo info) {
+  info.in_2d = In2D;
+  info.in_3d = In3D;
+  return {info};
+}
+
+// ---- The table. One row per law; the order is the schema's.
+
+constexpr std::tuple kNormalRows{
+    NormalRow<LinearSpringDashpot>{{NormalLaw::SpringDashpot, "spring_dashpot", true, 1,
+                                    "F_n = max(0, -k_n X - eta_n v_n), paper eq. (dem3)-(dem4): "
+                                    "the spring and the normal dashpot, never attractive"}},
+    NormalRow<LinearSpring>{{NormalLaw::Spring, "spring", false, 0,
+                             "F_n = -k_n X: the spring alone, elastic (eta_n is not read)"}},
+};
+
+constexpr std::tuple kTangentialRows{
+    tangentialRow<ClippedCoulombSpring, true, false>(
+        {.law = TangentialLaw::ClippedSpring, .name = "clipped_spring", .spring = true,
+         .eta_t = EtaTUse::Zero, .hazard = false, .fingerprint_code = 1,
+         .description = "2D, the paper's law read as a clipped Coulomb spring: u_t integrates the "
+                        "slip and |k_t u_t| <= mu |F_n| is enforced by clipping (physics notes 2); "
+                        "needs eta_t = 0"}),
+    tangentialRow<ClippedCoulombSpringDashpot, true, false>(
+        {.law = TangentialLaw::ClippedSpringDashpot, .name = "clipped_spring_dashpot", .spring = true,
+         .eta_t = EtaTUse::Positive, .hazard = false, .fingerprint_code = 1,
+         .description = "2D, the clipped spring with a tangential dashpot: k_t u_t - eta_t v_t "
+                        "clipped to mu |F_n|, u_t set to match (LAMMPS gran/hooke/history); needs "
+                        "eta_t > 0"}),
+    tangentialRow<ProjectedSpringDashpot, false, true>(
+        {.law = TangentialLaw::ProjectedSpringDashpot, .name = "projected_spring_dashpot", .spring = true,
+         .eta_t = EtaTUse::Any, .hazard = false, .fingerprint_code = 1,
+         .description = "3D, the paper's law (section 6) as LAMMPS gran/hooke/history: the history "
+                        "Psi kept in the tangent plane, k_t Psi - eta_t v_t capped at mu |F_n| and "
+                        "Psi rescaled to the cap on slip"}),
+    tangentialRow<ProjectedSpringDashpotUnbounded, false, true>(
+        {.law = TangentialLaw::ProjectedSpringDashpotUnbounded, .name = "projected_spring_dashpot_unbounded",
+         .spring = true, .eta_t = EtaTUse::Any, .hazard = false, .fingerprint_code = 3,
+         .description = "3D, the paper's law as written (section 6: no limit on the shear in 3D): "
+                        "as projected_spring_dashpot, but Psi is never rescaled, so it winds up "
+                        "without bound during a slip while |F_t| stays at mu |F_n|"}),
+    tangentialRow<Frictionless, true, true>(
+        {.law = TangentialLaw::None, .name = "none", .spring = false, .eta_t = EtaTUse::Ignored,
+         .hazard = false, .fingerprint_code = 0,
+         .description = "frictionless: no tangential force and no rotation (k_t, eta_t, mu are not "
+                        "read)"}),
+    tangentialRow<LiteralFreezeSpring, true, false>(
+        {.law = TangentialLaw::LiteralFreeze, .name = "literal_freeze", .spring = true,
+         .eta_t = EtaTUse::Zero, .hazard = true, .fingerprint_code = 2,
+         .description = "2D, a HAZARD for stability tests only, never for physics: the paper's "
+                        "Theta rule read literally (u_t frozen at the cap, not clipped), under "
+                        "which a sliding disk accelerates backwards without bound (docs/model.md; "
+                        "results carry a warning); needs eta_t = 0"}),
+};
+
+template <class Rows>
+constexpr auto infosOf(const Rows& rows) {
+  return std::apply([](const auto&... row) { return std::array{row.info...}; }, rows);
+}
+// Constant-initialised: other files may ask the table during their own static initialisation.
+constexpr auto kNormalLaws = infosOf(kNormalRows);
+constexpr auto kTangentialLaws = infosOf(kTangentialRows);
+
+// The kernels of one pair of rows, in the dimensions the tangential row supports (only those
+// are instantiated).
+template <class NRow, class TRow>
+std::unique_ptr<ContactForces> compose(const SceneConfig& s, double dt, bool avx) {
+  using Normal = typename NRow::Type;
+  using Tangential = typename TRow::Type;
+  const ContactModel<Normal, Tangential> model{Normal::from(s.contact), Tangential::from(s.contact, dt)};
   const bool g = s.effects.gravity;
-  if constexpr (In3D) {
+  if constexpr (TRow::in_3d) {
     if (s.dimension == 3) {
       const double plate = s.table ? 0.5 * s.table_width : 0.0;
       return std::make_unique<ContactForcesOf<3, Normal, Tangential>>(model, g, avx, plate);
     }
   }
-  if constexpr (In2D) {
+  if constexpr (TRow::in_2d) {
     if (s.dimension == 2) return std::make_unique<ContactForcesOf<2, Normal, Tangential>>(model, g, avx);
   }
-  throw std::invalid_argument(std::string("scene.contact.tangential \"") +
-                              lawInfo(s.contact.tangential).name + "\" does not support dimension " +
-                              std::to_string(s.dimension));
+  throw std::invalid_argument(std::string("scene.contact.tangential \"") + lawInfo(s.contact.tangential).name +
+                              "\" does not support dimension " + std::to_string(s.dimension));
 }
 
-template <class Tangential, bool In2D, bool In3D>
-std::unique_ptr<ContactForces> make(const SceneConfig& s, double dt, bool avx) {
-  switch (s.contact.normal) {
-    case NormalLaw::SpringDashpot: return withNormal<LinearSpringDashpot, Tangential, In2D, In3D>(s, dt, avx);
-    case NormalLaw::Spring: return withNormal<LinearSpring, Tangential, In2D, In3D>(s, dt, avx);
+// The scene's pair of rows: a fold over both slots' rows.
+std::unique_ptr<ContactForces> composeScene(const SceneConfig& s, double dt, bool avx) {
+  std::unique_ptr<ContactForces> out;
+  std::apply(
+      [&](const auto&... n) {
+        const auto tryNormal = [&](const auto& nrow) {
+          if (out || nrow.info.law != s.contact.normal) return;
+          std::apply(
+              [&](const auto&... t) {
+                const auto tryTangential = [&](const auto& trow) {
+                  if (out || trow.info.law != s.contact.tangential) return;
+                  out = compose<std::decay_t<decltype(nrow)>, std::decay_t<decltype(trow)>>(s, dt, avx);
+                };
+                (tryTangential(t), ...);
+              },
+              kTangentialRows);
+        };
+        (tryNormal(n), ...);
+      },
+      kNormalRows);
+  if (!out) throw std::invalid_argument("scene.contact: a law that is not in the table");
+  return out;
+}
+
+template <class Info>
+std::string listText(std::span<const Info> rows) {
+  std::string out;
+  for (const Info& row : rows) {
+    if (!out.empty()) out += "; ";
+    out += std::string(row.name) + ": " + row.description;
   }
-  throw std::invalid_argument("scene.contact.normal: not a law of the table");
+  return out;
 }
-
-// ---- The table. One row per law; the order is the schema's.
-
-const std::array kNormalLaws{
-    NormalLawInfo{NormalLaw::SpringDashpot, "spring_dashpot", true, true,
-                  "F_n = max(0, -k_n X - eta_n v_n), paper eq. (dem3)-(dem4): the spring and the "
-                  "normal dashpot, never attractive"},
-    NormalLawInfo{NormalLaw::Spring, "spring", false, false,
-                  "F_n = -k_n X: the spring alone, elastic (eta_n is not read)"},
-};
-
-const std::array kTangentialLaws{
-    TangentialLawInfo{TangentialLaw::ClippedSpring, "clipped_spring", true, false, true,
-                      EtaTUse::Zero, false, 1,
-                      "2D, the paper's law read as a clipped Coulomb spring: u_t integrates the "
-                      "slip and |k_t u_t| <= mu |F_n| is enforced by clipping (physics notes 2); "
-                      "needs eta_t = 0",
-                      &make<ClippedCoulombSpring, true, false>},
-    TangentialLawInfo{TangentialLaw::ClippedSpringDashpot, "clipped_spring_dashpot", true, false,
-                      true, EtaTUse::Positive, false, 1,
-                      "2D, the clipped spring with a tangential dashpot: k_t u_t - eta_t v_t "
-                      "clipped to mu |F_n|, u_t set to match (LAMMPS gran/hooke/history); needs "
-                      "eta_t > 0",
-                      &make<ClippedCoulombSpringDashpot, true, false>},
-    TangentialLawInfo{TangentialLaw::ProjectedSpringDashpot, "projected_spring_dashpot", false,
-                      true, true, EtaTUse::Any, false, 1,
-                      "3D, the paper's law (section 6) as LAMMPS gran/hooke/history: the history "
-                      "Psi kept in the tangent plane, k_t Psi - eta_t v_t capped at mu |F_n| and "
-                      "Psi rescaled to the cap on slip",
-                      &make<ProjectedSpringDashpot, false, true>},
-    TangentialLawInfo{TangentialLaw::ProjectedSpringDashpotUnbounded,
-                      "projected_spring_dashpot_unbounded", false, true, true, EtaTUse::Any,
-                      false, 3,
-                      "3D, the paper's law as written (section 6: no limit on the shear in 3D): "
-                      "as projected_spring_dashpot, but Psi is never rescaled, so it winds up "
-                      "without bound during a slip while |F_t| stays at mu |F_n|",
-                      &make<ProjectedSpringDashpotUnbounded, false, true>},
-    TangentialLawInfo{TangentialLaw::None, "none", true, true, false, EtaTUse::Ignored, false, 0,
-                      "frictionless: no tangential force and no rotation (k_t, eta_t, mu are not "
-                      "read)",
-                      &make<Frictionless, true, true>},
-    TangentialLawInfo{TangentialLaw::LiteralFreeze, "literal_freeze", true, false, true,
-                      EtaTUse::Zero, true, 2,
-                      "2D, a HAZARD for stability tests only, never for physics: the paper's "
-                      "Theta rule read literally (u_t frozen at the cap, not clipped), under "
-                      "which a sliding disk accelerates backwards without bound (docs/model.md; "
-                      "results carry a warning); needs eta_t = 0",
-                      &make<LiteralFreezeSpring, true, false>},
-};
 
 }  // namespace
 
@@ -107,6 +163,9 @@ const TangentialLawInfo& lawInfo(TangentialLaw law) {
     if (row.law == law) return row;
   throw std::invalid_argument("scene.contact.tangential: not a law of the table");
 }
+
+std::string lawListText(std::span<const NormalLawInfo> rows) { return listText(rows); }
+std::string lawListText(std::span<const TangentialLawInfo> rows) { return listText(rows); }
 
 const char* toString(NormalLaw law) { return lawInfo(law).name; }
 const char* toString(TangentialLaw law) { return lawInfo(law).name; }
@@ -128,7 +187,7 @@ TangentialLaw tangentialLawFromLegacy(FrictionLaw friction, int dimension, doubl
 std::unique_ptr<ContactForces> makeContactForces(const SceneConfig& s, double dt,
                                                  ContactLanes lanes) {
   const bool avx = lanes == ContactLanes::Widest && __builtin_cpu_supports("avx");
-  return lawInfo(s.contact.tangential).make(s, dt, avx);
+  return composeScene(s, dt, avx);
 }
 
 }  // namespace sandpile

@@ -24,7 +24,7 @@ void putPileScene(ByteWriter& w, const JobConfig& c) {
   w.put<std::uint8_t>(s.effects.gravity);
   // The laws as the old fields wrote them (the law table's codes), so that every stored job
   // and pile keeps its fingerprint; a new law has a code of its own.
-  w.put<std::uint8_t>(lawInfo(s.contact.normal).legacy_damping);
+  w.put<std::uint8_t>(lawInfo(s.contact.normal).fingerprint_code);
   w.put<std::int32_t>(lawInfo(s.contact.tangential).fingerprint_code);
   w.put<std::uint8_t>(s.effects.rotation);
   w.put<std::uint8_t>(s.effects.removal);
