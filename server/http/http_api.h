@@ -1,7 +1,8 @@
 // The HTTP server of the job service (api/openapi.yaml is its contract): the cpp-httplib
 // adapter over the handlers of api_handlers.h, with the connection handling that bounds what a
-// client can hold (workers, queue, timeouts, header and body sizes). cpp-httplib appears in
-// http_api.cpp alone.
+// client can hold (workers, queue, timeouts, header and body sizes; connection_pool.h).
+// cpp-httplib appears in http_api.cpp and guarded_server.{h,cpp} alone (the latter: what the
+// adapter needs below the library's public API).
 #pragma once
 
 #include <cstddef>
