@@ -1,4 +1,4 @@
-// The HTTP API's handlers in-process (server/api_handlers.h): no socket, no HTTP library.
+// The HTTP API's handlers in-process (server/api/api_handlers.h): no socket, no HTTP library.
 // Admission (Host, token, route, method, body framing) before any body is read, each refusal
 // a problem document of its own type; one byte range or none (against the closed-form slice);
 // channels de-duplicated and bounded (against the series stored); a job's life through the

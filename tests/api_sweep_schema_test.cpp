@@ -1,5 +1,5 @@
 // The sweep request's schema (api/sweep.schema.json) checked against the code that reads the
-// request (planSweep, server/sweep.cpp), so that they cannot drift: the same top-level keys,
+// request (planSweep, server/spec/sweep.cpp), so that they cannot drift: the same top-level keys,
 // the same executors, limits and defaults; and every example sweep (api/examples/sweep-*.json)
 // plans without errors.
 #include "sweep.h"

@@ -1,4 +1,4 @@
-// The paper's T* for a sweep (server/sweep_t_star.h, Fig. aTaTs): T* = T_a / f(w) of each
+// The paper's T* for a sweep (server/sweeps/sweep_t_star.h, Fig. aTaTs): T* = T_a / f(w) of each
 // width's point at T = 80, and T / T* for every point of that width, against golden numbers;
 // a width without its T = 80 point, or whose point has no T_a, gets no T* and says so; the
 // request's t_star_reference_interval is read, bounded and kept out of the canonical request

@@ -35,7 +35,7 @@ enum class IntegratorKind { AdamsBashforth2, VelocityVerlet, SymplecticEuler, Ad
 // Accuracy presets (run.accuracy): each names an integrator and a dt chosen from the
 // measurements of docs/accuracy-cost.md (presetChoice). Custom: no preset; run.integrator and
 // run.dt are whatever the spec says. How explicit fields combine with a preset is the job
-// spec's (server/jobspec.cpp, docs/model.md "Accuracy presets").
+// spec's (server/spec/jobspec.cpp, docs/model.md "Accuracy presets").
 enum class AccuracyPreset { Paper, Fast, Accurate, Custom };
 // Where fed particles are dropped (paper §4.4): above the origin, case (A) uniform over the
 // table, case (B) uniform over w_e < |x_f| < w/2.
@@ -255,7 +255,7 @@ struct FieldError {
 // (k_n 1e4, eta_n 1.4e2, k_t 2.5e3, eta_t 72, mu 0.2, w = 30, H' = 30, pile slope 1.2, the 3D
 // observables) with velocity Verlet at dt = 1e-3 instead of the paper's AB2, which the dt
 // guard refuses there (docs/model.md "dt guard in 3D"). A job spec's absent fields take
-// these (server/jobspec.cpp).
+// these (server/spec/jobspec.cpp).
 JobConfig paperDefaults(int dimension);
 
 // The seed the initial pile is built from: scene.pile.seed when set, else run.seed.

@@ -2,7 +2,7 @@
 // the SLURM import: initial pile (from the cache or built) -> step loop -> contact
 // calibration -> analysis of the series. No I/O of its own: progress, checkpoints and the
 // pile cache's folder come in through JobHooks, and the caller turns JobRun into files or
-// store rows (server/job_results.h).
+// store rows (server/results/job_results.h).
 //
 // Every stage stops within a second of wall time when hooks.cancel is set (the pile's fill and
 // settle, each step, each calibration collision step, between the analysis' parts). A
