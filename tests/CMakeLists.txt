@@ -20,6 +20,7 @@ add_dependencies(server_test sandpile-server)
 add_dependencies(durability_test sandpile-server)
 add_dependencies(http_limits_test sandpile-server)
 add_dependencies(client_test sandpile-server sandpile-client)
+add_dependencies(python_example_test sandpile-server)  # examples/python against the real server
 add_dependencies(accuracy_program_test sandpile-accuracy)
 
 # The SLURM path of a sweep, on a real single-node SLURM started by the test (root only;
