@@ -5,7 +5,9 @@
 set -euo pipefail
 pkgs=(build-essential cmake pkg-config libeigen3-dev libfftw3-dev libcpp-httplib-dev
       nlohmann-json3-dev libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev
-      python3-numpy python3-scipy curl librsvg2-bin)
+      python3-numpy python3-scipy curl librsvg2-bin
+      # the browser view's tests (a real browser) and the Python path (docs/python.md)
+      chromium-headless-shell python3-pandas python3-matplotlib)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
