@@ -234,8 +234,10 @@ PileLoad PileCache::load(const JobConfig& config, const CancelToken* cancel) con
     file.write(reinterpret_cast<const char*>(w.bytes().data()), static_cast<std::streamsize>(w.bytes().size()));
     file.write(reinterpret_cast<const char*>(payload.bytes().data()),
                static_cast<std::streamsize>(payload.bytes().size()));
+    // Closed here, not by the destructor, so that a failure of the last buffered write (a full
+    // disk takes the first bytes and refuses the rest) is seen and no cut file is renamed in.
+    file.close();
     if (!file) {  // an unwritable cache only costs the rebuild next time
-      file.close();
       std::filesystem::remove(tmp, ec);
       return out;
     }

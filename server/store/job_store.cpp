@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <initializer_list>
 #include <mutex>
 #include <random>
@@ -135,6 +136,8 @@ std::optional<JobRecord> selectJob(sqlite3* db, const std::string& id) {
 }  // namespace
 
 JobStore::JobStore(const std::string& path, StoreOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  if (path != ":memory:") checkStoreFile(path);
   sqlite3*& db = impl_->db;
   const int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
   if (sqlite3_open_v2(path.c_str(), &db, flags, nullptr) != SQLITE_OK) {
@@ -183,6 +186,26 @@ JobStore::~JobStore() {
   // Every Statement is finalised by then, so close succeeds (and checkpoints the WAL when
   // this is the last connection).
   if (impl_ && impl_->db != nullptr) sqlite3_close(impl_->db);
+}
+
+const std::string& JobStore::path() const { return impl_->path; }
+
+std::uint64_t JobStore::diskBytes() const {
+  std::uint64_t bytes = 0;
+  for (const std::string& file : {impl_->path, impl_->path + "-wal"}) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(file, ec);
+    if (!ec) bytes += size;
+  }
+  return bytes;
+}
+
+void JobStore::probeWrite() {
+  std::lock_guard lock(impl_->mutex);
+  Transaction transaction(impl_->db, Transaction::Kind::Write);
+  // Writes the database header's page (the same value): a page into the write-ahead log.
+  execute(impl_->db, "PRAGMA user_version = " + std::to_string(kSchemaVersion));
+  transaction.commit();
 }
 
 int JobStore::schemaVersion() {

@@ -25,12 +25,18 @@ namespace sandpile {
 
 
 struct StoreError : std::runtime_error {
-  explicit StoreError(const std::string& what, bool transient_ = false)
-      : std::runtime_error(what), transient(transient_) {}
+  explicit StoreError(const std::string& what, bool transient_ = false, bool storage_ = false)
+      : std::runtime_error(what), transient(transient_), storage(storage_) {}
   // The database was busy or locked by another connection past the busy timeout: trying again
-  // later may succeed (JobRunner retries these with backoff). Anything else (disk full, a
-  // read-only or damaged file) is not transient.
+  // later may succeed (JobRunner retries these with backoff for a while).
   bool transient = false;
+  // The store's storage could not write: disk or quota full (SQLITE_FULL), an I/O error
+  // (SQLITE_IOERR: ENOSPC, EIO, EROFS of a read-only remount), a read-only file or folder
+  // (SQLITE_READONLY), a file it cannot open or create (SQLITE_CANTOPEN: EACCES). SQLite keeps
+  // the database intact; the write succeeds once the storage can take it again, so JobRunner
+  // keeps the job's state and retries until it does (docs/reliability.md "Storage faults").
+  // A damaged file (SQLITE_CORRUPT, SQLITE_NOTADB) is neither.
+  bool storage = false;
 };
 
 struct StoreOptions {
@@ -96,7 +102,10 @@ struct JobOutputs {
 class JobStore {
  public:
   // Opens or creates the database at path (its folder must exist), sets WAL and a busy
-  // timeout, and migrates the schema (PRAGMA user_version) from any earlier version.
+  // timeout, and migrates the schema (PRAGMA user_version) from any earlier version. An
+  // existing file is checked first through a read-only connection, which writes nothing to
+  // it: a file that is not SQLite, is damaged (PRAGMA quick_check) or has a schema newer than
+  // this build's is refused with a StoreError naming the file and the problem, left as it was.
   explicit JobStore(const std::string& path, StoreOptions options = {});
   ~JobStore();
   JobStore(const JobStore&) = delete;
@@ -104,6 +113,14 @@ class JobStore {
 
   static constexpr int kSchemaVersion = 4;  // 3: job_attempts; 4: stored specs say k_lr_counts "all"
   int schemaVersion();
+
+  // The database file's path as opened.
+  const std::string& path() const;
+  // Bytes the store takes on its disk: the database file and its write-ahead log.
+  std::uint64_t diskBytes() const;
+  // One small write transaction (the schema version written again): whether the store can
+  // write now. Throws the StoreError of the write that failed.
+  void probeWrite();
 
   // A new accepted job, or, when idempotency_key is not empty and already used, the job
   // created with it (created = false).

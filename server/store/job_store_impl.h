@@ -19,6 +19,7 @@ namespace sandpile {
 struct JobStore::Impl {
   std::mutex mutex;  // serialises every use of db (opened with SQLITE_OPEN_NOMUTEX)
   sqlite3* db = nullptr;
+  std::string path;
 };
 
 namespace store_sql {

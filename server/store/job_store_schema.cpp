@@ -4,6 +4,10 @@
 #include "job_store_schema.h"
 
 #include <array>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -172,6 +176,54 @@ int userVersion(sqlite3* db) {
   Statement s(db, "PRAGMA user_version");
   if (!s.step()) throw StoreError("job store: PRAGMA user_version returned nothing");
   return static_cast<int>(s.int64(0));
+}
+
+void checkStoreFile(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size == 0) return;  // a new store (or no file): created by the store
+  const std::string file = "job store: \"" + path + "\"";
+  {
+    // SQLite's own magic, before SQLite sees the file: its message for a foreign file ("file
+    // is not a database") names neither the file nor what it lacks.
+    std::ifstream in(path, std::ios::binary);
+    char magic[16] = {};
+    in.read(magic, sizeof magic);
+    if (!in || std::memcmp(magic, "SQLite format 3", 16) != 0)
+      throw StoreError(file + " is not an SQLite database (its first 16 bytes are not \"SQLite format 3\", "
+                       "the header of every SQLite file): give --db a new path or this server's store; the file "
+                       "was not changed");
+  }
+  sqlite3* db = nullptr;
+  const int flags = SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX;
+  const int rc = sqlite3_open_v2(path.c_str(), &db, flags, nullptr);
+  // The connection is closed on every way out.
+  const std::unique_ptr<sqlite3, int (*)(sqlite3*)> close(db, &sqlite3_close);
+  if (rc != SQLITE_OK)
+    throw StoreError(file + " cannot be opened: " + (db ? sqlite3_errmsg(db) : "out of memory"));
+  try {
+    const int found = userVersion(db);
+    if (found > JobStore::kSchemaVersion)
+      throw StoreError(file + " has schema version " + std::to_string(found) + ", newer than this build's " +
+                       std::to_string(JobStore::kSchemaVersion) +
+                       " (a newer sandpile-server wrote it): run that version, or give --db another path; "
+                       "the file was not changed");
+    if (found < 0)
+      throw StoreError(file + " has schema version " + std::to_string(found) +
+                       ", not a version of this store (0 to " + std::to_string(JobStore::kSchemaVersion) +
+                       "); the file was not changed");
+    Statement check(db, "PRAGMA quick_check(1)");
+    const std::string verdict = check.step() ? check.text(0) : "no answer from PRAGMA quick_check";
+    if (verdict != "ok")
+      throw StoreError(file + " is damaged (SQLite's PRAGMA quick_check: " + verdict +
+                       "): restore it from a backup, or give --db another path; the file was not changed");
+  } catch (const StoreError& e) {
+    const std::string what = e.what();
+    if (what.rfind(file, 0) == 0) throw;
+    // SQLITE_CORRUPT or SQLITE_NOTADB from reading it: damaged past its header.
+    throw StoreError(file + " is damaged (" + what + "): restore it from a backup, or give --db another path; "
+                     "the file was not changed");
+  }
 }
 
 void migrateSchema(sqlite3* db) {

@@ -8,6 +8,7 @@
 
 #include <cctype>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -18,8 +19,14 @@ namespace sandpile::store_sql {
 
 [[noreturn]] inline void fail(sqlite3* db, const std::string& what) {
   const int code = sqlite3_errcode(db) & 0xff;  // the primary result code
-  throw StoreError("job store: " + what + ": " + sqlite3_errmsg(db),
-                   code == SQLITE_BUSY || code == SQLITE_LOCKED);
+  const bool storage = code == SQLITE_FULL || code == SQLITE_IOERR || code == SQLITE_READONLY ||
+                       code == SQLITE_CANTOPEN || code == SQLITE_PERM;
+  std::string why = sqlite3_errmsg(db);
+  // The operating system's reason (ENOSPC, EROFS, EACCES, ...) where SQLite's text hides it.
+  if (storage && sqlite3_system_errno(db) != 0)
+    why += std::string(" (") + std::strerror(sqlite3_system_errno(db)) + ")";
+  throw StoreError("job store: " + what + ": " + why, code == SQLITE_BUSY || code == SQLITE_LOCKED,
+                   storage);
 }
 
 // One prepared statement. Parameters are 1-based, columns 0-based, as in SQLite.
