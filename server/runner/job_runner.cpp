@@ -4,10 +4,13 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <type_traits>
 
 #include "job_results.h"
 #include "jobspec.h"
 #include "sandpile/checkpoint.h"
+#include "sandpile/initial_pile.h"
 #include "sandpile/job_pipeline.h"
 #include "sweep.h"
 
@@ -30,6 +33,7 @@ void logLine(const std::string& line) {
 JobRunner::JobRunner(JobStore& store, RunnerOptions options)
     : store_(store), options_(std::move(options)) {
   for (int i = 0; i < std::max(1, options_.workers); ++i) threads_.emplace_back([this] { work(); });
+  watcher_ = std::thread([this] { watchStorage(); });
 }
 
 JobRunner::~JobRunner() { stop(); }
@@ -38,30 +42,107 @@ void JobRunner::requestStop() {
   {
     std::lock_guard lock(mutex_);
     stopping_ = true;
+    stop_requested_ = true;
     for (auto& [id, token] : running_) token->request(StopKind::Suspend);
   }
   wake_.notify_all();
+  watch_wake_.notify_all();
 }
 
 void JobRunner::stop() {
   requestStop();
   for (auto& t : threads_)
     if (t.joinable()) t.join();
+  if (watcher_.joinable()) watcher_.join();
 }
 
 template <class F>
-auto JobRunner::withRetry(F&& f) -> decltype(f()) {
+auto JobRunner::withRetry(F&& f, const CancelToken* token) -> decltype(f()) {
   const auto t0 = Clock::now();
   double pause = 0.02;
   for (;;) {
     try {
-      return f();
+      if constexpr (std::is_void_v<decltype(f())>) {
+        f();
+        storage_.succeeded(StoragePlace::Store);
+        return;
+      } else {
+        auto result = f();
+        storage_.succeeded(StoragePlace::Store);
+        return result;
+      }
     } catch (const StoreError& e) {
-      if (!e.transient || secondsSince(t0) + pause > options_.store_retry_seconds) throw;
+      if (e.storage) {
+        // The job's state stays in memory (or in the store as last recorded) while the write
+        // waits for room; it gives up only to stop: dismissed, or the server shutting down.
+        storage_.failed(StoragePlace::Store, e.what());
+        if (stop_requested_ || (token != nullptr && token->requested())) throw;
+      } else if (!e.transient || secondsSince(t0) + pause > options_.store_retry_seconds) {
+        throw;
+      }
       std::this_thread::sleep_for(std::chrono::duration<double>(pause));
       pause = std::min(1.0, 2 * pause);
     }
   }
+}
+
+std::optional<std::string> JobRunner::storageRefusal() const {
+  if (const auto episode = storage_.episode(StoragePlace::Store)) {
+    char lasted[64];
+    std::snprintf(lasted, sizeof lasted, "%.1f", episode->seconds);
+    return "the store cannot write (" + episode->reason + ", since " + episode->since + ", " + lasted +
+           " s): jobs already accepted wait and go on once it can";
+  }
+  const auto mib = [](double bytes) { return std::to_string(static_cast<long long>(bytes / (1024 * 1024))); };
+  const double bytes = static_cast<double>(store_.diskBytes());
+  if (bytes >= options_.max_store_bytes)
+    return "the store takes " + mib(bytes) + " MiB, at its limit of " + mib(options_.max_store_bytes) +
+           " MiB (server option --max-store-mib); a finished job's data is reclaimed as docs/reliability.md "
+           "\"Storage faults\" says";
+  std::error_code ec;
+  auto folder = std::filesystem::path(store_.path()).parent_path();
+  if (folder.empty()) folder = ".";
+  const auto space = std::filesystem::space(folder, ec);
+  if (!ec && static_cast<double>(space.available) < options_.min_free_bytes)
+    return "the store's filesystem has " + mib(static_cast<double>(space.available)) + " MiB free, under " +
+           mib(options_.min_free_bytes) + " MiB (server option --min-free-mib)";
+  return std::nullopt;
+}
+
+void JobRunner::watchStorage() {
+  const auto pause = std::chrono::duration<double>(options_.storage_probe_seconds);
+  std::unique_lock lock(mutex_);
+  while (!watch_wake_.wait_for(lock, pause, [&] { return stopping_; })) {
+    lock.unlock();
+    if (storage_.episode(StoragePlace::Store)) {
+      try {
+        store_.probeWrite();
+        storage_.succeeded(StoragePlace::Store);
+      } catch (const StoreError& e) {
+        if (e.storage) storage_.failed(StoragePlace::Store, e.what());
+      } catch (const std::exception&) {
+      }
+    }
+    if (storage_.episode(StoragePlace::PileCache) && !options_.pile_cache.empty()) {
+      if (const auto why = probeFolderWrite(options_.pile_cache)) storage_.failed(StoragePlace::PileCache, *why);
+      else storage_.succeeded(StoragePlace::PileCache);
+    }
+    lock.lock();
+  }
+}
+
+void JobRunner::checkPileCache(const JobConfig& config) {
+  if (options_.pile_cache.empty()) return;
+  // The cache writes its file and renames it into place, or leaves nothing (pile_cache.cpp):
+  // an absent file after a build is a write that failed, and the probe says why.
+  std::error_code ec;
+  if (std::filesystem::exists(PileCache(options_.pile_cache).pathFor(config), ec)) {
+    storage_.succeeded(StoragePlace::PileCache);
+    return;
+  }
+  const auto why = probeFolderWrite(options_.pile_cache);
+  storage_.failed(StoragePlace::PileCache,
+                  why ? *why : "the pile file was not written to " + options_.pile_cache);
 }
 
 void JobRunner::resumeFromStore() {
@@ -152,6 +233,12 @@ void JobRunner::work() {
     busy_.fetch_add(1);
     try {
       runJob(id, *token);
+    } catch (const StoreError& e) {
+      // A write that waited for storage gave up because the job was dismissed or the server
+      // stops: nothing of the job is its fault, so it stays as the store last recorded it
+      // (a running job resumes from its last checkpoint at the next start).
+      if (e.storage) logLine("job " + id + ": left as the store last recorded it (" + e.what() + ")");
+      else fail(id, std::string("internal error: ") + e.what());
     } catch (const std::exception& e) {
       fail(id, std::string("internal error: ") + e.what());
     } catch (...) {
@@ -191,7 +278,7 @@ std::optional<std::string> JobRunner::capProblem(const JobConfig& config) const 
 }
 
 void JobRunner::runJob(const std::string& id, const CancelToken& token) {
-  const std::optional<JobRecord> record = withRetry([&] { return store_.job(id); });
+  const std::optional<JobRecord> record = withRetry([&] { return store_.job(id); }, &token);
   if (!record || isFinal(record->status) || record->executor != "local") return;
   const SpecResult spec = parseJobSpec(record->spec_json);
   if (!spec.ok()) {
@@ -205,9 +292,9 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
   }
   // The attempt is recorded before anything that could end the process (loading the
   // checkpoint included).
-  const int attempt = withRetry([&] { return store_.beginAttempt(id); });
+  const int attempt = withRetry([&] { return store_.beginAttempt(id); }, &token);
   const auto endAttempt = [&](const char* outcome) {
-    withRetry([&] { store_.endAttempt(id, attempt, outcome); });
+    withRetry([&] { store_.endAttempt(id, attempt, outcome); }, &token);
   };
 
   // A job found running resumes from its checkpoint and the series stored with it; without
@@ -215,14 +302,14 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
   std::optional<Simulation> resumed;
   std::string warning;
   if (record->status == JobStatus::Running) {
-    const auto bytes = withRetry([&] { return store_.checkpoint(id); });
+    const auto bytes = withRetry([&] { return store_.checkpoint(id); }, &token);
     if (!bytes) {
       warning = "restarted from the start: no checkpoint was stored";
     } else {
       Series recorded;
       std::string why;
       try {
-        recorded = withRetry([&] { return store_.series(id); });
+        recorded = withRetry([&] { return store_.series(id); }, &token);
       } catch (const StoreError& e) {
         if (e.transient) throw;
         why = e.what();
@@ -234,14 +321,14 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
       }
       if (!resumed) warning = "warning: restarted from the start: " + why;
     }
-    if (!resumed) withRetry([&] { store_.discardProgress(id); });
+    if (!resumed) withRetry([&] { store_.discardProgress(id); }, &token);
   }
   const bool started = withRetry([&] {
     return store_.setStatus(id, JobStatus::Running,
                             resumed ? "resumed from its checkpoint at step " +
                                           std::to_string(resumed->stepCount())
                                     : (warning.empty() ? "running" : warning));
-  });
+  }, &token);
   if (!started) {  // dismissed meanwhile
     endAttempt("dismissed");
     return;
@@ -259,17 +346,21 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
     stepsCounted = p.step;
     try {
       store_.setProgress(id, p.percent, p.sim_time, p.steps_per_second, p.eta_seconds);
+      storage_.succeeded(StoragePlace::Store);
     } catch (const StoreError& e) {
-      if (!e.transient) throw;  // a busy store only delays the next progress report
+      // A busy or full store only delays the next progress report.
+      if (e.storage) storage_.failed(StoragePlace::Store, e.what());
+      else if (!e.transient) throw;
     }
   };
   hooks.checkpoint = [&](const Simulation& sim) {
     const std::vector<std::uint8_t> bytes = sealCheckpoint(sim);
-    withRetry([&] { return store_.saveCheckpoint(id, sim.stepCount(), bytes, sim.series()); });
+    withRetry([&] { return store_.saveCheckpoint(id, sim.stepCount(), bytes, sim.series()); }, &token);
   };
 
   const JobRun run = resumed ? sandpile::resumeJob(config, std::move(*resumed), hooks)
                              : sandpile::runJob(config, hooks);
+  if (run.timings.pile_built) checkPileCache(config);
   switch (run.outcome) {
     case JobRun::Outcome::Cancelled:
       // Dismissed: the store says so already. Suspended (shutdown): it stays running, with
@@ -301,7 +392,7 @@ void JobRunner::runJob(const std::string& id, const CancelToken& token) {
   outputs.spectrum_json = spectrum.json;
   const bool stored = withRetry([&] {
     return store_.finishJob(id, outputs, warning.empty() ? "finished" : "finished (" + warning + ")");
-  });
+  }, &token);
   endAttempt(stored ? "finished" : "dismissed");
 }
 

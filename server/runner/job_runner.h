@@ -12,8 +12,13 @@
 // - Each run of a job is an attempt in the store; a job whose attempts ended the process
 //   max_process_ends times is failed at start instead of resumed again.
 // - Store errors that are transient (SQLITE_BUSY) are retried with backoff for
-//   store_retry_seconds; any other error fails the job, and an error while failing it is
-//   logged: no exception leaves a worker.
+//   store_retry_seconds. Storage errors (disk full, I/O error, read-only: StoreError::storage)
+//   never fail a job: the worker keeps the job's state in memory and retries the write with
+//   backoff (20 ms doubling to 1 s) until it succeeds, the job is dismissed or the server
+//   stops (the job then stays as the store last recorded it and resumes at the next start);
+//   each failure and success is reported to storage() (docs/reliability.md "Storage faults").
+//   Any other error fails the job, and an error while failing it is logged: no exception
+//   leaves a worker.
 #pragma once
 
 #include <atomic>
@@ -34,6 +39,7 @@
 #include "sandpile/cancel.h"
 #include "sandpile/config.h"
 #include "sandpile/cost_model.h"
+#include "storage_health.h"
 
 namespace sandpile {
 
@@ -48,6 +54,15 @@ struct RunnerOptions {
   // How long a store error that is transient (database busy or locked) is retried, with
   // backoff from 20 ms doubling to 1 s, before it counts as a failure [s].
   double store_retry_seconds = 10.0;
+  // New work (POST /jobs, POST /sweeps) is refused with 507 while the store takes this many
+  // bytes or more on its disk (database and write-ahead log; --max-store-mib) [bytes] ...
+  double max_store_bytes = 16384.0 * 1024 * 1024;
+  // ... or its filesystem has fewer bytes free than this (--min-free-mib), so that the running
+  // jobs, their checkpoints and results still find room [bytes].
+  double min_free_bytes = 64.0 * 1024 * 1024;
+  // While a place is in a storage episode, it is probed with a small write this often, so that
+  // the episode ends within seconds of space returning even when no job writes [s].
+  double storage_probe_seconds = 0.5;
   // A finished job's particle-steps per second enter the measured rate (measuredRate, the
   // sweep estimates' rate) when its step loop ran at least this long (shorter runs time
   // mostly overhead) and it neither sleeps nor freezes [s].
@@ -92,6 +107,14 @@ class JobRunner {
   // requestStop(), then waits for the workers.
   void stop();
 
+  // The storage episodes of the store and the pile cache (storage_health.h).
+  StorageHealth& storage() { return storage_; }
+  const StorageHealth& storage() const { return storage_; }
+  // Why new work must be refused with 507 now (the store cannot write, is at
+  // max_store_bytes, or its filesystem is under min_free_bytes free), or nothing.
+  std::optional<std::string> storageRefusal() const;
+  double maxStoreBytes() const { return options_.max_store_bytes; }
+
   // The one place where a job is checked against the service's caps before it runs (the
   // HTTP layer refuses at POST; this catches jobs stored under other caps): why the job may
   // not run, or nothing.
@@ -104,9 +127,14 @@ class JobRunner {
   // record it is logged and the job stays as the store has it.
   void fail(const std::string& id, const std::string& message, int attempt = 0) noexcept;
   // f(), retried with backoff while it throws a transient StoreError, for up to
-  // options_.store_retry_seconds.
+  // options_.store_retry_seconds, or a storage StoreError, until f() succeeds, `token` (the
+  // job's) is set or the runner stops (the last error is then thrown). Reports to storage_.
   template <class F>
-  auto withRetry(F&& f) -> decltype(f());
+  auto withRetry(F&& f, const CancelToken* token = nullptr) -> decltype(f());
+  // Probes the places in an episode every options_.storage_probe_seconds until stop().
+  void watchStorage();
+  // After a run that built its pile: whether the pile cache took it (reported to storage_).
+  void checkPileCache(const JobConfig& config);
 
   JobStore& store_;
   RunnerOptions options_;
@@ -120,6 +148,10 @@ class JobRunner {
   std::set<std::string> cancelled_;
   std::map<std::string, std::shared_ptr<CancelToken>> running_;  // the token of each running job
   bool stopping_ = false;
+  std::atomic<bool> stop_requested_{false};  // stopping_, readable without mutex_
+  StorageHealth storage_;
+  std::thread watcher_;                      // watchStorage()
+  std::condition_variable watch_wake_;       // wakes watcher_ to stop
   std::atomic<int> busy_{0};
   std::atomic<std::uint64_t> steps_{0};
   std::vector<std::thread> threads_;
