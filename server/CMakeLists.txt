@@ -5,6 +5,7 @@
 #   store/   sandpile_store    jobs, history, checkpoints, outputs, sweeps in one SQLite file
 #   runner/  sandpile_runner   the worker pool running jobs from the store
 #   sweeps/  sandpile_sweeps   sweeps on the store and the runner: status, pooled results, plots
+#   ui/      sandpile_ui       the browser view's pages and files, embedded (docs/ui.md)
 #   api/     sandpile_api      the HTTP API's handlers as plain functions (no HTTP library)
 #   http/    sandpile_http     the cpp-httplib adapter and the connection handling
 # The programs that are not the server (sandpile-run, sandpile-sweep, the cost and k_l/k_r
@@ -14,6 +15,7 @@ add_subdirectory(results)
 add_subdirectory(store)
 add_subdirectory(runner)
 add_subdirectory(sweeps)
+add_subdirectory(ui)
 add_subdirectory(api)
 add_subdirectory(http)
 

@@ -29,6 +29,7 @@ add_test(NAME slurm_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_t
 set_tests_properties(slurm_sweep PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 TIMEOUT 600)
 add_dependencies(sweep_server_test sandpile-server)
 add_dependencies(limits_server_test sandpile-server)
+add_dependencies(ui_browser_test sandpile-server)  # and chromium-headless-shell (scripts/install-deps.sh)
 add_dependencies(study_test sandpile-server sandpile-study)
 # and its pure helpers in process (the cost of a resumed child)
 target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp ${PROJECT_SOURCE_DIR}/client/study_runs.cpp)

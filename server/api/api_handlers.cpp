@@ -21,6 +21,7 @@
 #include "job_limits.h"
 #include "jobspec.h"
 #include "api_support.h"
+#include "ui_assets.h"
 
 namespace sandpile {
 
@@ -110,6 +111,7 @@ ApiHandlers::Match ApiHandlers::route(const std::string& method_in, const std::s
     return match;
   };
   const std::size_t n = parts.size();
+  if (ui::isUiPath(path)) return pick({{"GET", &ApiHandlers::uiPage}});
   if (n == 1 && parts[0] == "health") return pick({{"GET", &ApiHandlers::health}});
   if (n == 1 && parts[0] == "metrics") return pick({{"GET", &ApiHandlers::metrics}});
   if (n == 1 && parts[0] == "jobs")
@@ -121,6 +123,7 @@ ApiHandlers::Match ApiHandlers::route(const std::string& method_in, const std::s
       return pick({{"GET", &ApiHandlers::getJob}, {"DELETE", &ApiHandlers::dismissJob}}, parts[1]);
     const std::string& leaf = parts[2];
     if (leaf == "results") return pick({{"GET", &ApiHandlers::results}}, parts[1]);
+    if (leaf == "spec") return pick({{"GET", &ApiHandlers::jobSpec}}, parts[1]);
     if (leaf == "series") return pick({{"GET", &ApiHandlers::series}}, parts[1]);
     if (leaf == "spectrum") return pick({{"GET", &ApiHandlers::spectrum}}, parts[1]);
     if (leaf == "spectrum.svg") return pick({{"GET", &ApiHandlers::spectrumPlot}}, parts[1]);
@@ -165,7 +168,8 @@ bool ApiHandlers::hostAllowed(const std::string& host_in) const {
 
 // The bearer token: nothing when the request may go on, else the 401's detail.
 std::optional<std::string> ApiHandlers::authorizationFailure(const ApiRequest& request) const {
-  if (options_.token.empty() || request.path == "/health") return std::nullopt;
+  // The browser view's pages and files hold no data (their script asks with the token).
+  if (options_.token.empty() || request.path == "/health" || ui::isUiPath(request.path)) return std::nullopt;
   const std::string header = request.header("authorization");
   if (header.empty()) return "this route needs an Authorization: Bearer token";
   constexpr std::string_view kScheme = "bearer ";

@@ -165,6 +165,10 @@ class ApiHandlers {
   ApiResponse createJob(const ApiRequest&);
   ApiResponse listJobs(const ApiRequest&);
   ApiResponse getJob(const ApiRequest&);
+  // GET /jobs/{id}/spec: the job's spec as the server holds it (canonical, every default filled in).
+  ApiResponse jobSpec(const ApiRequest&);
+  // GET of the browser view's pages and files ("/", "/ui", "/ui/..."; api_ui.cpp, server/ui).
+  ApiResponse uiPage(const ApiRequest&);
   ApiResponse dismissJob(const ApiRequest&);
   ApiResponse results(const ApiRequest&);
   ApiResponse series(const ApiRequest&);
