@@ -52,6 +52,7 @@ int usage(const std::string& why) {
                "         [--max-particles N] [--max-job-memory MIB] [--max-queued-jobs N]\n"
                "         [--max-profile-values N]\n"
                "         [--max-sweep-cpu-hours H] [--sweep-rate R] [--max-process-ends N]\n"
+               "         [--max-store-mib MIB] [--min-free-mib MIB]\n"
                "         [--http-threads N] [--http-queue N] [--max-connections N] [--retry-after S]\n"
                "         [--read-timeout-ms MS] [--write-timeout-ms MS] [--keep-alive-ms MS]\n"
                "         [--keep-alive-requests N] [--max-header-bytes B] [--max-body-bytes B]\n"
@@ -155,6 +156,8 @@ int main(int argc, char** argv) {
       else if (a == "--max-sweep-cpu-hours") server.sweeps.max_cpu_hours = std::stod(v);
       else if (a == "--sweep-rate") server.sweeps.default_rate = std::stod(v);
       else if (a == "--max-process-ends") runner.max_process_ends = std::stoi(v);
+      else if (a == "--max-store-mib") runner.max_store_bytes = static_cast<double>(integer(1, 1LL << 30)) * 1024 * 1024;
+      else if (a == "--min-free-mib") runner.min_free_bytes = static_cast<double>(integer(0, 1LL << 30)) * 1024 * 1024;
       else if (a == "--http-threads") server.http_threads = static_cast<int>(integer(1, 256));
       else if (a == "--http-queue") server.http_queue = static_cast<int>(integer(0, 4096));
       else if (a == "--retry-after") server.retry_after_seconds = static_cast<int>(integer(1, 3600));

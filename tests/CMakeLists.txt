@@ -30,6 +30,7 @@ set_tests_properties(slurm_sweep PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 T
 add_dependencies(sweep_server_test sandpile-server)
 add_dependencies(limits_server_test sandpile-server)
 add_dependencies(ui_browser_test sandpile-server)  # and chromium-headless-shell (scripts/install-deps.sh)
+add_dependencies(storage_faults_test sandpile-server)
 add_dependencies(study_test sandpile-server sandpile-study)
 # and its pure helpers in process (the cost of a resumed child)
 target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp ${PROJECT_SOURCE_DIR}/client/study_runs.cpp)

@@ -20,6 +20,7 @@
 #include "job_document.h"
 #include "job_limits.h"
 #include "jobspec.h"
+#include "api_storage.h"
 #include "api_support.h"
 #include "ui_assets.h"
 
@@ -123,6 +124,7 @@ ApiHandlers::Match ApiHandlers::route(const std::string& method_in, const std::s
       return pick({{"GET", &ApiHandlers::getJob}, {"DELETE", &ApiHandlers::dismissJob}}, parts[1]);
     const std::string& leaf = parts[2];
     if (leaf == "results") return pick({{"GET", &ApiHandlers::results}}, parts[1]);
+    if (leaf == "outputs") return pick({{"DELETE", &ApiHandlers::deleteOutputs}}, parts[1]);
     if (leaf == "spec") return pick({{"GET", &ApiHandlers::jobSpec}}, parts[1]);
     if (leaf == "series") return pick({{"GET", &ApiHandlers::series}}, parts[1]);
     if (leaf == "spectrum") return pick({{"GET", &ApiHandlers::spectrum}}, parts[1]);
@@ -266,6 +268,15 @@ ApiResponse ApiHandlers::handle(ApiRequest request) noexcept {
       }
     }
     return (this->*match.handler)(request);
+  } catch (const StoreError& e) {
+    // A write for want of storage (disk full, read-only, I/O error): 507, never a 500.
+    if (e.storage) {
+      try {
+        return storageProblem(e);
+      } catch (...) {
+      }
+    }
+    return internalProblem();
   } catch (...) {
     return internalProblem();
   }
@@ -275,7 +286,10 @@ std::optional<JobRecord> ApiHandlers::findJob(const ApiRequest& request, ApiResp
   return findRecord(request, "job", notFound, [this](const std::string& id) { return store_.job(id); });
 }
 
-ApiResponse ApiHandlers::health(const ApiRequest&) { return jsonResponse(200, {{"status", "ok"}}); }
+// 200 also while degraded: the server serves, and says which storage fails, why and since when.
+ApiResponse ApiHandlers::health(const ApiRequest&) {
+  return jsonResponse(200, api_storage::healthDocument(runner_.storage()));
+}
 
 ApiResponse ApiHandlers::metrics(const ApiRequest&) {
   const auto counts = store_.countsByStatus();
@@ -298,6 +312,8 @@ ApiResponse ApiHandlers::metrics(const ApiRequest&) {
       "# TYPE sandpile_busy_workers gauge\n"
       "sandpile_busy_workers " +
       std::to_string(runner_.busyWorkers()) + "\n";
+  text += api_storage::metricsText(runner_.storage(), store_.diskBytes(), store_.usedBytes(),
+                                   runner_.maxStoreBytes());
   ApiResponse response;
   response.content_type = "text/plain; version=0.0.4; charset=utf-8";
   response.body = std::move(text);
@@ -349,10 +365,12 @@ ApiResponse ApiHandlers::createJob(const ApiRequest& request) {
   const JobConfig& config = spec.config;
   if (auto refused = jobCapProblem(config)) return *refused;
   if (auto full = queueFull(1)) return *full;
+  if (auto full = storageFull()) return *full;
 
   const std::string canonical = canonicalJson(config);
   bool created = false;
   const JobRecord job = store_.createJob(canonical, request.header("idempotency-key"), &created);
+  runner_.storage().succeeded(StoragePlace::Store);
   if (!created && job.spec_json != canonical)
     return problem(problems::kIdempotencyKeyReused,
                    "Idempotency-Key was used for job " + job.id + " with a different spec",

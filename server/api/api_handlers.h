@@ -93,6 +93,7 @@ inline constexpr ProblemKind kHeadersTooLarge{431, "headers-too-large", "Request
 inline constexpr ProblemKind kInternal{500, "internal", "Internal server error"};
 inline constexpr ProblemKind kOverloaded{503, "overloaded", "Server busy"};
 inline constexpr ProblemKind kQueueFull{503, "queue-full", "Too many queued jobs"};
+inline constexpr ProblemKind kInsufficientStorage{507, "insufficient-storage", "Insufficient storage"};
 }  // namespace problems
 
 // A problem response; extra: members added to the document (e.g. "errors").
@@ -203,6 +204,13 @@ class ApiHandlers {
   std::optional<ApiResponse> jobCapProblem(const JobConfig& config) const;
   // 503 + Retry-After when `adding` more jobs would pass max_queued_jobs accepted jobs.
   std::optional<ApiResponse> queueFull(std::int64_t adding) const;
+  // 507 + Retry-After while new work must wait for storage (JobRunner::storageRefusal).
+  std::optional<ApiResponse> storageFull() const;
+  // The 507 of a write that failed for want of storage (StoreError::storage), reported to the
+  // runner's storage health.
+  ApiResponse storageProblem(const StoreError& error);
+  // DELETE /jobs/{id}/outputs: a finished job's stored data deleted, the job kept (api_storage.cpp).
+  ApiResponse deleteOutputs(const ApiRequest&);
   std::optional<JobRecord> findJob(const ApiRequest& request, ApiResponse* notFound);
   // The job of {id} when it is successful, else the problem to answer (unknown, or not done).
   std::optional<JobRecord> successfulJob(const ApiRequest& request, ApiResponse* refusal);

@@ -97,8 +97,10 @@ ApiResponse ApiHandlers::createSweep(const ApiRequest& request) {
                        "bring it down, or run it on SLURM (executor \"external\") on a server with a higher "
                        "--max-sweep-cpu-hours",
                    {{"sweep_estimate", estimate}, {"cap_cpu_hours", sweeps_.options().max_cpu_hours}});
-  if (dry != "true")
+  if (dry != "true") {
     if (auto full = queueFull(static_cast<std::int64_t>(plan.children.size()))) return *full;
+    if (auto full = storageFull()) return *full;
+  }
   if (dry == "true")
     return jsonResponse(200, {{"dry_run", true},
                               {"estimate", estimate},

@@ -94,9 +94,9 @@ std::optional<std::string> JobRunner::storageRefusal() const {
            " s): jobs already accepted wait and go on once it can";
   }
   const auto mib = [](double bytes) { return std::to_string(static_cast<long long>(bytes / (1024 * 1024))); };
-  const double bytes = static_cast<double>(store_.diskBytes());
+  const double bytes = static_cast<double>(store_.usedBytes());
   if (bytes >= options_.max_store_bytes)
-    return "the store takes " + mib(bytes) + " MiB, at its limit of " + mib(options_.max_store_bytes) +
+    return "the store's data takes " + mib(bytes) + " MiB, at its limit of " + mib(options_.max_store_bytes) +
            " MiB (server option --max-store-mib); a finished job's data is reclaimed as docs/reliability.md "
            "\"Storage faults\" says";
   std::error_code ec;

@@ -118,6 +118,12 @@ class JobStore {
   const std::string& path() const;
   // Bytes the store takes on its disk: the database file and its write-ahead log.
   std::uint64_t diskBytes() const;
+  // Bytes of the store's pages in use (page_count - freelist_count, in the latest snapshot):
+  // what its data takes. Pages freed by deleteOutputs stay in the file (SQLite reuses them for
+  // new rows) and the write-ahead log keeps its size (SQLite checkpoints it every 1000 pages and
+  // reuses it), so this, not diskBytes, is what deleting data brings down; --max-store-mib is
+  // held against it.
+  std::uint64_t usedBytes();
   // One small write transaction (the schema version written again): whether the store can
   // write now. Throws the StoreError of the write that failed.
   void probeWrite();
@@ -179,6 +185,11 @@ class JobStore {
   // series); the checkpoint is deleted. Reaching any final state deletes the checkpoint, and
   // a final state other than successful the stored series too.
   bool finishJob(const std::string& id, const JobOutputs& outputs, const std::string& message);
+
+  // Deletes a final job's stored data (series, results, spectrum, any checkpoint), keeping the
+  // job, its status and history; its message says when. False (nothing deleted) when the job
+  // is unknown or not final. The space freed is reused by the store for new data.
+  bool deleteOutputs(const std::string& id);
 
   // Attempts: beginAttempt records a new run of a job and returns its number; endAttempt
   // records how it ended (outcome as in JobAttempt). abandonAttempts marks the job's attempts

@@ -206,6 +206,38 @@ std::optional<std::vector<std::uint8_t>> JobStore::checkpoint(const std::string&
   return std::vector<std::uint8_t>(data, data + size);
 }
 
+bool JobStore::deleteOutputs(const std::string& id) {
+  std::lock_guard lock(impl_->mutex);
+  sqlite3* db = impl_->db;
+  Transaction transaction(db, Transaction::Kind::Write);
+  const auto status = selectStatus(db, id);
+  if (!status || !isFinal(*status)) return false;
+  deleteRows(db, id, {"checkpoints", "series_chunks", "series_columns", "results", "spectra"});
+  const std::string now = utcNow();
+  Statement s(db,
+              "UPDATE jobs SET message = message || CASE WHEN message = '' THEN '' ELSE '; ' END || ?2,"
+              " updated = ?3 WHERE id = ?1");
+  s.bindText(1, id).bindText(2, "outputs deleted at " + now).bindText(3, now);
+  s.run();
+  transaction.commit();
+  return true;
+}
+
+std::uint64_t JobStore::usedBytes() {
+  std::int64_t pages = 0, free_pages = 0, page_size = 0;
+  {
+    std::lock_guard lock(impl_->mutex);
+    const auto pragma = [&](const char* sql) {
+      Statement s(impl_->db, sql);
+      return s.step() ? s.int64(0) : 0;
+    };
+    pages = pragma("PRAGMA page_count");
+    free_pages = pragma("PRAGMA freelist_count");
+    page_size = pragma("PRAGMA page_size");
+  }
+  return static_cast<std::uint64_t>(std::max<std::int64_t>(0, pages - free_pages) * page_size);
+}
+
 bool JobStore::finishJob(const std::string& id, const JobOutputs& outputs, const std::string& message) {
   std::lock_guard lock(impl_->mutex);
   sqlite3* db = impl_->db;
