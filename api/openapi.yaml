@@ -48,6 +48,8 @@ tags:
     description: Parameter sweeps (grid x replicas), their progress, pooled results and plots.
   - name: service
     description: Health and metrics of the server.
+  - name: ui
+    description: The browser view (docs/ui.md), served by the server itself; its pages hold no data and need no token.
 security:
   - bearerAuth: []
 
@@ -110,6 +112,302 @@ paths:
                 sandpile_busy_workers 1
         "401":
           $ref: "#/components/responses/Unauthorized"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /:
+    get:
+      tags: [ui]
+      operationId: getLandingPage
+      summary: Landing page
+      description: |
+        An HTML page that links to the browser view (/ui/), the API and /health. No token needed.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/html:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui:
+    get:
+      tags: [ui]
+      operationId: getUiJobList
+      summary: "Browser view: jobs and sweeps"
+      description: |
+        Also at /ui/ (where the landing page links). Jobs and sweeps newest first with status,
+        progress and ETA, filtered by `?status=`.
+        The same HTML shell as every page of the view: it holds no data, so it needs no token.
+        Its one script (/ui/app.js) asks the API for what the page shows, with the token (when
+        the server has one) from sessionStorage in the Authorization header; docs/ui.md.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/html:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/submit:
+    get:
+      tags: [ui]
+      operationId: getUiSubmit
+      summary: "Browser view: submit a job or a sweep"
+      description: |
+        Paste a spec or a sweep request, or start from one of api/examples/; the server's field errors are listed.
+        The same HTML shell as every page of the view: it holds no data, so it needs no token.
+        Its one script (/ui/app.js) asks the API for what the page shows, with the token (when
+        the server has one) from sessionStorage in the Authorization header; docs/ui.md.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/html:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/jobs/{jobId}:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [ui]
+      operationId: getUiJob
+      summary: "Browser view: one job"
+      description: |
+        The spec, live status, progress and ETA, the results, the plots, a download link for each output, cancel.
+        The same HTML shell as every page of the view: it holds no data, so it needs no token.
+        Its one script (/ui/app.js) asks the API for what the page shows, with the token (when
+        the server has one) from sessionStorage in the Authorization header; docs/ui.md.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/html:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/sweeps/{sweepId}:
+    parameters:
+      - $ref: "#/components/parameters/SweepId"
+    get:
+      tags: [ui]
+      operationId: getUiSweep
+      summary: "Browser view: one sweep"
+      description: |
+        The grid with its pooled rows, the alpha(T) and alpha(T/T*) plots, the children, cancel.
+        The same HTML shell as every page of the view: it holds no data, so it needs no token.
+        Its one script (/ui/app.js) asks the API for what the page shows, with the token (when
+        the server has one) from sessionStorage in the Authorization header; docs/ui.md.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/html:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/app.js:
+    get:
+      tags: [ui]
+      operationId: getUiScript
+      summary: The browser view's script
+      description: |
+        The one script of the view (no inline script, no eval). No token needed.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/javascript:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/app.css:
+    get:
+      tags: [ui]
+      operationId: getUiStyleSheet
+      summary: The browser view's style sheet
+      description: |
+        No token needed.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            text/css:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/favicon.svg:
+    get:
+      tags: [ui]
+      operationId: getUiIcon
+      summary: The browser view's icon
+      description: |
+        No token needed.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /ui/examples.json:
+    get:
+      tags: [ui]
+      operationId: getUiExamples
+      summary: The examples of api/examples/, embedded
+      description: |
+        An object from each file name of api/examples/ to its JSON document, for the submit page. No token needed.
+      security: []
+      responses:
+        "200":
+          description: The document; with the browser view's headers (Content-Security-Policy and the rest).
+          headers:
+            Content-Security-Policy:
+              $ref: "#/components/headers/UiContentSecurityPolicy"
+          content:
+            application/json:
+              schema:
+                type: object
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
         "421":
           $ref: "#/components/responses/Misdirected"
         "431":
@@ -404,6 +702,36 @@ paths:
           $ref: "#/components/responses/NotSuccessful"
         "416":
           $ref: "#/components/responses/RangeNotSatisfiable"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+
+  /jobs/{jobId}/spec:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      operationId: getJobSpec
+      summary: The job's spec as the server holds it
+      description: |
+        The canonical job spec stored with the job, every default filled in: available from
+        acceptance on (results.json carries it too, but only once the job succeeded).
+      responses:
+        "200":
+          description: The job spec (api/job-spec.schema.json).
+          content:
+            application/json:
+              schema:
+                type: object
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
         "421":
           $ref: "#/components/responses/Misdirected"
         "431":
@@ -1395,6 +1723,14 @@ components:
       description: The sweep's status document, /sweeps/{sweepId} (not on a dry run).
       schema:
         type: string
+    UiContentSecurityPolicy:
+      description: |
+        Only the server's own script, style sheet, images (and blob: images: the plots the
+        script fetched with the token) and API calls; no inline script or style, no eval, no
+        frames, no form posts, no other host.
+      schema:
+        type: string
+      example: "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' blob:; connect-src 'self'; form-action 'none'; base-uri 'none'; frame-ancestors 'none'"
 
   responses:
     Unauthorized:
