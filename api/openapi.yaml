@@ -58,12 +58,18 @@ paths:
     get:
       tags: [service]
       operationId: getHealth
-      summary: Liveness check
-      description: Always open, also when the server has a token.
+      summary: Liveness check, and the storage's health
+      description: |
+        Always open, also when the server has a token. 200 whenever the server serves;
+        `status` is `degraded` while a place the server writes cannot take writes (its
+        `storage` lists each: the store, whose writes the jobs wait for, or the pile cache,
+        which only costs a rebuild), with the first failure's reason, since when and for how
+        long; `ok` again within seconds of a write succeeding (docs/reliability.md "Storage
+        faults").
       security: []
       responses:
         "200":
-          description: The server is serving.
+          description: The server is serving; ok or degraded.
           content:
             application/json:
               schema:
@@ -87,8 +93,14 @@ paths:
       description: |
         Prometheus text exposition format 0.0.4: `sandpile_jobs{status="..."}` (gauge, one
         line per status), `sandpile_simulated_steps_total` (counter, time steps simulated by
-        this server process) and `sandpile_busy_workers` (gauge), each with `# HELP` and
-        `# TYPE` lines.
+        this server process) and `sandpile_busy_workers` (gauge); the storage
+        (docs/reliability.md "Storage faults"): `sandpile_storage_degraded{place="store"|"pile_cache"}`
+        (gauge, 1 while its writes fail), `sandpile_storage_errors_total{place=...}` (counter,
+        failed writes), `sandpile_store_bytes` (gauge, the database and its write-ahead log on
+        disk), `sandpile_store_used_bytes` (gauge, the pages in use: what `--max-store-mib` is
+        held against and DELETE /jobs/{jobId}/outputs brings down) and
+        `sandpile_store_limit_bytes` (gauge, `--max-store-mib`); each with `# HELP` and `# TYPE`
+        lines.
       responses:
         "200":
           description: The metrics.
@@ -110,6 +122,23 @@ paths:
                 # HELP sandpile_busy_workers Job workers running a job now.
                 # TYPE sandpile_busy_workers gauge
                 sandpile_busy_workers 1
+                # HELP sandpile_storage_degraded 1 while writes to the place fail (an episode), else 0.
+                # TYPE sandpile_storage_degraded gauge
+                sandpile_storage_degraded{place="store"} 0
+                sandpile_storage_degraded{place="pile_cache"} 0
+                # HELP sandpile_storage_errors_total Writes that failed for want of storage (full, I/O error, read-only, no permission).
+                # TYPE sandpile_storage_errors_total counter
+                sandpile_storage_errors_total{place="store"} 0
+                sandpile_storage_errors_total{place="pile_cache"} 0
+                # HELP sandpile_store_bytes Bytes the store takes on its disk (database and write-ahead log).
+                # TYPE sandpile_store_bytes gauge
+                sandpile_store_bytes 4325376
+                # HELP sandpile_store_used_bytes Bytes of the store's pages in use (what deleting a job's outputs brings down).
+                # TYPE sandpile_store_used_bytes gauge
+                sandpile_store_used_bytes 3907584
+                # HELP sandpile_store_limit_bytes New work is refused (507) from this sandpile_store_used_bytes on (--max-store-mib).
+                # TYPE sandpile_store_limit_bytes gauge
+                sandpile_store_limit_bytes 17179869184
         "401":
           $ref: "#/components/responses/Unauthorized"
         "421":
@@ -438,9 +467,14 @@ paths:
         `queue-full` with Retry-After. The job is stored in its canonical form (every field
         present).
 
+        Then the storage: while the store cannot write (disk full, read-only, I/O errors), or
+        holds `--max-store-mib` of data, or its filesystem has under `--min-free-mib` free, 507
+        `insufficient-storage` with Retry-After, and nothing is stored; jobs already accepted
+        wait and go on by themselves once it can.
+
         Order of the checks: token (401), a body length at all (411), body size (413, also
         for chunked uploads), content type (415), Idempotency-Key (400), JSON syntax (400),
-        spec (422), resource caps (422), queue (503).
+        spec (422), resource caps (422), queue (503), storage (507).
       parameters:
         - $ref: "#/components/parameters/IdempotencyKey"
       requestBody:
@@ -570,6 +604,8 @@ paths:
           $ref: "#/components/responses/Internal"
         "503":
           $ref: "#/components/responses/Overloaded"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
     get:
       tags: [jobs]
       operationId: listJobs
@@ -679,6 +715,8 @@ paths:
           $ref: "#/components/responses/Internal"
         "503":
           $ref: "#/components/responses/Overloaded"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
 
   /jobs/{jobId}/results:
     parameters:
@@ -710,6 +748,61 @@ paths:
           $ref: "#/components/responses/Internal"
         "503":
           $ref: "#/components/responses/Overloaded"
+
+  /jobs/{jobId}/outputs:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    delete:
+      tags: [outputs]
+      operationId: deleteJobOutputs
+      summary: Delete a finished job's data
+      description: |
+        Reclaims the store's space: deletes the series, results and spectrum of a successful,
+        failed or dismissed job (a failed or dismissed one keeps none already). The job, its
+        status and its history stay; its message ends with "outputs deleted at TIME", and its
+        outputs answer 404 from then on. The pages freed are reused by the store for new data
+        (`sandpile_store_used_bytes` falls; the file keeps its size). DELETE /jobs/{jobId} of a
+        finished job deletes nothing (409 `job-final`): it dismisses jobs not yet final.
+      responses:
+        "200":
+          description: The data is deleted.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [jobID, status, message, store_used_bytes]
+                properties:
+                  jobID:
+                    type: string
+                  status:
+                    $ref: "#/components/schemas/JobStatus"
+                  message:
+                    type: string
+                  store_used_bytes:
+                    type: integer
+                    description: sandpile_store_used_bytes after the deletion.
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "404":
+          $ref: "#/components/responses/NotFound"
+        "405":
+          $ref: "#/components/responses/MethodNotAllowed"
+        "409":
+          description: The job is accepted or running (`job-not-ready`); dismiss it first.
+          content:
+            application/problem+json:
+              schema:
+                $ref: "#/components/schemas/Problem"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
 
   /jobs/{jobId}/spec:
     parameters:
@@ -1403,6 +1496,8 @@ paths:
           $ref: "#/components/responses/Internal"
         "503":
           $ref: "#/components/responses/Overloaded"
+        "507":
+          $ref: "#/components/responses/InsufficientStorage"
     get:
       tags: [sweeps]
       operationId: listSweeps
@@ -1853,6 +1948,24 @@ components:
         application/problem+json:
           schema:
             $ref: "#/components/schemas/Problem"
+    InsufficientStorage:
+      description: |
+        No new work is accepted now (`insufficient-storage`): the store cannot write (disk or
+        quota full, a read-only filesystem, I/O errors; the detail gives SQLite's and the
+        system's reason and how long it has lasted), its data is at `--max-store-mib`, or its
+        filesystem has less than `--min-free-mib` free. Nothing was stored. Jobs already
+        accepted keep their state and go on by themselves once the store writes again
+        (docs/reliability.md "Storage faults"); DELETE /jobs/{jobId}/outputs reclaims a finished
+        job's data.
+      headers:
+        Retry-After:
+          description: Seconds to wait before retrying (5).
+          schema:
+            type: integer
+      content:
+        application/problem+json:
+          schema:
+            $ref: "#/components/schemas/Problem"
     Internal:
       description: An unexpected error (`internal`); the detail names nothing of it.
       content:
@@ -1973,7 +2086,8 @@ components:
         unsupported-media-type (415), range-not-satisfiable (416), misdirected-request (421),
         validation (422), sweep-validation (422), resource-cap (422),
         idempotency-key-reused (422), headers-too-large (431), internal (500),
-        overloaded (503), queue-full (503, with Retry-After).
+        overloaded (503), queue-full (503, with Retry-After), insufficient-storage (507, with
+        Retry-After).
       required: [type, title, status, detail]
       properties:
         type:
@@ -2031,6 +2145,9 @@ components:
         max_queued_jobs:
           type: integer
           description: For queue-full, the server's bound (--max-queued-jobs).
+        retry_after_seconds:
+          type: integer
+          description: For insufficient-storage, the Retry-After given [s].
         jobID:
           type: string
           description: For idempotency-key-reused, the job created with the key.
@@ -2445,7 +2562,31 @@ components:
       properties:
         status:
           type: string
-          enum: [ok]
+          enum: [ok, degraded]
+        storage:
+          type: array
+          description: Only when degraded, one entry per place whose writes fail.
+          items:
+            type: object
+            required: [place, reason, since, seconds, failed_writes]
+            properties:
+              place:
+                type: string
+                enum: [store, pile_cache]
+                description: store (the SQLite file, its write-ahead log and the jobs' checkpoints in it) or pile_cache (--pile-cache).
+              reason:
+                type: string
+                description: The first failed write's error, e.g. "database or disk is full", "Read-only file system".
+              since:
+                type: string
+                format: date-time
+              seconds:
+                type: number
+                description: How long the episode has lasted [s].
+              failed_writes:
+                type: integer
+                description: Writes that failed in this episode (retries included).
+
 
     Results:
       type: object
