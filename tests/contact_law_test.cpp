@@ -12,6 +12,7 @@
 
 #include "job_store.h"  // withStoredKlrCounts
 #include "jobspec.h"
+#include "schema_support.h"
 #include "sandpile/contact_law.h"
 #include "sandpile/contact_law_table.h"
 #include "sandpile/fingerprint.h"
@@ -22,12 +23,7 @@ using json = nlohmann::json;
 
 namespace {
 
-json schema() {
-  std::ifstream in(std::string(SANDPILE_SOURCE_DIR) + "/api/job-spec.schema.json");
-  std::stringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
+json schema() { return test::jobSpecSchema(); }
 
 const json& contactNode(const json& s, const char* key) {
   return s["properties"]["scene"]["properties"]["contact"]["properties"][key];

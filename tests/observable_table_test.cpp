@@ -10,6 +10,7 @@
 #include <string>
 
 #include "jobspec.h"
+#include "schema_support.h"
 #include "sandpile/cost_model.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/observable_table.h"
@@ -20,12 +21,7 @@ using json = nlohmann::json;
 
 namespace {
 
-json schema() {
-  std::ifstream in(std::string(SANDPILE_SOURCE_DIR) + "/api/job-spec.schema.json");
-  std::stringstream text;
-  text << in.rdbuf();
-  return json::parse(text.str());
-}
+json schema() { return test::jobSpecSchema(); }
 
 JobConfig spec(const std::string& text) {
   const SpecResult r = parseJobSpec(text);
