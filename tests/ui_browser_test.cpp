@@ -25,9 +25,11 @@ using sandpile::test::ServerProcess;
 using sandpile::test::TempDir;
 using sandpile::test::waitUntil;
 
-// A job of a fraction of a second with a spectrum (tests/sweep_server_test.cpp's base).
+// A job of a fraction of a second with a spectrum (tests/sweep_server_test.cpp's base) and the
+// kinetic-energy profile (its heat map).
 const json kTinyJob = {{"scene", {{"table_width", 8}, {"pile", {{"settle_time", 20}}}, {"feed", {{"interval", 2}}}}},
                        {"run", {{"duration", 40}, {"transient", 10}, {"seed", 3}}},
+                       {"observables", {{"kinetic_energy_profile", true}}},
                        {"analysis", {{"spectrum", {{"segment_length", 20}}}, {"fit", {{"f_lo", 0.1}, {"f_hi", 2}}}}}};
 // A job of a minute or more, to watch and to cancel.
 const std::string kLongJob =
@@ -90,7 +92,8 @@ TEST(UiBrowser, JobsSweepsSubmitAndCancelAsAUserSeesThem) {
 
   // A finished job's page: its results, its plots drawn, a download link for each output.
   browser.navigate(url + "/ui/jobs/" + tiny);
-  for (const char* plot : {"/spectrum.svg", "/series.svg?channel=x_top", "/series.svg?channel=k_l", "/series.svg?channel=k_r"}) {
+  for (const char* plot : {"/spectrum.svg", "/series.svg?channel=x_top", "/series.svg?channel=k_l",
+                           "/series.svg?channel=k_r", "/kinetic-energy.svg?scale=log"}) {
     const std::string path = "/jobs/" + tiny + plot;
     EXPECT_TRUE(browser.waitFor("document.querySelector('figure[data-plot=" + js(path) + "] img')?.naturalWidth > 0",
                                 std::string("the plot ") + plot + " drawn"));
@@ -102,7 +105,8 @@ TEST(UiBrowser, JobsSweepsSubmitAndCancelAsAUserSeesThem) {
   EXPECT_EQ(browser.evaluate("document.getElementById('job-spec').textContent.includes('\"table_width\": 8')"), true);
   const json links = browser.evaluate("[...document.querySelectorAll('#downloads a')].map(a => a.getAttribute('href'))");
   const std::set<std::string> hrefs(links.begin(), links.end());
-  for (const char* output : {"/results", "/series", "/series?format=json", "/spectrum", "/spectrum?format=json"}) {
+  for (const char* output : {"/results", "/series", "/series?format=json", "/spectrum", "/spectrum?format=json",
+                             "/kinetic-energy"}) {
     const std::string href = "/jobs/" + tiny + output;
     EXPECT_TRUE(hrefs.count(href)) << href << " is not among " << links.dump();
     EXPECT_EQ(get(url + href).status, 200) << href;

@@ -6,4 +6,4 @@ target_include_directories(sandpile_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sandpile_api PUBLIC sandpile_store sandpile_runner sandpile_jobspec sandpile_plot sandpile_sweeps)
 # The browser view's pages and files under /ui/ (server/ui, docs/ui.md), served by api_ui.cpp.
 target_sources(sandpile_api PRIVATE api_ui.cpp)
-target_link_libraries(sandpile_api PRIVATE sandpile_ui)
+target_link_libraries(sandpile_api PUBLIC sandpile_ui)

@@ -1,7 +1,7 @@
 // The browser view of sandpile-server (docs/ui.md). Every page is the same HTML shell; this
 // script reads location.pathname and builds the page from the API. Rules that keep it safe:
 // every value from the server is put in the page as text (el() below: createElement and text
-// nodes, never innerHTML), an id is used in a path only when it is hexadecimal, plots are
+// nodes, never parsed as markup), an id is used in a path only when it is hexadecimal, plots are
 // <img> of blobs (an SVG in an <img> runs no script), and the token lives in sessionStorage
 // and travels only in the Authorization header (never in a URL or a cookie).
 'use strict';
