@@ -58,7 +58,7 @@ TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   std::set<std::string> keys;
   for (const auto& [key, value] : schema().at("properties").items()) keys.insert(key);
   EXPECT_EQ(keys, (std::set<std::string>{"base", "grid", "replicas", "executor", "t_star_reference_interval",
-                                         "pile_seeds"}));
+                                         "pile_seeds", "replica_offset"}));
 
   // planSweep takes each of them (a full request plans) and refuses any other key.
   json full = minimalRequest();
@@ -67,6 +67,7 @@ TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   full["executor"] = "external";
   full["t_star_reference_interval"] = 40;
   full["pile_seeds"] = "per_replica";
+  full["replica_offset"] = 4;
   const SweepPlanResult ok = planSweep(full);
   EXPECT_TRUE(ok.ok()) << describe(ok.errors);
   json extra = minimalRequest();
@@ -74,6 +75,15 @@ TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   const SweepPlanResult bad = planSweep(extra);
   ASSERT_EQ(bad.errors.size(), 1u) << describe(bad.errors);
   EXPECT_EQ(bad.errors[0].path, "seeds");
+  // A typo of a key is named with the key it is near.
+  json typo = minimalRequest();
+  typo["replica"] = 3;
+  const SweepPlanResult near = planSweep(typo);
+  ASSERT_EQ(near.errors.size(), 1u) << describe(near.errors);
+  EXPECT_EQ(near.errors[0].path, "replica");
+  EXPECT_EQ(near.errors[0].allowed.rfind("unknown field; did you mean \"replicas\"? allowed keys: base, grid, replicas", 0), 0u)
+      << near.errors[0].allowed;
+  EXPECT_EQ(bad.errors[0].allowed.find("did you mean"), std::string::npos) << bad.errors[0].allowed;
 }
 
 TEST(SweepSchema, ExecutorEnumIsWhatPlanSweepAccepts) {
@@ -139,6 +149,21 @@ TEST(SweepSchema, LimitsAreTheCodesLimits) {
   EXPECT_FALSE(planSweep(request).ok());
   request["replicas"] = 0;
   EXPECT_FALSE(planSweep(request).ok());
+  const json& offset = schema().at("properties").at("replica_offset");
+  EXPECT_EQ(offset.value("type", ""), "integer");
+  EXPECT_EQ(offset.at("minimum"), 0);
+  EXPECT_EQ(offset.at("maximum"), kMaxSweepReplicaOffset);
+  EXPECT_EQ(offset.at("default"), 0);
+  request = minimalRequest();
+  request["replica_offset"] = kMaxSweepReplicaOffset;
+  EXPECT_TRUE(planSweep(request).ok());
+  for (const json& v : {json(kMaxSweepReplicaOffset + 1), json(-1), json(1.5), json("2")}) {
+    request["replica_offset"] = v;
+    const SweepPlanResult r = planSweep(request);
+    ASSERT_EQ(r.errors.size(), 1u) << v;
+    EXPECT_EQ(r.errors[0].path, "replica_offset");
+    EXPECT_NE(r.errors[0].allowed.find("an integer from 0 to 1000000"), std::string::npos) << r.errors[0].allowed;
+  }
   request = minimalRequest();
   request["grid"][0]["values"] = json::array();
   EXPECT_FALSE(planSweep(request).ok());

@@ -363,6 +363,8 @@ TEST(JobSpec, UnknownFieldListsAllowedKeys) {
   for (const char* key : {"k_n", "eta_n", "k_t", "mu"}) {
     EXPECT_NE(allowed.find(key), std::string::npos) << key << " missing from " << allowed;
   }
+  // "kn" is one edit from "k_n": named first.
+  EXPECT_EQ(allowed.rfind("unknown field; did you mean \"k_n\"? allowed keys: ", 0), 0u) << allowed;
 }
 
 TEST(JobSpec, UnknownTopLevelKeysAreRejected) {

@@ -79,7 +79,7 @@ ApiResponse ApiHandlers::createSweep(const ApiRequest& request) {
   const SweepPlan& plan = planned.plan;
   // Every child within the per-job caps (replicas differ only in their seeds: one per point).
   for (const SweepChild& c : plan.children) {
-    if (c.replica != 0) continue;
+    if (c.replica != plan.replica_offset) continue;
     const std::string point = "grid point " + dumpJson(plan.points.at(static_cast<std::size_t>(c.point))) + ": ";
     if (auto refused = capRefusal(c.config, options_.caps, point))
       return problem(problems::kResourceCap, refused->detail, refused->extra);

@@ -7,6 +7,7 @@
 #include "jobspec_fields.h"
 
 #include "sandpile/contact_law_table.h"
+#include "did_you_mean.h"
 
 #include <array>
 #include <cstddef>
@@ -199,12 +200,10 @@ void readValue(const json& value, std::vector<T>& target, const std::string& pat
 }
 
 template <class S>
-std::string allowedKeys() {
-  std::string text = "unknown field; allowed keys:";
-  for (std::size_t i = 0; i < Section<S>::fields.size(); ++i) {
-    text += (i == 0 ? " " : ", ") + std::string(Section<S>::fields[i].key);
-  }
-  return text;
+std::string allowedKeys(const std::string& key) {
+  std::vector<std::string_view> keys;
+  for (const Field<S>& field : Section<S>::fields) keys.emplace_back(field.key);
+  return unknownKeyAllowed(key, keys);
 }
 
 // A struct with a field table: a JSON object whose keys are all in the table.
@@ -219,7 +218,7 @@ void readValue(const json& value, S& target, const std::string& path, Problems& 
       if (key == candidate.key) field = &candidate;
     }
     if (field == nullptr) {
-      problems.add(memberPath, excerpt(member), allowedKeys<S>());
+      problems.add(memberPath, excerpt(member), allowedKeys<S>(key));
       continue;
     }
     field->read(member, target, memberPath, problems);

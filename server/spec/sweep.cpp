@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "did_you_mean.h"
 #include "jobspec.h"
 #include "sandpile/cost_model.h"
 #include "sandpile/fingerprint.h"
@@ -92,7 +93,7 @@ std::vector<SweepAxis> readAxes(const json& grid, std::vector<FieldError>& error
       continue;
     }
     for (const auto& [key, value] : axis.items())
-      if (key != "field" && key != "values") add(errors, at + "." + key, shortDump(value), "unknown field; allowed keys: field, values");
+      if (key != "field" && key != "values") add(errors, at + "." + key, shortDump(value), unknownKeyAllowed(key, {"field", "values"}));
     const json field = axis.value("field", json());
     const json values = axis.value("values", json());
     bool good = true;
@@ -175,9 +176,10 @@ SweepPlanResult planSweep(const json& request) {
   }
   for (const auto& [key, value] : request.items())
     if (key != "base" && key != "grid" && key != "replicas" && key != "executor" &&
-        key != "t_star_reference_interval" && key != "pile_seeds")
+        key != "t_star_reference_interval" && key != "pile_seeds" && key != "replica_offset")
       add(errors, key, shortDump(value),
-          "unknown field; allowed keys: base, grid, replicas, executor, t_star_reference_interval, pile_seeds");
+          unknownKeyAllowed(key, {"base", "grid", "replicas", "replica_offset", "executor",
+                                  "t_star_reference_interval", "pile_seeds"}));
 
   plan.base = request.value("base", json::object());
   if (!plan.base.is_object()) add(errors, "base", shortDump(plan.base), "a job spec object");
@@ -187,6 +189,14 @@ SweepPlanResult planSweep(const json& request) {
     add(errors, "replicas", shortDump(replicas), "an integer from 1 to " + std::to_string(kMaxSweepReplicas));
   else
     plan.replicas = replicas.get<int>();
+  // New replicas for a sweep already run: its replicas are replica_offset, replica_offset + 1, ...
+  const json offset = request.value("replica_offset", json(0));
+  if (!offset.is_number_integer() || offset.get<long long>() < 0 || offset.get<long long>() > kMaxSweepReplicaOffset)
+    add(errors, "replica_offset", shortDump(offset),
+        "an integer from 0 to " + std::to_string(kMaxSweepReplicaOffset) +
+            ": the index of the first replica (the replicas of an earlier sweep of the same request, for new seeds)");
+  else
+    plan.replica_offset = offset.get<int>();
   const json executor = request.value("executor", json("local"));
   if (executor != "local" && executor != "external")
     add(errors, "executor", shortDump(executor),
@@ -263,7 +273,7 @@ SweepPlanResult planSweep(const json& request) {
       continue;
     }
     plan.points.push_back(values);
-    for (int r = 0; r < plan.replicas; ++r) {
+    for (int r = plan.replica_offset; r < plan.replica_offset + plan.replicas; ++r) {
       SweepChild c;
       c.point = static_cast<int>(p);
       c.replica = r;
@@ -291,6 +301,7 @@ SweepPlanResult planSweep(const json& request) {
   if (plan.t_star_reference_interval != kTStarReferenceInterval)
     plan.request["t_star_reference_interval"] = plan.t_star_reference_interval;
   if (plan.pile_seeds != "per_child") plan.request["pile_seeds"] = plan.pile_seeds;
+  if (plan.replica_offset != 0) plan.request["replica_offset"] = plan.replica_offset;
   return out;
 }
 

@@ -5,10 +5,11 @@
 //
 //   {"base": {job spec}, "grid": [{"field": "scene.feed.interval", "values": [1, 2, 5]}, ...],
 //    "replicas": 12, "executor": "local" | "external", "t_star_reference_interval": 80,
-//    "pile_seeds": "per_child" | "per_replica"}
+//    "pile_seeds": "per_child" | "per_replica", "replica_offset": 0}
 //
 // Grid points are the Cartesian product of the axes, the last axis varying fastest. Replica r
-// of a point runs with run.seed = replicaSeed(base run.seed, the point's values, r): distinct
+// of a point (r from replica_offset, default 0) runs with run.seed = replicaSeed(base run.seed,
+// the point's values, r): distinct
 // for every child, and the same for the same request (a re-submitted sweep, or the same sweep
 // run locally and on SLURM, gives bit-identical children). With "pile_seeds": "per_replica"
 // replica r of every point also gets scene.pile.seed = pileReplicaSeed(base run.seed, r), the
@@ -54,6 +55,10 @@ struct SweepPlan {
   double t_star_reference_interval = kTStarReferenceInterval;
   // "per_child" or "per_replica" (above). In the canonical request only when not the default.
   std::string pile_seeds = "per_child";
+  // The first replica's index: replicas replica_offset .. replica_offset + replicas - 1, so that
+  // a second sweep of the same request with replica_offset = the first's replicas gives new
+  // seeds (and piles under "per_replica"). In the canonical request only when not 0.
+  int replica_offset = 0;
   std::vector<nlohmann::json> points;  // per grid point: {"field": value, ...}
   std::vector<SweepChild> children;    // point-major, replica-minor
   nlohmann::json request;              // the request, canonical (what the store keeps)
@@ -69,6 +74,7 @@ struct SweepPlanResult {
 constexpr int kMaxSweepAxes = 8;
 constexpr int kMaxSweepReplicas = 1000;
 constexpr int kMaxSweepChildren = 10000;
+constexpr int kMaxSweepReplicaOffset = 1000000;
 
 // Nesting deeper than this in a request is refused before anything is built from it (a
 // request nests 6 deep: grid, an axis, its values, a wall; deeper input is pathological, and
