@@ -149,6 +149,31 @@ paths:
           $ref: "#/components/responses/Internal"
         "503":
           $ref: "#/components/responses/Overloaded"
+  /openapi.yaml:
+    get:
+      tags: [service]
+      operationId: getOpenApiDocument
+      summary: This contract
+      description: |
+        This OpenAPI document, as built into the server (api/openapi.yaml of its version), for
+        code generators and API browsers.
+      responses:
+        "200":
+          description: The OpenAPI document.
+          content:
+            application/yaml:
+              schema:
+                type: string
+        "401":
+          $ref: "#/components/responses/Unauthorized"
+        "421":
+          $ref: "#/components/responses/Misdirected"
+        "431":
+          $ref: "#/components/responses/HeadersTooLarge"
+        "500":
+          $ref: "#/components/responses/Internal"
+        "503":
+          $ref: "#/components/responses/Overloaded"
 
   /:
     get:
@@ -574,7 +599,7 @@ paths:
                         value: "5"
                         allowed: "[1e-06, 0.1]"
                 resourceCap:
-                  summary: A job over the resource caps (a 3D plate of 2000, issue 13)
+                  summary: A job over the resource caps (a 3D plate of 2000)
                   value:
                     type: https://sandpile.example/problems/resource-cap
                     title: Job exceeds the resource cap
@@ -859,6 +884,7 @@ paths:
             type: string
           example: t,x_top
         - $ref: "#/components/parameters/Format"
+        - $ref: "#/components/parameters/Units"
       responses:
         "200":
           description: The series.
@@ -907,6 +933,7 @@ paths:
         `# units:` line (docs/analysis.md); JSON holds the same.
       parameters:
         - $ref: "#/components/parameters/Format"
+        - $ref: "#/components/parameters/Units"
       responses:
         "200":
           description: The spectrum.
@@ -1043,6 +1070,8 @@ paths:
         a first line starting `# kinetic-energy profile:` saying what the numbers are and their
         units, a header line `t` and the bin centres x [d] (shortest round-trip decimals), then
         one row per sample: t [sqrt(d/g)] and each bin's energy [m g d], `%.17g`.
+      parameters:
+        - $ref: "#/components/parameters/Units"
       responses:
         "200":
           description: The profile.
@@ -1092,6 +1121,8 @@ paths:
         it in the pause), over the cycles whose pause ended at k_star and whose windows lie in
         the series (results.json `mode_memory.centred`); a job stored before this reading was
         added has only the first two tables.
+      parameters:
+        - $ref: "#/components/parameters/Units"
       responses:
         "200":
           description: The two tables.
@@ -1147,6 +1178,8 @@ paths:
         `censored` (the pause reached `max_pause` before k_l, k_r fell to k_star), `incomplete`
         (a window cut by the series' ends), `unfinished` (the series ends inside the pause;
         restart time and pause empty).
+      parameters:
+        - $ref: "#/components/parameters/Units"
       responses:
         "200":
           description: The cycles.
@@ -1630,6 +1663,7 @@ paths:
         is a value not known (null in JSON).
       parameters:
         - $ref: "#/components/parameters/Format"
+        - $ref: "#/components/parameters/Units"
       responses:
         "200":
           description: The results table.
@@ -1784,6 +1818,13 @@ components:
         type: string
         enum: [csv, json]
         default: csv
+    Units:
+      name: units
+      in: query
+      description: For a CSV answer. true, its comment lines first, as every CSV of the service has them - line 1 the units line "# units: NAME=UNIT NAME=UNIT ...", one pair per column in the header's order (a unit may hold a space, so a pair ends where the next " NAME=" begins), then any "#" lines of notes - then the header row and the rows; false, the header row and the rows alone.
+      schema:
+        type: boolean
+        default: true
     IdempotencyKey:
       name: Idempotency-Key
       in: header
@@ -2042,7 +2083,7 @@ components:
           description: Estimated seconds to finish; null when unknown.
         links:
           type: array
-          description: self, results, series and spectrum.
+          description: self, results, series, spectrum, spec, and the plots spectrum-plot (/jobs/{jobId}/spectrum.svg) and series-plot (/jobs/{jobId}/series.svg?channel=x_top).
           items:
             $ref: "#/components/schemas/Link"
 
@@ -2587,7 +2628,6 @@ components:
                 type: integer
                 description: Writes that failed in this episode (retries included).
 
-
     Results:
       type: object
       description: |
@@ -2598,7 +2638,7 @@ components:
         `T_a`, `T_a_deflickered` and `modes` come from k_l and k_r, which count the particles
         over the table by default (`observables.k_lr_counts` "table"; "pile" only those in
         contact; "all" for every mobile
-        particle, as jobs stored before issue 16 do): docs/model.md "What k_l and k_r count".
+        particle, as jobs stored before "table" became the default do): docs/model.md "What k_l and k_r count".
         `mode_memory` holds the mode-memory experiment of `scene.feed.pauses` (Tables SM1 and
         SM2 with counts, fractions and binomial standard errors, and the list of cycles; null
         without pauses): docs/analysis.md "Mode memory", and as CSV at

@@ -319,6 +319,29 @@ std::string pointsSvg(const PointsPlot& p) {
   return out;
 }
 
+std::string messageSvg(const std::string& title, const std::vector<std::string>& lines, int width, int height) {
+  // Lines wrapped at spaces to about 7 px a character of the 13 px font.
+  const std::size_t columns = static_cast<std::size_t>(std::max(20, (width - 40) / 7));
+  std::vector<std::string> wrapped;
+  for (std::string rest : lines) {
+    while (rest.size() > columns) {
+      std::size_t cut = rest.rfind(' ', columns);
+      if (cut == std::string::npos || cut == 0) cut = columns;
+      wrapped.push_back(rest.substr(0, cut));
+      rest = rest.substr(std::min(rest.size(), cut + (rest[cut] == ' ' ? 1 : 0)));
+    }
+    wrapped.push_back(rest);
+  }
+  std::string out = header(width, height, title);
+  out += text(width / 2.0, 24, title, "middle", " font-size=\"15\" font-weight=\"bold\"");
+  double y = height / 2.0 - 10.0 * static_cast<double>(wrapped.size());
+  for (const std::string& l : wrapped) {
+    out += text(width / 2.0, y, l, "middle", " fill=\"#a05a00\"");
+    y += 20;
+  }
+  return out + "</svg>\n";
+}
+
 double heatLevel(double v, double vmax, bool log_scale, int decades) {
   if (!(v > 0) || !(vmax > 0) || !std::isfinite(v) || !std::isfinite(vmax)) return 0.0;
   if (!log_scale) return std::min(1.0, v / vmax);

@@ -67,6 +67,10 @@ std::string spectrumSvg(const SpectrumPlot& plot);
 std::string heatMapSvg(const HeatMapPlot& plot);
 std::string pointsSvg(const PointsPlot& plot);
 std::string seriesSvg(const SeriesPlot& plot);
+// A plot that has nothing to draw: its title and, instead of an empty frame, the lines that say
+// why (and what would give it points), centred.
+std::string messageSvg(const std::string& title, const std::vector<std::string>& lines, int width = 800,
+                       int height = 500);
 
 // The points seriesSvg draws for n samples across `columns` pixel columns: all of them when
 // n <= 2 columns, else each column's minimum and maximum (in time order). Indices into t/y.

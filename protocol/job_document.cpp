@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string_view>
 
 namespace sandpile {
 
@@ -86,7 +87,13 @@ void to_json(json& j, const JobDocument& d) {
                              link("series", self + "/series", "text/csv",
                                   "sampled time series"),
                              link("spectrum", self + "/spectrum", "text/csv",
-                                  "averaged periodograms and fits")})},
+                                  "averaged periodograms and fits"),
+                             link("spec", self + "/spec", "application/json",
+                                  "the job spec as the server holds it, every default filled in"),
+                             link("spectrum-plot", self + "/spectrum.svg", "image/svg+xml",
+                                  "S(f) of x_top on log-log axes with its fit and alpha"),
+                             link("series-plot", self + "/series.svg?channel=x_top", "image/svg+xml",
+                                  "x_top against time (other channels: ?channel=k_l, ...)")})},
   };
 }
 
@@ -124,9 +131,16 @@ std::string describeProblem(const ProblemDocument& p) {
   std::string text = p.title.empty() ? "error" : p.title;
   if (p.status) text += " (" + std::to_string(p.status) + ")";
   if (!p.detail.empty()) text += ": " + p.detail;
-  for (const FieldProblem& e : p.errors)
-    text += "\n  " + (e.path.empty() ? std::string("(spec)") : e.path) + ": value " + e.value +
-            "; allowed " + e.allowed;
+  constexpr std::string_view kUnknown = "unknown field";
+  for (const FieldProblem& e : p.errors) {
+    const std::string path = e.path.empty() ? std::string("(spec)") : e.path;
+    if (e.allowed.rfind(kUnknown, 0) == 0)  // "unknown field; did you mean ...? allowed keys: ..."
+      text += "\n  " + path + ": unknown field (value " + e.value + ")" + e.allowed.substr(kUnknown.size());
+    else if (!e.value.empty() && p.detail.find(e.value) != std::string::npos)  // said once, in the detail
+      text += "\n  " + path + ": allowed " + e.allowed;
+    else
+      text += "\n  " + path + ": value " + e.value + "; allowed " + e.allowed;
+  }
   return text;
 }
 

@@ -30,7 +30,8 @@ struct JobDocument {
   std::optional<double> eta_seconds;         // estimated seconds to finish
 };
 
-// The status document with type, processID and the links (self, results, series, spectrum).
+// The status document with type, processID and the links (self, results, series, spectrum, spec, and the
+// plots spectrum-plot and series-plot).
 void to_json(nlohmann::json& j, const JobDocument& document);
 // Throws nlohmann::json::exception (or std::invalid_argument for an unknown status) when a
 // member is missing or of the wrong type.

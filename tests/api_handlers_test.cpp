@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <vector>
@@ -148,6 +150,13 @@ TEST_F(ApiHandlersTest, RoutesMethodsAndUnknownPathsAreProblemsOfTheirOwnType) {
   EXPECT_EQ(header(del, "Allow"), "GET");
   expectProblem(api_.handle(request("BREW", "/jobs/0123")), 405, "method-not-allowed");
   expectProblem(api_.handle(request("GET", "/jobs/NOT-AN-ID")), 404, "not-found");
+  // The contract itself, as built in: api/openapi.yaml of this tree, byte for byte.
+  const ApiResponse openapi = api_.handle(request("GET", "/openapi.yaml"));
+  EXPECT_EQ(openapi.status, 200);
+  EXPECT_EQ(openapi.content_type, "application/yaml; charset=utf-8");
+  std::ifstream contract(std::string(SANDPILE_SOURCE_DIR) + "/api/openapi.yaml", std::ios::binary);
+  EXPECT_EQ(bodyOf(openapi), std::string(std::istreambuf_iterator<char>(contract), {}));
+  EXPECT_EQ(header(api_.handle(request("POST", "/openapi.yaml")), "Allow"), "GET");
 }
 
 TEST_F(ApiHandlersTest, ABodyIsAdmittedOnlyOnTheTwoPostsAndWithinTheLimit) {
@@ -364,10 +373,11 @@ TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
     lines.push_back(text.substr(at, end - at));
     at = end + 1;
   }
-  ASSERT_EQ(lines.size(), 2u + 60u);
-  EXPECT_EQ(lines[0].rfind("# kinetic-energy profile:", 0), 0u) << lines[0];
-  EXPECT_NE(lines[0].find("bins of width 3 over the table [-4, 4], the last ending at 4"), std::string::npos) << lines[0];
-  EXPECT_EQ(lines[1], "t,-2.5,0.5,3");  // 8 d in bins of 3 d: [-4, -1), [-1, 2), [2, 4]
+  ASSERT_EQ(lines.size(), 3u + 60u);  // the units line, a note, the header, the rows
+  EXPECT_EQ(lines[0], "# units: t=sqrt(d/g) -2.5=m g d 0.5=m g d 3=m g d");
+  EXPECT_EQ(lines[1].rfind("# kinetic-energy profile:", 0), 0u) << lines[1];
+  EXPECT_NE(lines[1].find("bins of width 3 over the table [-4, 4], the last ending at 4"), std::string::npos) << lines[1];
+  EXPECT_EQ(lines[2], "t,-2.5,0.5,3");  // 8 d in bins of 3 d: [-4, -1), [-1, 2), [2, 4]
   for (std::size_t row = 0; row < 60; ++row) {
     std::string expected;
     appendCsvNumber(expected, series.find("t")->values[row]);
@@ -375,8 +385,16 @@ TEST_F(ApiHandlersTest, KineticEnergyProfileAsCsvAndHeatMap) {
       expected += ',';
       appendCsvNumber(expected, series.find("ke_bin_" + std::to_string(b))->values[row]);
     }
-    EXPECT_EQ(lines[2 + row], expected) << row;
+    EXPECT_EQ(lines[3 + row], expected) << row;
   }
+  // ?units=false: the header row and the rows alone; another value is refused by name.
+  ApiRequest bare = request("GET", "/jobs/" + job.id + "/kinetic-energy");
+  bare.query = {{"units", "false"}};
+  const std::string bareText = bodyOf(api_.handle(bare));
+  EXPECT_EQ(bareText, text.substr(text.find("\nt,") + 1));
+  bare.query = {{"units", "no"}};
+  expectProblem(api_.handle(bare), 400, "invalid-parameter");
+  EXPECT_NE(api_.handle(bare).body.find("units must be true"), std::string::npos);
 
   const ApiResponse svg = api_.handle(request("GET", "/jobs/" + job.id + "/kinetic-energy.svg"));
   ASSERT_EQ(svg.status, 200) << svg.body;

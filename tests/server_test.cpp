@@ -136,7 +136,14 @@ TEST_F(ServerTest, QuickJobRunsToSuccessAndServesItsOutputs) {
   EXPECT_TRUE(done["started"].is_string());
   std::vector<std::string> rels;
   for (const json& link : done["links"]) rels.push_back(link.value("rel", ""));
-  EXPECT_EQ(rels, (std::vector<std::string>{"self", "results", "series", "spectrum"}));
+  EXPECT_EQ(rels, (std::vector<std::string>{"self", "results", "series", "spectrum", "spec", "spectrum-plot",
+                                            "series-plot"}));
+  // Every link answers, the plots as SVG.
+  for (const json& link : done["links"]) {
+    const HttpResult r = get(url() + link.value("href", ""));
+    EXPECT_EQ(r.status, 200) << link.dump() << r.body;
+    EXPECT_EQ(r.header("content-type").rfind(link.value("type", ""), 0), 0u) << link.dump() << r.header("content-type");
+  }
 
   // Series CSV: units line, header, one row per sample (duration / sample_interval).
   const HttpResult series = get(url() + "/jobs/" + id + "/series");

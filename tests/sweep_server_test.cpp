@@ -3,6 +3,8 @@
 // nothing; the CPU-hour cap refuses with the estimate; a small sweep runs to success and
 // serves its table (JSON, CSV), its children (GET /jobs?sweep=) and its plots (SVG).
 #include <gtest/gtest.h>
+
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "http_curl.h"
@@ -102,6 +104,16 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
 
   const json children = get(url + "/jobs?sweep=" + id + "&limit=100").document();
   ASSERT_EQ(children["jobs"].size(), 4u);
+  // A child's CSVs: the units line first, or with ?units=false the header first.
+  const std::string child = "/jobs/" + children["jobs"][0]["jobID"].get<std::string>();
+  for (const std::string& path : {child + "/series?channels=t,x_top", child + "/spectrum"}) {
+    const auto with = lines(get(url + path).body);
+    const auto without = lines(get(url + path + (path.find('?') == std::string::npos ? "?" : "&") + "units=false").body);
+    ASSERT_GT(with.size(), 2u) << path;
+    EXPECT_EQ(with[0].rfind("# units: ", 0), 0u) << with[0];
+    EXPECT_EQ(without, std::vector<std::string>(with.begin() + 1, with.end())) << path;
+  }
+  expectProblem(get(url + child + "/series?units=maybe"), 400, "invalid-parameter", "units=maybe");
   expectProblem(get(url + "/jobs?sweep=0123"), 400, "invalid-parameter", "unknown sweep filter");
 
   r = get(url + "/sweeps/" + id + "/results?format=json");
@@ -118,9 +130,23 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   ASSERT_EQ(r.status, 200);
   EXPECT_EQ(r.header("content-type"), "text/csv; charset=utf-8");
   const auto csv = lines(r.body);
-  ASSERT_EQ(csv.size(), 4u) << r.body;  // units, header, two points
-  EXPECT_EQ(fields(csv[1]), fields(csv[2]));
-  EXPECT_EQ(csv[2].rfind("2,2,2,1,", 0), 0u) << csv[2];
+  ASSERT_EQ(csv.size(), 5u) << r.body;  // units, a note, header, two points
+  EXPECT_EQ(fields(csv[2]), fields(csv[3]));
+  EXPECT_EQ(csv[3].rfind("2,2,2,1,", 0), 0u) << csv[3];
+  // The units line names every column of the header, in order, with its unit.
+  EXPECT_EQ(csv[0].rfind("# units: scene.feed.interval=sqrt(d/g) replicas=1 ", 0), 0u) << csv[0];
+  std::size_t after = 0;
+  std::istringstream header(csv[2]);
+  for (std::string column; std::getline(header, column, ',');) {
+    const std::size_t at = csv[0].find(" " + column + "=", after);
+    ASSERT_NE(at, std::string::npos) << column << " in " << csv[0];
+    after = at + 1;
+  }
+  EXPECT_EQ(csv[1].rfind("# complete: ", 0), 0u) << csv[1];
+  // ?units=false: the header and the rows only.
+  r = get(url + "/sweeps/" + id + "/results?units=false");
+  ASSERT_EQ(r.status, 200) << r.raw;
+  EXPECT_EQ(lines(r.body), std::vector<std::string>(csv.begin() + 2, csv.end()));
 
   for (const char* plot : {"/alpha.svg", "/alpha-vs-ratio.svg"}) {
     r = get(url + "/sweeps/" + id + plot);
@@ -134,6 +160,47 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   expectProblem(get(url + "/sweeps/ffffffffffffffffffffffffffffffff"), 404, "not-found", "unknown sweep");
   expectProblem(curl({"-X", "PUT", "-d", "", url + "/sweeps/" + id}), 405, "method-not-allowed", "PUT");
   EXPECT_EQ(get(url + "/sweeps").document()["sweeps"].size(), 1u);
+}
+
+// The cost estimate's measured rate comes from the jobs this server ran, and survives a restart
+// (from their stored results): a new process estimates with the rate the old one measured.
+TEST(SweepServer, TheMeasuredRateSurvivesARestart) {
+  TempDir dir;
+  // Long enough to be timed (over the runner's 0.5 s), awake.
+  const json job = {{"scene", {{"table_width", 20}, {"feed", {{"interval", 5}}}}},
+                    {"run", {{"duration", 400}, {"transient", 50}, {"sample_interval", 0.1}, {"seed", 5}}},
+                    {"analysis", {{"spectrum", {{"segment_length", 100}}}, {"fit", {{"f_lo", 0.02}, {"f_hi", 0.5}}}}}};
+  const fs::path spec = dir.path / "job.json";
+  std::ofstream(spec) << job.dump();
+  json before;
+  {
+    ServerProcess server(dir.path);
+    ASSERT_TRUE(server.started()) << server.log();
+    EXPECT_EQ(postSweep(server.url(), dir, tinySweep(), "?dry_run=true").document()["estimate"]["rate_source"]
+                  .get<std::string>().rfind("default", 0), 0u);
+    const HttpResult created = postFileTo(server.url() + "/jobs", spec);
+    ASSERT_EQ(created.status, 201) << created.raw;
+    const std::string id = created.document()["jobID"];
+    json status;
+    const auto deadline = Clock::now() + 120s;
+    do {
+      std::this_thread::sleep_for(100ms);
+      status = get(server.url() + "/jobs/" + id).document();
+    } while (status.value("status", "") != "successful" && status.value("status", "") != "failed" &&
+             Clock::now() < deadline);
+    ASSERT_EQ(status["status"], "successful") << status.dump();
+    const json results = get(server.url() + "/jobs/" + id + "/results").document();
+    ASSERT_GT(results["run_seconds"].get<double>(), 0.5) << "the job is too short to be timed";
+    before = postSweep(server.url(), dir, tinySweep(), "?dry_run=true").document()["estimate"];
+    EXPECT_EQ(before["rate"], results["particle_steps_per_second"]) << before.dump();
+    EXPECT_EQ(before["rate_source"].get<std::string>().rfind("measured: median over the last 1 jobs", 0), 0u)
+        << before.dump();
+  }
+  ServerProcess again(dir.path);
+  ASSERT_TRUE(again.started()) << again.log();
+  const json after = postSweep(again.url(), dir, tinySweep(), "?dry_run=true").document()["estimate"];
+  EXPECT_EQ(after["rate"], before["rate"]) << after.dump();
+  EXPECT_EQ(after["rate_source"], before["rate_source"]);
 }
 
 }  // namespace

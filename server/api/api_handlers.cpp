@@ -115,6 +115,7 @@ ApiHandlers::Match ApiHandlers::route(const std::string& method_in, const std::s
   if (ui::isUiPath(path)) return pick({{"GET", &ApiHandlers::uiPage}});
   if (n == 1 && parts[0] == "health") return pick({{"GET", &ApiHandlers::health}});
   if (n == 1 && parts[0] == "metrics") return pick({{"GET", &ApiHandlers::metrics}});
+  if (n == 1 && parts[0] == "openapi.yaml") return pick({{"GET", &ApiHandlers::openapiDocument}});
   if (n == 1 && parts[0] == "jobs")
     return pick({{"GET", &ApiHandlers::listJobs}, {"POST", &ApiHandlers::createJob}});
   if (n == 1 && parts[0] == "sweeps")

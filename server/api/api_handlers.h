@@ -163,6 +163,8 @@ class ApiHandlers {
 
   ApiResponse health(const ApiRequest&);
   ApiResponse metrics(const ApiRequest&);
+  // GET /openapi.yaml: api/openapi.yaml as built into the binary (api_openapi.cpp).
+  ApiResponse openapiDocument(const ApiRequest&);
   ApiResponse createJob(const ApiRequest&);
   ApiResponse listJobs(const ApiRequest&);
   ApiResponse getJob(const ApiRequest&);

@@ -122,9 +122,11 @@ ApiResponse ApiHandlers::results(const ApiRequest& request) {
 
 // GET /jobs/{id}/series?channels=&format=
 ApiResponse ApiHandlers::series(const ApiRequest& request) {
-  if (auto bad = repeatedParameter(request, {"channels", "format"})) return *bad;
+  if (auto bad = repeatedParameter(request, {"channels", "format", "units"})) return *bad;
   std::string format;
   if (auto bad = formatParameter(request, &format)) return *bad;
+  bool units = true;
+  if (auto bad = unitsParameter(request, &units)) return *bad;
   ApiResponse refusal;
   const auto job = successfulJob(request, &refusal);
   if (!job) return refusal;
@@ -174,14 +176,15 @@ ApiResponse ApiHandlers::series(const ApiRequest& request) {
   } else {
     names = available;
   }
-  std::vector<std::string> units;
+  std::vector<std::string> unitsOf;
   for (const std::string& name : names)
     for (const auto& column : columns)
-      if (column.first == name) units.push_back(column.second);
+      if (column.first == name) unitsOf.push_back(column.second);
 
-  if (format == "json") return seriesJson(request.id, names, units);
+  if (format == "json") return seriesJson(request.id, names, unitsOf);
 
-  return csvStream(store_, request.id, names, seriesCsvHeader(names, units));
+  const std::string head = seriesCsvHeader(names, unitsOf);
+  return csvStream(store_, request.id, names, units ? head : withoutCommentLines(head));
 }
 
 ApiResponse ApiHandlers::seriesJson(const std::string& id, const std::vector<std::string>& names,
@@ -201,11 +204,13 @@ ApiResponse ApiHandlers::seriesJson(const std::string& id, const std::vector<std
   return jsonResponse(200, {{"columns", columns}, {"rows", rows}, {"data", data}});
 }
 
-// GET /jobs/{id}/spectrum?format=
+// GET /jobs/{id}/spectrum?format=&units=
 ApiResponse ApiHandlers::spectrum(const ApiRequest& request) {
-  if (auto bad = repeatedParameter(request, {"format"})) return *bad;
+  if (auto bad = repeatedParameter(request, {"format", "units"})) return *bad;
   std::string format;
   if (auto bad = formatParameter(request, &format)) return *bad;
+  bool units = true;
+  if (auto bad = unitsParameter(request, &units)) return *bad;
   ApiResponse refusal;
   const auto job = successfulJob(request, &refusal);
   if (!job) return refusal;
@@ -217,7 +222,7 @@ ApiResponse ApiHandlers::spectrum(const ApiRequest& request) {
                        "than one spectrum segment (see analysis_messages in its results)");
   ApiResponse response;
   response.content_type = format == "csv" ? "text/csv; charset=utf-8" : "application/json";
-  response.body = std::move(*text);
+  response.body = format == "csv" && !units ? withoutCommentLines(std::move(*text)) : std::move(*text);
   return response;
 }
 
@@ -309,6 +314,9 @@ ApiResponse ApiHandlers::modeMemory(const ApiRequest& request) { return modeMemo
 ApiResponse ApiHandlers::modeMemoryCycles(const ApiRequest& request) { return modeMemoryCsv(request, true); }
 
 ApiResponse ApiHandlers::modeMemoryCsv(const ApiRequest& request, bool cycles) {
+  if (auto bad = repeatedParameter(request, {"units"})) return *bad;
+  bool units = true;
+  if (auto bad = unitsParameter(request, &units)) return *bad;
   ApiResponse refusal;
   const auto job = successfulJob(request, &refusal);
   if (!job) return refusal;
@@ -323,6 +331,7 @@ ApiResponse ApiHandlers::modeMemoryCsv(const ApiRequest& request, bool cycles) {
   response.content_type = "text/csv; charset=utf-8";
   response.body = cycles ? sandpile::modeMemoryCyclesCsv(results["mode_memory"])
                          : sandpile::modeMemoryTablesCsv(results["mode_memory"]);
+  if (!units) response.body = withoutCommentLines(std::move(response.body));
   return response;
 }
 
@@ -359,10 +368,14 @@ std::optional<ApiHandlers::StoredProfile> ApiHandlers::storedProfile(const ApiRe
 
 // GET /jobs/{id}/kinetic-energy: the profile as CSV, one row per sample, one column per bin.
 ApiResponse ApiHandlers::kineticEnergy(const ApiRequest& request) {
+  if (auto bad = repeatedParameter(request, {"units"})) return *bad;
+  bool units = true;
+  if (auto bad = unitsParameter(request, &units)) return *bad;
   ApiResponse refusal;
   const auto profile = storedProfile(request, &refusal);
   if (!profile) return refusal;
-  return csvStream(store_, request.id, profile->columns, kineticEnergyCsvHeader(profile->bins, profile->t_unit));
+  const std::string head = kineticEnergyCsvHeader(profile->bins, profile->t_unit);
+  return csvStream(store_, request.id, profile->columns, units ? head : withoutCommentLines(head));
 }
 
 // GET /jobs/{id}/kinetic-energy.svg?scale=linear|log&decades=N: the profile as a grey-scale

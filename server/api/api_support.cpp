@@ -173,6 +173,26 @@ std::optional<ApiResponse> formatParameter(const ApiRequest& request, std::strin
 
 
 
+std::optional<ApiResponse> unitsParameter(const ApiRequest& request, bool* units) {
+  const std::string value = request.param("units").value_or("true");
+  *units = value == "true";
+  if (value == "true" || value == "false") return std::nullopt;
+  return problem(problems::kInvalidParameter,
+                 "units must be true (the CSV starts with its '# units:' line and notes) or false (header "
+                 "row and rows only), not " + quote(value),
+                 {{"parameter", "units"}});
+}
+
+std::string withoutCommentLines(std::string csv) {
+  std::size_t at = 0;
+  while (at < csv.size() && csv[at] == '#') {
+    const std::size_t end = csv.find('\n', at);
+    at = end == std::string::npos ? csv.size() : end + 1;
+  }
+  csv.erase(0, at);
+  return csv;
+}
+
 std::optional<ApiResponse> badIdempotencyKey(const ApiRequest& request) {
   const std::string key = request.header("idempotency-key");
   if (request.hasHeader("idempotency-key") &&

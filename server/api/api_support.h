@@ -60,6 +60,13 @@ std::optional<ApiResponse> pageParameters(const ApiRequest& request, int* limit,
 // The format query parameter (csv by default, or json); its problem when it is another.
 std::optional<ApiResponse> formatParameter(const ApiRequest& request, std::string* format);
 
+// The units query parameter of a CSV output: true (the default) keeps its comment lines (line
+// 1 "# units: name=unit ...", then any "# " notes), false leaves them out, so that the body is
+// the header row and the rows alone; its problem when it is neither.
+std::optional<ApiResponse> unitsParameter(const ApiRequest& request, bool* units);
+// csv without its leading comment lines (those that start with '#').
+std::string withoutCommentLines(std::string csv);
+
 // The problem of an Idempotency-Key header that is empty, over 255 characters or not
 // printable ASCII; none when it is absent or well formed.
 std::optional<ApiResponse> badIdempotencyKey(const ApiRequest& request);

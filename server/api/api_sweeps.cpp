@@ -159,11 +159,13 @@ ApiResponse ApiHandlers::dismissSweep(const ApiRequest& request) {
   return jsonResponse(200, document);
 }
 
-// GET /sweeps/{id}/results?format=csv|json
+// GET /sweeps/{id}/results?format=csv|json&units=
 ApiResponse ApiHandlers::sweepResults(const ApiRequest& request) {
-  if (auto bad = repeatedParameter(request, {"format"})) return *bad;
+  if (auto bad = repeatedParameter(request, {"format", "units"})) return *bad;
   std::string format;
   if (auto bad = formatParameter(request, &format)) return *bad;
+  bool units = true;
+  if (auto bad = unitsParameter(request, &units)) return *bad;
   ApiResponse notFound;
   const auto sweep = findSweep(request, &notFound);
   if (!sweep) return notFound;
@@ -172,7 +174,7 @@ ApiResponse ApiHandlers::sweepResults(const ApiRequest& request) {
   if (format == "json") return jsonResponse(200, outputs->results);
   ApiResponse response;
   response.content_type = "text/csv; charset=utf-8";
-  response.body = outputs->results_csv;
+  response.body = units ? outputs->results_csv : withoutCommentLines(outputs->results_csv);
   return response;
 }
 

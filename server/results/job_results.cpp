@@ -56,8 +56,11 @@ std::string seriesCsvHeader(const std::vector<std::string>& names,
 
 std::string kineticEnergyCsvHeader(const KineticEnergyBins& bins, const std::string& t_unit) {
   const std::string right = numberText(bins.right);
-  std::string head = "# kinetic-energy profile: t [" + t_unit +
-                     "], then per x bin the kinetic energy (translational + rotational) [m g d] of "
+  // The units line (one pair per column, as every CSV of the service), then the description.
+  std::string head = "# units: t=" + t_unit;
+  for (std::size_t b = 0; b < bins.count; ++b) head += " " + numberText(bins.centre(b)) + "=m g d";
+  head += "\n# kinetic-energy profile: t [" + t_unit +
+          "], then per x bin the kinetic energy (translational + rotational) [m g d] of "
                      "the mobile particles in it; the header names each bin by its centre x [d]; "
                      "bins of width " + numberText(bins.width) + " over the table [" + numberText(bins.left) +
                      ", " + right + "], the last ending at " + right + "; particles with |x| > " + right +

@@ -26,8 +26,9 @@ std::string seriesCsvHeader(const std::vector<std::string>& names,
                             const std::vector<std::string>& units);
 void appendCsvNumber(std::string& out, double value);
 // The kinetic-energy profile's CSV (observables.kinetic_energy_profile; GET
-// /jobs/{id}/kinetic-energy, sandpile-run's kinetic-energy.csv): a '#' line saying what the
-// numbers are, then a header row "t" and the bin centres, then one row per sample, t and the
+// /jobs/{id}/kinetic-energy, sandpile-run's kinetic-energy.csv): the '# units:' line (t and each
+// bin centre with its unit), a '#' line saying what the numbers are, then a header row "t" and
+// the bin centres, then one row per sample, t and the
 // energy of each bin (%.17g). The header's numbers are the centres in shortest round-trip form.
 std::string kineticEnergyCsvHeader(const KineticEnergyBins& bins, const std::string& t_unit);
 // Reads that CSV back, names, units and values bit for bit (sandpile-sweep import). Throws

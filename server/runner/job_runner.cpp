@@ -145,7 +145,34 @@ void JobRunner::checkPileCache(const JobConfig& config) {
                   why ? *why : "the pile file was not written to " + options_.pile_cache);
 }
 
+// The measured rate from the last jobs this store ran here, so that a restart does not fall back
+// to the default rate (the results keep run_seconds and particle_steps_per_second). As for a
+// job that finishes now: awake jobs of this server's own workers, of over min_rate_seconds.
+void JobRunner::seedRatesFromStore() {
+  const std::vector<std::string> ids = store_.idsWithStatus(JobStatus::Successful);
+  std::deque<double> found;
+  int looked = 0;
+  for (auto it = ids.rbegin(); it != ids.rend() && found.size() < 20 && looked < 200; ++it, ++looked) {
+    const std::optional<JobRecord> job = store_.job(*it);
+    const std::optional<std::string> text = store_.results(*it);
+    if (!job || job->executor != "local" || !text) continue;
+    const nlohmann::json results = nlohmann::json::parse(*text, nullptr, false);
+    if (!results.is_object()) continue;
+    const nlohmann::json seconds = results.value("run_seconds", nlohmann::json()),
+                         rate = results.value("particle_steps_per_second", nlohmann::json());
+    if (!seconds.is_number() || !(seconds.get<double>() > options_.min_rate_seconds) || !rate.is_number() ||
+        !(rate.get<double>() > 0))
+      continue;
+    const SpecResult spec = parseJobSpec(job->spec_json);
+    if (!spec.ok() || spec.config.scene.effects.sleeping || spec.config.scene.effects.freezing) continue;
+    found.push_front(rate.get<double>());  // oldest first, as rates_ keeps them
+  }
+  std::lock_guard lock(mutex_);
+  rates_ = std::move(found);
+}
+
 void JobRunner::resumeFromStore() {
+  seedRatesFromStore();
   // Jobs left running by a killed server first (they resume from their checkpoints), then the
   // accepted ones, each in creation order. An attempt still open belongs to a process that
   // ended during it; a job with max_process_ends of those is not run again.

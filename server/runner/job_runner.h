@@ -83,6 +83,8 @@ class JobRunner {
   // Queues every accepted job and every job left running, oldest first (jobs of an external
   // executor stay in the store for their batch system). A job whose attempts ended the
   // process max_process_ends times is failed instead.
+  // First it takes the measured rate (measuredRate) from the results of the last jobs in the
+  // store, so that it survives a restart.
   void resumeFromStore();
   // Queues a job. Jobs are taken fairly across groups, round robin: each sweep is one group
   // (its children in order), each single job a group of its own, so a large sweep does not
@@ -145,6 +147,7 @@ class JobRunner {
   std::map<std::string, std::deque<std::string>> queues_;  // per group
   std::deque<std::string> turns_;                          // groups with queued jobs, in turn
   std::deque<double> rates_;                               // recent jobs' particle-steps/s
+  void seedRatesFromStore();                               // rates_ from the store's last jobs
   std::set<std::string> cancelled_;
   std::map<std::string, std::shared_ptr<CancelToken>> running_;  // the token of each running job
   bool stopping_ = false;

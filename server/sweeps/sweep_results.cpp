@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 
+#include "field_units.h"
 #include "jobspec.h"
 #include "sandpile/number_text.h"
 #include "sandpile/replicas.h"
@@ -211,12 +212,19 @@ json SweepService::results(const SweepRecord& sweep) {
 
 std::string SweepService::resultsCsv(const json& results) {
   const std::vector<std::string> fields = results.at("axes").get<std::vector<std::string>>();
-  std::string out = "# units: T [sqrt(d/g)], w [d]; alpha, alpha_K, alpha_phi, alpha_theta [1]; T_a, T_s, T_star [sqrt(d/g)]; "
-                    "f_w [particles]; Ts_over_Ta [1]; complete: 1 when every replica of the point succeeded; "
-                    "T_s, Ts_over_Ta, T_star from the point's own T_a and f_w; T_star_reference [sqrt(d/g)], the paper's "
-                    "T* = T_a / f_w of the point of the same other axes at scene.feed.interval = " +
-                    numberText(results.value("t_star_reference_interval", kTStarReferenceInterval)) +
-                    " (empty when the sweep has none), and T_over_T_star = T / T_star_reference [1]\n";
+  // The units line of every CSV of the service (one name=unit pair per column, in order), then
+  // what the columns mean.
+  std::string out = "# units:";
+  for (const std::string& f : fields) out += " " + f + "=" + specFieldUnit(f);
+  out += " replicas=1 replicas_successful=1 complete=- alpha=1 alpha_stderr=1 alpha_segments=1 alpha_K=1 "
+         "alpha_K_stderr=1 T_a=sqrt(d/g) T_a_stderr=sqrt(d/g) T_a_runs=1 f_w=particles f_w_stderr=particles "
+         "T_s=sqrt(d/g) Ts_over_Ta=1 T_star=sqrt(d/g) alpha_phi=1 alpha_phi_stderr=1 alpha_theta=1 "
+         "alpha_theta_stderr=1 T_star_reference=sqrt(d/g) T_over_T_star=1\n";
+  out += "# complete: 1 when every replica of the point succeeded; T_s, Ts_over_Ta, T_star from the point's own "
+         "T_a and f_w; T_star_reference, the paper's T* = T_a / f_w of the point of the same other axes at "
+         "scene.feed.interval = " +
+         numberText(results.value("t_star_reference_interval", kTStarReferenceInterval)) +
+         " (empty when the sweep has none), and T_over_T_star = T / T_star_reference\n";
   for (const std::string& f : fields) out += f + ",";
   out += "replicas,replicas_successful,complete,alpha,alpha_stderr,alpha_segments,alpha_K,"
          "alpha_K_stderr,T_a,T_a_stderr,T_a_runs,f_w,f_w_stderr,T_s,Ts_over_Ta,T_star,"
@@ -293,6 +301,18 @@ std::string SweepService::alphaVsRatioSvg(const json& results, const std::string
   for (std::size_t at; (at = missing.find("scene.")) != std::string::npos;) missing.erase(at, 6);
   if (!missing.empty())
     plot.note = (plot.note.empty() ? "" : plot.note + ". ") + "no T* (no finished point at T = " + T + ") for: " + missing;
+  // No line has a T*: say why rather than draw an empty frame.
+  bool any = false;
+  for (const PointsLine& l : plot.lines)
+    for (double v : l.x) any = any || std::isfinite(v);
+  if (!any) {
+    std::vector<std::string> why = {"Nothing to draw: no line has T* = T_a / f(w) from a point at T = " + T + "."};
+    for (const json& r : results.value("t_star_references", json::array()))
+      if (r.value("message", json()).is_string()) why.push_back(r["message"].get<std::string>());
+    why.push_back("Add T = " + T + " to the scene.feed.interval axis, or set t_star_reference_interval to one of its");
+    why.push_back("values; ?t_star=point plots against each point's own T_s / T_a.");
+    return messageSvg(plot.title, why);
+  }
   return pointsSvg(plot);
 }
 
