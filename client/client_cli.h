@@ -33,6 +33,7 @@ struct Options {
   std::map<std::string, std::string> values;  // --channels, --status, -o, --series, --format
   bool wait = false;
   bool dry_run = false, ratio = false;        // sweep submit --dry-run, sweep plot --ratio
+  bool raw_json = false;                      // sweep submit --dry-run --json: the plan as the server sent it
 };
 
 // ---- Commands (client_commands.cpp)

@@ -19,6 +19,7 @@ int runSweep(const Options& o, HttpClient& http) {
   const std::string& sub = o.positional[0];
   const std::string& arg = o.positional[1];
   if ((o.wait || o.dry_run) && sub != "submit") return usageError("--wait and --dry-run go with sweep submit");
+  if (o.raw_json && !o.dry_run) return usageError("--json goes with sweep submit --dry-run");
   if (o.ratio && sub != "plot") return usageError("--ratio goes with sweep plot");
   if (o.values.count("--format") && sub != "results") return usageError("--format goes with sweep results");
   if (o.values.count("-o") && sub != "results" && sub != "plot") return usageError("-o goes with sweep results or plot");
@@ -37,7 +38,18 @@ int runSweep(const Options& o, HttpClient& http) {
     if (!ok(r)) return reportFailure(r, o.server);
     const json d = json::parse(r.body, nullptr, false);
     if (o.dry_run) {
-      std::cout << d.dump(2) << "\n";
+      if (o.raw_json) {
+        std::cout << d.dump(2) << "\n";
+        return kOk;
+      }
+      // One summary, as --wait's: what it would run and cost; the plan itself with --json.
+      const json& e = d.contains("estimate") && d["estimate"].is_object() ? d["estimate"] : json::object();
+      std::cout << "dry run, nothing queued: " << d.value("children", 0) << " jobs ("
+                << e.value("points", 0) << " points x " << d.value("/request/replicas"_json_pointer, 1)
+                << " replicas), " << formatNumber(e.value("cpu_hours", NAN), "%.3g") << " CPU hours, about "
+                << formatSeconds(e.value("wall_seconds", NAN)) << " on " << e.value("workers", 1) << " workers at "
+                << formatNumber(e.value("rate", NAN), "%.3g") << " particle-steps/s ("
+                << e.value("rate_source", "?") << "); --json prints the whole plan\n";
       return kOk;
     }
     const std::string id = d.value("sweepID", "");

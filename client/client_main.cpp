@@ -33,15 +33,17 @@ constexpr const char* kUsageText =
     "                                     default file ID-spectrum.svg or ID-CHANNEL.svg\n"
     "\n"
     "sweeps (docs/sweeps.md):\n"
-    "  sweep submit REQUEST.json [--wait] [--dry-run]\n"
-    "                                     submit a sweep; prints its id (--dry-run: its cost only)\n"
+    "  sweep submit REQUEST.json [--wait] [--dry-run [--json]]\n"
+    "                                     submit a sweep; prints its id (--dry-run: one line of\n"
+    "                                     its jobs and cost, nothing queued; --json: the whole plan)\n"
     "  sweep status ID                    counts by status, progress, ETA, estimate\n"
     "  sweep wait ID                      wait until every child has finished\n"
     "  sweep cancel ID                    dismiss every child not yet finished\n"
     "  sweep results ID [--format csv|json] [-o FILE]   one row per grid point\n"
     "  sweep plot ID [--ratio] [-o FILE.svg]\n"
-    "                                     alpha against T (--ratio: against T_s/T_a); default\n"
-    "                                     file ID-alpha.svg or ID-alpha-vs-ratio.svg\n"
+    "                                     alpha against T (--ratio: against T/T*, the paper's\n"
+    "                                     T* = T_a/f(w) at T = 80 of each width); default file\n"
+    "                                     ID-alpha.svg or ID-alpha-vs-ratio.svg\n"
     "\n"
     "options:\n"
     "  --server URL    the server (default: $SANDPILE_SERVER, else http://127.0.0.1:8080)\n"
@@ -72,8 +74,8 @@ int main(int argc, char** argv) {
       std::cout << kUsageText;
       return kOk;
     }
-    if (a == "--wait" || a == "--dry-run" || a == "--ratio") {
-      (a == "--wait" ? o.wait : a == "--dry-run" ? o.dry_run : o.ratio) = true;
+    if (a == "--wait" || a == "--dry-run" || a == "--ratio" || a == "--json") {
+      (a == "--wait" ? o.wait : a == "--dry-run" ? o.dry_run : a == "--ratio" ? o.ratio : o.raw_json) = true;
       continue;
     }
     std::string name = a, value;
@@ -103,7 +105,8 @@ int main(int argc, char** argv) {
   }
   if (o.wait && o.command != "submit" && o.command != "sweep")
     return usageError("--wait goes with submit (or use wait ID)");
-  if ((o.dry_run || o.ratio) && o.command != "sweep") return usageError("--dry-run and --ratio go with sweep");
+  if ((o.dry_run || o.ratio || o.raw_json) && o.command != "sweep")
+    return usageError("--dry-run, --json and --ratio go with sweep");
   const std::map<std::string, std::vector<std::string>> allowed = {
       {"list", {"--status"}},      {"results", {"-o"}}, {"series", {"--channels", "-o"}},
       {"spectrum", {"-o"}},        {"plot", {"-o", "--series"}},

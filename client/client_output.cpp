@@ -21,13 +21,20 @@ int usageError(const std::string& message) {
 // The exit code for a response that is not a 2xx; prints why.
 int reportFailure(const HttpResponse& r, const std::string& server) {
   if (!r.reached) {
-    fail("cannot reach the server at " + server + ": " + r.error);
+    // A URL that was not understood says so itself; else why the server was not reached.
+    fail(r.error.rfind("the server URL", 0) == 0 ? r.error : "cannot reach the server at " + server + ": " + r.error);
     return kUnreachable;
   }
   const json body = json::parse(r.body, nullptr, false);
   const sandpile::ProblemDocument problem = sandpile::parseProblem(body);
-  std::string text = body.is_object() ? sandpile::describeProblem(problem)
-                                      : "HTTP " + std::to_string(r.status) + ": " + r.body.substr(0, 200);
+  // Every error of sandpile-server is a problem document (application/problem+json): anything
+  // else came from another program at that address.
+  const bool ours = body.is_object() && (r.content_type.rfind("application/problem+json", 0) == 0 || body.contains("title"));
+  std::string text = ours ? sandpile::describeProblem(problem)
+                          : "HTTP " + std::to_string(r.status) + " from " + server + ", not a sandpile-server answer (" +
+                                (r.content_type.empty() ? "no content type" : r.content_type) +
+                                "): is --server (or $SANDPILE_SERVER) the job server's address? It began: " +
+                                r.body.substr(0, 120);
   fail(text);
   if (r.status >= 500) return kUnreachable;
   const std::string slug = problem.type.substr(problem.type.rfind('/') + 1);

@@ -185,9 +185,16 @@ TEST_F(ClientTest, SweepSubmitWaitResultsPlotsAndCancel) {
                         {"grid", {{{"field", "scene.feed.interval"}, {"values", {2, 5}}}}},
                         {"replicas", 2}};
   const fs::path file = writeJson(dir(), "sweep.json", request);
+  // A dry run: one summary line (as --wait's), the whole plan with --json.
   const ClientRun dry = run({"sweep", "submit", file.string(), "--dry-run"});
   ASSERT_EQ(dry.rc, 0) << dry.err;
-  EXPECT_EQ(json::parse(dry.out)["children"], 4) << dry.out;
+  EXPECT_EQ(dry.out.rfind("dry run, nothing queued: 4 jobs (2 points x 2 replicas), ", 0), 0u) << dry.out;
+  EXPECT_NE(dry.out.find(" CPU hours, about "), std::string::npos) << dry.out;
+  EXPECT_EQ(std::count(dry.out.begin(), dry.out.end(), '\n'), 1) << dry.out;
+  const ClientRun plan = run({"sweep", "submit", file.string(), "--dry-run", "--json"});
+  ASSERT_EQ(plan.rc, 0) << plan.err;
+  EXPECT_EQ(json::parse(plan.out)["children"], 4) << plan.out;
+  EXPECT_EQ(run({"sweep", "submit", file.string(), "--json"}).rc, 2);  // --json only with --dry-run
 
   const ClientRun submit = run({"sweep", "submit", file.string(), "--wait"});
   ASSERT_EQ(submit.rc, 0) << submit.err;
@@ -206,6 +213,10 @@ TEST_F(ClientTest, SweepSubmitWaitResultsPlotsAndCancel) {
   EXPECT_EQ(run({"sweep", "plot", id, "-o", svg.string()}).rc, 0);
   EXPECT_NE(slurp(svg).find("</svg>"), std::string::npos);
   EXPECT_EQ(run({"sweep", "plot", id, "--ratio", "-o", (dir() / "ratio.svg").string()}).rc, 0);
+  // No T = 80 in this grid: the ratio plot says why, not an empty frame.
+  const std::string ratio = slurp(dir() / "ratio.svg");
+  EXPECT_NE(ratio.find("Nothing to draw: no line has T* = T_a / f(w) from a point at T = 80."), std::string::npos) << ratio;
+  EXPECT_NE(ratio.find("Add T = 80 to the scene.feed.interval axis"), std::string::npos) << ratio;
   EXPECT_EQ(run({"sweep", "cancel", id}).rc, 4);  // already successful
 
   json longer = request;
@@ -219,6 +230,46 @@ TEST_F(ClientTest, SweepSubmitWaitResultsPlotsAndCancel) {
   EXPECT_EQ(run({"sweep", "wait", longId}).rc, 1);
   EXPECT_EQ(run({"sweep", "status", id, "--ratio"}).rc, 2);
   EXPECT_EQ(run({"sweep", "frobnicate", id}).rc, 2);
+}
+
+TEST_F(ClientTest, ATypoIsNamedWithTheNearestKeyAndMalformedJsonIsSaidOnce) {
+  const fs::path typo = dir() / "typo.json";
+  std::ofstream(typo) << R"({"scene": {"feed": {"intervall": 5}}})";
+  const ClientRun r = run({"submit", typo.string()});
+  EXPECT_EQ(r.rc, 4);
+  EXPECT_NE(r.err.find("scene.feed.intervall: unknown field (value 5); did you mean \"interval\"? allowed keys: interval,"),
+            std::string::npos) << r.err;
+  const fs::path bad = dir() / "malformed.json";
+  std::ofstream(bad) << R"({"scene": )";
+  const ClientRun m = run({"submit", bad.string()});
+  EXPECT_EQ(m.rc, 4);
+  const std::string message = "malformed JSON at byte";
+  const std::size_t first = m.err.find(message);
+  ASSERT_NE(first, std::string::npos) << m.err;
+  EXPECT_EQ(m.err.find(message, first + 1), std::string::npos) << "said twice:\n" << m.err;
+  EXPECT_NE(m.err.find("allowed JSON text"), std::string::npos) << m.err;
+}
+
+// A server that cannot be reached is named with its cause: nothing listens on the port, the
+// host is unknown, the URL has a path, or https to a plain-HTTP server.
+TEST_F(ClientTest, UnreachableServerNamesTheCause) {
+  TempDir alone;
+  const auto errorFor = [&](const std::string& server) {
+    const ClientRun r = client(alone.path, {"--server", server, "list"});
+    EXPECT_EQ(r.rc, 3) << server << ": " << r.err;
+    return r.err;
+  };
+  EXPECT_NE(errorFor("http://127.0.0.1:1").find("connection refused: nothing listens on port 1 of 127.0.0.1"),
+            std::string::npos);
+  EXPECT_NE(errorFor("http://no-such-host.invalid:8080").find("unknown host 'no-such-host.invalid'"), std::string::npos);
+  EXPECT_NE(errorFor(server_->url() + "/api").find("has a path or query ('/api')"), std::string::npos);
+  EXPECT_NE(errorFor("http://127.0.0.1:70000").find("has port '70000'; allowed an integer from 1 to 65535"),
+            std::string::npos);
+  const std::string https = "https" + server_->url().substr(4);
+  EXPECT_NE(errorFor(https).find("sandpile-server speaks plain HTTP, not https (use " + server_->url()),
+            std::string::npos) << https;
+  // A trailing slash is the root.
+  EXPECT_EQ(client(alone.path, {"--server", server_->url() + "/", "list"}).rc, 0);
 }
 
 TEST(ClientAlone, UnreachableServerExits3) {

@@ -38,9 +38,16 @@ def _problem_message(status, body):
         doc = json.loads(body)
     except ValueError:
         return f"HTTP {status}: {body[:200]!r}", {}
-    lines = [f"HTTP {status}: {doc.get('detail') or doc.get('title')}"]
+    detail = doc.get("detail") or doc.get("title") or ""
+    lines = [f"HTTP {status}: {detail}"]
     for e in doc.get("errors", []):
-        lines.append(f"  {e.get('path')}: value {e.get('value')}; allowed {e.get('allowed')}")
+        path, value, allowed = e.get("path") or "(body)", str(e.get("value")), str(e.get("allowed"))
+        if allowed.startswith("unknown field"):  # "unknown field; did you mean ...? allowed keys: ..."
+            lines.append(f"  {path}: unknown field (value {value}){allowed[len('unknown field'):]}")
+        elif value and value in detail:  # a malformed body's message, said once
+            lines.append(f"  {path}: allowed {allowed}")
+        else:
+            lines.append(f"  {path}: value {value}; allowed {allowed}")
     return "\n".join(lines), doc
 
 
