@@ -300,7 +300,7 @@ std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts,
     const std::string where = "(" + num(p.value(p.results, b, "scene.table_width"), 4) + ", " +
                               num(p.value(p.results, b, "scene.feed.height"), 4) + ", " +
                               num(p.value(p.results, b, "scene.feed.interval"), 4) + ")";
-    out.push_back({"Issue 16: the statistics at " + where + " do not depend on how the initial pile was built (" + la + " vs " + lb + ")",
+    out.push_back({"Pile state: the statistics at " + where + " do not depend on how the initial pile was built (" + la + " vs " + lb + ")",
                    "(not in the paper: its runs start from fed piles)", ours, p.runs(),
                    differ.empty() ? "independent" : "depends on the pile for " + differ});
   }

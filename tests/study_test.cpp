@@ -710,7 +710,7 @@ TEST(Study, PileStateComparesTwoFedPiles) {
   std::string out;
   ASSERT_EQ(s.report(&out), 0) << out;
   const std::string md = slurp(s.dir.path / "report.md");
-  EXPECT_NE(md.find("| Issue 16: the statistics at (20, 20, 80) do not depend on how the initial pile was built "
+  EXPECT_NE(md.find("| Pile state: the statistics at (20, 20, 80) do not depend on how the initial pile was built "
                     "(pile.feed_interval 2 vs pile.feed_interval 20) | (not in the paper: its runs start from fed piles) | "
                     "alpha: pile.feed_interval 2 -1.3 ± 0.1, pile.feed_interval 20 -1.4 ± 0.1 (z = -0.71); T_a: pile.feed_interval 2 "
                     "3.8 ± 0.2, pile.feed_interval 20 3.9 ± 0.2 (z = 0.35); f_w: pile.feed_interval 2 2 ± 0.1, "
