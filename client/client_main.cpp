@@ -4,6 +4,7 @@
 // This file: the usage and the command line; the commands are in client_commands.cpp
 // (client_cli.h lists the parts).
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -61,6 +62,9 @@ constexpr const char* kUsageText =
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A write to a connection the server closed (OpenSSL's, which does not ask for MSG_NOSIGNAL,
+  // on https to this plain-HTTP server) is an error to report, not a signal that kills us.
+  std::signal(SIGPIPE, SIG_IGN);
   Options o;
   const char* server = std::getenv("SANDPILE_SERVER");
   const char* token = std::getenv("SANDPILE_TOKEN");
