@@ -1821,7 +1821,12 @@ components:
     Units:
       name: units
       in: query
-      description: For a CSV answer. true, its comment lines first, as every CSV of the service has them - line 1 the units line "# units: NAME=UNIT NAME=UNIT ...", one pair per column in the header's order (a unit may hold a space, so a pair ends where the next " NAME=" begins), then any "#" lines of notes - then the header row and the rows; false, the header row and the rows alone.
+      description: |
+        For a CSV answer. true: its comment lines first, as every CSV of the service has them
+        (line 1 the units line `# units: NAME=UNIT NAME=UNIT ...`, one pair per column in the
+        header's order; a unit may hold a space, so a pair ends where the next ` NAME=` begins;
+        then any `#` lines of notes), then the header row and the rows. false: the header row
+        and the rows alone.
       schema:
         type: boolean
         default: true
