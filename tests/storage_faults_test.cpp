@@ -117,7 +117,11 @@ std::string submitted(const HttpResult& created) {
   return created.document().value("jobID", "");
 }
 
-bool isSuccessful(const json& d) { return hasStatus(d, "successful"); }
+// A job's status document says `status` (a problem document, whose status is a number, does not).
+bool statusIs(const json& d, const std::string& status) {
+  return d.is_object() && d.contains("status") && d["status"].is_string() && d["status"] == status;
+}
+bool isSuccessful(const json& d) { return statusIs(d, "successful"); }
 
 // The twelve-job scenario of issue 33: two workers, twelve jobs submitted at once, the store and
 // the pile cache on a 2 MiB tmpfs that their series fill.
@@ -237,6 +241,98 @@ TEST(StorageFaults, APileCacheRemountedReadOnlyCostsACacheNotAJob) {
   EXPECT_EQ(count(server.log(), "storage: the pile cache cannot write"), 1u) << server.log();
 }
 
+// An ext4 filesystem on a loop device (no journal, errors=remount-ro) at path: the kernel turns
+// it read-only under its open files when told of an error (trigger_fs_error), as after I/O
+// errors; remount() is the administrator's repair: unmount, fsck, mount again.
+class Ext4Loop {
+ public:
+  Ext4Loop(const fs::path& image, const fs::path& path) : image_(image), path_(path) {
+    fs::create_directories(path);
+    ok_ = command("truncate -s 16M " + image.string() + " && mkfs.ext4 -q -O ^has_journal " + image.string()) &&
+          mount();
+  }
+  ~Ext4Loop() {
+    if (mounted_) command("umount -l " + path_.string());
+  }
+  Ext4Loop(const Ext4Loop&) = delete;
+  Ext4Loop& operator=(const Ext4Loop&) = delete;
+  bool ok() const { return ok_; }
+  const std::string& output() const { return output_; }
+  // Everything written so far reaches the disk first (syncfs): what the kernel has not written
+  // back when it turns a filesystem read-only is lost, as in a power loss (not promised: the
+  // store commits with synchronous = NORMAL), and the job would resume from an earlier point.
+  bool turnReadOnly() {
+    if (!command("sync -f " + path_.string())) return false;
+    std::string source;
+    if (runCommand("findmnt -n -o SOURCE " + path_.string(), &source) != 0) return false;
+    const std::string device = fs::path(source.substr(0, source.find('\n'))).filename().string();
+    return command("echo storage_faults_test > /sys/fs/ext4/" + device + "/trigger_fs_error");
+  }
+  bool repair() {
+    mounted_ = !command("umount " + path_.string());
+    command("e2fsck -fy " + image_.string());  // 1: errors corrected
+    return !mounted_ && mount();
+  }
+
+ private:
+  bool mount() { return mounted_ = command("mount -o loop,errors=remount-ro " + image_.string() + " " + path_.string()); }
+  bool command(const std::string& line) {
+    output_.clear();
+    return runCommand(line, &output_) == 0;
+  }
+  fs::path image_, path_;
+  bool ok_ = false, mounted_ = false;
+  std::string output_;
+};
+
+// The store's filesystem turns read-only mid-run (the kernel's errors=remount-ro: a read-only
+// remount while the server holds its files, which mount(8) cannot do, EBUSY): the job is not
+// failed, POST answers 507, /health says why; SIGTERM still stops the server in order; once the
+// filesystem is repaired, the next start resumes the job from its last checkpoint and it ends
+// with the bits of an uninterrupted run.
+TEST(StorageFaults, AStoreWhoseFilesystemTurnsReadOnlyMidRunLosesNoJob) {
+  if (geteuid() != 0) GTEST_SKIP() << "mounts a loop device: needs root (CI runs as root)";
+  TempDir dir, refDir;
+  Ext4Loop disk(dir.path / "disk.img", dir.path / "disk");
+  ASSERT_TRUE(disk.ok()) << "an ext4 loop device as root: " << disk.output();
+  const std::vector<std::string> options = {"--db", (dir.path / "disk" / "sandpile.db").string(),
+                                            "--checkpoint-interval", "0.2", "--progress-interval", "0.05",
+                                            "--min-free-mib", "0"};
+  json spec = smallJob(7);
+  spec["run"]["duration"] = 2000;  // a few seconds: long enough to be cut mid-run
+  ServerProcess reference(refDir.path);
+  ASSERT_TRUE(reference.started()) << reference.log();
+  const std::string refId = submitted(postText(reference.url(), refDir.path, spec.dump()));
+  std::string id;
+  {
+    ServerProcess server(dir.path, options);
+    ASSERT_TRUE(server.started()) << server.log();
+    id = submitted(postText(server.url(), dir.path, spec.dump()));
+    ASSERT_TRUE(statusIs(pollJob(server.url(), id,
+                                 [](const json& d) { return d.is_object() && d.value("progress", 0) >= 20; }, 120s,
+                                 20ms),
+                         "running"));
+    ASSERT_TRUE(disk.turnReadOnly()) << disk.output();
+    ASSERT_TRUE(waitUntil([&] { return !episodeOf(health(server), "store").is_null(); }, 60s,
+                          "/health to report the store degraded", 20ms))
+        << server.log();
+    std::printf("store degraded: %s\n", episodeOf(health(server), "store").dump().c_str());
+    expectProblem(postText(server.url(), dir.path, smallJob(8).dump()), 507, "insufficient-storage",
+                  "POST /jobs on a read-only store");
+    EXPECT_TRUE(statusIs(get(server.url() + "/jobs/" + id).document(), "running"));
+    EXPECT_TRUE(server.stopWithin(10s)) << server.log();
+    const std::string log = server.log();
+    EXPECT_EQ(count(log, "storage: the store cannot write"), 1u) << log;
+    EXPECT_EQ(count(log, "could not be marked failed"), 0u) << log;
+  }
+  ASSERT_TRUE(disk.repair()) << disk.output();
+  ServerProcess restarted(dir.path, options);
+  ASSERT_TRUE(restarted.started()) << restarted.log();
+  ASSERT_TRUE(isSuccessful(pollJob(restarted.url(), id, isSuccessful, 180s, 50ms))) << restarted.log();
+  ASSERT_TRUE(isSuccessful(pollJob(reference.url(), refId, isSuccessful, 180s, 50ms)));
+  EXPECT_TRUE(bitsOf(restarted, id) == bitsOf(reference, refId));
+}
+
 // --max-store-mib and --min-free-mib refuse new work with 507 before the disk is full; the jobs
 // accepted go on.
 TEST(StorageFaults, AStoreAtItsLimitRefusesNewWorkWith507) {
@@ -278,10 +374,16 @@ TEST(StorageFaults, AStoreAtItsLimitRefusesNewWorkWith507) {
     EXPECT_EQ(get(server.url() + "/jobs/" + id + "/results").status, 404);
   }
   EXPECT_LT(metric(server, "sandpile_store_used_bytes"), before - 0.3e6 * static_cast<double>(ids.size()));
-  const std::string next = submitted(postText(server.url(), dir.path, smallJob(100).dump()));
+  // A job long enough (about 10 s) not to be final at once: its outputs cannot be deleted; then
+  // dismissed, which is what DELETE /jobs/{id} does to a job not finished.
+  json longer = smallJob(100);
+  longer["run"]["duration"] = 4000;
+  const std::string next = submitted(postText(server.url(), dir.path, longer.dump()));
   expectProblem(curl({"-X", "DELETE", server.url() + "/jobs/" + next + "/outputs"}), 409, "job-not-ready",
                 "DELETE of the outputs of a job not finished");
-  ASSERT_TRUE(isSuccessful(pollJob(server.url(), next, isSuccessful, 120s, 50ms)));
+  const HttpResult dismissed = curl({"-X", "DELETE", server.url() + "/jobs/" + next});
+  EXPECT_EQ(dismissed.status, 200) << dismissed.raw;
+  EXPECT_EQ(dismissed.document().value("status", ""), "dismissed") << dismissed.body;
 }
 
 // ---- Bad store files at start -----------------------------------------------------------
@@ -295,6 +397,17 @@ int startOn(const fs::path& db, std::string* output) {
                     output);
 }
 
+// The server refuses db at start with a message naming it and `problem`, and leaves its bytes
+// exactly as they were.
+void expectRefusedUntouched(const fs::path& db, const std::string& problem) {
+  const std::string before = bytesOf(db);
+  std::string output;
+  EXPECT_EQ(startOn(db, &output), 1) << output;
+  EXPECT_NE(output.find(db.string()), std::string::npos) << output;
+  EXPECT_NE(output.find(problem), std::string::npos) << output;
+  EXPECT_TRUE(bytesOf(db) == before);
+}
+
 // A store with one job, closed (its WAL checkpointed into the file).
 void makeStore(const fs::path& db) {
   sandpile::JobStore store(db.string());
@@ -305,12 +418,7 @@ TEST(StorageFaults, AFileThatIsNotSqliteIsRefusedNamingItAndLeftAsItWas) {
   TempDir dir;
   const fs::path db = dir.path / "sandpile.db";
   std::ofstream(db, std::ios::binary) << std::string(5000, 'x') << "not a database";
-  const std::string before = bytesOf(db);
-  std::string output;
-  EXPECT_EQ(startOn(db, &output), 1) << output;
-  EXPECT_NE(output.find(db.string()), std::string::npos) << output;
-  EXPECT_NE(output.find("is not an SQLite database"), std::string::npos) << output;
-  EXPECT_TRUE(bytesOf(db) == before);
+  expectRefusedUntouched(db, "is not an SQLite database");
 }
 
 TEST(StorageFaults, AStoreOfANewerSchemaIsRefusedNamingItAndLeftAsItWas) {
@@ -324,15 +432,8 @@ TEST(StorageFaults, AStoreOfANewerSchemaIsRefusedNamingItAndLeftAsItWas) {
     const char version[4] = {0, 0, 0, 99};
     file.write(version, 4);
   }
-  const std::string before = bytesOf(db);
-  std::string output;
-  EXPECT_EQ(startOn(db, &output), 1) << output;
-  EXPECT_NE(output.find(db.string()), std::string::npos) << output;
-  EXPECT_NE(output.find("has schema version 99, newer than this build's " +
-                        std::to_string(sandpile::JobStore::kSchemaVersion)),
-            std::string::npos)
-      << output;
-  EXPECT_TRUE(bytesOf(db) == before);
+  expectRefusedUntouched(db, "has schema version 99, newer than this build's " +
+                                 std::to_string(sandpile::JobStore::kSchemaVersion));
 }
 
 TEST(StorageFaults, ADamagedStoreIsRefusedNamingItAndLeftAsItWas) {
@@ -346,12 +447,7 @@ TEST(StorageFaults, ADamagedStoreIsRefusedNamingItAndLeftAsItWas) {
     std::fill(bytes.begin() + 4096, bytes.end(), '\xa5');
     std::ofstream(db, std::ios::binary | std::ios::trunc) << bytes;
   }
-  const std::string before = bytesOf(db);
-  std::string output;
-  EXPECT_EQ(startOn(db, &output), 1) << output;
-  EXPECT_NE(output.find(db.string()), std::string::npos) << output;
-  EXPECT_NE(output.find("is damaged"), std::string::npos) << output;
-  EXPECT_TRUE(bytesOf(db) == before);
+  expectRefusedUntouched(db, "is damaged");
 }
 
 // ---- The episodes themselves ------------------------------------------------------------
