@@ -165,6 +165,17 @@ TEST(UiBrowser, JobsSweepsSubmitAndCancelAsAUserSeesThem) {
   ASSERT_TRUE(browser.waitFor("document.querySelector('#jobs-table tr[data-job=" + js(running) + "]')", "the dismissed job"));
   EXPECT_EQ(browser.evaluate("document.querySelectorAll('#jobs-table tbody tr').length"), 1);
 
+  // A sweep's cancel button dismisses it, children and all.
+  const std::string longSweep = submit(url, dir, "/sweeps", {{"base", json::parse(kLongJob)}, {"replicas", 1},
+                                                             {"grid", {{{"field", "scene.feed.interval"}, {"values", {2, 3}}}}}});
+  browser.navigate(url + "/ui/sweeps/" + longSweep);
+  ASSERT_TRUE(browser.waitFor("document.getElementById('cancel')", "the sweep's cancel button"));
+  browser.evaluate("document.getElementById('cancel').click()");
+  ASSERT_TRUE(browser.waitFor("document.getElementById('sweep-status').textContent === 'dismissed'", "the sweep dismissed"));
+  const json afterCancel = get(url + "/sweeps/" + longSweep).document();
+  EXPECT_EQ(afterCancel.value("status", ""), "dismissed");
+  EXPECT_EQ(afterCancel["counts"].value("dismissed", 0), 2) << afterCancel.dump();
+
   expectNoScriptErrorAndNoOtherHost(browser, url, 40);
 
   // The policy holds: no inline script runs, no eval, and the refusal is logged where the

@@ -39,29 +39,20 @@ std::string header(const ApiResponse& response, const std::string& name) {
   return "";
 }
 
+// The handlers over a store and a runner of their own, with a token.
 class UiRoutes : public ::testing::Test {
  protected:
-  UiRoutes()
-      : store_((dir_.path / "sandpile.db").string()),
-        runner_(store_, runnerOptions()),
-        sweeps_(store_, runner_, SweepOptions{}),
-        api_(store_, runner_, sweeps_, apiOptions()) {}
-  RunnerOptions runnerOptions() const {
-    RunnerOptions o;
-    o.workers = 1;
-    o.pile_cache = (dir_.path / "piles").string();
-    return o;
-  }
-  static ApiOptions apiOptions() {
-    ApiOptions o;
-    o.token = "s3cret";
-    return o;
+  static RunnerOptions oneWorker(const test::TempDir& dir) {
+    RunnerOptions options;
+    options.workers = 1;
+    options.pile_cache = (dir.path / "piles").string();
+    return options;
   }
   test::TempDir dir_;
-  JobStore store_;
-  JobRunner runner_;
-  SweepService sweeps_;
-  ApiHandlers api_;
+  JobStore store_{(dir_.path / "sandpile.db").string()};
+  JobRunner runner_{store_, oneWorker(dir_)};
+  SweepService sweeps_{store_, runner_, SweepOptions{}};
+  ApiHandlers api_{store_, runner_, sweeps_, ApiOptions{.token = "s3cret"}};
 };
 
 TEST_F(UiRoutes, PagesAndFilesNeedNoTokenCarryThePolicyAndNothingElseIsOpened) {

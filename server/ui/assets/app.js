@@ -222,6 +222,31 @@
     }, 2000);
   }
 
+  // The status line of a job or a sweep (ids kind-status, kind-progress, kind-progress-text,
+  // kind-eta) and its cancel button while it is not final; update(doc) shows a new status.
+  function statusLine(kind, base) {
+    const status = el('span', {id: kind + '-status'}, '…');
+    const bar = el('progress', {id: kind + '-progress', max: 100, value: 0});
+    const percent = el('span', {id: kind + '-progress-text'});
+    const eta = el('span', {id: kind + '-eta'}, '–');
+    const actions = el('p', {id: kind + '-actions'});
+    let shown = '';
+    return {
+      line: el('p', {}, 'Status ', status, ' ', bar, ' ', percent, ' · ETA ', eta),
+      actions,
+      update(doc) {
+        status.replaceChildren(statusCell(doc.status));
+        bar.value = typeof doc.progress === 'number' ? doc.progress : 0;
+        percent.textContent = num(doc.progress, 3) + ' %';
+        eta.textContent = duration(doc.eta_seconds);
+        if (shown === doc.status) return false;
+        shown = doc.status;
+        actions.replaceChildren(FINAL.has(doc.status) ? '' : cancelButton(base, kind, () => {}));
+        return true;
+      },
+    };
+  }
+
   // ---- /ui/jobs/{id} -----------------------------------------------------------------
   function resultRows(r) {
     const rows = [];
@@ -252,36 +277,23 @@
 
   function jobPage(id) {
     const base = '/jobs/' + id;
-    const status = el('span', {id: 'job-status'}, '…');
-    const bar = el('progress', {id: 'job-progress', max: 100, value: 0});
-    const percent = el('span', {id: 'job-progress-text'}, '');
+    const line = statusLine('job', base);
     const facts = el('p', {id: 'job-facts'});
-    const eta = el('span', {id: 'job-eta'}, '–');
     const message = el('p', {id: 'job-message'});
-    const actions = el('p', {id: 'job-actions'});
     const spec = el('pre', {id: 'job-spec'}, '…');
     const results = el('section', {id: 'job-results'});
     main.replaceChildren(el('h1', {}, 'Job ', el('code', {}, id)),
-      el('p', {}, 'Status ', status, ' ', bar, ' ', percent, ' · ETA ', eta), facts, message, actions,
-      results, el('h2', {}, 'Spec'), spec);
+      line.line, facts, message, line.actions, results, el('h2', {}, 'Spec'), spec);
     getJson(base + '/spec').then((s) => { spec.textContent = JSON.stringify(s, null, 2); }).catch((e) => {
       if (e instanceof NeedToken) failed(e); else spec.textContent = 'not available: ' + e.message;
     });
-    let shown = '';
     poll(async () => {
       const job = await getJson(base);
-      status.replaceChildren(statusCell(job.status));
-      bar.value = typeof job.progress === 'number' ? job.progress : 0;
-      percent.textContent = num(job.progress, 3) + ' %';
-      eta.textContent = duration(job.eta_seconds);
+      const changed = line.update(job);
       facts.textContent = 'simulated time ' + num(job.sim_time) + ' · ' + num(job.steps_per_second, 3) +
         ' steps/s · created ' + String(job.created) + (job.finished ? ' · finished ' + String(job.finished) : '');
       message.textContent = String(job.message || '');
-      if (shown !== job.status) {
-        shown = job.status;
-        actions.replaceChildren(FINAL.has(job.status) ? '' : cancelButton(base, 'job', () => {}));
-        if (job.status === 'successful') await showResults(base, id, results);
-      }
+      if (changed && job.status === 'successful') await showResults(base, id, results);
       return !FINAL.has(job.status);
     }, 500);
   }
@@ -311,12 +323,8 @@
   // ---- /ui/sweeps/{id} ---------------------------------------------------------------
   function sweepPage(id) {
     const base = '/sweeps/' + id;
-    const status = el('span', {id: 'sweep-status'}, '…');
-    const bar = el('progress', {id: 'sweep-progress', max: 100, value: 0});
-    const percent = el('span', {id: 'sweep-progress-text'});
-    const eta = el('span', {id: 'sweep-eta'}, '–');
+    const line = statusLine('sweep', base);
     const facts = el('p', {id: 'sweep-facts'});
-    const actions = el('p', {id: 'sweep-actions'});
     const grid = el('section', {id: 'sweep-grid'});
     const children = el('section', {id: 'sweep-children'});
     const plots = el('div', {id: 'plots', class: 'plots'}, plot(base + '/alpha.svg', 'α(T)'),
@@ -325,24 +333,16 @@
       download(base + '/results?format=json', id + '-table.json', 'table.json'),
       download(base, id + '-sweep.json', 'sweep.json')].map((a) => el('li', {}, a)));
     main.replaceChildren(el('h1', {}, 'Sweep ', el('code', {}, id)),
-      el('p', {}, 'Status ', status, ' ', bar, ' ', percent, ' · ETA ', eta), facts, actions,
-      el('h2', {}, 'Grid'), grid, el('h2', {}, 'Plots'), plots, el('h2', {}, 'Children'), children,
+      line.line, facts, line.actions, el('h2', {}, 'Grid'), grid, el('h2', {}, 'Plots'), plots, el('h2', {}, 'Children'), children,
       el('h2', {}, 'Downloads'), files);
-    let counted = '', shown = '';
+    let counted = '';
     poll(async () => {
       const sweep = await getJson(base);
-      status.replaceChildren(statusCell(sweep.status));
-      bar.value = typeof sweep.progress === 'number' ? sweep.progress : 0;
-      percent.textContent = num(sweep.progress, 3) + ' %';
-      eta.textContent = duration(sweep.eta_seconds);
+      line.update(sweep);
       const e = sweep.estimate || {};
       facts.textContent = num(sweep.points) + ' points × ' + num(sweep.replicas) + ' replicas = ' + num(sweep.children) +
         ' children · estimate ' + num(e.cpu_hours, 3) + ' CPU-hours, ' + duration(e.wall_seconds) + ' of wall time (' +
         String(e.rate_source || '') + ')';
-      if (shown !== sweep.status) {
-        shown = sweep.status;
-        actions.replaceChildren(FINAL.has(sweep.status) ? '' : cancelButton(base, 'sweep', () => {}));
-      }
       const counts = JSON.stringify(sweep.counts);
       if (counts !== counted) {  // the table and plots change only when a child ends
         counted = counts;
