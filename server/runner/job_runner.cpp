@@ -149,8 +149,20 @@ void JobRunner::checkPileCache(const JobConfig& config) {
 // to the default rate (the results keep run_seconds and particle_steps_per_second). As for a
 // job that finishes now: awake jobs of this server's own workers, of over min_rate_seconds.
 void JobRunner::seedRatesFromStore() {
-  const std::vector<std::string> ids = store_.idsWithStatus(JobStatus::Successful);
   std::deque<double> found;
+  try {
+    seedRates(found);
+  } catch (const std::exception& e) {
+    // Only the estimate's rate is at stake: it starts from the default, as it did before.
+    logLine(std::string("the measured rate starts afresh: the store's results could not be read (") + e.what() + ")");
+    return;
+  }
+  std::lock_guard lock(mutex_);
+  rates_ = std::move(found);
+}
+
+void JobRunner::seedRates(std::deque<double>& found) {
+  const std::vector<std::string> ids = store_.idsWithStatus(JobStatus::Successful);
   int looked = 0;
   for (auto it = ids.rbegin(); it != ids.rend() && found.size() < 20 && looked < 200; ++it, ++looked) {
     const std::optional<JobRecord> job = store_.job(*it);
@@ -167,8 +179,6 @@ void JobRunner::seedRatesFromStore() {
     if (!spec.ok() || spec.config.scene.effects.sleeping || spec.config.scene.effects.freezing) continue;
     found.push_front(rate.get<double>());  // oldest first, as rates_ keeps them
   }
-  std::lock_guard lock(mutex_);
-  rates_ = std::move(found);
 }
 
 void JobRunner::resumeFromStore() {

@@ -148,6 +148,7 @@ class JobRunner {
   std::deque<std::string> turns_;                          // groups with queued jobs, in turn
   std::deque<double> rates_;                               // recent jobs' particle-steps/s
   void seedRatesFromStore();                               // rates_ from the store's last jobs
+  void seedRates(std::deque<double>& found);               // its reading, which may throw
   std::set<std::string> cancelled_;
   std::map<std::string, std::shared_ptr<CancelToken>> running_;  // the token of each running job
   bool stopping_ = false;
