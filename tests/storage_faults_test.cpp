@@ -138,9 +138,14 @@ TEST(StorageFaults, TwelveJobsFillTheDiskNoneFailsAndAllFinishBitIdenticallyOnce
   ServerProcess reference(refDir.path);
   ASSERT_TRUE(reference.started()) << reference.log();
 
+  // A job refused with 507 (on a slow machine the disk may fill before all twelve are in) is
+  // submitted again once there is room, as a client following Retry-After would.
   std::vector<std::string> ids, refIds;
+  std::vector<int> refusedSeeds;
   for (int seed = 1; seed <= 12; ++seed) {
-    ids.push_back(submitted(postText(server.url(), dir.path, smallJob(seed).dump())));
+    const HttpResult created = postText(server.url(), dir.path, smallJob(seed).dump());
+    if (created.status == 507) refusedSeeds.push_back(seed);
+    ids.push_back(created.status == 507 ? "" : submitted(created));
     refIds.push_back(submitted(postText(reference.url(), refDir.path, smallJob(seed).dump())));
   }
 
@@ -160,7 +165,8 @@ TEST(StorageFaults, TwelveJobsFillTheDiskNoneFailsAndAllFinishBitIdenticallyOnce
   EXPECT_GT(metric(server, "sandpile_store_bytes"), 1.5e6);
   EXPECT_EQ(jobsWithStatus(server, "failed"), 0);
   // The workers hold their jobs while they wait: none is dropped back or lost.
-  EXPECT_EQ(jobsWithStatus(server, "accepted") + jobsWithStatus(server, "running"), 12 - jobsWithStatus(server, "successful"));
+  EXPECT_EQ(jobsWithStatus(server, "accepted") + jobsWithStatus(server, "running"),
+            static_cast<double>(12 - refusedSeeds.size()) - jobsWithStatus(server, "successful"));
 
   // Space returns: no restart, the episode ends within seconds and every job finishes.
   ASSERT_TRUE(disk.remount("size=64m")) << disk.output();
@@ -169,8 +175,11 @@ TEST(StorageFaults, TwelveJobsFillTheDiskNoneFailsAndAllFinishBitIdenticallyOnce
                         "/health ok after the filesystem grew", 20ms))
       << server.log();
   const double recovery = std::chrono::duration<double>(Clock::now() - grown).count();
-  std::printf("store writes again %.2f s after the filesystem grew\n", recovery);
+  std::printf("store writes again %.2f s after the filesystem grew; %zu of 12 jobs refused with 507 at first\n",
+              recovery, refusedSeeds.size());
   EXPECT_LT(recovery, 10.0);
+  for (int seed : refusedSeeds)
+    ids[static_cast<std::size_t>(seed - 1)] = submitted(postText(server.url(), dir.path, smallJob(seed).dump()));
   ASSERT_TRUE(waitUntil([&] { return jobsWithStatus(server, "successful") + jobsWithStatus(server, "failed") == 12; },
                         300s, "the twelve jobs to end", 100ms))
       << server.log();
@@ -225,8 +234,10 @@ TEST(StorageFaults, APileCacheRemountedReadOnlyCostsACacheNotAJob) {
   EXPECT_TRUE(episodeOf(degraded, "store").is_null()) << degraded.dump();
   EXPECT_EQ(metric(server, "sandpile_storage_degraded{place=\"pile_cache\"}"), 1);
   EXPECT_EQ(pileFiles(), 1u);
-  // The cache is a cache: new work is still taken.
+  // The cache is a cache: new work is still taken, and runs (done before the remount, so that
+  // its pile's write, if it has one, fails in this episode and not after it).
   const std::string another = submitted(postText(server.url(), dir.path, smallJob(3, 10).dump()));
+  ASSERT_TRUE(isSuccessful(pollJob(server.url(), another, isSuccessful, 120s, 50ms)));
 
   ASSERT_TRUE(piles.remount("rw")) << piles.output();
   ASSERT_TRUE(waitUntil([&] { return health(server).value("status", "") == "ok"; }, 60s,
@@ -234,7 +245,6 @@ TEST(StorageFaults, APileCacheRemountedReadOnlyCostsACacheNotAJob) {
       << server.log();
   const std::string cached = submitted(postText(server.url(), dir.path, smallJob(4, 12).dump()));
   ASSERT_TRUE(isSuccessful(pollJob(server.url(), cached, isSuccessful, 120s, 50ms)));
-  ASSERT_TRUE(isSuccessful(pollJob(server.url(), another, isSuccessful, 120s, 50ms)));
   EXPECT_EQ(pileFiles(), 2u);
   ASSERT_TRUE(isSuccessful(pollJob(reference.url(), refId, isSuccessful, 120s, 50ms)));
   EXPECT_TRUE(bitsOf(server, uncached) == bitsOf(reference, refId));

@@ -191,7 +191,16 @@ void JobRunner::resumeFromStore() {
       const std::vector<JobRecord> page = store_.jobs(s, 1000, after);
       for (const JobRecord& job : page) {
         if (job.executor != "local") continue;
-        const int ended = job.attempts > 0 ? withRetry([&] { return store_.abandonAttempts(job.id); }) : 0;
+        int ended = 0;
+        try {
+          ended = job.attempts > 0 ? withRetry([&] { return store_.abandonAttempts(job.id); }) : 0;
+        } catch (const StoreError& e) {
+          // A store that cannot write is waited for; this gives up only when the server stops
+          // meanwhile, and the jobs are resumed at the next start.
+          if (!e.storage) throw;
+          logLine("stopping before every job was resumed: " + std::string(e.what()));
+          return;
+        }
         if (ended >= options_.max_process_ends)
           fail(job.id, "not resumed: its run ended the process " + std::to_string(ended) +
                            " times (killed, crashed or out of memory; the limit is " +
