@@ -211,6 +211,16 @@ class HeadlessBrowser {
   using json = nlohmann::json;
 
   HeadlessBrowser(const std::string& binary, const std::filesystem::path& dir) {
+    struct Stop {  // a constructor that throws runs no destructor: end the browser here then
+      HeadlessBrowser& browser;
+      bool armed = true;
+      ~Stop() {
+        if (armed && browser.pid_ > 0) {
+          ::kill(-browser.pid_, SIGKILL);
+          waitpid(browser.pid_, nullptr, 0);
+        }
+      }
+    } stop{*this};
     const std::filesystem::path profile = dir / "browser-profile";
     std::filesystem::create_directories(profile);
     log_ = dir / "browser.log";
@@ -221,6 +231,10 @@ class HeadlessBrowser {
                                      "about:blank"};
     pid_ = fork();
     if (pid_ == 0) {
+      // A process group of its own: Debian's /usr/bin/chromium-headless-shell is a shell script
+      // that starts the browser as its child, and the browser starts more; the destructor ends
+      // them all at once.
+      setpgid(0, 0);
       const int out = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       dup2(out, STDOUT_FILENO);
       dup2(out, STDERR_FILENO);
@@ -230,6 +244,7 @@ class HeadlessBrowser {
       execv(argv[0], argv.data());
       _exit(127);
     }
+    setpgid(pid_, pid_);  // also here, so that the group exists whichever of the two runs first
     // "DevTools listening on ws://127.0.0.1:PORT/devtools/browser/ID"
     std::string browser_url;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
@@ -246,11 +261,13 @@ class HeadlessBrowser {
     const std::string origin = browser_url.substr(0, browser_url.find("/devtools/"));
     page_ = std::make_unique<DevToolsSocket>(origin + "/devtools/page/" + target);
     for (const char* domain : {"Page.enable", "Runtime.enable", "Log.enable", "Network.enable"}) page_->call(domain);
+    stop.armed = false;
   }
   ~HeadlessBrowser() {
     page_.reset();
     browser_.reset();
     if (pid_ > 0) {
+      ::kill(-pid_, SIGKILL);  // the group (see the constructor)
       ::kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
     }
