@@ -87,15 +87,16 @@ json episodeOf(const json& document, const std::string& place) {
   return nullptr;
 }
 
-// One sample of /metrics by its full name with labels ("-1" when absent).
-double metric(const ServerProcess& server, const std::string& name) {
-  for (const std::string& line : lines(get(server.url() + "/metrics").body))
+// One sample of /metrics by its full name with labels ("-1" when absent), from `body` when
+// given (one scrape read for several values), else from a new scrape.
+double metric(const ServerProcess& server, const std::string& name, const std::string& body = "") {
+  for (const std::string& line : lines(body.empty() ? get(server.url() + "/metrics").body : body))
     if (line.rfind(name + " ", 0) == 0) return std::stod(line.substr(name.size() + 1));
   return -1;
 }
 
-double jobsWithStatus(const ServerProcess& server, const std::string& status) {
-  return metric(server, "sandpile_jobs{status=\"" + status + "\"}");
+double jobsWithStatus(const ServerProcess& server, const std::string& status, const std::string& body = "") {
+  return metric(server, "sandpile_jobs{status=\"" + status + "\"}", body);
 }
 
 std::size_t count(const std::string& text, const std::string& what) {
@@ -163,10 +164,12 @@ TEST(StorageFaults, TwelveJobsFillTheDiskNoneFailsAndAllFinishBitIdenticallyOnce
   EXPECT_EQ(metric(server, "sandpile_storage_degraded{place=\"store\"}"), 1);
   EXPECT_GT(metric(server, "sandpile_storage_errors_total{place=\"store\"}"), 0);
   EXPECT_GT(metric(server, "sandpile_store_bytes"), 1.5e6);
-  EXPECT_EQ(jobsWithStatus(server, "failed"), 0);
-  // The workers hold their jobs while they wait: none is dropped back or lost.
-  EXPECT_EQ(jobsWithStatus(server, "accepted") + jobsWithStatus(server, "running"),
-            static_cast<double>(12 - refusedSeeds.size()) - jobsWithStatus(server, "successful"));
+  // The workers hold their jobs while they wait: none is dropped back or lost (the counts of
+  // one scrape, so that a job ending between two reads cannot make them disagree).
+  const std::string counts = get(server.url() + "/metrics").body;
+  EXPECT_EQ(jobsWithStatus(server, "failed", counts), 0);
+  EXPECT_EQ(jobsWithStatus(server, "accepted", counts) + jobsWithStatus(server, "running", counts),
+            static_cast<double>(12 - refusedSeeds.size()) - jobsWithStatus(server, "successful", counts));
 
   // Space returns: no restart, the episode ends within seconds and every job finishes.
   ASSERT_TRUE(disk.remount("size=64m")) << disk.output();
