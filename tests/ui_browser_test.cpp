@@ -238,6 +238,19 @@ TEST(UiBrowser, TheTokenIsAskedOnceKeptForTheTabAndSentOnlyAsAHeader) {
       if ((name == "Authorization" || name == "authorization") && value == "Bearer " + token) ++withHeader;
   }
   EXPECT_GE(withHeader, 5) << "the API calls with the token";
+
+  // Forgotten, it is asked again when a submission needs it, and the pasted spec is kept.
+  browser.navigate(url + "/ui/submit");
+  browser.evaluate("document.getElementById('forget-token').click()");
+  EXPECT_EQ(browser.evaluate("sessionStorage.getItem('sandpile-token')"), nullptr);
+  ASSERT_TRUE(browser.waitFor("document.getElementById('spec-text')", "the submit page"));
+  browser.evaluate("document.getElementById('spec-text').value = " + js(kTinyJob.dump()) + "; document.getElementById('submit').click()");
+  ASSERT_TRUE(browser.waitFor("document.getElementById('token-form')", "the token form on submitting"));
+  browser.evaluate("document.getElementById('token-input').value = " + js(token) + "; document.getElementById('token-submit').click()");
+  ASSERT_TRUE(browser.waitFor("document.getElementById('spec-text')?.value === " + js(kTinyJob.dump()), "the spec kept"));
+  browser.evaluate("document.getElementById('submit').click()");
+  ASSERT_TRUE(browser.waitFor("/^\\/ui\\/jobs\\/[0-9a-f]+$/.test(location.pathname)", "the new job's page"));
+  EXPECT_EQ(get(url + "/jobs?limit=100", {"-H", "Authorization: Bearer " + token}).document()["jobs"].size(), 2u);
   expectNoScriptErrorAndNoOtherHost(browser, url, 15);
 }
 

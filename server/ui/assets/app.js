@@ -15,6 +15,7 @@
   const notice = document.getElementById('notice');
   let generation = 0;  // bumped at every render: the polls of an older one stop
   let blobs = [];      // object URLs of the plots shown, revoked at the next render
+  let draft = '';      // the submit page's text, kept when the token form comes between
 
   // ---- The DOM, as text only ----------------------------------------------------------
   function el(tag, attrs, ...children) {
@@ -395,6 +396,8 @@
   function submitPage() {
     const picker = el('select', {id: 'example'}, el('option', {value: ''}, 'an example of api/examples/…'));
     const text = el('textarea', {id: 'spec-text', rows: 24, cols: 90, spellcheck: 'false'});
+    text.value = draft;
+    text.addEventListener('input', () => { draft = text.value; });
     const dry = el('input', {id: 'dry-run', type: 'checkbox'});
     const send = el('button', {id: 'submit', type: 'button'}, 'Submit');
     const answer = el('section', {id: 'submit-answer'});
@@ -407,11 +410,12 @@
       for (const name of Object.keys(examples).sort()) picker.append(el('option', {value: name}, name));
     }).catch(failed);
     picker.addEventListener('change', () => {
-      if (Object.hasOwn(examples, picker.value)) text.value = JSON.stringify(examples[picker.value], null, 2);
+      if (Object.hasOwn(examples, picker.value)) draft = text.value = JSON.stringify(examples[picker.value], null, 2);
     });
     send.addEventListener('click', async () => {
       let sweep = false;
       try { const doc = JSON.parse(text.value); sweep = doc !== null && typeof doc === 'object' && 'grid' in doc; } catch (e) { sweep = false; }
+      draft = text.value;
       const path = sweep ? '/sweeps' + (dry.checked ? '?dry_run=true' : '') : '/jobs';
       send.disabled = true;
       try {
