@@ -27,7 +27,6 @@ class ObservableSample {
   std::vector<double>& binEnergies() { return energies_; }
   // The next column's value.
   void push(double value) { columns_[next_++].values.push_back(value); }
-  std::size_t pushed() const { return next_; }
 
  private:
   ObservationView& view_;

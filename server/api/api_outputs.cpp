@@ -122,11 +122,9 @@ ApiResponse ApiHandlers::results(const ApiRequest& request) {
 
 // GET /jobs/{id}/series?channels=&format=
 ApiResponse ApiHandlers::series(const ApiRequest& request) {
-  if (auto bad = repeatedParameter(request, {"channels", "format", "units"})) return *bad;
   std::string format;
-  if (auto bad = formatParameter(request, &format)) return *bad;
   bool units = true;
-  if (auto bad = unitsParameter(request, &units)) return *bad;
+  if (auto bad = tableParameters(request, {"channels", "format", "units"}, &format, &units)) return *bad;
   ApiResponse refusal;
   const auto job = successfulJob(request, &refusal);
   if (!job) return refusal;
@@ -206,11 +204,9 @@ ApiResponse ApiHandlers::seriesJson(const std::string& id, const std::vector<std
 
 // GET /jobs/{id}/spectrum?format=&units=
 ApiResponse ApiHandlers::spectrum(const ApiRequest& request) {
-  if (auto bad = repeatedParameter(request, {"format", "units"})) return *bad;
   std::string format;
-  if (auto bad = formatParameter(request, &format)) return *bad;
   bool units = true;
-  if (auto bad = unitsParameter(request, &units)) return *bad;
+  if (auto bad = tableParameters(request, {"format", "units"}, &format, &units)) return *bad;
   ApiResponse refusal;
   const auto job = successfulJob(request, &refusal);
   if (!job) return refusal;

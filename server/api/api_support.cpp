@@ -173,6 +173,13 @@ std::optional<ApiResponse> formatParameter(const ApiRequest& request, std::strin
 
 
 
+std::optional<ApiResponse> tableParameters(const ApiRequest& request, std::initializer_list<const char*> names,
+                                           std::string* format, bool* units) {
+  if (auto bad = repeatedParameter(request, names)) return bad;
+  if (auto bad = formatParameter(request, format)) return bad;
+  return unitsParameter(request, units);
+}
+
 std::optional<ApiResponse> unitsParameter(const ApiRequest& request, bool* units) {
   const std::string value = request.param("units").value_or("true");
   *units = value == "true";

@@ -64,6 +64,10 @@ std::optional<ApiResponse> formatParameter(const ApiRequest& request, std::strin
 // 1 "# units: name=unit ...", then any "# " notes), false leaves them out, so that the body is
 // the header row and the rows alone; its problem when it is neither.
 std::optional<ApiResponse> unitsParameter(const ApiRequest& request, bool* units);
+// The parameters every table output reads (series, spectrum, a sweep's results): none given
+// twice (those of `names`, which include format and units), then format and units.
+std::optional<ApiResponse> tableParameters(const ApiRequest& request, std::initializer_list<const char*> names,
+                                           std::string* format, bool* units);
 // csv without its leading comment lines (those that start with '#').
 std::string withoutCommentLines(std::string csv);
 

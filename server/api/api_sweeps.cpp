@@ -161,11 +161,9 @@ ApiResponse ApiHandlers::dismissSweep(const ApiRequest& request) {
 
 // GET /sweeps/{id}/results?format=csv|json&units=
 ApiResponse ApiHandlers::sweepResults(const ApiRequest& request) {
-  if (auto bad = repeatedParameter(request, {"format", "units"})) return *bad;
   std::string format;
-  if (auto bad = formatParameter(request, &format)) return *bad;
   bool units = true;
-  if (auto bad = unitsParameter(request, &units)) return *bad;
+  if (auto bad = tableParameters(request, {"format", "units"}, &format, &units)) return *bad;
   ApiResponse notFound;
   const auto sweep = findSweep(request, &notFound);
   if (!sweep) return notFound;
