@@ -34,7 +34,15 @@ void append(std::vector<double>& x, double value, int length) { x.insert(x.end()
 TEST(ModeSign, KAndKPrime) {
   const std::vector<double> k_l = {0.1, 0.3, 0.2, 1e-12, 3e-8, 0.0, 0.0};
   const std::vector<double> k_r = {0.3, 0.1, 0.2, 2e-12, 1e-8, 2e-8, 1e-8};
-  EXPECT_EQ(modeSignK(k_l, k_r), (std::vector<std::int8_t>{1, -1, -1, 1, -1, 1, 1}));
+  // K with k_eq = 0 is eq. K literally; with 1e-8 a tie (1e-12, exactly 1e-8) is eq. K's
+  // "otherwise", -1, as k_l = k_r is.
+  EXPECT_EQ(modeSignK(k_l, k_r, 0.0), (std::vector<std::int8_t>{1, -1, -1, 1, -1, 1, 1}));
+  EXPECT_EQ(modeSignK(k_l, k_r, 1e-8), (std::vector<std::int8_t>{1, -1, -1, -1, -1, 1, -1}));
+  // A pile at rest: awake, round-off energies (1e-25 .. 1e-23 m g d); asleep, exact zeros.
+  // Both are a tie at the default tolerance, so K is -1 in both, not the sign of round-off.
+  const std::vector<double> restL = {1e-25, 4e-24, 0.0}, restR = {3e-24, 1e-25, 0.0};
+  EXPECT_EQ(modeSignK(restL, restR, AvalancheConfig{}.k_eq), (std::vector<std::int8_t>{-1, -1, -1}));
+  EXPECT_EQ(modeSignKPrime(restL, restR, AvalancheConfig{}.k_eq), (std::vector<std::int8_t>{0, 0, 0}));
   // k_eq = 1e-8: differences 2e-8 and -2e-8 count, 1e-12 and exactly 1e-8 do not.
   EXPECT_EQ(modeSignKPrime(k_l, k_r, 1e-8), (std::vector<std::int8_t>{1, -1, 0, 0, -1, 1, 0}));
   EXPECT_EQ(modeSignKPrime(k_l, k_r, 0.0), (std::vector<std::int8_t>{1, -1, 0, 1, -1, 1, 1}));
@@ -298,7 +306,7 @@ TEST(AvalancheTimeScales, PaperRelations) {
 
 TEST(Avalanche, InvalidInputsNameTheParameter) {
   const std::vector<double> a(10, 0.0), b(9, 0.0);
-  expectInvalid([&] { modeSignK(a, b); }, {"k_l has 10", "k_r has 9"});
+  expectInvalid([&] { modeSignK(a, b, 1e-8); }, {"k_l has 10", "k_r has 9"});
   expectInvalid([&] { modeSignKPrime(a, a, -1.0); }, {"k_eq = -1"});
   expectInvalid([&] { avalancheLifetime(a, b, 1.0, AvalancheConfig{}); }, {"k_l", "k_r"});
   expectInvalid([&] { avalancheLifetime(a, a, 0.0, AvalancheConfig{}); }, {"dt_s = 0"});

@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     const auto sx = sandpile::averagedPeriodogram(s.x_top, dt, spectrum_cfg);
     alpha_x = sandpile::fitPowerLaw(sx, fit_cfg);
     const auto t1 = Clock::now();
-    const auto K = sandpile::asSeries(sandpile::modeSignK(s.k_l, s.k_r));
+    const auto K = sandpile::asSeries(sandpile::modeSignK(s.k_l, s.k_r, sandpile::AvalancheConfig{}.k_eq));
     const auto sK = sandpile::averagedPeriodogram(K, dt, spectrum_cfg);
     alpha_K = sandpile::fitPowerLaw(sK, fit_cfg);
     const auto t2 = Clock::now();

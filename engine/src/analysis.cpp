@@ -81,7 +81,7 @@ void analyseTop(std::span<const double> x, double dt_s, const AnalysisConfig& co
 void analyseSides(std::span<const double> k_l, std::span<const double> k_r, double dt_s,
                   const AnalysisConfig& config, JobAnalysis& out) {
   std::vector<std::string>& messages = out.messages;
-  attempt(messages, "alpha_K", [&] { out.K = modeSignK(k_l, k_r); });
+  attempt(messages, "alpha_K", [&] { out.K = modeSignK(k_l, k_r, out.avalanche.k_eq); });
   if (!out.K.empty()) {
     const std::vector<double> K = asSeries(out.K);
     spectrumAndFit(K, dt_s, config, "alpha_K", out.K_spectrum, out.alpha_K, messages);

@@ -160,10 +160,11 @@ double stdPopulation(std::span<const double> x, double& mean) {
 
 }  // namespace
 
-std::vector<std::int8_t> modeSignK(std::span<const double> k_l, std::span<const double> k_r) {
+std::vector<std::int8_t> modeSignK(std::span<const double> k_l, std::span<const double> k_r, double k_eq) {
   requireSameLength("k_l", k_l.size(), "k_r", k_r.size());
+  if (!(k_eq >= 0.0) || !std::isfinite(k_eq)) invalid("k_eq = " + str(k_eq) + " must be non-negative and finite");
   std::vector<std::int8_t> K(k_l.size());
-  for (std::size_t i = 0; i < K.size(); ++i) K[i] = k_l[i] < k_r[i] ? 1 : -1;
+  for (std::size_t i = 0; i < K.size(); ++i) K[i] = k_r[i] - k_l[i] > k_eq ? 1 : -1;
   return K;
 }
 

@@ -14,7 +14,7 @@ namespace sandpile {
 
 struct AvalancheAnalysisConfig {
   double k_a = AvalancheConfig{}.k_a;    // avalanche threshold k_a, 0.05 (paper §5.1) [m g d]
-  double k_eq = AvalancheConfig{}.k_eq;  // K' = 0 when |k_r - k_l| <= k_eq, 1e-8 [m g d]
+  double k_eq = AvalancheConfig{}.k_eq;  // tie of K and K': |k_r - k_l| <= k_eq, 1e-8 [m g d]
   // Mode window Δt in units of the feed interval T: the paper's Δt = 50 T (§4.2) [T]. The
   // library is called with mode_window = mode_window_T * scene.feed.interval.
   double mode_window_T = 50.0;

@@ -27,7 +27,7 @@ enum class LifetimeSides { EitherSide, EachSide };
 
 struct AvalancheConfig {
   // --- K' and modes (paper §4.2) ---
-  // K' = 0 when |k_r - k_l| <= k_eq [m g d]. Exact equality never happens in floating point;
+  // K' = 0, and K = -1, when |k_r - k_l| <= k_eq [m g d]. Exact equality never happens in floating point;
   // in a pile at rest both energies decay to round-off. 1e-8 is 1 % of the paper's rest
   // level k* = 1e-6 m g d (§4.3), so K' = 0 means "both sides at rest".
   double k_eq = 1.0e-8;
@@ -53,8 +53,11 @@ struct AvalancheConfig {
   double hysteresis_factor = 1.0;
 };
 
-// K(t) = 1 if k_l < k_r else -1 (paper eq. K).
-std::vector<std::int8_t> modeSignK(std::span<const double> k_l, std::span<const double> k_r);
+// K(t) = 1 if k_r - k_l > k_eq else -1 (paper eq. K, with the tie tolerance of K': a tie,
+// |k_r - k_l| <= k_eq, is eq. K's "otherwise", -1). At rest both energies are round-off (1e-25
+// to 1e-23 m g d awake, exactly 0 asleep), so without a tolerance the sign of round-off would
+// decide K; k_eq = 0 is the literal comparison k_l < k_r.
+std::vector<std::int8_t> modeSignK(std::span<const double> k_l, std::span<const double> k_r, double k_eq);
 // K'(t) = 1 if k_r - k_l > k_eq, -1 if k_l - k_r > k_eq, else 0 (paper eq. newK with the
 // tolerance k_eq).
 std::vector<std::int8_t> modeSignKPrime(std::span<const double> k_l, std::span<const double> k_r,
