@@ -149,3 +149,68 @@ TEST(ParticleSets, RefusesWhatWouldBreakTheLayout) {
   EXPECT_THROW(s.removeAwake(keep), std::logic_error);
   expectConsistent(s);
 }
+
+// The windowed renumbering (NeighbourList::renumber: only the pairs with an end where the
+// map is not the identity are touched) gives the general path's list bit for bit: pairs, rows,
+// histories (with their signs when the ends swap order) and the pairs set aside, in order.
+// 400 random set changes on a patch of 90 touching disks: wakes of a random subset of the
+// sleepers, sleeps of a random subset of the awake, as SimulationState::move orders them.
+TEST(ParticleSets, WindowedRenumberingIsTheGeneralOne) {
+  Particles p;
+  for (int row = 0; row < 6; ++row)
+    for (int k = 0; k < 15; ++k) p.addDisk(k * 0.98 + 0.49 * (row % 2), row * 0.85, 0.5, false);
+  const std::size_t n = p.size(), table = 3;
+  std::uint64_t rng = 12345;
+  const auto next = [&] {
+    rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+    return rng >> 33;
+  };
+  for (const auto& [width, flip] : {std::pair{1, false}, std::pair{3, true}}) {
+    NeighbourList fast(0.2, width), general(0.2, width);
+    for (NeighbourList* list : {&fast, &general}) {
+      list->keepAside(true);
+      p.fixed = table;
+      list->rebuild(p);
+      for (std::size_t k = 0; k < list->history().size(); ++k) list->history()[k] = static_cast<double>(k % 97) + 0.5;
+    }
+    std::size_t fixed = table;
+    for (int change = 0; change < 400; ++change) {
+      const bool wake = fixed > table && (fixed == n || next() % 2);
+      const std::size_t begin = wake ? table : fixed, end = wake ? fixed : n;
+      std::vector<std::uint32_t> members;
+      const std::size_t share = 1 + next() % 4;  // about 1/2 .. 1/16 of the set, or one
+      for (std::size_t i = begin; i < end; ++i)
+        if (next() % (2 * share * share) == 0) members.push_back(static_cast<std::uint32_t>(i));
+      if (members.empty()) members.push_back(static_cast<std::uint32_t>(begin + next() % (end - begin)));
+      std::vector<std::uint8_t> moving(n, 0);
+      for (const std::uint32_t i : members) moving[i] = 1;
+      // As move() orders them: the moved block joins the other set on the side facing it.
+      std::vector<std::uint32_t> order;
+      for (std::uint32_t i = 0; i < fixed; ++i)
+        if (!moving[i]) order.push_back(i);
+      if (!wake) order.insert(order.end(), members.begin(), members.end());
+      if (wake) order.insert(order.end(), members.begin(), members.end());
+      for (std::uint32_t i = static_cast<std::uint32_t>(fixed); i < n; ++i)
+        if (!moving[i]) order.push_back(i);
+      std::vector<std::uint32_t> map(n);
+      for (std::uint32_t k = 0; k < n; ++k) map[order[k]] = k;
+      const std::size_t newFixed = wake ? fixed - members.size() : fixed + members.size();
+      fast.renumber(map, fixed, newFixed, flip);
+      general.renumberAll(map, newFixed, flip);
+      fixed = newFixed;
+      ASSERT_EQ(fast.pairs().size(), general.pairs().size()) << change;
+      for (std::size_t k = 0; k < fast.pairs().size(); ++k) {
+        ASSERT_EQ(fast.pairs()[k].i, general.pairs()[k].i) << change << " pair " << k;
+        ASSERT_EQ(fast.pairs()[k].j, general.pairs()[k].j) << change << " pair " << k;
+      }
+      ASSERT_EQ(fast.first(), general.first()) << change;
+      ASSERT_EQ(fast.history(), general.history()) << change;
+      ASSERT_EQ(fast.aside().size(), general.aside().size()) << change;
+      for (std::size_t k = 0; k < fast.aside().size(); ++k) {
+        ASSERT_EQ(fast.aside()[k].i, general.aside()[k].i) << change << " aside " << k;
+        ASSERT_EQ(fast.aside()[k].j, general.aside()[k].j) << change << " aside " << k;
+      }
+      ASSERT_EQ(fast.asideHistory(), general.asideHistory()) << change;
+    }
+  }
+}

@@ -345,7 +345,7 @@ TEST(Sleeping, TheListKeepsFixedPairsAsideAndListsThemAgain) {
   // Particles 2, 3 and 4 fixed (moved to the front in that order): pairs (2,3) and (3,4) go
   // aside as (0,1) and (1,2).
   const std::vector<std::uint32_t> first = {2, 3, 4, 0, 1, 5};
-  list.renumber(mapOf(first), 3, /*flip_on_swap=*/false);
+  list.renumber(mapOf(first), 0, 3, /*flip_on_swap=*/false);
   EXPECT_EQ(list.pairs().size(), 3u);
   ASSERT_EQ(list.aside().size(), 2u);
   std::set<std::pair<std::uint32_t, std::uint32_t>> aside;
@@ -353,7 +353,7 @@ TEST(Sleeping, TheListKeepsFixedPairsAsideAndListsThemAgain) {
   EXPECT_EQ(aside, (std::set<std::pair<std::uint32_t, std::uint32_t>>{{0, 1}, {1, 2}}));
   // 3 (now index 1) is no longer fixed: [2, 4 | 3, 0, 1, 5]; both its pairs come back.
   const std::vector<std::uint32_t> second = {0, 2, 1, 3, 4, 5};
-  list.renumber(mapOf(second), 2, false);
+  list.renumber(mapOf(second), 3, 2, false);
   EXPECT_TRUE(list.aside().empty());
   ASSERT_EQ(list.pairs().size(), 5u);
   EXPECT_TRUE(std::is_sorted(list.pairs().begin(), list.pairs().end(), [](const Pair& a, const Pair& b) {
@@ -372,7 +372,7 @@ TEST(Sleeping, TheListKeepsFixedPairsAsideAndListsThemAgain) {
   // Without keepAside the pairs are dropped, as freezing alone has it.
   NeighbourList plain(0.2, 1);
   plain.rebuild(p);
-  plain.renumber(mapOf(first), 3, false);
+  plain.renumber(mapOf(first), 0, 3, false);
   EXPECT_TRUE(plain.aside().empty());
   EXPECT_EQ(plain.pairs().size(), 3u);
 }

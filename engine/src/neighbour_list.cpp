@@ -165,8 +165,165 @@ void NeighbourList::remap(const std::vector<std::uint32_t>& map) {
   valid_ = false;
 }
 
-void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t fixed,
-                             bool flip_on_swap) {
+void NeighbourList::renumber(const std::vector<std::uint32_t>& map, std::size_t old_fixed,
+                             std::size_t fixed, bool flip_on_swap) {
+  const std::size_t n = map.size();
+  std::size_t lo = std::min(old_fixed, fixed), hi = std::max(old_fixed, fixed);
+  for (std::size_t k = 0; k < lo; ++k)
+    if (map[k] != k) {
+      lo = k;
+      break;
+    }
+  for (std::size_t k = n; k > hi; --k)
+    if (map[k - 1] != k - 1) {
+      hi = k;
+      break;
+    }
+  const bool rows = first_.size() == n + 1 && first_[n] == pairs_.size() && x_ref_.size() == n &&
+                    history_.size() == pairs_.size() * static_cast<std::size_t>(width_);
+  if (!rows) return renumberAll(map, fixed, flip_on_swap);
+  renumberWindow(map, fixed, flip_on_swap, lo, hi);
+}
+
+void NeighbourList::renumberWindow(const std::vector<std::uint32_t>& map, std::size_t fixed,
+                                   bool flip_on_swap, std::size_t lo, std::size_t hi) {
+  const std::size_t n = map.size(), w = static_cast<std::size_t>(width_);
+  const auto in = [&](std::uint32_t k) { return k >= lo && k < hi; };
+  // A pair through the map in (i < j) order, its history sign with it.
+  struct Moved {
+    Pair pair;
+    const double* history;
+    double sign;
+  };
+  const auto through = [&](const Pair& old, const double* h) {
+    std::uint32_t i = map[old.i], j = map[old.j];
+    const bool swapped = i > j;
+    if (swapped) std::swap(i, j);
+    return Moved{{i, j}, h, swapped && flip_on_swap ? -1.0 : 1.0};
+  };
+  const auto bothFixed = [&](const Pair& q) { return q.i < fixed && q.j < fixed; };
+  // Set aside, in the general path's order: the old set-aside pairs that stay, then the listed
+  // pairs that go, in list order. Pairs coming back are listed again (`back`, their histories
+  // copied out first, as the set-aside ones are compacted in place).
+  std::vector<Moved> back;
+  std::vector<double> backHistory;
+  std::size_t kept = 0;
+  for (std::size_t a = 0; a < aside_.size(); ++a) {
+    const Pair q = aside_[a];
+    double* h = aside_history_.data() + a * w;
+    double sign = 1.0;
+    Pair now = q;
+    if (in(q.i) || in(q.j)) {
+      const Moved m = through(q, h);
+      if (!bothFixed(m.pair)) {
+        back.push_back({m.pair, nullptr, m.sign});
+        backHistory.insert(backHistory.end(), h, h + w);
+        continue;
+      }
+      now = m.pair;
+      sign = m.sign;
+    }
+    aside_[kept] = now;
+    double* to = aside_history_.data() + kept * w;
+    for (std::size_t c = 0; c < w; ++c) to[c] = sign * h[c];
+    ++kept;
+  }
+  aside_.resize(kept);
+  aside_history_.resize(kept * w);
+  for (std::size_t k = 0; k < back.size(); ++k) back[k].history = backHistory.data() + k * w;
+  const auto putAside = [&](const Moved& m) {
+    if (!keep_aside_) return;
+    aside_.push_back(m.pair);
+    for (std::size_t c = 0; c < w; ++c) aside_history_.push_back(m.sign * m.history[c]);
+  };
+  // Listed pairs with an end in the window, by their new rows: rows below lo (their i does not
+  // move; their j may), rows in the window. Rows from hi on do not change at all.
+  std::vector<Moved> below, inside;
+  std::vector<std::uint8_t> touched(lo, 0);  // rows below lo whose order may change
+  for (std::size_t a = 0; a < first_[hi]; ++a) {
+    const Pair& q = pairs_[a];
+    if (!in(q.i) && !in(q.j)) continue;
+    if (q.i < lo) touched[q.i] = 1;
+    const Moved m = through(q, history_.data() + a * w);
+    if (bothFixed(m.pair)) putAside(m);
+    else (m.pair.i < lo ? below : inside).push_back(m);
+  }
+  for (const Moved& m : back) {
+    if (m.pair.i < lo) {
+      below.push_back(m);
+    } else {
+      inside.push_back(m);
+    }
+  }
+  const auto byPair = [](const Moved& a, const Moved& b) {
+    return a.pair.i != b.pair.i ? a.pair.i < b.pair.i : a.pair.j < b.pair.j;
+  };
+  std::sort(below.begin(), below.end(), byPair);
+  std::sort(inside.begin(), inside.end(), byPair);
+  for (const Moved& m : below) touched[m.pair.i] = 1;  // rows gaining a pair set aside before
+  // The new list: rows below lo (untouched rows copied, touched rows merged with `below`),
+  // the window's rows, then the unchanged tail.
+  std::vector<Pair>& pairs = scratch_pairs_;
+  std::vector<double>& history = scratch_history_;
+  pairs.clear();
+  history.clear();
+  pairs.reserve(pairs_.size() + back.size());
+  history.reserve(history_.size() + back.size() * w);
+  std::vector<std::uint32_t> first(n + 1, 0);
+  const auto emit = [&](const Pair& q, const double* h, double sign) {
+    pairs.push_back(q);
+    for (std::size_t c = 0; c < w; ++c) history.push_back(sign * h[c]);
+  };
+  // Untouched rows are copied a run of rows at a time.
+  const auto copyRows = [&](std::size_t from, std::size_t to) {  // old rows [from, to)
+    pairs.insert(pairs.end(), pairs_.begin() + first_[from], pairs_.begin() + first_[to]);
+    history.insert(history.end(), history_.begin() + static_cast<std::ptrdiff_t>(first_[from] * w),
+                   history_.begin() + static_cast<std::ptrdiff_t>(first_[to] * w));
+  };
+  std::size_t b = 0, run = 0;  // run: the first untouched row not copied yet
+  std::vector<Moved> row;
+  for (std::size_t i = 0; i < lo; ++i) {
+    if (!touched[i]) {
+      first[i] = static_cast<std::uint32_t>(pairs.size() + first_[i] - first_[run]);
+      continue;
+    }
+    copyRows(run, i);
+    run = i + 1;
+    first[i] = static_cast<std::uint32_t>(pairs.size());
+    row.clear();
+    for (std::uint32_t a = first_[i]; a < first_[i + 1]; ++a)
+      if (!in(pairs_[a].j)) row.push_back({pairs_[a], history_.data() + a * w, 1.0});
+    for (; b < below.size() && below[b].pair.i == i; ++b) row.push_back(below[b]);
+    std::sort(row.begin(), row.end(), byPair);
+    for (const Moved& m : row) emit(m.pair, m.history, m.sign);
+  }
+  copyRows(run, lo);
+  std::size_t k = 0;
+  for (std::size_t i = lo; i < hi; ++i) {
+    first[i] = static_cast<std::uint32_t>(pairs.size());
+    for (; k < inside.size() && inside[k].pair.i == i; ++k) emit(inside[k].pair, inside[k].history, inside[k].sign);
+  }
+  const std::size_t tail = pairs.size();
+  pairs.insert(pairs.end(), pairs_.begin() + first_[hi], pairs_.end());
+  history.insert(history.end(), history_.begin() + static_cast<std::ptrdiff_t>(first_[hi] * w), history_.end());
+  for (std::size_t i = hi; i <= n; ++i) first[i] = static_cast<std::uint32_t>(first_[i] - first_[hi] + tail);
+  pairs_.swap(pairs);
+  history_.swap(history);
+  first_.swap(first);
+  renumberReferences(map, lo, hi);
+  ++generation_;
+}
+
+void NeighbourList::renumberReferences(const std::vector<std::uint32_t>& map, std::size_t lo, std::size_t hi) {
+  for (std::vector<double>* ref : {&x_ref_, &y_ref_, &z_ref_}) {
+    if (ref->size() != map.size()) continue;
+    std::vector<double> moved(ref->begin() + static_cast<std::ptrdiff_t>(lo), ref->begin() + static_cast<std::ptrdiff_t>(hi));
+    for (std::size_t k = lo; k < hi; ++k) (*ref)[map[k]] = moved[k - lo];
+  }
+}
+
+void NeighbourList::renumberAll(const std::vector<std::uint32_t>& map, std::size_t fixed,
+                                bool flip_on_swap) {
   std::vector<Pair> pairs, aside;
   std::vector<double> history, asideHistory;
   pairs.reserve(pairs_.size() + aside_.size());

@@ -35,17 +35,20 @@ SimulationState::Moved SimulationState::move(const std::vector<std::uint32_t>& m
     if (name == to && before) order.insert(order.end(), members.begin(), members.end());
   }
   sets.transfer(from, to, members.size());
-  const std::size_t fixed = sets.immovable();
+  const std::size_t fixed = sets.immovable(), oldFixed = particles.fixed;
   Moved moved;
   moved.map = particles.permute(order, fixed);
-  neighbours.renumber(moved.map, fixed, NeighbourList::historyFlipsOnSwap(particles.dimension));
+  neighbours.renumber(moved.map, oldFixed, fixed, NeighbourList::historyFlipsOnSwap(particles.dimension));
+  // The wall histories over the window where the order is not the identity.
+  std::size_t lo = 0, hi = n;
+  while (lo < n && order[lo] == lo) ++lo;
+  while (hi > lo && order[hi - 1] == hi - 1) --hi;
   const std::size_t w = wallWidth();
-  std::vector<double> permuted;
+  std::vector<double> permuted((hi - lo) * w);
   for (auto& h : wall_history) {
-    permuted.resize(h.size());
-    for (std::size_t k = 0; k < n; ++k)
-      for (std::size_t c = 0; c < w; ++c) permuted[k * w + c] = h[order[k] * w + c];
-    h.swap(permuted);
+    for (std::size_t k = lo; k < hi; ++k)
+      for (std::size_t c = 0; c < w; ++c) permuted[(k - lo) * w + c] = h[order[k] * w + c];
+    std::copy(permuted.begin(), permuted.end(), h.begin() + static_cast<std::ptrdiff_t>(lo * w));
   }
   const IndexRange target = set(to);
   moved.range = before ? IndexRange{target.end - members.size(), target.end}

@@ -65,15 +65,20 @@ std::vector<std::uint32_t> Particles::permute(const std::vector<std::uint32_t>& 
   const std::size_t n = size();
   std::vector<std::uint32_t> map(n);
   for (std::size_t k = 0; k < n; ++k) map[order[k]] = static_cast<std::uint32_t>(k);
-  std::vector<double> scratch(n);
+  // Only the window [lo, hi) where the order is not the identity is gathered (a set change
+  // moves a block next to its neighbour set: the rest of the arrays stays where it is).
+  std::size_t lo = 0, hi = n;
+  while (lo < n && order[lo] == lo) ++lo;
+  while (hi > lo && order[hi - 1] == hi - 1) --hi;
+  std::vector<double> scratch(hi - lo);
   forEachArray([&](std::vector<double>& a) {
     if (a.size() != n) return;
-    for (std::size_t k = 0; k < n; ++k) scratch[k] = a[order[k]];
-    a.swap(scratch);
+    for (std::size_t k = lo; k < hi; ++k) scratch[k - lo] = a[order[k]];
+    std::copy(scratch.begin(), scratch.end(), a.begin() + static_cast<std::ptrdiff_t>(lo));
   });
-  std::vector<std::uint64_t> ids(n);
-  for (std::size_t k = 0; k < n; ++k) ids[k] = id[order[k]];
-  id.swap(ids);
+  std::vector<std::uint64_t> ids(hi - lo);
+  for (std::size_t k = lo; k < hi; ++k) ids[k - lo] = id[order[k]];
+  std::copy(ids.begin(), ids.end(), id.begin() + static_cast<std::ptrdiff_t>(lo));
   fixed = new_fixed;
   return map;
 }

@@ -66,7 +66,14 @@ class NeighbourList {
   // With keepAside(true) (effects.sleeping) a dropped pair is kept aside with its history,
   // renumbered with the others, and listed again, history and all, by the renumbering in
   // which one of its ends stops being fixed: a woken particle's contacts keep their springs.
-  void renumber(const std::vector<std::uint32_t>& map, std::size_t fixed, bool flip_on_swap);
+  // old_fixed: the fixed prefix before the permutation. A set change moves a block next to its
+  // neighbour set, so the map is the identity outside a window: only the pairs and set-aside
+  // pairs with an end in it are touched (renumberWindow); a list without rows for these
+  // particles takes the general path (renumberAll). Both give the same list, bit for bit.
+  void renumber(const std::vector<std::uint32_t>& map, std::size_t old_fixed, std::size_t fixed,
+                bool flip_on_swap);
+  // The general path: every pair through the map, then sorted again.
+  void renumberAll(const std::vector<std::uint32_t>& map, std::size_t fixed, bool flip_on_swap);
   void keepAside(bool on) { keep_aside_ = on; }
   // The pairs kept aside (both ends fixed, i < j, in no particular order) and their
   // histories; written and read by the sleeping effect's checkpoint section.
@@ -103,6 +110,11 @@ class NeighbourList {
  private:
   template <int D>
   void rebuildIn(const Particles& p);
+  // renumber() when the map is the identity outside [lo, hi) and no particle outside it
+  // changes between fixed and mobile.
+  void renumberWindow(const std::vector<std::uint32_t>& map, std::size_t fixed, bool flip_on_swap,
+                      std::size_t lo, std::size_t hi);
+  void renumberReferences(const std::vector<std::uint32_t>& map, std::size_t lo, std::size_t hi);
   double skin_ = 0.2;
   int width_ = 0;
   bool valid_ = false;
