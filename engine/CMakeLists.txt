@@ -30,6 +30,11 @@ target_link_libraries(sandpile-sleep-bench PRIVATE sandpile_engine)
 add_executable(sandpile-sleep-study bench/sleep_study_main.cpp)
 target_link_libraries(sandpile-sleep-study PRIVATE sandpile_engine)
 
+# sandpile-sleep-drops: single drops on the same pile, awake against sleeping variants, paired
+# (docs/sleeping.md "Mechanism").
+add_executable(sandpile-sleep-drops bench/sleep_drops_main.cpp)
+target_link_libraries(sandpile-sleep-drops PRIVATE sandpile_engine)
+
 # sandpile-pile-drift: the fed pile preparation's survey over time, to choose its tolerances
 # (docs/model.md "The initial pile").
 add_executable(sandpile-pile-drift bench/pile_drift_main.cpp)

@@ -13,6 +13,7 @@
 #include "engine_checks.h"
 #include "jobspec.h"
 #include "sandpile/contact_forces.h"
+#include "sandpile/fingerprint.h"
 #include "sandpile/initial_pile.h"
 #include "sandpile/neighbour_list.h"
 #include "sandpile/simulation.h"
@@ -156,6 +157,45 @@ TEST(Sleeping, WokenContactsKeepTheirSpringsSoAWokenPyramidStaysPut) {
     if (q.id[i] < 3)
       worst = std::max(worst, std::hypot(q.x[i] - slept[q.id[i]][0], q.y[i] - slept[q.id[i]][1]));
   EXPECT_LT(worst, 2e-5) << "largest displacement of a woken pyramid disk since it slept";
+}
+
+// How far a wake spreads (scene.sleeping.wake_hops): a sleeping column of six disks, a disk
+// flying just over its top (0.02 d gap, within the margin, never touching) wakes the top one by
+// approach; at that step the wake reaches wake_hops disks further down the touching column
+// (1: the one below; 3: three below; 0: the whole touching group, all five).
+TEST(Sleeping, AWakeSpreadsWakeHopsContactsDeep) {
+  for (const auto& [hops, woken] : {std::pair{1, 2u}, std::pair{3, 4u}, std::pair{0, 6u}}) {
+    JobConfig c = floorScene(3, R"({"speed": 0.01, "rest_time": 0.5, "wake_force": 1, "wake_hops": )" +
+                                    std::to_string(hops) + "}");
+    SimulationState s;
+    Particles& p = s.particles;
+    addColumn(p, 0, 6);
+    const double top = p.y[5] + 0.5;
+    const std::size_t flyer = p.addDisk(-9, top + 0.42 - 0.5 * 1.8 * 1.8, 0.4, false);
+    p.vx[flyer] = 5;
+    p.vy[flyer] = 1.8;
+    Simulation sim(c, std::move(s));
+    sim.run(static_cast<std::uint64_t>(1.6 / c.run.dt));
+    ASSERT_EQ(sim.sleepingCount(), 6u) << "the column sleeps before the flyer passes";
+    while (sim.sleepStats().wakes_approach == 0 && !sim.finished()) sim.step();
+    ASSERT_EQ(sim.sleepStats().wakes_approach, 1u) << hops;
+    EXPECT_EQ(6u - sim.sleepingCount(), woken) << "wake_hops " << hops;
+    EXPECT_EQ(sim.sleepStats().wakes_neighbour, woken - 1) << "wake_hops " << hops;
+  }
+  // Part of the run's fingerprint only where it is not the old one-hop rule (stored jobs and
+  // checkpoints of that rule keep theirs).
+  JobConfig one = paperDefaults(2), three = one;
+  one.scene.effects.sleeping = three.scene.effects.sleeping = true;
+  JobConfig before = one;
+  three.scene.sleeping.wake_hops = 3;
+  EXPECT_NE(runFingerprint(one), runFingerprint(three));
+  before.scene.sleeping.wake_hops = 1;
+  EXPECT_EQ(runFingerprint(one), runFingerprint(before));
+  // The field is checked: a negative or huge depth names it.
+  const SpecResult bad = parseJobSpec(R"({"scene": {"sleeping": {"wake_hops": -1}}})");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.errors[0].path, "scene.sleeping.wake_hops");
+  EXPECT_FALSE(parseJobSpec(R"({"scene": {"sleeping": {"wake_hops": 1001}}})").ok());
 }
 
 // Frictionless (every energy is in the state: kinetic, potential, the normal springs), a kicked

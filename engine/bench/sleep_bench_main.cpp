@@ -4,6 +4,9 @@
 // (stages, the fraction of particle-time awake, the time jumped over). Single thread.
 //
 //   sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]...
+//                        [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F]
+//                                          (scene.sleeping.* of the sleeping run)
+//                        [--sleeping-only] (no awake run, for a profiler: awake/s reads 1)
 //
 // Scenes (w, H, T): w20_T80, w80_T80, w160_T80, w160_T5 (2D, paper parameters) and w30_T80_3d
 // (3D, H' = 30, freezing off in both runs). Each run starts from the settled pile and lasts D
@@ -61,14 +64,21 @@ int main(int argc, char** argv) {
   double duration = 0;
   std::string cacheDir = "pile-cache";
   std::vector<std::string> only;
+  SleepingConfig sleeping;  // the sleeping run's thresholds
+  bool sleepingOnly = false;  // for a profiler: the sleeping run alone (no ratio)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--rounds" && i + 1 < argc) rounds = std::max(1, std::stoi(argv[++i]));
     else if (a == "--duration" && i + 1 < argc) duration = std::stod(argv[++i]);
     else if (a == "--pile-cache" && i + 1 < argc) cacheDir = argv[++i];
     else if (a == "--scene" && i + 1 < argc) only.push_back(argv[++i]);
+    else if (a == "--wake-hops" && i + 1 < argc) sleeping.wake_hops = std::stoi(argv[++i]);
+    else if (a == "--speed" && i + 1 < argc) sleeping.speed = std::stod(argv[++i]);
+    else if (a == "--rest-time" && i + 1 < argc) sleeping.rest_time = std::stod(argv[++i]);
+    else if (a == "--wake-force" && i + 1 < argc) sleeping.wake_force = std::stod(argv[++i]);
+    else if (a == "--sleeping-only") sleepingOnly = true;
     else {
-      std::fprintf(stderr, "usage: sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]...\n");
+      std::fprintf(stderr, "usage: sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]... [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F] [--sleeping-only]\n");
       return 2;
     }
   }
@@ -91,11 +101,12 @@ int main(int argc, char** argv) {
     awake.run.duration = duration > 0 ? duration : std::max(400.0, 5 * sc.interval);
     JobConfig asleep = awake;
     asleep.scene.effects.sleeping = true;
+    asleep.scene.sleeping = sleeping;
     const SimulationState pile = cache.get(awake);
     std::vector<double> ratios, awakeRates, sleepRates;
     Run last;
     for (int r = 0; r < rounds; ++r) {
-      const Run a = runOnce(awake, pile);
+      const Run a = sleepingOnly ? Run{1, 1} : runOnce(awake, pile);
       const Run s = runOnce(asleep, pile);
       awakeRates.push_back(a.sim_time / a.seconds);
       sleepRates.push_back(s.sim_time / s.seconds);

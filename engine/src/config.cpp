@@ -81,6 +81,7 @@ void checkScene(const SceneConfig& s, Checker& check) {
   check.check("scene.sleeping.rest_time", s.sleeping.rest_time, leftOpen(0.0, kMaxTime));
   check.check("scene.sleeping.wake_force", s.sleeping.wake_force, leftOpen(0.0, 1.0e3));
   check.check("scene.sleeping.margin", s.sleeping.margin, closed(0.0, 1.0));
+  check.check("scene.sleeping.wake_hops", s.sleeping.wake_hops, closed(0, 1000));
 
   const bool rminOk = check.check("scene.radius_min", s.radius_min, leftOpen(0.0, kMaxRadius));
   const bool rmaxOk = check.check("scene.radius_max", s.radius_max, leftOpen(0.0, kMaxRadius));

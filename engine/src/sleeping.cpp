@@ -47,6 +47,11 @@ class Sleeping final : public CheckEffect {
     w.put(s.wake_force);
     w.put(s.margin);
     w.put<std::uint8_t>(s.skip);
+    // Later fields, only where they differ from the value they had before they existed.
+    if (s.wake_hops != 1) {
+      w.put<std::uint8_t>(3);
+      w.put<std::int32_t>(s.wake_hops);
+    }
   }
   explicit Sleeping(const JobConfig& c)
       : CheckEffect(1),
@@ -118,7 +123,7 @@ class Sleeping final : public CheckEffect {
     const auto [begin, end] = v.set(ParticleSet::Sleeping);
     if (begin == end) return;
     woken_.clear();
-    mark_.assign(p.size(), 0);
+    clearMarks(p.size());
     // A sleeper's listed pairs are its rows (its index is below every awake one's).
     const auto& pairs = st.neighbours.pairs();
     const auto row = [&](std::size_t i) {
@@ -174,6 +179,13 @@ class Sleeping final : public CheckEffect {
       pending_ = false;
     }
     if (!woken_.empty()) wake(v);
+    for (const std::uint32_t i : woken_) mark_[i] = 0;  // old indices: the size is the same
+  }
+
+  // mark_ is all zero between uses (each use clears what it set), so a step costs nothing per
+  // particle; a change of the particle count starts it again.
+  void clearMarks(std::size_t n) {
+    if (mark_.size() != n) mark_.assign(n, 0);
   }
 
   // Wakes woken_ (marked in mark_) and the sleepers touching them; the renumbering puts their
@@ -183,16 +195,23 @@ class Sleeping final : public CheckEffect {
     const IndexRange sleepers = v.set(ParticleSet::Sleeping);
     const auto asleep = [&](std::uint32_t i) { return sleepers.contains(i); };
     const std::vector<Pair>& aside = v.state().neighbours.aside();
-    // The neighbourhood: sleepers touching a woken one (one hop).
+    // The neighbourhood: sleepers touching a woken one, wake_hops contacts deep (0: the whole
+    // touching group). mark_ holds the depth: 1 woken by approach or force, h + 1 woken at
+    // hop h by a touching sleeper of depth h.
     const std::size_t first = woken_.size();
-    for (const Pair& q : aside)
-      for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}}) {
-        if (mark_[from] != 1 || !asleep(to) || mark_[to]) continue;
-        if (distance(p, from, to) < p.radius[from] + p.radius[to]) {
-          mark_[to] = 2;  // woken by a neighbour: it wakes no one in turn
-          woken_.push_back(to);
+    for (std::uint32_t depth = 1; cfg_.wake_hops == 0 || depth <= static_cast<std::uint32_t>(cfg_.wake_hops);
+         ++depth) {
+      const std::size_t before = woken_.size();
+      for (const Pair& q : aside)
+        for (const auto& [from, to] : {std::pair{q.i, q.j}, std::pair{q.j, q.i}}) {
+          if (mark_[from] != depth || !asleep(to) || mark_[to]) continue;
+          if (distance(p, from, to) < p.radius[from] + p.radius[to]) {
+            mark_[to] = depth + 1;
+            woken_.push_back(to);
+          }
         }
-      }
+      if (woken_.size() == before) break;
+    }
     v.sleepStats().wakes_neighbour += woken_.size() - first;
     // A sleeper with a set-aside contact to a woken one gains an awake contact: it takes its
     // reference force again.
@@ -250,7 +269,7 @@ class Sleeping final : public CheckEffect {
       markPending(p, i);
     }
     const IndexRange sleepers = v.set(ParticleSet::Sleeping);
-    mark_.assign(n, 0);
+    clearMarks(n);
     for (const std::uint32_t i : chosen) mark_[i] = 1;
     // An older sleeper with a listed pair to a new one loses an awake contact (the pair goes
     // aside): it takes its reference force again.
@@ -260,6 +279,7 @@ class Sleeping final : public CheckEffect {
         if (from < n && sleepers.contains(to) && mark_[from]) pending.push_back(to);
     // [table | frozen | asleep | newly asleep | awake]
     const std::vector<std::uint32_t> map = v.move(chosen, ParticleSet::Awake, ParticleSet::Sleeping).map;
+    for (const std::uint32_t i : chosen) mark_[i] = 0;
     stats.sleeps += chosen.size();
     for (const std::uint32_t i : pending) markPending(p, map[i]);
   }
@@ -321,7 +341,7 @@ class Sleeping final : public CheckEffect {
   std::uint64_t jump_to_ = 0;
   // Scratch: the sleepers waking this step, marks per particle.
   std::vector<std::uint32_t> woken_;
-  std::vector<std::uint8_t> mark_;
+  std::vector<std::uint32_t> mark_;
 };
 
 }  // namespace

@@ -293,6 +293,7 @@ template <> struct Section<SleepingConfig> {
       field<&SleepingConfig::check_interval>("check_interval"),
       field<&SleepingConfig::wake_force>("wake_force"),
       field<&SleepingConfig::margin>("margin"),
+      field<&SleepingConfig::wake_hops>("wake_hops"),
       field<&SleepingConfig::skip>("skip"),
   };
 };

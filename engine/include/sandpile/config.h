@@ -103,6 +103,9 @@ struct SleepingConfig {
   double check_interval = 0.05; // time between two rest checks [sqrt(d/g)]
   double wake_force = 1.0;      // force change that wakes a sleeper [its weight m g]
   double margin = 0.05;         // gap at which an approaching particle wakes a sleeper [d]
+  // How far a wake spreads through touching sleepers: 1, the sleepers touching a woken one;
+  // k, k contacts deep; 0, the whole touching group (an island, as Box2D wakes) [contacts]
+  int wake_hops = 1;
   bool skip = true;             // jump over quiet time
 };
 
