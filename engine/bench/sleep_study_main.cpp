@@ -8,7 +8,8 @@
 // several sessions and machines (docs/performance.md "Sleeping").
 //
 //   sandpile-sleep-study run --point NAME [--replicas N] [--dir DIR] [--pile-cache DIR]
-//                            [--duration D] [--transient D] [--first R]
+//                            [--duration D] [--transient D] [--first R] [--setting S]...
+//     (awake and each --setting, default: the defaults; docs/sleeping.md "Frontier")
 //   sandpile-sleep-study report [--dir DIR] [--out FILE]
 //
 // Points: w20_T80, w80_T80, w80_T2, w160_T5 (H = 20), and tiny (w = 12, T = 20, a test size).
@@ -51,12 +52,42 @@ const std::vector<std::string> kMetrics = {"alpha",     "alpha_K",   "T_a",     
                                            "active",    "K_mean",    "mode_left",  "mode_right",
                                            "mode_competitive"};
 
-JobConfig configOf(const Point& pt, bool sleeping, std::uint64_t seed, double duration, double transient) {
+// The frontier's settings (docs/sleeping.md "Frontier"), fixed before its runs: the old default,
+// deeper wakes (three contacts; the whole touching group), stricter (a slower rest speed with
+// the deeper wake) and looser (a faster rest speed, a shorter rest).
+struct Setting {
+  std::string name, what;
+  void (*apply)(SleepingConfig&);
+};
+const std::vector<Setting> kSettings = {
+    {"awake", "always awake", nullptr},
+    {"default", "speed 0.01, rest_time 1, wake_force 1, wake_hops 1 (the defaults)", [](SleepingConfig&) {}},
+    {"hops3", "the defaults with wake_hops 3", [](SleepingConfig& s) { s.wake_hops = 3; }},
+    {"island", "the defaults with wake_hops 0 (the whole touching group)", [](SleepingConfig& s) { s.wake_hops = 0; }},
+    {"strict", "speed 0.001, wake_hops 3",
+     [](SleepingConfig& s) {
+       s.speed = 1e-3;
+       s.wake_hops = 3;
+     }},
+    {"loose", "speed 0.02, rest_time 0.5",
+     [](SleepingConfig& s) {
+       s.speed = 0.02;
+       s.rest_time = 0.5;
+     }},
+};
+const Setting* settingOf(const std::string& name) {
+  for (const Setting& s : kSettings)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+JobConfig configOf(const Point& pt, const Setting& setting, std::uint64_t seed, double duration, double transient) {
   JobConfig c = paperDefaults(2);
   c.scene.table_width = pt.width;
   c.scene.feed.height = pt.height;
   c.scene.feed.interval = pt.interval;
-  c.scene.effects.sleeping = sleeping;
+  c.scene.effects.sleeping = setting.apply != nullptr;
+  if (setting.apply) setting.apply(c.scene.sleeping);
   c.run.duration = duration;
   c.run.transient = transient;
   c.run.seed = seed;
@@ -66,17 +97,19 @@ JobConfig configOf(const Point& pt, bool sleeping, std::uint64_t seed, double du
 
 double nanIfMissing(const std::optional<PowerLawFit>& f) { return f ? f->value : std::nan(""); }
 
+// The first study's files (docs/sleeping/POINT.csv) have a 0/1 `sleeping` column; the
+// frontier's (docs/sleeping/frontier/POINT.csv) a `setting` name.
 std::string csvHeader() {
-  std::string h = "replica,seed,sleeping,duration,wall_seconds,asleep_fraction,jumped_fraction";
+  std::string h = "replica,seed,setting,duration,wall_seconds,asleep_fraction,jumped_fraction";
   for (const auto& m : kMetrics) h += "," + m;
   return h;
 }
 
 // Runs one replica; the CSV row.
-std::string runReplica(const Point& pt, int replica, bool sleeping, double duration, double transient,
+std::string runReplica(const Point& pt, int replica, const Setting& setting, double duration, double transient,
                        const std::string& pileCache) {
   const std::uint64_t seed = 1000 + static_cast<std::uint64_t>(replica);
-  const JobConfig c = configOf(pt, sleeping, seed, duration, transient);
+  const JobConfig c = configOf(pt, setting, seed, duration, transient);
   JobHooks hooks;
   hooks.pile_cache = pileCache;
   const auto t0 = std::chrono::steady_clock::now();
@@ -104,7 +137,7 @@ std::string runReplica(const Point& pt, int replica, bool sleeping, double durat
                            a.modes ? a.modes->fraction_competitive : std::nan("")};
   std::ostringstream row;
   row.precision(10);
-  row << replica << ',' << seed << ',' << (sleeping ? 1 : 0) << ',' << duration << ',' << wall << ','
+  row << replica << ',' << seed << ',' << setting.name << ',' << duration << ',' << wall << ','
       << (z.particle_steps ? static_cast<double>(z.asleep_particle_steps) / static_cast<double>(z.particle_steps) : 0.0)
       << ','
       << (run.simulation->stepCount() ? static_cast<double>(z.skipped_steps) / static_cast<double>(run.simulation->stepCount())
@@ -115,8 +148,9 @@ std::string runReplica(const Point& pt, int replica, bool sleeping, double durat
 
 struct Row {
   int replica;
+  std::string setting;  // the first study's 0/1 `sleeping`: "awake", "default"
   bool sleeping;
-  double wall;
+  double wall, duration;
   std::map<std::string, double> v;
 };
 
@@ -137,7 +171,10 @@ std::vector<Row> readRows(const fs::path& file) {
     if (cells.size() != names.size()) continue;  // a row cut by a kill: run again
     Row r;
     r.replica = std::stoi(cells[0]);
-    r.sleeping = cells[2] == "1";
+    const bool old = names[2] == "sleeping";
+    r.setting = old && cells[2] == "1" ? "default" : old && cells[2] == "0" ? "awake" : cells[2];
+    r.sleeping = r.setting != "awake";
+    r.duration = std::stod(cells[3]);
     r.wall = std::stod(cells[4]);
     for (std::size_t k = 5; k < cells.size(); ++k) r.v[names[k]] = std::stod(cells[k]);
     rows.push_back(r);
@@ -165,11 +202,11 @@ Pooled pool(const std::vector<double>& xs) {
 }
 
 int runCommand(const Point& pt, int first, int replicas, const fs::path& dir, const std::string& cache,
-               double duration, double transient) {
+               double duration, double transient, const std::vector<const Setting*>& settings) {
   fs::create_directories(dir);
   const fs::path file = dir / (pt.name + ".csv");
-  std::set<std::pair<int, bool>> done;
-  for (const Row& r : readRows(file)) done.insert({r.replica, r.sleeping});
+  std::set<std::pair<int, std::string>> done;
+  for (const Row& r : readRows(file)) done.insert({r.replica, r.setting});
   const bool fresh = !fs::exists(file) || fs::file_size(file) == 0;
   std::ofstream out(file, std::ios::app);
   if (fresh)
@@ -177,14 +214,164 @@ int runCommand(const Point& pt, int first, int replicas, const fs::path& dir, co
         << ", T = " << pt.interval << ", paper parameters, seed 1000 + replica\n"
         << csvHeader() << "\n";
   for (int r = first; r < replicas; ++r)
-    for (const bool sleeping : {false, true}) {
-      if (done.count({r, sleeping})) continue;
-      const std::string row = runReplica(pt, r, sleeping, duration, transient, cache);
+    for (const Setting* s : settings) {
+      if (done.count({r, s->name})) continue;
+      const std::string row = runReplica(pt, r, *s, duration, transient, cache);
       out << row << "\n" << std::flush;
-      std::printf("%s replica %d %s: %s\n", pt.name.c_str(), r, sleeping ? "sleeping" : "awake", row.c_str());
+      std::printf("%s replica %d %s: %s\n", pt.name.c_str(), r, s->name.c_str(), row.c_str());
       std::fflush(stdout);
     }
   return 0;
+}
+
+// Standard deviation of the finite values (NaN with fewer than two).
+double spread(const std::vector<double>& xs) {
+  const Pooled p = pool(xs);
+  return p.n > 1 ? p.se * std::sqrt(static_cast<double>(p.n)) : std::nan("");
+}
+
+// The shift each frontier quantity must be able to show (issue 30): 3 % of the awake mean for
+// T_a, f(w) and the active fraction, 0.05 for the exponents and for K_mean.
+double shiftToSee(const std::string& m, double awakeMean) {
+  if (m == "alpha" || m == "alpha_K" || m == "K_mean") return 0.05;
+  return 0.03 * std::abs(awakeMean);
+}
+
+// The mechanism runs (sandpile-sleep-drops --csv, docs/sleeping/drops/*.csv): per arm, the mean
+// over drops of (arm - awake) on the same pile, its standard error over the drops, in % of the
+// awake mean, and z.
+std::string dropsSection(const fs::path& dir) {
+  std::ostringstream md;
+  if (!fs::exists(dir)) return "";
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".csv") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  char buf[512];
+  for (const fs::path& f : files) {
+    std::ifstream in(f);
+    std::string line, title;
+    std::vector<std::string> names;
+    std::map<int, std::map<std::string, std::vector<double>>> byDrop;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      if (line[0] == '#') {
+        if (title.empty()) title = line.substr(line.find_first_not_of("# "));
+        continue;
+      }
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+      if (names.empty()) {
+        names = cells;
+        continue;
+      }
+      if (cells.size() != names.size()) continue;
+      std::vector<double> v;
+      for (std::size_t k = 2; k < cells.size(); ++k) v.push_back(std::stod(cells[k]));
+      byDrop[std::stoi(cells[0])][cells[1]] = v;
+    }
+    std::set<std::string> arms;
+    for (const auto& [k, a] : byDrop)
+      for (const auto& [name, v] : a) arms.insert(name);
+    std::vector<int> complete;
+    for (const auto& [k, a] : byDrop)
+      if (a.size() == arms.size() && a.count("awake")) complete.push_back(k);
+    if (complete.size() < 2 || names.size() < 3) continue;
+    md << "\n`" << f.filename().string() << "` (" << title << "), " << complete.size()
+       << " drops; awake means:";
+    for (std::size_t m = 2; m < names.size(); ++m) {
+      double s = 0;
+      for (const int k : complete) s += byDrop[k]["awake"][m - 2];
+      std::snprintf(buf, sizeof buf, "%s %s %.4g", m == 2 ? "" : ",", names[m].c_str(), s / static_cast<double>(complete.size()));
+      md << buf;
+    }
+    md << ". Arm - awake per drop, mean ± s.e. over the drops [% of the awake mean] (z):\n\n| arm |";
+    for (std::size_t m = 2; m < names.size(); ++m) md << ' ' << names[m] << " |";
+    md << "\n|---|";
+    for (std::size_t m = 2; m < names.size(); ++m) md << "---|";
+    md << '\n';
+    for (const std::string& arm : arms) {
+      if (arm == "awake") continue;
+      md << "| " << arm << " |";
+      for (std::size_t m = 2; m < names.size(); ++m) {
+        std::vector<double> d;
+        double ref = 0;
+        for (const int k : complete) {
+          d.push_back(byDrop[k][arm][m - 2] - byDrop[k]["awake"][m - 2]);
+          ref += byDrop[k]["awake"][m - 2];
+        }
+        ref /= static_cast<double>(complete.size());
+        const Pooled p = pool(d);
+        std::snprintf(buf, sizeof buf, " %+.2g ± %.2g [%+.1f ± %.1f %%] (%+.1f) |", p.mean, p.se,
+                      ref != 0 ? 100 * p.mean / ref : 0.0, ref != 0 ? 100 * p.se / std::abs(ref) : 0.0,
+                      p.se > 0 ? p.mean / p.se : 0.0);
+        md << buf;
+      }
+      md << '\n';
+    }
+  }
+  return md.str();
+}
+
+// The frontier (docs/sleeping/frontier/POINT.csv): every setting against awake, per quantity, at
+// the power the replicas give, with the rule stated in the section's header.
+std::string frontierSection(const fs::path& dir) {
+  std::ostringstream md, speed;
+  if (!fs::exists(dir)) return "";
+  char buf[768];
+  const std::vector<std::string> quantities = {"alpha", "alpha_K", "T_a", "f_w", "active", "K_mean"};
+  md << "| point | quantity | setting | awake (n) | setting (n) | shift [z] | shift to see | n per arm to see it | verdict |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  speed << "| point | setting | replicas in both | awake [s] | setting [s] | speed-up | particle-time asleep |\n"
+        << "|---|---|---|---|---|---|---|\n";
+  for (const Point& pt : kPoints) {
+    const fs::path file = dir / (pt.name + ".csv");
+    if (!fs::exists(file)) continue;
+    const std::vector<Row> rows = readRows(file);
+    std::map<std::string, std::map<int, const Row*>> by;
+    for (const Row& r : rows) by[r.setting][r.replica] = &r;
+    if (!by.count("awake")) continue;
+    const auto& awake = by["awake"];
+    for (const Setting& s : kSettings) {
+      if (s.apply == nullptr || !by.count(s.name)) continue;
+      const auto& mine = by[s.name];
+      double aw = 0, sw = 0;
+      int both = 0;
+      std::vector<double> asleep;
+      for (const auto& [rep, r] : mine) {
+        asleep.push_back(r->v.at("asleep_fraction"));
+        if (!awake.count(rep)) continue;
+        aw += awake.at(rep)->wall;
+        sw += r->wall;
+        ++both;
+      }
+      std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.0f | %.0f | %.2f | %.1f %% |\n", pt.name.c_str(), s.name.c_str(),
+                    both, aw, sw, sw > 0 ? aw / sw : std::nan(""), 100 * pool(asleep).mean);
+      speed << buf;
+      for (const std::string& m : quantities) {
+        std::vector<double> a, x;
+        for (const auto& [rep, r] : awake) a.push_back(r->v.at(m));
+        for (const auto& [rep, r] : mine) x.push_back(r->v.at(m));
+        const Pooled pa = pool(a), px = pool(x);
+        const double se = std::sqrt(pa.se * pa.se + px.se * px.se), z = (px.mean - pa.mean) / se;
+        const double delta = shiftToSee(m, pa.mean);
+        const double sa = spread(a), sx = spread(x);
+        const double need = std::ceil(8 * (sa * sa + sx * sx) / 2 / (delta * delta));
+        const bool power = 2 * se <= delta;
+        const char* verdict = !std::isfinite(z)      ? "not enough data"
+                              : std::abs(z) >= 2     ? "shifts"
+                              : power && std::abs(z) < 1 ? "free"
+                              : power                ? "undecided (between 1 and 2)"
+                                                     : "undecided (power short)";
+        std::snprintf(buf, sizeof buf, "| %s | %s | %s | %.4g ± %.2g (%d) | %.4g ± %.2g (%d) | %+.3g [%+.2f] | %.2g | %.0f | %s |\n",
+                      pt.name.c_str(), m.c_str(), s.name.c_str(), pa.mean, pa.se, pa.n, px.mean, px.se, px.n,
+                      px.mean - pa.mean, z, delta, need, verdict);
+        md << buf;
+      }
+    }
+  }
+  return md.str() + "\nSpeed (wall time of the replicas run in both, one core each, the machine shared):\n\n" + speed.str();
 }
 
 int reportCommand(const fs::path& dir, const fs::path& outFile) {
@@ -296,6 +483,35 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
      << "| point | replicas | awake [s] | sleeping [s] | speed-up | particle-time asleep | time jumped |\n"
      << "|---|---|---|---|---|---|---|\n"
      << speed.str();
+  md << "\n## Mechanism: single drops on the same pile\n\n"
+     << "`sandpile-sleep-drops` copies an awake pile before each of K drops into one run per arm,\n"
+     << "gives each the same drop at t = T and pairs the arms drop by drop over [T, 2T): `active`,\n"
+     << "the time with max(k_l, k_r) > k_a (what T_a and the active fraction are made of); `runs`,\n"
+     << "its active runs; `energy`, the integral of k_l + k_r; `tail`, the last time k_l + k_r or\n"
+     << "either is above 1e-3 k_a (the slow tail); `moved`, grains displaced by more than 0.05 d;\n"
+     << "`removed`, grains fallen off. The arms: `default` (wake_hops 1), `hops3`, `hops10`,\n"
+     << "`island` (wake_hops 0), `slow` (speed 0.001), `long` (rest_time 4), `force`/`force01`\n"
+     << "(wake_force 0.05/0.01), and their combinations named so. Reproduce:\n\n"
+     << "    build/bin/sandpile-sleep-drops --scene w20_T80 --drops 600 --warmup 3 --pile-cache var/piles \\\n"
+     << "        --arm default --arm island ... --csv docs/sleeping/drops/FILE.csv\n"
+     << dropsSection(dir / "drops");
+  const std::string frontier = frontierSection(dir / "frontier");
+  if (!frontier.empty())
+    md << "\n## Frontier\n\n"
+       << "Settings fixed before the runs (sandpile-sleep-study's table): `default` (speed 0.01,\n"
+       << "rest_time 1, wake_force 1, wake_hops 1), `hops3` (wake_hops 3), `island` (wake_hops 0),\n"
+       << "`strict` (speed 0.001, wake_hops 3), `loose` (speed 0.02, rest_time 0.5); replica r has seed\n"
+       << "1000 + r in every setting (the same initial pile); errors are standard errors over the\n"
+       << "replicas. The rule, fixed before the data: the shift to see is 3 % of the awake mean for\n"
+       << "T_a, f_w and active, 0.05 for alpha, alpha_K and K_mean (K with the tie tolerance k_eq,\n"
+       << "docs/analysis.md); the test has the power when two combined errors are at most that\n"
+       << "shift; a setting is *free* for a quantity when it has the power and the shift is within\n"
+       << "one combined error, *shifts* when it is beyond two, else *undecided*. `n per arm to see\n"
+       << "it` is 8 s^2 / shift^2 (s^2 the mean of the two arms' variances between replicas): the\n"
+       << "replicas per arm at which two combined errors equal the shift. Reproduce (resumable):\n\n"
+       << "    build/bin/sandpile-sleep-study run --point w20_T80 --replicas 30 --duration 4000 \\\n"
+       << "        --dir docs/sleeping/frontier --setting default --setting hops3 ... --pile-cache var/piles\n\n"
+       << frontier;
   if (outFile.empty()) {
     std::fputs(md.str().c_str(), stdout);
   } else {
@@ -309,7 +525,7 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: sandpile-sleep-study run --point NAME [--replicas N] [--dir DIR] [--pile-cache DIR]\n"
-                         "                            [--duration D] [--transient D] [--first R]\n"
+                         "                            [--duration D] [--transient D] [--first R] [--setting S]...\n"
                          "       sandpile-sleep-study report [--dir DIR] [--out FILE]\n");
     return 2;
   }
@@ -318,6 +534,7 @@ int main(int argc, char** argv) {
   fs::path dir = "docs/sleeping", out;
   int replicas = 10, first = 0;  // replicas [first, replicas): two processes can share a point
   double duration = -1, transient = -1;
+  std::vector<const Setting*> settings = {&kSettings[0]};  // awake, always
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--point") point = v;
@@ -328,6 +545,17 @@ int main(int argc, char** argv) {
     else if (a == "--out") out = v;
     else if (a == "--duration") duration = std::stod(v);
     else if (a == "--transient") transient = std::stod(v);
+    else if (a == "--setting") {
+      const Setting* s = settingOf(v);
+      if (!s || !s->apply) {
+        std::fprintf(stderr, "unknown setting %s (settings:", v.c_str());
+        for (const Setting& k : kSettings)
+          if (k.apply) std::fprintf(stderr, " %s", k.name.c_str());
+        std::fprintf(stderr, ")\n");
+        return 2;
+      }
+      settings.push_back(s);
+    }
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -338,7 +566,8 @@ int main(int argc, char** argv) {
   for (const Point& pt : kPoints)
     if (pt.name == point)
       return runCommand(pt, first, replicas, dir, cache, duration > 0 ? duration : pt.duration,
-                        transient >= 0 ? transient : pt.transient);
+                        transient >= 0 ? transient : pt.transient,
+                        settings.size() > 1 ? settings : std::vector<const Setting*>{&kSettings[0], &kSettings[1]});
   std::fprintf(stderr, "unknown point %s\n", point.c_str());
   return 2;
 }
