@@ -36,6 +36,9 @@ add_dependencies(study_test sandpile-server sandpile-study)
 target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp ${PROJECT_SOURCE_DIR}/client/study_runs.cpp)
 target_include_directories(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client)
 target_link_libraries(study_test PRIVATE sandpile_http_client)  # to dismiss a sweep by hand
+# The report's statistics and their calibration (client/study_stats.h), in process.
+target_sources(study_stats_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_stats.cpp)
+target_include_directories(study_stats_test PRIVATE ${PROJECT_SOURCE_DIR}/client)
 
 # GuardedServer (server/http/guarded_server.h) against the cpp-httplib it reaches into, below the
 # library's public API: links the HTTP layer and the library itself (pkg-config, as server/http).
