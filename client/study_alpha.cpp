@@ -116,54 +116,99 @@ void writeA2d(const std::vector<AlphaPoint>& points, const std::string& dir) {
   std::ofstream(dir + "/a2d-vs-ratio.svg", std::ios::trunc) << pointsSvg(byRatio);
 }
 
+// The fewest replicas behind any of the points (the degrees of freedom of a comparison of them).
+int fewestRuns(const std::vector<const AlphaPoint*>& qs) {
+  int n = 0;
+  for (const AlphaPoint* q : qs)
+    if (q) n = n == 0 ? q->runs : std::min(n, q->runs);
+  return n;
+}
+
+// alpha against log10 T of width w over the T in [lo, hi].
+struct SlopeOver {
+  SlopeFit fit;
+  std::vector<const AlphaPoint*> used;
+};
+SlopeOver slopeOverT(const std::vector<AlphaPoint>& points, double w, double lo, double hi) {
+  SlopeOver out;
+  std::vector<double> x, y, se;
+  for (const AlphaPoint& q : points)
+    if (q.w == w && q.T >= lo && q.T <= hi && q.alpha.ok() && q.alpha.se > 0) {
+      x.push_back(std::log10(q.T)), y.push_back(q.alpha.v), se.push_back(q.alpha.se);
+      out.used.push_back(&q);
+    }
+  if (x.size() >= 2) out.fit = fitSlope(x, y, se);
+  return out;
+}
+
+std::string slopeText(const SlopeFit& f) { return show({f.slope, f.slope_se}, 2); }
+
 std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const std::string& runs, double hours) {
   const std::string none = "not yet run (parts a2d-w20, a2d-w40, a2d-w80-*, a2d-w160-*)";
   std::vector<Finding> out;
   const std::string cost = runs.empty() ? "" : runs + " (" + num(hours, 3) + " core-h in all)";
-  // (a) The steep rise below T = 10.
-  {
-    std::string ours, bad;
-    int measured = 0;
-    for (const double w : {20.0, 40.0, 80.0}) {
-      const AlphaPoint *lo = find(points, w, 1), *ten = find(points, w, 10);
-      if (!lo || !ten) continue;
-      ++measured;
-      const Measure d{lo->alpha.v - ten->alpha.v, std::hypot(lo->alpha.se, ten->alpha.se)};
-      ours += (ours.empty() ? "" : "; ") + wText(w) + ": alpha(1) - alpha(10) = " + show(d);
-      if (!(d.v > 2 * d.se)) bad += (bad.empty() ? "" : ", ") + wText(w);
-    }
-    out.push_back({"Fig. a2D: alpha increases drastically as T decreases below 10 (w = 20, 40, 80)",
-                   "alpha(T = 1) well above alpha(T = 10)", measured ? ours : "-", cost,
-                   !measured ? none : bad.empty() ? "agrees" : "differs: no significant rise at " + bad});
-  }
-  // (b) alpha decreases with w, at each T where two widths are measured.
+  // (a) The steep rise below T = 10: the slope of alpha against log10 T over T <= 10 steeper
+  // (more negative) than over T >= 10, their difference with its error (T = 10 in both fits:
+  // the difference is one linear combination of the points).
   {
     std::string ours;
-    int lower = 0, compared = 0;
-    for (const double T : {1.0, 2.0, 5.0, 10.0, 20.0, 40.0, 80.0}) {
-      const AlphaPoint *small = nullptr, *large = nullptr;
-      for (const double w : widths(points)) {
-        const AlphaPoint* q = find(points, w, T);
-        if (q && !small) small = q;
-        if (q) large = q;
-      }
-      if (!small || small == large) continue;
-      ++compared;
-      const double z = zScore(large->alpha, small->alpha);
-      if (z < -2) ++lower;
-      ours += (ours.empty() ? "" : "; ") + std::string("T = ") + num(T) + ": " + wText(large->w) + " vs " +
-              wText(small->w) + " z = " + num(z, 2);
+    std::vector<Verdict> parts;
+    std::vector<std::string> labels;
+    for (const double w : {20.0, 40.0, 80.0}) {
+      const SlopeOver below = slopeOverT(points, w, 0, 10), above = slopeOverT(points, w, 10, 1e9);
+      if (!below.fit.ok() || !above.fit.ok()) continue;
+      std::map<const AlphaPoint*, double> c;
+      for (std::size_t i = 0; i < above.used.size(); ++i) c[above.used[i]] += above.fit.coefficient[i];
+      for (std::size_t i = 0; i < below.used.size(); ++i) c[below.used[i]] -= below.fit.coefficient[i];
+      double var = 0;
+      for (const auto& [q, k] : c) var += k * k * q->alpha.se * q->alpha.se;
+      const int dof = below.fit.dof + above.fit.dof;
+      const double scale = dof > 0 ? std::max(1.0, (below.fit.chi2 + above.fit.chi2) / dof) : 1.0;
+      const Measure d{above.fit.slope - below.fit.slope, std::sqrt(var * scale)};
+      std::vector<const AlphaPoint*> all = below.used;
+      all.insert(all.end(), above.used.begin(), above.used.end());
+      ours += (ours.empty() ? "" : "; ") + wText(w) + ": slope per decade of T below 10 " + slopeText(below.fit) +
+              ", above 10 " + slopeText(above.fit) + ", steeper below by " + show(d, 2);
+      parts.push_back(judge({false, d.v, d.se, fewestRuns(all), effect::kAlphaPerDecadeT}));
+      labels.push_back(wText(w));
     }
-    out.push_back({"Fig. a2D: alpha tends to decrease with w", "lower alpha at larger w", compared ? ours : "-", cost,
-                   !compared ? none
-                   : 2 * lower > compared ? "agrees (" + std::to_string(lower) + " of " + std::to_string(compared) + " T)"
-                                           : "differs: lower at larger w at " + std::to_string(lower) + " of " +
-                                                 std::to_string(compared) + " T"});
+    out.push_back(judged("a2d-drastic", "Fig. a2D: alpha increases drastically as T decreases below 10 (w = 20, 40, 80)",
+                         "alpha's slope against log T steeper below T = 10 than above", parts.empty() ? "-" : ours, cost,
+                         parts.empty() ? Verdict{VerdictKind::None, {}, {}, none} : judgeAll(parts, labels)));
+  }
+  // (b) alpha decreases with w: one slope of alpha against log10 w over every width and every
+  // T (an intercept per T), and each T's own slope beside it.
+  {
+    std::string ours;
+    std::vector<double> x, y, se;
+    std::vector<int> group;
+    std::vector<const AlphaPoint*> used;
+    int g = 0;
+    for (const double T : {1.0, 2.0, 5.0, 10.0, 20.0, 40.0, 80.0}) {
+      std::vector<double> tx, ty, tse;
+      for (const double w : widths(points))
+        if (const AlphaPoint* q = find(points, w, T); q && q->alpha.se > 0)
+          tx.push_back(std::log10(w)), ty.push_back(q->alpha.v), tse.push_back(q->alpha.se), used.push_back(q);
+      if (tx.size() < 2) continue;
+      const SlopeFit f = fitSlope(tx, ty, tse);
+      ours += (ours.empty() ? "" : "; ") + std::string("T = ") + num(T) + ": " + slopeText(f) + " (z = " +
+              num(f.slope / f.slope_se, 2) + ", " + std::to_string(tx.size()) + " widths)";
+      x.insert(x.end(), tx.begin(), tx.end()), y.insert(y.end(), ty.begin(), ty.end());
+      se.insert(se.end(), tse.begin(), tse.end()), group.insert(group.end(), tx.size(), g++);
+    }
+    const SlopeFit all = g > 0 ? fitSlope(x, y, se, group) : SlopeFit{};
+    if (all.ok())
+      ours = "slope of alpha per decade of w over every width, one intercept per T: " + slopeText(all) + " (chi2/dof " +
+             num(all.chi2 / std::max(1, all.dof), 2) + "); each T: " + ours;
+    out.push_back(judged("a2d-w-trend", "Fig. a2D: alpha tends to decrease with w", "lower alpha at larger w",
+                         all.ok() ? ours : "-", cost,
+                         all.ok() ? judge({false, -all.slope, all.slope_se, fewestRuns(used), effect::kAlphaPerDecadeW})
+                                  : Verdict{VerdictKind::None, {}, {}, none}));
   }
   // (c) w = 160 changes little with T; (d) alpha(160, 20, 5) below the smaller widths'.
   // The range of alpha over T is compared width by width over the T that both widths have, so
   // that a w = 160 measured at a subset of T (its cost, docs/reproduction/parts) is not compared
-  // with ranges that run down to T = 1; w = 160's is smaller when z < -2 with the ranges' errors.
+  // with ranges that run down to T = 1.
   {
     auto Ts = [&](double w) {
       std::set<double> s;
@@ -182,14 +227,21 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
       if (over.size() < 3 || !lo) return Measure{};
       return Measure{hi->alpha.v - lo->alpha.v, std::hypot(hi->alpha.se, lo->alpha.se)};
     };
+    auto runsAt = [&](double w) {
+      int n = 0;
+      for (const AlphaPoint& q : points)
+        if (q.w == w) n = n == 0 ? q.runs : std::min(n, q.runs);
+      return n;
+    };
     auto list = [](const std::set<double>& over) {
       std::string t;
       for (const double T : over) t += (t.empty() ? "" : ", ") + num(T);
       return t;
     };
     const std::set<double> big = Ts(160);
-    std::string ours, notSmaller;
-    int compared = 0;
+    std::string ours;
+    std::vector<Verdict> parts;
+    std::vector<std::string> labels;
     for (const double w : widths(points)) {
       if (w == 160) continue;
       if (big.size() < 3) {
@@ -200,30 +252,31 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
       for (const double T : Ts(w))
         if (big.count(T)) common.insert(T);
       if (common.size() < 3) continue;
-      ++compared;
       const Measure r = range(w, common), r160 = range(160, common);
-      const double z = zScore(r160, r);
       ours += (ours.empty() ? "" : "; ") + wText(w) + " against w = 160 over T = " + list(common) + ": " + show(r, 2) +
-              " against " + show(r160, 2) + " (z = " + num(z, 2) + ")";
-      if (!(z < -2)) notSmaller += (notSmaller.empty() ? "" : ", ") + wText(w);
+              " against " + show(r160, 2);
+      parts.push_back(judge({false, r.v - r160.v, std::hypot(r.se, r160.se), std::min(runsAt(w), runsAt(160)),
+                             effect::kAlphaEqual}));
+      labels.push_back(wText(w));
     }
-    out.push_back({"Fig. a2D: for w = 160 the range in which alpha changes with T is small",
-                   "range of alpha over T smaller at w = 160", ours.empty() ? "-" : "max - min of alpha over T: " + ours,
-                   cost,
-                   widths(points).empty() ? none
-                   : big.size() < 3       ? "not yet run (parts a2d-w160-*)"
-                   : !compared            ? "not yet run (a smaller width at 3 of the T of w = 160)"
-                   : notSmaller.empty()   ? "agrees"
-                                          : "differs: the w = 160 range is not significantly smaller (z < -2) than at " + notSmaller});
-    // The same sentence read with the range one of T: the largest T below 80 at which alpha
-    // still differs from alpha(80) by more than 2 combined errors (0: at none), over the T
-    // that w = 160 has; the paper's reading holds if w = 160's is the smallest.
+    out.push_back(judged("a2d-w160-range", "Fig. a2D: for w = 160 the range in which alpha changes with T is small",
+                         "range of alpha over T smaller at w = 160",
+                         ours.empty() ? "-" : "max - min of alpha over T: " + ours, cost,
+                         widths(points).empty() ? Verdict{VerdictKind::None, {}, {}, none}
+                         : big.size() < 3       ? Verdict{VerdictKind::None, {}, {}, "not yet run (parts a2d-w160-*)"}
+                         : parts.empty() ? Verdict{VerdictKind::None, {}, {}, "not yet run (a smaller width at 3 of the T of w = 160)"}
+                                         : judgeAll(parts, labels)));
+    // The same sentence read with the range one of T (an ordinal row): the largest T below 80
+    // at which alpha still differs from alpha(80) by more than two calibrated errors (0: at
+    // none), over the T that w = 160 has; the paper's reading holds if w = 160's is the smallest.
     const auto changesUpTo = [&](double w, const std::set<double>& over) {
       const AlphaPoint* top = find(points, w, 80);
       double upTo = 0;
       for (const double T : over)
-        if (const AlphaPoint* q = find(points, w, T); top && q && T < 80 && std::abs(zScore(q->alpha, top->alpha)) > 2)
-          upTo = std::max(upTo, T);
+        if (const AlphaPoint* q = find(points, w, T); top && q && T < 80) {
+          const double margin = twoErrorFactor(std::min(q->runs, top->runs) - 1) * std::hypot(q->alpha.se, top->alpha.se);
+          if (std::abs(q->alpha.v - top->alpha.v) >= margin) upTo = std::max(upTo, T);
+        }
       return upTo;
     };
     const bool ready = big.size() >= 3 && big.count(80);
@@ -240,39 +293,46 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
       byT += "; " + wText(w) + " over T = " + list(common) + ": " + num(up);
       if (!(up160 < up)) notFewer += (notFewer.empty() ? "" : ", ") + wText(w);
     }
-    out.push_back({"Fig. a2D: for w = 160 the range in which alpha changes with T is small (read as a range of T)",
-                   "alpha changes with T over fewer T at w = 160",
-                   comparedT ? "largest T < 80 at which alpha differs from alpha(80) by more than 2 combined errors "
-                               "(0: none): w = 160: " + num(up160) + byT
-                             : "-",
-                   cost,
-                   widths(points).empty() ? none
-                   : !ready               ? "not yet run (parts a2d-w160-*, 3 T with T = 80)"
-                   : !comparedT           ? "not yet run (a smaller width at 3 of the T of w = 160, T = 80 among them)"
-                   : notFewer.empty()     ? "agrees"
-                                          : "differs: alpha changes up to as large a T at " + notFewer});
+    Verdict ordinal{VerdictKind::None, {}, {}, ""};
+    if (widths(points).empty()) ordinal.text = none;
+    else if (!ready) ordinal.text = "not yet run (parts a2d-w160-*, 3 T with T = 80)";
+    else if (!comparedT) ordinal.text = "not yet run (a smaller width at 3 of the T of w = 160, T = 80 among them)";
+    else if (notFewer.empty()) ordinal = {VerdictKind::Agrees, {}, {}, "agrees (ordinal: fewer T at w = 160 than at every other width)"};
+    else ordinal = {VerdictKind::Differs, {}, {}, "differs (ordinal): alpha changes up to as large a T at " + notFewer};
+    out.push_back(judged("a2d-w160-range-T",
+                         "Fig. a2D: for w = 160 the range in which alpha changes with T is small (read as a range of T)",
+                         "alpha changes with T over fewer T at w = 160",
+                         comparedT ? "largest T < 80 at which alpha differs from alpha(80) by two calibrated errors or more "
+                                     "(0: none): w = 160: " + num(up160) + byT
+                                   : "-",
+                         cost, ordinal));
   }
   {
     const AlphaPoint* big = find(points, 160, 5);
-    std::string cmp, bad;
+    std::string cmp;
+    std::vector<Verdict> parts;
+    std::vector<std::string> labels;
     for (const double w : {20.0, 40.0, 80.0})
       if (const AlphaPoint* q = find(points, w, 5); big && q) {
-        const double z = zScore(big->alpha, q->alpha);
-        cmp += (cmp.empty() ? "" : "; ") + wText(w) + ": " + show(q->alpha) + " (z = " + num(z, 2) + ")";
-        if (!(z < -2)) bad += (bad.empty() ? "" : ", ") + wText(w);
+        cmp += (cmp.empty() ? "" : "; ") + wText(w) + ": " + show(q->alpha);
+        parts.push_back(judge({false, q->alpha.v - big->alpha.v, std::hypot(q->alpha.se, big->alpha.se),
+                               fewestRuns({q, big}), effect::kAlphaPerDecadeW * std::log10(160 / w)}));
+        labels.push_back(wText(w));
       }
-    out.push_back({"§5: alpha at (160, 20, 5) is smaller than for smaller w at the same T", "smaller",
-                   big && !cmp.empty() ? "w = 160: " + show(big->alpha) + "; " + cmp : "-", cost,
-                   !big || cmp.empty() ? "not yet run (a2d-w160-* with T = 5 and a smaller w at T = 5)"
-                   : bad.empty() ? "agrees"
-                                 : "differs: not significantly smaller than " + bad});
+    out.push_back(judged("a2d-160-5", "§5: alpha at (160, 20, 5) is smaller than for smaller w at the same T", "smaller",
+                         big && !cmp.empty() ? "w = 160: " + show(big->alpha) + "; " + cmp : "-", cost,
+                         !big || cmp.empty()
+                             ? Verdict{VerdictKind::None, {}, {}, "not yet run (a2d-w160-* with T = 5 and a smaller w at T = 5)"}
+                             : judgeAll(parts, labels)));
   }
   // (e) The collapse of Fig. aTaTs.
   {
     // Both fits over the same points: those with a T*.
     std::vector<AlphaPoint> rescalable;
+    std::vector<const AlphaPoint*> used;
     for (const AlphaPoint& q : points)
       if (std::isfinite(q.T_star)) rescalable.push_back(q);
+    for (const AlphaPoint& q : rescalable) used.push_back(&q);
     const CollapseFit byT = collapseFit(rescalable, false), byRatio = collapseFit(rescalable, true);
     std::set<double> lengths;
     for (const AlphaPoint& q : points)
@@ -282,21 +342,66 @@ std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const st
     if (fwFrom.empty()) fwFrom = "unknown length";
     const auto perDof = [](const CollapseFit& f) { return num(f.chi2 / static_cast<double>(f.dof), 2); };
     const bool fitted = std::isfinite(byRatio.chi2) && std::isfinite(byT.chi2) && widths(rescalable).size() >= 2;
-    // chi2 of the two fits told apart when they differ by more than two of chi2's standard deviations.
-    const bool closer = fitted && byRatio.chi2 < byT.chi2 - byRatio.spread();
-    out.push_back(
-        {"Fig. aTaTs: alpha is a function of T_s / T_a (T / T*, T* = T_a / f(w) at T = 80)",
-         "curves of all w collapse (the paper: more elaborate simulation needed to judge)",
-         fitted ? "one quadratic in log x over all w, weighted by the errors: against T rms residual " + num(byT.rms, 2) +
-                      ", chi2/dof " + perDof(byT) + "; against T / T* rms residual " + num(byRatio.rms, 2) + ", chi2/dof " +
-                      perDof(byRatio) + " (" + std::to_string(byRatio.dof) + " dof; within the errors: chi2/dof up to " +
-                      num(byRatio.bound() / static_cast<double>(byRatio.dof), 2) + "; T* with f(w) of series of " + fwFrom + ")"
-                : "-",
-         cost,
-         !fitted                          ? "not yet run (two widths with T = 80)"
-         : byRatio.chi2 <= byRatio.bound() ? "agrees: on T / T* the widths fall on one curve within their errors"
-         : closer ? "differs: T / T* brings the widths closer than T, but not onto one curve within their errors"
-                  : "differs: T / T* does not bring the widths closer than T, nor onto one curve within their errors"});
+    // Each point's error is itself estimated from n runs: its squared z has mean (n - 1) / (n - 3),
+    // so chi2's bound is scaled by that (n > 3; no bound below).
+    const int n = fewestRuns(used);
+    const double inflate = n > 3 ? static_cast<double>(n - 1) / (n - 3) : std::nan("");
+    const double bound = byRatio.bound() * inflate;
+    Verdict v{VerdictKind::None, {}, {}, "not yet run (two widths with T = 80)"};
+    if (fitted && !std::isfinite(bound)) v.text = "n/a: the points' errors come from 3 runs or fewer";
+    else if (fitted && byRatio.chi2 > bound)
+      v = {VerdictKind::Differs, {}, {},
+           byRatio.chi2 < byT.chi2 - byRatio.spread()
+               ? "differs: T / T* brings the widths closer than T, but not onto one curve within their errors"
+               : "differs: T / T* does not bring the widths closer than T, nor onto one curve within their errors"};
+    else if (fitted && byT.chi2 > bound)
+      v = {VerdictKind::Agrees, {}, {}, "agrees: on T / T* the widths fall on one curve within their errors, against T they do not"};
+    else if (fitted) {
+      // Both within: the errors cannot tell a collapse from none. chi2 against T grows with the
+      // runs as dof + (chi2 - dof) n' / n.
+      const double excess = byT.chi2 - static_cast<double>(byT.dof) * inflate;
+      const double needed = excess > 0 ? n * (bound - static_cast<double>(byT.dof) * inflate) / excess : std::nan("");
+      v = {VerdictKind::Untestable, {}, needed,
+           "untestable: the widths fall on one curve within their errors against T as well as against T / T*" +
+               std::string(std::isfinite(needed) ? "; about " + num(std::ceil(needed), 3) + " runs a point would decide it"
+                                                 : "; no number of runs would (no excess against T)")};
+    }
+    out.push_back(judged(
+        "atats", "Fig. aTaTs: alpha is a function of T_s / T_a (T / T*, T* = T_a / f(w) at T = 80)",
+        "curves of all w collapse (the paper: more elaborate simulation needed to judge)",
+        fitted ? "one quadratic in log x over all w, weighted by the errors: against T rms residual " + num(byT.rms, 2) +
+                     ", chi2/dof " + perDof(byT) + "; against T / T* rms residual " + num(byRatio.rms, 2) + ", chi2/dof " +
+                     perDof(byRatio) + " (" + std::to_string(byRatio.dof) + " dof; within the errors: chi2/dof up to " +
+                     num(bound / static_cast<double>(byRatio.dof), 2) + "; T* with f(w) of series of " + fwFrom + ")"
+               : "-",
+        cost, v));
+  }
+  // §4.1: alpha_K = alpha for small T, at the section's w = 80 and every T < 10: the paired
+  // difference of each replica's own alpha_K and alpha (one run, both of its series), else the
+  // pooled points' with their errors combined.
+  {
+    std::string ours;
+    std::vector<Verdict> parts;
+    std::vector<std::string> labels;
+    for (const double T : {1.0, 2.0, 5.0}) {
+      const AlphaPoint* q = find(points, 80, T);
+      if (!q || !q->alpha_K.ok()) continue;
+      std::vector<double> diff;
+      for (std::size_t i = 0; i < q->child_alpha.size(); ++i)
+        if (std::isfinite(q->child_alpha[i]) && std::isfinite(q->child_alpha_K[i]))
+          diff.push_back(q->child_alpha_K[i] - q->child_alpha[i]);
+      RunEstimate d = runMean(diff);
+      std::string how = "paired over " + std::to_string(d.runs) + " runs";
+      if (d.runs < 2) d = {q->alpha_K.v - q->alpha.v, std::hypot(q->alpha_K.se, q->alpha.se), q->runs}, how = "pooled";
+      ours += (ours.empty() ? "" : "; ") + std::string("T = ") + num(T) + ": alpha_K " + show(q->alpha_K) + ", alpha " +
+              show(q->alpha) + ", alpha_K - alpha " + show({d.value, d.se}, 2) + " (" + how + ")";
+      parts.push_back(judge({true, d.value, d.se, d.runs, effect::kAlphaEqual}));
+      labels.push_back("T = " + num(T));
+    }
+    out.push_back(judged("alpha-K", "§4.1: for small T the exponents of x_top and K are about equal (w = 80, T < 10)",
+                         "alpha_K about alpha", parts.empty() ? "-" : ours, cost,
+                         parts.empty() ? Verdict{VerdictKind::None, {}, {}, "not yet run (parts a2d-w80-* with alpha_K)"}
+                                       : judgeAll(parts, labels)));
   }
   return out;
 }
@@ -305,72 +410,105 @@ Measure alphaOf(const Part& p, std::size_t row, const std::string& channel) {
   return {p.results.number(row, channel), p.results.number(row, channel + "_stderr")};
 }
 
-// Why a feed case's exponent differs from x_f = 0's: which side, at |z| >= 2.
-std::string sideOf(double z, const std::string& feedCase) {
-  return feedCase + "'s exponent is significantly " + (z < 0 ? "lower" : "higher") + " (z beyond ±2)";
-}
-
-// The feed cases: x_f = 0 (centre), A (uniform), B (excluded) at T = 2 and 80.
+// The feed cases: x_f = 0 (centre), A (uniform), B (excluded) at T = 2 and 80. Each case its
+// own runs: d = alpha_case - alpha_centre with the errors combined.
 std::vector<Finding> feedFindings(const std::map<std::string, Part>& parts) {
   std::vector<Finding> out;
   for (const double T : {2.0, 80.0}) {
     // The cases may be one part (feed-T2) or one part each (feed-T2-centre, -uniform, -excluded).
     const std::string name = "feed-T" + num(T);
     Measure centre, uniform, excluded;
+    int runs = 0;
     std::vector<const Part*> behind;
     for (const auto& [partName, p] : parts) {
       if (partName != name && !startsWith(partName, name + "-")) continue;
       behind.push_back(&p);
+      runs = runs == 0 ? p.replicas() : std::min(runs, p.replicas());
       for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
         const std::string pos = p.textValue(p.results, r, "scene.feed.position");
         (pos == "uniform" ? uniform : pos == "excluded" ? excluded : centre) = alphaOf(p, r, "alpha");
       }
     }
-    const std::string runs = runsOf(behind);
+    const std::string runsText = runsOf(behind);
     const std::string where = "(80, 100, " + num(T) + ")";
     const double zA = zScore(uniform, centre), zB = zScore(excluded, centre);
-    out.push_back({"Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at " + where, "equal",
-                   centre.ok() ? "x_f = 0: " + show(centre) + "; A: " + show(uniform) + " (z = " + num(zA, 2) + ")" : "-",
-                   runs, !std::isfinite(zA) ? "not yet run (parts " + name + "-*)" : std::abs(zA) < 2 ? "agrees" : "differs: " + sideOf(zA, "A")});
+    const Verdict missing{VerdictKind::None, {}, {}, "not yet run (parts " + name + "-*)"};
+    out.push_back(judged("feed-A-T" + num(T), "Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at " + where,
+                         "equal",
+                         centre.ok() ? "x_f = 0: " + show(centre) + "; A: " + show(uniform) + " (z = " + num(zA, 2) + ")" : "-",
+                         runsText,
+                         !std::isfinite(zA) ? missing
+                                            : judge({true, uniform.v - centre.v, std::hypot(uniform.se, centre.se), runs,
+                                                     effect::kAlphaEqual})));
     const bool smaller = T == 2;
-    out.push_back({std::string("Figs. dwdl1/dwdl2: case B (w_e = 10) ") + (smaller ? "has a smaller exponent than" : "has the same exponent as") +
-                       " x_f = 0 at " + where,
-                   smaller ? "smaller" : "equal",
-                   centre.ok() ? "B: " + show(excluded) + " (z = " + num(zB, 2) + ")" : "-", runs,
-                   !std::isfinite(zB)              ? "not yet run (parts " + name + "-*)"
-                   : smaller ? (zB < -2 ? "agrees" : "differs: not significantly smaller")
-                             : (std::abs(zB) < 2 ? "agrees" : "differs: " + sideOf(zB, "B"))});
+    out.push_back(judged("feed-B-T" + num(T),
+                         std::string("Figs. dwdl1/dwdl2: case B (w_e = 10) ") +
+                             (smaller ? "has a smaller exponent than" : "has the same exponent as") + " x_f = 0 at " + where,
+                         smaller ? "smaller" : "equal",
+                         centre.ok() ? "B: " + show(excluded) + " (z = " + num(zB, 2) + ")" : "-", runsText,
+                         !std::isfinite(zB) ? missing
+                         : smaller ? judge({false, centre.v - excluded.v, std::hypot(excluded.se, centre.se), runs,
+                                            effect::kAlphaEqual})
+                                   : judge({true, excluded.v - centre.v, std::hypot(excluded.se, centre.se), runs,
+                                            effect::kAlphaEqual})));
   }
   return out;
 }
 
 // 3D (§6, Fig. a3D): alpha_phi against T, and S_theta against S_phi at low f.
 std::vector<Finding> threeDFindings(const std::map<std::string, Part>& parts) {
-  std::vector<std::pair<double, std::pair<Measure, Measure>>> rows;  // T -> (alpha_phi, alpha_theta)
+  struct Row {
+    double T;
+    Measure phi, theta;
+    int runs;
+    std::vector<double> paired;  // alpha_theta - alpha_phi of each replica (children.csv)
+  };
+  std::vector<Row> rows;
   std::vector<const Part*> behind;
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "a3d-")) continue;
     behind.push_back(&p);
-    for (std::size_t r = 0; r < p.results.rows.size(); ++r)
-      rows.push_back({p.value(p.results, r, "scene.feed.interval"), {alphaOf(p, r, "alpha_phi"), alphaOf(p, r, "alpha_theta")}});
+    for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
+      Row row{p.value(p.results, r, "scene.feed.interval"), alphaOf(p, r, "alpha_phi"), alphaOf(p, r, "alpha_theta"),
+              p.replicas(), {}};
+      for (std::size_t c = 0; c < p.children.rows.size(); ++c)
+        if (p.value(p.children, c, "scene.feed.interval") == row.T) {
+          const double d = p.children.number(c, "alpha_theta") - p.children.number(c, "alpha_phi");
+          if (std::isfinite(d)) row.paired.push_back(d);
+        }
+      rows.push_back(row);
+    }
   }
   const std::string runs = runsOf(behind);
-  std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::string phi, theta, bad;
-  for (const auto& [T, m] : rows) {
-    phi += (phi.empty() ? "" : "; ") + std::string("T = ") + num(T) + ": " + show(m.first);
-    const double z = zScore(m.second, m.first);
-    theta += (theta.empty() ? "" : "; ") + std::string("T = ") + num(T) + ": alpha_theta " + show(m.second) + " (z = " + num(z, 2) + ")";
-    if (!(std::abs(z) < 2)) bad += (bad.empty() ? "" : ", ") + std::string("T = ") + num(T);
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.T < b.T; });
+  std::string phi, theta;
+  std::vector<Verdict> parts3;
+  std::vector<std::string> labels;
+  std::vector<double> x, y, se;
+  int fewest = 0;
+  for (const Row& m : rows) {
+    phi += (phi.empty() ? "" : "; ") + std::string("T = ") + num(m.T) + ": " + show(m.phi);
+    RunEstimate d = runMean(m.paired);
+    std::string how = "paired over " + std::to_string(d.runs) + " runs";
+    if (d.runs < 2) d = {m.theta.v - m.phi.v, std::hypot(m.theta.se, m.phi.se), m.runs}, how = "unpaired";
+    theta += (theta.empty() ? "" : "; ") + std::string("T = ") + num(m.T) + ": alpha_theta " + show(m.theta) +
+             ", alpha_theta - alpha_phi " + show({d.value, d.se}, 2) + " (" + how + ")";
+    parts3.push_back(judge({true, d.value, d.se, d.runs, effect::kAlphaEqual}));
+    labels.push_back("T = " + num(m.T));
+    if (m.phi.ok() && m.phi.se > 0) {
+      x.push_back(std::log10(m.T)), y.push_back(m.phi.v), se.push_back(m.phi.se);
+      fewest = fewest == 0 ? m.runs : std::min(fewest, m.runs);
+    }
   }
-  const std::string none = "not yet run (parts a3d-*)";
+  const SlopeFit rise = x.size() >= 2 ? fitSlope(x, y, se) : SlopeFit{};
+  if (rise.ok()) phi += "; slope per decade of T " + show({rise.slope, rise.slope_se}, 2);
+  const Verdict missing{VerdictKind::None, {}, {}, "not yet run (parts a3d-*)"};
   std::vector<Finding> out;
-  const bool rise = rows.size() >= 2 && zScore(rows.front().second.first, rows.back().second.first) > 2;
-  out.push_back({"Fig. a3D: alpha_phi(T) at (w, H') = (30, 30) behaves as alpha in Fig. a2D",
-                 "rises as T decreases", rows.empty() ? "-" : phi, runs,
-                 rows.size() < 2 ? none : rise ? "agrees" : "differs: no significant rise from the largest to the smallest T"});
-  out.push_back({"§6: S_theta is proportional to S_phi at low f", "alpha_theta = alpha_phi", rows.empty() ? "-" : theta, runs,
-                 rows.empty() ? none : bad.empty() ? "agrees" : "differs at " + bad});
+  out.push_back(judged("a3d-rise", "Fig. a3D: alpha_phi(T) at (w, H') = (30, 30) behaves as alpha in Fig. a2D",
+                       "rises as T decreases", rows.empty() ? "-" : phi, runs,
+                       rise.ok() ? judge({false, -rise.slope, rise.slope_se, fewest, effect::kAlphaPerDecadeT}) : missing));
+  out.push_back(judged("a3d-theta", "§6: S_theta is proportional to S_phi at low f", "alpha_theta = alpha_phi",
+                       rows.empty() ? "-" : theta, runs, rows.empty() ? missing : judgeAll(parts3, labels)));
   return out;
 }
 
@@ -383,11 +521,28 @@ std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std:
     if (!startsWith(name, "a2d-")) continue;
     behind.push_back(&p);
     hours += p.coreHours();
-    for (std::size_t r = 0; r < p.results.rows.size(); ++r)
-      points.push_back({p.value(p.results, r, "scene.table_width"), p.value(p.results, r, "scene.feed.interval"),
-                        {p.results.number(r, "alpha"), p.results.number(r, "alpha_stderr")},
-                        {p.results.number(r, "T_a"), p.results.number(r, "T_a_stderr")},
-                        {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")}, std::nan(""), name});
+    for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
+      AlphaPoint q;
+      q.w = p.value(p.results, r, "scene.table_width");
+      q.T = p.value(p.results, r, "scene.feed.interval");
+      q.alpha = {p.results.number(r, "alpha"), p.results.number(r, "alpha_stderr")};
+      q.T_a = {p.results.number(r, "T_a"), p.results.number(r, "T_a_stderr")};
+      q.f_w = {p.results.number(r, "f_w"), p.results.number(r, "f_w_stderr")};
+      q.part = name;
+      q.alpha_K = {p.results.number(r, "alpha_K"), p.results.number(r, "alpha_K_stderr")};
+      q.runs = p.replicas();
+      for (std::size_t c = 0; c < p.children.rows.size(); ++c) {
+        if (p.value(p.children, c, "scene.table_width") != q.w || p.value(p.children, c, "scene.feed.interval") != q.T ||
+            p.children.text(c, "status") != "successful")
+          continue;
+        q.child_alpha.push_back(p.children.number(c, "alpha"));
+        q.child_alpha_K.push_back(p.children.number(c, "alpha_K"));
+        q.child_alpha_se.push_back(p.children.number(c, "alpha_stderr"));
+        q.child_T_a.push_back(p.children.number(c, "T_a"));
+        q.child_T_a_runs.push_back(p.children.number(c, "T_a_runs"));
+      }
+      points.push_back(std::move(q));
+    }
   }
   // The parts that prepared the piles of a width measured here (piles-w160) are runs behind
   // these points too.

@@ -61,7 +61,7 @@ Measure overSeries(const std::vector<double>& v) {
 
 // The fed children at (w, 20, 80) of the a2d-*, pile-state-* and ta-* parts, by (dt_s, w);
 // `names` gets the parts they came from.
-struct MakeupAcc { std::vector<double> totals, runs, deflickered, runsPerGrain, activePerGrain; };
+struct MakeupAcc { std::vector<double> totals, runs, deflickered, runsPerGrain, activePerGrain, within; };
 std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<std::string, Part>& parts,
                                                                std::set<std::string>& names) {
   std::map<std::pair<double, double>, MakeupAcc> byPoint;  // (dt_s, w)
@@ -82,6 +82,7 @@ std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<st
       const double grains = duration / T;
       a.totals.push_back(T_a * runs);
       a.runs.push_back(runs);
+      a.within.push_back(runs * p.children.number(r, "T_a_stderr"));  // its total's error within the series
       a.deflickered.push_back(p.children.number(r, "T_a_deflickered"));
       a.runsPerGrain.push_back(runs / grains);
       a.activePerGrain.push_back(T_a * runs / grains);
@@ -108,33 +109,23 @@ PooledT_a pooledT_a(const std::map<std::pair<double, double>, MakeupAcc>& byPoin
   return out;
 }
 
-// Why T_a at (20, 80) is not 5.0, from the fed children of the make-up row: T_a grows with the
-// sample interval, which the paper does not give (said when some width's T_a rises from its
-// smallest to its largest interval by more than 2 errors), and at the intervals other than the
-// a2d-* parts' (`a2dIntervals`) where every width (two at least) is within 1 of 5.0, what T_a
-// is there. "" without such data.
-std::string whyNotFive(const std::map<std::string, Part>& parts, const std::set<std::string>& a2dIntervals) {
-  std::set<std::string> names;
-  const PooledT_a table = pooledT_a(fedChildrenAt80(parts, names));
-  std::string rises;
-  for (const auto& [w, v] : table.byWidth)
-    if (v.size() >= 2 && zScore(v.back().second, v.front().second) > 2)
-      rises += (rises.empty() ? "" : ", ") + std::string("w = ") + num(w, 4) + ": " + num(v.front().second.v, 3) + " at " +
-               num(v.front().first, 3) + " to " + num(v.back().second.v, 3) + " at " + num(v.back().first, 3);
-  if (rises.empty()) return "";
-  std::string why = "; T_a grows with the sample interval (" + rises + "), which the paper does not give (row \"what T_a "
-                    "at (20, 80) is made of\")";
-  for (const auto& [dt_s, v] : table.byInterval) {
-    if (v.size() < 2 || a2dIntervals.count(num(dt_s, 3))) continue;
-    std::string text;
-    bool allNear = true;
-    for (const auto& [w, T_a] : v) {
-      allNear = allNear && std::abs(T_a.v - 5.0) <= 1.0;
-      text += (text.empty() ? "" : ", ") + std::string("w = ") + num(w, 4) + " " + show(T_a);
-    }
-    if (allNear) why += "; sampled every " + num(dt_s, 3) + " it is within 1 of 5.0 at every width: " + text;
-  }
-  return why;
+// T_a pooled over the runs of series i (total duration totals[i] over runs[i] runs): sum / sum,
+// its error by the jackknife over the series (study_stats.h), and the error that treats every
+// run as independent (within the series) beside it.
+struct PooledLifetime {
+  RunEstimate between;
+  double within_se = std::nan("");
+};
+PooledLifetime jackknifedRuns(const MakeupAcc& a) {
+  double D = 0, n = 0, within = 0;
+  for (std::size_t i = 0; i < a.totals.size(); ++i) D += a.totals[i], n += a.runs[i];
+  for (std::size_t i = 0; i < a.within.size(); ++i) within += a.within[i] * a.within[i];
+  PooledLifetime out;
+  if (!(n > 0)) return out;
+  out.between = jackknife(a.totals.size(), D / n,
+                          [&](std::size_t k) { return (D - a.totals[k]) / (n - a.runs[k]); });
+  if (a.within.size() == a.totals.size()) out.within_se = std::sqrt(within) / n;
+  return out;
 }
 
 std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts) {
@@ -144,46 +135,66 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
   for (const AlphaPoint& q : a2dPoints(parts, runs, hours))
     if (q.T == 80) at80.push_back(q);
   std::vector<Finding> out;
+  // T_a at (20, 80) at each sample interval measured: every fed child at that point (the a2d-*
+  // T = 80 points, the pile-state-* fed rows, the ta-* parts), pooled over their runs with the
+  // jackknife's error; at the a2d-* interval, an a2d-* point without children rows stands in
+  // with its own error.
   {
-    std::string ours, far;
-    std::vector<Measure> values;
-    for (const AlphaPoint& q : at80) {
-      if (!q.T_a.ok()) continue;
-      ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(q.w, 4) + ": " + show(q.T_a);
-      values.push_back(q.T_a);
-      if (std::abs(q.T_a.v - 5.0) > 1.0) far += (far.empty() ? "" : ", ") + std::string("w = ") + num(q.w, 4);
-    }
-    // The sample interval of the a2d-* parts: T_a depends on it (the make-up row below).
-    std::set<std::string> intervals;
+    std::set<std::string> names;
+    const auto byPoint = fedChildrenAt80(parts, names);
+    std::set<std::string> a2dIntervals;
     for (const auto& [name, p] : parts)
       if (startsWith(name, "a2d-"))
-        for (std::size_t r = 0; r < p.results.rows.size(); ++r) intervals.insert(num(sampleInterval(p, p.results, r), 3));
-    const double z = largestPairZ(values);
-    std::string verdict = values.size() < 2 ? "not yet run (T = 80 points of two a2d-* widths)" : "";
-    if (verdict.empty()) {
-      if (!far.empty()) verdict = "differs: more than 1 from 5.0 at " + far + whyNotFive(parts, intervals);
-      if (z > 2) verdict += (verdict.empty() ? "differs: " : "; ") + std::string("depends on w (largest pairwise z = ") + num(z, 2) + ")";
-      if (verdict.empty()) verdict = "agrees";
+        for (std::size_t r = 0; r < p.results.rows.size(); ++r) a2dIntervals.insert(num(sampleInterval(p, p.results, r), 3));
+    std::map<double, std::map<double, std::pair<PooledLifetime, int>>> byInterval;  // dt_s -> w -> (T_a, series)
+    for (const AlphaPoint& q : at80)
+      if (q.T_a.ok() && a2dIntervals.size() == 1)
+        byInterval[std::stod(*a2dIntervals.begin())][q.w] = {{RunEstimate{q.T_a.v, q.T_a.se, q.runs}, std::nan("")}, q.runs};
+    for (const auto& [key, a] : byPoint)
+      if (a.runs.size() >= 2) byInterval[key.first][key.second] = {jackknifedRuns(a), static_cast<int>(a.runs.size())};
+    std::string from;
+    for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
+    if (from.empty()) from = runs;
+    for (const double dt_s : {0.1, 0.5, 1.0}) {
+      const std::string key = dt_s == 0.1 ? "ta-5" : "ta-5-dt" + num(dt_s);
+      const std::string title = "§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every " + num(dt_s);
+      const auto it = byInterval.find(dt_s);
+      if (it == byInterval.end()) {
+        out.push_back(judged(key, title, "about 5.0, independent of w", "-", "",
+                             {VerdictKind::None, {}, {}, "not yet run (fed T = 80 points sampled every " + num(dt_s) + ")"}));
+        continue;
+      }
+      std::string ours;
+      std::vector<Verdict> v;
+      std::vector<std::string> labels;
+      for (const auto& [w, m] : it->second) {
+        const RunEstimate& t = m.first.between;
+        ours += (ours.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + show({t.value, t.se}) +
+                withinText(t.se, m.first.within_se) + " [" + std::to_string(m.second) + " series]";
+        v.push_back(judge({true, t.value - effect::kT_aValue, t.se, t.runs, effect::kT_aEffect, effect::kT_aTolerance}));
+        labels.push_back("w = " + num(w, 4));
+      }
+      out.push_back(judged(key, title, "about 5.0, independent of w (the paper does not give its sample interval)", ours, from,
+                           judgeAll(v, labels)));
     }
-    std::string sampled;
-    for (const std::string& i : intervals) sampled += (sampled.empty() ? "" : ", ") + i;
-    if (!ours.empty()) ours += " (sampled every " + sampled + ")";
-    out.push_back({"§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05)", "about 5.0, independent of w",
-                   ours.empty() ? "-" : ours, runs, verdict});
   }
   {
     // f(w) grows with the series' length (N_l, N_r drift slowly), so widths are compared
     // within one source only: the long fw-* series when two widths have one, else the a2d-*
-    // T = 80 points (series of 1e4). Both are listed, each value with its length.
+    // T = 80 points (series of 1e4). Both are listed, each value with its length. The trend:
+    // the slope of log10 f against log10 w over the widths of that source.
     struct Source {
       std::vector<std::pair<double, Measure>> f;  // by w
       std::string text, runs;
+      int replicas = 0;
     };
     Source fw, a2d;
     std::set<std::string> fwParts;
     std::vector<const Part*> fwBehind;
     for (const auto& [w, x] : longFw(parts)) {
       if (fwParts.insert(x.part).second) fwBehind.push_back(&parts.at(x.part));
+      const int n = parts.at(x.part).replicas();
+      fw.replicas = fw.replicas == 0 ? n : std::min(fw.replicas, n);
       fw.f.push_back({w, x.f_w});
       fw.text += (fw.text.empty() ? "" : "; ") + std::string("w = ") + num(w, 4) + ": " + show(x.f_w) + " [series of " +
                  num(x.length, 3) + "]";
@@ -191,33 +202,28 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     fw.runs = runsOf(fwBehind);
     for (const AlphaPoint& q : at80) {
       a2d.f.push_back({q.w, q.f_w});
+      a2d.replicas = a2d.replicas == 0 ? q.runs : std::min(a2d.replicas, q.runs);
       a2d.text += (a2d.text.empty() ? "" : "; ") + std::string("w = ") + num(q.w, 4) + ": " + show(q.f_w) +
                   " [series of " + num(seriesLength(parts.at(q.part)), 3) + "]";
     }
     a2d.runs = runs;
     const Source& used = fw.f.size() >= 2 ? fw : a2d;
-    // Not increasing: a step to the next width lower by more than 2 combined errors (a step
-    // without errors: any that is not higher); a dip within the errors is not counted.
-    std::string flat;
-    for (std::size_t k = 1; k < used.f.size(); ++k) {
-      const double step = zScore(used.f[k].second, used.f[k - 1].second);
-      if (std::isfinite(step) ? step < -2 : !(used.f[k].second.v > used.f[k - 1].second.v))
-        flat += (flat.empty() ? "" : ", ") + num(used.f[k - 1].first, 4) + " to " + num(used.f[k].first, 4);
-    }
-    const double z = used.f.size() >= 2 ? zScore(used.f.back().second, used.f.front().second) : std::nan("");
+    std::vector<double> x, y, se;
+    for (const auto& [w, f] : used.f)
+      if (f.ok() && f.v > 0 && f.se > 0)
+        x.push_back(std::log10(w)), y.push_back(std::log10(f.v)), se.push_back(f.se / (f.v * std::log(10.0)));
+    const SlopeFit fit = x.size() >= 2 ? fitSlope(x, y, se) : SlopeFit{};
     std::string ours = fw.text.empty() ? "" : "long series (fw-*): " + fw.text;
     if (!a2d.text.empty()) ours += (ours.empty() ? "" : "; ") + std::string("T = 80 points (a2d-*): ") + a2d.text;
-    if (std::isfinite(z))
-      ours += " (largest vs smallest w of the " + std::string(&used == &fw ? "long series" : "T = 80 points") +
-              ": z = " + num(z, 2) + ")";
+    if (fit.ok())
+      ours += " (d log f / d log w over the " + std::string(&used == &fw ? "long series" : "T = 80 points") + ": " +
+              show({fit.slope, fit.slope_se}, 2) + ")";
     std::string source = fw.runs;
     if (!a2d.f.empty()) source += (source.empty() ? "" : "; ") + a2d.runs;
-    out.push_back({"Fig. SD: f(w), the standard deviation of N_l or N_r at (20, 80), increases with w",
-                   "increasing (series of 2e6)", ours.empty() ? "-" : ours, source,
-                   used.f.size() < 2 ? "not yet run (parts fw-* or a2d-*)"
-                   : !flat.empty()   ? "differs: decreasing from w = " + flat
-                   : z >= 2          ? "agrees"
-                                     : "not significant: increasing, but largest vs smallest w z < 2 (or without an error)"});
+    out.push_back(judged("fw-increase", "Fig. SD: f(w), the standard deviation of N_l or N_r at (20, 80), increases with w",
+                         "increasing (series of 2e6)", ours.empty() ? "-" : ours, source,
+                         fit.ok() ? judge({false, fit.slope, fit.slope_se, used.replicas, effect::kFwPower})
+                                  : Verdict{VerdictKind::None, {}, {}, "not yet run (parts fw-* or a2d-*)"}));
   }
   return out;
 }
@@ -265,7 +271,7 @@ Finding lifetimeMakeup(const std::map<std::string, Part>& parts) {
   if (verdict.empty()) verdict = "not yet run (fed T = 80 points of two widths or two sample intervals)";
   return {"§5.1: what T_a at (20, 80) is made of, by w and sample interval dt_s (not in the paper)",
           "T_a = active time per fed grain / runs per fed grain; the paper's dt_s is not given", ours.empty() ? "-" : ours, from,
-          verdict};
+          verdict, "", VerdictKind::None};
 }
 
 // The same point from two initial piles: the lattice heap and a pile fed to its steady state
@@ -302,7 +308,7 @@ std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts,
                               num(p.value(p.results, b, "scene.feed.interval"), 4) + ")";
     out.push_back({"Pile state: the statistics at " + where + " do not depend on how the initial pile was built (" + la + " vs " + lb + ")",
                    "(not in the paper: its runs start from fed piles)", ours, p.runs(),
-                   differ.empty() ? "independent" : "depends on the pile for " + differ});
+                   differ.empty() ? "independent" : "depends on the pile for " + differ, "", VerdictKind::None});
   }
   if (!out.empty())
     sections += "## The pile's state at large T\n\nA lattice heap (`scene.pile.preparation: \"lattice\"`) and a pile fed "
@@ -346,10 +352,16 @@ Finding surfaceFinding(const Part& p, const std::string& plotDir, std::string& f
                  "); fraction of samples with k_l > k_a: " + show(overSeries(active[160]), 2) + " and " +
                  show(overSeries(active[20]), 2) + " [" + (pile.empty() ? "lattice" : pile) + " piles]"
            : "-";
-  return {"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", ours,
-          p.runs(), !both ? "not yet run (part " + p.name + " lacks a width)"
-                    : m160.v < 0.5 * m20.v ? "agrees"
-                                           : "differs: w = 160 not clearly smaller (less than half)"};
+  // "Clearly smaller": the log of the ratio of the mean k_l of w = 20 to w = 160's, each mean over
+  // its series with its error between them, positive by at least log 2.
+  const int n = both ? static_cast<int>(std::min(means[20].size(), means[160].size())) : 0;
+  const double d = both ? std::log(m20.v / m160.v) : std::nan("");
+  const double se = both ? std::hypot(m20.se / m20.v, m160.se / m160.v) : std::nan("");
+  return judged(pile.empty() || pile == "lattice" ? "klw-lattice" : "klw-" + pile,
+                "Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like",
+                both ? ours + "; log(k_l(20) / k_l(160)) " + show({d, se}, 2) : ours, p.runs(),
+                !both ? Verdict{VerdictKind::None, {}, {}, "not yet run (part " + p.name + " lacks a width)"}
+                      : judge({false, d, se, n, std::log(effect::kKlwRatio)}));
 }
 
 std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
@@ -359,8 +371,8 @@ std::vector<Finding> surfaceFindings(const std::map<std::string, Part>& parts, c
   for (const auto& [name, p] : parts)
     if (startsWith(name, "klw-T5")) out.push_back(surfaceFinding(p, plotDir, figures));
   if (out.empty())
-    return {{"Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like", "-",
-             "", "not yet run (part klw-T5)"}};
+    return {judged("klw-lattice", "Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)",
+                   "solid-like vs fluid-like", "-", "", {VerdictKind::None, {}, {}, "not yet run (part klw-T5)"})};
   sections += "## Figs. klw160 and klw020\n\n" + figures + "\n";
   return out;
 }

@@ -45,7 +45,7 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
     }
     if (used) behind.push_back(&p);
   }
-  if (byW.empty()) return {result, paper, "-", "", "not yet run (parts fw-* with fetch.f_w_lengths)"};
+  if (byW.empty()) return {result, paper, "-", "", "not yet run (parts fw-* with fetch.f_w_lengths)", "", VerdictKind::None};
   std::ofstream csv(plotDir + "/fw-length.csv", std::ios::trunc);
   csv << "# f(w) at (20, 80) against the series length: windows of that length of the fw-* parts' series, pooled "
          "over their children\n# units: w=d length=sqrt(d/g) f_w=particles f_w_stderr=particles\n"
@@ -99,7 +99,7 @@ Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::str
   if (!level.empty()) verdict += "; no significant growth over the last factor 4 of our length at " + level;
   if (!within.empty()) verdict += "; f(w) at the paper's 2e6, by that growth, within our error at " + within;
   if (!beyond.empty()) verdict += "; beyond our error at " + beyond;
-  return {result, paper, ours, runsOf(behind), verdict};
+  return {result, paper, ours, runsOf(behind), verdict, "", VerdictKind::None};
 }
 
 }  // namespace sandpile::study

@@ -1,6 +1,9 @@
 // The report's modes: long-lived modes at small and large T (Fig. tklkr) and the mode memory
-// of §4.3 (Tables SM1, SM2). Parts: modes-w80-T2, modes-w80-T80, mode-memory-w80-T2.
+// of §4.3 (Tables SM1, SM2, and how often C is the mode before the stop). Parts: modes-w80-T2,
+// modes-w80-T80, mode-memory-w80-T2.
+#include <cmath>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "study_parts.h"
@@ -9,28 +12,45 @@
 namespace sandpile::study {
 namespace {
 
+// Long-lived modes: each run's mean L or R mode duration (its left and right modes together),
+// log10 of it in units of T, averaged over the runs with its error between them; the paper's
+// effect: modes lasting Δt = 50 T, the window it calls sufficiently large against T. The
+// window's share of each series says how many of the samples have truncated windows.
 Finding modeFinding(const std::map<std::string, Part>& parts, const std::string& name, double T, double gamma,
                     const std::string& plotDir, std::string& figures) {
+  const std::string key = "modes-T" + num(T);
   const std::string result = "Fig. tklkr: long-lived modes at (80, 20, " + num(T) + "), Δt = 50T, γ = " + num(gamma);
+  const std::string paper = "L and R modes lasting long against T";
   const auto it = parts.find(name);
-  if (it == parts.end()) return {result, "L and R modes lasting long against T", "-", "", "not yet run (part " + name + ")"};
+  if (it == parts.end()) return judged(key, result, paper, "-", "", {VerdictKind::None, {}, {}, "not yet run (part " + name + ")"});
   const Part& p = it->second;
   std::string ours;
-  bool longLived = false;
+  std::vector<double> perRun;
+  int without = 0;
+  double window = std::nan("");
   for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
-    const double window = p.children.number(r, "mode_window");
+    window = p.children.number(r, "mode_window");
     ours += (ours.empty() ? "" : "; ") + std::string("L ") + num(p.children.number(r, "mode_left"), 2) + ", R " +
             num(p.children.number(r, "mode_right"), 2) + ", C " + num(p.children.number(r, "mode_competitive"), 2) +
             " of the time";
+    double modes = 0, time = 0;
     for (const char* side : {"left", "right"}) {
       const double runs = p.children.number(r, std::string("mode_") + side + "_runs");
       const double mean = p.children.number(r, std::string("mode_") + side + "_mean");
       if (runs > 0) {
         ours += std::string(", ") + side + " modes: " + num(runs, 3) + " lasting " + num(mean / T, 3) + " T on average";
-        if (mean >= window) longLived = true;
+        modes += runs, time += runs * mean;
       }
     }
+    if (modes > 0) perRun.push_back(std::log10(time / modes / T));
+    else ++without;
   }
+  const RunEstimate m = runMean(perRun);
+  const double length = seriesLength(p);
+  ours += "; log10 of the mean L or R mode duration in T over the runs " + show({m.value, m.se}, 2);
+  if (without > 0) ours += " (" + std::to_string(without) + " runs without an L or R mode left out)";
+  if (std::isfinite(window) && length > 0)
+    ours += "; Δt is " + num(100 * window / length, 2) + " % of each series, the share of its samples whose window is truncated";
   for (std::size_t k = 0; k < p.series.size(); ++k)
     for (const char* channel : {"k_l", "k_r"}) {
       SeriesPlot plot;
@@ -45,8 +65,9 @@ Finding modeFinding(const std::map<std::string, Part>& parts, const std::string&
       std::ofstream(plotDir + "/" + file, std::ios::trunc) << seriesSvg(plot);
       figures += "![" + std::string(channel) + " at T = " + num(T) + "](reproduction/" + file + ")\n";
     }
-  return {result, "L and R modes lasting long against T", ours, p.runs(),
-          longLived ? "agrees: an L or R mode lasts at least Δt on average" : "differs: no L or R mode lasting Δt on average"};
+  return judged(key, result, paper, ours, p.runs(),
+                m.ok() ? judge({false, m.value, m.se, m.runs, std::log10(effect::kModeLength)})
+                       : Verdict{VerdictKind::None, {}, {}, "n/a: no run with an L or R mode"});
 }
 
 struct PaperFraction {
@@ -57,55 +78,116 @@ struct PaperFraction {
 constexpr PaperFraction kPaper[] = {{"SM1", "same", 0.58}, {"SM1", "C", 0.40}, {"SM1", "contrary", 0.02},
                                     {"SM2", "C", 0.72}, {"SM2", "L or R", 0.28}};
 constexpr double kPaperTotal[] = {139, 211};  // SM1, SM2
+// The effect each table shows: SM1 the same mode against the contrary one (58 % against 2 %),
+// SM2 C staying C against turning L or R (72 % against 28 %).
+constexpr double kPaperEffect[] = {0.58 - 0.02, 0.72 - 0.28};
+
+// A fraction pooled over runs: sum of counts / sum of totals, jackknifed over the runs.
+RunEstimate pooledFraction(const std::vector<double>& counts, const std::vector<double>& totals) {
+  double c = 0, n = 0;
+  for (std::size_t i = 0; i < counts.size(); ++i) c += counts[i], n += totals[i];
+  if (!(n > 0)) return {};
+  return jackknife(counts.size(), c / n, [&](std::size_t k) { return (c - counts[k]) / (n - totals[k]); });
+}
 
 std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, std::string& sections) {
   const auto it = parts.find("mode-memory-w80-T2");
   const char* titles[] = {"Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2)",
                           "Table SM2: the mode after the restart, C before the stop, at (80, 20, 2)"};
+  const char* keys[] = {"sm1", "sm2"};
   const char* paperText[] = {"same 58 %, C 40 %, contrary 2 % (139 data)", "C 72 %, L or R 28 % (211 data)"};
+  const std::string shareTitle = "§4.3: the competitive mode appears more frequently than L or R (before the stop, at (80, 20, 2))";
+  const std::string sharePaper = "C before the stop in 211 of 350 = 0.60";
+  const Verdict missing{VerdictKind::None, {}, {}, "not yet run (part mode-memory-w80-T2)"};
   if (it == parts.end() || !it->second.memory)
-    return {{titles[0], paperText[0], "-", "", "not yet run (part mode-memory-w80-T2)"},
-            {titles[1], paperText[1], "-", "", "not yet run (part mode-memory-w80-T2)"}};
+    return {judged(keys[0], titles[0], paperText[0], "-", "", missing), judged(keys[1], titles[1], paperText[1], "-", "", missing),
+            judged("c-share", shareTitle, sharePaper, "-", "", missing)};
   const Part& p = it->second;
   const CsvTable& m = *p.memory;
-  std::map<std::string, double> count, total;  // "SM1/same" -> count; "SM1" -> total
+  // Per run (job): "SM1/same" -> count, "SM1" -> total.
+  std::vector<std::string> jobs;
+  std::map<std::string, std::map<std::string, double>> byJob;
   for (std::size_t r = 0; r < m.rows.size(); ++r) {
-    count[m.text(r, "table") + "/" + m.text(r, "after")] += m.number(r, "count");
-    total[m.text(r, "table")] += m.number(r, "count");
+    const std::string job = m.text(r, "job");
+    if (!byJob.count(job)) jobs.push_back(job);
+    byJob[job][m.text(r, "table") + "/" + m.text(r, "after")] += m.number(r, "count");
+    byJob[job][m.text(r, "table")] += m.number(r, "count");
   }
+  const auto perJob = [&](const std::string& what) {
+    std::vector<double> v;
+    for (const std::string& j : jobs) v.push_back(byJob[j].count(what) ? byJob[j][what] : 0.0);
+    return v;
+  };
+  const auto sum = [](const std::vector<double>& v) {
+    double s = 0;
+    for (const double x : v) s += x;
+    return s;
+  };
+  const int runs = static_cast<int>(jobs.size());
   std::vector<Finding> out;
-  sections += "## Tables SM1 and SM2\n\nPooled over the children of `mode-memory-w80-T2` (counts added); z is the difference "
-              "from the paper over the combined binomial errors of both. Two readings of \"the mode before the stop and "
+  sections += "## Tables SM1 and SM2\n\nPooled over the " + std::to_string(runs) + " children of `mode-memory-w80-T2` (counts added); "
+              "the error of a fraction is the jackknife's over the children (each child's stops one unit), with the binomial "
+              "error that treats every stop as independent beside it; z is the difference from the paper over that error "
+              "and the paper's binomial one combined. Two readings of \"the mode before the stop and "
               "after the restart\": the last Δt fed before the stop and the first Δt fed after the restart (SM1, SM2), "
               "and the mode at the stop and restart samples themselves, each window centred there, half of it in the "
               "pause (SM1 centred, SM2 centred: the paper's mode at time t, §4.2).\n\n"
-              "| table | after | ours | paper | z |\n|---|---|---|---|---|\n";
+              "| table | after | ours | between runs | binomial | paper | z |\n|---|---|---|---|---|---|---|\n";
+  std::vector<Finding> shares;
   for (const std::string reading : {"", " centred"}) {
     for (int t = 0; t < 2; ++t) {
       const std::string table = (t == 0 ? "SM1" : "SM2") + reading;
       const std::string title = std::string(titles[t]) + (reading.empty() ? "" : "; windows centred at the stop and restart");
-      if (!total.count(table)) {  // collected before the centred reading was added
-        out.push_back({title, paperText[t], "-", p.runs(), "not yet run (part mode-memory-w80-T2 run again)"});
+      const std::string key = std::string(keys[t]) + (reading.empty() ? "" : "-centred");
+      const std::vector<double> totals = perJob(table);
+      const double n = sum(totals);
+      bool collected = false;
+      for (const auto& [job, c] : byJob) collected = collected || c.count(table);
+      if (!collected) {  // collected before the centred reading was added
+        out.push_back(judged(key, title, paperText[t], "-", p.runs(),
+                             {VerdictKind::None, {}, {}, "not yet run (part mode-memory-w80-T2 run again)"}));
         continue;
       }
-      const double n = total[table];
-      std::string ours, bad;
+      std::string ours;
+      std::vector<Verdict> v;
+      std::vector<std::string> labels;
       for (const PaperFraction& f : kPaper) {
         if (table.rfind(f.table, 0) != 0) continue;
-        const double c = count[table + "/" + f.after], q = n > 0 ? c / n : std::nan("");
-        const double se = std::sqrt(q * (1 - q) / n + f.fraction * (1 - f.fraction) / kPaperTotal[t]);
-        const double z = (q - f.fraction) / se;
-        ours += (ours.empty() ? "" : ", ") + std::string(f.after) + " " + show({q, std::sqrt(q * (1 - q) / n)}, 2);
-        sections += "| " + table + " | " + f.after + " | " + num(c, 4) + " / " + num(n, 4) + " = " + num(q, 2) + " | " +
-                    num(f.fraction, 2) + " | " + num(z, 2) + " |\n";
-        if (!(std::abs(z) < 2)) bad += (bad.empty() ? "" : ", ") + std::string(f.after);
+        const std::vector<double> counts = perJob(table + "/" + f.after);
+        const RunEstimate q = pooledFraction(counts, totals);
+        const double binomial = std::sqrt(q.value * (1 - q.value) / n);
+        const double paperSe = std::sqrt(f.fraction * (1 - f.fraction) / kPaperTotal[t]);
+        const double se = std::hypot(q.se, paperSe);
+        ours += (ours.empty() ? "" : ", ") + std::string(f.after) + " " + show({q.value, q.se}, 2) + withinText(q.se, binomial);
+        sections += "| " + table + " | " + f.after + " | " + num(sum(counts), 4) + " / " + num(n, 4) + " = " + num(q.value, 2) +
+                    " | " + num(q.se, 2) + " | " + num(binomial, 2) + " | " + num(f.fraction, 2) + " | " +
+                    num((q.value - f.fraction) / se, 2) + " |\n";
+        v.push_back(judge({true, q.value - f.fraction, se, runs, kPaperEffect[t], 0, paperSe}));
+        labels.push_back(f.after);
       }
-      ours += " (" + num(n, 4) + " data)";
-      std::string verdict = bad.empty() ? "agrees" : "differs: " + bad + " more than 2 combined errors off";
-      if (n < kPaperTotal[t]) verdict += "; fewer data than the paper's";
-      out.push_back({title, paperText[t], ours, p.runs(), verdict});
+      ours += " (" + num(n, 4) + " data, " + std::to_string(runs) + " runs)";
+      out.push_back(judged(key, title, paperText[t], ours, p.runs(), judgeAll(v, labels)));
     }
+    // How often C is the mode before the stop: SM2's data over SM1's and SM2's, against one
+    // half (C more frequent than L or R); the paper's effect 211 / 350 - 1/2.
+    const std::vector<double> c = perJob("SM2" + reading), lr = perJob("SM1" + reading);
+    std::vector<double> both(c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) both[i] = c[i] + lr[i];
+    const RunEstimate share = pooledFraction(c, both);
+    const double total = sum(both);
+    const std::string key = std::string("c-share") + (reading.empty() ? "" : "-centred");
+    const std::string title = shareTitle + (reading.empty() ? "" : "; windows centred at the stop");
+    if (!(total > 0)) {
+      shares.push_back(judged(key, title, sharePaper, "-", p.runs(), {VerdictKind::None, {}, {}, "not yet run"}));
+      continue;
+    }
+    shares.push_back(judged(key, title, sharePaper,
+                            "C before the stop in " + num(sum(c), 4) + " of " + num(total, 4) + " = " + show({share.value, share.se}, 2) +
+                                withinText(share.se, std::sqrt(share.value * (1 - share.value) / total)) + " (" +
+                                std::to_string(runs) + " runs)",
+                            p.runs(), judge({false, share.value - 0.5, share.se, runs, 211.0 / 350 - 0.5})));
   }
+  for (Finding& f : shares) out.push_back(std::move(f));
   sections += "\n";
   return out;
 }

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "study.h"
+#include "study_stats.h"
 
 namespace sandpile::study {
 
@@ -30,6 +31,8 @@ struct Part {
   // "7 points x 10 replicas x 1e+04 [sqrt(d/g)]"
   std::string shape() const;
   double coreHours() const;
+  // The replicas of each point: part.json's sweep.replicas, else 1.
+  int replicas() const;
 };
 
 // The runs behind a result, as Part::runs() joined by "; ", except that parts of one shape
@@ -78,11 +81,18 @@ double seriesLength(const Part& p);
 // how long), else from the same T = 80 point's series of 1e4 for every width, so that the
 // widths' T* are never of mixed lengths.
 struct AlphaPoint {
-  double w, T;
+  double w = std::nan(""), T = std::nan("");
   Measure alpha, T_a, f_w;
   double T_star = std::nan("");
   std::string part;
+  Measure alpha_K;
   double T_star_f_w = std::nan(""), T_star_f_w_length = std::nan("");
+  int runs = 0;  // the replicas behind the point (alpha's error is from their spread)
+  // Per replica (children.csv; empty when the part has no children rows): alpha and alpha_K
+  // of the replica's own periodogram, alpha's regression error there, T_a and its run count.
+  std::vector<double> child_alpha, child_alpha_K, child_alpha_se, child_T_a, child_T_a_runs;
+  // alpha's error within the runs: sqrt(sum child_alpha_se^2) / n; NaN without children.
+  double alphaWithinSe() const;
 };
 // The points of every a2d-* part, by w then T; `runs` and `hours` sum up the parts.
 std::vector<AlphaPoint> a2dPoints(const std::map<std::string, Part>& parts, std::string& runs, double& hours);
@@ -93,8 +103,34 @@ struct Finding {
   std::string paper;    // the paper's number or trend
   std::string ours;     // ours, with error bars
   std::string runs;     // the parts behind it and their cost
-  std::string verdict;  // agrees / differs (why) / not yet run (which part)
+  std::string verdict;  // agrees / differs / untestable (why) / not yet run (which part)
+  // A comparison with the paper: its stable key (verdicts-before.csv) and verdict; rows not in
+  // the paper have no key and VerdictKind::None.
+  std::string key;
+  VerdictKind kind = VerdictKind::None;
 };
+// " (within the runs 0.03)" when an error computed within the runs is off the error between
+// them by more than a factor 1.25 either way, else "".
+std::string withinText(double between, double within);
+// A finding judged by the report's rules (study_stats.h): its verdict's kind and text.
+Finding judged(std::string key, std::string result, std::string paper, std::string ours, std::string runs,
+               const Verdict& v);
+
+// The sizes of the effects the paper describes, from its text alone (docs/reproduction.md's
+// header lists them with their reasons). The paper's figures are missing: its exponents are
+// known in words; the prior paper has them rise to -1 as T falls, and a top that wanders as a
+// random walk has -2, so alpha spans about 1 over the paper's T.
+namespace effect {
+inline constexpr double kAlphaSpan = 1.0;
+inline constexpr double kAlphaEqual = kAlphaSpan / 2;       // "the same exponent", "smaller"
+inline constexpr double kAlphaPerDecadeT = kAlphaSpan / 2;  // "rises as T falls", "drastically below 10": per decade of T
+// "tends to decrease with w": by half the span over the paper's widths 20 to 160, per decade of w
+inline constexpr double kAlphaPerDecadeW = kAlphaSpan / 2 / 0.90309;
+inline constexpr double kT_aValue = 5.0, kT_aTolerance = 0.5, kT_aEffect = 1.0;  // "around 5.0"
+inline constexpr double kFwPower = 1.0;      // "f(w) increases with w": d log f / d log w, f ~ w
+inline constexpr double kKlwRatio = 2.0;     // "clearly smaller": by a factor 2
+inline constexpr double kModeLength = 50.0;  // modes "long against T": Δt = 50 T, in T
+}  // namespace effect
 
 // The findings of each group of parts, and the figures and CSVs they write into plotDir.
 // `sections` collects the markdown of each group's detail section.

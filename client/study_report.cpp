@@ -27,6 +27,108 @@ std::string cellText(const std::string& s) {
   return out;
 }
 
+// How a row is judged: the rules client/study_stats.cpp applies and the effects of
+// study_parts.h (namespace effect), each written here once.
+const char* const kRules =
+    "## How a row is judged\n\n"
+    "**Errors.** Every error is one standard error from the spread between independent runs (replicas). A "
+    "per-run statistic's mean has the runs' standard deviation over sqrt(n). A statistic pooled over runs has the "
+    "delete-one jackknife's error over the runs: T_a (avalanche runs pooled over series), the SM tables and the C "
+    "share (stops pooled over runs). alpha of a pooled periodogram has the engine's error, the spread of the "
+    "replicas' own slopes (one segment per replica) over sqrt(n): a jackknife of the pooled fit needs each "
+    "replica's periodogram, which the committed results do not hold (a fetch of each child's periodogram would "
+    "supply it; the calibration test, tests/study_stats_test.cpp, finds the spread conservative: it covers 0.72 "
+    "of synthetic sets at one error where 0.66 is nominal, the jackknife 0.68). f(w) of a point is the mean over its "
+    "replicas. alpha_K - alpha and alpha_theta - alpha_phi are paired: the mean over the runs of each run's own "
+    "difference. An error computed within the runs (one run's regression, or every avalanche or stop taken as "
+    "independent) is shown beside as \"within the runs\" where it is off the error between runs by more than a "
+    "factor 1.25.\n\n"
+    "**Two calibrated errors** are k se, with k the Student-t factor for the n - 1 degrees of freedom of an error "
+    "from n runs that gives the normal's two-error coverage, 95.45 % (k = 13.97 at n = 2, 4.53 at 3, 2.87 at 5, "
+    "2.32 at 10, 2.18 at 16, 2 as n grows); a comparison of two sets of runs takes the smaller n. **Slopes** are "
+    "weighted least squares (weights 1 / se^2), their error from the points' errors, scaled by sqrt(chi2 / dof) "
+    "when that is above 1; a trend over several T has one intercept per T and one slope.\n\n"
+    "**Verdicts**, with f = 1/2 and E the size of the effect the paper describes (below):\n\n"
+    "- A claim of equality (\"the same\", \"about X\"), d = ours - the paper's (or one case - the other): "
+    "*agrees* when |d|, less any tolerance the paper's wording gives, is within two calibrated errors and two "
+    "calibrated errors are below f E; *differs* when it is beyond two calibrated errors; else *untestable*.\n"
+    "- A claim of direction (\"smaller\", \"rises\", \"increases\"), d signed so that the paper says d > 0: "
+    "*agrees* when d is at least two calibrated errors; *differs* when d plus two calibrated errors is below f E "
+    "(even half the paper's effect is excluded, a significant opposite sign included); else *untestable*.\n"
+    "- *Untestable* says how many runs would decide it: the fewest n' with k(n' - 1) se sqrt(n / n') below f E "
+    "(equality) or f E / 2 (direction), holding fixed the part of the error our runs do not reduce (the paper's own "
+    "counting error); where each run is one long series, the same factor in length would do.\n"
+    "- A row of several parts (each width, each T) differs when any part differs, agrees when all agree, else is "
+    "untestable, needing the most runs of its parts.\n"
+    "- Two rows have rules of their own. Fig. a2D read as a range of T is ordinal: the largest T below 80 at which "
+    "alpha is two calibrated errors off alpha(80), w = 160's against each smaller width's. Fig. aTaTs: chi2 of one "
+    "quadratic over every width, bounded by dof + 2 sqrt(2 dof) times (n - 1) / (n - 3) (each point's error itself "
+    "from n runs); agrees when chi2 against T / T* is within the bound and chi2 against T is not, differs when "
+    "against T / T* it is beyond, untestable when both are within (n' = n (bound - dof') / (chi2_T - dof'), "
+    "dof' = dof (n - 1) / (n - 3)).\n\n"
+    "**The effects E**, from the paper's text alone (its figures are missing):\n\n"
+    "- alpha spans about 1 over the paper's T: the prior paper (nlin/0506005) has it rise to -1 as T falls, a top "
+    "that wanders as a random walk gives -2. \"The same exponent\" and \"smaller\" (Figs. dwdl1/dwdl2, "
+    "alpha_theta = alpha_phi, alpha_K about alpha, the range at w = 160): E = 1/2.\n"
+    "- \"Rises as T decreases\" and \"drastically below T = 10\": E = 1/2 per decade of T, the span over the "
+    "figure's two decades; \"drastically\" is the slope below T = 10 steeper than the slope above by that.\n"
+    "- \"Tends to decrease with w\": alpha lower by 1/2 from w = 20 to 160, E = 0.55 per decade of w, every width "
+    "and every T in one fit; at (160, 20, 5) against a width w, E = 0.55 log10(160 / w).\n"
+    "- T_a \"around 5.0\": a tolerance of 0.5 (10 %) and E = 1, at every sample interval measured (the paper does "
+    "not give its own).\n"
+    "- f(w) \"increases with w\": d log f / d log w, E = 1 (f proportional to w, an avalanche growing with the "
+    "slope).\n"
+    "- k_l at w = 160 \"clearly smaller\": log(k_l(20) / k_l(160)), E = log 2.\n"
+    "- Modes \"long against T\": log10 of the mean L or R mode duration in units of T, E = log10 50 (the paper's "
+    "Δt = 50 T, \"sufficiently large in comparison with T\").\n"
+    "- Tables SM1 and SM2: each entry against the paper's with the paper's binomial error (139 and 211 data); E "
+    "the contrast each table shows, 0.58 - 0.02 = 0.56 (same against contrary) and 0.72 - 0.28 = 0.44 (C staying "
+    "C against turning L or R).\n"
+    "- \"The competitive mode appears more frequently than the left or right mode\": the share of C before the "
+    "stop - 1/2, E = 211 / 350 - 1/2 = 0.10.\n\n"
+    "Rows not in the paper (the pile's state, what T_a is made of, f(w) against the length) keep their own z "
+    "tests and are not counted.\n\n";
+
+// The closing note: the verdicts before these rules (verdicts-before.csv: key, verdict, rule)
+// against the findings', counted, and each row whose verdict changed.
+std::string closingNote(const std::vector<Finding>& findings, const std::string& beforeCsv) {
+  if (!fs::exists(beforeCsv)) return "";
+  const CsvTable before = readCsv(beforeCsv);
+  std::map<std::string, std::pair<std::string, std::string>> was;  // key -> (verdict, rule)
+  std::map<std::string, int> beforeCount, afterCount, afterOld;
+  for (std::size_t r = 0; r < before.rows.size(); ++r) {
+    was[before.text(r, "key")] = {before.text(r, "verdict"), before.text(r, "rule")};
+    ++beforeCount[before.text(r, "verdict")];
+  }
+  std::string changed, added;
+  int after = 0, old = 0;
+  for (const Finding& f : findings) {
+    if (f.key.empty() || f.kind == VerdictKind::None) continue;
+    const std::string now = verdictName(f.kind);
+    ++after, ++afterCount[now];
+    const auto it = was.find(f.key);
+    if (it == was.end()) {
+      added += "- " + cellText(f.result) + ": **" + now + "** (new row). " + cellText(f.verdict) + "\n";
+      continue;
+    }
+    ++old, ++afterOld[now];
+    if (it->second.first != now)
+      changed += "- " + cellText(f.result) + ": " + it->second.first + " → **" + now + "**. Before: " + it->second.second +
+                 ". Now: " + cellText(f.verdict) + "\n";
+  }
+  const auto counts = [](std::map<std::string, int>& c, int of) {
+    return std::to_string(c["agrees"]) + " agree, " + std::to_string(c["differs"]) + " differ, " +
+           std::to_string(c["untestable"]) + " untestable, of " + std::to_string(of);
+  };
+  std::string md = "\n## Verdicts before and after (issue 29)\n\n";
+  md += "Before (e4098b4: |z| < 2 whatever the error, trends on two ends, binomial errors for the stops): " +
+        counts(beforeCount, static_cast<int>(before.rows.size())) + ". After, on the same rows: " + counts(afterOld, old) +
+        "; with the rows added (alpha_K, the C share, T_a at every sample interval): " + counts(afterCount, after) + ".\n\n";
+  md += changed.empty() ? "No verdict changed.\n" : "Rows whose verdict changed, and why:\n\n" + changed;
+  if (!added.empty()) md += "\nRows added:\n\n" + added;
+  return md;
+}
+
 }  // namespace
 
 bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
@@ -98,6 +200,26 @@ std::string show(const Measure& m, int digits) {
   return std::isfinite(m.se) ? num(m.v, digits) + " ± " + num(m.se, 2) : num(m.v, digits);
 }
 
+double AlphaPoint::alphaWithinSe() const {
+  double ss = 0;
+  int n = 0;
+  for (const double se : child_alpha_se)
+    if (std::isfinite(se)) ss += se * se, ++n;
+  return n >= 2 ? std::sqrt(ss) / n : std::nan("");
+}
+
+std::string withinText(double between, double within) {
+  if (!(between > 0) || !(within > 0)) return "";
+  const double r = within / between;
+  return r > 1.25 || r < 0.8 ? " (within the runs " + num(within, 2) + ")" : "";
+}
+
+Finding judged(std::string key, std::string result, std::string paper, std::string ours, std::string runs,
+               const Verdict& v) {
+  Finding f{std::move(result), std::move(paper), std::move(ours), std::move(runs), v.text, std::move(key), v.kind};
+  return f;
+}
+
 int writeReport(const ReportOptions& options, std::ostream& log) {
   std::map<std::string, Part> parts;
   try {
@@ -118,11 +240,12 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
      << "Each result of the paper (figures are referred to by their LaTeX labels) against ours, "
         "from the parts of the study run through the service's API (`sandpile-study run PART`: one "
         "sweep per part, docs/reproduction/parts/PART.json; its results committed under "
-        "docs/reproduction/PART/). Errors are one standard error; a difference is called one when it "
-        "exceeds two combined standard errors. Reproduce:\n\n"
+        "docs/reproduction/PART/). How each row is judged is below, once; the closing note counts the verdicts "
+        "before and after these rules (issue 29). Reproduce:\n\n"
      << "    bash scripts/study.sh PART [PART ...]    # starts a server if none, runs, commits nothing\n"
      << "    build/bin/sandpile-study report          # this file and its figures\n"
      << "    build/bin/sandpile-study plan --server URL   # each part's estimate beside its cost\n\n"
+     << kRules
      << "| result (paper) | paper | ours | runs | verdict |\n|---|---|---|---|---|\n";
   for (const Finding& f : findings)
     md << "| " << cellText(f.result) << " | " << cellText(f.paper) << " | " << cellText(f.ours) << " | "
@@ -170,6 +293,12 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
   if (!pending.empty()) {
     md << "\nNot yet run (`bash scripts/study.sh --commit PART`):\n\n";
     for (const auto& [name, title] : pending) md << "- `" << name << "`: " << cellText(title) << "\n";
+  }
+  try {
+    md << closingNote(findings, (fs::path(options.out_dir) / "verdicts-before.csv").string());
+  } catch (const std::exception& e) {
+    log << "sandpile-study report: " << e.what() << "\n";
+    return 2;
   }
   std::ofstream out(options.markdown, std::ios::trunc);
   out << md.str();

@@ -14,6 +14,8 @@ using json = nlohmann::json;
 
 double Part::coreHours() const { return meta.value("cpu_seconds", 0.0) / 3600.0; }
 
+int Part::replicas() const { return part.value("sweep", json::object()).value("replicas", 1); }
+
 std::string Part::shape() const {
   const json sweep = part.value("sweep", json::object());
   const json run = sweep.value("base", json::object()).value("run", json::object());

@@ -212,7 +212,8 @@ Verdict judge(const Comparison& c) {
   const std::string half = "half the paper's effect " + g(part);
   if (c.equality) {
     const double off = std::max(0.0, std::abs(c.d) - c.tolerance);
-    const std::string what = c.tolerance > 0 ? "|d| - " + g(c.tolerance) + " = " + g(off) : "|d| = " + g(off);
+    const std::string what = c.tolerance > 0 ? "off by " + g(std::abs(c.d)) + ", beyond the tolerance " + g(c.tolerance) + " by " + g(off)
+                                             : "off by " + g(off);
     if (off >= v.margin) {
       v.kind = VerdictKind::Differs;
       v.text = "differs: " + what + " beyond " + m;
@@ -255,12 +256,14 @@ Verdict judgeAll(const std::vector<Verdict>& parts, const std::vector<std::strin
   if (!differs.empty()) {
     v.kind = VerdictKind::Differs;
     v.text = "differs: " + differs;
-  } else if (!undecided.empty() || !missing.empty()) {
+  } else if (!undecided.empty()) {
     v.kind = VerdictKind::Untestable;
-    v.needed = undecided.empty() ? kInf : needed;
-    v.text = "untestable at " + undecided + (missing.empty() ? "" : (undecided.empty() ? "" : "; ") + std::string("no error at ") + missing) +
-             (undecided.empty() ? "" : "; " + neededText(needed));
-    if (parts.size() == 1) v.text = parts[0].text;
+    v.needed = needed;
+    v.text = parts.size() == 1 ? parts[0].text
+                               : "untestable at " + undecided + (missing.empty() ? "" : "; no error at " + missing) + "; " +
+                                     neededText(needed);
+  } else if (!missing.empty()) {
+    v.text = parts.size() == 1 ? parts[0].text : "n/a: no error at " + missing;
   } else {
     v.kind = VerdictKind::Agrees;
     v.text = parts.size() == 1 ? parts[0].text : "agrees at all " + std::to_string(parts.size());

@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -390,33 +391,46 @@ TEST(Study, ReportVerdictsFollowTheNumbers) {
     const std::size_t at = md.find("| " + start);
     return at == std::string::npos ? std::string() : md.substr(at, md.find('\n', at) - at);
   };
+  // w = 20: slope -0.7 per decade of T below 10 (T = 1, 10), -0.22 above (T = 10, 80): steeper
+  // by 0.48 +- 0.13 (T = 10 in both), beyond 2.32 errors (10 runs).
   const std::string rise = row("Fig. a2D: alpha increases drastically");
-  EXPECT_NE(rise.find("w = 20: alpha(1) - alpha(10) = 0.7 ± 0.071"), std::string::npos) << rise;
-  EXPECT_NE(rise.find("| agrees |"), std::string::npos) << rise;
-  EXPECT_NE(row("Fig. a2D: alpha tends to decrease with w").find("agrees (3 of 3 T)"), std::string::npos) << md;
-  EXPECT_NE(row("Fig. a2D: for w = 160").find("over T = 1, 10, 80: 0.9 ± 0.071 against 0.15 ± 0.071 (z = -7.5) |"),
+  EXPECT_NE(rise.find("w = 20: slope per decade of T below 10 -0.7 ± 0.071, above 10 -0.22 ± 0.078, steeper below by 0.48 ± 0.13"),
             std::string::npos)
+      << rise;
+  EXPECT_NE(rise.find("| agrees: 0.48 beyond 2 calibrated errors 0.3 (2.32 x 0.13, 10 runs) |"), std::string::npos) << rise;
+  // Lower at larger w at every T, but by -1, -0.33 and -0.17 per decade at T = 1, 10, 80: one
+  // slope over them, its error scaled by sqrt(chi2/dof), cannot exclude half the paper's effect.
+  const std::string trend = row("Fig. a2D: alpha tends to decrease with w");
+  EXPECT_NE(trend.find("one intercept per T: -0.5 ± 0.25 (chi2/dof 32); each T: T = 1: -1 ± 0.078 (z = -13, 2 widths)"),
+            std::string::npos)
+      << trend;
+  EXPECT_NE(trend.find("| untestable: 0.5 within 2 calibrated errors 0.59"), std::string::npos) << trend;
+  EXPECT_NE(row("Fig. a2D: for w = 160").find("over T = 1, 10, 80: 0.9 ± 0.071 against 0.15 ± 0.071 |"), std::string::npos)
       << md;
-  EXPECT_NE(row("Fig. a2D: for w = 160").find("| agrees |"), std::string::npos) << md;
-  // Read as a range of T: w = 20's alpha(10) is 2.8 errors off alpha(80), w = 160's alpha(5)
-  // 1.4 and alpha(1) 2.1, so w = 160 changes only up to T = 1.
+  EXPECT_NE(row("Fig. a2D: for w = 160").find("| agrees: 0.75 beyond 2 calibrated errors 0.23"), std::string::npos) << md;
+  // Read as a range of T: w = 20's alpha(10) is 2.8 errors off alpha(80), beyond 2.32; w = 160's
+  // alpha(5) 1.4 and alpha(1) 2.1, within, so w = 160 changes at no T.
   const std::string byT = row("Fig. a2D: for w = 160 the range in which alpha changes with T is small (read");
-  EXPECT_NE(byT.find("(0: none): w = 160: 1; w = 20 over T = 1, 10, 80: 10 |"), std::string::npos) << byT;
-  EXPECT_NE(byT.find("| agrees |"), std::string::npos) << byT;
-  // T_a: 5.0 at w = 20 and 3.0 at w = 160, 14 standard errors apart.
+  EXPECT_NE(byT.find("(0: none): w = 160: 0; w = 20 over T = 1, 10, 80: 10 |"), std::string::npos) << byT;
+  EXPECT_NE(byT.find("| agrees (ordinal"), std::string::npos) << byT;
+  // T_a: 5.0 at w = 20 and 3.0 at w = 160: w = 160 is 1.5 beyond the tolerance of 0.5.
   const std::string ta = row("§5.1: T_a");
-  EXPECT_NE(ta.find("differs: more than 1 from 5.0 at w = 160; depends on w (largest pairwise z = 14)"), std::string::npos) << ta;
-  EXPECT_NE(row("Fig. SD").find("| agrees |"), std::string::npos) << md;
+  EXPECT_NE(ta.find("| differs: w = 160: off by 2, beyond the tolerance 0.5 by 1.5 beyond 2 calibrated errors 0.23"),
+            std::string::npos)
+      << ta;
+  EXPECT_NE(row("Fig. SD").find("(d log f / d log w over the T = 80 points: 0.86 ± 0.0098) "), std::string::npos) << md;
+  EXPECT_NE(row("Fig. SD").find("| agrees: 0.86 beyond 2 calibrated errors"), std::string::npos) << md;
   // T* = T_a / f_w at T = 80: 1 at w = 20, 0.1 at w = 160.
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,30,10000,a2d-w160"), std::string::npos)
       << slurp(s.out / "a2d.csv");
 }
 
-void writeFwPart(const fs::path& out, const std::string& name, double w, double f, double se, double duration) {
+void writeFwPart(const fs::path& out, const std::string& name, double w, double f, double se, double duration,
+                 int replicas = 2) {
   std::ostringstream csv;
   csv << "scene.table_width,f_w,f_w_stderr\n" << w << "," << f << "," << se << "\n";
-  writeHandPart(out / name, 2, {{"scene", {{"table_width", w}, {"feed", {{"interval", 80}}}}}, {"run", {{"duration", duration}}}},
-                json::array({{{"field", "scene.table_width"}, {"values", {w}}}}), 2, csv.str());
+  writeHandPart(out / name, replicas, {{"scene", {{"table_width", w}, {"feed", {{"interval", 80}}}}}, {"run", {{"duration", duration}}}},
+                json::array({{{"field", "scene.table_width"}, {"values", {w}}}}), replicas, csv.str());
 }
 
 // T* = T_a / f(w) at T = 80 takes f(w) from the long fw-* series, as the paper's Fig. SD, when
@@ -432,7 +446,7 @@ TEST(Study, TStarTakesTheLongSeriesFwWhenEveryWidthHasOne) {
   // so does the Fig. SD row's verdict, which compares widths of one series length only.
   const std::string sd = s.reportRow("Fig. SD");
   EXPECT_NE(sd.find("long series (fw-*): w = 20: 8 ± 0.5 [series of 1e+06]; T = 80 points (a2d-*): w = 20: 5 ± 0.1 "
-                    "[series of 1e+04]; w = 160: 30 ± 0.1 [series of 1e+04] (largest vs smallest w of the T = 80 points"),
+                    "[series of 1e+04]; w = 160: 30 ± 0.1 [series of 1e+04] (d log f / d log w over the T = 80 points"),
             std::string::npos)
       << sd;
   EXPECT_NE(slurp(s.out / "a2d.csv").find("\n160,1,-1.5,0.05,100,10,30,0.1,0.1,10,30,10000,a2d-w160"), std::string::npos)
@@ -447,7 +461,9 @@ TEST(Study, TStarTakesTheLongSeriesFwWhenEveryWidthHasOne) {
   const std::string fw = s.reportRow("Fig. SD");
   const std::string md = slurp(s.dir.path / "report.md");
   EXPECT_NE(fw.find("w = 20: 8 ± 0.5 [series of 1e+06]; w = 160: 60 ± 2 [series of 1e+06]"), std::string::npos) << fw;
-  EXPECT_NE(fw.find("| agrees |"), std::string::npos) << fw;
+  // log10(60 / 8) / log10(8) = 0.97, its error from 0.5 / 8 and 2 / 60; 2 replicas: 13.97 errors.
+  EXPECT_NE(fw.find("(d log f / d log w over the long series: 0.97 ± 0.034) "), std::string::npos) << fw;
+  EXPECT_NE(fw.find("| agrees: 0.97 beyond 2 calibrated errors 0.48 (14 x 0.034, 2 runs) |"), std::string::npos) << fw;
   EXPECT_NE(md.find("; T* with f(w) of series of 1e+06)"), std::string::npos) << md;
 }
 
@@ -487,7 +503,8 @@ TEST(Study, FwLengthRowSaysWhereFwStillGrows) {
 // Fig. aTaTs: T* = T_a / f(w) at T = 80 is 1 at w = 20 and 0.1 at w = 160. alpha = -0.5 - 0.3
 // log10(T / T*) at both widths falls on one line against T / T* (chi2 0) but not against T
 // (an offset of 0.3, chi2/dof 14); the same alpha at the same T is the reverse (chi2/dof 9.3
-// against T / T*). 8 points, 5 dof: within the errors up to chi2/dof 2.26.
+// against T / T*). 8 points, 5 dof: within the errors up to chi2/dof 2.26, times 9/7 for
+// errors from 10 runs each: 2.9.
 TEST(Study, ATaTsVerdictWeighsTheResidualsByTheErrors) {
   const auto rows = [](double Tstar, double T_a, double f_w) {
     std::vector<std::array<double, 6>> out;
@@ -500,9 +517,11 @@ TEST(Study, ATaTsVerdictWeighsTheResidualsByTheErrors) {
   writeA2dPart(s.out, "a2d-w160", 160, rows(0.1, 3, 30));
   std::string row = s.reportRow("Fig. aTaTs");
   EXPECT_NE(row.find("against T rms residual 0.19, chi2/dof 14; against T / T* rms residual "), std::string::npos) << row;
-  EXPECT_NE(row.find("(5 dof; within the errors: chi2/dof up to 2.3; T* with f(w) of series of 1e+04)"), std::string::npos)
+  EXPECT_NE(row.find("(5 dof; within the errors: chi2/dof up to 2.9; T* with f(w) of series of 1e+04)"), std::string::npos)
       << row;
-  EXPECT_NE(row.find("| agrees: on T / T* the widths fall on one curve within their errors |"), std::string::npos) << row;
+  EXPECT_NE(row.find("| agrees: on T / T* the widths fall on one curve within their errors, against T they do not |"),
+            std::string::npos)
+      << row;
   writeA2dPart(s.out, "a2d-w160", 160, rows(1, 3, 30));  // alpha of w = 20's T
   row = s.reportRow("Fig. aTaTs");
   EXPECT_NE(row.find("chi2/dof 9.3 (5 dof"), std::string::npos) << row;
@@ -513,18 +532,31 @@ TEST(Study, ATaTsVerdictWeighsTheResidualsByTheErrors) {
   EXPECT_NE(s.reportRow("Fig. aTaTs").find("| not yet run (two widths with T = 80) |"), std::string::npos);
 }
 
-// Fig. SD: f(w) rising with w. A dip to the next width within its errors (8 ± 0.5 to 7.5 ±
-// 0.5) still agrees when the largest width is significantly above the smallest; one of more
-// than 2 combined errors (8 ± 0.5 to 5 ± 0.5, z = -4.2) is a decrease.
-TEST(Study, FigSdCountsOnlySignificantDecreases) {
+// Fig. SD: f(w) rising with w is the slope of log f against log w over every width. With a dip
+// to w = 40 (8 ± 0.5 to 7.5 ± 0.5) and 60 ± 2 at w = 160 it is 1.1 ± 0.29 (scaled by
+// sqrt(chi2/dof)): from 2 replicas (13.97 errors) it cannot exclude half of f ~ w, from 10
+// (2.32 errors) it is beyond them. Falling with w, it differs.
+TEST(Study, FigSdIsTheSlopeOfLogFOverEveryWidth) {
   Study s;
   writeFwPart(s.out, "fw-w20", 20, 8, 0.5, 1e6);
   writeFwPart(s.out, "fw-w40", 40, 7.5, 0.5, 1e6);
   writeFwPart(s.out, "fw-w160", 160, 60, 2, 1e6);
-  EXPECT_NE(s.reportRow("Fig. SD: f(w), the standard").find("| agrees |"), std::string::npos) << s.reportRow("Fig. SD");
-  writeFwPart(s.out, "fw-w40", 40, 5, 0.5, 1e6);
-  EXPECT_NE(s.reportRow("Fig. SD: f(w), the standard").find("| differs: decreasing from w = 20 to 40 |"), std::string::npos)
-      << s.reportRow("Fig. SD");
+  std::string row = s.reportRow("Fig. SD: f(w), the standard");
+  EXPECT_NE(row.find("(d log f / d log w over the long series: 1.1 ± 0.29) "), std::string::npos) << row;
+  EXPECT_NE(row.find("| untestable: 1.1 within 2 calibrated errors 4 (14 x 0.29, 2 runs), half the paper's effect 0.5 not "
+                     "excluded; about 14 runs would decide it |"),
+            std::string::npos)
+      << row;
+  for (const auto& [name, w, f, se] : std::vector<std::tuple<std::string, double, double, double>>{
+           {"fw-w20", 20, 8, 0.5}, {"fw-w40", 40, 7.5, 0.5}, {"fw-w160", 160, 60, 2}})
+    writeFwPart(s.out, name, w, f, se, 1e6, 10);
+  row = s.reportRow("Fig. SD: f(w), the standard");
+  EXPECT_NE(row.find("| agrees: 1.1 beyond 2 calibrated errors 0.67 (2.32 x 0.29, 10 runs) |"), std::string::npos) << row;
+  for (const auto& [name, w, f, se] : std::vector<std::tuple<std::string, double, double, double>>{
+           {"fw-w20", 20, 8, 0.5}, {"fw-w40", 40, 5, 0.5}, {"fw-w160", 160, 3, 0.5}})
+    writeFwPart(s.out, name, w, f, se, 1e6, 10);
+  row = s.reportRow("Fig. SD: f(w), the standard");
+  EXPECT_NE(row.find("| differs: "), std::string::npos) << row;
 }
 
 // Without w = 160 the rows about w = 160 name its parts as the ones still to run, not the
@@ -575,20 +607,22 @@ TEST(Study, FeedCasesFromOnePartEachAreReadTogether) {
   EXPECT_NE(a.find("`feed-T80-{centre,excluded,uniform}`: 1 point x 10 replicas x 100 [sqrt(d/g)] each, 3.00 core-h"),
             std::string::npos)
       << a;
-  EXPECT_NE(a.find("| agrees |"), std::string::npos) << a;
+  EXPECT_NE(a.find("| agrees: off by 0.02 within 2 calibrated errors 0.16 (2.32 x 0.071, 10 runs) < half the paper's effect 0.25 |"),
+            std::string::npos)
+      << a;
   const std::string b = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has the same exponent as x_f = 0 at (80, 100, 80)");
   EXPECT_NE(b.find("B: -1.2 ± 0.05 (z = 4.2)"), std::string::npos) << b;
-  EXPECT_NE(b.find("| differs: B's exponent is significantly higher (z beyond ±2) |"), std::string::npos) << b;
+  EXPECT_NE(b.find("| differs: off by 0.3 beyond 2 calibrated errors 0.16 (2.32 x 0.071, 10 runs) |"), std::string::npos) << b;
 
   // At T = 2 the other sides: A 0.2 below x_f = 0 (z = -2.8, "lower"), B 0.5 below (smaller, as
   // the paper has it).
   writeCases(2, -1.0, -1.2, -1.5);
   const std::string a2 = s.reportRow("Figs. dwdl1/dwdl2: case A (uniform x_f) has the exponent of x_f = 0 at (80, 100, 2)");
   EXPECT_NE(a2.find("x_f = 0: -1 ± 0.05; A: -1.2 ± 0.05 (z = -2.8)"), std::string::npos) << a2;
-  EXPECT_NE(a2.find("| differs: A's exponent is significantly lower (z beyond ±2) |"), std::string::npos) << a2;
+  EXPECT_NE(a2.find("| differs: off by 0.2 beyond 2 calibrated errors 0.16 (2.32 x 0.071, 10 runs) |"), std::string::npos) << a2;
   const std::string b2 = s.reportRow("Figs. dwdl1/dwdl2: case B (w_e = 10) has a smaller exponent than x_f = 0 at (80, 100, 2)");
   EXPECT_NE(b2.find("B: -1.5 ± 0.05 (z = -7.1)"), std::string::npos) << b2;
-  EXPECT_NE(b2.find("| agrees |"), std::string::npos) << b2;
+  EXPECT_NE(b2.find("| agrees: 0.5 beyond 2 calibrated errors 0.16 (2.32 x 0.071, 10 runs) |"), std::string::npos) << b2;
 }
 
 // The runs behind a result: parts of one shape whose names differ after their last '-' are one
@@ -625,16 +659,18 @@ TEST(Study, W160RangeIsComparedOverTheTItHas) {
                {{1, -0.6, 0.05, 100, 10, 5}, {5, -1.3, 0.05, 9, 1, 5}, {10, -1.35, 0.05, 6, 0.2, 5}, {80, -1.4, 0.05, 5.0, 0.1, 5}});
   writeA2dPart(s.out, "a2d-w160", 160, {{5, -1.2, 0.05, 9, 1, 30}, {10, -1.35, 0.05, 6, 0.2, 30}, {80, -1.5, 0.05, 3.0, 0.1, 30}});
   const std::string range = s.reportRow("Fig. a2D: for w = 160");
-  // Each range's error from its two points: sqrt(0.05^2 + 0.05^2) = 0.071; z = -0.2 / 0.1.
-  EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 ± 0.071 against 0.3 ± 0.071 (z = 2)"), std::string::npos)
+  // Each range's error from its two points: sqrt(0.05^2 + 0.05^2) = 0.071; w = 20's less w = 160's
+  // -0.2 ± 0.1, which with 2.32 errors excludes half the paper's effect (0.25).
+  EXPECT_NE(range.find("w = 20 against w = 160 over T = 5, 10, 80: 0.1 ± 0.071 against 0.3 ± 0.071 |"), std::string::npos)
       << range;
-  EXPECT_NE(range.find("| differs: the w = 160 range is not significantly smaller (z < -2) than at w = 20 |"),
+  EXPECT_NE(range.find("| differs: w = 20: -0.2 + 2 calibrated errors 0.23 (2.32 x 0.1, 10 runs) below half the paper's effect 0.25 |"),
             std::string::npos)
       << range;
-  // Read as a range of T: w = 160's alpha(10) is 2.1 errors off alpha(80), w = 20's at no T of 5, 10.
+  // Read as a range of T: w = 160's alpha(5) is 4.2 errors off alpha(80) and alpha(10) 2.1 (within
+  // 2.32), w = 20's at no T of 5, 10.
   const std::string byT = s.reportRow("Fig. a2D: for w = 160 the range in which alpha changes with T is small (read");
-  EXPECT_NE(byT.find("w = 160: 10; w = 20 over T = 5, 10, 80: 0 |"), std::string::npos) << byT;
-  EXPECT_NE(byT.find("| differs: alpha changes up to as large a T at w = 20 |"), std::string::npos) << byT;
+  EXPECT_NE(byT.find("w = 160: 5; w = 20 over T = 5, 10, 80: 0 |"), std::string::npos) << byT;
+  EXPECT_NE(byT.find("| differs (ordinal): alpha changes up to as large a T at w = 20 |"), std::string::npos) << byT;
 }
 
 // What T_a is made of, from children written by hand: at w = 20 runs per grain 1.9, 2, 2.1
@@ -672,24 +708,28 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
                      "depends on w (largest pairwise z = 12)"),
             std::string::npos) << row;
   EXPECT_NE(row.find("w = 20: T_a from dt_s 0.1 to 1 goes 4 ± 0.12 to 6 ± 0.12 (z = 12)"), std::string::npos) << row;
-  // Without a2d-* T = 80 points the T_a row has nothing to judge.
-  EXPECT_NE(s.reportRow("§5.1: T_a at (H, T) = (20, 80)").find("not yet run"), std::string::npos);
-
-  // The a2d-* points at T = 80 (sampled every 0.1) are far from 5.0: the verdict says why, from
-  // the fed children above: T_a rises with the interval at w = 20, and sampled every 1 both
-  // widths are within 1 of 5.0 once w = 80 has series at 1 too.
+  // The T_a rows, one per sample interval, judge every fed child at (w, 20, 80): at 0.1, w = 80's
+  // 2.8 ± 0.12 (jackknifed over its 3 series) is 1.7 beyond the tolerance, beyond 4.53 errors.
+  std::string ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 0.1");
+  EXPECT_NE(ta.find("| w = 20: 4 ± 0.12 [3 series]; w = 80: 2.8 ± 0.12 [3 series] |"), std::string::npos) << ta;
+  EXPECT_NE(ta.find("| differs: w = 80: off by 2.2, beyond the tolerance 0.5 by 1.7 beyond 2 calibrated errors 0.54 (4.53 x "
+                    "0.12, 3 runs) |"),
+            std::string::npos)
+      << ta;
+  // a2d-* points at T = 80 without children rows stand in only where no fed child is: here
+  // both widths have children, which keep the row.
   writeA2dPart(s.out, "a2d-w20", 20, {{80, -1.4, 0.1, 3.8, 0.1, 5}});
   writeA2dPart(s.out, "a2d-w80", 80, {{80, -1.5, 0.1, 3.7, 0.1, 9}});
-  std::string ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80)");
-  EXPECT_NE(ta.find("| differs: more than 1 from 5.0 at w = 20, w = 80; T_a grows with the sample interval (w = 20: 4 at "
-                    "0.1 to 6 at 1), which the paper does not give (row \"what T_a at (20, 80) is made of\") |"),
-            std::string::npos)
-      << ta;
+  EXPECT_EQ(s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 0.1"), ta);
+  // Sampled every 1: w = 20's 6 ± 0.12 is 0.5 beyond the tolerance, within 4.53 errors (0.52)
+  // that are above half the effect (0.5): untestable; w = 80's 5.5 ± 0.058 agrees.
   write("ta-hand80", 80, {{5.4, 130}, {5.6, 130}, {5.5, 130}}, 1.0);
-  ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80)");
-  EXPECT_NE(ta.find("; sampled every 1 it is within 1 of 5.0 at every width: w = 20 6 ± 0.12, w = 80 5.5 ± 0.058 |"),
-            std::string::npos)
-      << ta;
+  ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 1");
+  EXPECT_NE(ta.find("| w = 20: 6 ± 0.12 [3 series]; w = 80: 5.5 ± 0.058 [3 series] |"), std::string::npos) << ta;
+  EXPECT_NE(ta.find("| untestable at w = 20; about "), std::string::npos) << ta;
+  EXPECT_NE(s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 0.5")
+                .find("| not yet run (fed T = 80 points sampled every 0.5) |"),
+            std::string::npos);
 }
 
 // Two fed piles (fed at T = 2 and at T = 20): rows named by the grid's leaf field; alpha and
