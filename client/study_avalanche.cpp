@@ -358,8 +358,9 @@ Finding surfaceFinding(const Part& p, const std::string& plotDir, std::string& f
   const double d = both ? std::log(m20.v / m160.v) : std::nan("");
   const double se = both ? std::hypot(m20.se / m20.v, m160.se / m160.v) : std::nan("");
   return judged(pile.empty() || pile == "lattice" ? "klw-lattice" : "klw-" + pile,
-                "Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5)", "solid-like vs fluid-like",
-                both ? ours + "; log(k_l(20) / k_l(160)) " + show({d, se}, 2) : ours, p.runs(),
+                "Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5) (" +
+                    (pile.empty() ? std::string("lattice") : pile) + " piles)",
+                "solid-like vs fluid-like", both ? ours + "; log(k_l(20) / k_l(160)) " + show({d, se}, 2) : ours, p.runs(),
                 !both ? Verdict{VerdictKind::None, {}, {}, "not yet run (part " + p.name + " lacks a width)"}
                       : judge({false, d, se, n, std::log(effect::kKlwRatio)}));
 }

@@ -214,7 +214,7 @@ Verdict judge(const Comparison& c) {
     const double off = std::max(0.0, std::abs(c.d) - c.tolerance);
     const std::string what = c.tolerance > 0 ? "off by " + g(std::abs(c.d)) + ", beyond the tolerance " + g(c.tolerance) + " by " + g(off)
                                              : "off by " + g(off);
-    if (off >= v.margin) {
+    if (off > 0 && off >= v.margin) {
       v.kind = VerdictKind::Differs;
       v.text = "differs: " + what + " beyond " + m;
     } else if (v.margin < part) {
@@ -225,7 +225,7 @@ Verdict judge(const Comparison& c) {
       v.needed = runsToReach(c, part);
       v.text = "untestable: " + m + " not below " + half + "; " + neededText(v.needed);
     }
-  } else if (c.d >= v.margin) {
+  } else if (c.d > 0 && c.d >= v.margin) {
     v.kind = VerdictKind::Agrees;
     v.text = "agrees: " + g(c.d) + " beyond " + m;
   } else if (c.d + v.margin < part) {

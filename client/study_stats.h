@@ -89,7 +89,8 @@ struct Verdict {
   std::string text;  // "agrees", "differs: ...", "untestable: ..."
 };
 // Equality: agrees when max(0, |d| - tolerance) < margin and margin < f effect; differs when
-// max(0, |d| - tolerance) >= margin; else untestable. Direction: agrees when d >= margin;
+// max(0, |d| - tolerance) >= margin (and > 0); else untestable. Direction: agrees when d >= margin
+// (and d > 0);
 // differs when d + margin < f effect (even the fraction f of the paper's effect is excluded,
 // a significant opposite sign included); else untestable. `needed`: the fewest runs n' with
 // k(n' - 1) se' < f effect (equality) or < f effect / 2 (direction), se'^2 = fixed_se^2 +

@@ -102,6 +102,9 @@ TEST(StudyStats, ThreeVerdictsAndTheRunsThatWouldDecide) {
   EXPECT_EQ(open.needed, n);
   // A fixed part (the paper's own error) that alone exceeds the target: no number of runs.
   EXPECT_TRUE(std::isinf(judge({true, 0.0, 0.3, 10, 1.0, 0, 0.28}).needed));
+  // No effect and no error is no agreement; an exact match is no difference.
+  EXPECT_EQ(judge({false, 0.0, 0.0, 10, 1.0}).kind, VerdictKind::Differs);
+  EXPECT_EQ(judge({true, 0.0, 0.0, 10, 1.0}).kind, VerdictKind::Agrees);
   // Two runs: the margin is 13.97 errors.
   EXPECT_EQ(judge({false, 1.0, 0.1, 2, 1.0}).kind, VerdictKind::Untestable);
   // A row of parts.

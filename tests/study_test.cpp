@@ -732,6 +732,70 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
             std::string::npos);
 }
 
+// The mode memory's rows from 4 runs of 10 stops each (mode-memory.csv by job): SM1's same
+// 5, 6, 7, 6 of 10 is 0.6 ± 0.041 between the runs (0.077 if every stop were independent),
+// 0.02 off the paper's 0.58 within 3.31 errors of it and the paper's combined: agrees. C is
+// the mode before 40 of the 80 stops in every run alike: 0.5 ± 0, which excludes half the
+// paper's 0.60 - 1/2: differs.
+TEST(Study, ModeMemoryRowsTakeTheirErrorsBetweenRuns) {
+  Study s;
+  const fs::path dir = s.out / "mode-memory-w80-T2";
+  fs::create_directories(dir);
+  writeJson(dir / "meta.json", {{"status", "successful"}, {"children", 4}, {"successful", 4}, {"cpu_seconds", 60}});
+  writeJson(dir / "part.json", part("hand", {{"scene", {{"table_width", 80}}}, {"run", {{"duration", 1000}}}}, json::array(), 4));
+  std::ofstream(dir / "results.csv") << "replicas\n4\n";
+  std::ofstream(dir / "children.csv") << "job,status\n";
+  std::ofstream csv(dir / "mode-memory.csv");
+  csv << "job,table,before,after,count,total,fraction,stderr\n";
+  const int same[] = {5, 6, 7, 6};
+  for (int j = 0; j < 4; ++j) {
+    const std::string job = "j" + std::to_string(j);
+    csv << job << ",SM1,L or R,same," << same[j] << ",10,0,0\n" << job << ",SM1,L or R,C," << 10 - same[j] << ",10,0,0\n"
+        << job << ",SM1,L or R,contrary,0,10,0,0\n" << job << ",SM2,C,C,7,10,0,0\n" << job << ",SM2,C,L or R,3,10,0,0\n";
+  }
+  csv.close();
+  const std::string sm1 = s.reportRow("Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2) |");
+  EXPECT_NE(sm1.find("| same 0.6 ± 0.041 (within the runs 0.077), C 0.4 ± 0.041 (within the runs 0.077), contrary 0 ± 0 (40 "
+                     "data, 4 runs) |"),
+            std::string::npos)
+      << sm1;
+  EXPECT_NE(sm1.find("| agrees at all 3 |"), std::string::npos) << sm1;
+  const std::string share = s.reportRow("§4.3: the competitive mode appears more frequently than L or R (before the stop, at (80, 20, 2)) |");
+  EXPECT_NE(share.find("| C before the stop in 40 of 80 = 0.5 ± 0 (4 runs) |"), std::string::npos) << share;
+  EXPECT_NE(share.find("| differs: 0 + 2 calibrated errors 0 "), std::string::npos) << share;
+  // The closing note counts them against the verdicts before, read from verdicts-before.csv.
+  std::ofstream(s.out / "verdicts-before.csv") << "key,verdict,rule\nsm1,differs,the old rule\n";
+  std::string out;
+  ASSERT_EQ(s.report(&out), 0) << out;
+  const std::string md = slurp(s.dir.path / "report.md");
+  EXPECT_NE(md.find("1 differ, 0 untestable, of 1. After, on the same rows: 1 agree, 0 differ, 0 untestable, of 1;"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("- Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2): differs → **agrees**. "
+                    "Before: the old rule. Now: agrees at all 3"),
+            std::string::npos)
+      << md;
+}
+
+// alpha_K - alpha at small T is paired: each replica's own difference, 0.3 ± 0.0082 over 4
+// replicas, against alpha_K and alpha each ± 0.05: beyond 3.31 errors, it differs.
+TEST(Study, AlphaKRowPairsEachReplicasExponents) {
+  Study s;
+  const fs::path dir = s.out / "a2d-w80-T2";
+  fs::create_directories(dir);
+  writeJson(dir / "meta.json", {{"status", "successful"}, {"children", 4}, {"successful", 4}, {"cpu_seconds", 60}});
+  writeJson(dir / "part.json", part("hand", {{"scene", {{"table_width", 80}, {"feed", {{"interval", 2}}}}}, {"run", {{"duration", 10000}}}},
+                                    json::array(), 4));
+  std::ofstream(dir / "results.csv") << "alpha,alpha_stderr,alpha_K,alpha_K_stderr\n-1,0.05,-0.7,0.05\n";
+  std::ofstream(dir / "children.csv") << "job,status,alpha,alpha_stderr,alpha_K\na,successful,-1.0,0.2,-0.72\n"
+                                         "b,successful,-1.1,0.2,-0.78\nc,successful,-0.9,0.2,-0.6\nd,successful,-1.0,0.2,-0.7\n";
+  const std::string row = s.reportRow("§4.1: for small T the exponents of x_top and K are about equal");
+  EXPECT_NE(row.find("T = 2: alpha_K -0.7 ± 0.05, alpha -1 ± 0.05, alpha_K - alpha 0.3 ± 0.0082 (paired over 4 runs)"),
+            std::string::npos)
+      << row;
+  EXPECT_NE(row.find("| differs: T = 2: off by 0.3 beyond 2 calibrated errors 0.027 (3.31 x 0.0082, 4 runs) |"), std::string::npos) << row;
+}
+
 // Two fed piles (fed at T = 2 and at T = 20): rows named by the grid's leaf field; alpha and
 // T_a agree, f_w is 5 standard errors off.
 TEST(Study, PileStateComparesTwoFedPiles) {
