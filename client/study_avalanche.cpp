@@ -155,7 +155,11 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     std::string from;
     for (const std::string& n : names) from += (from.empty() ? "`" : ", `") + n + "`";
     if (from.empty()) from = runs;
-    for (const double dt_s : {0.1, 0.5, 1.0}) {
+    // One row per interval measured; the a2d-* parts' 0.1 (the job spec's default) always,
+    // "not yet run" when nothing is sampled so.
+    std::set<double> intervals = {0.1};
+    for (const auto& [dt_s, byW] : byInterval) intervals.insert(dt_s);
+    for (const double dt_s : intervals) {
       const std::string key = dt_s == 0.1 ? "ta-5" : "ta-5-dt" + num(dt_s);
       const std::string title = "§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every " + num(dt_s);
       const auto it = byInterval.find(dt_s);

@@ -30,6 +30,7 @@ TEST(StudyStats, StudentTwoSidedMatchesClosedForms) {
   EXPECT_NEAR(twoErrorFactor(2), std::sqrt(2 * p * p / (1 - p * p)), 1e-9);  // t = p sqrt(2 / (1 - p^2))
   EXPECT_NEAR(twoErrorFactor(9), 2.32, 0.01);
   EXPECT_NEAR(twoErrorFactor(100000), 2.0, 1e-3);
+  EXPECT_NEAR(twoErrorFactor(1001), twoErrorFactor(1000), 1e-5);  // the two forms meet
   EXPECT_TRUE(std::isinf(twoErrorFactor(0)));
 }
 

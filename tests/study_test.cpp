@@ -727,9 +727,8 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
   ta = s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 1");
   EXPECT_NE(ta.find("| w = 20: 6 ± 0.12 [3 series]; w = 80: 5.5 ± 0.058 [3 series] |"), std::string::npos) << ta;
   EXPECT_NE(ta.find("| untestable at w = 20; about "), std::string::npos) << ta;
-  EXPECT_NE(s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 0.5")
-                .find("| not yet run (fed T = 80 points sampled every 0.5) |"),
-            std::string::npos);
+  // Only the intervals measured have rows.
+  EXPECT_EQ(s.reportRow("§5.1: T_a at (H, T) = (20, 80) is around 5.0 for every w (k_a = 0.05), sampled every 0.5"), "");
 }
 
 // The mode memory's rows from 4 runs of 10 stops each (mode-memory.csv by job): SM1's same
