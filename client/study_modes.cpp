@@ -80,7 +80,7 @@ constexpr PaperFraction kPaper[] = {{"SM1", "same", 0.58}, {"SM1", "C", 0.40}, {
 constexpr double kPaperTotal[] = {139, 211};  // SM1, SM2
 // The effect each table shows: SM1 the same mode against the contrary one (58 % against 2 %),
 // SM2 C staying C against turning L or R (72 % against 28 %).
-constexpr double kPaperEffect[] = {0.58 - 0.02, 0.72 - 0.28};
+constexpr double kPaperEffect[] = {effect::kSm1, effect::kSm2};
 
 // A fraction pooled over runs: sum of counts / sum of totals, jackknifed over the runs.
 RunEstimate pooledFraction(const std::vector<double>& counts, const std::vector<double>& totals) {
@@ -185,7 +185,7 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
                             "C before the stop in " + num(sum(c), 4) + " of " + num(total, 4) + " = " + show({share.value, share.se}, 2) +
                                 withinText(share.se, std::sqrt(share.value * (1 - share.value) / total)) + " (" +
                                 std::to_string(runs) + " runs)",
-                            p.runs(), judge({false, share.value - 0.5, share.se, runs, 211.0 / 350 - 0.5})));
+                            p.runs(), judge({false, share.value - 0.5, share.se, runs, effect::kCShare})));
   }
   for (Finding& f : shares) out.push_back(std::move(f));
   sections += "\n";

@@ -130,6 +130,10 @@ inline constexpr double kT_aValue = 5.0, kT_aTolerance = 0.5, kT_aEffect = 1.0; 
 inline constexpr double kFwPower = 1.0;      // "f(w) increases with w": d log f / d log w, f ~ w
 inline constexpr double kKlwRatio = 2.0;     // "clearly smaller": by a factor 2
 inline constexpr double kModeLength = 50.0;  // modes "long against T": Δt = 50 T, in T
+// Tables SM1, SM2: the contrast each shows, same 58 % against contrary 2 %, C 72 % against L or R 28 %.
+inline constexpr double kSm1 = 0.58 - 0.02, kSm2 = 0.72 - 0.28;
+// "C appears more frequently than L or R": the paper's share of C before the stop over one half.
+inline constexpr double kCShare = 211.0 / 350.0 - 0.5;
 }  // namespace effect
 
 // The findings of each group of parts, and the figures and CSVs they write into plotDir.

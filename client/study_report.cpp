@@ -29,7 +29,15 @@ std::string cellText(const std::string& s) {
 
 // How a row is judged: the rules client/study_stats.cpp applies and the effects of
 // study_parts.h (namespace effect), each written here once.
-const char* const kRules =
+std::string rulesText() {
+  using namespace effect;
+  const auto fixed2 = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", v);
+    return std::string(b);
+  };
+  const auto k = [&](int n) { return fixed2(twoErrorFactor(n - 1)); };
+  return std::string(
     "## How a row is judged\n\n"
     "**Errors.** Every error is one standard error from the spread between independent runs (replicas). A "
     "per-run statistic's mean has the runs' standard deviation over sqrt(n). A statistic pooled over runs has the "
@@ -44,11 +52,11 @@ const char* const kRules =
     "independent) is shown beside as \"within the runs\" where it is off the error between runs by more than a "
     "factor 1.25.\n\n"
     "**Two calibrated errors** are k se, with k the Student-t factor for the n - 1 degrees of freedom of an error "
-    "from n runs that gives the normal's two-error coverage, 95.45 % (k = 13.97 at n = 2, 4.53 at 3, 2.87 at 5, "
-    "2.32 at 10, 2.18 at 16, 2 as n grows); a comparison of two sets of runs takes the smaller n. **Slopes** are "
+    "from n runs that gives the normal's two-error coverage, 95.45 % (k = " + k(2) + " at n = 2, " + k(3) + " at 3, " + k(5) + " at 5, " +
+    k(10) + " at 10, " + k(16) + " at 16, 2 as n grows); a comparison of two sets of runs takes the smaller n. **Slopes** are "
     "weighted least squares (weights 1 / se^2), their error from the points' errors, scaled by sqrt(chi2 / dof) "
     "when that is above 1; a trend over several T has one intercept per T and one slope.\n\n"
-    "**Verdicts**, with f = 1/2 and E the size of the effect the paper describes (below):\n\n"
+    "**Verdicts**, with f = " + num(kEffectFraction) + " and E the size of the effect the paper describes (below):\n\n"
     "- A claim of equality (\"the same\", \"about X\"), d = ours - the paper's (or one case - the other): "
     "*agrees* when |d|, less any tolerance the paper's wording gives, is within two calibrated errors and two "
     "calibrated errors are below f E; *differs* when it is beyond two calibrated errors; else *untestable*.\n"
@@ -69,25 +77,28 @@ const char* const kRules =
     "**The effects E**, from the paper's text alone (its figures are missing):\n\n"
     "- alpha spans about 1 over the paper's T: the prior paper (nlin/0506005) has it rise to -1 as T falls, a top "
     "that wanders as a random walk gives -2. \"The same exponent\" and \"smaller\" (Figs. dwdl1/dwdl2, "
-    "alpha_theta = alpha_phi, alpha_K about alpha, the range at w = 160): E = 1/2.\n"
-    "- \"Rises as T decreases\" and \"drastically below T = 10\": E = 1/2 per decade of T, the span over the "
+    "alpha_theta = alpha_phi, alpha_K about alpha, the range at w = 160): E = " + num(kAlphaEqual) + ".\n"
+    "- \"Rises as T decreases\" and \"drastically below T = 10\": E = " + num(kAlphaPerDecadeT) + " per decade of T, the span over the "
     "figure's two decades; \"drastically\" is the slope below T = 10 steeper than the slope above by that.\n"
-    "- \"Tends to decrease with w\": alpha lower by 1/2 from w = 20 to 160, E = 0.55 per decade of w, every width "
-    "and every T in one fit; at (160, 20, 5) against a width w, E = 0.55 log10(160 / w).\n"
-    "- T_a \"around 5.0\": a tolerance of 0.5 (10 %) and E = 1, at every sample interval measured (the paper does "
+    "- \"Tends to decrease with w\": alpha lower by " + num(kAlphaSpan / 2) + " from w = 20 to 160, E = " +
+    num(kAlphaPerDecadeW, 2) + " per decade of w, every width and every T in one fit; at (160, 20, 5) against a width w, E = " +
+    num(kAlphaPerDecadeW, 2) + " log10(160 / w).\n"
+    "- T_a \"around 5.0\": a tolerance of " + num(kT_aTolerance) + " (" + num(100 * kT_aTolerance / kT_aValue) + " %) and E = " + num(kT_aEffect) + ", at every sample interval measured (the paper does "
     "not give its own).\n"
-    "- f(w) \"increases with w\": d log f / d log w, E = 1 (f proportional to w, an avalanche growing with the "
+    "- f(w) \"increases with w\": d log f / d log w, E = " + num(kFwPower) + " (f proportional to w, an avalanche growing with the "
     "slope).\n"
-    "- k_l at w = 160 \"clearly smaller\": log(k_l(20) / k_l(160)), E = log 2.\n"
-    "- Modes \"long against T\": log10 of the mean L or R mode duration in units of T, E = log10 50 (the paper's "
+    "- k_l at w = 160 \"clearly smaller\": log(k_l(20) / k_l(160)), E = log " + num(kKlwRatio) + ".\n"
+    "- Modes \"long against T\": log10 of the mean L or R mode duration in units of T, E = log10 " + num(kModeLength) + " (the paper's "
     "Δt = 50 T, \"sufficiently large in comparison with T\").\n"
     "- Tables SM1 and SM2: each entry against the paper's with the paper's binomial error (139 and 211 data); E "
-    "the contrast each table shows, 0.58 - 0.02 = 0.56 (same against contrary) and 0.72 - 0.28 = 0.44 (C staying "
+    "the contrast each table shows, 0.58 - 0.02 = " + num(kSm1, 2) + " (same against contrary) and 0.72 - 0.28 = " +
+    num(kSm2, 2) + " (C staying "
     "C against turning L or R).\n"
     "- \"The competitive mode appears more frequently than the left or right mode\": the share of C before the "
-    "stop - 1/2, E = 211 / 350 - 1/2 = 0.10.\n\n"
+    "stop - 1/2, E = 211 / 350 - 1/2 = " + fixed2(kCShare) + ".\n\n"
     "Rows not in the paper (the pile's state, what T_a is made of, f(w) against the length) keep their own z "
-    "tests and are not counted.\n\n";
+    "tests and are not counted.\n\n");
+}
 
 // The closing note: the verdicts before these rules (verdicts-before.csv: key, verdict, rule)
 // against the findings', counted, and each row whose verdict changed.
@@ -245,7 +256,7 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
      << "    bash scripts/study.sh PART [PART ...]    # starts a server if none, runs, commits nothing\n"
      << "    build/bin/sandpile-study report          # this file and its figures\n"
      << "    build/bin/sandpile-study plan --server URL   # each part's estimate beside its cost\n\n"
-     << kRules
+     << rulesText()
      << "| result (paper) | paper | ours | runs | verdict |\n|---|---|---|---|---|\n";
   for (const Finding& f : findings)
     md << "| " << cellText(f.result) << " | " << cellText(f.paper) << " | " << cellText(f.ours) << " | "

@@ -212,7 +212,7 @@ Verdict judge(const Comparison& c) {
   const double part = kEffectFraction * c.effect;
   const std::string m = "2 calibrated errors " + g(v.margin) + " (" + g(k, 3) + " x " + g(c.se) + ", " +
                         std::to_string(c.runs) + " runs)";
-  const std::string half = "half the paper's effect " + g(part);
+  const std::string half = (kEffectFraction == 0.5 ? std::string("half") : g(kEffectFraction) + " of") + " the paper's effect " + g(part);
   if (c.equality) {
     const double off = std::max(0.0, std::abs(c.d) - c.tolerance);
     const std::string what = c.tolerance > 0 ? "off by " + g(std::abs(c.d)) + ", beyond the tolerance " + g(c.tolerance) + " by " + g(off)
