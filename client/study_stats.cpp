@@ -228,12 +228,12 @@ Verdict judge(const Comparison& c) {
       v.needed = runsToReach(c, part);
       v.text = "untestable: " + m + " not below " + half + "; " + neededText(v.needed);
     }
-  } else if (c.d > 0 && c.d >= v.margin) {
-    v.kind = VerdictKind::Agrees;
-    v.text = "agrees: " + g(c.d) + " beyond " + m;
   } else if (c.d + v.margin < part) {
     v.kind = VerdictKind::Differs;
     v.text = "differs: " + g(c.d) + " + " + m + " below " + half;
+  } else if (c.d > 0 && c.d >= v.margin) {
+    v.kind = VerdictKind::Agrees;
+    v.text = "agrees: " + g(c.d) + " beyond " + m;
   } else {
     v.kind = VerdictKind::Untestable;
     v.needed = runsToReach(c, part / 2);

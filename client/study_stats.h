@@ -89,10 +89,10 @@ struct Verdict {
   std::string text;  // "agrees", "differs: ...", "untestable: ..."
 };
 // Equality: agrees when max(0, |d| - tolerance) < margin and margin < f effect; differs when
-// max(0, |d| - tolerance) >= margin (and > 0); else untestable. Direction: agrees when d >= margin
-// (and d > 0);
-// differs when d + margin < f effect (even the fraction f of the paper's effect is excluded,
-// a significant opposite sign included); else untestable. `needed`: the fewest runs n' with
+// max(0, |d| - tolerance) >= margin (and > 0); else untestable. Direction: differs when
+// d + margin < f effect (even the fraction f of the paper's effect is excluded: a significant
+// opposite sign, or an effect significantly smaller than f of the paper's); else agrees when
+// d >= margin (and d > 0); else untestable. `needed`: the fewest runs n' with
 // k(n' - 1) se' < f effect (equality) or < f effect / 2 (direction), se'^2 = fixed_se^2 +
 // (se^2 - fixed_se^2) runs / n': the margin that makes the undecided outcome impossible.
 Verdict judge(const Comparison& c);

@@ -96,6 +96,7 @@ TEST(StudyStats, ThreeVerdictsAndTheRunsThatWouldDecide) {
   EXPECT_EQ(judge({false, 0.5, 0.1, 10, 1.0}).kind, VerdictKind::Agrees);
   EXPECT_EQ(judge({false, 0.1, 0.05, 10, 1.0}).kind, VerdictKind::Differs);  // 0.1 + 0.116 < 0.5
   EXPECT_EQ(judge({false, -0.5, 0.1, 10, 1.0}).kind, VerdictKind::Differs);
+  EXPECT_EQ(judge({false, 0.1, 0.01, 10, 1.0}).kind, VerdictKind::Differs);  // significant, but below half the effect
   const Verdict open = judge({false, 0.2, 0.2, 10, 1.0});
   EXPECT_EQ(open.kind, VerdictKind::Untestable);
   n = 10;
