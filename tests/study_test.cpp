@@ -748,7 +748,7 @@ TEST(Study, ModeMemoryRowsTakeTheirErrorsBetweenRuns) {
   csv << "job,table,before,after,count,total,fraction,stderr\n";
   const int same[] = {5, 6, 7, 6};
   for (int j = 0; j < 4; ++j) {
-    const std::string job = "j" + std::to_string(j);
+    const std::string job = std::string("j") + std::to_string(j);
     csv << job << ",SM1,L or R,same," << same[j] << ",10,0,0\n" << job << ",SM1,L or R,C," << 10 - same[j] << ",10,0,0\n"
         << job << ",SM1,L or R,contrary,0,10,0,0\n" << job << ",SM2,C,C,7,10,0,0\n" << job << ",SM2,C,L or R,3,10,0,0\n";
   }
