@@ -198,6 +198,58 @@ TEST(Sleeping, AWakeSpreadsWakeHopsContactsDeep) {
   EXPECT_FALSE(parseJobSpec(R"({"scene": {"sleeping": {"wake_hops": 1001}}})").ok());
 }
 
+// The rest measure in 3D (scene.sleeping.rest_measure). A sphere on the plate spinning about the
+// plate's normal moves no contact point, and nothing in the paper's laws slows that spin: by
+// the speed rule (|omega| r below speed) it never rests, by the slip rule it falls asleep, the
+// spin's energy I omega^2 / 2 removed. In a pile the same spin makes the contacts slip: a sphere
+// in the groove of two fixed ones (contact normals at 60 degrees from the plate) spinning about
+// z slips at each by |omega| r sin 30 = |omega| / 4; by the slip rule it rests only once
+// friction has brought that below the rest speed.
+TEST(Sleeping, ASphereSpinningAboutThePlateNormalRestsBySlipNotBySpeed) {
+  const auto scene = [](const char* measure) {
+    return spec(std::string(R"({"scene": {"dimension": 3, "table_width": 20, "initial_pile": false,
+        "effects": {"feeding": false, "removal": false, "sleeping": true},
+        "sleeping": {"speed": 0.01, "rest_time": 0.5, "rest_measure": ")") + measure + R"("}},
+      "run": {"duration": 4},
+      "observables": {"x_top": false, "theta": false, "count": false, "kinetic_energy": false}})");
+  };
+  for (const char* measure : {"speed", "slip"}) {
+    SimulationState s;
+    s.particles.dimension = 3;
+    const std::size_t i = s.particles.addSphere(0, 0, 0.5 - 1e-4, 0.5, false);
+    s.particles.omega[i] = 1.0;  // about z: |omega| r = 0.5, fifty times the rest speed
+    const double spinEnergy = 0.5 / s.particles.inv_inertia[i];
+    Simulation sim(scene(measure), std::move(s));
+    sim.run(sim.totalSteps());
+    if (std::string(measure) == "speed") {
+      EXPECT_EQ(sim.sleepingCount(), 0u);
+      EXPECT_NEAR(sim.particles().omega[0], 1.0, 1e-9) << "nothing slows a spin about the normal";
+    } else {
+      EXPECT_EQ(sim.sleepingCount(), 1u);
+      EXPECT_NEAR(sim.sleepStats().energy_removed, spinEnergy, 1e-3 * spinEnergy);
+    }
+  }
+  SimulationState s;
+  s.particles.dimension = 3;
+  s.particles.addSphere(-0.5, 0, 0.5, 0.5, true);
+  s.particles.addSphere(0.5, 0, 0.5, 0.5, true);
+  const std::size_t top = s.particles.addSphere(0, 0, 0.5 + std::sqrt((1 - 1e-4) * (1 - 1e-4) - 0.25), 0.5, false);
+  s.particles.omega[top] = 1.0;
+  Simulation sim(scene("slip"), std::move(s));
+  double slip = 0.25;
+  while (!sim.finished() && sim.sleepingCount() == 0) {
+    slip = std::abs(sim.particles().omega[top]) * 0.25;
+    sim.step();
+  }
+  ASSERT_EQ(sim.sleepingCount(), 1u) << "the spin ends and the sphere rests by the end";
+  EXPECT_GT(sim.time(), 0.6) << "not at once: its contacts slipped at 0.25";
+  EXPECT_LT(slip, 1.5 * 0.01) << "the contacts' slip when it fell asleep";
+  // The field is checked.
+  const SpecResult bad = parseJobSpec(R"({"scene": {"sleeping": {"rest_measure": "spin"}}})");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.errors[0].path, "scene.sleeping.rest_measure");
+}
+
 // Frictionless (every energy is in the state: kinetic, potential, the normal springs), a kicked
 // heap flows out: particles fall asleep as they come to rest and are woken by those still
 // flowing. Falling asleep removes kinetic energy below speed^2 m / 2; waking adds none: the

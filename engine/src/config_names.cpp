@@ -95,6 +95,14 @@ const char* toString(KlrCounts counts) {
   return "invalid";
 }
 
+const char* toString(RestMeasure measure) {
+  switch (measure) {
+    case RestMeasure::Speed: return "speed";
+    case RestMeasure::Slip: return "slip";
+  }
+  return "invalid";
+}
+
 const char* toString(PilePreparation preparation) {
   switch (preparation) {
     case PilePreparation::Lattice: return "lattice";

@@ -71,6 +71,10 @@ template <> struct EnumValues<PilePreparation> {
   static constexpr std::array values{PilePreparation::Lattice, PilePreparation::Fed};
 };
 
+template <> struct EnumValues<RestMeasure> {
+  static constexpr std::array values{RestMeasure::Speed, RestMeasure::Slip};
+};
+
 template <> struct EnumValues<KlrCounts> {
   static constexpr std::array values{KlrCounts::Table, KlrCounts::Pile, KlrCounts::All};
 };
@@ -294,6 +298,7 @@ template <> struct Section<SleepingConfig> {
       field<&SleepingConfig::wake_force>("wake_force"),
       field<&SleepingConfig::margin>("margin"),
       field<&SleepingConfig::wake_hops>("wake_hops"),
+      field<&SleepingConfig::rest_measure>("rest_measure"),
       field<&SleepingConfig::skip>("skip"),
   };
 };

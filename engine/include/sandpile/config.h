@@ -97,6 +97,13 @@ struct FreezingConfig {
 // one it had when it fell asleep by more than wake_force times its weight. skip: with every
 // mobile particle asleep or in free flight, the run jumps to the next event (a drop, a sample,
 // a check), moving the free particles in closed form.
+// What "at rest" measures for sleeping (scene.sleeping.rest_measure). Speed: |v| and |omega| r
+// below `speed` (the first rule). Slip: |v| and the tangential slip of every contact point
+// (particles, walls, the 3D plate) below `speed`: a sphere spinning about the normal of its only
+// contact moves no contact point and nothing in the paper's laws resists that spin, so it
+// never comes below the speed rule's threshold, but it acts on nothing and rests by this one.
+enum class RestMeasure { Speed, Slip };
+
 struct SleepingConfig {
   double speed = 1.0e-2;        // rest threshold on |v| and |omega| r [sqrt(g d)]
   double rest_time = 1.0;       // time at rest before a particle sleeps [sqrt(d/g)]
@@ -106,6 +113,7 @@ struct SleepingConfig {
   // How far a wake spreads through touching sleepers: 1, the sleepers touching a woken one;
   // k, k contacts deep; 0, the whole touching group (an island, as Box2D wakes) [contacts]
   int wake_hops = 1;
+  RestMeasure rest_measure = RestMeasure::Speed;  // what must stay below `speed` [-]
   bool skip = true;             // jump over quiet time
 };
 
@@ -283,6 +291,7 @@ const char* toString(AccuracyPreset);
 const char* toString(IntegratorKind);
 const char* toString(FeedPosition);
 const char* toString(KlrCounts);
+const char* toString(RestMeasure);
 const char* toString(PilePreparation);
 
 }  // namespace sandpile
