@@ -476,9 +476,8 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
      << " Quantities that are the same in every replica of both arms (mode fractions when the mode window of\n"
         "50 T is longer than the series) have no standard error: \"not enough data\".\n";
   if (std::find(combinedDiffers.begin(), combinedDiffers.end(), "T_a") != combinedDiffers.end())
-    md << "\nA likely cause of shorter avalanches (not yet tested): a grain slower than `sleeping.speed` for\n"
-          "`rest_time` falls asleep with its remaining energy removed, so an avalanche's slow tail ends\n"
-          "sooner than awake; a run of this study with `speed` 0.001 or `rest_time` 3 would tell.\n";
+    md << "\nWhere the shorter avalanches come from is measured drop by drop in \"Mechanism\" below, and\n"
+          "what each setting costs with more replicas of twice the length in \"Frontier\".\n";
   md << "\nWall time of the replicas run in both arms (one core each, the machine shared):\n\n"
      << "| point | replicas | awake [s] | sleeping [s] | speed-up | particle-time asleep | time jumped |\n"
      << "|---|---|---|---|---|---|---|\n"
@@ -487,14 +486,33 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
      << "`sandpile-sleep-drops` copies an awake pile before each of K drops into one run per arm,\n"
      << "gives each the same drop at t = T and pairs the arms drop by drop over [T, 2T): `active`,\n"
      << "the time with max(k_l, k_r) > k_a (what T_a and the active fraction are made of); `runs`,\n"
-     << "its active runs; `energy`, the integral of k_l + k_r; `tail`, the last time k_l + k_r or\n"
-     << "either is above 1e-3 k_a (the slow tail); `moved`, grains displaced by more than 0.05 d;\n"
+     << "its active runs; `energy`, the integral of k_l + k_r; `tail`, the last time max(k_l,\n"
+     << "k_r) is above 1e-3 k_a (the slow tail); `moved`, grains displaced by more than 0.05 d;\n"
      << "`removed`, grains fallen off. The arms: `default` (wake_hops 1), `hops3`, `hops10`,\n"
      << "`island` (wake_hops 0), `slow` (speed 0.001), `long` (rest_time 4), `force`/`force01`\n"
      << "(wake_force 0.05/0.01), and their combinations named so. Reproduce:\n\n"
      << "    build/bin/sandpile-sleep-drops --scene w20_T80 --drops 600 --warmup 3 --pile-cache var/piles \\\n"
      << "        --arm default --arm island ... --csv docs/sleeping/drops/FILE.csv\n"
-     << dropsSection(dir / "drops");
+     << dropsSection(dir / "drops")
+     << "\nHow to read them (the hypotheses of issue 30, each with the arm that would remove it):\n\n"
+     << "- *The slow tail falls asleep* (a grain slower than `speed` for `rest_time` stops): `slow`,\n"
+     << "  `long`. The `tail` column is where it shows: every arm at speed 0.01 ends the energy above\n"
+     << "  1e-3 k_a sooner, a creep of many grains below the rest speed that goes on for tens of time\n"
+     << "  units after the avalanche proper; speed 0.001 shortens the cut but does not remove it.\n"
+     << "  The creep is below k_a: `active` (what T_a and the active fraction are made of) barely\n"
+     << "  sees it, K does (at rest awake K is decided by the creep's side, asleep it is -1).\n"
+     << "- *A sleeper pushed by a slower grain is not woken and acts as a wall*: `force`, `force01`\n"
+     << "  (a force change of 0.05 or 0.01 m g wakes). A more sensitive force test brings `active`,\n"
+     << "  `energy` and `removed` no closer to awake (at w = 20 further), so the force threshold is\n"
+     << "  not the cause.\n"
+     << "- *Waking only the touching sleepers truncates a chain*: `hops3`, `hops10`, `island`. The\n"
+     << "  `moved` column is where it shows: the one-hop default moves fewer grains per drop than\n"
+     << "  awake, the deeper wakes less so (at w = 80 with errors as large as the gain), and with\n"
+     << "  speed 0.001 and three hops (`slow_hops3`) the count is the awake one within its error at\n"
+     << "  both widths.\n\n"
+     << "The cost side of each arm (the drops do not time it) is in the frontier's speed table and\n"
+     << "docs/performance.md; speed 0.001 keeps three to five times more of the pile awake at\n"
+     << "(160, 20, 5), which is why it is the frontier's `strict` setting and not its default.\n";
   const std::string frontier = frontierSection(dir / "frontier");
   if (!frontier.empty())
     md << "\n## Frontier\n\n"
