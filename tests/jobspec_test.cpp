@@ -847,6 +847,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
       {"analysis.avalanche.sides",
        {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}},
       {"observables.k_lr_counts", {toString(KlrCounts::Table), toString(KlrCounts::Pile), toString(KlrCounts::All)}},
+      {"observables.k_lr_energy", {toString(KlrEnergy::Total), toString(KlrEnergy::Translational)}},
       {"scene.pile.preparation", {toString(PilePreparation::Lattice), toString(PilePreparation::Fed)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
@@ -862,7 +863,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 10);  // scene.contact.tangential is checked against the law table instead
+  EXPECT_EQ(enums, 11);  // scene.contact.tangential is checked against the law table instead
 }
 
 // A leaf of `base` (the default spec unless given) set to value and parsed; a wall field

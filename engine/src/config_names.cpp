@@ -95,6 +95,14 @@ const char* toString(KlrCounts counts) {
   return "invalid";
 }
 
+const char* toString(KlrEnergy energy) {
+  switch (energy) {
+    case KlrEnergy::Total: return "total";
+    case KlrEnergy::Translational: return "translational";
+  }
+  return "invalid";
+}
+
 const char* toString(PilePreparation preparation) {
   switch (preparation) {
     case PilePreparation::Lattice: return "lattice";

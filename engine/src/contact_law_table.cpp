@@ -82,6 +82,18 @@ constexpr std::tuple kTangentialRows{
                         "Theta rule read literally (u_t frozen at the cap, not clipped), under "
                         "which a sliding disk accelerates backwards without bound (docs/model.md; "
                         "results carry a warning); needs eta_t = 0"}),
+    tangentialRow<SignAwareFreezeSpring, true, false>(
+        {.law = TangentialLaw::SignAwareFreeze, .name = "sign_aware_freeze", .spring = true,
+         .eta_t = EtaTUse::Zero, .hazard = false, .fingerprint_code = 4,
+         .description = "2D, the paper's Theta rule read as a freeze that knows the slip's sign: u_t "
+                        "integrates the slip while |k_t u_t| < mu |F_n| or while the slip unwinds "
+                        "it, else stays frozen; never clipped (the first step of a slide overshoots "
+                        "the cap); needs eta_t = 0"}),
+    tangentialRow<UnclippedSpring, true, false>(
+        {.law = TangentialLaw::UnclippedSpring, .name = "unclipped_spring", .spring = true,
+         .eta_t = EtaTUse::Zero, .hazard = false, .fingerprint_code = 5,
+         .description = "2D, the paper's Theta rule dropped: u_t integrates the slip every step and "
+                        "F_t = k_t u_t with no Coulomb limit (mu is not read); needs eta_t = 0"}),
 };
 
 template <class Rows>

@@ -143,7 +143,7 @@ CostEstimate estimateCost(const JobConfig& c) {
   e.fed_particles = s.effects.feeding ? std::floor((r.transient + r.duration) / s.feed.interval + 1e-9) : 0.0;
   e.fed_capacity = fedCapacity(s);
   const bool fed = s.initial_pile && s.pile.preparation == PilePreparation::Fed;
-  e.preparation_fed = fed ? std::floor(s.pile.feed_max_time / s.pile.feed_interval + 1e-9) : 0.0;
+  e.preparation_fed = fed ? std::floor(s.pile.feed_max_time / preparationFeedInterval(s) + 1e-9) : 0.0;
   const double fedStaying = std::min(e.fed_particles + e.preparation_fed, e.fed_capacity);
   e.peak_particles = e.pile_particles + e.table_particles + fedStaying;
 

@@ -20,22 +20,35 @@ std::uint64_t stepsFor(double time, double dt) {
   return static_cast<std::uint64_t>(std::llround(time / dt));
 }
 
+namespace {
+// The sums of sideEnergies with the energy of a particle chosen at compile time, so that the
+// default's loop is the one it was, operation for operation.
+template <bool Translational>
+SideEnergies sumSides(const Particles& p, bool overTable, bool slopesOnly, double half,
+                      const std::vector<std::uint8_t>& inPile) {
+  SideEnergies k;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) {
+    if ((overTable && !(std::abs(p.x[i]) <= half)) || (slopesOnly && !inPile[i])) continue;
+    const double e = Translational ? p.translationalEnergy(i) : p.kineticEnergy(i);
+    if (p.x[i] < -1.0) k.left += e;
+    else if (p.x[i] > 1.0) k.right += e;
+  }
+  return k;
+}
+}  // namespace
+
 // k_l, k_r (paper §4.1): the kinetic energy of the mobile particles with x < -1 and x > 1; by
-// default only those over the table (observables.k_lr_counts), not one that fell off it. With
-// k_lr_counts "pile", inPile holds the contact flags (else it is not read). Sampling records
-// them; the feed pauses end on them (the same sums, so the same bits at the same step).
+// default only those over the table (observables.k_lr_counts), not one that fell off it, and
+// translational plus rotational (observables.k_lr_energy). With k_lr_counts "pile", inPile
+// holds the contact flags (else it is not read). Sampling records them; the feed pauses end
+// on them (the same sums, so the same bits at the same step).
 SideEnergies sideEnergies(const Particles& p, const JobConfig& cfg, const std::vector<std::uint8_t>& inPile) {
   const Observables& o = cfg.observables;
   const bool slopesOnly = o.k_lr_counts == KlrCounts::Pile;
   const bool overTable = o.k_lr_counts != KlrCounts::All;
   const double half = 0.5 * cfg.scene.table_width;
-  SideEnergies k;
-  for (std::size_t i = p.fixed; i < p.size(); ++i) {
-    if ((overTable && !(std::abs(p.x[i]) <= half)) || (slopesOnly && !inPile[i])) continue;
-    if (p.x[i] < -1.0) k.left += p.kineticEnergy(i);
-    else if (p.x[i] > 1.0) k.right += p.kineticEnergy(i);
-  }
-  return k;
+  if (o.k_lr_energy == KlrEnergy::Translational) return sumSides<true>(p, overTable, slopesOnly, half, inPile);
+  return sumSides<false>(p, overTable, slopesOnly, half, inPile);
 }
 
 std::size_t PopulationView::spawn(double x, double y, double z, double r) {

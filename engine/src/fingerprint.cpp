@@ -42,11 +42,13 @@ void putPileScene(ByteWriter& w, const JobConfig& c) {
   w.put(pileSeed(c));
   // The fed preparation (absent for "lattice": every lattice key is unchanged): its fields and
   // the feeding it uses (scene.feed's drop height, position and exclusion; the interval is its
-  // own, removal is on).
+  // own, or the run's with feed_at_run_interval; removal is on).
   const PileConfig& p = s.pile;
   if (p.preparation == PilePreparation::Fed) {
     w.put<std::uint32_t>(0x6465'6566);  // "fede"
-    w.put(p.feed_interval);
+    // The interval the drops come at: a pile fed at the run's own T is the pile of that
+    // feed_interval (the same drops), so both share one key.
+    w.put(preparationFeedInterval(s));
     w.put(p.drift_window);
     w.put(p.drift_windows);
     w.put(p.count_tolerance);

@@ -158,11 +158,18 @@ void profileExtra(ByteWriter& w, const JobConfig& c) {
 }
 // k_l, k_r of the pile only (the default since issue 16) change the series; "all" is the old
 // definition and writes nothing, so that the stored jobs, which say "all", keep theirs.
+// The energy they sum is likewise absent at the default, translational plus rotational.
 void sideEnergyExtra(ByteWriter& w, const JobConfig& c) {
   const Observables& o = c.observables;
-  if (!o.k_lr || o.k_lr_counts == KlrCounts::All) return;
-  w.put<std::uint32_t>(0x6b6c'7263);  // "klrc"
-  w.put<std::int32_t>(static_cast<std::int32_t>(o.k_lr_counts));
+  if (!o.k_lr) return;
+  if (o.k_lr_counts != KlrCounts::All) {
+    w.put<std::uint32_t>(0x6b6c'7263);  // "klrc"
+    w.put<std::int32_t>(static_cast<std::int32_t>(o.k_lr_counts));
+  }
+  if (o.k_lr_energy != KlrEnergy::Total) {
+    w.put<std::uint32_t>(0x6b6c'7265);  // "klre"
+    w.put<std::int32_t>(static_cast<std::int32_t>(o.k_lr_energy));
+  }
 }
 
 // ---- The table, in the series' column order.
@@ -179,7 +186,7 @@ const std::array kObservables{
                    &flagged<&Observables::theta>, &thetaColumns, &sampleTheta, 5, 0, nullptr},
     ObservableInfo{"k_lr", &Observables::k_lr, true, false,
                    "2D: k_l, k_r, the kinetic energy of the mobile particles with x < -1 and x > 1 "
-                   "(which ones: observables.k_lr_counts) [m g d]",
+                   "(which ones: observables.k_lr_counts; which energy: observables.k_lr_energy) [m g d]",
                    &flagged<&Observables::k_lr>, &sideEnergyColumns, &sampleSideEnergies, 1, 2,
                    &sideEnergyExtra},
     ObservableInfo{"n_lr", &Observables::n_lr, true, false,

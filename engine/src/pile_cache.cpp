@@ -104,7 +104,7 @@ std::string stateProblem(const JobConfig& config, SimulationState& s) {
 // particle is about 300 bytes with its pairs) and 1 MiB more.
 std::uintmax_t maxFileBytes(const JobConfig& c) {
   const PileConfig& p = c.scene.pile;
-  const double fed = p.preparation == PilePreparation::Fed ? p.feed_max_time / p.feed_interval + 1 : 0.0;
+  const double fed = p.preparation == PilePreparation::Fed ? p.feed_max_time / preparationFeedInterval(c.scene) + 1 : 0.0;
   const double particles = static_cast<double>(initialPileSites(c) + tableParticles(c.scene)) + fed;
   return static_cast<std::uintmax_t>(std::min(1024.0 * particles + 1048576.0, 1e12));
 }

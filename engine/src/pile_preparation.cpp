@@ -73,7 +73,7 @@ JobConfig preparationFeedingConfig(const JobConfig& config) {
   c.scene.effects.removal = true;
   c.scene.effects.freezing = false;
   c.scene.effects.sleeping = false;
-  c.scene.feed.interval = config.scene.pile.feed_interval;
+  c.scene.feed.interval = preparationFeedInterval(config.scene);
   c.scene.feed.pauses.enabled = false;
   c.observables = Observables{false, false, false, false, false, false};
   c.run.transient = 0;
@@ -194,7 +194,7 @@ std::string recordProblem(const JobConfig& config, const PilePreparationRecord& 
       return "window " + std::to_string(k) + " is out of range";
   }
   if (r.converged_at != r.windows.back().end_time) return "it did not converge at its last window";
-  if (static_cast<double>(r.fed) > r.converged_at / p.feed_interval + 1) return "it fed more than its time allows";
+  if (static_cast<double>(r.fed) > r.converged_at / preparationFeedInterval(config.scene) + 1) return "it fed more than its time allows";
   if (r.removed > initialPileSites(config) + r.fed) return "it removed more than there was";
   if (static_cast<double>(particles) > maxCount + static_cast<double>(tableParticles(config.scene)))
     return "its pile holds more particles than the lattice and the drops";
@@ -226,7 +226,13 @@ void checkPilePreparation(const JobConfig& c, Checker& check) {
   if (!c.scene.table)
     check.fail("scene.pile.preparation", "\"fed\"",
                "\"lattice\" with scene.table false (the count and the slope are those over the table)");
-  if (windowOk && intervalOk)
+  // With feed_at_run_interval the preparation drops every scene.feed.interval (checked with
+  // scene.feed), and feed_interval is not read.
+  if (windowOk && p.feed_at_run_interval && c.scene.feed.interval > 0)
+    check.check("scene.pile.drift_window", p.drift_window, closed(std::max(10.0, c.scene.feed.interval), 1e6),
+                "(lower bound scene.feed.interval with scene.pile.preparation \"fed\" and "
+                "scene.pile.feed_at_run_interval: a drop per window)");
+  else if (windowOk && intervalOk && !p.feed_at_run_interval)
     check.check("scene.pile.drift_window", p.drift_window, closed(std::max(10.0, p.feed_interval), 1e6),
                 "(lower bound scene.pile.feed_interval with scene.pile.preparation \"fed\": a drop per window)");
   if (windowOk && windowsOk && maxOk)

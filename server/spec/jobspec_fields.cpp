@@ -75,6 +75,10 @@ template <> struct EnumValues<KlrCounts> {
   static constexpr std::array values{KlrCounts::Table, KlrCounts::Pile, KlrCounts::All};
 };
 
+template <> struct EnumValues<KlrEnergy> {
+  static constexpr std::array values{KlrEnergy::Total, KlrEnergy::Translational};
+};
+
 template <> struct EnumValues<Detrend> {
   static constexpr std::array values{Detrend::Mean, Detrend::Linear};
 };
@@ -334,6 +338,7 @@ template <> struct Section<PileConfig> {
       field<&PileConfig::preparation>("preparation"),
       field<&PileConfig::seed>("seed"),
       field<&PileConfig::feed_interval>("feed_interval"),
+      field<&PileConfig::feed_at_run_interval>("feed_at_run_interval"),
       field<&PileConfig::drift_window>("drift_window"),
       field<&PileConfig::drift_windows>("drift_windows"),
       field<&PileConfig::count_tolerance>("count_tolerance"),
@@ -398,6 +403,7 @@ template <> struct Section<Observables> {
       field<&Observables::kinetic_energy_profile>("kinetic_energy_profile"),
       field<&Observables::kinetic_energy_bin>("kinetic_energy_bin"),
       field<&Observables::k_lr_counts>("k_lr_counts"),
+      field<&Observables::k_lr_energy>("k_lr_energy"),
   };
 };
 

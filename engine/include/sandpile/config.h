@@ -25,6 +25,8 @@ enum class TangentialLaw {
   ProjectedSpringDashpot,          // 3D, the paper's law with Psi rescaled on slip (LAMMPS)
   ProjectedSpringDashpotUnbounded, // 3D, the paper's law with no limit on the shear Psi (§6)
   LiteralFreeze,                   // 2D, a documented HAZARD for the stability tests only
+  SignAwareFreeze,                 // 2D, the Theta rule as a freeze that lets the slip unwind
+  UnclippedSpring,                 // 2D, the Theta rule dropped: no Coulomb limit at all
 };
 // The old field scene.effects.friction, still accepted by the job spec and mapped to a
 // TangentialLaw by lawsFromLegacy (contact_law_table.h); it is not a law of its own.
@@ -46,6 +48,10 @@ enum class FeedPosition { Centre, Uniform, Excluded };
 // with another particle or the table at the sample (the flags x_top uses). All: every mobile
 // particle, also one fallen off the table, the definition before issue 16.
 enum class KlrCounts { Pile, All, Table };
+// What energy k_l and k_r sum (observables.k_lr_energy; docs/model.md "What k_l and k_r
+// count"). Total (the default): translational plus rotational, m v^2/2 + I omega^2/2.
+// Translational: m v^2/2 only, the reading of "kinetic energy" that leaves out the spin.
+enum class KlrEnergy { Total, Translational };
 
 struct ContactParams {
   double k_n = 1.0e4;    // normal spring constant [m g / d]
@@ -154,6 +160,9 @@ struct PileConfig {
   std::optional<std::uint64_t> seed;
   // Fed only (their own bounds are checked either way):
   double feed_interval = 2.0;   // time between two drops of the preparation [sqrt(d/g)]
+  // true: the preparation drops every scene.feed.interval, the run's own T, and feed_interval
+  // is not read (preparationFeedInterval); false (the default): every feed_interval [-].
+  bool feed_at_run_interval = false;
   double drift_window = 500.0;  // length of one window of the drift test [sqrt(d/g)]
   std::uint64_t drift_windows = 2;  // consecutive quiet window pairs that make convergence [1]
   double count_tolerance = 0.05;    // largest relative change of the window mean count [1]
@@ -214,6 +223,9 @@ struct Observables {
   // Which particles k_l and k_r count: on the pile over the table (the default), or all
   // mobile ones (before issue 16; the stored jobs of that time say "all").
   KlrCounts k_lr_counts = KlrCounts::Table;
+  // Which energy k_l and k_r sum: translational plus rotational (the default), or
+  // translational only.
+  KlrEnergy k_lr_energy = KlrEnergy::Total;
 };
 
 struct RunConfig {
@@ -263,6 +275,12 @@ inline std::uint64_t pileSeed(const JobConfig& config) {
   return config.scene.pile.seed.value_or(config.run.seed);
 }
 
+// The time between two drops of the fed preparation [sqrt(d/g)]: scene.pile.feed_interval,
+// or with scene.pile.feed_at_run_interval the run's own scene.feed.interval.
+inline double preparationFeedInterval(const SceneConfig& scene) {
+  return scene.pile.feed_at_run_interval ? scene.feed.interval : scene.pile.feed_interval;
+}
+
 // Checks every range; returns all problems, empty when the configuration is valid.
 std::vector<FieldError> validate(const JobConfig& config);
 
@@ -280,6 +298,7 @@ const char* toString(AccuracyPreset);
 const char* toString(IntegratorKind);
 const char* toString(FeedPosition);
 const char* toString(KlrCounts);
+const char* toString(KlrEnergy);
 const char* toString(PilePreparation);
 
 }  // namespace sandpile

@@ -111,6 +111,45 @@ struct LiteralFreezeSpring {
   }
 };
 
+// The paper's Θ rule read as a freeze that knows the sign of the slip (issue 29, a reading
+// beside the clipped spring; docs/model.md "Tangential force (2D)"): du_t/dt = -v_t while
+// |k_t u_t| < μ|F_n| (the F_t of the stored u_t) or while the slip unwinds the spring
+// (u_t v_t > 0, so |u_t| shrinks); frozen otherwise; never clipped; F_t = k_t u_t. As the literal
+// reading, the first step of a slide overshoots the cap by k_t|v_t|dt; unlike it, the force
+// lets go as soon as the slip reverses, so a sliding disk ends rolling.
+struct SignAwareFreezeSpring {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  double k_t, mu, dt;
+  template <class P> static SignAwareFreezeSpring from(const P& c, double dt) {
+    return {c.k_t, c.mu, dt};
+  }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    const T step = -(g.vt * dt);
+    // 1 below the cap, or when the step shrinks |u_t| (u_t step < 0); else 0.
+    const T below = touchingFactor(absOf(k_t * u_t), mu * absOf(normal_force));
+    const T unwinding = touchingFactor(u_t * step, T{});
+    u_t = u_t + step * maxOf(below, unwinding);
+    return k_t * u_t;
+  }
+};
+
+// The paper's Θ rule dropped (issue 29, "no clipping"): u_t integrates the slip every step and
+// F_t = k_t u_t without any Coulomb limit (μ is not read), a linear tangential spring. A contact
+// then never slides; the reading that bounds how much the Coulomb limit matters.
+struct UnclippedSpring {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  double k_t, dt;
+  template <class P> static UnclippedSpring from(const P& c, double dt) { return {c.k_t, dt}; }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T, T& u_t) const {
+    u_t = u_t - g.vt * dt;
+    return k_t * u_t;
+  }
+};
+
 // The clipped spring with a tangential dashpot (Table 1's eta_t; 0 in the paper's 2D model,
 // where ClippedCoulombSpring is used): the trial force k_t u_t - eta_t v_t is clipped to
 // mu|F_n|, and u_t is then set so that the spring and dashpot give the clipped force (as

@@ -84,6 +84,11 @@ struct Particles {
     return 0.5 * m * (vx[i] * vx[i] + vy[i] * vy[i]) + 0.5 * inertia * omega[i] * omega[i];
   }
 
+  // Translational kinetic energy m v^2/2 of particle i (2D; the rotation left out).
+  double translationalEnergy(std::size_t i) const {
+    return 0.5 * mass[i] * (vx[i] * vx[i] + vy[i] * vy[i]);
+  }
+
   void serialize(ByteWriter& w) const;
   void deserialize(ByteReader& r);
 
