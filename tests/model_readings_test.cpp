@@ -3,16 +3,19 @@
 // alternative against a closed form or brute force, and each default against the old bits
 // (its fingerprint; the golden hashes are tests/determinism_test.cpp's and Sphere3D's):
 //   the 2D Θ rule: scene.contact.tangential "sign_aware_freeze", "unclipped_spring";
+//   u_t by AB2 like the positions: scene.contact.tangential "clipped_spring_ab2";
 //   k_l, k_r: observables.k_lr_energy "translational";
 //   the removal: scene.removal_depth;
 //   the fed pile: scene.pile.feed_at_run_interval.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "jobspec.h"
+#include "sandpile/calibration.h"
 #include "sandpile/contact_law.h"
 #include "sandpile/contact_law_table.h"
 #include "sandpile/fingerprint.h"
@@ -77,7 +80,7 @@ TEST(ModelReadings, SignAwareFreezeOvershootsThenUnwinds) {
   const double k_t = 2e3, mu = 0.5, dt = 1e-3, fn = -1.0;
   const SignAwareFreezeSpring sign{k_t, mu, dt};
   const LiteralFreezeSpring literal{k_t, mu, dt};
-  ContactGeometry g{0.0, 1.0, 1e-4, 0.0, 1.0};
+  ContactGeometry g{0.0, 1.0, 1e-4, 0.0, 1.0, 0.0};
   double us = 0, ul = 0, fs = 0, fl = 0;
   for (int s = 0; s < 50; ++s) {
     fs = sign.force(g, fn, us);
@@ -110,7 +113,7 @@ TEST(ModelReadings, SignAwareFreezeOvershootsThenUnwinds) {
 TEST(ModelReadings, UnclippedSpringHasNoCoulombLimit) {
   const double k_t = 2e3, dt = 1e-3;
   const UnclippedSpring spring{k_t, dt};
-  ContactGeometry g{0.0, 1.0, 1e-4, 0.0, 1.0};
+  ContactGeometry g{0.0, 1.0, 1e-4, 0.0, 1.0, 0.0};
   double u = 0, f = 0;
   for (int s = 1; s <= 100; ++s) {
     f = spring.force(g, -1.0, u);
@@ -282,3 +285,71 @@ TEST(ModelReadings, PileFedAtTheRunsOwnInterval) {
   ASSERT_NE(e, nullptr);
   EXPECT_NE(e->allowed.find("scene.feed.interval"), std::string::npos) << e->allowed;
 }
+
+// clipped_spring_ab2 integrates u_t like the positions: on a known slip v_t(t) = cos t (no
+// cap reached) its u_t at t = 1 is -sin 1 to second order (the error falls by 4 when dt halves),
+// where the default's forward-Euler history, which the force of step n sees as u_{n+1}, is first
+// order (by 2).
+TEST(ModelReadings, AB2HistoryIsSecondOrder) {
+  auto error = [](bool ab2, int steps) {
+    const double h = 1.0 / steps, k_t = 2e3, mu = 0.5;
+    const ClippedCoulombSpringAB2 history{k_t, mu, h};
+    const ClippedCoulombSpring euler{k_t, mu, h};
+    ContactGeometry g{0.0, 1.0, 1e-4, 0.0, 0.0, 0.0};
+    double u = 0;
+    for (int n = 0; n < steps; ++n) {
+      g.vt = std::cos(n * h);
+      g.vt_prev = std::cos((n - 1) * h);
+      if (ab2) history.force(g, -1e9, u);  // the stored u is u_{n+1}
+      else euler.force(g, -1e9, u);
+    }
+    return std::abs(u + std::sin(1.0));
+  };
+  const double ab2Ratio = error(true, 500) / error(true, 1000);
+  const double eulerRatio = error(false, 500) / error(false, 1000);
+  EXPECT_NEAR(ab2Ratio, 4.0, 0.1);
+  EXPECT_NEAR(eulerRatio, 2.0, 0.05);
+  EXPECT_LT(error(true, 1000), 1e-6);
+  // The force of a step is that step's spring, clipped to its cap: a slide at 1 holds the cap.
+  const ClippedCoulombSpringAB2 law{2e3, 0.5, 1e-3};
+  ContactGeometry g{0.0, 1.0, 1e-4, 0.0, 1.0, 0.0};
+  g.vt_prev = 1.0;
+  double u = 0;
+  EXPECT_EQ(law.force(g, -1.0, u), 0.0);  // a new contact: no force in its first step
+  EXPECT_NEAR(u, -1e-3, 1e-15);
+  for (int n = 0; n < 10; ++n) EXPECT_NEAR(law.force(g, -1.0, u), -0.5, 1e-12);
+}
+
+// Under AB2 with the AB2 history a disk rolling on the floor with a small slip keeps an
+// undamped tangential oscillation that grows: the physics notes' reference computation (§3,
+// e^{0.009 t}) and the linear analysis' rate for k/m = 3 k_t (d = 1, I = m r²/2), where the
+// default's forward-Euler history damps it (-1.5 per time unit). The dt guard cannot refuse a
+// mode unstable at every dt: the results warn, and another integrator is refused.
+TEST(ModelReadings, AB2HistoryGrowsTheRollingDisksSlip) {
+  JobConfig c = diskOnFloorConfig(IntegratorKind::AdamsBashforth2, TangentialLaw::ClippedSpringAB2, 100);
+  ASSERT_TRUE(validate(c).empty());
+  const double slip = 0.005;
+  Simulation sim(c, diskOnFloor(c, 1.0, -2.0 * (1.0 - slip)));
+  const DiskTrace trace = traceDisk(sim, 10.0);
+  ASSERT_TRUE(sim.failure().empty()) << sim.failure();
+  ASSERT_EQ(trace.slip.size(), 10u);
+  const double measured = std::log(trace.slip.back() / trace.slip.front()) / (trace.t.back() - trace.t.front());
+  const double predicted = std::log(tangentialAmplification(IntegratorKind::AdamsBashforth2, 1e-3, 3 * 2e3, 0.0, true)) / 1e-3;
+  std::printf("AB2 history: slip amplitude %.4g -> %.4g, rate %.4g per time unit (linear analysis %.4g)\n",
+              trace.slip.front(), trace.slip.back(), measured, predicted);
+  EXPECT_NEAR(predicted, 0.009, 0.001);
+  EXPECT_NEAR(measured, predicted, 0.2 * predicted);
+  EXPECT_LT(std::log(tangentialAmplification(IntegratorKind::AdamsBashforth2, 1e-3, 3 * 2e3, 0.0)) / 1e-3, -1.0);
+  bool warned = false;
+  for (const std::string& w : stabilityWarnings(c)) warned |= w.find("unstable under ab2 at every dt") != std::string::npos;
+  EXPECT_TRUE(warned);
+  c.run.integrator = IntegratorKind::VelocityVerlet;
+  const std::vector<FieldError> refused = validate(c);
+  ASSERT_FALSE(refused.empty());
+  EXPECT_EQ(refused[0].path, "scene.contact.tangential");
+  EXPECT_EQ(refused[0].value, "clipped_spring_ab2");
+  EXPECT_NE(refused[0].allowed.find("run.integrator ab2"), std::string::npos) << refused[0].allowed;
+  const JobConfig spec = parsed(R"({"scene": {"contact": {"tangential": "clipped_spring_ab2"}}})");
+  EXPECT_NE(runFingerprint(spec), runFingerprint(parsed("{}")));
+}
+

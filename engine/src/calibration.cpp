@@ -174,7 +174,7 @@ double restitutionClosedForm(double k, double eta, double m) {
   return std::exp(-beta / w * (std::numbers::pi - angle));
 }
 
-double tangentialAmplification(IntegratorKind kind, double h, double k, double c) {
+double tangentialAmplification(IntegratorKind kind, double h, double k, double c, bool ab2_history) {
   // One step of the tangential spring as the engine integrates it: the history u by forward
   // Euler inside the force evaluation, u <- u - h v_f, with the slip velocity v_f the force
   // sees, then a = k u - c v_f, and the integrator's velocity update.
@@ -188,6 +188,15 @@ double tangentialAmplification(IntegratorKind kind, double h, double k, double c
       for (int row = 0; row < n; ++row) M(row, col) = image(row);  // a packet copy's bounds)
     }
   };
+  if (ab2_history && kind == IntegratorKind::AdamsBashforth2) {
+    // (u, v, a_prev, v_prev): a from this step's u, then u and v both by AB2.
+    columns(4, [&](const Eigen::VectorXd& z) {
+      const double a = k * z(0) - c * z(1);
+      return Eigen::Vector4d(z(0) - h * (1.5 * z(1) - 0.5 * z(3)), z(1) + h * (1.5 * a - 0.5 * z(2)), a, z(1))
+          .eval();
+    });
+    return M.eigenvalues().cwiseAbs().maxCoeff();
+  }
   switch (kind) {
     case IntegratorKind::AdamsBashforth2:  // (u, v, a_prev)
       columns(3, [&](const Eigen::VectorXd& z) {
@@ -243,9 +252,10 @@ std::vector<StabilityLimit> stabilityLimits(const JobConfig& config) {
   const double eta_n = lawInfo(s.contact.normal).damped ? s.contact.eta_n : 0.0;
   std::vector<StabilityLimit> modes;
   const IntegratorKind kind = config.run.integrator;
+  const bool ab2History = lawInfo(s.contact.tangential).previous_slip;
   auto add = [&](std::string name, double k, double c, bool tangential) {
     auto rho = [&](double h) {
-      return tangential ? tangentialAmplification(kind, h, k, c) : amplification(kind, h, k, c);
+      return tangential ? tangentialAmplification(kind, h, k, c, ab2History) : amplification(kind, h, k, c);
     };
     StabilityLimit l{std::move(name), k, c, stableLimit(rho, k), false, 0};
     l.rate = std::log(rho(config.run.dt)) / config.run.dt;

@@ -2,6 +2,7 @@
 // config.cpp, calls them after the scene's). Paths are the job spec's.
 #include "config_checker.h"
 #include "sandpile/calibration.h"
+#include "sandpile/contact_law_table.h"
 #include "sandpile/kinetic_energy_profile.h"
 #include "sandpile/observable_table.h"
 
@@ -140,6 +141,13 @@ void checkAnalysis(const AnalysisConfig& a, const RunConfig& r, bool sampleOk, C
 // undamped one under AB2, as the paper's 2D tangential spring) cannot be refused, since the
 // paper runs with one: the results warn about them instead.
 void checkStability(const JobConfig& config, Checker& check) {
+  // A law whose history is AB2 reads the previous step's velocities, which only AB2 keeps.
+  const TangentialLawInfo& law = lawInfo(config.scene.contact.tangential);
+  if (law.previous_slip && config.run.integrator != IntegratorKind::AdamsBashforth2)
+    check.fail("scene.contact.tangential", law.name,
+               std::string("a law other than \"") + law.name + "\" with run.integrator " +
+                   toString(config.run.integrator) + " (its history u_t is integrated by AB2 from the "
+                   "previous step's velocities, which only run.integrator ab2 keeps)");
   const StabilityLimit* tightest = nullptr;
   const std::vector<StabilityLimit> limits = stabilityLimits(config);
   for (const StabilityLimit& l : limits)

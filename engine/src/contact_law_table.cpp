@@ -32,6 +32,7 @@ template <class Law, bool In2D, bool In3D>
 constexpr TangentialRow<Law, In2D, In3D> tangentialRow(TangentialLawInfo info) {
   info.in_2d = In2D;
   info.in_3d = In3D;
+  info.previous_slip = readsPreviousSlip<Law>;
   return {info};
 }
 
@@ -82,6 +83,13 @@ constexpr std::tuple kTangentialRows{
                         "Theta rule read literally (u_t frozen at the cap, not clipped), under "
                         "which a sliding disk accelerates backwards without bound (docs/model.md; "
                         "results carry a warning); needs eta_t = 0"}),
+    tangentialRow<ClippedCoulombSpringAB2, true, false>(
+        {.law = TangentialLaw::ClippedSpringAB2, .name = "clipped_spring_ab2", .spring = true,
+         .eta_t = EtaTUse::Zero, .hazard = false, .fingerprint_code = 6,
+         .description = "2D, the clipped spring with u_t integrated by AB2 like the positions: the "
+                        "force of a step is k_t u_t of that step clipped to mu |F_n|, then u_t += "
+                        "-dt (3/2 v_t - 1/2 v_t of the previous step); needs run.integrator ab2 and "
+                        "eta_t = 0"}),
     tangentialRow<SignAwareFreezeSpring, true, false>(
         {.law = TangentialLaw::SignAwareFreeze, .name = "sign_aware_freeze", .spring = true,
          .eta_t = EtaTUse::Zero, .hazard = false, .fingerprint_code = 4,

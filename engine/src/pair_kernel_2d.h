@@ -29,9 +29,12 @@ void resetForces(Particles& p, bool gravity) {
 
 // Relative position and velocity of a candidate pair (j relative to i for the position, i
 // relative to j for the velocity), reach = r_i + r_j, spin = r_i ω_i + r_j ω_j.
+// With a law that reads the previous step's slip (readsPreviousSlip), the same velocities of
+// the previous step too (the integrator's vx_prev, vy_prev, omega_prev).
 template <class T>
 struct PairKinematics {
   T dx, dy, reach, dvx, dvy, spin;
+  T dvx_prev{}, dvy_prev{}, spin_prev{};
 };
 template <class T>
 struct PairForce {
@@ -59,6 +62,8 @@ template <class T, class Normal, class Tangential>
   PairForce<T> f{fn * g.nx, fn * g.ny, T{}};
   if constexpr (Tangential::active) {
     g.vt = -g.ny * k.dvx + g.nx * k.dvy + k.spin;
+    if constexpr (readsPreviousSlip<Tangential>)
+      g.vt_prev = -g.ny * k.dvx_prev + g.nx * k.dvy_prev + k.spin_prev;
     f.ft = model.tangential.force(g, fn, u_t);
     u_t *= touching;  // open contact: u_t = 0 whatever the law leaves (a dashpot would not)
     f.cx -= f.ft * g.ny;
@@ -93,6 +98,10 @@ struct PairKernel {
     const double* __restrict vx = p.vx.data();
     const double* __restrict vy = p.vy.data();
     [[maybe_unused]] const double* __restrict om = p.omega.data();
+    // The previous step's velocities: only a law that reads them touches them.
+    [[maybe_unused]] const double* __restrict vxp = p.vx_prev.data();
+    [[maybe_unused]] const double* __restrict vyp = p.vy_prev.data();
+    [[maybe_unused]] const double* __restrict omp = p.omega_prev.data();
     const double* __restrict r = p.radius.data();
     double* __restrict fx = p.fx.data();
     double* __restrict fy = p.fy.data();
@@ -103,12 +112,15 @@ struct PairKernel {
       const std::uint32_t j[W] = {pairs[k[L]].j...};
       V u{};
       if constexpr (Tangential::active) u = V{hist[k[L]]...};
-      const PairForce<V> f = resolve<V>(
-          laws,
-          {V{(x[j[L]] - x[i[L]])...}, V{(y[j[L]] - y[i[L]])...}, V{(r[i[L]] + r[j[L]])...},
-           V{(vx[i[L]] - vx[j[L]])...}, V{(vy[i[L]] - vy[j[L]])...},
-           Tangential::active ? V{(r[i[L]] * om[i[L]] + r[j[L]] * om[j[L]])...} : V{}},
-          u);
+      PairKinematics<V> kin{V{(x[j[L]] - x[i[L]])...}, V{(y[j[L]] - y[i[L]])...}, V{(r[i[L]] + r[j[L]])...},
+                            V{(vx[i[L]] - vx[j[L]])...}, V{(vy[i[L]] - vy[j[L]])...},
+                            Tangential::active ? V{(r[i[L]] * om[i[L]] + r[j[L]] * om[j[L]])...} : V{}};
+      if constexpr (readsPreviousSlip<Tangential>) {
+        kin.dvx_prev = V{(vxp[i[L]] - vxp[j[L]])...};
+        kin.dvy_prev = V{(vyp[i[L]] - vyp[j[L]])...};
+        kin.spin_prev = V{(r[i[L]] * omp[i[L]] + r[j[L]] * omp[j[L]])...};
+      }
+      const PairForce<V> f = resolve<V>(laws, kin, u);
       for (std::size_t l = 0; l < W; ++l) {
         // Newton's third law: i gets the force, j its opposite; both get the torque r F_t.
         const double cx = laneOf(f.cx, l), cy = laneOf(f.cy, l);

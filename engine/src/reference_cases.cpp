@@ -64,6 +64,11 @@ RestingEnergy coneAtRest(const SimulationState& cone, IntegratorKind integrator,
   c.run.integrator = integrator;
   c.run.dt = dt;  // above the guard's limits for some: built without validate()
   c.run.duration = duration;
+  return coneAtRest(cone, c, from);
+}
+
+RestingEnergy coneAtRest(const SimulationState& cone, const JobConfig& c, double from) {
+  const double dt = c.run.dt, duration = c.run.duration;
   Simulation sim(c, cone);
   sim.setTiming(false);
   const auto perUnit = static_cast<std::uint64_t>(std::llround(1.0 / dt));

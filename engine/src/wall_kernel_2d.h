@@ -30,6 +30,8 @@ void wallForces(const ContactModel<Normal, Tangential>& model, Particles& p, con
     double cx = fn * g.nx, cy = fn * g.ny;
     if constexpr (Tangential::active) {
       g.vt = -g.ny * p.vx[i] + g.nx * p.vy[i] + p.radius[i] * p.omega[i];
+      if constexpr (readsPreviousSlip<Tangential>)
+        g.vt_prev = -g.ny * p.vx_prev[i] + g.nx * p.vy_prev[i] + p.radius[i] * p.omega_prev[i];
       const double ft = model.tangential.force(g, fn, hist[i]);
       cx -= ft * g.ny;
       cy += ft * g.nx;

@@ -45,7 +45,12 @@ double amplification(IntegratorKind kind, double dt, double k_over_m, double c_o
 // Euler inside the force evaluation, the slip velocity by the integrator (a = k u - c v).
 // Under AB2 this damps an undamped spring (rate -1.5 for a d = 1 disk on the table at
 // dt = 1e-3), where AB2 on (u, v) alone would amplify it (physics notes §3's 0.009).
-double tangentialAmplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m);
+// ab2_history: the history integrated by AB2 like the positions instead (the law
+// clipped_spring_ab2, under run.integrator ab2 only): the force of a step reads that step's u,
+// then u advances by -dt (3/2 v - 1/2 v_prev), so the undamped spring is AB2's undamped
+// oscillator, unstable at every dt.
+double tangentialAmplification(IntegratorKind kind, double dt, double k_over_m, double c_over_m,
+                               bool ab2_history = false);
 
 // A set `cancel` stops it (checked every step of its collisions) by throwing Cancelled.
 ContactCalibration calibrateContacts(const JobConfig& config, const CancelToken* cancel = nullptr);

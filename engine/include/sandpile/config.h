@@ -25,6 +25,7 @@ enum class TangentialLaw {
   ProjectedSpringDashpot,          // 3D, the paper's law with Psi rescaled on slip (LAMMPS)
   ProjectedSpringDashpotUnbounded, // 3D, the paper's law with no limit on the shear Psi (§6)
   LiteralFreeze,                   // 2D, a documented HAZARD for the stability tests only
+  ClippedSpringAB2,                // 2D, the clipped spring with u_t by AB2 like the positions
   SignAwareFreeze,                 // 2D, the Theta rule as a freeze that lets the slip unwind
   UnclippedSpring,                 // 2D, the Theta rule dropped: no Coulomb limit at all
 };

@@ -23,6 +23,8 @@ struct ContactGeometryOf {
   T vn;        // n·(v_i - v_j): > 0 when approaching
   T vt;        // slip velocity of i's contact point relative to j's along t:
                // (v_i - v_j)·t + r_i ω_i + r_j ω_j (only filled when the law needs it)
+  T vt_prev;   // the same from the particles' velocities of the previous step, along the
+               // current t (only filled for a law with previous_slip: readsPreviousSlip)
 };
 using ContactGeometry = ContactGeometryOf<double>;
 
@@ -61,6 +63,12 @@ struct LinearSpringDashpot {
     return minOf(-k_n * g.overlap - eta_n * g.vn, decltype(g.overlap){});
   }
 };
+
+// A 2D tangential law that integrates its history by Adams-Bashforth reads the slip of the
+// previous step too (ContactGeometryOf::vt_prev, from the integrator's previous velocities);
+// the kernels compute it only for such a law.
+template <class Law>
+constexpr bool readsPreviousSlip = requires { requires Law::previous_slip; };
 
 // Frictionless contacts: no tangential force, no history, no rotation.
 struct Frictionless {
@@ -108,6 +116,35 @@ struct LiteralFreezeSpring {
     const T below = touchingFactor(absOf(k_t * u_t), mu * absOf(normal_force));
     u_t = u_t - g.vt * dt * below;
     return k_t * u_t;
+  }
+};
+
+// The clipped spring with its history integrated by AB2 like the positions (issue 29, a reading
+// beside ClippedCoulombSpring, whose u_t is forward Euler inside the force evaluation): the
+// force of step n is the spring u_n of step n, clipped to the cap of this step's F_n,
+//   F_t = k_t u_n,  u_n <- clip(u_n, ±μ|F_n|/k_t),
+// and the history then advances as the positions do,
+//   u_{n+1} = u_n - dt (3/2 v_t,n - 1/2 v_t,n-1),
+// with v_t,n-1 from the particles' previous velocities (so it needs run.integrator ab2, whose
+// history holds them). A new contact starts at u = 0 with no force in its first step. The
+// undamped spring is then AB2's undamped oscillator, which grows (physics notes §3: e^{0.009 t}
+// for a disk rolling on the table), where forward Euler inside the force damps it.
+struct ClippedCoulombSpringAB2 {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  static constexpr bool previous_slip = true;
+  double k_t, mu, dt;
+  double mu_over_k_t = mu / k_t;
+  double c1 = 1.5 * dt, c0 = 0.5 * dt;
+  template <class P> static ClippedCoulombSpringAB2 from(const P& c, double dt) {
+    return {c.k_t, c.mu, dt};
+  }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    const T cap = mu_over_k_t * absOf(normal_force);
+    const T u = maxOf(minOf(u_t, cap), -cap);
+    u_t = u - (g.vt * c1 - g.vt_prev * c0);
+    return k_t * u;
   }
 };
 

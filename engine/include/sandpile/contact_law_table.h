@@ -53,6 +53,9 @@ struct TangentialLawInfo {
   // every stored job and pile keeps its fingerprint), a new value for a new law.
   std::int32_t fingerprint_code;
   const char* description;  // the schema's text of the keyword (lawListText)
+  // Its history is integrated by AB2 from the previous step's slip (readsPreviousSlip of its
+  // type, set by its row): it needs run.integrator ab2, and the dt guard analyses it so.
+  bool previous_slip = false;
 };
 
 std::span<const NormalLawInfo> normalLaws();

@@ -42,5 +42,7 @@ struct RestingEnergy {
 };
 RestingEnergy coneAtRest(const SimulationState& cone, IntegratorKind integrator, double dt,
                          double duration = 60, double from = 40);
+// The same under a config of coneAtRestConfig()'s scene with another law, integrator or dt.
+RestingEnergy coneAtRest(const SimulationState& cone, const JobConfig& config, double from = 40);
 
 }  // namespace sandpile
