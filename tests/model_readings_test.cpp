@@ -11,10 +11,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "jobspec.h"
+#include "sweep.h"
 #include "sandpile/calibration.h"
 #include "sandpile/contact_law.h"
 #include "sandpile/contact_law_table.h"
@@ -353,3 +356,31 @@ TEST(ModelReadings, AB2HistoryGrowsTheRollingDisksSlip) {
   EXPECT_NE(runFingerprint(spec), runFingerprint(parsed("{}")));
 }
 
+// The model-sensitivity parts (docs/reproduction/parts/ms-*.json, written by
+// scripts/model-sensitivity-parts.py): every one plans, every child is a valid job, and the
+// Fig. a3D parts the paper's way run AB2 with the unbounded shear below half the pair's limit
+// (no stability warning).
+TEST(ModelReadings, SensitivityPartsPlan) {
+  int parts = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(SANDPILE_SOURCE_DIR) + "/docs/reproduction/parts")) {
+    const std::string name = entry.path().stem().string();
+    if (name.rfind("ms-", 0) != 0) continue;
+    SCOPED_TRACE(name);
+    ++parts;
+    std::ifstream in(entry.path());
+    const json part = json::parse(in);
+    const SweepPlanResult r = planSweep(part.at("sweep"));
+    ASSERT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0].path + " " + r.errors[0].value + ": " + r.errors[0].allowed);
+    ASSERT_FALSE(r.plan.children.empty());
+    for (const SweepChild& c : r.plan.children) EXPECT_TRUE(validate(c.config).empty());
+    if (name.rfind("ms-a3d-paper-", 0) == 0) {
+      EXPECT_EQ(r.plan.children.size(), 12u);
+      for (const SweepChild& c : r.plan.children) {
+        EXPECT_EQ(c.config.scene.contact.tangential, TangentialLaw::ProjectedSpringDashpotUnbounded);
+        EXPECT_EQ(c.config.run.integrator, IntegratorKind::AdamsBashforth2);
+        for (const std::string& w : stabilityWarnings(c.config)) EXPECT_EQ(w.find("stability limit"), std::string::npos) << w;
+      }
+    }
+  }
+  EXPECT_EQ(parts, 29);
+}
