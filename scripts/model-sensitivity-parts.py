@@ -65,19 +65,21 @@ for rname, (rtitle, field, values, at) in readings.items():
             f.write("\n")
 
 # Item 5: Fig. a3D the paper's way: the unbounded shear, AB2 at 4.9e-4 (below half the pair's
-# limit, docs/model.md "dt guard in 3D"), the paper's freezing, 12 series of 1e4 per T.
+# limit, docs/model.md "dt guard in 3D"), a fed pile per replica, the paper's freezing, 12
+# series of 1e4 per T.
 for T in (2, 10, 80):
     part = {"title": f"Fig. a3D the paper's way (issue 29 item 5) at (w, H') = (30, 30), T = {T}: alpha_phi and alpha_theta from "
                      "12 series of 1e4 after 1000 with the unbounded shear (projected_spring_dashpot_unbounded, section 6) under "
-                     "AB2 at dt = 4.9e-4 and the paper's freezing; the lattice cone (a fed 3D pile is not offered)",
+                     "AB2 at dt = 4.9e-4 and the paper's freezing, from fed piles (one per replica)",
             "sweep": {"base": {"scene": {"dimension": 3, "table_width": 30, "feed": {"height": 30},
                                          "contact": {"tangential": "projected_spring_dashpot_unbounded"},
+                                         "pile": {"preparation": "fed"},
                                          "effects": {"freezing": True}},
                                "run": {"integrator": "ab2", "dt": 0.00049, "duration": 10000, "transient": 1000,
                                        "sample_interval": 0.1, "seed": 2910 + T},
                                "analysis": FIT},
                       "grid": [{"field": "scene.feed.interval", "values": [T]}],
-                      "replicas": 12, "executor": "local"}}
+                      "replicas": 12, "executor": "local", "pile_seeds": "per_replica"}}
     with open(os.path.join(out, f"ms-a3d-paper-T{T}.json"), "w") as f:
         json.dump(part, f, indent=2, ensure_ascii=True)
         f.write("\n")

@@ -508,8 +508,6 @@ TEST(JobSpecPile, PreparationSeedAndFedFields) {
       {R"({"scene": {"pile": {"slope_tolerance": 11}}})", "scene.pile.slope_tolerance", "(0, 10]"},
       {R"({"scene": {"pile": {"feed_max_time": 2e6}}})", "scene.pile.feed_max_time", "(0, 1e+06]"},
       // What "fed" needs of the rest of the spec.
-      {R"({"scene": {"dimension": 3, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
-       "with scene.dimension 3"},
       {R"({"scene": {"initial_pile": false, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
        "with scene.initial_pile false"},
       {R"({"scene": {"table": false, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",

@@ -384,3 +384,45 @@ TEST(ModelReadings, SensitivityPartsPlan) {
   }
   EXPECT_EQ(parts, 29);
 }
+
+// Item 5's fed pile in 3D: the survey over the plate. Columns of spheres of diameter 1 stacked
+// on the plate along +x, the column at rho = b + 1/2 holding 20 - b spheres (w = 40: 20 annuli,
+// the fit over 5 <= rho <= 15): its top is 20 - b, so the slope is 1, and every sphere is in
+// the pile (each touches the plate or the one below).
+TEST(ModelReadings, Fed3DSurveyIsTheSlopeAgainstTheAxisDistance) {
+  JobConfig c = paperDefaults(3);
+  c.scene.table_width = 40;
+  c.scene.initial_pile = false;
+  c.scene.effects.feeding = false;
+  c.scene.effects.gravity = false;
+  c.run.duration = 1;
+  SimulationState s;
+  s.particles.dimension = 3;
+  std::size_t n = 0;
+  for (int b = 0; b < 20; ++b)
+    for (int k = 0; k < 20 - b; ++k, ++n) s.particles.addSphere(b + 0.5, 0.0, 0.5 - 1e-4 + k * (1.0 - 1e-4), 0.5, false);
+  Simulation sim(c, std::move(s));
+  sim.step();
+  const PileSurvey survey = surveyPile(sim);
+  EXPECT_EQ(survey.count, static_cast<double>(n));
+  EXPECT_NEAR(survey.slope, 1.0 - 1e-4, 1e-6);
+}
+
+// A small 3D fed preparation converges (loose tolerances, short windows), its drops the
+// preparation's, and the job's spec with "fed" in 3D is no longer refused.
+TEST(ModelReadings, Fed3DPreparationConverges) {
+  const JobConfig c = parsed(R"({"scene": {"dimension": 3, "table_width": 8, "feed": {"height": 6},
+      "pile": {"preparation": "fed", "settle_time": 5, "feed_interval": 1, "drift_window": 10,
+               "drift_windows": 1, "count_tolerance": 1, "slope_tolerance": 10, "feed_max_time": 40}},
+    "run": {"duration": 1}})");
+  const PreparedPile pile = preparePile(c);
+  ASSERT_TRUE(pile.record.has_value());
+  const PilePreparationRecord& r = *pile.record;
+  EXPECT_EQ(r.windows.size(), 2u);  // one quiet pair: the first two windows
+  EXPECT_DOUBLE_EQ(r.converged_at, 20.0);
+  EXPECT_EQ(r.fed, 20u);
+  EXPECT_GT(r.lattice.count, 10.0);
+  EXPECT_GT(r.prepared.count, r.lattice.count - static_cast<double>(r.removed));
+  EXPECT_EQ(pile.state.particles.dimension, 3);
+  EXPECT_TRUE(std::isfinite(r.prepared.slope));
+}

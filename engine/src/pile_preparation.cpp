@@ -87,7 +87,51 @@ std::uint64_t preparationFeedSeed(std::uint64_t pile_seed) {
   return splitmix64(s);
 }
 
+namespace {
+
+// The least-squares slope, minus the gradient of h against a, over the bins whose centre a is
+// in [w/8, 3w/8]; 0 with fewer than two.
+double fittedSlope(const std::vector<double>& a, const std::vector<double>& h, double w) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t b = 0; b < a.size(); ++b) {
+    if (a[b] < w / 8 || a[b] > 3 * w / 8) continue;
+    n += 1;
+    sx += a[b];
+    sy += h[b];
+    sxx += a[b] * a[b];
+    sxy += a[b] * h[b];
+  }
+  const double det = n * sxx - sx * sx;
+  return n >= 2 && det > 0 ? -(n * sxy - sx * sy) / det : 0.0;
+}
+
+// 3D (issue 29 item 5): the same survey over the plate in cylindrical coordinates: the count
+// of pile particles with rho <= w/2; h in annuli of 1 d from the axis (floor(w/2) of them) is
+// the top z + r of the highest, 0 (the plate) where there is none; the slope is fitted against
+// rho over the annuli whose centre is in w/8 <= rho <= 3w/8, the middle half of the radius.
+PileSurvey surveyPile3D(const Simulation& sim) {
+  const Particles& p = sim.particles();
+  const double w = sim.config().scene.table_width, half = 0.5 * w;
+  const std::vector<std::uint8_t> inPile = sim.contactFlags();
+  const std::size_t bins = std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(half + 1e-9)));
+  std::vector<double> top(bins, 0.0), rho(bins);
+  for (std::size_t b = 0; b < bins; ++b) rho[b] = static_cast<double>(b) + 0.5;
+  PileSurvey out;
+  for (std::size_t i = p.fixed; i < p.size(); ++i) {
+    const double r = std::hypot(p.x[i], p.y[i]);
+    if (!inPile[i] || r > half) continue;
+    out.count += 1;
+    const auto b = std::min(bins - 1, static_cast<std::size_t>(std::floor(r)));
+    top[b] = std::max(top[b], p.z[i] + p.radius[i]);
+  }
+  out.slope = fittedSlope(rho, top, w);
+  return out;
+}
+
+}  // namespace
+
 PileSurvey surveyPile(const Simulation& sim) {
+  if (sim.config().scene.dimension == 3) return surveyPile3D(sim);
   const Particles& p = sim.particles();
   const double w = sim.config().scene.table_width, half = 0.5 * w;
   const std::vector<std::uint8_t> inPile = sim.contactFlags();
@@ -217,9 +261,6 @@ void checkPilePreparation(const JobConfig& c, Checker& check) {
   check.check("scene.pile.slope_tolerance", p.slope_tolerance, leftOpen(0.0, 10.0));
   const bool maxOk = check.check("scene.pile.feed_max_time", p.feed_max_time, leftOpen(0.0, 1e6));
   if (p.preparation != PilePreparation::Fed) return;
-  if (c.scene.dimension == 3)
-    check.fail("scene.pile.preparation", "\"fed\"",
-               "\"lattice\" with scene.dimension 3 (the fed preparation measures a 2D heap's slope)");
   if (!c.scene.initial_pile)
     check.fail("scene.pile.preparation", "\"fed\"",
                "\"lattice\" with scene.initial_pile false (the preparation feeds the lattice heap)");

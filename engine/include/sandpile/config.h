@@ -143,7 +143,8 @@ struct FeedConfig {
 // How the initial pile is prepared (scene.pile.preparation; docs/model.md "The initial
 // pile"). Lattice: the settled lattice heap, as before issue 16. Fed: that heap, then fed with
 // the scene's drops at scene.pile.feed_interval until its particle count and slope stop
-// drifting, then settled again (sandpile/pile_preparation.h). Fed is 2D only.
+// drifting, then settled again (sandpile/pile_preparation.h); in 3D the lattice cone, fed
+// above the origin and surveyed over the plate.
 enum class PilePreparation { Lattice, Fed };
 
 // Initial pile: a hex lattice of polydisperse disks filling a heap of the given slope over

@@ -5,7 +5,8 @@
 // lattice heap, feeds it with the scene's own drops (position, H, contact laws; removal on) at
 // scene.pile.feed_interval, and watches two window means, the particles over the table and
 // the slope, until they stop drifting; then it stops feeding, settles for
-// scene.pile.settle_time, and that state is the initial pile. 2D only.
+// scene.pile.settle_time, and that state is the initial pile. In 3D (issue 29 item 5) the same
+// on the plate: the lattice cone fed above the origin, surveyed in cylindrical coordinates.
 #pragma once
 
 #include <cstdint>
@@ -23,7 +24,9 @@ namespace sandpile {
 // Time between two looks at the pile inside a drift window [sqrt(d/g)].
 inline constexpr double kPileSurveyInterval = 1.0;
 
-// One look at a 2D pile.
+// One look at a pile (3D: the same over the plate with rho = sqrt(x^2 + y^2) for |x|: the
+// count with rho <= w/2, h in annuli of 1 d from the axis, floor(w/2) of them, 0 where empty,
+// fitted against rho over w/8 <= rho <= 3w/8).
 struct PileSurvey {
   // Mobile particles touching another particle, a table disk or a wall (the pile, not the
   // grains in flight) with |x| <= w/2 [1].
