@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "engine_checks.h"
 #include "jobspec.h"
 #include "sweep.h"
 #include "sandpile/calibration.h"
@@ -425,4 +426,47 @@ TEST(ModelReadings, Fed3DPreparationConverges) {
   EXPECT_GT(r.prepared.count, r.lattice.count - static_cast<double>(r.removed));
   EXPECT_EQ(pile.state.particles.dimension, 3);
   EXPECT_TRUE(std::isfinite(r.prepared.slope));
+}
+
+// Every new 2D law, and k_l, k_r translational, in a fed scene with drops, removal and samples:
+// a run resumed from a checkpoint at any of these steps is the uninterrupted run, bit for bit
+// (the AB2 history's previous slip comes from the integrator's checkpointed velocities).
+TEST(ModelReadings, NewReadingsResumeBitIdentically) {
+  for (const char* law : {"clipped_spring_ab2", "sign_aware_freeze", "unclipped_spring"}) {
+    SCOPED_TRACE(law);
+    const JobConfig c = parsed(std::string(R"({"scene": {"table_width": 8, "contact": {"tangential": ")") + law +
+                               R"("}, "feed": {"interval": 0.5, "height": 3}, "pile": {"settle_time": 2}},
+        "run": {"duration": 6, "sample_interval": 0.05, "seed": 5},
+        "observables": {"k_lr_energy": "translational"}, "analysis": {"enabled": false}})");
+    test::expectResumeBitIdentical(c, buildInitialPile(c), {1, 499, 500, 2345, 5999});
+  }
+}
+
+// Two disks 0.005 apart (closer than the candidates' margin, not touching) sliding past each
+// other feel no force under any 2D law: a candidate out of contact contributes exact zeros
+// (unclipped_spring, which has no cap, is masked by the kernel; without it this pair would be
+// pushed by -k_t v_t dt, and a run would depend on when the candidates were selected).
+TEST(ModelReadings, CandidatesOutOfContactFeelNoForce) {
+  for (const TangentialLawInfo& row : tangentialLaws()) {
+    if (!row.in_2d) continue;
+    SCOPED_TRACE(row.name);
+    JobConfig c;
+    c.scene.table = false;
+    c.scene.initial_pile = false;
+    c.scene.effects.feeding = c.scene.effects.gravity = c.scene.effects.removal = false;
+    c.scene.contact.tangential = row.law;
+    c.scene.contact.eta_t = row.eta_t == EtaTUse::Positive ? 5.0 : 0.0;
+    c.run.duration = 0.01;
+    c.observables = Observables{false, false, false, false, false};
+    SimulationState s;
+    const std::size_t a = s.particles.addDisk(0, 0, 0.5, false), b = s.particles.addDisk(1.005, 0, 0.5, false);
+    s.particles.vy[a] = 1.0;
+    s.particles.vy[b] = -1.0;
+    Simulation sim(c, std::move(s));
+    sim.run(5);
+    EXPECT_EQ(sim.particles().vy[0], 1.0);
+    EXPECT_EQ(sim.particles().vy[1], -1.0);
+    EXPECT_EQ(sim.particles().vx[0], 0.0);
+    EXPECT_EQ(sim.particles().omega[0], 0.0);
+  }
 }

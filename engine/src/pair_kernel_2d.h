@@ -65,6 +65,7 @@ template <class T, class Normal, class Tangential>
     if constexpr (readsPreviousSlip<Tangential>)
       g.vt_prev = -g.ny * k.dvx_prev + g.nx * k.dvy_prev + k.spin_prev;
     f.ft = model.tangential.force(g, fn, u_t);
+    if constexpr (hasNoCap<Tangential>) f.ft = f.ft * touching;
     u_t *= touching;  // open contact: u_t = 0 whatever the law leaves (a dashpot would not)
     f.cx -= f.ft * g.ny;
     f.cy += f.ft * g.nx;

@@ -70,6 +70,12 @@ struct LinearSpringDashpot {
 template <class Law>
 constexpr bool readsPreviousSlip = requires { requires Law::previous_slip; };
 
+// A 2D tangential law whose force is not bounded by μ|F_n| gives a force on a candidate out of
+// contact; the pair kernel zeroes it there (the capped laws give exact zeros by themselves, so
+// their code is unchanged).
+template <class Law>
+constexpr bool hasNoCap = requires { requires Law::no_cap; };
+
 // Frictionless contacts: no tangential force, no history, no rotation.
 struct Frictionless {
   static constexpr bool active = false;
@@ -178,6 +184,9 @@ struct SignAwareFreezeSpring {
 struct UnclippedSpring {
   static constexpr bool active = true;
   static constexpr int history_width = 1;
+  // No cap: a candidate out of contact (F_n = 0, u_t = 0) would still get -k_t v_t dt, so the
+  // kernel masks its force with the contact (hasNoCap).
+  static constexpr bool no_cap = true;
   double k_t, dt;
   template <class P> static UnclippedSpring from(const P& c, double dt) { return {c.k_t, dt}; }
   template <class T>
