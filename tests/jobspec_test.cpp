@@ -508,8 +508,6 @@ TEST(JobSpecPile, PreparationSeedAndFedFields) {
       {R"({"scene": {"pile": {"slope_tolerance": 11}}})", "scene.pile.slope_tolerance", "(0, 10]"},
       {R"({"scene": {"pile": {"feed_max_time": 2e6}}})", "scene.pile.feed_max_time", "(0, 1e+06]"},
       // What "fed" needs of the rest of the spec.
-      {R"({"scene": {"dimension": 3, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
-       "with scene.dimension 3"},
       {R"({"scene": {"initial_pile": false, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
        "with scene.initial_pile false"},
       {R"({"scene": {"table": false, "pile": {"preparation": "fed"}}})", "scene.pile.preparation",
@@ -847,6 +845,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
       {"analysis.avalanche.sides",
        {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}},
       {"observables.k_lr_counts", {toString(KlrCounts::Table), toString(KlrCounts::Pile), toString(KlrCounts::All)}},
+      {"observables.k_lr_energy", {toString(KlrEnergy::Total), toString(KlrEnergy::Translational)}},
       {"scene.pile.preparation", {toString(PilePreparation::Lattice), toString(PilePreparation::Fed)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
@@ -862,7 +861,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 10);  // scene.contact.tangential is checked against the law table instead
+  EXPECT_EQ(enums, 11);  // scene.contact.tangential is checked against the law table instead
 }
 
 // A leaf of `base` (the default spec unless given) set to value and parsed; a wall field

@@ -23,6 +23,8 @@ struct ContactGeometryOf {
   T vn;        // n·(v_i - v_j): > 0 when approaching
   T vt;        // slip velocity of i's contact point relative to j's along t:
                // (v_i - v_j)·t + r_i ω_i + r_j ω_j (only filled when the law needs it)
+  T vt_prev;   // the same from the particles' velocities of the previous step, along the
+               // current t (only filled for a law with previous_slip: readsPreviousSlip)
 };
 using ContactGeometry = ContactGeometryOf<double>;
 
@@ -61,6 +63,18 @@ struct LinearSpringDashpot {
     return minOf(-k_n * g.overlap - eta_n * g.vn, decltype(g.overlap){});
   }
 };
+
+// A 2D tangential law that integrates its history by Adams-Bashforth reads the slip of the
+// previous step too (ContactGeometryOf::vt_prev, from the integrator's previous velocities);
+// the kernels compute it only for such a law.
+template <class Law>
+constexpr bool readsPreviousSlip = requires { requires Law::previous_slip; };
+
+// A 2D tangential law whose force is not bounded by μ|F_n| gives a force on a candidate out of
+// contact; the pair kernel zeroes it there (the capped laws give exact zeros by themselves, so
+// their code is unchanged).
+template <class Law>
+constexpr bool hasNoCap = requires { requires Law::no_cap; };
 
 // Frictionless contacts: no tangential force, no history, no rotation.
 struct Frictionless {
@@ -107,6 +121,77 @@ struct LiteralFreezeSpring {
     // (touchingFactor is the lanes' branch-free a < b).
     const T below = touchingFactor(absOf(k_t * u_t), mu * absOf(normal_force));
     u_t = u_t - g.vt * dt * below;
+    return k_t * u_t;
+  }
+};
+
+// The clipped spring with its history integrated by AB2 like the positions (issue 29, a reading
+// beside ClippedCoulombSpring, whose u_t is forward Euler inside the force evaluation): the
+// force of step n is the spring u_n of step n, clipped to the cap of this step's F_n,
+//   F_t = k_t u_n,  u_n <- clip(u_n, ±μ|F_n|/k_t),
+// and the history then advances as the positions do,
+//   u_{n+1} = u_n - dt (3/2 v_t,n - 1/2 v_t,n-1),
+// with v_t,n-1 from the particles' previous velocities (so it needs run.integrator ab2, whose
+// history holds them). A new contact starts at u = 0 with no force in its first step. The
+// undamped spring is then AB2's undamped oscillator, which grows (physics notes §3: e^{0.009 t}
+// for a disk rolling on the table), where forward Euler inside the force damps it.
+struct ClippedCoulombSpringAB2 {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  static constexpr bool previous_slip = true;
+  double k_t, mu, dt;
+  double mu_over_k_t = mu / k_t;
+  double c1 = 1.5 * dt, c0 = 0.5 * dt;
+  template <class P> static ClippedCoulombSpringAB2 from(const P& c, double dt) {
+    return {c.k_t, c.mu, dt};
+  }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    const T cap = mu_over_k_t * absOf(normal_force);
+    const T u = maxOf(minOf(u_t, cap), -cap);
+    u_t = u - (g.vt * c1 - g.vt_prev * c0);
+    return k_t * u;
+  }
+};
+
+// The paper's Θ rule read as a freeze that knows the sign of the slip (issue 29, a reading
+// beside the clipped spring; docs/model.md "Tangential force (2D)"): du_t/dt = -v_t while
+// |k_t u_t| < μ|F_n| (the F_t of the stored u_t) or while the slip unwinds the spring
+// (u_t v_t > 0, so |u_t| shrinks); frozen otherwise; never clipped; F_t = k_t u_t. As the literal
+// reading, the first step of a slide overshoots the cap by k_t|v_t|dt; unlike it, the force
+// lets go as soon as the slip reverses, so a sliding disk ends rolling.
+struct SignAwareFreezeSpring {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  double k_t, mu, dt;
+  template <class P> static SignAwareFreezeSpring from(const P& c, double dt) {
+    return {c.k_t, c.mu, dt};
+  }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T normal_force, T& u_t) const {
+    const T step = -(g.vt * dt);
+    // 1 below the cap, or when the step shrinks |u_t| (u_t step < 0); else 0.
+    const T below = touchingFactor(absOf(k_t * u_t), mu * absOf(normal_force));
+    const T unwinding = touchingFactor(u_t * step, T{});
+    u_t = u_t + step * maxOf(below, unwinding);
+    return k_t * u_t;
+  }
+};
+
+// The paper's Θ rule dropped (issue 29, "no clipping"): u_t integrates the slip every step and
+// F_t = k_t u_t without any Coulomb limit (μ is not read), a linear tangential spring. A contact
+// then never slides; the reading that bounds how much the Coulomb limit matters.
+struct UnclippedSpring {
+  static constexpr bool active = true;
+  static constexpr int history_width = 1;
+  // No cap: a candidate out of contact (F_n = 0, u_t = 0) would still get -k_t v_t dt, so the
+  // kernel masks its force with the contact (hasNoCap).
+  static constexpr bool no_cap = true;
+  double k_t, dt;
+  template <class P> static UnclippedSpring from(const P& c, double dt) { return {c.k_t, dt}; }
+  template <class T>
+  T force(const ContactGeometryOf<T>& g, T, T& u_t) const {
+    u_t = u_t - g.vt * dt;
     return k_t * u_t;
   }
 };
