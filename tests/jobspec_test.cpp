@@ -846,6 +846,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
        {toString(LifetimeSides::EitherSide), toString(LifetimeSides::EachSide)}},
       {"observables.k_lr_counts", {toString(KlrCounts::Table), toString(KlrCounts::Pile), toString(KlrCounts::All)}},
       {"observables.k_lr_energy", {toString(KlrEnergy::Total), toString(KlrEnergy::Translational)}},
+      {"scene.sleeping.rest_measure", {toString(RestMeasure::Speed), toString(RestMeasure::Slip)}},
       {"scene.pile.preparation", {toString(PilePreparation::Lattice), toString(PilePreparation::Fed)}}};
   int enums = 0;
   for (const auto& [path, node] : schema) {
@@ -861,7 +862,7 @@ TEST(JobSpecSchema, EnumsListExactlyTheAcceptedNames) {
     }
     EXPECT_NE(findError(parseWith(path, "no_such_name"), path), nullptr);
   }
-  EXPECT_EQ(enums, 11);  // scene.contact.tangential is checked against the law table instead
+  EXPECT_EQ(enums, 12);  // scene.contact.tangential is checked against the law table instead
 }
 
 // A leaf of `base` (the default spec unless given) set to value and parsed; a wall field
