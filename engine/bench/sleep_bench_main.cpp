@@ -5,6 +5,7 @@
 //
 //   sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]...
 //                        [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F]
+//                        [--rest-measure speed|slip]
 //                                          (scene.sleeping.* of the sleeping run)
 //                        [--sleeping-only] (no awake run, for a profiler: awake/s reads 1)
 //
@@ -76,9 +77,11 @@ int main(int argc, char** argv) {
     else if (a == "--speed" && i + 1 < argc) sleeping.speed = std::stod(argv[++i]);
     else if (a == "--rest-time" && i + 1 < argc) sleeping.rest_time = std::stod(argv[++i]);
     else if (a == "--wake-force" && i + 1 < argc) sleeping.wake_force = std::stod(argv[++i]);
+    else if (a == "--rest-measure" && i + 1 < argc)
+      sleeping.rest_measure = std::string(argv[++i]) == "slip" ? RestMeasure::Slip : RestMeasure::Speed;
     else if (a == "--sleeping-only") sleepingOnly = true;
     else {
-      std::fprintf(stderr, "usage: sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]... [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F] [--sleeping-only]\n");
+      std::fprintf(stderr, "usage: sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]... [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F] [--rest-measure speed|slip] [--sleeping-only]\n");
       return 2;
     }
   }

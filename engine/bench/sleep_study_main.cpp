@@ -390,7 +390,10 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
      << "awake, residual energies of 1e-25 to 1e-23 m g d (quartiles at (20, 20, 80)) decide it at random; asleep, k_l =\n"
      << "k_r = 0 exactly and eq. K, which has no tie, gives -1 (K = 1 only if k_l < k_r). The paper's\n"
      << "K' (eq. newK) is 0 at a tie, \"needed in the case where T is large\": sleeping makes the rest\n"
-     << "state the exact tie the paper describes, where awake runs have noise.\n\n"
+     << "state the exact tie the paper describes, where awake runs have noise. (This first study's\n"
+     << "K_mean is from before K took K''s tie tolerance k_eq, docs/analysis.md; the frontier's is\n"
+     << "with it: there awake K_mean still differs, because an awake pile creeps with energies\n"
+     << "above k_eq between drops, the slow tail of \"Mechanism\", which sleeping stops.)\n\n"
      << "Reproduce (each run appends to docs/sleeping/POINT.csv and skips what is there):\n\n"
      << "    build/bin/sandpile-sleep-study run --point w20_T80 --replicas 10 --pile-cache var/piles\n"
      << "    build/bin/sandpile-sleep-study report --out docs/sleeping.md\n\n";
