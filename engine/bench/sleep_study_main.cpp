@@ -391,7 +391,7 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
      << "k_r = 0 exactly and eq. K, which has no tie, gives -1 (K = 1 only if k_l < k_r). The paper's\n"
      << "K' (eq. newK) is 0 at a tie, \"needed in the case where T is large\": sleeping makes the rest\n"
      << "state the exact tie the paper describes, where awake runs have noise. (This first study's\n"
-     << "K_mean is from before K took K''s tie tolerance k_eq, docs/analysis.md; the frontier's is\n"
+     << "K_mean is from before K took the tie tolerance k_eq, docs/analysis.md; the frontier's is\n"
      << "with it: there awake K_mean still differs, because an awake pile creeps with energies\n"
      << "above k_eq between drops, the slow tail of \"Mechanism\", which sleeping stops.)\n\n"
      << "Reproduce (each run appends to docs/sleeping/POINT.csv and skips what is there):\n\n"
