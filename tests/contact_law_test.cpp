@@ -12,6 +12,7 @@
 
 #include "job_store.h"  // withStoredKlrCounts
 #include "jobspec.h"
+#include "spec_support.h"
 #include "schema_support.h"
 #include "sandpile/contact_law.h"
 #include "sandpile/contact_law_table.h"
@@ -29,11 +30,7 @@ const json& contactNode(const json& s, const char* key) {
   return s["properties"]["scene"]["properties"]["contact"]["properties"][key];
 }
 
-const FieldError* errorAt(const SpecResult& r, const std::string& path) {
-  for (const FieldError& e : r.errors)
-    if (e.path == path) return &e;
-  return nullptr;
-}
+using test::errorAt;
 
 }  // namespace
 

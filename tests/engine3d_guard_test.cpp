@@ -14,13 +14,17 @@
 
 using namespace sandpile;
 
+namespace {
+// One integrator at one dt, for the cone-at-rest tables.
+struct Case {
+  const char* name;
+  IntegratorKind kind;
+  double dt;
+};
+}  // namespace
+
 TEST(Guard3D, ConeAtRestUnderVerletAndAB2) {
   const SimulationState cone = buildInitialPile(coneAtRestConfig());
-  struct Case {
-    const char* name;
-    IntegratorKind kind;
-    double dt;
-  };
   const Case cases[] = {{"velocity Verlet", IntegratorKind::VelocityVerlet, 1e-3},
                         {"velocity Verlet", IntegratorKind::VelocityVerlet, 5e-4},
                         {"velocity Verlet", IntegratorKind::VelocityVerlet, 2.5e-4},
@@ -53,11 +57,6 @@ TEST(Guard3D, ConeAtRestUnderVerletAndAB2) {
 // chatter of its own there; what the guard refuses is above those limits, as for the capped law.
 TEST(Guard3D, UnboundedShearConeAtRestUnderAdamsBashforth) {
   const SimulationState cone = buildInitialPile(coneAtRestConfig());
-  struct Case {
-    const char* name;
-    IntegratorKind kind;
-    double dt;
-  };
   const Case cases[] = {{"velocity Verlet", IntegratorKind::VelocityVerlet, 1e-3},
                         {"velocity Verlet", IntegratorKind::VelocityVerlet, 5e-4},
                         {"velocity Verlet", IntegratorKind::VelocityVerlet, 2.5e-4},

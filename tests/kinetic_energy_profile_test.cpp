@@ -8,6 +8,7 @@
 #include <string>
 
 #include "jobspec.h"
+#include "spec_support.h"
 #include "sandpile/checkpoint.h"
 #include "sandpile/cost_model.h"
 #include "sandpile/fingerprint.h"
@@ -19,17 +20,8 @@ using namespace sandpile;
 
 namespace {
 
-JobConfig spec(const std::string& text) {
-  const SpecResult r = parseJobSpec(text);
-  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0].path + ": " + r.errors[0].allowed);
-  return r.config;
-}
-
-const FieldError* errorAt(const SpecResult& r, const std::string& path) {
-  for (const FieldError& e : r.errors)
-    if (e.path == path) return &e;
-  return nullptr;
-}
+JobConfig spec(const std::string& text) { return test::parsedSpec(text); }
+using test::errorAt;
 
 // A fed 8 d table, drops uniform over it (case A) so that every bin sees grains, some of
 // which roll off the ends; 7 bins of 1.2 d, the last 0.8 d wide.

@@ -18,6 +18,7 @@
 
 #include "engine_checks.h"
 #include "jobspec.h"
+#include "spec_support.h"
 #include "sweep.h"
 #include "sandpile/calibration.h"
 #include "sandpile/contact_law.h"
@@ -33,17 +34,8 @@ using json = nlohmann::json;
 
 namespace {
 
-JobConfig parsed(const std::string& spec) {
-  const SpecResult r = parseJobSpec(spec);
-  EXPECT_TRUE(r.ok()) << (r.errors.empty() ? "" : r.errors[0].path + ": " + r.errors[0].allowed);
-  return r.config;
-}
-
-const FieldError* errorAt(const SpecResult& r, const std::string& path) {
-  for (const FieldError& e : r.errors)
-    if (e.path == path) return &e;
-  return nullptr;
-}
+JobConfig parsed(const std::string& spec) { return test::parsedSpec(spec); }
+using test::errorAt;
 
 }  // namespace
 

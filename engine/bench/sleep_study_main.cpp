@@ -154,6 +154,13 @@ struct Row {
   std::map<std::string, double> v;
 };
 
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+  return cells;
+}
+
 std::vector<Row> readRows(const fs::path& file) {
   std::vector<Row> rows;
   std::ifstream in(file);
@@ -161,9 +168,7 @@ std::vector<Row> readRows(const fs::path& file) {
   std::vector<std::string> names;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    const std::vector<std::string> cells = splitCsv(line);
     if (names.empty()) {
       names = cells;
       continue;
@@ -259,9 +264,7 @@ std::string dropsSection(const fs::path& dir) {
         if (title.empty()) title = line.substr(line.find_first_not_of("# "));
         continue;
       }
-      std::vector<std::string> cells;
-      std::stringstream ss(line);
-      for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+      const std::vector<std::string> cells = splitCsv(line);
       if (names.empty()) {
         names = cells;
         continue;
