@@ -416,6 +416,53 @@ TEST(Sleeping, ThreeDimensionalPileWithThePlateAndFreezing) {
   test::expectResumeBitIdentical(c, pile, {3000, 7001});
 }
 
+// The 3D rest rules (rest_measure "slip", force_steps 2: the force test on the mean of two
+// steps, with the last step's forces in the effect's checkpoint section) in a fed cone and in
+// the 2D checkpoint scene: sleeps, wakes and jumps happen, the watchdog stays quiet, a resume
+// gives the same bits, and the field is checked. (What the two-step mean is for, a resting 3D
+// contact whose force alternates step by step, shows at (30, 30, 80): docs/sleeping.md.)
+TEST(Sleeping, TheTwoStepForceTestAndTheSlipRuleResumeBitIdentically) {
+  const JobConfig three = spec(R"({"scene": {"dimension": 3, "table_width": 8,
+      "pile": {"settle_time": 10}, "feed": {"interval": 2, "height": 6},
+      "effects": {"sleeping": true},
+      "sleeping": {"speed": 0.02, "rest_time": 0.5, "wake_force": 1, "rest_measure": "slip", "force_steps": 2}},
+    "run": {"duration": 12, "sample_interval": 0.1}})");
+  const JobConfig two = spec(R"({"scene": {"table_width": 10, "pile": {"settle_time": 40},
+      "feed": {"interval": 6, "position": "uniform"}, "effects": {"sleeping": true},
+      "sleeping": {"speed": 0.01, "rest_time": 0.5, "wake_force": 1, "force_steps": 2}},
+      "run": {"duration": 30, "seed": 5}})");
+  for (const JobConfig* c : {&three, &two}) {
+    const SimulationState pile = buildInitialPile(*c);
+    Simulation sim(*c, pile);
+    sim.run(sim.totalSteps());
+    EXPECT_EQ(sim.failure(), "");
+    EXPECT_GT(sim.sleepStats().sleeps, 10u);
+    EXPECT_GT(sim.sleepStats().wakes_approach + sim.sleepStats().wakes_force, 0u);
+    test::expectResumeBitIdentical(*c, pile, {1, 3000, 7001, 9999});
+    // The last-step forces travel in the checkpoint: a resumed run holds the uninterrupted
+    // run's, bit for bit (NaN included), one step after the resume.
+    Simulation whole(*c, pile), first(*c, pile);
+    whole.run(7002);
+    first.run(7001);
+    Simulation resumed = Simulation::fromCheckpoint(*c, first.checkpoint(), first.series());
+    resumed.run(1);
+    const auto bits = [](const std::vector<double>& v) {
+      return std::vector<std::uint8_t>(reinterpret_cast<const std::uint8_t*>(v.data()),
+                                       reinterpret_cast<const std::uint8_t*>(v.data() + v.size()));
+    };
+    ASSERT_FALSE(whole.particles().fx_last.empty());
+    EXPECT_EQ(bits(resumed.particles().fx_last), bits(whole.particles().fx_last));
+    EXPECT_EQ(bits(resumed.particles().fz_last), bits(whole.particles().fz_last));
+    EXPECT_EQ(bits(resumed.particles().fx_ref), bits(whole.particles().fx_ref));
+  }
+  JobConfig one = two;
+  one.scene.sleeping.force_steps = 1;
+  EXPECT_NE(runFingerprint(one), runFingerprint(two));
+  const SpecResult bad = parseJobSpec(R"({"scene": {"sleeping": {"force_steps": 3}}})");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.errors[0].path, "scene.sleeping.force_steps");
+}
+
 // The neighbour list keeps aside the pairs a renumbering makes fixed-fixed, with their
 // histories, renumbers them with the others, and lists them again, sorted, with their
 // histories, when one of their ends is no longer fixed; the pairs it kept are untouched.

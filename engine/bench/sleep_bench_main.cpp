@@ -5,7 +5,7 @@
 //
 //   sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]...
 //                        [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F]
-//                        [--rest-measure speed|slip]
+//                        [--rest-measure speed|slip] [--force-steps 1|2]
 //                                          (scene.sleeping.* of the sleeping run)
 //                        [--sleeping-only] (no awake run, for a profiler: awake/s reads 1)
 //
@@ -79,9 +79,10 @@ int main(int argc, char** argv) {
     else if (a == "--wake-force" && i + 1 < argc) sleeping.wake_force = std::stod(argv[++i]);
     else if (a == "--rest-measure" && i + 1 < argc)
       sleeping.rest_measure = std::string(argv[++i]) == "slip" ? RestMeasure::Slip : RestMeasure::Speed;
+    else if (a == "--force-steps" && i + 1 < argc) sleeping.force_steps = std::stoi(argv[++i]);
     else if (a == "--sleeping-only") sleepingOnly = true;
     else {
-      std::fprintf(stderr, "usage: sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]... [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F] [--rest-measure speed|slip] [--sleeping-only]\n");
+      std::fprintf(stderr, "usage: sandpile-sleep-bench [--rounds R] [--duration D] [--pile-cache DIR] [--scene NAME]... [--wake-hops N] [--speed V] [--rest-time T] [--wake-force F] [--rest-measure speed|slip] [--force-steps N] [--sleeping-only]\n");
       return 2;
     }
   }

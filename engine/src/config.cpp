@@ -82,6 +82,7 @@ void checkScene(const SceneConfig& s, Checker& check) {
   check.check("scene.sleeping.wake_force", s.sleeping.wake_force, leftOpen(0.0, 1.0e3));
   check.check("scene.sleeping.margin", s.sleeping.margin, closed(0.0, 1.0));
   check.check("scene.sleeping.wake_hops", s.sleeping.wake_hops, closed(0, 1000));
+  check.check("scene.sleeping.force_steps", s.sleeping.force_steps, closed(1, 2));
 
   const bool rminOk = check.check("scene.radius_min", s.radius_min, leftOpen(0.0, kMaxRadius));
   const bool rmaxOk = check.check("scene.radius_max", s.radius_max, leftOpen(0.0, kMaxRadius));

@@ -155,13 +155,17 @@ void Particles::stop(std::size_t i) {
   if (dimension == 3) vz[i] = omega_x[i] = omega_y[i] = 0.0;
 }
 
-void Particles::setSleepState() {
+void Particles::setSleepState(bool last_force) {
   sleep_state = true;
   rest_checks.assign(size(), 0.0);
   const double pending = std::nan("");
   fx_ref.assign(size(), pending);
   fy_ref.assign(size(), pending);
   fz_ref.assign(dimension == 3 ? size() : 0, pending);
+  sleep_last = last_force;
+  fx_last.assign(last_force ? size() : 0, pending);
+  fy_last.assign(last_force ? size() : 0, pending);
+  fz_last.assign(last_force && dimension == 3 ? size() : 0, pending);
 }
 
 // Every array in the fixed order, the unallocated history as empty vectors: the layout of

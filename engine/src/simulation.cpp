@@ -87,7 +87,9 @@ Simulation::Simulation(const JobConfig& config, SimulationState initial, bool pr
     }
   }
   if (scene.effects.sleeping) {
-    if (!state_.particles.sleep_state) state_.particles.setSleepState();
+    const bool lastForce = scene.sleeping.force_steps == 2;
+    if (!state_.particles.sleep_state || state_.particles.sleep_last != lastForce)
+      state_.particles.setSleepState(lastForce);
     state_.neighbours.keepAside(true);
     if (scene.sleeping.skip) quiet_time_ = check_.back();  // makeEffects puts it last
   }

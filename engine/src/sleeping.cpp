@@ -57,6 +57,10 @@ class Sleeping final : public CheckEffect {
       w.put<std::uint8_t>(4);
       w.put<std::uint8_t>(static_cast<std::uint8_t>(s.rest_measure));
     }
+    if (s.force_steps != 1) {
+      w.put<std::uint8_t>(5);
+      w.put<std::int32_t>(s.force_steps);
+    }
   }
   explicit Sleeping(const JobConfig& c)
       : CheckEffect(1),
@@ -159,7 +163,10 @@ class Sleeping final : public CheckEffect {
     // its weight alone (and the static walls or plate), as it did at the step its last awake
     // neighbour left the list (the list holds every pair within the skin, so that neighbour
     // was out of contact already), and its test gives what it gave then. NaN references
-    // (pending) compare false.
+    // (pending) compare false. With force_steps 2 the force tested is the mean of this step's
+    // and the step before's (a contact force that alternates step by step, the chatter of a
+    // resting 3D contact, cancels in it), and so is the reference.
+    const bool two = cfg_.force_steps == 2;
     {
       const double w2 = cfg_.wake_force * cfg_.wake_force;
       std::uint32_t previous = std::numeric_limits<std::uint32_t>::max();
@@ -167,8 +174,20 @@ class Sleeping final : public CheckEffect {
         const std::uint32_t s = q->i;
         if (s == previous) continue;
         previous = s;
-        const double dx = p.fx[s] - p.fx_ref[s], dy = p.fy[s] - p.fy_ref[s];
-        const double dz = sphere ? p.fz[s] - p.fz_ref[s] : 0.0;
+        if (two && std::isnan(p.fx_ref[s])) continue;  // pending: the loop below samples it
+        double fx = p.fx[s], fy = p.fy[s], fz = sphere ? p.fz[s] : 0.0;
+        if (two) {
+          if (!std::isnan(p.fx_last[s])) {
+            fx = 0.5 * (fx + p.fx_last[s]);
+            fy = 0.5 * (fy + p.fy_last[s]);
+            if (sphere) fz = 0.5 * (fz + p.fz_last[s]);
+          }
+          p.fx_last[s] = p.fx[s];
+          p.fy_last[s] = p.fy[s];
+          if (sphere) p.fz_last[s] = p.fz[s];
+        }
+        const double dx = fx - p.fx_ref[s], dy = fy - p.fy_ref[s];
+        const double dz = sphere ? fz - p.fz_ref[s] : 0.0;
         if (!(dx * dx + dy * dy + dz * dz > w2 * p.mass[s] * p.mass[s]) || mark_[s]) continue;
         mark_[s] = 1;
         woken_.push_back(s);
@@ -176,13 +195,27 @@ class Sleeping final : public CheckEffect {
       }
     }
     if (pending_) {
-      for (std::size_t s = begin; s < end; ++s)
-        if (std::isnan(p.fx_ref[s])) {
+      bool still = false;  // force_steps 2: a reference needs two steps' forces
+      for (std::size_t s = begin; s < end; ++s) {
+        if (!std::isnan(p.fx_ref[s])) continue;
+        if (!two) {
           p.fx_ref[s] = p.fx[s];
           p.fy_ref[s] = p.fy[s];
           if (sphere) p.fz_ref[s] = p.fz[s];
+          continue;
         }
-      pending_ = false;
+        if (!std::isnan(p.fx_last[s])) {
+          p.fx_ref[s] = 0.5 * (p.fx[s] + p.fx_last[s]);
+          p.fy_ref[s] = 0.5 * (p.fy[s] + p.fy_last[s]);
+          if (sphere) p.fz_ref[s] = 0.5 * (p.fz[s] + p.fz_last[s]);
+        } else {
+          still = true;
+        }
+        p.fx_last[s] = p.fx[s];
+        p.fy_last[s] = p.fy[s];
+        if (sphere) p.fz_last[s] = p.fz[s];
+      }
+      pending_ = still;
     }
     if (!woken_.empty()) wake(v);
     for (const std::uint32_t i : woken_) mark_[i] = 0;  // old indices: the size is the same
@@ -250,6 +283,10 @@ class Sleeping final : public CheckEffect {
   void markPending(Particles& p, std::size_t i) {
     p.fx_ref[i] = p.fy_ref[i] = std::nan("");
     if (p.dimension == 3) p.fz_ref[i] = std::nan("");
+    if (p.sleep_last) {
+      p.fx_last[i] = p.fy_last[i] = std::nan("");
+      if (p.dimension == 3) p.fz_last[i] = std::nan("");
+    }
     pending_ = true;
   }
 
@@ -358,6 +395,11 @@ class Sleeping final : public CheckEffect {
     w.putVector(p.fx_ref);
     w.putVector(p.fy_ref);
     w.putVector(p.fz_ref);
+    if (cfg_.force_steps == 2) {  // only then: the checkpoints of the one-step test are as before
+      w.putVector(p.fx_last);
+      w.putVector(p.fy_last);
+      w.putVector(p.fz_last);
+    }
     w.putVector(v.state().neighbours.aside());
     w.putVector(v.state().neighbours.asideHistory());
   }
@@ -374,6 +416,12 @@ class Sleeping final : public CheckEffect {
     r.getVector(p.fx_ref);
     r.getVector(p.fy_ref);
     r.getVector(p.fz_ref);
+    const bool two = cfg_.force_steps == 2;
+    if (two) {
+      r.getVector(p.fx_last);
+      r.getVector(p.fy_last);
+      r.getVector(p.fz_last);
+    }
     NeighbourList& list = v.neighbours();
     r.getVector(list.aside());
     r.getVector(list.asideHistory());
@@ -382,6 +430,8 @@ class Sleeping final : public CheckEffect {
     const bool ok = counted && p.rest_checks.size() == n &&
                     p.fx_ref.size() == n && p.fy_ref.size() == n &&
                     p.fz_ref.size() == (p.dimension == 3 ? n : 0) &&
+                    (!two || (p.fx_last.size() == n && p.fy_last.size() == n &&
+                              p.fz_last.size() == (p.dimension == 3 ? n : 0))) &&
                     list.asideHistory().size() == list.aside().size() * width &&
                     std::all_of(list.aside().begin(), list.aside().end(),
                                 [&](const Pair& q) { return q.i < q.j && q.j < p.fixed; }) &&

@@ -28,6 +28,7 @@ inline std::string specFieldUnit(const std::string& path) {
       {"scene.sleeping.check_interval", "sqrt(d/g)"},
       {"scene.sleeping.wake_force", "m g"},
       {"scene.sleeping.wake_hops", "contacts"},
+      {"scene.sleeping.force_steps", "steps"},
       {"scene.sleeping.margin", "d"},
       {"scene.feed.interval", "sqrt(d/g)"},
       {"scene.feed.height", "d"},

@@ -303,6 +303,7 @@ template <> struct Section<SleepingConfig> {
       field<&SleepingConfig::margin>("margin"),
       field<&SleepingConfig::wake_hops>("wake_hops"),
       field<&SleepingConfig::rest_measure>("rest_measure"),
+      field<&SleepingConfig::force_steps>("force_steps"),
       field<&SleepingConfig::skip>("skip"),
   };
 };

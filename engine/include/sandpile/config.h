@@ -121,6 +121,10 @@ struct SleepingConfig {
   // k, k contacts deep; 0, the whole touching group (an island, as Box2D wakes) [contacts]
   int wake_hops = 1;
   RestMeasure rest_measure = RestMeasure::Speed;  // what must stay below `speed` [-]
+  // Steps the force test averages: 1, this step's force; 2, the mean of this step's and the
+  // step before's, in which a contact force alternating step by step (the chatter of a resting
+  // 3D contact) cancels [steps]
+  int force_steps = 1;
   bool skip = true;             // jump over quiet time
 };
 

@@ -43,6 +43,9 @@ struct Particles {
   // checks of an awake particle, and a sleeper's reference force (NaN until it is taken).
   std::vector<double> rest_checks, fx_ref, fy_ref, fz_ref;
   bool sleep_state = false;
+  // With scene.sleeping.force_steps 2: a sleeper's force at the step before (NaN: none yet).
+  std::vector<double> fx_last, fy_last, fz_last;
+  bool sleep_last = false;
   std::vector<std::uint64_t> id;                   // stable identity, creation order
   std::uint64_t next_id = 0;
   // The history arrays allocated (all of them until a simulation chooses its integrator).
@@ -53,8 +56,9 @@ struct Particles {
   // Particle i brought to rest: its velocities, angular velocities and integrator history
   // zeroed (the state of a particle that has been at rest in equilibrium).
   void stop(std::size_t i);
-  // Allocates (rest_checks 0, references NaN) the sleeping effect's arrays.
-  void setSleepState();
+  // Allocates (rest_checks 0, references NaN) the sleeping effect's arrays; with last_force,
+  // the last-step forces too (NaN).
+  void setSleepState(bool last_force = false);
 
   std::size_t size() const { return x.size(); }
   std::size_t mobileCount() const { return size() - fixed; }
@@ -118,6 +122,9 @@ struct Particles {
     if (!sleep_state) return;
     for (auto* a : {&rest_checks, &fx_ref, &fy_ref}) f(*a);
     if (dimension == 3) f(fz_ref);
+    if (!sleep_last) return;
+    for (auto* a : {&fx_last, &fy_last}) f(*a);
+    if (dimension == 3) f(fz_last);
   }
   // The allocated per-particle arrays (those of the dimension and the history level, and the
   // sleeping effect's).
