@@ -112,6 +112,9 @@ std::string runReplica(const Point& pt, int replica, const Setting& setting, dou
   const JobConfig c = configOf(pt, setting, seed, duration, transient);
   JobHooks hooks;
   hooks.pile_cache = pileCache;
+  // The pile first, untimed: the first setting of a replica to run would otherwise pay its
+  // build (rows written before 2026-12-25 10:20 UTC have it in the awake arm's wall time).
+  if (!pileCache.empty()) PileCache(pileCache).get(c);
   const auto t0 = std::chrono::steady_clock::now();
   const JobRun run = runJob(c, hooks);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -374,7 +377,12 @@ std::string frontierSection(const fs::path& dir) {
       }
     }
   }
-  return md.str() + "\nSpeed (wall time of the replicas run in both, one core each, the machine shared):\n\n" + speed.str();
+  return md.str() +
+         "\nSpeed (wall time of the replicas run in both, one core each, the machine shared; the rows\n"
+         "written before 2026-12-25 10:20 UTC, all of w20_T80, w80_T80 and w160_T5's replica 0, have\n"
+         "the replica's pile build in the awake arm's time where the pile cache was cold, a settle of\n"
+         "150 time units against 4500 run, so their speed-ups read up to about 5 % high):\n\n" +
+         speed.str();
 }
 
 int reportCommand(const fs::path& dir, const fs::path& outFile) {
