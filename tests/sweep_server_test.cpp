@@ -182,12 +182,12 @@ TEST(SweepServer, TheMeasuredRateSurvivesARestart) {
     ASSERT_EQ(created.status, 201) << created.raw;
     const std::string id = created.document()["jobID"];
     json status;
-    const auto deadline = Clock::now() + 120s;
-    do {
-      std::this_thread::sleep_for(100ms);
-      status = get(server.url() + "/jobs/" + id).document();
-    } while (status.value("status", "") != "successful" && status.value("status", "") != "failed" &&
-             Clock::now() < deadline);
+    ASSERT_TRUE(sandpile::test::waitUntil(
+        [&] {
+          status = get(server.url() + "/jobs/" + id).document();
+          return status.value("status", "") == "successful" || status.value("status", "") == "failed";
+        },
+        120s, "the job to end", 100ms));
     ASSERT_EQ(status["status"], "successful") << status.dump();
     const json results = get(server.url() + "/jobs/" + id + "/results").document();
     ASSERT_GT(results["run_seconds"].get<double>(), 0.5) << "the job is too short to be timed";

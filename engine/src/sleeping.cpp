@@ -23,7 +23,6 @@
 // the margin from anything during the jump, so nothing it jumps over would have woken a
 // sleeper, and the rest checks it jumps over would have found them out of contact.
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -65,7 +64,6 @@ class Sleeping final : public CheckEffect {
   explicit Sleeping(const JobConfig& c)
       : CheckEffect(1),
         cfg_(c.scene.sleeping),
-        scene_(c.scene),
         g_(c.scene.effects.gravity ? 1.0 : 0.0),
         every_(std::max<std::uint64_t>(1, stepsFor(c.scene.sleeping.check_interval, c.run.dt))),
         needed_(std::max(1.0, std::ceil(c.scene.sleeping.rest_time / c.scene.sleeping.check_interval - 1e-9))),
@@ -290,59 +288,6 @@ class Sleeping final : public CheckEffect {
     pending_ = true;
   }
 
-  // slip2_[i]: the largest squared tangential velocity of a contact point of particle i
-  // relative to what it touches (particles in contact, the walls in 2D, the plate in 3D),
-  // for the rest measure "slip". Contact point of i on a pair with unit normal n (from i to j):
-  // v_i + omega_i x (r_i n); of j: v_j + omega_j x (-r_j n).
-  void contactSlip(const SimulationState& st) {
-    const Particles& p = st.particles;
-    const std::size_t n = p.size();
-    slip2_.assign(n, 0.0);
-    const bool sphere = p.dimension == 3;
-    using V = std::array<double, 3>;
-    const auto spinOf = [&](std::size_t i) {
-      return sphere ? V{p.omega_x[i], p.omega_y[i], p.omega[i]} : V{0.0, 0.0, p.omega[i]};
-    };
-    const auto cross = [](const V& a, const V& b) {
-      return V{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    };
-    const auto velocity = [&](std::size_t i) { return V{p.vx[i], p.vy[i], sphere ? p.vz[i] : 0.0}; };
-    // The tangential part of the relative velocity rel with the unit normal nn.
-    const auto tangential2 = [](const V& rel, const V& nn) {
-      const double along = rel[0] * nn[0] + rel[1] * nn[1] + rel[2] * nn[2];
-      const V t{rel[0] - along * nn[0], rel[1] - along * nn[1], rel[2] - along * nn[2]};
-      return t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
-    };
-    const auto keep = [&](std::size_t i, double s2) { slip2_[i] = std::max(slip2_[i], s2); };
-    for (const Pair& q : st.neighbours.pairs()) {
-      const V d{p.x[q.j] - p.x[q.i], p.y[q.j] - p.y[q.i], sphere ? p.z[q.j] - p.z[q.i] : 0.0};
-      const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      if (!(len < p.radius[q.i] + p.radius[q.j]) || len == 0.0) continue;
-      const V nn{d[0] / len, d[1] / len, d[2] / len};
-      const V ai = cross(spinOf(q.i), V{p.radius[q.i] * nn[0], p.radius[q.i] * nn[1], p.radius[q.i] * nn[2]});
-      const V aj = cross(spinOf(q.j), V{-p.radius[q.j] * nn[0], -p.radius[q.j] * nn[1], -p.radius[q.j] * nn[2]});
-      const V vi = velocity(q.i), vj = velocity(q.j);
-      const V rel{vi[0] + ai[0] - vj[0] - aj[0], vi[1] + ai[1] - vj[1] - aj[1], vi[2] + ai[2] - vj[2] - aj[2]};
-      const double s2 = tangential2(rel, nn);
-      keep(q.i, s2);
-      keep(q.j, s2);
-    }
-    for (std::size_t i = p.fixed; i < n; ++i) {
-      const V vi = velocity(i), w = spinOf(i);
-      const auto against = [&](const V& nn) {  // a static body on the side nn (from i to it)
-        const V a = cross(w, V{p.radius[i] * nn[0], p.radius[i] * nn[1], p.radius[i] * nn[2]});
-        keep(i, tangential2(V{vi[0] + a[0], vi[1] + a[1], vi[2] + a[2]}, nn));
-      };
-      if (sphere && scene_.table) {
-        const double plate = 0.5 * scene_.table_width;
-        if (p.z[i] < p.radius[i] && p.x[i] * p.x[i] + p.y[i] * p.y[i] <= plate * plate) against(V{0.0, 0.0, -1.0});
-      }
-      if (!sphere)
-        for (const Wall& wall : scene_.walls)
-          if ((p.x[i] - wall.px) * wall.nx + (p.y[i] - wall.py) * wall.ny < p.radius[i]) against(V{-wall.nx, -wall.ny, 0.0});
-    }
-  }
-
   // The rest check of every awake particle; those at rest for rest_time fall asleep.
   void sleepTest(CheckView& v) {
     Particles& p = v.particles();
@@ -351,7 +296,7 @@ class Sleeping final : public CheckEffect {
     const std::vector<std::uint8_t> touching = v.contactFlags();
     const double v2 = cfg_.speed * cfg_.speed;
     const bool bySlip = cfg_.rest_measure == RestMeasure::Slip;
-    if (bySlip) contactSlip(v.state());
+    if (bySlip) slip2_ = contactSlip2(v.state(), v.config().scene);
     std::vector<std::uint32_t> chosen;
     for (std::size_t i = oldFixed; i < n; ++i) {
       const bool rest = touching[i] && speed2(p, i) < v2 && (bySlip ? slip2_[i] : spin2(p, i)) < v2;
@@ -441,7 +386,6 @@ class Sleeping final : public CheckEffect {
   }
 
   SleepingConfig cfg_;
-  SceneConfig scene_;  // the walls and the plate, for the slip of their contacts
   double g_;
   std::uint64_t every_;
   double needed_;
@@ -454,7 +398,7 @@ class Sleeping final : public CheckEffect {
   // Scratch: the sleepers waking this step, marks per particle.
   std::vector<std::uint32_t> woken_;
   std::vector<std::uint32_t> mark_;
-  std::vector<double> slip2_;
+  std::vector<double> slip2_;  // rest_measure "slip": contactSlip2 at the check (scratch)
 };
 
 }  // namespace

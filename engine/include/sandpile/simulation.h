@@ -58,6 +58,10 @@ struct SimulationState {
 std::vector<std::uint8_t> contactFlags(const SimulationState& state, const SceneConfig& scene);
 // Height at which a falling disk of radius r at x first touches the pile or the table (2D).
 double landingHeight(const SimulationState& state, const SceneConfig& scene, double x, double r);
+// Per particle, the largest squared tangential velocity of one of its contact points relative
+// to what it touches there (particles in contact, 2D walls, the 3D plate); 0 out of contact
+// [g d]. The sleeping effect's rest measure "slip" (engine/src/contact_slip.cpp).
+std::vector<double> contactSlip2(const SimulationState& state, const SceneConfig& scene);
 
 // Wall-clock seconds spent in each stage of step().
 struct StageTimes {
