@@ -12,7 +12,7 @@ points = {
   "klw": dict(title="klw at (160 and 20, 20, 5)", base={"scene": {"feed": {"height": 20, "interval": 5}},
              "run": run(2902, 2000, 1000), "analysis": {"spectrum": {"segment_length": 1000}, "fit": {"f_lo": 0.002, "f_hi": 0.1}}},
              grid=[{"field": "scene.table_width", "values": [20, 160]}], replicas=2, fed=False,
-             fetch={"series": {"children": 4, "channels": "t,k_l", "every": 5}},
+             fetch={"series": {"channels": "t,k_l", "every": 5}},
              what="2 runs of 2000 after 1000 per point"),
   "sm2": dict(title="SM2 and the C share at (80, 20, 2)", base={"scene": {"table_width": 80, "feed": {"interval": 2, "height": 20,
              "pauses": {"enabled": True, "cycles": 40, "k_star": 1e-06, "feed_time_min": 100, "feed_time_max": 200, "max_pause": 500}}},
@@ -53,8 +53,16 @@ for rname, (rtitle, field, values, at) in readings.items():
         p = points[pname]
         part = {"title": f"Model sensitivity (issue 29 item 4), {rtitle} ({field}: " + ", ".join(json.dumps(x) for x in values) +
                 f", the default first) at {p['title']}: {p['what']}, for each value"}
-        if "fetch" in p: part["fetch"] = p["fetch"]
         grid = copy.deepcopy(p["grid"]) + [{"field": field, "values": values}]
+        if "fetch" in p:
+            # Series of every child: each value's runs at each point (study_run.cpp fetches
+            # those of the first "children" children, at most 16).
+            part["fetch"] = copy.deepcopy(p["fetch"])
+            if "series" in part["fetch"]:
+                children = p["replicas"]
+                for axis in grid: children *= len(axis["values"])
+                assert children <= 16, f"ms-{rname}-{pname}: {children} children, over the 16 whose series are fetched"
+                part["fetch"]["series"]["children"] = children
         base = copy.deepcopy(p["base"])
         if rname in pileOverride: base["scene"].setdefault("pile", {}).update(pileOverride[rname])
         sweep = {"base": base, "grid": grid, "replicas": p["replicas"], "executor": "local"}
