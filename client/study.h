@@ -45,9 +45,12 @@ struct ReportOptions {
   std::string markdown = "docs/reproduction.md";
   std::string plot_dir = "docs/reproduction";  // the report's SVG figures
   std::string parts_dir = "docs/reproduction/parts";  // the parts not yet run are listed from here
+  // What each model reading does (the ms-* parts, docs/model-sensitivity.md); empty: the file
+  // model-sensitivity.md beside `markdown`.
+  std::string sensitivity;
 };
 
-// Writes the report from whatever parts have results; a result whose parts are missing says
+// Writes the report (and the model-sensitivity page) from whatever parts have results; a result whose parts are missing says
 // which part to run. 0, or 2 when a results file cannot be read.
 int writeReport(const ReportOptions& options, std::ostream& log);
 

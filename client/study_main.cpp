@@ -12,7 +12,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: sandpile-study run PART [PART ...] [--server URL] [--token T] [--parts DIR] [--out DIR]\n"
     "                          [--state DIR] [--poll S] [--label TEXT]\n"
-    "       sandpile-study report [--out DIR] [--markdown FILE] [--plots DIR] [--parts DIR]\n"
+    "       sandpile-study report [--out DIR] [--markdown FILE] [--sensitivity FILE] [--plots DIR]\n"
+    "                             [--parts DIR]\n"
     "       sandpile-study plan [PART ...] [--server URL] [--token T] [--parts DIR] [--out DIR]\n"
     "\n"
     "run: submits each part (PARTS/PART.json, a sweep request with a title and what to fetch) to a\n"
@@ -24,7 +25,9 @@ constexpr const char* kUsage =
     "http://127.0.0.1:8080, --token $SANDPILE_TOKEN, --parts docs/reproduction/parts,\n"
     "--out docs/reproduction, --state var/reproduction, --poll 10 [s].\n"
     "report: writes docs/reproduction.md (--markdown) and its figures (--plots, default the --out\n"
-    "directory) from OUT/*/ alone, and lists the parts of --parts without results.\n"
+    "directory) from OUT/*/ alone, and lists the parts of --parts without results; and what each\n"
+    "model reading does, from the ms-* parts (--sensitivity, default model-sensitivity.md beside\n"
+    "--markdown).\n"
     "plan: for each part (every one of --parts by default) the server's estimate of its sweep (a dry\n"
     "run: nothing is stored) beside the core-hours it took when it ran, and what the parts still to\n"
     "run come to, scaled by how the parts done compared with their estimates.\n"
@@ -59,6 +62,7 @@ int main(int argc, char** argv) {
     else if (a == "--state") run.state_dir = value();
     else if (a == "--label") run.label = value();
     else if (a == "--markdown") report.markdown = value();
+    else if (a == "--sensitivity") report.sensitivity = value();
     else if (a == "--plots") report.plot_dir = value(), plotsSet = true;
     else if (a == "--poll") {
       const std::string v = value();

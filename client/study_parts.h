@@ -144,6 +144,11 @@ std::vector<Finding> avalancheFindings(const std::map<std::string, Part>& parts,
                                        std::string& sections);
 // f(w) against the series length (study_fw_length.cpp); writes fw-length.csv and .svg.
 Finding fwLengthFinding(const std::map<std::string, Part>& parts, const std::string& plotDir, std::string& sections);
+// docs/model-sensitivity.md (study_sensitivity.cpp): each ms-READING-POINT part's values
+// compared with its default, result by result; `pending` names the parts not yet run.
+std::string sensitivityReport(const std::map<std::string, Part>& parts,
+                              const std::vector<std::pair<std::string, std::string>>& pending);
+
 std::vector<Finding> modeFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
                                   std::string& sections);
 

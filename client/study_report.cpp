@@ -306,6 +306,15 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
     md << "\nNot yet run (`bash scripts/study.sh --commit PART`):\n\n";
     for (const auto& [name, title] : pending) md << "- `" << name << "`: " << cellText(title) << "\n";
   }
+  const std::string sensitivityPath = !options.sensitivity.empty() ? options.sensitivity
+                                      : (fs::path(options.markdown).parent_path() / "model-sensitivity.md").string();
+  std::ofstream sensitivity(sensitivityPath, std::ios::trunc);
+  sensitivity << sensitivityReport(parts, pending);
+  sensitivity.close();
+  if (!sensitivity) {
+    log << "sandpile-study report: cannot write " << sensitivityPath << "\n";
+    return 2;
+  }
   try {
     md << closingNote(findings, (fs::path(options.out_dir) / "verdicts-before.csv").string());
   } catch (const std::exception& e) {
