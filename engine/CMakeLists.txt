@@ -27,7 +27,7 @@ add_executable(sandpile-sleep-bench bench/sleep_bench_main.cpp)
 target_link_libraries(sandpile-sleep-bench PRIVATE sandpile_engine)
 
 # sandpile-sleep-study: sleeping's accuracy cost, resumable, its CSVs under docs/sleeping/.
-add_executable(sandpile-sleep-study bench/sleep_study_main.cpp)
+add_executable(sandpile-sleep-study bench/sleep_study_main.cpp bench/sleep_study_report.cpp)
 target_link_libraries(sandpile-sleep-study PRIVATE sandpile_engine)
 
 # sandpile-sleep-drops: single drops on the same pile, awake against sleeping variants, paired
