@@ -137,6 +137,10 @@ inline constexpr double kCShare = 211.0 / 350.0 - 0.5;
 }  // namespace effect
 
 // The findings of each group of parts, and the figures and CSVs they write into plotDir.
+// Fig. a2D's rows and Fig. aTaTs' over the a2d-* points (study_a2d.cpp); writes a2d.csv and its
+// figures into plotDir. `runs` and `hours` as a2dPoints gives them.
+std::vector<Finding> a2dFindings(const std::vector<AlphaPoint>& points, const std::string& runs, double hours,
+                                 const std::string& plotDir, std::string& sections);
 // `sections` collects the markdown of each group's detail section.
 std::vector<Finding> alphaFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
                                    std::string& sections);
