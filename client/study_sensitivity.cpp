@@ -85,44 +85,54 @@ struct Measured {
   std::string rowVerdict;  // "" when the result is no row's quantity
 };
 
-// A result of a point: its name, the effect E of its row (study_parts.h, namespace effect),
-// and how an arm measures it. `arms` are the arms of every point of the part at one value, so
-// that a result across points (a ratio of widths, a slope over w) can be measured too.
+using Rows = std::vector<std::size_t>;              // rows of children.csv
+using RowsByPoint = std::map<std::string, Rows>;    // one value's rows at each point
+
+// A result: its name, the effect E of its row (study_parts.h, namespace effect), and how a
+// value's rows measure it. A result of one point gets that point's rows alone; a result across
+// the points (a ratio of widths, a slope over w) gets every point's.
 struct Result {
   std::string name;
   double effect;
-  std::function<Measured(const Part&, const Split&, std::size_t value, const std::string& point)> measure;
+  bool acrossPoints;
+  std::function<Measured(const Part&, const Split&, const RowsByPoint&)> measure;
 };
 
-// T_a pooled over the arm's series (total active time over the runs), jackknifed over the
-// series, as the report's T_a row; the row: "around 5.0".
-Measured tA(const Part& p, const Split& s, std::size_t value, const std::string& point) {
+const Rows& only(const RowsByPoint& rows) {
+  static const Rows none;
+  return rows.empty() ? none : rows.begin()->second;
+}
+
+// T_a pooled over the series (total active time over the runs), jackknifed over the series,
+// as the report's T_a row; the row: "around 5.0". One series gives the value alone.
+Measured tA(const Part& p, const Rows& rows) {
   std::vector<double> totals, runs;
-  for (const std::size_t r : s.arms.at(point).at(value).rows) {
+  for (const std::size_t r : rows) {
     const double T_a = p.children.number(r, "T_a"), n = p.children.number(r, "T_a_runs");
     if (std::isfinite(T_a) && n > 0) totals.push_back(T_a * n), runs.push_back(n);
   }
   double D = 0, n = 0;
   for (std::size_t i = 0; i < totals.size(); ++i) D += totals[i], n += runs[i];
   Measured m;
-  if (totals.size() < 2 || !(n > 0)) return m;
+  if (totals.empty()) return m;
+  if (totals.size() == 1) return {{D / n, std::nan(""), 1}, ""};
   m.estimate = jackknife(totals.size(), D / n, [&](std::size_t k) { return (D - totals[k]) / (n - runs[k]); });
   m.rowVerdict = judge({true, m.estimate.value - effect::kT_aValue, m.estimate.se, m.estimate.runs, effect::kT_aEffect,
                         effect::kT_aTolerance}).text;
   return m;
 }
 
-// A per-child column's mean over the arm's children.
-Measured childMean(const Part& p, const Split& s, std::size_t value, const std::string& point, const std::string& column) {
+// A per-child column's mean over the rows.
+Measured childMean(const Part& p, const Rows& rows, const std::string& column) {
   std::vector<double> v;
-  for (const std::size_t r : s.arms.at(point).at(value).rows) v.push_back(p.children.number(r, column));
+  for (const std::size_t r : rows) v.push_back(p.children.number(r, column));
   return {runMean(v), ""};
 }
 
-// k_l's mean over each fetched series (series-K.csv is child row K's), over the arm's series.
-std::vector<double> seriesMeans(const Part& p, const Arm& arm) {
+// k_l's mean over each fetched series (series-K.csv is child row K's).
+std::vector<double> seriesMeans(const Part& p, const Rows& rows) {
   std::vector<double> out;
-  for (const std::size_t r : arm.rows) {
+  for (const std::size_t r : rows) {
     if (r >= p.series.size() || p.series[r].rows.empty()) continue;
     double sum = 0;
     for (std::size_t k = 0; k < p.series[r].rows.size(); ++k) sum += p.series[r].number(k, "k_l");
@@ -131,34 +141,41 @@ std::vector<double> seriesMeans(const Part& p, const Arm& arm) {
   return out;
 }
 
-// The point of the part with the given table width, "" when none.
-std::string pointAtWidth(const Split& s, double w) {
-  for (const auto& [point, at] : s.pointValues)
-    if (s.pointFields.size() == 1 && s.pointFields[0] == "scene.table_width" && !at.empty() && at[0] == w) return point;
-  return "";
+// The mean over the series of log of each series' mean k_l.
+Measured logMeanKl(const Part& p, const Rows& rows) {
+  std::vector<double> logs;
+  for (const double x : seriesMeans(p, rows)) logs.push_back(x > 0 ? std::log(x) : std::nan(""));
+  return {runMean(logs), ""};
 }
 
-// log(k_l(20) / k_l(160)) of one value: the klw row's quantity, its error from the series'
-// spread at each width; the row: "clearly smaller" (direction, E = log 2).
-Measured klwRatio(const Part& p, const Split& s, std::size_t value) {
-  const std::string p20 = pointAtWidth(s, 20), p160 = pointAtWidth(s, 160);
+// The rows at the point of the given table width (a part whose one point axis is the width).
+const Rows* rowsAtWidth(const Split& s, const RowsByPoint& rows, double w) {
+  for (const auto& [point, at] : s.pointValues)
+    if (s.pointFields.size() == 1 && s.pointFields[0] == "scene.table_width" && !at.empty() && at[0] == w)
+      return rows.count(point) ? &rows.at(point) : nullptr;
+  return nullptr;
+}
+
+// log(k_l(20) / k_l(160)): the klw row's quantity, each width's mean k_l over its series with
+// the error between them; the row: "clearly smaller" (direction, E = log 2).
+Measured klwRatio(const Part& p, const Split& s, const RowsByPoint& rows) {
+  const Rows *r20 = rowsAtWidth(s, rows, 20), *r160 = rowsAtWidth(s, rows, 160);
   Measured m;
-  if (p20.empty() || p160.empty() || !s.arms.at(p20).count(value) || !s.arms.at(p160).count(value)) return m;
-  const RunEstimate a = runMean(seriesMeans(p, s.arms.at(p20).at(value)));
-  const RunEstimate b = runMean(seriesMeans(p, s.arms.at(p160).at(value)));
+  if (!r20 || !r160) return m;
+  const RunEstimate a = runMean(seriesMeans(p, *r20)), b = runMean(seriesMeans(p, *r160));
   if (!a.ok() || !b.ok() || !(a.value > 0) || !(b.value > 0)) return m;
   m.estimate = {std::log(a.value / b.value), std::hypot(a.se / a.value, b.se / b.value), std::min(a.runs, b.runs)};
   m.rowVerdict = judge({false, m.estimate.value, m.estimate.se, m.estimate.runs, std::log(effect::kKlwRatio)}).text;
   return m;
 }
 
-// The mode-memory counts of the arm's jobs: "SM2/C" -> per job count, "SM2" -> per job total.
-std::map<std::string, std::vector<double>> memoryCounts(const Part& p, const Arm& arm) {
+// The mode-memory counts of the rows' jobs: "SM2/C" -> per job count, "SM1", "SM2" -> totals.
+std::map<std::string, std::vector<double>> memoryCounts(const Part& p, const Rows& rows) {
   std::map<std::string, std::vector<double>> out;
-  if (!p.memory) return out;
   std::vector<std::string> jobs;
-  for (const std::size_t r : arm.rows) jobs.push_back(p.children.text(r, "job"));
+  for (const std::size_t r : rows) jobs.push_back(p.children.text(r, "job"));
   for (const char* key : {"SM1", "SM2", "SM2/C"}) out[key].assign(jobs.size(), 0.0);
+  if (!p.memory) return out;
   for (std::size_t r = 0; r < p.memory->rows.size(); ++r) {
     const auto at = std::find(jobs.begin(), jobs.end(), p.memory->text(r, "job"));
     if (at == jobs.end()) continue;
@@ -171,28 +188,30 @@ std::map<std::string, std::vector<double>> memoryCounts(const Part& p, const Arm
   return out;
 }
 
-// A fraction pooled over jobs (sum of counts over sum of totals), jackknifed over them.
+// A fraction pooled over jobs (sum of counts over sum of totals), jackknifed over them; one
+// job gives the value alone.
 RunEstimate pooledShare(const std::vector<double>& counts, const std::vector<double>& totals) {
   double c = 0, n = 0;
   for (std::size_t i = 0; i < counts.size(); ++i) c += counts[i], n += totals[i];
-  if (counts.size() < 2 || !(n > 0)) return {};
+  if (counts.empty() || !(n > 0)) return {};
+  if (counts.size() == 1) return {c / n, std::nan(""), 1};
   return jackknife(counts.size(), c / n, [&](std::size_t k) { return (c - counts[k]) / (n - totals[k]); });
 }
 
 // The slope of alpha against log10 w over the part's widths, one intercept per T, from each
-// arm's mean alpha with its error between replicas; the row: "tends to decrease with w".
-Measured alphaSlope(const Part& p, const Split& s, std::size_t value) {
+// point's mean alpha with its error between replicas; the row: "tends to decrease with w".
+Measured alphaSlope(const Part& p, const Split& s, const RowsByPoint& rows) {
   std::vector<double> x, y, se;
   std::vector<int> group;
   std::map<double, int> groups;
   int runs = 0;
-  for (const auto& [point, byValue] : s.arms) {
-    if (!byValue.count(value) || s.pointFields.size() != 2) continue;
-    const RunEstimate a = childMean(p, s, value, point, "alpha").estimate;
-    const std::vector<double>& at = s.pointValues.at(point);
-    if (!a.ok() || !(a.se > 0) || !(at[0] > 0)) continue;
-    x.push_back(std::log10(at[0])), y.push_back(a.value), se.push_back(a.se);
-    group.push_back(groups.emplace(at[1], static_cast<int>(groups.size())).first->second);
+  for (const auto& [point, at] : rows) {
+    const std::vector<double>& values = s.pointValues.at(point);
+    if (values.size() != 2) continue;
+    const RunEstimate a = childMean(p, at, "alpha").estimate;
+    if (!a.ok() || !(a.se > 0) || !(values[0] > 0)) continue;
+    x.push_back(std::log10(values[0])), y.push_back(a.value), se.push_back(a.se);
+    group.push_back(groups.emplace(values[1], static_cast<int>(groups.size())).first->second);
     runs = runs == 0 ? a.runs : std::min(runs, a.runs);
   }
   Measured m;
@@ -203,56 +222,82 @@ Measured alphaSlope(const Part& p, const Split& s, std::size_t value) {
   return m;
 }
 
-// The results of each point (the part name's last '-' field), each with its row's effect.
+// The results of each point (the part name's last '-' field).
 std::vector<Result> resultsOf(const std::string& point) {
   using namespace effect;
   const auto column = [](const char* name) {
-    return [name](const Part& p, const Split& s, std::size_t v, const std::string& at) { return childMean(p, s, v, at, name); };
+    return [name](const Part& p, const Split&, const RowsByPoint& rows) { return childMean(p, only(rows), name); };
   };
-  if (point == "ta")
-    return {{"T_a", kT_aEffect, tA}, {"alpha", kAlphaEqual, column("alpha")}};
-  if (point == "feed")
-    return {{"alpha", kAlphaEqual, column("alpha")}, {"T_a", kT_aEffect, tA}};
+  const auto ta = [](const Part& p, const Split&, const RowsByPoint& rows) { return tA(p, only(rows)); };
+  if (point == "ta") return {{"T_a", kT_aEffect, false, ta}, {"alpha", kAlphaEqual, false, column("alpha")}};
+  if (point == "feed") return {{"alpha", kAlphaEqual, false, column("alpha")}, {"T_a", kT_aEffect, false, ta}};
   if (point == "klw")
-    return {{"log mean k_l", std::log(kKlwRatio),
-             [](const Part& p, const Split& s, std::size_t v, const std::string& at) {
-               Measured m;
-               std::vector<double> logs;
-               for (const double x : seriesMeans(p, s.arms.at(at).at(v))) logs.push_back(x > 0 ? std::log(x) : std::nan(""));
-               m.estimate = runMean(logs);
-               return m;
-             }}};
-  if (point == "sm2")
-    return {{"SM2: C after C", kSm2,
-             [](const Part& p, const Split& s, std::size_t v, const std::string& at) {
-               auto c = memoryCounts(p, s.arms.at(at).at(v));
+    return {{"log mean k_l", std::log(kKlwRatio), false,
+             [](const Part& p, const Split&, const RowsByPoint& rows) { return logMeanKl(p, only(rows)); }},
+            {"log(k_l(20) / k_l(160))", std::log(kKlwRatio), true, klwRatio}};
+  if (point == "sm2") {
+    const double paperSe = std::sqrt(0.72 * 0.28 / 211);  // the paper's binomial error (211 data)
+    return {{"SM2: C after C", kSm2, false,
+             [paperSe](const Part& p, const Split&, const RowsByPoint& rows) {
+               auto c = memoryCounts(p, only(rows));
                Measured m{pooledShare(c["SM2/C"], c["SM2"]), ""};
-               if (m.estimate.ok())
-                 m.rowVerdict = judge({true, m.estimate.value - 0.72, std::hypot(m.estimate.se, std::sqrt(0.72 * 0.28 / 211)),
-                                       m.estimate.runs, kSm2, 0, std::sqrt(0.72 * 0.28 / 211)}).text;
+               if (m.estimate.ok() && m.estimate.runs > 1)
+                 m.rowVerdict = judge({true, m.estimate.value - 0.72, std::hypot(m.estimate.se, paperSe), m.estimate.runs,
+                                       kSm2, 0, paperSe}).text;
                return m;
              }},
-            {"C share before the stop", kCShare, [](const Part& p, const Split& s, std::size_t v, const std::string& at) {
-               auto c = memoryCounts(p, s.arms.at(at).at(v));
+            {"C share before the stop", kCShare, false, [](const Part& p, const Split&, const RowsByPoint& rows) {
+               auto c = memoryCounts(p, only(rows));
                std::vector<double> both(c["SM2"].size());
                for (std::size_t i = 0; i < both.size(); ++i) both[i] = c["SM2"][i] + c["SM1"][i];
                Measured m{pooledShare(c["SM2"], both), ""};
-               if (m.estimate.ok())
+               if (m.estimate.ok() && m.estimate.runs > 1)
                  m.rowVerdict = judge({false, m.estimate.value - 0.5, m.estimate.se, m.estimate.runs, kCShare}).text;
                return m;
              }}};
-  if (point == "alpha") return {{"alpha", kAlphaEqual, column("alpha")}};
+  }
+  if (point == "alpha")
+    return {{"alpha", kAlphaEqual, false, column("alpha")}, {"d alpha / d log10 w", kAlphaPerDecadeW, true, alphaSlope}};
   return {};
 }
 
-// Results of a whole part at one value (across its points): klw's ratio, alpha's slope in w.
-std::vector<std::pair<std::string, double>> partResultsOf(const std::string& point) {
-  if (point == "klw") return {{"log(k_l(20) / k_l(160))", std::log(effect::kKlwRatio)}};
-  if (point == "alpha") return {{"d alpha / d log10 w", effect::kAlphaPerDecadeW}};
-  return {};
+// A value's rows (index v of the reading's values) at one point, or at every point.
+RowsByPoint rowsOf(const Split& s, std::size_t v, const std::string* point) {
+  RowsByPoint out;
+  for (const auto& [at, byValue] : s.arms)
+    if ((!point || at == *point) && byValue.count(v)) out[at] = byValue.at(v).rows;
+  return out;
 }
-Measured partMeasure(const std::string& point, const Part& p, const Split& s, std::size_t value) {
-  return point == "klw" ? klwRatio(p, s, value) : point == "alpha" ? alphaSlope(p, s, value) : Measured{};
+
+// Under "run_seeds": "per_replica" a replica's children share their seed at every point and
+// value (common random numbers): the difference is taken replica by replica, jackknifed over
+// the replicas both arms have at every point (each left out of both arms at once).
+RunEstimate pairedDifference(const Part& p, const Split& s, const Result& r, const RowsByPoint& base,
+                             const RowsByPoint& alt) {
+  std::map<std::string, int> count;  // seed -> the arms and points that have it
+  for (const RowsByPoint* arm : {&base, &alt})
+    for (const auto& [point, rows] : *arm) {
+      std::set<std::string> seen;
+      for (const std::size_t row : rows) seen.insert(p.children.text(row, "seed"));
+      for (const std::string& seed : seen) ++count[seed];
+    }
+  std::vector<std::string> seeds;
+  for (const auto& [seed, n] : count)
+    if (n == static_cast<int>(base.size() + alt.size())) seeds.push_back(seed);
+  if (seeds.size() < 3) return {};
+  const auto keep = [&](const RowsByPoint& arm, const std::string* out) {
+    RowsByPoint kept;
+    for (const auto& [point, rows] : arm)
+      for (const std::size_t row : rows) {
+        const std::string seed = p.children.text(row, "seed");
+        if (std::binary_search(seeds.begin(), seeds.end(), seed) && (!out || seed != *out)) kept[point].push_back(row);
+      }
+    return kept;
+  };
+  const auto difference = [&](const std::string* out) {
+    return r.measure(p, s, keep(alt, out)).estimate.value - r.measure(p, s, keep(base, out)).estimate.value;
+  };
+  return jackknife(seeds.size(), difference(nullptr), [&](std::size_t k) { return difference(&seeds[k]); });
 }
 
 std::string cell(const std::string& s) {
@@ -290,7 +335,10 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
       "point's series and jackknifed over them; alpha the mean over replicas of each replica's alpha; k_l the mean of "
       "log of each series' mean k_l; the SM2 fraction and the C share pooled over stops and jackknifed over runs; "
       "log(k_l(20) / k_l(160)) and alpha's slope in log10 w as the rows take them). d = this value's - the default's, "
-      "its error the two errors combined, the runs the fewer of the two arms'. The rule is the report's equality rule "
+      "its error the two errors combined, the runs the fewer of the two arms'; in a part whose sweep gives every point "
+      "the same run seeds (`run_seeds` \"per_replica\", docs/sweeps.md: the readings of what is summed, `klre` and "
+      "`klrc`, whose values are one trajectory per replica), d is taken replica by replica instead, its error the "
+      "jackknife's over the replicas, each left out of both values at once. The rule is the report's equality rule "
       "with E the effect of the result's own row (docs/reproduction.md, \"The effects E\") and f = " +
       num(kEffectFraction) +
       ": the reading **moves** a result when |d| is beyond two calibrated errors; it **does not move** it when |d| is "
@@ -309,31 +357,42 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
     const std::string point = name.substr(dash + 1), reading = name.substr(3, dash - 3);
     const Split s = split(p);
     if (s.values.size() < 2) continue;
-    const auto compare = [&](const std::string& at, const std::string& result, double E, const Measured& base,
-                             const Measured& alt, std::size_t v) {
-      const double d = alt.estimate.value - base.estimate.value;
-      const double se = std::hypot(alt.estimate.se, base.estimate.se);
-      const Verdict verdict = base.estimate.ok() && alt.estimate.ok()
-                                  ? judge({true, d, se, std::min(alt.estimate.runs, base.estimate.runs), E})
-                                  : Verdict{};
-      if (verdict.kind == VerdictKind::Differs) movedBy[reading].push_back(result + " at " + at + " (" + valueText(s.values[v]) + ")");
-      table += "| `" + name + "` | " + cell(at) + " | " + cell(result) + " | " + cell(valueText(s.values[v])) + " | " +
-               est(base.estimate) + " | " + est(alt.estimate) + " | " +
-               (verdict.kind == VerdictKind::None ? "n/a" : show({d, se}, 3) + (se > 0 ? " (z " + num(d / se, 2) + ")" : "")) + " | " +
-               movedText(verdict) + " | " +
-               (base.rowVerdict.empty() ? "-" : cell(base.rowVerdict) + "; " + cell(alt.rowVerdict)) + " |\n";
-      ++rows;
-    };
-    for (const Result& r : resultsOf(point))
-      for (const auto& [at, byValue] : s.arms) {
-        if (!byValue.count(0)) continue;
-        const Measured base = r.measure(p, s, 0, at);
-        for (std::size_t v = 1; v < s.values.size(); ++v)
-          if (byValue.count(v)) compare(at, r.name, r.effect, base, r.measure(p, s, v, at), v);
+    const bool paired = atPath(p.part, "sweep.run_seeds") == json("per_replica");
+    for (const Result& r : resultsOf(point)) {
+      std::vector<std::string> points;
+      if (r.acrossPoints) points.push_back("");
+      else
+        for (const auto& [at, byValue] : s.arms) points.push_back(at);
+      for (const std::string& at : points) {
+        const std::string* only = r.acrossPoints ? nullptr : &at;
+        const RowsByPoint baseRows = rowsOf(s, 0, only);
+        if (baseRows.empty()) continue;
+        const Measured base = r.measure(p, s, baseRows);
+        for (std::size_t v = 1; v < s.values.size(); ++v) {
+          const RowsByPoint altRows = rowsOf(s, v, only);
+          if (altRows.empty()) continue;
+          const Measured alt = r.measure(p, s, altRows);
+          // The difference: replica by replica where the part pairs them, else the two arms'
+          // estimates with their errors combined.
+          RunEstimate d = paired ? pairedDifference(p, s, r, baseRows, altRows) : RunEstimate{};
+          if (!paired && base.estimate.ok() && alt.estimate.ok())
+            d = {alt.estimate.value - base.estimate.value, std::hypot(alt.estimate.se, base.estimate.se),
+                 std::min(alt.estimate.runs, base.estimate.runs)};
+          const Verdict verdict = d.ok() ? judge({true, d.value, d.se, d.runs, r.effect}) : Verdict{};
+          const std::string where = r.acrossPoints ? "all points" : at;
+          if (verdict.kind == VerdictKind::Differs)
+            movedBy[reading].push_back(r.name + " at " + where + " (" + valueText(s.values[v]) + ")");
+          table += "| `" + name + "` | " + cell(where) + " | " + cell(r.name) + " | " + cell(valueText(s.values[v])) + " | " +
+                   est(base.estimate) + " | " + est(alt.estimate) + " | " +
+                   (verdict.kind == VerdictKind::None
+                        ? std::string("n/a")
+                        : show({d.value, d.se}, 3) + (d.se > 0 ? " (z " + num(d.value / d.se, 2) + ")" : "") +
+                              (paired ? ", paired over " + std::to_string(d.runs) + " replicas" : "")) +
+                   " | " + movedText(verdict) + " | " +
+                   (base.rowVerdict.empty() ? "-" : cell(base.rowVerdict) + "; " + cell(alt.rowVerdict)) + " |\n";
+          ++rows;
+        }
       }
-    for (const auto& [result, E] : partResultsOf(point)) {
-      const Measured base = partMeasure(point, p, s, 0);
-      for (std::size_t v = 1; v < s.values.size(); ++v) compare("all points", result, E, base, partMeasure(point, p, s, v), v);
     }
   }
   md += "## Results\n\n";

@@ -40,6 +40,7 @@ readings = {
 }
 # The fed pile at T = 80 gets few drops per window: the pilet parts watch its drift over windows
 # of 4000 (both values of the axis, so that only the interval differs) and feed for up to 2e5.
+pairedReadings = {"klre", "klrc"}
 pileOverride = {"pilet": {"drift_window": 4000, "feed_max_time": 200000}}
 extra = {}
 try:
@@ -67,6 +68,9 @@ for rname, (rtitle, field, values, at) in readings.items():
         if rname in pileOverride: base["scene"].setdefault("pile", {}).update(pileOverride[rname])
         sweep = {"base": base, "grid": grid, "replicas": p["replicas"], "executor": "local"}
         if p["fed"]: sweep["pile_seeds"] = "per_replica"
+        # A reading of what is summed only: one trajectory per replica for both values
+        # (common random numbers), so that the report takes their difference replica by replica.
+        if rname in pairedReadings: sweep["run_seeds"] = "per_replica"
         part["sweep"] = sweep
         with open(os.path.join(out, f"ms-{rname}-{pname}.json"), "w") as f:
             json.dump(part, f, indent=2, ensure_ascii=True)

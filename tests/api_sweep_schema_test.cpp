@@ -58,7 +58,7 @@ TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   std::set<std::string> keys;
   for (const auto& [key, value] : schema().at("properties").items()) keys.insert(key);
   EXPECT_EQ(keys, (std::set<std::string>{"base", "grid", "replicas", "executor", "t_star_reference_interval",
-                                         "pile_seeds", "replica_offset"}));
+                                         "pile_seeds", "run_seeds", "replica_offset"}));
 
   // planSweep takes each of them (a full request plans) and refuses any other key.
   json full = minimalRequest();
@@ -67,6 +67,7 @@ TEST(SweepSchema, TopLevelPropertiesAreTheKeysPlanSweepAccepts) {
   full["executor"] = "external";
   full["t_star_reference_interval"] = 40;
   full["pile_seeds"] = "per_replica";
+  full["run_seeds"] = "per_replica";
   full["replica_offset"] = 4;
   const SweepPlanResult ok = planSweep(full);
   EXPECT_TRUE(ok.ok()) << describe(ok.errors);
@@ -118,6 +119,27 @@ TEST(SweepSchema, PileSeedsEnumIsWhatPlanSweepAccepts) {
   const SweepPlanResult bad = planSweep(request);
   ASSERT_EQ(bad.errors.size(), 1u) << describe(bad.errors);
   EXPECT_EQ(bad.errors[0].path, "pile_seeds");
+  EXPECT_NE(bad.errors[0].allowed.find("per_replica"), std::string::npos) << bad.errors[0].allowed;
+}
+
+TEST(SweepSchema, RunSeedsEnumIsWhatPlanSweepAccepts) {
+  const json& runSeeds = schema().at("properties").at("run_seeds");
+  EXPECT_EQ(runSeeds.at("enum").get<std::set<std::string>>(), (std::set<std::string>{"per_child", "per_replica"}));
+  EXPECT_EQ(runSeeds.at("default"), "per_child");
+  EXPECT_EQ(planSweep(minimalRequest()).plan.run_seeds, "per_child");
+  for (const std::string& e : runSeeds.at("enum").get<std::vector<std::string>>()) {
+    json request = minimalRequest();
+    request["run_seeds"] = e;
+    const SweepPlanResult r = planSweep(request);
+    EXPECT_TRUE(r.ok()) << e << ": " << describe(r.errors);
+    EXPECT_EQ(r.plan.run_seeds, e);
+  }
+  json request = minimalRequest();
+  request["run_seeds"] = 7;
+  const SweepPlanResult bad = planSweep(request);
+  ASSERT_EQ(bad.errors.size(), 1u) << describe(bad.errors);
+  EXPECT_EQ(bad.errors[0].path, "run_seeds");
+  EXPECT_EQ(bad.errors[0].value, "7");
   EXPECT_NE(bad.errors[0].allowed.find("per_replica"), std::string::npos) << bad.errors[0].allowed;
 }
 

@@ -143,6 +143,38 @@ TEST(StudySensitivity, ModeMemoryIsSplitByTheJobsValue) {
       << md;
 }
 
+// A reading of what is summed, its sweep with "run_seeds": "per_replica": the children of a
+// replica share their seed, and d is taken replica by replica. alpha -1, -1.5, -2 against
+// -1.1, -1.62, -2.08: d = -0.1 ± 0.012 (the spread of the three differences), beyond 4.53
+// errors: moves, where the arms' own errors (0.29 each) could not have told. T_a 4, 5, 6
+// against 4.02, 5, 5.98 (100 runs each): pooled 5 in both, each replica left out of both
+// arms at once gives -0.01, 0, 0.01: d = 0 ± 0.012, within 0.052 < 0.5: does not move.
+TEST(StudySensitivity, ARunSeedsPerReplicaPartIsComparedReplicaByReplica) {
+  Hand h;
+  const json base = {{"scene", {{"table_width", 20}, {"feed", {{"interval", 80}, {"height", 20}}}}},
+                     {"run", {{"duration", 10000}}}};
+  const json grid = json::array({{{"field", "observables.k_lr_energy"}, {"values", {"total", "translational"}}}});
+  h.part("ms-klre-ta", base, grid, 3, "observables.k_lr_energy,seed,T_a,T_a_runs,alpha",
+         {"total,11,4,100,-1", "total,12,5,100,-1.5", "total,13,6,100,-2", "translational,11,4.02,100,-1.1",
+          "translational,12,5,100,-1.62", "translational,13,5.98,100,-2.08"});
+  json part = json::parse(slurp(h.out / "ms-klre-ta" / "part.json"));
+  part["sweep"]["run_seeds"] = "per_replica";
+  std::ofstream(h.out / "ms-klre-ta" / "part.json") << part.dump();
+  const std::string md = h.report();
+  EXPECT_NE(row(md, "ms-klre-ta", "-", "alpha").find("| -1.5 ± 0.29 (3) | -1.6 ± 0.28 (3) | -0.1 ± 0.012 (z -8.7), paired over 3 "
+                                                     "replicas | **moves** |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(row(md, "ms-klre-ta", "-", "T_a").find("| 0 ± 0.012 (z 0), paired over 3 replicas | does not move |"), std::string::npos)
+      << md;
+  // The same numbers unpaired: the arms' errors combined decide neither.
+  part["sweep"].erase("run_seeds");
+  std::ofstream(h.out / "ms-klre-ta" / "part.json") << part.dump();
+  const std::string unpaired = h.report();
+  EXPECT_NE(row(unpaired, "ms-klre-ta", "-", "alpha").find("| undecided ("), std::string::npos) << unpaired;
+  EXPECT_NE(row(unpaired, "ms-klre-ta", "-", "T_a").find("| undecided ("), std::string::npos) << unpaired;
+}
+
 TEST(StudySensitivity, NoPartsNoResults) {
   Hand h;
   fs::create_directories(h.out);

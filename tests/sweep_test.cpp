@@ -7,6 +7,7 @@
 #include "sandpile/cost_model.h"
 #include "sandpile/fingerprint.h"
 #include "sandpile/initial_pile.h"
+#include "sandpile/job_pipeline.h"
 #include "sandpile/replicas.h"
 #include "test_support.h"
 
@@ -183,6 +184,57 @@ TEST(SweepCost, EstimateIsTheSumOverChildrenOfTheCostModel) {
   ASSERT_TRUE(se.contains("upper_bound"));
   EXPECT_EQ(se["upper_bound"].get<std::string>().rfind("2 of 2 children sleep", 0), 0u) << se["upper_bound"];
   EXPECT_EQ(se["freezing_children"], 0);
+}
+
+// "run_seeds": "per_replica" (common random numbers): replica r of every point runs with the
+// same seed, commonReplicaSeed(base run.seed, r), distinct across r and from any per-child seed;
+// the request stores it only when not the default. Points that differ only in what is summed
+// (observables.k_lr_energy) are then one trajectory: the two children of a replica end in the
+// same state, bit for bit, and differ in k_l alone, translational at most total.
+TEST(SweepPlan, PerReplicaRunSeedsPairThePoints) {
+  const json grid = {{{"field", "observables.k_lr_energy"}, {"values", {"total", "translational"}}}};
+  json req = request(tinyBase(40), grid, 2);
+  const SweepPlanResult perChild = planSweep(req);
+  ASSERT_TRUE(perChild.ok()) << allErrors(perChild);
+  EXPECT_FALSE(perChild.plan.request.contains("run_seeds"));
+  req["run_seeds"] = "per_replica";
+  const SweepPlanResult r = planSweep(req);
+  ASSERT_TRUE(r.ok()) << allErrors(r);
+  ASSERT_EQ(r.plan.children.size(), 4u);  // point-major: (total, 0), (total, 1), (translational, 0), ...
+  EXPECT_EQ(r.plan.request["run_seeds"], "per_replica");
+  std::set<std::uint64_t> seeds;
+  for (const SweepChild& c : r.plan.children) {
+    EXPECT_EQ(c.config.run.seed, commonReplicaSeed(3, c.replica));
+    EXPECT_LT(c.config.run.seed, std::uint64_t{1} << 53);
+    EXPECT_EQ(parseJobSpec(c.spec_json).config.run.seed, c.config.run.seed);
+    seeds.insert(c.config.run.seed);
+  }
+  EXPECT_EQ(seeds.size(), 2u);
+  for (const SweepChild& c : perChild.plan.children) EXPECT_EQ(seeds.count(c.config.run.seed), 0u);
+  // One trajectory, two readings.
+  for (int replica = 0; replica < 2; ++replica) {
+    const JobConfig& total = r.plan.children[static_cast<std::size_t>(replica)].config;
+    const JobConfig& translational = r.plan.children[static_cast<std::size_t>(2 + replica)].config;
+    const JobRun a = runJob(total, {}), b = runJob(translational, {});
+    ASSERT_EQ(a.outcome, JobRun::Outcome::Finished) << a.failure;
+    ASSERT_EQ(b.outcome, JobRun::Outcome::Finished) << b.failure;
+    // The state hash also mixes the series, k_l among them: the particles, compared bit for bit.
+    const Particles &pa = a.simulation->particles(), &pb = b.simulation->particles();
+    EXPECT_EQ(pa.x, pb.x);
+    EXPECT_EQ(pa.y, pb.y);
+    EXPECT_EQ(pa.vx, pb.vx);
+    EXPECT_EQ(pa.omega, pb.omega);
+    EXPECT_EQ(a.simulation->series().find("x_top")->values, b.simulation->series().find("x_top")->values);
+    const auto& ka = a.simulation->series().find("k_l")->values;
+    const auto& kb = b.simulation->series().find("k_l")->values;
+    ASSERT_EQ(ka.size(), kb.size());
+    bool differs = false;
+    for (std::size_t k = 0; k < ka.size(); ++k) {
+      EXPECT_LE(kb[k], ka[k] * (1 + 1e-12) + 1e-300) << "sample " << k;
+      differs = differs || kb[k] != ka[k];
+    }
+    EXPECT_TRUE(differs);  // rotation is part of the total
+  }
 }
 
 // "pile_seeds": "per_replica" (issue 16): replica r of every point gets the same pile seed,

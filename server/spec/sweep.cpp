@@ -126,6 +126,11 @@ std::uint64_t pileReplicaSeed(std::uint64_t base_seed, int replica) {
   return splitmix64(base_seed ^ splitmix64(0x70696c65ULL + static_cast<std::uint64_t>(replica))) >> 11;
 }
 
+// No point's values are an empty object (a grid has 1 to 8 axes): a seed of its own.
+std::uint64_t commonReplicaSeed(std::uint64_t base_seed, int replica) {
+  return replicaSeed(base_seed, json::object(), replica);
+}
+
 std::uint64_t replicaSeed(std::uint64_t base_seed, const json& point_values, int replica) {
   const std::uint64_t h = splitmix64(base_seed ^ splitmix64(fnv1a(point_values.dump())) ^
                                      splitmix64(0x5eedULL + static_cast<std::uint64_t>(replica)));
@@ -176,10 +181,10 @@ SweepPlanResult planSweep(const json& request) {
   }
   for (const auto& [key, value] : request.items())
     if (key != "base" && key != "grid" && key != "replicas" && key != "executor" &&
-        key != "t_star_reference_interval" && key != "pile_seeds" && key != "replica_offset")
+        key != "t_star_reference_interval" && key != "pile_seeds" && key != "run_seeds" && key != "replica_offset")
       add(errors, key, shortDump(value),
           unknownKeyAllowed(key, {"base", "grid", "replicas", "replica_offset", "executor",
-                                  "t_star_reference_interval", "pile_seeds"}));
+                                  "t_star_reference_interval", "pile_seeds", "run_seeds"}));
 
   plan.base = request.value("base", json::object());
   if (!plan.base.is_object()) add(errors, "base", shortDump(plan.base), "a job spec object");
@@ -218,6 +223,13 @@ SweepPlanResult planSweep(const json& request) {
         "point gets scene.pile.seed from the base run.seed and r: one pile per replica)");
   else
     plan.pile_seeds = pileSeeds.get<std::string>();
+  const json runSeeds = request.value("run_seeds", json("per_child"));
+  if (runSeeds != "per_child" && runSeeds != "per_replica")
+    add(errors, "run_seeds", shortDump(runSeeds),
+        "\"per_child\" (each child its own run.seed, from the base run.seed, its point and its replica) or "
+        "\"per_replica\" (replica r of every point the same run.seed: common random numbers, paired points)");
+  else
+    plan.run_seeds = runSeeds.get<std::string>();
   if (!request.contains("grid")) add(errors, "grid", "(missing)", "an array of 1 to 8 axes");
   else plan.axes = readAxes(request["grid"], errors);
   if (!errors.empty() || !plan.base.is_object()) return out;
@@ -277,7 +289,7 @@ SweepPlanResult planSweep(const json& request) {
       SweepChild c;
       c.point = static_cast<int>(p);
       c.replica = r;
-      c.seed = replicaSeed(baseSeed, values, r);
+      c.seed = plan.run_seeds == "per_replica" ? commonReplicaSeed(baseSeed, r) : replicaSeed(baseSeed, values, r);
       c.config = child.config;
       c.config.run.seed = c.seed;
       // One pile per replica, unless the base or the grid names it.
@@ -301,6 +313,7 @@ SweepPlanResult planSweep(const json& request) {
   if (plan.t_star_reference_interval != kTStarReferenceInterval)
     plan.request["t_star_reference_interval"] = plan.t_star_reference_interval;
   if (plan.pile_seeds != "per_child") plan.request["pile_seeds"] = plan.pile_seeds;
+  if (plan.run_seeds != "per_child") plan.request["run_seeds"] = plan.run_seeds;
   if (plan.replica_offset != 0) plan.request["replica_offset"] = plan.replica_offset;
   return out;
 }

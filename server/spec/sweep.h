@@ -5,7 +5,8 @@
 //
 //   {"base": {job spec}, "grid": [{"field": "scene.feed.interval", "values": [1, 2, 5]}, ...],
 //    "replicas": 12, "executor": "local" | "external", "t_star_reference_interval": 80,
-//    "pile_seeds": "per_child" | "per_replica", "replica_offset": 0}
+//    "pile_seeds": "per_child" | "per_replica", "run_seeds": "per_child" | "per_replica",
+//    "replica_offset": 0}
 //
 // Grid points are the Cartesian product of the axes, the last axis varying fastest. Replica r
 // of a point (r from replica_offset, default 0) runs with run.seed = replicaSeed(base run.seed,
@@ -15,7 +16,11 @@
 // replica r of every point also gets scene.pile.seed = pileReplicaSeed(base run.seed, r), the
 // same at every point, so that the points of one replica start from one prepared pile
 // (unless the base or the grid sets scene.pile.seed); "per_child" (the default) leaves it
-// absent: each child's pile comes from its own run.seed.
+// absent: each child's pile comes from its own run.seed. With "run_seeds": "per_replica"
+// replica r of every point runs with run.seed = commonReplicaSeed(base run.seed, r): common
+// random numbers, so that points that differ only in what is measured (an observable's
+// reading) are the same trajectory, and a difference between points can be taken replica by
+// replica.
 #pragma once
 
 #include <cstdint>
@@ -55,6 +60,8 @@ struct SweepPlan {
   double t_star_reference_interval = kTStarReferenceInterval;
   // "per_child" or "per_replica" (above). In the canonical request only when not the default.
   std::string pile_seeds = "per_child";
+  // "per_child" or "per_replica" (above). In the canonical request only when not the default.
+  std::string run_seeds = "per_child";
   // The first replica's index: replicas replica_offset .. replica_offset + replicas - 1, so that
   // a second sweep of the same request with replica_offset = the first's replicas gives new
   // seeds (and piles under "per_replica"). In the canonical request only when not 0.
@@ -97,6 +104,8 @@ SweepPlanResult planSweep(const nlohmann::json& request);
 // splitmix64 of the base seed, an FNV-1a hash of the point's canonical values and the replica
 // index, kept to 53 bits (exact in every JSON reader).
 std::uint64_t replicaSeed(std::uint64_t base_seed, const nlohmann::json& point_values, int replica);
+// The run seed of replica r at every point under "run_seeds": "per_replica".
+std::uint64_t commonReplicaSeed(std::uint64_t base_seed, int replica);
 // The pile seed of replica r under "pile_seeds": "per_replica": splitmix64(base_seed xor
 // splitmix64(0x70696c65 ("pile") + r)), kept to 53 bits; independent of the point.
 std::uint64_t pileReplicaSeed(std::uint64_t base_seed, int replica);
