@@ -284,7 +284,7 @@ RunEstimate pairedDifference(const Part& p, const Split& s, const Result& r, con
   std::vector<std::string> seeds;
   for (const auto& [seed, n] : count)
     if (n == static_cast<int>(base.size() + alt.size())) seeds.push_back(seed);
-  if (seeds.size() < 3) return {};
+  if (seeds.size() < 2) return {};
   const auto keep = [&](const RowsByPoint& arm, const std::string* out) {
     RowsByPoint kept;
     for (const auto& [point, rows] : arm)
