@@ -9,6 +9,7 @@
 
 #include "http_curl.h"
 #include "server_harness.h"
+#include "test_support.h"
 
 namespace {
 
@@ -80,12 +81,13 @@ TEST(SweepServer, ASmallSweepRunsAndServesItsTableJobsAndPlots) {
   EXPECT_GT(r.document()["estimate"]["cpu_seconds"].get<double>(), 0);
 
   json status;
-  const auto deadline = Clock::now() + 120s;
-  do {
-    std::this_thread::sleep_for(200ms);
-    status = get(url + "/sweeps/" + id).document();
-  } while (status.value("status", "") != "successful" && Clock::now() < deadline);
-  ASSERT_EQ(status["status"], "successful") << status.dump();
+  const bool done = sandpile::test::waitUntil(
+      [&] {
+        status = get(url + "/sweeps/" + id).document();
+        return status.value("status", "") == "successful";
+      },
+      120s, "the sweep to succeed", 50ms);
+  ASSERT_TRUE(done) << status.dump();
   EXPECT_EQ(status["counts"]["successful"], 4);
   EXPECT_EQ(status["progress"], 100);
   EXPECT_EQ(status["eta_seconds"], 0);
