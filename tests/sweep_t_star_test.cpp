@@ -141,10 +141,8 @@ TEST(TStar, ATinySweepServesTheTableAndBothPlots) {
   ASSERT_TRUE(plan.ok());
   bool created = false;
   const SweepRecord sweep = sweeps.submit(plan.plan, sweeps.estimate(plan.plan), "", &created);
-  const auto deadline = std::chrono::steady_clock::now() + 180s;
-  while (sweeps.status(*store.sweep(sweep.id))["status"] != "successful" && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(50ms);
-  ASSERT_EQ(sweeps.status(*store.sweep(sweep.id))["status"], "successful");
+  ASSERT_TRUE(sandpile::test::waitUntil([&] { return sweeps.status(*store.sweep(sweep.id))["status"] == "successful"; }, 180s,
+                                        "the sweep to succeed", 50ms));
   const json results = sweeps.results(sweep);
   ASSERT_EQ(results["rows"].size(), 4u);
   EXPECT_EQ(results["t_star_reference_interval"], 5.0);

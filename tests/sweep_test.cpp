@@ -379,12 +379,7 @@ struct Service {
     return sweeps.submit(r.plan, sweeps.estimate(r.plan), "", &created);
   }
   bool waitFor(const std::function<bool()>& done, std::chrono::seconds timeout = 120s) {
-    const auto deadline = Clock::now() + timeout;
-    while (Clock::now() < deadline) {
-      if (done()) return true;
-      std::this_thread::sleep_for(50ms);
-    }
-    return done();
+    return sandpile::test::waitUntil(done, timeout, "the sweep", 50ms);
   }
   std::string status(const SweepRecord& s) { return sweeps.status(*store.sweep(s.id))["status"]; }
 };
