@@ -53,6 +53,7 @@ Finding modeFinding(const std::map<std::string, Part>& parts, const std::string&
     ours += "; Δt is " + num(100 * window / length, 2) + " % of each series, the share of its samples whose window is truncated";
   for (std::size_t k = 0; k < p.series.size(); ++k)
     for (const char* channel : {"k_l", "k_r"}) {
+      if (p.series[k].rows.empty()) continue;  // a child without a series (it failed)
       SeriesPlot plot;
       plot.name = channel;
       plot.unit = "m g d";

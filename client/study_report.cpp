@@ -170,8 +170,15 @@ std::map<std::string, Part> loadParts(const std::string& dir) {
     p.children = readCsv((e.path() / "children.csv").string());
     if (fs::exists(e.path() / "mode-memory.csv")) p.memory = readCsv((e.path() / "mode-memory.csv").string());
     if (fs::exists(e.path() / "f-w-length.csv")) p.f_w_length = readCsv((e.path() / "f-w-length.csv").string());
-    for (int k = 0; fs::exists(e.path() / ("series-" + std::to_string(k) + ".csv")); ++k)
-      p.series.push_back(readCsv((e.path() / ("series-" + std::to_string(k) + ".csv")).string()));
+    // series-K.csv is children.csv row K's; a child without one (it failed, or was not fetched)
+    // leaves an empty table, so that the later children keep their own.
+    std::size_t last = 0;
+    for (std::size_t k = 0; k < p.children.rows.size(); ++k)
+      if (fs::exists(e.path() / ("series-" + std::to_string(k) + ".csv"))) last = k + 1;
+    for (std::size_t k = 0; k < last; ++k) {
+      const fs::path file = e.path() / ("series-" + std::to_string(k) + ".csv");
+      p.series.push_back(fs::exists(file) ? readCsv(file.string()) : CsvTable{});
+    }
     parts.emplace(p.name, std::move(p));
   }
   return parts;
@@ -232,7 +239,9 @@ Finding judged(std::string key, std::string result, std::string paper, std::stri
   return f;
 }
 
-int writeReport(const ReportOptions& options, std::ostream& log) {
+namespace {
+
+int writeReportFrom(const ReportOptions& options, std::ostream& log) {
   std::map<std::string, Part> parts;
   try {
     parts = loadParts(options.out_dir);
@@ -308,19 +317,9 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
   }
   const std::string sensitivityPath = !options.sensitivity.empty() ? options.sensitivity
                                       : (fs::path(options.markdown).parent_path() / "model-sensitivity.md").string();
-  std::ofstream sensitivity(sensitivityPath, std::ios::trunc);
-  sensitivity << sensitivityReport(parts, pending);
-  sensitivity.close();
-  if (!sensitivity) {
-    log << "sandpile-study report: cannot write " << sensitivityPath << "\n";
-    return 2;
-  }
-  try {
-    md << closingNote(findings, (fs::path(options.out_dir) / "verdicts-before.csv").string());
-  } catch (const std::exception& e) {
-    log << "sandpile-study report: " << e.what() << "\n";
-    return 2;
-  }
+  // Both pages are built before either is written, so that a failure leaves neither half new.
+  const std::string sensitivityText = sensitivityReport(parts, pending);
+  md << closingNote(findings, (fs::path(options.out_dir) / "verdicts-before.csv").string());
   std::ofstream out(options.markdown, std::ios::trunc);
   out << md.str();
   out.close();
@@ -328,8 +327,29 @@ int writeReport(const ReportOptions& options, std::ostream& log) {
     log << "sandpile-study report: cannot write " << options.markdown << "\n";
     return 2;
   }
-  log << "wrote " << options.markdown << " (" << findings.size() << " results from " << parts.size() << " parts)\n";
+  std::ofstream sensitivity(sensitivityPath, std::ios::trunc);
+  sensitivity << sensitivityText;
+  sensitivity.close();
+  if (!sensitivity) {
+    log << "sandpile-study report: cannot write " << sensitivityPath << "\n";
+    return 2;
+  }
+  log << "wrote " << options.markdown << " and " << sensitivityPath << " (" << findings.size() << " results from "
+      << parts.size() << " parts)\n";
   return 0;
+}
+
+}  // namespace
+
+// A committed file the report cannot read as it expects (a part.json whose fields have other
+// types, a CSV cut short) ends the report with its message, exit 2, and writes nothing.
+int writeReport(const ReportOptions& options, std::ostream& log) {
+  try {
+    return writeReportFrom(options, log);
+  } catch (const std::exception& e) {
+    log << "sandpile-study report: " << e.what() << "\n";
+    return 2;
+  }
 }
 
 }  // namespace sandpile::study

@@ -26,6 +26,8 @@ using json = nlohmann::json;
 std::string valueText(const json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 bool sameValue(const std::string& cell, const json& v) {
   if (cell == valueText(v)) return true;
+  // children.csv writes a boolean as 1 or 0 (study_run.cpp).
+  if (v.is_boolean()) return cell == (v.get<bool>() ? "1" : "0");
   if (!v.is_number()) return false;
   char* end = nullptr;
   const double x = std::strtod(cell.c_str(), &end);
@@ -45,31 +47,46 @@ struct Split {
   std::vector<std::string> pointFields;
   std::map<std::string, std::map<std::size_t, Arm>> arms;  // point -> value index -> arm
   std::map<std::string, std::vector<double>> pointValues;  // point -> its axes' values
+  int unmatched = 0;              // successful children whose value is none of `values`
+  std::string problem;            // why the part cannot be split ("" when it can)
 };
 
 Split split(const Part& p) {
   Split s;
   const json grid = atPath(p.part, "sweep.grid");
-  if (!grid.is_array() || grid.empty()) return s;
-  const json& last = grid.back();
-  s.field = last.value("field", "");
-  if (last.contains("values") && last["values"].is_array())
-    for (const json& v : last["values"]) s.values.push_back(v);
-  for (std::size_t a = 0; a + 1 < grid.size(); ++a) s.pointFields.push_back(grid[a].value("field", ""));
+  if (!grid.is_array() || grid.empty()) {
+    s.problem = "its part.json has no sweep.grid";
+    return s;
+  }
+  for (const json& axis : grid)
+    if (!axis.is_object() || !axis.contains("field") || !axis["field"].is_string() || !axis.contains("values") ||
+        !axis["values"].is_array()) {
+      s.problem = "its part.json has a grid axis that is not {\"field\": text, \"values\": [...]}";
+      return s;
+    }
+  s.field = grid.back()["field"].get<std::string>();
+  for (const json& v : grid.back()["values"]) s.values.push_back(v);
+  for (std::size_t a = 0; a + 1 < grid.size(); ++a) s.pointFields.push_back(grid[a]["field"].get<std::string>());
   for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
     if (p.children.text(r, "status") != "successful") continue;
     const std::string cell = p.textValue(p.children, r, s.field);
     std::size_t index = s.values.size();
     for (std::size_t i = 0; i < s.values.size(); ++i)
       if (sameValue(cell, s.values[i])) index = i;
-    if (index == s.values.size()) continue;
+    if (index == s.values.size()) {
+      ++s.unmatched;
+      continue;
+    }
+    // A point by its values: numbers as numbers (20 and 20.0 are one width), else the text.
     std::string point;
     std::vector<double> at;
     for (const std::string& f : s.pointFields) {
       const std::size_t dot = f.rfind('.');
       const std::string shortName = f == "scene.table_width" ? "w" : f == "scene.feed.interval" ? "T" : f.substr(dot + 1);
-      point += (point.empty() ? "" : ", ") + shortName + " = " + p.textValue(p.children, r, f);
-      at.push_back(p.value(p.children, r, f));
+      const double value = p.value(p.children, r, f);
+      point += (point.empty() ? "" : ", ") + shortName + " = " +
+               (std::isfinite(value) ? num(value, 6) : p.textValue(p.children, r, f));
+      at.push_back(value);
     }
     if (point.empty()) point = "-";
     s.arms[point][index].rows.push_back(r);
@@ -209,7 +226,7 @@ Measured alphaSlope(const Part& p, const Split& s, const RowsByPoint& rows) {
     const std::vector<double>& values = s.pointValues.at(point);
     if (values.size() != 2) continue;
     const RunEstimate a = childMean(p, at, "alpha").estimate;
-    if (!a.ok() || !(a.se > 0) || !(values[0] > 0)) continue;
+    if (!a.ok() || !(a.se > 0) || !(values[0] > 0) || !std::isfinite(values[1])) continue;
     x.push_back(std::log10(values[0])), y.push_back(a.value), se.push_back(a.se);
     group.push_back(groups.emplace(values[1], static_cast<int>(groups.size())).first->second);
     runs = runs == 0 ? a.runs : std::min(runs, a.runs);
@@ -330,15 +347,23 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
       "the same rule, analysed alike. `scripts/model-sensitivity-parts.py docs/reproduction/parts` writes the parts; "
       "`bash scripts/study.sh PART ...` runs them; `build/bin/sandpile-study report` writes this page with "
       "docs/reproduction.md.\n\n"
-      "## How a result is judged (written before any part ran)\n\n"
+      "## How a result is judged\n\n"
+      "Written before any part ran; the paired difference (below) was added on 2026-12-25 at 11:11 UTC, after "
+      "`ms-theta-klw` (unpaired) had run and before any paired part did.\n\n"
       "Each result is measured on each value's runs as docs/reproduction.md measures its row (T_a pooled over a "
       "point's series and jackknifed over them; alpha the mean over replicas of each replica's alpha; k_l the mean of "
       "log of each series' mean k_l; the SM2 fraction and the C share pooled over stops and jackknifed over runs; "
       "log(k_l(20) / k_l(160)) and alpha's slope in log10 w as the rows take them). d = this value's - the default's, "
       "its error the two errors combined, the runs the fewer of the two arms'; in a part whose sweep gives every point "
       "the same run seeds (`run_seeds` \"per_replica\", docs/sweeps.md: the readings of what is summed, `klre` and "
-      "`klrc`, whose values are one trajectory per replica), d is taken replica by replica instead, its error the "
-      "jackknife's over the replicas, each left out of both values at once. The rule is the report's equality rule "
+      "`klrc`, whose values are then one trajectory per replica, except where the feed pauses end on k_l and k_r "
+      "(`sm2`): there the two values share their drops' random numbers and part ways at the first pause), d is taken "
+      "replica by replica instead, its error the jackknife's over the replicas, each left out of both values at once "
+      "(where two replicas at least are in both values at every point; otherwise unpaired, and the row says so). A "
+      "paired error over 2 replicas has 1 degree of freedom; a paired slope over w needs 3 (each point's error from "
+      "the replicas left). Unpaired, replica r of both values may start from the same fed pile (`pile_seeds` "
+      "\"per_replica\"), which correlates the arms positively: combining their errors then overstates d's error, so "
+      "an unpaired row errs towards undecided. The rule is the report's equality rule "
       "with E the effect of the result's own row (docs/reproduction.md, \"The effects E\") and f = " +
       num(kEffectFraction) +
       ": the reading **moves** a result when |d| is beyond two calibrated errors; it **does not move** it when |d| is "
@@ -347,6 +372,7 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
       "number (same rule as docs/reproduction.md), so that a reading that moves a result can be seen to change the "
       "row's verdict or not. A count in parentheses is the runs behind an estimate.\n\n";
   std::map<std::string, std::vector<std::string>> movedBy;  // reading -> results it moves
+  std::string notes;  // parts or children left out, and why
   std::string table =
       "| part | point | result | value | default | this value | d | reading's effect | row's verdict: default; this value |\n"
       "|---|---|---|---|---|---|---|---|---|\n";
@@ -356,7 +382,13 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
     const std::size_t dash = name.rfind('-');
     const std::string point = name.substr(dash + 1), reading = name.substr(3, dash - 3);
     const Split s = split(p);
-    if (s.values.size() < 2) continue;
+    if (!s.problem.empty() || s.values.size() < 2) {
+      notes += "- `" + name + "` is left out: " + (s.problem.empty() ? "its reading has fewer than two values" : s.problem) + ".\n";
+      continue;
+    }
+    if (s.unmatched > 0)
+      notes += "- `" + name + "`: " + std::to_string(s.unmatched) + " successful children have a value of `" + s.field +
+               "` that is none of the part's values; they are left out.\n";
     const bool paired = atPath(p.part, "sweep.run_seeds") == json("per_replica");
     for (const Result& r : resultsOf(point)) {
       std::vector<std::string> points;
@@ -372,10 +404,14 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
           const RowsByPoint altRows = rowsOf(s, v, only);
           if (altRows.empty()) continue;
           const Measured alt = r.measure(p, s, altRows);
+          if (!base.estimate.ok() && !alt.estimate.ok()) continue;  // e.g. a ratio of widths the part has not
           // The difference: replica by replica where the part pairs them, else the two arms'
           // estimates with their errors combined.
           RunEstimate d = paired ? pairedDifference(p, s, r, baseRows, altRows) : RunEstimate{};
-          if (!paired && base.estimate.ok() && alt.estimate.ok())
+          // Paired only where two replicas at least are in both values at every point (a
+          // children.csv without seeds, or a replica missing from one value, falls back).
+          const bool pairedHere = d.ok();
+          if (!pairedHere && base.estimate.ok() && alt.estimate.ok())
             d = {alt.estimate.value - base.estimate.value, std::hypot(alt.estimate.se, base.estimate.se),
                  std::min(alt.estimate.runs, base.estimate.runs)};
           const Verdict verdict = d.ok() ? judge({true, d.value, d.se, d.runs, r.effect}) : Verdict{};
@@ -387,7 +423,9 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
                    (verdict.kind == VerdictKind::None
                         ? std::string("n/a")
                         : show({d.value, d.se}, 3) + (d.se > 0 ? " (z " + num(d.value / d.se, 2) + ")" : "") +
-                              (paired ? ", paired over " + std::to_string(d.runs) + " replicas" : "")) +
+                              (pairedHere ? ", paired over " + std::to_string(d.runs) + " replicas"
+                               : paired   ? ", unpaired (too few replicas in both values)"
+                                          : "")) +
                    " | " + movedText(verdict) + " | " +
                    (base.rowVerdict.empty() ? "-" : cell(base.rowVerdict) + "; " + cell(alt.rowVerdict)) + " |\n";
           ++rows;
@@ -405,7 +443,7 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
       if (startsWith(name, "ms-") && !startsWith(name, "ms-a3d-")) readings.insert(name.substr(3, name.rfind('-') - 3));
     for (const std::string& r : readings) {
       md += "- `" + r + "`: ";
-      if (!movedBy.count(r)) md += "none of its results measured so far\n";
+      if (!movedBy.count(r)) md += "moves none of the results measured so far\n";
       else {
         std::string list;
         for (const std::string& m : movedBy[r]) list += (list.empty() ? "" : "; ") + m;
@@ -414,6 +452,7 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
     }
     md += "\n" + table + "\n";
   }
+  if (!notes.empty()) md += "Left out:\n\n" + notes + "\n";
   md += "## Parts\n\n| part | title | status | children | core-h | runs |\n|---|---|---|---|---|---|\n";
   double hours = 0;
   for (const auto& [name, p] : parts) {

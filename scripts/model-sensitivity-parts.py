@@ -68,8 +68,10 @@ for rname, (rtitle, field, values, at) in readings.items():
         if rname in pileOverride: base["scene"].setdefault("pile", {}).update(pileOverride[rname])
         sweep = {"base": base, "grid": grid, "replicas": p["replicas"], "executor": "local"}
         if p["fed"]: sweep["pile_seeds"] = "per_replica"
-        # A reading of what is summed only: one trajectory per replica for both values
-        # (common random numbers), so that the report takes their difference replica by replica.
+        # A reading of what is summed only: the same run seeds for both values (common random
+        # numbers), one trajectory per replica except where the feed pauses end on k_l, k_r (sm2:
+        # there they share their drops' random numbers and part at the first pause), so that the
+        # report takes their difference replica by replica.
         if rname in pairedReadings: sweep["run_seeds"] = "per_replica"
         part["sweep"] = sweep
         with open(os.path.join(out, f"ms-{rname}-{pname}.json"), "w") as f:

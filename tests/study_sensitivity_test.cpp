@@ -175,6 +175,60 @@ TEST(StudySensitivity, ARunSeedsPerReplicaPartIsComparedReplicaByReplica) {
   EXPECT_NE(row(unpaired, "ms-klre-ta", "-", "T_a").find("| undecided ("), std::string::npos) << unpaired;
 }
 
+// A boolean reading (scene.pile.feed_at_run_interval) as children.csv writes it, 0 and 1; a
+// failed child without its series (children.csv row 0) leaves the others' series to their own
+// rows; a child whose value is none of the part's is counted and left out.
+TEST(StudySensitivity, BooleanValuesAndAFailedChildKeepTheRowsApart) {
+  Hand h;
+  const json base = {{"scene", {{"table_width", 20}, {"feed", {{"interval", 80}}}}}, {"run", {{"duration", 10000}}}};
+  const json grid = json::array({{{"field", "scene.pile.feed_at_run_interval"}, {"values", {false, true}}}});
+  h.part("ms-pilet-klw", base, grid, 3, "scene.pile.feed_at_run_interval,seed",
+         {"0,1", "0,2", "0,3", "1,4", "1,5", "1,6", "2,7"});
+  // Row 0 failed: its status, and no series-0.csv.
+  const fs::path dir = h.out / "ms-pilet-klw";
+  std::string children = slurp(dir / "children.csv");
+  children.replace(children.find("j0,successful"), 13, "j0,failed");
+  std::ofstream(dir / "children.csv") << children;
+  const double means[7] = {0, 1.0, 1.2, 2.0, 2.2, 2.4, 9};  // rows 1-2: false; 3-5: true
+  for (int k = 1; k < 7; ++k) {
+    std::ofstream series(dir / ("series-" + std::to_string(k) + ".csv"));
+    series << "t,k_l\n0," << means[k] << "\n1," << means[k] << "\n";
+  }
+  const std::string md = h.report();
+  // false: log 1.0, log 1.2 = 0.0912 ± 0.091; true: log 2, 2.2, 2.4 = 0.786 ± 0.053.
+  EXPECT_NE(row(md, "ms-pilet-klw", "-", "log mean k_l").find("| true | 0.0912 ± 0.091 (2) | 0.786 ± 0.053 (3) |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("- `ms-pilet-klw`: 1 successful children have a value of `scene.pile.feed_at_run_interval` that is none "
+                    "of the part's values; they are left out."),
+            std::string::npos)
+      << md;
+}
+
+// Paired by seed: a replica that one value lacks is left out of both (seeds 11, 12 in both,
+// 13 only in the default): d over 2 replicas, -0.1 and -0.12, is -0.11 ± 0.01.
+TEST(StudySensitivity, APairedPartPairsOnlyTheReplicasBothValuesHave) {
+  Hand h;
+  const json base = {{"scene", {{"table_width", 20}}}, {"run", {{"duration", 10000}}}};
+  const json grid = json::array({{{"field", "observables.k_lr_counts"}, {"values", {"table", "all"}}}});
+  h.part("ms-klrc-ta", base, grid, 3, "observables.k_lr_counts,seed,alpha",
+         {"table,11,-1", "table,12,-1.5", "table,13,-3", "all,11,-1.1", "all,12,-1.62", "all,14,-9"});
+  json part = json::parse(slurp(h.out / "ms-klrc-ta" / "part.json"));
+  part["sweep"]["run_seeds"] = "per_replica";
+  std::ofstream(h.out / "ms-klrc-ta" / "part.json") << part.dump();
+  const std::string md = h.report();
+  EXPECT_NE(row(md, "ms-klrc-ta", "-", "alpha").find("| -0.11 ± 0.01 (z -11), paired over 2 replicas |"), std::string::npos)
+      << md;
+}
+
+// A part.json whose grid is not what the report reads is named and left out, not a crash.
+TEST(StudySensitivity, AMalformedPartIsLeftOutWithItsReason) {
+  Hand h;
+  h.part("ms-theta-ta", {{"run", {{"duration", 10}}}}, json::array({7}), 1, "seed", {"1"});
+  const std::string md = h.report();
+  EXPECT_NE(md.find("- `ms-theta-ta` is left out: its part.json has a grid axis that is not"), std::string::npos) << md;
+}
+
 TEST(StudySensitivity, NoPartsNoResults) {
   Hand h;
   fs::create_directories(h.out);

@@ -3,6 +3,7 @@
 // and the CSV rows as the report reads them back.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <string>

@@ -19,8 +19,9 @@
 // absent: each child's pile comes from its own run.seed. With "run_seeds": "per_replica"
 // replica r of every point runs with run.seed = commonReplicaSeed(base run.seed, r): common
 // random numbers, so that points that differ only in what is measured (an observable's
-// reading) are the same trajectory, and a difference between points can be taken replica by
-// replica.
+// reading, without feed pauses, whose end reads k_l and k_r) are the same trajectory, and a
+// difference between points can be taken replica by replica. Under "per_child" (the default)
+// every child's seed is distinct.
 #pragma once
 
 #include <cstdint>
