@@ -31,8 +31,12 @@ points = {
 # The readings: the keyword, its default first, then its alternatives (docs/model.md "The readings
 # and their keywords"); the points each is run at (all but where it cannot change anything).
 readings = {
-  "theta": ("the 2D Theta rule", "scene.contact.tangential", ["clipped_spring", "sign_aware_freeze", "unclipped_spring"], list(points)),
-  "uthist": ("the 2D history u_t's integration", "scene.contact.tangential", ["clipped_spring", "clipped_spring_ab2"], list(points)),
+  "theta": ("the 2D Theta rule", "scene.contact.tangential", ["clipped_spring", "sign_aware_freeze", "unclipped_spring"], ["ta", "klw"]),
+  "uthist": ("the 2D history u_t's integration", "scene.contact.tangential", ["clipped_spring", "clipped_spring_ab2"], ["ta", "klw"]),
+  # Where neither has run, the two readings of one keyword are one part: two parts would run
+  # the default's children twice, bit for bit (the same keyword, value and seed).
+  "tangential": ("the 2D Theta rule and the history u_t's integration", "scene.contact.tangential",
+                   ["clipped_spring", "sign_aware_freeze", "unclipped_spring", "clipped_spring_ab2"], ["sm2", "feed", "alpha"]),
   "klre": ("the energy k_l and k_r sum", "observables.k_lr_energy", ["total", "translational"], ["ta", "klw", "sm2", "feed"]),
   "klrc": ("the grains k_l and k_r count", "observables.k_lr_counts", ["table", "all"], ["ta", "klw", "sm2", "feed"]),
   "removal": ("the removal depth", "scene.removal_depth", [1, 3], list(points)),
@@ -41,6 +45,7 @@ readings = {
 # The fed pile at T = 80 gets few drops per window: the pilet parts watch its drift over windows
 # of 4000 (both values of the axis, so that only the interval differs) and feed for up to 2e5.
 pairedReadings = {"klre", "klrc"}
+seedOffset = {"klrc": 10}
 pileOverride = {"pilet": {"drift_window": 4000, "feed_max_time": 200000}}
 extra = {}
 try:
@@ -65,6 +70,9 @@ for rname, (rtitle, field, values, at) in readings.items():
                 assert children <= 16, f"ms-{rname}-{pname}: {children} children, over the 16 whose series are fetched"
                 part["fetch"]["series"]["children"] = children
         base = copy.deepcopy(p["base"])
+        # klre and klrc run with one seed per replica at every point (below): with the same base
+        # seed their defaults would be the same children, so klrc's seeds are offset.
+        if rname in seedOffset: base["run"]["seed"] += seedOffset[rname]
         if rname in pileOverride: base["scene"].setdefault("pile", {}).update(pileOverride[rname])
         sweep = {"base": base, "grid": grid, "replicas": p["replicas"], "executor": "local"}
         if p["fed"]: sweep["pile_seeds"] = "per_replica"

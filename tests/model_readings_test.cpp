@@ -375,7 +375,7 @@ TEST(ModelReadings, SensitivityPartsPlan) {
       }
     }
   }
-  EXPECT_EQ(parts, 29);
+  EXPECT_EQ(parts, 26);  // 23 readings at their points (theta and uthist one part where neither ran) and 3 of Fig. a3D
 }
 
 // Item 5's fed pile in 3D: the survey over the plate. Columns of spheres of diameter 1 stacked
