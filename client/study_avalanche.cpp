@@ -327,6 +327,16 @@ std::vector<Finding> pileStateFindings(const std::map<std::string, Part>& parts,
 // series and the fraction of samples above k_a, averaged over the series of each width.
 Finding surfaceFinding(const Part& p, const std::string& plotDir, std::string& figures) {
   std::map<double, std::vector<double>> means, active;
+  // Each child's mean and share above k_a from children.csv where the part fetched them
+  // (fetch.k_l_summary: series too long to commit), else from its series below.
+  const bool summarised = p.children.column("k_l_mean") >= 0;
+  if (summarised)
+    for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
+      const double m = p.children.number(r, "k_l_mean"), a = p.children.number(r, "k_l_active");
+      if (!std::isfinite(m) || !std::isfinite(a)) continue;
+      means[p.value(p.children, r, "scene.table_width")].push_back(m);
+      active[p.value(p.children, r, "scene.table_width")].push_back(a);
+    }
   for (std::size_t k = 0; k < p.series.size() && k < p.children.rows.size(); ++k) {
     const double w = p.value(p.children, k, "scene.table_width");
     const CsvTable& s = p.series[k];
@@ -342,8 +352,10 @@ Finding surfaceFinding(const Part& p, const std::string& plotDir, std::string& f
       sum += v, above += v > 0.05;
     }
     if (s.rows.empty()) continue;
-    means[w].push_back(sum / static_cast<double>(s.rows.size()));
-    active[w].push_back(above / static_cast<double>(s.rows.size()));
+    if (!summarised) {
+      means[w].push_back(sum / static_cast<double>(s.rows.size()));
+      active[w].push_back(above / static_cast<double>(s.rows.size()));
+    }
     const std::string file = p.name + "-" + std::to_string(k) + ".svg";
     std::ofstream(plotDir + "/" + file, std::ios::trunc) << seriesSvg(plot);
     figures += "![k_l, w = " + num(w, 4) + "](reproduction/" + file + ")\n";
@@ -361,7 +373,8 @@ Finding surfaceFinding(const Part& p, const std::string& plotDir, std::string& f
   const int n = both ? static_cast<int>(std::min(means[20].size(), means[160].size())) : 0;
   const double d = both ? std::log(m20.v / m160.v) : std::nan("");
   const double se = both ? std::hypot(m20.se / m20.v, m160.se / m160.v) : std::nan("");
-  return judged(pile.empty() || pile == "lattice" ? "klw-lattice" : "klw-" + pile,
+  // klw-T5: lattice piles; klw-T5-SUFFIX: "klw-SUFFIX" (klw-T5-fed, klw-T5-fed10).
+  return judged(p.name == "klw-T5" ? "klw-lattice" : "klw-" + p.name.substr(std::string("klw-T5-").size()),
                 "Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5) (" +
                     (pile.empty() ? std::string("lattice") : pile) + " piles)",
                 "solid-like vs fluid-like", both ? ours + "; log(k_l(20) / k_l(160)) " + show({d, se}, 2) : ours, p.runs(),

@@ -170,7 +170,43 @@ struct NlrSeries {
   std::vector<double> n_l, n_r;
   double dt = std::nan("");  // [sqrt(d/g)]
 };
-constexpr std::size_t kMaxNlrSamples = 20000000;  // 2e7: a series of 2e7 at 1, the paper's 2e6 at 0.1
+constexpr std::size_t kMaxNlrSamples = 20000000;
+
+// A k_l series (CSV with a k_l column) reduced to its mean and the share of its samples above
+// k_a; NaN for a series without samples. At most kMaxNlrSamples samples.
+struct KlSummary {
+  double mean = std::nan(""), active = std::nan("");
+};
+KlSummary klSummaryOf(const std::string& csv, double k_a) {
+  std::istringstream in(csv);
+  std::string line;
+  int column = -1;
+  double sum = 0, above = 0;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream cells(line);
+    std::string c;
+    if (column < 0) {
+      for (int k = 0; std::getline(cells, c, ','); ++k)
+        if (c == "k_l") column = k;
+      if (column < 0) throw std::runtime_error("series without a k_l column: " + line.substr(0, 200));
+      continue;
+    }
+    if (n >= kMaxNlrSamples) throw std::runtime_error("series over " + std::to_string(kMaxNlrSamples) + " samples");
+    int read = 0;
+    while (read <= column && std::getline(cells, c, ',')) ++read;
+    if (read <= column) throw std::runtime_error("series: a row without its k_l cell: " + line.substr(0, 200));
+    char* end = nullptr;
+    const double v = std::strtod(c.c_str(), &end);
+    if (end == c.c_str() || !std::isfinite(v)) throw std::runtime_error("series: k_l " + c.substr(0, 40) + " is not a number");
+    sum += v, above += v > k_a, ++n;
+  }
+  KlSummary out;
+  if (n > 0) out.mean = sum / static_cast<double>(n), out.active = above / static_cast<double>(n);
+  return out;
+}  // 2e7: a series of 2e7 at 1, the paper's 2e6 at 0.1
 NlrSeries parseNlr(const std::string& csv) {
   NlrSeries out;
   std::istringstream in(csv);
@@ -245,10 +281,17 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
   const long every = std::max(1L, series.value("every", 1L));
   const std::vector<double> lengths = fwLengths(part);
   std::string fwLength;
+  // fetch.k_l_summary: each child's k_l series reduced to its mean and its share of samples
+  // above k_a, two columns of children.csv, where a series file per child would be too large
+  // to commit (a series of 1e4 at 0.1 is 1e5 samples).
+  const bool klSummary = fetch.value("k_l_summary", false);
 
-  std::string children = "# one row per child job of the sweep; units as in results.json (docs/analysis.md)\njob,status";
+  std::string children = "# one row per child job of the sweep; units as in results.json (docs/analysis.md)";
+  if (klSummary) children += "; k_l_mean [m g d] the mean of the child's k_l series, k_l_active the share of its samples with k_l > k_a";
+  children += "\njob,status";
   for (const std::string& f : gridFields) children += "," + f;
   for (const auto& [name, path] : kChildColumns) children += "," + name;
+  if (klSummary) children += ",k_l_mean,k_l_active";
   children += "\n";
   std::string memory;
   double cpuSeconds = 0;
@@ -257,7 +300,7 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
     const std::string id = child.at("jobID").get<std::string>(), childStatus = child.value("status", "");
     children += id + "," + childStatus;
     if (childStatus != "successful") {
-      for (std::size_t k = 0; k < gridFields.size() + kChildColumns.size(); ++k) children += ",";
+      for (std::size_t k = 0; k < gridFields.size() + kChildColumns.size() + (klSummary ? 2 : 0); ++k) children += ",";
       children += "\n";
       ++index;
       continue;
@@ -266,6 +309,11 @@ json collect(HttpClient& http, const json& part, const std::string& sweep,
     const json results = getJson(http, "/jobs/" + id + "/results");
     for (const std::string& f : gridFields) children.append(",").append(cell(atPath(results.at("spec"), f)));
     for (const auto& [name, path] : kChildColumns) children.append(",").append(cell(atPath(results, path)));
+    if (klSummary) {
+      const json k_a = atPath(results.at("spec"), "analysis.avalanche.k_a");
+      const KlSummary k = klSummaryOf(getBody(http, "/jobs/" + id + "/series?channels=k_l"), k_a.is_number() ? k_a.get<double>() : 0.05);
+      for (const double v : {k.mean, k.active}) children.append(",").append(std::isfinite(v) ? cell(json(v)) : "");
+    }
     children += "\n";
     cpuSeconds += resultSeconds(results, estimated, unknown);  // protocol/job_cost.h
     if (modeMemory && !results.value("mode_memory", json()).is_null()) {

@@ -146,9 +146,15 @@ Measured childMean(const Part& p, const Rows& rows, const std::string& column) {
   return {runMean(v), ""};
 }
 
-// k_l's mean over each fetched series (series-K.csv is child row K's).
+// k_l's mean over each child's series: children.csv's k_l_mean where the part fetched it
+// (fetch.k_l_summary), else the mean of its fetched series (series-K.csv is child row K's).
 std::vector<double> seriesMeans(const Part& p, const Rows& rows) {
   std::vector<double> out;
+  if (p.children.column("k_l_mean") >= 0) {
+    for (const std::size_t r : rows)
+      if (std::isfinite(p.children.number(r, "k_l_mean"))) out.push_back(p.children.number(r, "k_l_mean"));
+    return out;
+  }
   for (const std::size_t r : rows) {
     if (r >= p.series.size() || p.series[r].rows.empty()) continue;
     double sum = 0;

@@ -119,6 +119,28 @@ TEST(StudySensitivity, KlwReadingIsReadFromEachChildsSeries) {
   EXPECT_NE(ratio.find("; agrees"), std::string::npos) << ratio;
 }
 
+// The same numbers from children.csv's k_l_mean (fetch.k_l_summary), with no series files.
+TEST(StudySensitivity, KlwReadingIsReadFromTheChildrensKlMeans) {
+  Hand h;
+  const json base = {{"scene", {{"feed", {{"interval", 5}, {"height", 20}}}}}, {"run", {{"duration", 2000}}}};
+  const json grid = json::array({{{"field", "scene.table_width"}, {"values", {20, 160}}},
+                                 {{"field", "observables.k_lr_energy"}, {"values", {"total", "translational"}}}});
+  std::vector<std::string> children;
+  const char* rows[12] = {"20,total,1.0,0.5",    "20,total,1.1,0.5",    "20,total,1.2,0.5",
+                          "20,translational,1.0,0.5", "20,translational,1.1,0.5", "20,translational,1.2,0.5",
+                          "160,total,0.10,0.1",  "160,total,0.11,0.1",  "160,total,0.12,0.1",
+                          "160,translational,0.5,0.2", "160,translational,0.55,0.2", "160,translational,0.6,0.2"};
+  for (const char* r : rows) children.push_back(r);
+  h.part("ms-klre-klw", base, grid, 3, "scene.table_width,observables.k_lr_energy,k_l_mean,k_l_active", children);
+  const std::string md = h.report();
+  EXPECT_NE(row(md, "ms-klre-klw", "w = 160", "log mean k_l").find("| -2.21 ± 0.053 (3) | -0.601 ± 0.053 (3) | 1.61 ± 0.074 (z 22) | **moves** |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(row(md, "ms-klre-klw", "all points", "log(k_l(20) / k_l(160))").find("| 2.3 ± 0.074 (3) | 0.693 ± 0.074 (3) |"),
+            std::string::npos)
+      << md;
+}
+
 // SM2 and the C share from mode-memory.csv, the jobs split by the value their children.csv
 // row names: C stays C in 7, 8, 6 of 10 stops under the default and 3, 4, 2 under "all":
 // 0.7 and 0.3, each ± 0.0577 jackknifed over its 3 runs; d = -0.4 beyond 4.53 x 0.0816. C

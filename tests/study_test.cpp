@@ -92,7 +92,7 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
                  {{"mode_memory", true}}));
   writeJson(s.parts / "klw-T5.json",
             part("tiny klw", tinyBase(100), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1,
-                 {{"series", {{"children", 1}, {"channels", "t,k_l"}, {"every", 4}}}}));
+                 {{"series", {{"children", 1}, {"channels", "t,k_l"}, {"every", 4}}}, {"k_l_summary", true}}));
   fs::create_directories(s.dir.path / "server");
   ServerProcess server(s.dir.path / "server");
   ASSERT_TRUE(server.started()) << server.log();
@@ -205,6 +205,30 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   EXPECT_GT(rows, 240) << series.substr(0, 300);
   EXPECT_LT(rows, 260);
   EXPECT_NE(series.find("t,k_l"), std::string::npos);
+  // fetch.k_l_summary: the child's whole k_l series (not the thinned file) reduced to its mean
+  // and its share above k_a = 0.05, in children.csv.
+  {
+    const sandpile::study::CsvTable kids = sandpile::study::readCsv((s.out / "klw-T5" / "children.csv").string());
+    ASSERT_EQ(kids.rows.size(), 1u);
+    HttpClient http(server.url(), "");
+    std::istringstream whole(http.get("/jobs/" + kids.text(0, "job") + "/series?channels=k_l").body);
+    std::string line;
+    double sum = 0, above = 0, n = 0;
+    bool header = true;
+    while (std::getline(whole, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      if (header) {
+        header = false;
+        continue;
+      }
+      const double v = std::stod(line.substr(line.rfind(',') + 1));
+      sum += v, above += v > 0.05, ++n;
+    }
+    ASSERT_GT(n, 900);
+    EXPECT_NEAR(kids.number(0, "k_l_mean"), sum / n, 1e-12 * std::abs(sum / n));
+    EXPECT_DOUBLE_EQ(kids.number(0, "k_l_active"), above / n);
+    EXPECT_GT(kids.number(0, "k_l_mean"), 0);
+  }
 
   // f(w) again (a part written after the plan above) from windows of the N_l, N_r series: 3000 samples of 0.1, so 10 is 30 windows of
   // 100, 300 the whole series, 1000 longer than it (left out).
@@ -793,6 +817,30 @@ TEST(Study, AlphaKRowPairsEachReplicasExponents) {
             std::string::npos)
       << row;
   EXPECT_NE(row.find("| differs: T = 2: off by 0.3 beyond 2 calibrated errors 0.027 (3.31 x 0.0082, 4 runs) |"), std::string::npos) << row;
+}
+
+// A klw part with each run's k_l mean and share above k_a in children.csv (fetch.k_l_summary)
+// and no series: w = 20's means 1.0, 1.1, 1.2 and w = 160's 0.10, 0.11, 0.12 give log 10 ±
+// 0.074 (each mean's relative error 0.0525 combined), beyond 4.53 errors: agrees, "clearly
+// smaller"; the row's key is its part's suffix.
+TEST(Study, KlwRowReadsTheChildrensKlMeans) {
+  Study s;
+  const fs::path dir = s.out / "klw-T5-fed10";
+  fs::create_directories(dir);
+  writeJson(dir / "meta.json", {{"status", "successful"}, {"children", 6}, {"successful", 6}, {"cpu_seconds", 60}});
+  writeJson(dir / "part.json", part("hand", {{"scene", {{"feed", {{"interval", 5}}}, {"pile", {{"preparation", "fed"}}}}},
+                                            {"run", {{"duration", 10000}}}},
+                                    json::array({{{"field", "scene.table_width"}, {"values", {20, 160}}}}), 3));
+  std::ofstream(dir / "results.csv") << "scene.table_width\n20\n160\n";
+  std::ofstream(dir / "children.csv") << "job,status,scene.table_width,scene.pile.preparation,k_l_mean,k_l_active\n"
+                                         "a,successful,20,fed,1.0,0.5\nb,successful,20,fed,1.1,0.6\nc,successful,20,fed,1.2,0.7\n"
+                                         "d,successful,160,fed,0.10,0.1\ne,successful,160,fed,0.11,0.1\nf,successful,160,fed,0.12,0.1\n";
+  const std::string row = s.reportRow("Figs. klw160/klw020: k_l at (160, 20, 5) is clearly smaller than at (20, 20, 5) (fed piles)");
+  EXPECT_NE(row.find("mean k_l over a series: w = 160 0.11 ± 0.0058, w = 20 1.1 ± 0.058 (ratio 0.1); fraction of samples with "
+                     "k_l > k_a: 0.1 ± 0 and 0.6 ± 0.058 [fed piles]; log(k_l(20) / k_l(160)) 2.3 ± 0.074"),
+            std::string::npos)
+      << row;
+  EXPECT_NE(row.find("| agrees: 2.3 beyond 2 calibrated errors 0.34"), std::string::npos) << row;
 }
 
 // Two fed piles (fed at T = 2 and at T = 20): rows named by the grid's leaf field; alpha and
