@@ -8,7 +8,9 @@
 // results.json (the sweep's table), children.csv (one row per child job), and what the part
 // asks to fetch ("fetch": {"mode_memory": true} mode-memory.csv; {"series": {"children", "channels",
 // "every"}} series-K.csv, thinned; {"f_w_lengths": [L, ...]} f-w-length.csv, f(w) of windows of
-// each length [sqrt(d/g)] of every child's N_l and N_r), then meta.json last. A part whose meta.json
+// each length [sqrt(d/g)] of every child's N_l and N_r; {"k_l_summary": true} two columns of
+// children.csv, k_l_mean and k_l_active, each child's whole k_l series reduced to its mean and
+// its share above k_a), then meta.json last. A part whose meta.json
 // says "successful" is not run again. `report` reads only those files.
 #pragma once
 
