@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -102,45 +103,38 @@ TEST(SweepSchema, ExecutorEnumIsWhatPlanSweepAccepts) {
   EXPECT_FALSE(planSweep(request).ok());
 }
 
-TEST(SweepSchema, PileSeedsEnumIsWhatPlanSweepAccepts) {
-  const json& pileSeeds = schema().at("properties").at("pile_seeds");
-  EXPECT_EQ(pileSeeds.at("enum").get<std::set<std::string>>(), (std::set<std::string>{"per_child", "per_replica"}));
-  EXPECT_EQ(pileSeeds.at("default"), "per_child");
-  EXPECT_EQ(planSweep(minimalRequest()).plan.pile_seeds, "per_child");
-  for (const std::string& e : pileSeeds.at("enum").get<std::vector<std::string>>()) {
+// pile_seeds and run_seeds: the schema's enum and default are what planSweep takes, and
+// anything else is refused at the key, with the value and what is allowed.
+void expectSeedChoice(const std::string& key, const std::function<std::string(const SweepPlan&)>& chosen) {
+  SCOPED_TRACE(key);
+  const json& property = schema().at("properties").at(key);
+  EXPECT_EQ(property.at("enum").get<std::set<std::string>>(), (std::set<std::string>{"per_child", "per_replica"}));
+  EXPECT_EQ(property.at("default"), "per_child");
+  EXPECT_EQ(chosen(planSweep(minimalRequest()).plan), "per_child");
+  for (const std::string& e : property.at("enum").get<std::vector<std::string>>()) {
     json request = minimalRequest();
-    request["pile_seeds"] = e;
+    request[key] = e;
     const SweepPlanResult r = planSweep(request);
     EXPECT_TRUE(r.ok()) << e << ": " << describe(r.errors);
-    EXPECT_EQ(r.plan.pile_seeds, e);
+    EXPECT_EQ(chosen(r.plan), e);
   }
-  json request = minimalRequest();
-  request["pile_seeds"] = "shared";
-  const SweepPlanResult bad = planSweep(request);
-  ASSERT_EQ(bad.errors.size(), 1u) << describe(bad.errors);
-  EXPECT_EQ(bad.errors[0].path, "pile_seeds");
-  EXPECT_NE(bad.errors[0].allowed.find("per_replica"), std::string::npos) << bad.errors[0].allowed;
+  for (const json& bad : {json("shared"), json(7)}) {
+    json request = minimalRequest();
+    request[key] = bad;
+    const SweepPlanResult r = planSweep(request);
+    ASSERT_EQ(r.errors.size(), 1u) << describe(r.errors);
+    EXPECT_EQ(r.errors[0].path, key);
+    EXPECT_EQ(r.errors[0].value, bad.dump());
+    EXPECT_NE(r.errors[0].allowed.find("per_replica"), std::string::npos) << r.errors[0].allowed;
+  }
+}
+
+TEST(SweepSchema, PileSeedsEnumIsWhatPlanSweepAccepts) {
+  expectSeedChoice("pile_seeds", [](const SweepPlan& p) { return p.pile_seeds; });
 }
 
 TEST(SweepSchema, RunSeedsEnumIsWhatPlanSweepAccepts) {
-  const json& runSeeds = schema().at("properties").at("run_seeds");
-  EXPECT_EQ(runSeeds.at("enum").get<std::set<std::string>>(), (std::set<std::string>{"per_child", "per_replica"}));
-  EXPECT_EQ(runSeeds.at("default"), "per_child");
-  EXPECT_EQ(planSweep(minimalRequest()).plan.run_seeds, "per_child");
-  for (const std::string& e : runSeeds.at("enum").get<std::vector<std::string>>()) {
-    json request = minimalRequest();
-    request["run_seeds"] = e;
-    const SweepPlanResult r = planSweep(request);
-    EXPECT_TRUE(r.ok()) << e << ": " << describe(r.errors);
-    EXPECT_EQ(r.plan.run_seeds, e);
-  }
-  json request = minimalRequest();
-  request["run_seeds"] = 7;
-  const SweepPlanResult bad = planSweep(request);
-  ASSERT_EQ(bad.errors.size(), 1u) << describe(bad.errors);
-  EXPECT_EQ(bad.errors[0].path, "run_seeds");
-  EXPECT_EQ(bad.errors[0].value, "7");
-  EXPECT_NE(bad.errors[0].allowed.find("per_replica"), std::string::npos) << bad.errors[0].allowed;
+  expectSeedChoice("run_seeds", [](const SweepPlan& p) { return p.run_seeds; });
 }
 
 TEST(SweepSchema, LimitsAreTheCodesLimits) {

@@ -216,20 +216,18 @@ SweepPlanResult planSweep(const json& request) {
         "table width (default 80, the paper's) [sqrt(d/g)]");
   else
     plan.t_star_reference_interval = reference.get<double>();
-  const json pileSeeds = request.value("pile_seeds", json("per_child"));
-  if (pileSeeds != "per_child" && pileSeeds != "per_replica")
-    add(errors, "pile_seeds", shortDump(pileSeeds),
-        "\"per_child\" (each child's pile from its own run.seed) or \"per_replica\" (replica r of every "
-        "point gets scene.pile.seed from the base run.seed and r: one pile per replica)");
-  else
-    plan.pile_seeds = pileSeeds.get<std::string>();
-  const json runSeeds = request.value("run_seeds", json("per_child"));
-  if (runSeeds != "per_child" && runSeeds != "per_replica")
-    add(errors, "run_seeds", shortDump(runSeeds),
-        "\"per_child\" (each child its own run.seed, from the base run.seed, its point and its replica) or "
-        "\"per_replica\" (replica r of every point the same run.seed: common random numbers, paired points)");
-  else
-    plan.run_seeds = runSeeds.get<std::string>();
+  // The two seed choices: "per_child" (the default) or "per_replica"; `allowed` says what each does.
+  const auto perChildOrReplica = [&](const char* key, std::string& into, const std::string& allowed) {
+    const json v = request.value(key, json("per_child"));
+    if (v != "per_child" && v != "per_replica") add(errors, key, shortDump(v), allowed);
+    else into = v.get<std::string>();
+  };
+  perChildOrReplica("pile_seeds", plan.pile_seeds,
+                    "\"per_child\" (each child's pile from its own run.seed) or \"per_replica\" (replica r of every "
+                    "point gets scene.pile.seed from the base run.seed and r: one pile per replica)");
+  perChildOrReplica("run_seeds", plan.run_seeds,
+                    "\"per_child\" (each child its own run.seed, from the base run.seed, its point and its replica) or "
+                    "\"per_replica\" (replica r of every point the same run.seed: common random numbers, paired points)");
   if (!request.contains("grid")) add(errors, "grid", "(missing)", "an array of 1 to 8 axes");
   else plan.axes = readAxes(request["grid"], errors);
   if (!errors.empty() || !plan.base.is_object()) return out;
