@@ -10,6 +10,15 @@
 #include "svg_plot.h"
 
 namespace sandpile::study {
+
+// A fraction pooled over runs: sum of counts / sum of totals, jackknifed over the runs.
+RunEstimate pooledFraction(const std::vector<double>& counts, const std::vector<double>& totals) {
+  double c = 0, n = 0;
+  for (std::size_t i = 0; i < counts.size(); ++i) c += counts[i], n += totals[i];
+  if (!(n > 0)) return {};
+  return jackknife(counts.size(), c / n, [&](std::size_t k) { return (c - counts[k]) / (n - totals[k]); });
+}
+
 namespace {
 
 // Long-lived modes: each run's mean L or R mode duration (its left and right modes together),
@@ -83,13 +92,6 @@ constexpr double kPaperTotal[] = {139, 211};  // SM1, SM2
 // SM2 C staying C against turning L or R (72 % against 28 %).
 constexpr double kPaperEffect[] = {effect::kSm1, effect::kSm2};
 
-// A fraction pooled over runs: sum of counts / sum of totals, jackknifed over the runs.
-RunEstimate pooledFraction(const std::vector<double>& counts, const std::vector<double>& totals) {
-  double c = 0, n = 0;
-  for (std::size_t i = 0; i < counts.size(); ++i) c += counts[i], n += totals[i];
-  if (!(n > 0)) return {};
-  return jackknife(counts.size(), c / n, [&](std::size_t k) { return (c - counts[k]) / (n - totals[k]); });
-}
 
 std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, std::string& sections) {
   const auto it = parts.find("mode-memory-w80-T2");

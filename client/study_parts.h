@@ -61,6 +61,11 @@ std::string readBoundedFile(const std::filesystem::path& path, std::uintmax_t li
 inline constexpr std::uintmax_t kMaxPartBytes = 1 << 20;
 
 bool startsWith(const std::string& s, const std::string& prefix);
+// Text for a markdown table cell: '|' escaped, newlines as spaces.
+std::string cellText(const std::string& s);
+// A fraction pooled over runs: sum of counts / sum of totals, jackknifed over the runs
+// (study_modes.cpp; each run one unit).
+RunEstimate pooledFraction(const std::vector<double>& counts, const std::vector<double>& totals);
 // The value at a dotted path of a JSON object (e.g. "scene.feed.interval"), null when absent.
 nlohmann::json atPath(const nlohmann::json& j, const std::string& dotted);
 

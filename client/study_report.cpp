@@ -21,11 +21,6 @@ json readJson(const fs::path& path) {
   return json::parse(in);
 }
 
-std::string cellText(const std::string& s) {
-  std::string out;
-  for (const char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return out;
-}
 
 // How a row is judged: the rules client/study_stats.cpp applies and the effects of
 // study_parts.h (namespace effect), each written here once.
@@ -144,6 +139,12 @@ std::string closingNote(const std::vector<Finding>& findings, const std::string&
 }  // namespace
 
 bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+
+std::string cellText(const std::string& s) {
+  std::string out;
+  for (const char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);
+  return out;
+}
 
 double Part::value(const CsvTable& table, std::size_t row, const std::string& field) const {
   if (table.column(field) >= 0) return table.number(row, field);

@@ -211,14 +211,13 @@ std::map<std::string, std::vector<double>> memoryCounts(const Part& p, const Row
   return out;
 }
 
-// A fraction pooled over jobs (sum of counts over sum of totals), jackknifed over them; one
-// job gives the value alone.
+// A fraction pooled over jobs (study_modes.cpp's pooledFraction); one job gives the value alone.
 RunEstimate pooledShare(const std::vector<double>& counts, const std::vector<double>& totals) {
   double c = 0, n = 0;
   for (std::size_t i = 0; i < counts.size(); ++i) c += counts[i], n += totals[i];
   if (counts.empty() || !(n > 0)) return {};
   if (counts.size() == 1) return {c / n, std::nan(""), 1};
-  return jackknife(counts.size(), c / n, [&](std::size_t k) { return (c - counts[k]) / (n - totals[k]); });
+  return pooledFraction(counts, totals);
 }
 
 // The slope of alpha against log10 w over the part's widths, one intercept per T, from each
@@ -323,11 +322,6 @@ RunEstimate pairedDifference(const Part& p, const Split& s, const Result& r, con
   return jackknife(seeds.size(), difference(nullptr), [&](std::size_t k) { return difference(&seeds[k]); });
 }
 
-std::string cell(const std::string& s) {
-  std::string out;
-  for (const char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return out;
-}
 
 // "moves", "does not move", "undecided (n runs would decide)", by the report's rule.
 std::string movedText(const Verdict& v) {
@@ -425,7 +419,7 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
           const std::string where = r.acrossPoints ? "all points" : at;
           if (verdict.kind == VerdictKind::Differs)
             movedBy[reading].push_back(r.name + " at " + where + " (" + valueText(s.values[v]) + ")");
-          table += "| `" + name + "` | " + cell(where) + " | " + cell(r.name) + " | " + cell(valueText(s.values[v])) + " | " +
+          table += "| `" + name + "` | " + cellText(where) + " | " + cellText(r.name) + " | " + cellText(valueText(s.values[v])) + " | " +
                    est(base.estimate) + " | " + est(alt.estimate) + " | " +
                    (verdict.kind == VerdictKind::None
                         ? std::string("n/a")
@@ -434,7 +428,7 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
                                : paired   ? ", unpaired (too few replicas in both values)"
                                           : "")) +
                    " | " + movedText(verdict) + " | " +
-                   (base.rowVerdict.empty() ? "-" : cell(base.rowVerdict) + "; " + cell(alt.rowVerdict)) + " |\n";
+                   (base.rowVerdict.empty() ? "-" : cellText(base.rowVerdict) + "; " + cellText(alt.rowVerdict)) + " |\n";
           ++rows;
         }
       }
@@ -465,14 +459,14 @@ std::string sensitivityReport(const std::map<std::string, Part>& parts,
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "ms-")) continue;
     hours += p.coreHours();
-    md += "| `" + name + "` | " + cell(atPath(p.part, "title").is_string() ? atPath(p.part, "title").get<std::string>() : "") +
+    md += "| `" + name + "` | " + cellText(atPath(p.part, "title").is_string() ? atPath(p.part, "title").get<std::string>() : "") +
           " | " + p.meta.value("status", "") + " | " + std::to_string(p.meta.value("successful", 0)) + " of " +
-          std::to_string(p.meta.value("children", 0)) + " | " + num(p.coreHours(), 3) + " | " + cell(p.shape()) + " |\n";
+          std::to_string(p.meta.value("children", 0)) + " | " + num(p.coreHours(), 3) + " | " + cellText(p.shape()) + " |\n";
   }
   md += "\nIn all " + num(hours, 3) + " core-hours.\n";
   std::string left;
   for (const auto& [n, title] : pending)
-    if (startsWith(n, "ms-")) left += "- `" + n + "`: " + cell(title) + "\n";
+    if (startsWith(n, "ms-")) left += "- `" + n + "`: " + cellText(title) + "\n";
   if (!left.empty()) md += "\nNot yet run (`bash scripts/study.sh --commit PART`; `build/bin/sandpile-study plan` estimates each):\n\n" + left;
   return md;
 }
