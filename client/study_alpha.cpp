@@ -1,6 +1,7 @@
 // The report's exponents: Fig. a2D and Fig. aTaTs (study_a2d.cpp), the feed cases (Figs. dwdl1,
-// dwdl2) and 3D (Fig. a3D). Parts: a2d-* (alpha against T per w), feed-T2 / feed-T80 (the feed
-// position cases), a3d-* (3D).
+// dwdl2), alpha's error between independent sets at (80, 20, 80), and 3D (Fig. a3D). Parts: a2d-*
+// (alpha against T per w), feed-T2 / feed-T80 (the feed position cases), pile-state-* and
+// replicate-* (more sets at (80, 20, 80)), a3d-* (3D).
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -137,6 +138,74 @@ std::vector<Finding> threeDFindings(const std::map<std::string, Part>& parts) {
   return out;
 }
 
+// alpha's error tested by repetition (issue 29 item 6): every independent set of runs at
+// (80, 20, 80) from fed piles (the a2d-* point, pile-state-*'s fed point, the replicate-*
+// parts; each set its own piles and run seeds) as one alpha with its error between its runs.
+// Rule, fixed before the third set ran: chi2 of the sets about their weighted mean, dof = sets
+// - 1, against dof + 2 sqrt(2 dof), scaled by (n - 1) / (n - 3) because each set's error is
+// itself estimated from n runs (n the fewest); beyond it the errors are understated and
+// sqrt(chi2 / dof) says by about what factor; within it they hold.
+Finding alphaErrorFinding(const std::map<std::string, Part>& parts) {
+  struct Set {
+    std::string part;
+    Measure alpha;
+    double within;
+    int runs;
+  };
+  std::vector<Set> sets;
+  std::vector<const Part*> behind;
+  for (const auto& [name, p] : parts) {
+    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "replicate-")) continue;
+    for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
+      if (p.value(p.results, r, "scene.table_width") != 80 || p.value(p.results, r, "scene.feed.interval") != 80 ||
+          p.textValue(p.results, r, "scene.pile.preparation") != "fed")
+        continue;
+      const double H = p.value(p.results, r, "scene.feed.height");
+      if (std::isfinite(H) && H != 20) continue;
+      const Measure a = alphaOf(p, r, "alpha");
+      if (!a.ok() || !(a.se > 0)) continue;
+      // Within the runs: the children at this row's grid value (all of them with one point).
+      const nlohmann::json grid = atPath(p.part, "sweep.grid");
+      const std::string field = grid.is_array() && !grid.empty() && grid[0].contains("field") && grid[0]["field"].is_string()
+                                    ? grid[0]["field"].get<std::string>()
+                                    : "";
+      sets.push_back({name, a, field.empty() ? std::nan("") : alphaWithin(p, field, p.textValue(p.results, r, field)),
+                      p.replicas()});
+      behind.push_back(&p);
+    }
+  }
+  std::string ours;
+  double sw = 0, swy = 0;
+  int fewest = 0;
+  for (const Set& s : sets) {
+    ours += (ours.empty() ? "" : "; ") + std::string("`") + s.part + "` " + show(s.alpha) + withinText(s.alpha.se, s.within) +
+            " [" + std::to_string(s.runs) + " runs]";
+    sw += 1 / (s.alpha.se * s.alpha.se), swy += s.alpha.v / (s.alpha.se * s.alpha.se);
+    fewest = fewest == 0 ? s.runs : std::min(fewest, s.runs);
+  }
+  std::string verdict = "not yet run (two sets at least: a2d-w80-T80, pile-state-w80-T80, replicate-w80-T80)";
+  if (sets.size() >= 2) {
+    const double mean = swy / sw;
+    double chi2 = 0, zMax = 0;
+    for (std::size_t a = 0; a < sets.size(); ++a) {
+      chi2 += std::pow((sets[a].alpha.v - mean) / sets[a].alpha.se, 2);
+      for (std::size_t b = a + 1; b < sets.size(); ++b) zMax = std::max(zMax, std::abs(zScore(sets[a].alpha, sets[b].alpha)));
+    }
+    const int dof = static_cast<int>(sets.size()) - 1;
+    const double bound = fewest > 3 ? (dof + 2 * std::sqrt(2.0 * dof)) * (fewest - 1.0) / (fewest - 3.0) : std::nan("");
+    ours += "; weighted mean " + show({mean, 1 / std::sqrt(sw)}) + ", chi2 " + num(chi2, 2) + " on " + std::to_string(dof) +
+            " dof (largest pairwise |z| " + num(zMax, 2) + ")";
+    verdict = !std::isfinite(bound) ? "n/a: a set's error comes from 3 runs or fewer"
+              : chi2 > bound ? "understated: chi2 " + num(chi2, 2) + " beyond its bound " + num(bound, 2) +
+                                   "; the sets scatter about " + num(std::sqrt(chi2 / dof), 2) + " times their errors"
+                             : "hold: chi2 " + num(chi2, 2) + " within its bound " + num(bound, 2) + " (" + std::to_string(sets.size()) +
+                                   " sets)";
+  }
+  return {"alpha's error at (80, 20, 80): independent sets of fed piles agree within their errors (not in the paper)",
+          "chi2 of the sets about their mean within dof + 2 sqrt(2 dof), times (n - 1) / (n - 3) for errors from n runs",
+          ours.empty() ? "-" : ours, runsOf(behind), verdict, "", VerdictKind::None};
+}
+
 }  // namespace
 
 std::vector<Finding> alphaFindings(const std::map<std::string, Part>& parts, const std::string& plotDir,
@@ -146,6 +215,7 @@ std::vector<Finding> alphaFindings(const std::map<std::string, Part>& parts, con
   const std::vector<AlphaPoint> points = a2dPoints(parts, runs, hours);
   std::vector<Finding> out = a2dFindings(points, runs, hours, plotDir, sections);
   for (Finding& f : feedFindings(parts)) out.push_back(std::move(f));
+  out.push_back(alphaErrorFinding(parts));
   for (Finding& f : threeDFindings(parts)) out.push_back(std::move(f));
   return out;
 }

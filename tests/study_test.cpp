@@ -870,6 +870,40 @@ TEST(Study, PileStateComparesTwoFedPiles) {
   EXPECT_NE(md.find("| depends on the pile for f_w |"), std::string::npos) << md;
 }
 
+// alpha's error by repetition: three independent sets at (80, 20, 80) from fed piles, 10 runs
+// each. -1.6, -1.4, -1.5 +- 0.05: chi2 = 2 x 2^2 = 8 on 2 dof, beyond (2 + 4) 9 / 7 = 7.7, so
+// the errors are understated, by about sqrt(8 / 2) = 2. -1.55, -1.45, -1.5: chi2 2, within.
+TEST(Study, AlphaErrorIsTestedByIndependentSets) {
+  for (const bool spread : {true, false}) {
+    Study s;
+    const std::string low = spread ? "-1.6" : "-1.55", high = spread ? "-1.4" : "-1.45";
+    const json fed = {{"scene", {{"table_width", 80}, {"feed", {{"height", 20}, {"interval", 80}}}, {"pile", {{"preparation", "fed"}}}}},
+                      {"run", {{"duration", 10000}}}};
+    const json one = json::array({{{"field", "scene.feed.interval"}, {"values", {80}}}});
+    auto alphaRow = [](const std::string& a) { return "scene.feed.interval,alpha,alpha_stderr\n80," + a + ",0.05\n"; };
+    writeHandPart(s.out / "a2d-w80-T80", 10, fed, one, 10, alphaRow(low));
+    writeHandPart(s.out / "replicate-w80-T80", 10, fed, one, 10, alphaRow("-1.5"));
+    json base = fed;
+    base["scene"].erase("pile");
+    writeHandPart(s.out / "pile-state-w80-T80", 20, base,
+                  json::array({{{"field", "scene.pile.preparation"}, {"values", {"lattice", "fed"}}}}), 10,
+                  "scene.pile.preparation,alpha,alpha_stderr\nlattice,-3,0.05\nfed," + high + ",0.05\n");
+    std::string out;
+    ASSERT_EQ(s.report(&out), 0) << out;
+    const std::string md = slurp(s.dir.path / "report.md");
+    const std::size_t at = md.find("| alpha's error at (80, 20, 80)");
+    ASSERT_NE(at, std::string::npos) << md;
+    const std::string row = md.substr(at, md.find('\n', at) - at);
+    // The lattice point is not a fed set: it would add (3 - 1.5)^2 / 0.05^2 = 900 to chi2.
+    EXPECT_NE(row.find("`pile-state-w80-T80` " + high + " ± 0.05 [10 runs]"), std::string::npos) << row;
+    EXPECT_NE(row.find("weighted mean -1.5 ± 0.029, chi2 " + std::string(spread ? "8" : "2") + " on 2 dof"), std::string::npos) << row;
+    EXPECT_NE(row.find(spread ? "| understated: chi2 8 beyond its bound 7.7; the sets scatter about 2 times their errors |"
+                              : "| hold: chi2 2 within its bound 7.7 (3 sets) |"),
+              std::string::npos)
+        << row;
+  }
+}
+
 // A child's cost: its wall seconds; resumed at step 750 of 1000, its step loop (run_seconds
 // for the last 250 steps) is scaled to all 1000: 10 + 8 (4 - 1) = 34 s.
 TEST(Study, ResumedChildCostIsScaledToAllItsSteps) {
