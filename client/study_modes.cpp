@@ -1,6 +1,7 @@
 // The report's modes: long-lived modes at small and large T (Fig. tklkr) and the mode memory
 // of §4.3 (Tables SM1, SM2, and how often C is the mode before the stop). Parts: modes-w80-T2,
-// modes-w80-T80, mode-memory-w80-T2.
+// modes-w80-T80 (and modes-w80-T80-long: series of 10 Δt), mode-memory-w80-T2 (and its
+// continuations mode-memory-w80-T2-*, pooled with it).
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -25,10 +26,13 @@ namespace {
 // log10 of it in units of T, averaged over the runs with its error between them; the paper's
 // effect: modes lasting Δt = 50 T, the window it calls sufficiently large against T. The
 // window's share of each series says how many of the samples have truncated windows.
+// `reading`: "" for the part of series of 1e4, else the row's key suffix and what its series are.
 Finding modeFinding(const std::map<std::string, Part>& parts, const std::string& name, double T, double gamma,
-                    const std::string& plotDir, std::string& figures) {
-  const std::string key = "modes-T" + num(T);
-  const std::string result = "Fig. tklkr: long-lived modes at (80, 20, " + num(T) + "), Δt = 50T, γ = " + num(gamma);
+                    const std::string& plotDir, std::string& figures, const std::string& reading = "",
+                    const std::string& readingText = "") {
+  const std::string key = "modes-T" + num(T) + reading;
+  const std::string result =
+      "Fig. tklkr: long-lived modes at (80, 20, " + num(T) + "), Δt = 50T, γ = " + num(gamma) + readingText;
   const std::string paper = "L and R modes lasting long against T";
   const auto it = parts.find(name);
   if (it == parts.end()) return judged(key, result, paper, "-", "", {VerdictKind::None, {}, {}, "not yet run (part " + name + ")"});
@@ -94,7 +98,18 @@ constexpr double kPaperEffect[] = {effect::kSm1, effect::kSm2};
 
 
 std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, std::string& sections) {
-  const auto it = parts.find("mode-memory-w80-T2");
+  // mode-memory-w80-T2 and its continuations (mode-memory-w80-T2-SUFFIX, more replicas of the
+  // same sweep by replica_offset), their stop tables joined row by row (each row names its job).
+  std::vector<const Part*> behind;
+  CsvTable m;
+  for (const auto& [name, part] : parts) {
+    if ((name != "mode-memory-w80-T2" && !startsWith(name, "mode-memory-w80-T2-")) || !part.memory) continue;
+    if (behind.empty()) m.header = part.memory->header;
+    if (part.memory->header != m.header) continue;  // an older table's columns: not joined
+    behind.push_back(&part);
+    m.rows.insert(m.rows.end(), part.memory->rows.begin(), part.memory->rows.end());
+  }
+  const std::string memoryRuns = runsOf(behind);
   const char* titles[] = {"Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2)",
                           "Table SM2: the mode after the restart, C before the stop, at (80, 20, 2)"};
   const char* keys[] = {"sm1", "sm2"};
@@ -102,11 +117,9 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
   const std::string shareTitle = "§4.3: the competitive mode appears more frequently than L or R (before the stop, at (80, 20, 2))";
   const std::string sharePaper = "C before the stop in 211 of 350 = 0.60";
   const Verdict missing{VerdictKind::None, {}, {}, "not yet run (part mode-memory-w80-T2)"};
-  if (it == parts.end() || !it->second.memory)
+  if (behind.empty())
     return {judged(keys[0], titles[0], paperText[0], "-", "", missing), judged(keys[1], titles[1], paperText[1], "-", "", missing),
             judged("c-share", shareTitle, sharePaper, "-", "", missing)};
-  const Part& p = it->second;
-  const CsvTable& m = *p.memory;
   // Per run (job): "SM1/same" -> count, "SM1" -> total.
   std::vector<std::string> jobs;
   std::map<std::string, std::map<std::string, double>> byJob;
@@ -128,7 +141,7 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
   };
   const int runs = static_cast<int>(jobs.size());
   std::vector<Finding> out;
-  sections += "## Tables SM1 and SM2\n\nPooled over the " + std::to_string(runs) + " children of `mode-memory-w80-T2` (counts added); "
+  sections += "## Tables SM1 and SM2\n\nPooled over the " + std::to_string(runs) + " children of `mode-memory-w80-T2*` (counts added); "
               "the error of a fraction is the jackknife's over the children (each child's stops one unit), with the binomial "
               "error that treats every stop as independent beside it; z is the difference from the paper over that error "
               "and the paper's binomial one combined. Two readings of \"the mode before the stop and "
@@ -147,7 +160,7 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
       bool collected = false;
       for (const auto& [job, c] : byJob) collected = collected || c.count(table);
       if (!collected) {  // collected before the centred reading was added
-        out.push_back(judged(key, title, paperText[t], "-", p.runs(),
+        out.push_back(judged(key, title, paperText[t], "-", memoryRuns,
                              {VerdictKind::None, {}, {}, "not yet run (part mode-memory-w80-T2 run again)"}));
         continue;
       }
@@ -169,7 +182,7 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
         labels.push_back(f.after);
       }
       ours += " (" + num(n, 4) + " data, " + std::to_string(runs) + " runs)";
-      out.push_back(judged(key, title, paperText[t], ours, p.runs(), judgeAll(v, labels)));
+      out.push_back(judged(key, title, paperText[t], ours, memoryRuns, judgeAll(v, labels)));
     }
     // How often C is the mode before the stop: SM2's data over SM1's and SM2's, against one
     // half (C more frequent than L or R); the paper's effect 211 / 350 - 1/2.
@@ -181,14 +194,14 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
     const std::string key = std::string("c-share") + (reading.empty() ? "" : "-centred");
     const std::string title = shareTitle + (reading.empty() ? "" : "; windows centred at the stop");
     if (!(total > 0)) {
-      shares.push_back(judged(key, title, sharePaper, "-", p.runs(), {VerdictKind::None, {}, {}, "not yet run"}));
+      shares.push_back(judged(key, title, sharePaper, "-", memoryRuns, {VerdictKind::None, {}, {}, "not yet run"}));
       continue;
     }
     shares.push_back(judged(key, title, sharePaper,
                             "C before the stop in " + num(sum(c), 4) + " of " + num(total, 4) + " = " + show({share.value, share.se}, 2) +
                                 withinText(share.se, std::sqrt(share.value * (1 - share.value) / total)) + " (" +
                                 std::to_string(runs) + " runs)",
-                            p.runs(), judge({false, share.value - 0.5, share.se, runs, effect::kCShare})));
+                            memoryRuns, judge({false, share.value - 0.5, share.se, runs, effect::kCShare})));
   }
   for (Finding& f : shares) out.push_back(std::move(f));
   sections += "\n";
@@ -202,6 +215,9 @@ std::vector<Finding> modeFindings(const std::map<std::string, Part>& parts, cons
   std::string figures;
   std::vector<Finding> out = {modeFinding(parts, "modes-w80-T2", 2, 0.8, plotDir, figures),
                               modeFinding(parts, "modes-w80-T80", 80, 0.6, plotDir, figures)};
+  // The T = 80 modes from series ten times Δt (issue 29 item 6), a row of their own once run.
+  if (parts.count("modes-w80-T80-long"))
+    out.push_back(modeFinding(parts, "modes-w80-T80-long", 80, 0.6, plotDir, figures, "-long", " (series of 10 Δt)"));
   if (!figures.empty()) sections += "## Fig. tklkr\n\n" + figures + "\n";
   for (Finding& f : memoryFindings(parts, sections)) out.push_back(std::move(f));
   return out;

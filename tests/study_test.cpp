@@ -760,23 +760,42 @@ TEST(Study, LifetimeMakeupSplitsTaIntoActiveTimeAndRuns) {
 // 0.02 off the paper's 0.58 within 3.31 errors of it and the paper's combined: agrees. C is
 // the mode before 40 of the 80 stops in every run alike: 0.5 ± 0, which excludes half the
 // paper's 0.60 - 1/2: differs.
-TEST(Study, ModeMemoryRowsTakeTheirErrorsBetweenRuns) {
-  Study s;
-  const fs::path dir = s.out / "mode-memory-w80-T2";
+// A mode-memory part of the jobs `from` to `to` - 1 of four whose SM1 "same" counts are 5, 6, 7, 6
+// of 10 stops each.
+void writeMemoryPart(const fs::path& dir, int from, int to) {
   fs::create_directories(dir);
-  writeJson(dir / "meta.json", {{"status", "successful"}, {"children", 4}, {"successful", 4}, {"cpu_seconds", 60}});
-  writeJson(dir / "part.json", part("hand", {{"scene", {{"table_width", 80}}}, {"run", {{"duration", 1000}}}}, json::array(), 4));
-  std::ofstream(dir / "results.csv") << "replicas\n4\n";
+  writeJson(dir / "meta.json", {{"status", "successful"}, {"children", to - from}, {"successful", to - from}, {"cpu_seconds", 60}});
+  writeJson(dir / "part.json", part("hand", {{"scene", {{"table_width", 80}}}, {"run", {{"duration", 1000}}}}, json::array(), to - from));
+  std::ofstream(dir / "results.csv") << "replicas\n" << to - from << "\n";
   std::ofstream(dir / "children.csv") << "job,status\n";
   std::ofstream csv(dir / "mode-memory.csv");
   csv << "job,table,before,after,count,total,fraction,stderr\n";
   const int same[] = {5, 6, 7, 6};
-  for (int j = 0; j < 4; ++j) {
+  for (int j = from; j < to; ++j) {
     const std::string job = std::string("j") + std::to_string(j);
     csv << job << ",SM1,L or R,same," << same[j] << ",10,0,0\n" << job << ",SM1,L or R,C," << 10 - same[j] << ",10,0,0\n"
         << job << ",SM1,L or R,contrary,0,10,0,0\n" << job << ",SM2,C,C,7,10,0,0\n" << job << ",SM2,C,L or R,3,10,0,0\n";
   }
-  csv.close();
+}
+
+// A continuation part (more replicas of the same sweep) is pooled with the first: the same four
+// jobs split over two parts give the rows of one part of four.
+TEST(Study, ModeMemoryContinuationsArePooled) {
+  Study s;
+  writeMemoryPart(s.out / "mode-memory-w80-T2", 0, 2);
+  writeMemoryPart(s.out / "mode-memory-w80-T2-b", 2, 4);
+  const std::string sm1 = s.reportRow("Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2) |");
+  EXPECT_NE(sm1.find("| same 0.6 ± 0.041 (within the runs 0.077), C 0.4 ± 0.041 (within the runs 0.077), contrary 0 ± 0 (40 "
+                     "data, 4 runs) |"),
+            std::string::npos)
+      << sm1;
+  EXPECT_NE(sm1.find("`mode-memory-w80-T2`"), std::string::npos) << sm1;
+  EXPECT_NE(sm1.find("`mode-memory-w80-T2-b`"), std::string::npos) << sm1;
+}
+
+TEST(Study, ModeMemoryRowsTakeTheirErrorsBetweenRuns) {
+  Study s;
+  writeMemoryPart(s.out / "mode-memory-w80-T2", 0, 4);
   const std::string sm1 = s.reportRow("Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2) |");
   EXPECT_NE(sm1.find("| same 0.6 ± 0.041 (within the runs 0.077), C 0.4 ± 0.041 (within the runs 0.077), contrary 0 ± 0 (40 "
                      "data, 4 runs) |"),
