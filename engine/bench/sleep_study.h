@@ -13,15 +13,19 @@
 
 namespace sandpile::sleep_study {
 
+// A point (w, H, T); in 3D (w, H', T) with the 3D paper's parameters and freezing off (the
+// sleeping arm then has nothing else to stand in for it; issue 30 item 5).
 struct Point {
   std::string name;
   double width, height, interval, duration, transient;
+  int dimension = 2;
 };
 
 inline const std::vector<Point> kPoints = {
-    {"w20_T80", 20, 20, 80, 2000, 500}, {"w80_T80", 80, 20, 80, 2000, 500},
-    {"w80_T2", 80, 20, 2, 2000, 500},   {"w160_T5", 160, 20, 5, 2000, 500},
-    {"tiny", 12, 20, 20, 300, 50},
+    {"w20_T80", 20, 20, 80, 2000, 500},        {"w80_T80", 80, 20, 80, 2000, 500},
+    {"w80_T2", 80, 20, 2, 2000, 500},          {"w160_T5", 160, 20, 5, 2000, 500},
+    {"w30_T2_3d", 30, 30, 2, 2000, 500, 3},    {"w30_T80_3d", 30, 30, 80, 2000, 500, 3},
+    {"tiny", 12, 20, 20, 300, 50},             {"tiny_3d", 8, 8, 20, 100, 20, 3},
 };
 
 // The measured quantities, in CSV order.
@@ -31,6 +35,14 @@ inline const std::vector<Point> kPoints = {
 inline const std::vector<std::string> kMetrics = {"alpha",     "alpha_K",   "T_a",        "f_w",
                                            "active",    "K_mean",    "mode_left",  "mode_right",
                                            "mode_competitive"};
+// A 3D point's CSV has these after kMetrics: the exponents of the top's azimuth phi and polar
+// angle theta (§6, Fig. a3D).
+inline const std::vector<std::string> kMetrics3D = {"alpha_phi", "alpha_theta"};
+inline std::vector<std::string> metricsOf(const Point& pt) {
+  std::vector<std::string> m = kMetrics;
+  if (pt.dimension == 3) m.insert(m.end(), kMetrics3D.begin(), kMetrics3D.end());
+  return m;
+}
 
 // The frontier's settings (docs/sleeping.md "Frontier"), fixed before its runs: the old default,
 // deeper wakes (three contacts; the whole touching group), stricter (a slower rest speed with
@@ -53,6 +65,12 @@ inline const std::vector<Setting> kSettings = {
      [](SleepingConfig& s) {
        s.speed = 0.02;
        s.rest_time = 0.5;
+     }},
+    // The 3D rest criterion (docs/model.md "Sleeping", docs/performance.md: 26x at (30, 30, 80)).
+    {"slip2", "rest_measure slip, force_steps 2 (the 3D rest criterion)",
+     [](SleepingConfig& s) {
+       s.rest_measure = RestMeasure::Slip;
+       s.force_steps = 2;
      }},
 };
 inline const Setting* settingOf(const std::string& name) {

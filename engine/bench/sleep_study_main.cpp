@@ -12,7 +12,8 @@
 //     (awake and each --setting, default: the defaults; docs/sleeping.md "Frontier")
 //   sandpile-sleep-study report [--dir DIR] [--out FILE]
 //
-// Points: w20_T80, w80_T80, w80_T2, w160_T5 (H = 20), and tiny (w = 12, T = 20, a test size).
+// Points: w20_T80, w80_T80, w80_T2, w160_T5 (H = 20), w30_T2_3d, w30_T80_3d (3D, H' = 30, freezing
+// off), and tiny, tiny_3d (test sizes).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -35,7 +36,8 @@ namespace fs = std::filesystem;
 namespace {
 
 JobConfig configOf(const Point& pt, const Setting& setting, std::uint64_t seed, double duration, double transient) {
-  JobConfig c = paperDefaults(2);
+  JobConfig c = paperDefaults(pt.dimension);
+  if (pt.dimension == 3) c.scene.effects.freezing = false;
   c.scene.table_width = pt.width;
   c.scene.feed.height = pt.height;
   c.scene.feed.interval = pt.interval;
@@ -52,9 +54,9 @@ double nanIfMissing(const std::optional<PowerLawFit>& f) { return f ? f->value :
 
 // The first study's files (docs/sleeping/POINT.csv) have a 0/1 `sleeping` column; the
 // frontier's (docs/sleeping/frontier/POINT.csv) a `setting` name.
-std::string csvHeader() {
+std::string csvHeader(const Point& pt) {
   std::string h = "replica,seed,setting,duration,wall_seconds,asleep_fraction,jumped_fraction";
-  for (const auto& m : kMetrics) h += "," + m;
+  for (const auto& m : metricsOf(pt)) h += "," + m;
   return h;
 }
 
@@ -78,11 +80,13 @@ std::string runReplica(const Point& pt, int replica, const Setting& setting, dou
   for (const std::int8_t k : a.K) kMean += k;
   kMean = a.K.empty() ? std::nan("") : kMean / static_cast<double>(a.K.size());
   const Series& series = run.simulation->series();
-  const auto& kl = series.find("k_l")->values;
-  const auto& kr = series.find("k_r")->values;
-  for (std::size_t k = 0; k < kl.size(); ++k) active += std::max(kl[k], kr[k]) > c.analysis.avalanche.k_a;
-  active = kl.empty() ? std::nan("") : active / static_cast<double>(kl.size());
-  const double values[] = {nanIfMissing(a.alpha),
+  // k_l and k_r are observed where the scene asks for them (the 2D paper's; not the 3D one's).
+  const auto* kl = series.find("k_l");
+  const auto* kr = series.find("k_r");
+  const std::size_t samples = kl && kr ? std::min(kl->values.size(), kr->values.size()) : 0;
+  for (std::size_t k = 0; k < samples; ++k) active += std::max(kl->values[k], kr->values[k]) > c.analysis.avalanche.k_a;
+  active = samples == 0 ? std::nan("") : active / static_cast<double>(samples);
+  std::vector<double> values = {nanIfMissing(a.alpha),
                            nanIfMissing(a.alpha_K),
                            a.T_a ? a.T_a->value : std::nan(""),
                            a.f_w ? a.f_w->mean_std : std::nan(""),
@@ -91,6 +95,7 @@ std::string runReplica(const Point& pt, int replica, const Setting& setting, dou
                            a.modes ? a.modes->fraction_left : std::nan(""),
                            a.modes ? a.modes->fraction_right : std::nan(""),
                            a.modes ? a.modes->fraction_competitive : std::nan("")};
+  if (pt.dimension == 3) values.insert(values.end(), {nanIfMissing(a.alpha_phi), nanIfMissing(a.alpha_theta)});
   std::ostringstream row;
   row.precision(10);
   row << replica << ',' << seed << ',' << setting.name << ',' << duration << ',' << wall << ','
@@ -112,8 +117,9 @@ int runCommand(const Point& pt, int first, int replicas, const fs::path& dir, co
   std::ofstream out(file, std::ios::app);
   if (fresh)
     out << "# sandpile-sleep-study point " << pt.name << ": w = " << pt.width << ", H = " << pt.height
-        << ", T = " << pt.interval << ", paper parameters, seed 1000 + replica\n"
-        << csvHeader() << "\n";
+        << ", T = " << pt.interval << (pt.dimension == 3 ? ", 3D, paper parameters, freezing off" : ", paper parameters")
+        << ", seed 1000 + replica\n"
+        << csvHeader(pt) << "\n";
   for (int r = first; r < replicas; ++r)
     for (const Setting* s : settings) {
       if (done.count({r, s->name})) continue;

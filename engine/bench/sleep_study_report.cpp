@@ -75,7 +75,7 @@ double spread(const std::vector<double>& xs) {
 // The shift each frontier quantity must be able to show (issue 30): 3 % of the awake mean for
 // T_a, f(w) and the active fraction, 0.05 for the exponents and for K_mean.
 double shiftToSee(const std::string& m, double awakeMean) {
-  if (m == "alpha" || m == "alpha_K" || m == "K_mean") return 0.05;
+  if (m == "alpha" || m == "alpha_K" || m == "K_mean" || m == "alpha_phi" || m == "alpha_theta") return 0.05;
   return 0.03 * std::abs(awakeMean);
 }
 
@@ -189,7 +189,9 @@ std::string frontierSection(const fs::path& dir) {
       std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.0f | %.0f | %.2f | %.1f %% |\n", pt.name.c_str(), s.name.c_str(),
                     both, aw, sw, sw > 0 ? aw / sw : std::nan(""), 100 * pool(asleep).mean);
       speed << buf;
-      for (const std::string& m : quantities) {
+      std::vector<std::string> measured = quantities;
+      if (pt.dimension == 3) measured.insert(measured.end(), kMetrics3D.begin(), kMetrics3D.end());
+      for (const std::string& m : measured) {
         std::vector<double> a, x;
         for (const auto& [rep, r] : awake) a.push_back(r->v.at(m));
         for (const auto& [rep, r] : mine) x.push_back(r->v.at(m));
@@ -253,7 +255,7 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
   std::vector<std::string> combinedDiffers;
   for (const Point& pt : kPoints) {
     const fs::path file = dir / (pt.name + ".csv");
-    if (!fs::exists(file) || pt.name == "tiny") continue;
+    if (!fs::exists(file) || pt.name.rfind("tiny", 0) == 0) continue;
     const std::vector<Row> rows = readRows(file);
     std::map<int, double> awakeWall, sleepWall;
     for (const Row& r : rows) (r.sleeping ? sleepWall : awakeWall)[r.replica] = r.wall;
@@ -368,7 +370,10 @@ int reportCommand(const fs::path& dir, const fs::path& outFile) {
     md << "\n## Frontier\n\n"
        << "Settings fixed before the runs (sandpile-sleep-study's table): `default` (speed 0.01,\n"
        << "rest_time 1, wake_force 1, wake_hops 1), `hops3` (wake_hops 3), `island` (wake_hops 0),\n"
-       << "`strict` (speed 0.001, wake_hops 3), `loose` (speed 0.02, rest_time 0.5); replica r has seed\n"
+       << "`strict` (speed 0.001, wake_hops 3), `loose` (speed 0.02, rest_time 0.5), `slip2`\n"
+       << "(rest_measure slip, force_steps 2: the 3D rest criterion; the 3D points w30_T2_3d and\n"
+       << "w30_T80_3d are (w, H', T) with the 3D paper's parameters and freezing off in both arms, and\n"
+       << "add alpha_phi and alpha_theta, 0.05 to see, to the quantities); replica r has seed\n"
        << "1000 + r in every setting (the same initial pile); errors are standard errors over the\n"
        << "replicas. The rule, fixed before the data: the shift to see is 3 % of the awake mean for\n"
        << "T_a, f_w and active, 0.05 for alpha, alpha_K and K_mean (K with the tie tolerance k_eq,\n"
