@@ -28,6 +28,9 @@ struct PlanRow {
   double children = std::nan("");
   double estimate = std::nan(""), ran = std::nan("");  // [core-h]
   bool bounded = false;  // sleeping or freezing children: the estimate counts every particle awake
+  // Children whose cost is only their last attempt's (meta.json resumed_last_attempt_only: an
+  // older server, or resumed after its step loop): `ran` is a lower bound, not a ratio to go by.
+  double undercounted = 0;
 };
 
 std::string hours(double h) {
@@ -100,6 +103,11 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
         row.status = m.contains("status") && m["status"].is_string() ? printable(m["status"].get<std::string>(), 40) : "?";
         row.ran = numberIn(m, "cpu_seconds", 0, 1e12) / 3600.0;
         if (m.contains("sweep") && m["sweep"].is_string()) submitted = m["sweep"].get<std::string>();
+        const double under = numberIn(m, "resumed_last_attempt_only", 0, 1e9);
+        if (under > 0) {
+          row.undercounted = under;
+          row.note = "ran is a lower bound (" + hours(under) + (under == 1 ? " child counted by its" : " children counted by their") + " last attempt only)";
+        }
       }
     } catch (const std::exception&) {
       row.status = "unreadable meta.json";
@@ -114,15 +122,15 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
     const json& e = answer.is_object() && answer.contains("estimate") ? answer["estimate"] : none;
     const double particleSteps = numberIn(e, "particle_steps", 0, 1e30), perWorker = numberIn(e, "rate", 1e-3, 1e15);
     if (r.status != 200 || !e.is_object()) {
-      row.note = "refused: HTTP " + std::to_string(r.status) + " " + printable(r.body);
+      row.note += (row.note.empty() ? "" : "; ") + std::string("refused: HTTP ") + std::to_string(r.status) + " " + printable(r.body);
     } else if (!std::isfinite(particleSteps) || !std::isfinite(perWorker)) {
-      row.note = "unreadable estimate";
+      row.note += (row.note.empty() ? "" : "; ") + std::string("unreadable estimate");
     } else {
       row.children = numberIn(e, "children", 0, 1e9);
       row.estimate = particleSteps / perWorker / 3600.0;
       const double quiet = numberIn(e, "sleeping_children", 0, 1e9) + numberIn(e, "freezing_children", 0, 1e9);
       row.bounded = !(quiet == 0);  // a count missing or unreadable: not known to be awake
-      if (row.bounded) row.note = "upper bound: " + hours(quiet) + " children sleep or freeze";
+      if (row.bounded) row.note += (row.note.empty() ? "" : "; ") + std::string("upper bound: ") + hours(quiet) + " children sleep or freeze";
       if (rate.empty())
         rate = hours(perWorker) + " particle-steps/s per worker (" +
                printable(e.contains("rate_source") && e["rate_source"].is_string() ? e["rate_source"].get<std::string>()
@@ -154,7 +162,8 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
   // to its last '-' when that is longer (a2d-w160 of a2d-w160-T80: one width). A part's expected
   // cost is its estimate times the median ran/estimate of its group's parts done, else of its
   // family's, else (awake parts) of the awake parts'. A sleeping or freezing part of a family not
-  // yet done has none: its estimate is only an upper bound. The ratio also varies with T within
+  // yet done has none: its estimate is only an upper bound. A part whose cost is a lower bound
+  // (children counted by their last attempt only) gives no ratio. The ratio also varies with T within
   // a group, which neither sees: a2d-w80 ran 0.445 of its estimate at T = 1, 1.26 at T = 80.
   const auto family = [](const std::string& name) { return name.substr(0, name.find('-')); };
   const auto group = [](const std::string& name) {
@@ -165,7 +174,7 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
   std::vector<double> awakeRatios;
   for (const PlanRow& row : rows) {
     const double ratio = row.ran / row.estimate;
-    if (row.status != "successful" || !std::isfinite(ratio) || !(ratio > 0)) continue;
+    if (row.status != "successful" || !std::isfinite(ratio) || !(ratio > 0) || row.undercounted > 0) continue;
     byFamily[family(row.name)].push_back(ratio);
     if (const std::string g = group(row.name); !g.empty()) byGroup[g].push_back(ratio);
     if (!row.bounded) awakeRatios.push_back(ratio);

@@ -126,12 +126,16 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   // A family of two groups, each with a part done by hand (their meta.json alone) at a ratio
   // far below and far above a2d-w20's, so that the awake median stays a2d-w20's: zz-a-T2,
   // not run, is expected at zz-a's ratio, not at the family's median of the two.
-  const std::vector<std::string> zz = {"zz-a-T1", "zz-b-T1", "zz-a-T2"};
+  // zz-c-T1's cost is a lower bound (a child counted by its last attempt only): it gives no
+  // ratio, so zz-c-T2 is expected at the family's median of zz-a's and zz-b's.
+  const std::vector<std::string> zz = {"zz-a-T1", "zz-b-T1", "zz-a-T2", "zz-c-T1", "zz-c-T2"};
   for (const std::string& name : zz)
     writeJson(s.parts / (name + ".json"),
               part(name, tinyBase(), json::array({{{"field", "scene.feed.interval"}, {"values", {5}}}}), 1));
   writeJson(s.out / "zz-a-T1" / "meta.json", {{"status", "successful"}, {"cpu_seconds", 1e-3}});
   writeJson(s.out / "zz-b-T1" / "meta.json", {{"status", "successful"}, {"cpu_seconds", 1e7}});
+  writeJson(s.out / "zz-c-T1" / "meta.json",
+            {{"status", "successful"}, {"cpu_seconds", 1e-6}, {"resumed_last_attempt_only", 1}});
   out.clear();
   ASSERT_EQ(s.plan(server.url(), &out), 0) << out;
   for (const char* extra : {"a2d-extra", "fw-x", "refused-x"}) fs::remove(s.parts / (std::string(extra) + ".json"));
@@ -181,7 +185,11 @@ TEST(Study, TinyPartsRunThroughTheServerAndTheReportReadsThem) {
   ASSERT_GT(zzB, ratio) << out;
   EXPECT_NEAR(std::stod(planRows["zz-a-T2"][3]), std::stod(planRows["zz-a-T2"][2]) * zzA,
               0.02 * std::stod(planRows["zz-a-T2"][3])) << out;
-  EXPECT_NE(out.find("still to run: 4 parts, "), std::string::npos) << out;
+  ASSERT_GE(planRows["zz-c-T2"].size(), 8u) << out;
+  EXPECT_NEAR(std::stod(planRows["zz-c-T2"][3]), std::stod(planRows["zz-c-T2"][2]) * (zzA + zzB) / 2,
+              0.02 * std::stod(planRows["zz-c-T2"][3])) << out;
+  EXPECT_NE(out.find("successful; ran is a lower bound (1 child counted by its last attempt only)"), std::string::npos) << out;
+  EXPECT_NE(out.find("still to run: 5 parts, "), std::string::npos) << out;
   EXPECT_NE(out.find("else the 3 awake parts done's, "), std::string::npos) << out;
   EXPECT_NE(out.find("; 1 part sleeping or freezing with none of its family done, at most "), std::string::npos) << out;
   EXPECT_NE(out.find("; 1 part without an estimate (refused or unreadable)\n"), std::string::npos) << out;
