@@ -59,14 +59,16 @@ Measure overSeries(const std::vector<double>& v) {
   return {sum / n, v.size() > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) / n) : std::nan("")};
 }
 
-// The fed children at (w, 20, 80) of the a2d-*, pile-state-* and ta-* parts, by (dt_s, w);
+// The fed children at (w, 20, 80) of the a2d-*, pile-state-*, ta-* and replicate-* parts, by (dt_s, w);
 // `names` gets the parts they came from.
 struct MakeupAcc { std::vector<double> totals, runs, deflickered, runsPerGrain, activePerGrain, within; };
 std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<std::string, Part>& parts,
                                                                std::set<std::string>& names) {
   std::map<std::pair<double, double>, MakeupAcc> byPoint;  // (dt_s, w)
   for (const auto& [name, p] : parts) {
-    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "ta-")) continue;
+    if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "ta-") &&
+        !startsWith(name, "replicate-"))
+      continue;
     const double duration = atPath(p.part, "sweep.base.run.duration").is_number()
                                 ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
     for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
@@ -136,7 +138,7 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
     if (q.T == 80) at80.push_back(q);
   std::vector<Finding> out;
   // T_a at (20, 80) at each sample interval measured: every fed child at that point (the a2d-*
-  // T = 80 points, the pile-state-* fed rows, the ta-* parts), pooled over their runs with the
+  // T = 80 points, the pile-state-* fed rows, the ta-* and replicate-* parts), pooled over their runs with the
   // jackknife's error; at the a2d-* interval, an a2d-* point without children rows stands in
   // with its own error.
   {
@@ -234,7 +236,7 @@ std::vector<Finding> timeScaleFindings(const std::map<std::string, Part>& parts)
 
 // What T_a at (H, T) = (20, 80) is made of, per w and sample interval dt_s, from every child at
 // that point that starts from a fed pile (the a2d-* T = 80 points, the pile-state-* fed rows,
-// the ta-* parts): T_a is the active time (max(k_l, k_r) > k_a) per fed grain over the runs per
+// the ta-* and replicate-* parts): T_a is the active time (max(k_l, k_r) > k_a) per fed grain over the runs per
 // fed grain, so a change of T_a with w is a change of one of the two; the de-flickered T_a
 // (docs/analysis.md) joins runs split by flicker. T_a pooled over the children's runs, as the
 // server pools a sweep point (with equal series, exactly active / runs); the rest means and
