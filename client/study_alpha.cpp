@@ -138,13 +138,15 @@ std::vector<Finding> threeDFindings(const std::map<std::string, Part>& parts) {
   return out;
 }
 
-// alpha's error tested by repetition (issue 29 item 6): every independent set of runs at
-// (80, 20, 80) from fed piles (the a2d-* point, pile-state-*'s fed point, the replicate-*
-// parts; each set its own piles and run seeds) as one alpha with its error between its runs.
-// Rule, fixed before the third set ran: chi2 of the sets about their weighted mean, dof = sets
-// - 1, against dof + 2 sqrt(2 dof), scaled by (n - 1) / (n - 3) because each set's error is
-// itself estimated from n runs (n the fewest); beyond it the errors are understated and
-// sqrt(chi2 / dof) says by about what factor; within it they hold.
+// alpha's error tested by repetition (issue 29 item 6): each independent set of runs at
+// (80, 20, 80) from fed piles with the a2d-* analysis (series of 1e4 after 1000 sampled every
+// 0.1: the a2d-* point, pile-state-*'s fed point, the replicate-* parts; each set its own piles
+// and run seeds; ta-sample-interval's 5 runs at that interval are left out, fewer than the
+// bound below wants) as one alpha with its error between its runs. Rule, fixed before the third
+// set ran: chi2 of the sets about their weighted mean, dof = sets - 1, against dof + 2 sqrt(2
+// dof), scaled by (n - 1) / (n - 3) because each set's error is itself estimated from n runs (n
+// the fewest; chi2's mean is about dof times that); beyond it the errors are understated, by
+// about sqrt(chi2 / its mean); within it they hold.
 Finding alphaErrorFinding(const std::map<std::string, Part>& parts) {
   struct Set {
     std::string part;
@@ -156,22 +158,29 @@ Finding alphaErrorFinding(const std::map<std::string, Part>& parts) {
   std::vector<const Part*> behind;
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "replicate-")) continue;
+    const nlohmann::json grid = atPath(p.part, "sweep.grid");
+    const double duration = seriesLength(p), transient = atPath(p.part, "sweep.base.run.transient").is_number()
+                                                             ? atPath(p.part, "sweep.base.run.transient").get<double>()
+                                                             : std::nan("");
+    if (duration != 10000 || transient != 1000) continue;
+    bool counted = false;
     for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
       if (p.value(p.results, r, "scene.table_width") != 80 || p.value(p.results, r, "scene.feed.interval") != 80 ||
           p.textValue(p.results, r, "scene.pile.preparation") != "fed")
         continue;
-      const double H = p.value(p.results, r, "scene.feed.height");
-      if (std::isfinite(H) && H != 20) continue;
+      const double H = p.value(p.results, r, "scene.feed.height"), dt_s = p.value(p.results, r, "run.sample_interval");
+      if ((std::isfinite(H) && H != 20) || (std::isfinite(dt_s) && dt_s != 0.1)) continue;
       const Measure a = alphaOf(p, r, "alpha");
       if (!a.ok() || !(a.se > 0)) continue;
-      // Within the runs: the children at this row's grid value (all of them with one point).
-      const nlohmann::json grid = atPath(p.part, "sweep.grid");
-      const std::string field = grid.is_array() && !grid.empty() && grid[0].contains("field") && grid[0]["field"].is_string()
+      // Within the runs: the children at this row's grid value, where the grid has one axis.
+      const std::string field = grid.is_array() && grid.size() == 1 && grid[0].contains("field") && grid[0]["field"].is_string()
                                     ? grid[0]["field"].get<std::string>()
                                     : "";
+      // The runs behind it: the replicas that succeeded, where results.csv says.
+      const double ok = p.results.number(r, "replicas_successful");
       sets.push_back({name, a, field.empty() ? std::nan("") : alphaWithin(p, field, p.textValue(p.results, r, field)),
-                      p.replicas()});
-      behind.push_back(&p);
+                      std::isfinite(ok) && ok >= 0 ? static_cast<int>(ok) : p.replicas()});
+      if (!counted) behind.push_back(&p), counted = true;
     }
   }
   std::string ours;
@@ -193,11 +202,15 @@ Finding alphaErrorFinding(const std::map<std::string, Part>& parts) {
     }
     const int dof = static_cast<int>(sets.size()) - 1;
     const double bound = fewest > 3 ? (dof + 2 * std::sqrt(2.0 * dof)) * (fewest - 1.0) / (fewest - 3.0) : std::nan("");
-    ours += "; weighted mean " + show({mean, 1 / std::sqrt(sw)}) + ", chi2 " + num(chi2, 2) + " on " + std::to_string(dof) +
-            " dof (largest pairwise |z| " + num(zMax, 2) + ")";
+    const double expected = fewest > 3 ? dof * (fewest - 1.0) / (fewest - 3.0) : std::nan("");
+    const double scale = std::sqrt(std::max(1.0, chi2 / dof));  // understated: the mean's error from the sets' scatter
+    ours += "; weighted mean " + show({mean, 1 / std::sqrt(sw)}) +
+            (chi2 > bound ? " (± " + num(scale / std::sqrt(sw), 2) + " from the sets' scatter)" : std::string()) + ", chi2 " +
+            num(chi2, 2) + " on " + std::to_string(dof) + " dof (largest pairwise |z| " + num(zMax, 2) + ")";
     verdict = !std::isfinite(bound) ? "n/a: a set's error comes from 3 runs or fewer"
               : chi2 > bound ? "understated: chi2 " + num(chi2, 2) + " beyond its bound " + num(bound, 2) +
-                                   "; the sets scatter about " + num(std::sqrt(chi2 / dof), 2) + " times their errors"
+                                   "; the sets scatter about " + num(std::sqrt(chi2 / expected), 2) +
+                                   " times what their errors say (sqrt of chi2 over its mean " + num(expected, 2) + ")"
                              : "hold: chi2 " + num(chi2, 2) + " within its bound " + num(bound, 2) + " (" + std::to_string(sets.size()) +
                                    " sets)";
   }

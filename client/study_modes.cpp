@@ -100,14 +100,28 @@ constexpr double kPaperEffect[] = {effect::kSm1, effect::kSm2};
 std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, std::string& sections) {
   // mode-memory-w80-T2 and its continuations (mode-memory-w80-T2-SUFFIX, more replicas of the
   // same sweep by replica_offset), their stop tables joined row by row (each row names its job).
+  // A continuation joins only when its sweep is the first's but for replica_offset, and its
+  // table has the first's columns; one that does not is named in the section.
   std::vector<const Part*> behind;
+  std::string leftOut;
   CsvTable m;
-  for (const auto& [name, part] : parts) {
-    if ((name != "mode-memory-w80-T2" && !startsWith(name, "mode-memory-w80-T2-")) || !part.memory) continue;
-    if (behind.empty()) m.header = part.memory->header;
-    if (part.memory->header != m.header) continue;  // an older table's columns: not joined
-    behind.push_back(&part);
-    m.rows.insert(m.rows.end(), part.memory->rows.begin(), part.memory->rows.end());
+  const auto sweepOf = [](const Part& p) {
+    nlohmann::json sweep = atPath(p.part, "sweep");
+    if (sweep.is_object()) sweep.erase("replica_offset");
+    return sweep;
+  };
+  const auto first = parts.find("mode-memory-w80-T2");
+  if (first != parts.end() && first->second.memory) {
+    m.header = first->second.memory->header;
+    for (const auto& [name, part] : parts) {
+      if (name != "mode-memory-w80-T2" && !startsWith(name, "mode-memory-w80-T2-")) continue;
+      if (!part.memory || part.memory->header != m.header || sweepOf(part) != sweepOf(first->second)) {
+        leftOut += (leftOut.empty() ? "" : ", ") + std::string("`") + name + "`";
+        continue;
+      }
+      behind.push_back(&part);
+      m.rows.insert(m.rows.end(), part.memory->rows.begin(), part.memory->rows.end());
+    }
   }
   const std::string memoryRuns = runsOf(behind);
   const char* titles[] = {"Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2)",
@@ -147,7 +161,10 @@ std::vector<Finding> memoryFindings(const std::map<std::string, Part>& parts, st
               "and the paper's binomial one combined. Two readings of \"the mode before the stop and "
               "after the restart\": the last Δt fed before the stop and the first Δt fed after the restart (SM1, SM2), "
               "and the mode at the stop and restart samples themselves, each window centred there, half of it in the "
-              "pause (SM1 centred, SM2 centred: the paper's mode at time t, §4.2).\n\n"
+              "pause (SM1 centred, SM2 centred: the paper's mode at time t, §4.2)." +
+              (leftOut.empty() ? std::string()
+                               : " Left out, their sweep or their table's columns not `mode-memory-w80-T2`'s: " + leftOut + ".") +
+              "\n\n"
               "| table | after | ours | between runs | binomial | paper | z |\n|---|---|---|---|---|---|---|\n";
   std::vector<Finding> shares;
   for (const std::string reading : {"", " centred"}) {

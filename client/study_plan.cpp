@@ -106,7 +106,7 @@ int planParts(std::vector<std::string> names, const RunOptions& options, std::os
         const double under = numberIn(m, "resumed_last_attempt_only", 0, 1e9);
         if (under > 0) {
           row.undercounted = under;
-          row.note = "ran is a lower bound (" + hours(under) + (under == 1 ? " child counted by its" : " children counted by their") + " last attempt only)";
+          row.note = "ran is a lower bound (" + std::to_string(static_cast<long long>(under)) + (under == 1 ? " child counted by its" : " children counted by their") + " last attempt only)";
         }
       }
     } catch (const std::exception&) {

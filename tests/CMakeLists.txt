@@ -33,6 +33,7 @@ add_dependencies(ui_browser_test sandpile-server)  # and chromium-headless-shell
 add_dependencies(storage_faults_test sandpile-server)
 add_dependencies(study_test sandpile-server sandpile-study)
 add_dependencies(study_sensitivity_test sandpile-study)
+add_dependencies(sleep_study_test sandpile-sleep-study)
 # and its pure helpers in process (the cost of a resumed child)
 target_sources(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client/study_files.cpp ${PROJECT_SOURCE_DIR}/client/study_runs.cpp)
 target_include_directories(study_test PRIVATE ${PROJECT_SOURCE_DIR}/client)

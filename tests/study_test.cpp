@@ -792,6 +792,7 @@ TEST(Study, ModeMemoryContinuationsArePooled) {
   Study s;
   writeMemoryPart(s.out / "mode-memory-w80-T2", 0, 2);
   writeMemoryPart(s.out / "mode-memory-w80-T2-b", 2, 4);
+  writeMemoryPart(s.out / "mode-memory-w80-T2-c", 1, 4);  // 3 replicas: another sweep, left out
   const std::string sm1 = s.reportRow("Table SM1: the mode after the restart, L or R before the stop, at (80, 20, 2) |");
   EXPECT_NE(sm1.find("| same 0.6 ± 0.041 (within the runs 0.077), C 0.4 ± 0.041 (within the runs 0.077), contrary 0 ± 0 (40 "
                      "data, 4 runs) |"),
@@ -799,6 +800,9 @@ TEST(Study, ModeMemoryContinuationsArePooled) {
       << sm1;
   EXPECT_NE(sm1.find("`mode-memory-w80-T2`"), std::string::npos) << sm1;
   EXPECT_NE(sm1.find("`mode-memory-w80-T2-b`"), std::string::npos) << sm1;
+  EXPECT_EQ(sm1.find("`mode-memory-w80-T2-c`"), std::string::npos) << sm1;
+  EXPECT_NE(slurp(s.dir.path / "report.md").find("Left out, their sweep or their table's columns not `mode-memory-w80-T2`'s: `mode-memory-w80-T2-c`."),
+            std::string::npos);
 }
 
 TEST(Study, ModeMemoryRowsTakeTheirErrorsBetweenRuns) {
@@ -899,13 +903,14 @@ TEST(Study, PileStateComparesTwoFedPiles) {
 
 // alpha's error by repetition: three independent sets at (80, 20, 80) from fed piles, 10 runs
 // each. -1.6, -1.4, -1.5 +- 0.05: chi2 = 2 x 2^2 = 8 on 2 dof, beyond (2 + 4) 9 / 7 = 7.7, so
-// the errors are understated, by about sqrt(8 / 2) = 2. -1.55, -1.45, -1.5: chi2 2, within.
+// the errors are understated. -1.55, -1.45, -1.5: chi2 2, within. A part of other series
+// lengths at the same point is not a set.
 TEST(Study, AlphaErrorIsTestedByIndependentSets) {
   for (const bool spread : {true, false}) {
     Study s;
     const std::string low = spread ? "-1.6" : "-1.55", high = spread ? "-1.4" : "-1.45";
     const json fed = {{"scene", {{"table_width", 80}, {"feed", {{"height", 20}, {"interval", 80}}}, {"pile", {{"preparation", "fed"}}}}},
-                      {"run", {{"duration", 10000}}}};
+                      {"run", {{"duration", 10000}, {"transient", 1000}}}};
     const json one = json::array({{{"field", "scene.feed.interval"}, {"values", {80}}}});
     auto alphaRow = [](const std::string& a) { return "scene.feed.interval,alpha,alpha_stderr\n80," + a + ",0.05\n"; };
     writeHandPart(s.out / "a2d-w80-T80", 10, fed, one, 10, alphaRow(low));
@@ -915,6 +920,9 @@ TEST(Study, AlphaErrorIsTestedByIndependentSets) {
     writeHandPart(s.out / "pile-state-w80-T80", 20, base,
                   json::array({{{"field", "scene.pile.preparation"}, {"values", {"lattice", "fed"}}}}), 10,
                   "scene.pile.preparation,alpha,alpha_stderr\nlattice,-3,0.05\nfed," + high + ",0.05\n");
+    json shorter = fed;
+    shorter["run"]["duration"] = 2000;
+    writeHandPart(s.out / "replicate-w80-T80-short", 10, shorter, one, 10, alphaRow("-9"));
     std::string out;
     ASSERT_EQ(s.report(&out), 0) << out;
     const std::string md = slurp(s.dir.path / "report.md");
@@ -923,8 +931,14 @@ TEST(Study, AlphaErrorIsTestedByIndependentSets) {
     const std::string row = md.substr(at, md.find('\n', at) - at);
     // The lattice point is not a fed set: it would add (3 - 1.5)^2 / 0.05^2 = 900 to chi2.
     EXPECT_NE(row.find("`pile-state-w80-T80` " + high + " ± 0.05 [10 runs]"), std::string::npos) << row;
-    EXPECT_NE(row.find("weighted mean -1.5 ± 0.029, chi2 " + std::string(spread ? "8" : "2") + " on 2 dof"), std::string::npos) << row;
-    EXPECT_NE(row.find(spread ? "| understated: chi2 8 beyond its bound 7.7; the sets scatter about 2 times their errors |"
+    // Understated, the mean's error is scaled by sqrt(chi2 / dof) = 2, and the scatter is
+    // sqrt(8 / (2 x 9 / 7)) = 1.76 times what the errors say.
+    EXPECT_NE(row.find(spread ? "weighted mean -1.5 ± 0.029 (± 0.058 from the sets' scatter), chi2 8 on 2 dof"
+                              : "weighted mean -1.5 ± 0.029, chi2 2 on 2 dof"),
+              std::string::npos)
+        << row;
+    EXPECT_NE(row.find(spread ? "| understated: chi2 8 beyond its bound 7.7; the sets scatter about 1.8 times what their errors "
+                                "say (sqrt of chi2 over its mean 2.6) |"
                               : "| hold: chi2 2 within its bound 7.7 (3 sets) |"),
               std::string::npos)
         << row;
