@@ -485,13 +485,15 @@ TEST(ServerRestart, SigkillMidRunThenRestartFinishesBitIdentically) {
 
   killed = std::make_unique<ServerProcess>(killDir.path, options);
   ASSERT_TRUE(killed->started()) << killed->log();
+  // The waits are bounds for a wedged server, not timings: under ASan on a loaded 2-core
+  // machine the resumed run alone takes about 85 s.
   const json resumed = pollJob(killed->url(), id, [](const json& d) {
     return hasStatus(d, "successful") || hasStatus(d, "failed");
-  }, 90s, 200ms);
+  }, 300s, 200ms);
   ASSERT_TRUE(hasStatus(resumed, "successful")) << resumed.dump() << "\n" << killed->log();
   const json reference_done = pollJob(reference.url(), refId, [](const json& d) {
     return hasStatus(d, "successful") || hasStatus(d, "failed");
-  }, 90s, 200ms);
+  }, 300s, 200ms);
   ASSERT_TRUE(hasStatus(reference_done, "successful")) << reference_done.dump();
 
   const HttpResult refSeries = get(reference.url() + "/jobs/" + refId + "/series");
