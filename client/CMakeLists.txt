@@ -18,5 +18,5 @@ target_link_libraries(sandpile-load-bench PRIVATE sandpile_http_client Threads::
 # sandpile-study: the paper's study through the API, part by part, and docs/reproduction.md
 # from the committed results (client/study.h).
 add_executable(sandpile-study study_main.cpp study_run.cpp study_series.cpp study_plan.cpp study_files.cpp study_runs.cpp study_report.cpp
-               study_alpha.cpp study_a2d.cpp study_avalanche.cpp study_fw_length.cpp study_modes.cpp study_stats.cpp study_sensitivity.cpp)
+               study_alpha.cpp study_a2d.cpp study_a2d_points.cpp study_avalanche.cpp study_fw_length.cpp study_modes.cpp study_stats.cpp study_sensitivity.cpp)
 target_link_libraries(sandpile-study PRIVATE sandpile_http_client sandpile_protocol sandpile_plot sandpile_engine nlohmann_json::nlohmann_json)
