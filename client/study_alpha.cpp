@@ -159,10 +159,7 @@ Finding alphaErrorFinding(const std::map<std::string, Part>& parts) {
   for (const auto& [name, p] : parts) {
     if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "replicate-")) continue;
     const nlohmann::json grid = atPath(p.part, "sweep.grid");
-    const double duration = seriesLength(p), transient = atPath(p.part, "sweep.base.run.transient").is_number()
-                                                             ? atPath(p.part, "sweep.base.run.transient").get<double>()
-                                                             : std::nan("");
-    if (duration != 10000 || transient != 1000) continue;
+    if (seriesLength(p) != 10000 || baseRunNumber(p, "transient") != 1000) continue;
     bool counted = false;
     for (std::size_t r = 0; r < p.results.rows.size(); ++r) {
       if (p.value(p.results, r, "scene.table_width") != 80 || p.value(p.results, r, "scene.feed.interval") != 80 ||

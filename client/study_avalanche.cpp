@@ -69,8 +69,7 @@ std::map<std::pair<double, double>, MakeupAcc> fedChildrenAt80(const std::map<st
     if (!startsWith(name, "a2d-") && !startsWith(name, "pile-state-") && !startsWith(name, "ta-") &&
         !startsWith(name, "replicate-"))
       continue;
-    const double duration = atPath(p.part, "sweep.base.run.duration").is_number()
-                                ? atPath(p.part, "sweep.base.run.duration").get<double>() : std::nan("");
+    const double duration = seriesLength(p);
     for (std::size_t r = 0; r < p.children.rows.size(); ++r) {
       const double T = p.value(p.children, r, "scene.feed.interval"), H = p.value(p.children, r, "scene.feed.height");
       const double dt_s = sampleInterval(p, p.children, r);

@@ -77,6 +77,8 @@ struct LongFw {
   std::string part;
 };
 std::map<double, LongFw> longFw(const std::map<std::string, Part>& parts);
+// A number of the part's base run spec (sweep.base.run.KEY); NaN when its part.json lacks it.
+double baseRunNumber(const Part& p, const std::string& key);
 // The part's run.duration, each series' length [sqrt(d/g)]; NaN when its part.json lacks it.
 double seriesLength(const Part& p);
 

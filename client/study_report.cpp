@@ -185,10 +185,12 @@ std::map<std::string, Part> loadParts(const std::string& dir) {
   return parts;
 }
 
-double seriesLength(const Part& p) {
-  const json duration = atPath(p.part, "sweep.base.run.duration");
-  return duration.is_number() ? duration.get<double>() : std::nan("");
+double baseRunNumber(const Part& p, const std::string& key) {
+  const json v = atPath(p.part, "sweep.base.run." + key);
+  return v.is_number() ? v.get<double>() : std::nan("");
 }
+
+double seriesLength(const Part& p) { return baseRunNumber(p, "duration"); }
 
 std::map<double, LongFw> longFw(const std::map<std::string, Part>& parts) {
   std::map<double, LongFw> out;
